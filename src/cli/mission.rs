@@ -1,0 +1,230 @@
+//! `signnav mission`: one simulated mission.
+
+use super::{load_map, write_output, BadInput, Outcome};
+use anyhow::Context;
+use clap::Args;
+use signnav_core::*;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+mod signnav_core {
+    pub use crate::bt::{default_tree, load_tree_file};
+    pub use crate::floorplan::FloorPlan;
+    pub use crate::mission::{Mission, MissionConfig, MissionOutcome, Strategy};
+    pub use crate::replay::{Recording, RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
+    pub use crate::sim::perception::perception_by_name;
+    pub use crate::sim::{OdometryNoise, SimConfig, SimWorld};
+}
+
+#[derive(Args, Debug)]
+pub struct MissionArgs {
+    /// Floor plan (GeoJSON); default: the embedded hospital.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// The place to go to, as a sign would name it.
+    #[arg(long, default_value = "Tower B")]
+    pub goal: String,
+    /// Start route node id; default: the route node farthest from the goal.
+    #[arg(long)]
+    pub start: Option<i64>,
+    /// Initial heading, degrees counter-clockwise from east; default: along the start
+    /// node's first walkable edge.
+    #[arg(long)]
+    pub heading_deg: Option<f64>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// oracle, recorded or noisy.
+    #[arg(long, default_value = "noisy")]
+    pub perception: String,
+    #[arg(long, value_enum, default_value_t = Strategy::Signs)]
+    pub strategy: Strategy,
+    #[arg(long, default_value_t = 900.0)]
+    pub max_time_s: f64,
+    /// Behaviour tree (JSON); default: trees/default.json (embedded).
+    #[arg(long)]
+    pub tree: Option<PathBuf>,
+    /// Write the report (JSON) to FILE, or `-` for stdout.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
+    #[arg(long)]
+    pub render: Option<PathBuf>,
+    /// Write a JSON-lines tick log (tick, action, status, halted).
+    #[arg(long)]
+    pub tick_log: Option<PathBuf>,
+    /// Record what the robot perceived and did, for `signnav replay`.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Noisy odometry (2% of distance, 0.5 deg per metre).
+    #[arg(long)]
+    pub noisy_odometry: bool,
+}
+
+pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let loaded = load_map(args.map.as_deref())?;
+    let plan = Arc::new(loaded.plan);
+    let tree = match &args.tree {
+        Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
+        None => default_tree(),
+    };
+    if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
+        return Err(BadInput(format!(
+            "--max-time-s must be a positive number of seconds, got {}",
+            args.max_time_s
+        ))
+        .into());
+    }
+    let perception = perception_by_name(&args.perception).map_err(BadInput)?;
+    let goal_place =
+        crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
+    let start_node = match args.start {
+        Some(id) => plan
+            .node_index(id)
+            .filter(|&n| plan.is_route_node(n))
+            .ok_or_else(|| {
+                BadInput(format!(
+                    "--start {id}: no route node with that id in {}",
+                    loaded.label
+                ))
+            })?,
+        None => crate::mission::default_start(&plan, goal_place).ok_or_else(|| {
+            BadInput(format!(
+                "goal {:?} cannot be reached from any node",
+                args.goal
+            ))
+        })?,
+    };
+    let heading_rad = match args.heading_deg {
+        Some(h) if h.is_finite() => h.to_radians(),
+        Some(h) => return Err(BadInput(format!("--heading-deg must be finite, got {h}")).into()),
+        None => crate::mission::default_heading_rad(&plan, start_node),
+    };
+    let mut config = MissionConfig::new(&args.goal, start_node);
+    config.seed = args.seed;
+    config.strategy = args.strategy;
+    config.perception = args.perception.clone();
+    config.max_time_s = args.max_time_s;
+    config.record = args.record.is_some();
+    config.tick_log = args.tick_log.is_some();
+    let sim_config = SimConfig {
+        odometry_noise: args.noisy_odometry.then_some(OdometryNoise {
+            distance_fraction: 0.02,
+            heading_deg_per_m: 0.5,
+        }),
+        ..SimConfig::default()
+    };
+    let world = SimWorld::new(
+        Arc::clone(&plan),
+        sim_config,
+        start_node,
+        heading_rad,
+        args.seed,
+        perception,
+    );
+    let header = RecordingHeader {
+        format: RECORDING_FORMAT.into(),
+        version: RECORDING_VERSION,
+        source: "sim".into(),
+        map: plan.name.clone(),
+        goal: args.goal.clone(),
+        start_node_id: plan.nodes[start_node].id,
+        seed: args.seed,
+        strategy: args.strategy,
+        perception: args.perception.clone(),
+        max_time_s: config.max_time_s,
+        dt_s: config.dt_s,
+        success_radius_m: config.success_radius_m,
+        tree: tree.clone(),
+    };
+    let mut mission =
+        Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
+    if !quiet {
+        mission.on_event(print_progress);
+    }
+    let outcome = mission.run(&tree);
+    finish(
+        &plan,
+        outcome,
+        Some(header),
+        &args.report,
+        &args.render,
+        &args.tick_log,
+        &args.record,
+        quiet,
+    )
+}
+
+/// Writes what a finished mission produced; shared by `mission` and `replay`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish(
+    plan: &FloorPlan,
+    outcome: MissionOutcome,
+    header: Option<RecordingHeader>,
+    report: &Option<PathBuf>,
+    render: &Option<PathBuf>,
+    tick_log: &Option<PathBuf>,
+    record: &Option<PathBuf>,
+    quiet: bool,
+) -> anyhow::Result<Outcome> {
+    let r = &outcome.report;
+    if let Some(path) = report {
+        write_output(path, &serde_json::to_string_pretty(r)?)?;
+    }
+    if let Some(path) = tick_log {
+        let mut text = String::new();
+        for entry in &outcome.tick_log {
+            text.push_str(&serde_json::to_string(entry)?);
+            text.push('\n');
+        }
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(path), Some(header)) = (record, header) {
+        let file =
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let recording = Recording {
+            header,
+            calls: outcome.recording.clone(),
+        };
+        recording
+            .write_to(std::io::BufWriter::new(file))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = render {
+        crate::render::render_mission(plan, r, &outcome.observations, path)
+            .with_context(|| format!("rendering {}", path.display()))?;
+    }
+    if !quiet {
+        eprintln!(
+            "{}: {} after {:.1} s, path {:.1} m (shortest {:.1} m, SPL {:.2}), {} signs read",
+            if r.success { "success" } else { "failure" },
+            r.stop_reason,
+            r.sim_time_s,
+            r.path_length_m,
+            r.shortest_path_m,
+            r.spl,
+            r.signs_read
+        );
+    }
+    Ok(if r.success {
+        Outcome::Success
+    } else {
+        Outcome::Failed
+    })
+}
+
+pub(crate) fn print_progress(e: &crate::mission::report::MissionEvent) {
+    if matches!(
+        e.kind.as_str(),
+        "sign_read"
+            | "goal_chosen"
+            | "goal_cue"
+            | "parse_failed"
+            | "blocked"
+            | "arrived"
+            | "gave_up"
+            | "stopped"
+            | "start"
+    ) {
+        eprintln!("[{:>7.1} s] {:<12} {}", e.t_s, e.kind, e.detail);
+    }
+}

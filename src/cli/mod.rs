@@ -1,0 +1,128 @@
+//! Command-line front end: one module per subcommand.
+
+mod map;
+mod mission;
+mod replay;
+mod tree;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "signnav",
+    version,
+    about = "A robot that finds its way by reading navigational signs"
+)]
+struct Cli {
+    /// Only print errors.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a goal-directed mission in the simulator.
+    Mission(mission::MissionArgs),
+    /// Check floor plans and place signs on them.
+    #[command(subcommand)]
+    Map(map::MapCommand),
+    /// Inspect behaviour trees.
+    #[command(subcommand)]
+    Tree(tree::TreeCommand),
+    /// Re-run the tree offline on a recording.
+    Replay(replay::ReplayArgs),
+}
+
+/// Bad input from the user: exit status 2 with the reason.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// What a subcommand ended with when it did not fail on bad input.
+pub enum Outcome {
+    Success,
+    Failed,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let filter = if cli.quiet { "error" } else { "warn" };
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("SIGNNAV_LOG")
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(filter)),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let result = match cli.command {
+        Command::Mission(args) => mission::run(args, cli.quiet),
+        Command::Map(cmd) => map::run(cmd, cli.quiet),
+        Command::Tree(cmd) => tree::run(cmd),
+        Command::Replay(args) => replay::run(args, cli.quiet),
+    };
+    match result {
+        Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::Failed) => ExitCode::from(1),
+        Err(e) => {
+            if let Some(bad) = e.downcast_ref::<BadInput>() {
+                eprintln!("error: {bad}");
+                return ExitCode::from(2);
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Writes text to a file, or to stdout for `-`.
+pub(crate) fn write_output(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    use anyhow::Context;
+    if path.as_os_str() == "-" {
+        println!("{text}");
+        Ok(())
+    } else {
+        std::fs::write(path, format!("{text}\n"))
+            .with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+/// Loads a floor plan, or the embedded hospital when no path is given. Bad files are
+/// [`BadInput`].
+pub(crate) fn load_map(path: Option<&std::path::Path>) -> anyhow::Result<signnav_map::LoadedMap> {
+    signnav_map::load(path)
+}
+
+pub(crate) mod signnav_map {
+    use super::BadInput;
+    use crate::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
+    use std::path::Path;
+
+    pub struct LoadedMap {
+        pub plan: FloorPlan,
+        /// How the user named it (for messages and reports).
+        pub label: String,
+    }
+
+    pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedMap> {
+        match path {
+            None => {
+                let plan = parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital")
+                    .map_err(|e| BadInput(format!("embedded map: {e}")))?;
+                Ok(LoadedMap {
+                    plan,
+                    label: "maps/hospital.geojson (embedded)".into(),
+                })
+            }
+            Some(p) => {
+                let plan = FloorPlan::load(p).map_err(|e| BadInput(e.to_string()))?;
+                Ok(LoadedMap {
+                    plan,
+                    label: p.display().to_string(),
+                })
+            }
+        }
+    }
+}

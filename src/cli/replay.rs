@@ -1,0 +1,106 @@
+//! `signnav replay`: re-run the tree and map offline on a recording.
+
+use super::mission::{finish, print_progress};
+use super::{load_map, BadInput, Outcome};
+use crate::bt::load_tree_file;
+use crate::mission::{Mission, MissionConfig};
+use crate::replay::{Recording, ReplayWorld};
+use anyhow::Context;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// A recording written by `signnav mission --record`.
+    pub file: PathBuf,
+    /// Floor plan; default: `maps/<name>.geojson` for the map named in the recording, or the
+    /// embedded hospital.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Tree to replay instead of the recorded one.
+    #[arg(long)]
+    pub tree: Option<PathBuf>,
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    #[arg(long)]
+    pub render: Option<PathBuf>,
+    #[arg(long)]
+    pub tick_log: Option<PathBuf>,
+}
+
+pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let file = std::fs::File::open(&args.file)
+        .map_err(|e| BadInput(format!("cannot open {}: {e}", args.file.display())))?;
+    let recording = Recording::read_from(std::io::BufReader::new(file))
+        .map_err(|e| BadInput(format!("{}: {e}", args.file.display())))?;
+    let header = &recording.header;
+    let map_path = match &args.map {
+        Some(p) => Some(p.clone()),
+        None => {
+            let guess = Path::new("maps").join(format!("{}.geojson", header.map));
+            if guess.exists() {
+                Some(guess)
+            } else if header.map == "hospital" {
+                None
+            } else {
+                return Err(BadInput(format!(
+                    "the recording was made on map {:?}; pass it with --map",
+                    header.map
+                ))
+                .into());
+            }
+        }
+    };
+    let loaded = load_map(map_path.as_deref())?;
+    let plan = Arc::new(loaded.plan);
+    let tree = match &args.tree {
+        Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
+        None => header.tree.clone(),
+    };
+    let start = plan.node_index(header.start_node_id).ok_or_else(|| {
+        BadInput(format!(
+            "start node id {} of the recording is not in {}",
+            header.start_node_id, loaded.label
+        ))
+    })?;
+    let mut config = MissionConfig::new(&header.goal, start);
+    config.seed = header.seed;
+    config.strategy = header.strategy;
+    config.perception = header.perception.clone();
+    config.max_time_s = header.max_time_s;
+    config.dt_s = header.dt_s;
+    config.success_radius_m = header.success_radius_m;
+    config.tick_log = args.tick_log.is_some();
+    let world = ReplayWorld::new(recording.calls.clone());
+    let mut mission =
+        Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
+    if !quiet {
+        mission.on_event(print_progress);
+    }
+    let (outcome, world) = mission.run_returning_world(&tree);
+    if !quiet {
+        match world.divergences.first() {
+            None => eprintln!("replay: every request matched the recording ({} calls)", recording.calls.len()),
+            Some(d) => eprintln!(
+                "replay: diverged from the recording at call {} (recorded tick {}): recorded {:?}, replay asked {:?}; {} divergences in all",
+                d.call_index,
+                d.recorded_tick,
+                d.expected,
+                d.asked,
+                world.divergences.len()
+            ),
+        }
+    }
+    finish(
+        &plan,
+        outcome,
+        None,
+        &args.report,
+        &args.render,
+        &args.tick_log,
+        &None,
+        quiet,
+    )
+    .context("writing replay outputs")
+}

@@ -1,0 +1,29 @@
+//! `signnav tree show`.
+
+use super::{BadInput, Outcome};
+use crate::bt::{default_tree, load_tree_file, to_dot};
+use clap::Subcommand;
+use std::path::PathBuf;
+
+#[derive(Subcommand, Debug)]
+pub enum TreeCommand {
+    /// Print a tree as Graphviz DOT (pipe into `dot -Tsvg`).
+    Show {
+        /// Tree file (JSON); default: the embedded default tree.
+        #[arg(long)]
+        tree: Option<PathBuf>,
+    },
+}
+
+pub fn run(cmd: TreeCommand) -> anyhow::Result<Outcome> {
+    match cmd {
+        TreeCommand::Show { tree } => {
+            let t = match tree {
+                Some(path) => load_tree_file(&path).map_err(|e| BadInput(e.to_string()))?,
+                None => default_tree(),
+            };
+            print!("{}", to_dot(&t));
+            Ok(Outcome::Success)
+        }
+    }
+}

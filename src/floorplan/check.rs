@@ -1,0 +1,224 @@
+//! Consistency checks of a loaded floor plan: unreachable places and sign cues that
+//! disagree with the graph (FORMATS.md section 2), and the `map check` summary.
+
+use super::*;
+use crate::geometry::{bearing_difference_deg, wrap_deg};
+
+/// How a cue relates to the graph.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum CueVerdict {
+    Agrees,
+    Disagrees {
+        cue_bearing_deg: f64,
+        path_bearing_deg: f64,
+    },
+    /// The cue names no place of the floor plan (common on real signs: shops, streets).
+    UnknownPlace,
+    /// The place is known but cannot be reached from the sign.
+    Unreachable,
+    /// Locational cues, and directions that give no bearing.
+    NotChecked,
+}
+
+/// World bearing (degrees) a direction points to on a sign: `facing + 180 + offset`.
+pub fn cue_world_bearing_deg(facing_deg: f64, direction: crate::cue::Direction) -> Option<f64> {
+    direction
+        .navigation_offset_deg()
+        .map(|off| wrap_deg(facing_deg + 180.0 + off))
+}
+
+/// Checks every cue of a sign against the graph.
+pub fn check_sign_cues(plan: &FloorPlan, sign: &SignFeature) -> Vec<(Cue, CueVerdict)> {
+    let anchor = plan.sign_anchor_node(sign);
+    sign.cues
+        .iter()
+        .map(|cue| {
+            let verdict = match (plan.find_place(&cue.place), anchor) {
+                (None, _) => CueVerdict::UnknownPlace,
+                (Some(_), None) => CueVerdict::Unreachable,
+                (Some((place, _)), Some(anchor)) => {
+                    if cue.dir.is_locational() {
+                        CueVerdict::NotChecked
+                    } else {
+                        let dist = plan.distances_to(&plan.places[place].access_nodes);
+                        match plan.path_bearing_deg(anchor, &dist) {
+                            None if dist[anchor] == 0.0 => CueVerdict::NotChecked,
+                            None => CueVerdict::Unreachable,
+                            Some(path_bearing_deg) => {
+                                let best = cue
+                                    .dir
+                                    .iter()
+                                    .filter_map(|d| cue_world_bearing_deg(sign.facing_deg, d))
+                                    .min_by(|a, b| {
+                                        bearing_difference_deg(*a, path_bearing_deg).total_cmp(
+                                            &bearing_difference_deg(*b, path_bearing_deg),
+                                        )
+                                    });
+                                match best {
+                                    None => CueVerdict::NotChecked,
+                                    Some(b)
+                                        if bearing_difference_deg(b, path_bearing_deg) <= 45.0 =>
+                                    {
+                                        CueVerdict::Agrees
+                                    }
+                                    Some(cue_bearing_deg) => CueVerdict::Disagrees {
+                                        cue_bearing_deg,
+                                        path_bearing_deg,
+                                    },
+                                }
+                            }
+                        }
+                    }
+                }
+            };
+            (cue.clone(), verdict)
+        })
+        .collect()
+}
+
+/// The warnings FORMATS.md asks for, each naming the feature.
+pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
+    let mut warnings = Vec::new();
+    let main = plan.main_component();
+    for p in &plan.places {
+        let id = plan.nodes[p.node].id;
+        if p.access_nodes.is_empty() {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(id),
+                message: format!("place {:?} has no walkable route node", p.name),
+            });
+        } else if !p.access_nodes.iter().any(|&n| main[n]) {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(id),
+                message: format!(
+                    "place {:?} is unreachable from the rest of the graph",
+                    p.name
+                ),
+            });
+        }
+    }
+    for sign in &plan.signs {
+        for (cue, verdict) in check_sign_cues(plan, sign) {
+            if let CueVerdict::Disagrees {
+                cue_bearing_deg,
+                path_bearing_deg,
+            } = verdict
+            {
+                warnings.push(FloorPlanWarning {
+                    feature_id: Some(sign.id),
+                    message: format!(
+                        "cue {:?} {} points to {:.0} deg but the shortest path leaves at {:.0} deg",
+                        cue.place,
+                        serde_json::to_string(&cue.dir).unwrap_or_default(),
+                        cue_bearing_deg,
+                        path_bearing_deg
+                    ),
+                });
+            }
+        }
+    }
+    warnings
+}
+
+/// What `signnav map check` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct MapSummary {
+    pub name: String,
+    pub nodes: usize,
+    pub route_nodes: usize,
+    pub walkable_edges: usize,
+    pub non_walkable_edges: usize,
+    pub places: usize,
+    pub signs: usize,
+    pub cues: usize,
+    pub cues_agreeing: usize,
+    pub cues_disagreeing: usize,
+    pub cues_naming_unknown_places: usize,
+    pub walls: usize,
+    pub levels: Vec<i64>,
+    pub unreachable_places: Vec<String>,
+    pub warnings: Vec<FloorPlanWarning>,
+}
+
+pub fn summarize(plan: &FloorPlan) -> MapSummary {
+    let mut agree = 0;
+    let mut disagree = 0;
+    let mut unknown = 0;
+    let mut cues = 0;
+    for sign in &plan.signs {
+        for (_, verdict) in check_sign_cues(plan, sign) {
+            cues += 1;
+            match verdict {
+                CueVerdict::Agrees => agree += 1,
+                CueVerdict::Disagrees { .. } => disagree += 1,
+                CueVerdict::UnknownPlace => unknown += 1,
+                _ => {}
+            }
+        }
+    }
+    let main = plan.main_component();
+    let unreachable_places = plan
+        .places
+        .iter()
+        .filter(|p| !p.access_nodes.iter().any(|&n| main[n]))
+        .map(|p| p.name.clone())
+        .collect();
+    let mut levels: Vec<i64> = plan.nodes.iter().map(|n| n.level).collect();
+    levels.sort_unstable();
+    levels.dedup();
+    MapSummary {
+        name: plan.name.clone(),
+        nodes: plan.nodes.len(),
+        route_nodes: plan.route_nodes().count(),
+        walkable_edges: plan.walkable_edge_count(),
+        non_walkable_edges: plan.edges.len() - plan.walkable_edge_count(),
+        places: plan.places.len(),
+        signs: plan.signs.len(),
+        cues,
+        cues_agreeing: agree,
+        cues_disagreeing: disagree,
+        cues_naming_unknown_places: unknown,
+        walls: plan.walls.len(),
+        levels,
+        unreachable_places,
+        warnings: plan.warnings.clone(),
+    }
+}
+
+impl std::fmt::Display for MapSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "floor plan {:?}", self.name)?;
+        writeln!(
+            f,
+            "  nodes            {} ({} route nodes)",
+            self.nodes, self.route_nodes
+        )?;
+        writeln!(
+            f,
+            "  walkable edges   {} (+{} not walkable)",
+            self.walkable_edges, self.non_walkable_edges
+        )?;
+        writeln!(f, "  levels           {:?}", self.levels)?;
+        writeln!(f, "  places           {}", self.places)?;
+        writeln!(f, "  signs            {} with {} cues: {} agree with the graph, {} disagree, {} name places not in the plan",
+            self.signs, self.cues, self.cues_agreeing, self.cues_disagreeing, self.cues_naming_unknown_places)?;
+        writeln!(f, "  walls            {}", self.walls)?;
+        writeln!(
+            f,
+            "  unreachable      {} places{}",
+            self.unreachable_places.len(),
+            if self.unreachable_places.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", self.unreachable_places.join(", "))
+            }
+        )?;
+        for w in &self.warnings {
+            match w.feature_id {
+                Some(id) => writeln!(f, "  warning: feature id {id}: {}", w.message)?,
+                None => writeln!(f, "  warning: {}", w.message)?,
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,380 @@
+//! Floor plans: loading and validating Nav2 Route Server GeoJSON with our metadata
+//! (FORMATS.md section 2), the walkable route graph, places, signs, walls, and the
+//! shortest-path queries everything else is built on.
+
+pub mod check;
+mod load;
+pub mod signage;
+
+use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
+use petgraph::graph::{DiGraph, NodeIndex};
+use petgraph::visit::EdgeRef;
+use petgraph::Direction as GraphDirection;
+use serde::Serialize;
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::path::Path;
+
+pub use load::{load_floor_plan_file, parse_floor_plan};
+
+/// The hospital fixture, embedded so the default mission needs no files.
+pub const DEFAULT_MAP_GEOJSON: &str = include_str!("../../maps/hospital.geojson");
+
+/// A node feature (a route node or a place).
+#[derive(Clone, Debug, Serialize)]
+pub struct FloorNode {
+    pub id: i64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub level: i64,
+    pub kind: String,
+    pub node_type: Option<String>,
+    pub name: Option<String>,
+    pub aliases: Vec<String>,
+    pub category: Option<String>,
+}
+
+/// A directed edge feature.
+#[derive(Clone, Debug, Serialize)]
+pub struct FloorEdge {
+    pub id: i64,
+    pub start_id: i64,
+    pub end_id: i64,
+    pub cost_m: f64,
+    pub walkable: bool,
+    pub edge_type: Option<String>,
+    /// The geometry as one polyline, from the start node to the end node.
+    pub points: Vec<[f64; 2]>,
+}
+
+/// A sign board feature.
+#[derive(Clone, Debug, Serialize)]
+pub struct SignFeature {
+    pub id: i64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub level: i64,
+    pub facing_deg: f64,
+    pub cues: Vec<Cue>,
+    pub size_m: [f64; 2],
+    pub height_m: f64,
+    pub reading: Option<Vec<Cue>>,
+    pub source: Option<serde_json::Value>,
+}
+
+/// A wall: a polyline that blocks line of sight.
+#[derive(Clone, Debug, Serialize)]
+pub struct Wall {
+    pub id: Option<i64>,
+    pub level: i64,
+    pub points: Vec<[f64; 2]>,
+}
+
+/// A place: a named node and the route nodes through which it is reached.
+#[derive(Clone, Debug, Serialize)]
+pub struct Place {
+    /// Index into [`FloorPlan::nodes`].
+    pub node: usize,
+    pub name: String,
+    pub aliases: Vec<String>,
+    pub category: Option<String>,
+    /// Route nodes (indices into `nodes`) standing for the place: the node itself when it
+    /// has walkable edges, else its portals (nodes joined to it by non-walkable edges that
+    /// have walkable edges themselves), as SignLoc graphs link rooms to doors.
+    pub access_nodes: Vec<usize>,
+}
+
+/// Something the loader accepted but the user should know about.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FloorPlanWarning {
+    pub feature_id: Option<i64>,
+    pub message: String,
+}
+
+/// A loaded, validated floor plan.
+#[derive(Clone, Debug)]
+pub struct FloorPlan {
+    pub name: String,
+    pub nodes: Vec<FloorNode>,
+    pub edges: Vec<FloorEdge>,
+    pub signs: Vec<SignFeature>,
+    pub walls: Vec<Wall>,
+    pub places: Vec<Place>,
+    pub warnings: Vec<FloorPlanWarning>,
+    /// Walkable edges only; node weights are indices into `nodes`, edge weights into `edges`.
+    graph: DiGraph<usize, usize>,
+    node_index_by_id: BTreeMap<i64, usize>,
+}
+
+/// Why a floor plan was rejected.
+#[derive(Debug, thiserror::Error)]
+pub enum FloorPlanError {
+    #[error("cannot read floor plan {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("floor plan is not valid JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("floor plan rejected:\n{}", problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
+    Invalid { problems: Vec<FeatureProblem> },
+}
+
+/// One reason a floor plan was rejected, naming the feature.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FeatureProblem {
+    pub feature_id: Option<i64>,
+    /// Position of the feature in the `features` array, for features without a usable id.
+    pub feature_index: usize,
+    pub reason: String,
+}
+
+impl std::fmt::Display for FeatureProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.feature_id {
+            Some(id) => write!(f, "feature id {id}: {}", self.reason),
+            None => write!(
+                f,
+                "feature #{} (no id): {}",
+                self.feature_index, self.reason
+            ),
+        }
+    }
+}
+
+/// Edges no longer than this are vertical moves (lifts, stairs drawn as points) and have
+/// no usable bearing.
+const MIN_BEARING_LENGTH_M: f64 = 0.05;
+
+impl FloorPlan {
+    /// Loads and validates a floor plan file.
+    pub fn load(path: &Path) -> Result<FloorPlan, FloorPlanError> {
+        load_floor_plan_file(path)
+    }
+
+    pub fn node_index(&self, id: i64) -> Option<usize> {
+        self.node_index_by_id.get(&id).copied()
+    }
+
+    /// Route nodes: nodes with at least one walkable edge.
+    pub fn is_route_node(&self, node: usize) -> bool {
+        self.graph
+            .edges_directed(NodeIndex::new(node), GraphDirection::Outgoing)
+            .next()
+            .is_some()
+            || self
+                .graph
+                .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
+                .next()
+                .is_some()
+    }
+
+    pub fn route_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.nodes.len()).filter(|&n| self.is_route_node(n))
+    }
+
+    /// Walkable edges leaving a node, as indices into `edges`, sorted by edge id.
+    pub fn outgoing_walkable(&self, node: usize) -> Vec<usize> {
+        let mut out: Vec<usize> = self
+            .graph
+            .edges_directed(NodeIndex::new(node), GraphDirection::Outgoing)
+            .map(|e| *e.weight())
+            .collect();
+        out.sort_by_key(|&e| self.edges[e].id);
+        out
+    }
+
+    pub fn walkable_edge_count(&self) -> usize {
+        self.graph.edge_count()
+    }
+
+    /// Number of distinct neighbours over walkable edges in either direction.
+    pub fn walkable_degree(&self, node: usize) -> usize {
+        let mut neighbours: Vec<usize> = self
+            .graph
+            .neighbors_undirected(NodeIndex::new(node))
+            .map(|n| n.index())
+            .collect();
+        neighbours.sort_unstable();
+        neighbours.dedup();
+        neighbours.len()
+    }
+
+    /// Index into `edges` of the edge from the end of `edge` back to its start, if any.
+    pub fn reverse_edge(&self, edge: usize) -> Option<usize> {
+        let e = &self.edges[edge];
+        let start = self.node_index(e.end_id)?;
+        self.outgoing_walkable(start)
+            .into_iter()
+            .find(|&r| self.edges[r].end_id == e.start_id)
+    }
+
+    pub fn edge_start(&self, edge: usize) -> usize {
+        self.node_index(self.edges[edge].start_id).unwrap_or(0)
+    }
+
+    pub fn edge_end(&self, edge: usize) -> usize {
+        self.node_index(self.edges[edge].end_id).unwrap_or(0)
+    }
+
+    /// Initial bearing of an edge in degrees, `None` for vertical moves.
+    pub fn edge_bearing_deg(&self, edge: usize) -> Option<f64> {
+        let pts = &self.edges[edge].points;
+        let first = pts.first()?;
+        let next = pts
+            .iter()
+            .find(|p| (p[0] - first[0]).hypot(p[1] - first[1]) > MIN_BEARING_LENGTH_M)?;
+        Some(crate::geometry::bearing_deg(
+            first[0], first[1], next[0], next[1],
+        ))
+    }
+
+    /// Nearest route node on `level` to a point, ties broken by node id.
+    pub fn nearest_route_node(&self, x_m: f64, y_m: f64, level: i64) -> Option<usize> {
+        self.route_nodes()
+            .filter(|&n| self.nodes[n].level == level)
+            .min_by(|&a, &b| {
+                let da = (self.nodes[a].x_m - x_m).hypot(self.nodes[a].y_m - y_m);
+                let db = (self.nodes[b].x_m - x_m).hypot(self.nodes[b].y_m - y_m);
+                da.total_cmp(&db)
+                    .then(self.nodes[a].id.cmp(&self.nodes[b].id))
+            })
+    }
+
+    /// Cost of the cheapest walkable path from every node to any of `targets`
+    /// (multi-source Dijkstra on the reversed graph). `f64::INFINITY` where unreachable.
+    pub fn distances_to(&self, targets: &[usize]) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; self.nodes.len()];
+        let mut heap = BinaryHeap::new();
+        for &t in targets {
+            if t < dist.len() {
+                dist[t] = 0.0;
+                heap.push(HeapEntry { cost: 0.0, node: t });
+            }
+        }
+        while let Some(HeapEntry { cost, node }) = heap.pop() {
+            if cost > dist[node] {
+                continue;
+            }
+            for e in self
+                .graph
+                .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
+            {
+                let from = e.source().index();
+                let next = cost + self.edges[*e.weight()].cost_m;
+                if next < dist[from] {
+                    dist[from] = next;
+                    heap.push(HeapEntry {
+                        cost: next,
+                        node: from,
+                    });
+                }
+            }
+        }
+        dist
+    }
+
+    /// The first edge of a cheapest path from `from` given a distance field from
+    /// [`FloorPlan::distances_to`], ties broken by edge id. `None` at a target or when
+    /// nothing is reachable.
+    pub fn first_edge_towards(&self, from: usize, distances: &[f64]) -> Option<usize> {
+        if distances
+            .get(from)
+            .is_none_or(|d| *d == 0.0 || !d.is_finite())
+        {
+            return None;
+        }
+        self.outgoing_walkable(from).into_iter().min_by(|&a, &b| {
+            let ca = self.edges[a].cost_m + distances[self.edge_end(a)];
+            let cb = self.edges[b].cost_m + distances[self.edge_end(b)];
+            ca.total_cmp(&cb)
+                .then(self.edges[a].id.cmp(&self.edges[b].id))
+        })
+    }
+
+    /// Bearing (degrees) of the first edge with a bearing along a cheapest path from
+    /// `from` towards the targets of `distances`.
+    pub fn path_bearing_deg(&self, from: usize, distances: &[f64]) -> Option<f64> {
+        let mut node = from;
+        for _ in 0..self.nodes.len() {
+            let edge = self.first_edge_towards(node, distances)?;
+            if let Some(b) = self.edge_bearing_deg(edge) {
+                return Some(b);
+            }
+            node = self.edge_end(edge);
+        }
+        None
+    }
+
+    /// The place best matching a name as read (names and aliases, fuzzily), with its score.
+    pub fn find_place(&self, name: &str) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, p) in self.places.iter().enumerate() {
+            let score = std::iter::once(&p.name)
+                .chain(&p.aliases)
+                .map(|n| place_name_similarity(name, n))
+                .fold(0.0, f64::max);
+            if score >= PLACE_MATCH_THRESHOLD && best.is_none_or(|(_, s)| score > s) {
+                best = Some((i, score));
+            }
+        }
+        best
+    }
+
+    /// The route node nearest a sign: where its cues are meant to be applied.
+    pub fn sign_anchor_node(&self, sign: &SignFeature) -> Option<usize> {
+        self.nearest_route_node(sign.x_m, sign.y_m, sign.level)
+    }
+
+    /// Largest weakly connected set of route nodes, as a membership mask.
+    pub fn main_component(&self) -> Vec<bool> {
+        let mut component = vec![usize::MAX; self.nodes.len()];
+        let mut sizes = Vec::new();
+        for start in 0..self.nodes.len() {
+            if component[start] != usize::MAX || !self.is_route_node(start) {
+                continue;
+            }
+            let id = sizes.len();
+            let mut stack = vec![start];
+            component[start] = id;
+            let mut size = 0;
+            while let Some(n) = stack.pop() {
+                size += 1;
+                for m in self.graph.neighbors_undirected(NodeIndex::new(n)) {
+                    if component[m.index()] == usize::MAX {
+                        component[m.index()] = id;
+                        stack.push(m.index());
+                    }
+                }
+            }
+            sizes.push(size);
+        }
+        let main = sizes
+            .iter()
+            .enumerate()
+            .max_by_key(|(i, s)| (**s, std::cmp::Reverse(*i)))
+            .map(|(i, _)| i);
+        component.iter().map(|c| Some(*c) == main).collect()
+    }
+}
+
+#[derive(PartialEq)]
+struct HeapEntry {
+    cost: f64,
+    node: usize,
+}
+impl Eq for HeapEntry {}
+impl Ord for HeapEntry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .cost
+            .total_cmp(&self.cost)
+            .then(other.node.cmp(&self.node))
+    }
+}
+impl PartialOrd for HeapEntry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}

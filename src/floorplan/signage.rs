@@ -1,0 +1,169 @@
+//! Placing signs on a graph that has none (`signnav map signage`): at every junction
+//! (walkable degree >= 3), one board per approach, facing the approaching walker, listing
+//! the nearest named places with the directions of their shortest paths.
+
+use super::*;
+use crate::cue::{Cue, Direction, Directions, Label};
+use crate::geometry::{bearing_deg, wrap_deg};
+use serde_json::{json, Value};
+
+#[derive(Clone, Debug)]
+pub struct SignageOptions {
+    /// Places listed per board, nearest first by walking distance.
+    pub places_per_sign: usize,
+    /// Places farther than this (walking) are not listed.
+    pub max_distance_m: f64,
+    /// How far past the junction the board stands, at most.
+    pub offset_m: f64,
+}
+
+impl Default for SignageOptions {
+    fn default() -> Self {
+        SignageOptions {
+            places_per_sign: 8,
+            max_distance_m: 2000.0,
+            offset_m: 1.5,
+        }
+    }
+}
+
+/// A generated board.
+#[derive(Clone, Debug)]
+pub struct GeneratedSign {
+    pub junction_id: i64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub level: i64,
+    pub facing_deg: f64,
+    pub cues: Vec<Cue>,
+}
+
+pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<GeneratedSign> {
+    // One distance field per place: reused by every junction.
+    let fields: Vec<Vec<f64>> = plan
+        .places
+        .iter()
+        .map(|p| plan.distances_to(&p.access_nodes))
+        .collect();
+    let mut signs = Vec::new();
+    for junction in plan.route_nodes() {
+        if plan.walkable_degree(junction) < 3 {
+            continue;
+        }
+        let j = &plan.nodes[junction];
+        let mut by_distance: Vec<(f64, usize)> = fields
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f[junction].is_finite() && f[junction] <= options.max_distance_m)
+            .map(|(p, f)| (f[junction], p))
+            .collect();
+        by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut seen_names = std::collections::BTreeSet::new();
+        let listed: Vec<usize> = by_distance
+            .into_iter()
+            .map(|(_, p)| p)
+            .filter(|&p| seen_names.insert(normalize(&plan.places[p].name)))
+            .take(options.places_per_sign)
+            .collect();
+        if listed.is_empty() {
+            continue;
+        }
+        // Approaches: neighbours from which a walkable edge arrives here.
+        let mut approaches: Vec<usize> = (0..plan.edges.len())
+            .filter(|&e| plan.edges[e].walkable && plan.edge_end(e) == junction)
+            .map(|e| plan.edge_start(e))
+            .filter(|&n| {
+                let m = &plan.nodes[n];
+                (m.x_m - j.x_m).hypot(m.y_m - j.y_m) > 0.05
+            })
+            .collect();
+        approaches.sort_by_key(|&n| plan.nodes[n].id);
+        approaches.dedup();
+        let shortest_edge = plan
+            .outgoing_walkable(junction)
+            .iter()
+            .map(|&e| plan.edges[e].cost_m)
+            .fold(f64::INFINITY, f64::min);
+        let offset = options.offset_m.min(0.3 * shortest_edge).max(0.1);
+        for from in approaches {
+            let f = &plan.nodes[from];
+            // The board faces the walker coming from `from`: its normal points at them.
+            let facing_deg = bearing_deg(j.x_m, j.y_m, f.x_m, f.y_m);
+            let heading_deg = wrap_deg(facing_deg + 180.0);
+            let cues: Vec<Cue> = listed
+                .iter()
+                .filter_map(|&p| {
+                    let direction = if fields[p][junction] == 0.0 {
+                        Direction::Locational
+                    } else {
+                        let b = plan.path_bearing_deg(junction, &fields[p])?;
+                        Direction::from_offset_deg(b - heading_deg)
+                    };
+                    let place = &plan.places[p];
+                    let label = match place.category.as_deref() {
+                        Some("toilet" | "lift" | "stairs" | "exit" | "taxi") => Label::Symbol,
+                        _ => Label::Text,
+                    };
+                    Some(Cue {
+                        place: place.name.clone(),
+                        label,
+                        dir: Directions::one(direction),
+                    })
+                })
+                .collect();
+            if cues.is_empty() {
+                continue;
+            }
+            let h = heading_deg.to_radians();
+            signs.push(GeneratedSign {
+                junction_id: j.id,
+                x_m: j.x_m + offset * h.cos(),
+                y_m: j.y_m + offset * h.sin(),
+                level: j.level,
+                facing_deg,
+                cues,
+            });
+        }
+    }
+    signs
+}
+
+fn normalize(name: &str) -> String {
+    crate::cue::normalize_place_name(name)
+}
+
+/// Adds generated signs to the original GeoJSON, keeping every existing feature as it was
+/// and giving the new ones ids above the largest in the file.
+pub fn add_signs_to_geojson(original: &Value, signs: &[GeneratedSign]) -> Value {
+    let mut out = original.clone();
+    let max_id = original
+        .get("features")
+        .and_then(Value::as_array)
+        .map(|fs| {
+            fs.iter()
+                .filter_map(|f| f.pointer("/properties/id").and_then(Value::as_i64))
+                .max()
+                .unwrap_or(0)
+        })
+        .unwrap_or(0);
+    let first_id = (max_id / 1000 + 1) * 1000;
+    if let Some(features) = out.get_mut("features").and_then(Value::as_array_mut) {
+        for (i, s) in signs.iter().enumerate() {
+            features.push(json!({
+                "type": "Feature",
+                "properties": {
+                    "id": first_id + i as i64,
+                    "metadata": {
+                        "kind": "sign",
+                        "level": s.level,
+                        "facing_deg": (s.facing_deg * 10.0).round() / 10.0,
+                        "cues": s.cues,
+                        "source": {"generator": "signnav map signage", "junction": s.junction_id},
+                    }
+                },
+                "geometry": {"type": "Point", "coordinates": [s.x_m, s.y_m]}
+            }));
+        }
+    }
+    out
+}

@@ -1,0 +1,16 @@
+//! signnav: robot navigation by reading navigational signs.
+//!
+//! See ARCHITECTURE.md for the bird's-eye view and the codemap.
+
+pub mod bt;
+pub mod camera;
+pub mod cli;
+pub mod cue;
+pub mod floorplan;
+pub mod geometry;
+pub mod mission;
+pub mod render;
+pub mod replay;
+pub mod servo;
+pub mod sim;
+pub mod world;

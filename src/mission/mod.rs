@@ -1,0 +1,962 @@
+//! A mission: the tree's actions acting on a [`World`], the sign-following navigation
+//! they use, and the report. The mission sees the world only through `WorldRequest`s,
+//! which is why the same mission runs in simulation, in replay and on a robot.
+
+pub mod report;
+
+use crate::bt::{Action, ActionExecutor, Behavior, Status, TickLogEntry, TreeRunner};
+use crate::camera::CameraIntrinsics;
+use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
+use crate::floorplan::FloorPlan;
+use crate::geometry::{bearing_difference_deg, polyline_length, wrap_deg, Pose2};
+use crate::servo::{canonical_viewpoint, ServoOptions, Viewpoint};
+use crate::world::{
+    GraphLocation, MotionCommand, MotionStatus, SignPlane, SignReading, SignSighting, World,
+    WorldRequest, WorldResponse,
+};
+use report::{round3, spl, MissionEvent, MissionReport};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+
+/// How the robot decides where to go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// Read signs and follow the cues that name the goal; explore where none does.
+    Signs,
+    /// Never read signs: explore the least-visited ways (the baseline).
+    Explore,
+    /// Know the start and the floor plan: walk the shortest path (the upper bound).
+    Oracle,
+}
+
+impl Strategy {
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Signs => "signs",
+            Strategy::Explore => "explore",
+            Strategy::Oracle => "oracle",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct MissionConfig {
+    pub goal: String,
+    pub start_node: usize,
+    pub seed: u64,
+    pub strategy: Strategy,
+    pub perception: String,
+    pub max_time_s: f64,
+    pub dt_s: f64,
+    pub success_radius_m: f64,
+    pub intrinsics: CameraIntrinsics,
+    pub servo: ServoOptions,
+    /// Reads of one sign that may fail before it is ignored.
+    pub max_parse_attempts: u32,
+    /// An edge walked this many times means the robot is going round in circles.
+    pub max_edge_visits: u32,
+    pub record: bool,
+    pub tick_log: bool,
+}
+
+impl MissionConfig {
+    pub fn new(goal: &str, start_node: usize) -> MissionConfig {
+        MissionConfig {
+            goal: goal.to_string(),
+            start_node,
+            seed: 0,
+            strategy: Strategy::Signs,
+            perception: "noisy".into(),
+            max_time_s: 900.0,
+            dt_s: 0.1,
+            success_radius_m: 1.0,
+            intrinsics: CameraIntrinsics::default(),
+            servo: ServoOptions::default(),
+            max_parse_attempts: 2,
+            max_edge_visits: 4,
+            record: false,
+            tick_log: false,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    #[error("unknown goal {goal:?}: no place of floor plan {map:?} matches it{}", if suggestions.is_empty() { String::new() } else { format!(" (closest: {})", suggestions.join(", ")) })]
+    UnknownGoal {
+        goal: String,
+        map: String,
+        suggestions: Vec<String>,
+    },
+    #[error("goal {goal:?} has no walkable route node in the floor plan")]
+    UnreachableGoal { goal: String },
+    #[error("start node index {0} is not a route node")]
+    BadStart(usize),
+}
+
+/// One line of a recording: a request the core made and what the world answered.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecordedCall {
+    pub tick: u64,
+    pub request: WorldRequest,
+    pub response: WorldResponse,
+}
+
+/// A sign the robot read: what went into the map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SignObservation {
+    pub t_s: f64,
+    pub sign_id: i64,
+    pub pose: Pose2,
+    pub plane: SignPlane,
+    pub reading: SignReading,
+}
+
+/// Where a cue naming the goal says to go.
+#[derive(Clone, Debug, PartialEq)]
+struct Guidance {
+    anchor_node: usize,
+    bearings_deg: Vec<f64>,
+    sign_id: i64,
+    cue: Cue,
+}
+
+pub struct Mission<W: World> {
+    plan: Arc<FloorPlan>,
+    world: W,
+    config: MissionConfig,
+    goal_place: usize,
+    goal_distances: Vec<f64>,
+    tick: u64,
+    t_s: f64,
+    // perception
+    sightings_cache: Option<(u64, Vec<SignSighting>)>,
+    seen: BTreeSet<i64>,
+    read: BTreeSet<i64>,
+    attempts: BTreeMap<i64, u32>,
+    target: Option<SignSighting>,
+    viewpoint: Option<Viewpoint>,
+    last_reading: Option<(SignSighting, SignReading)>,
+    pub observations: Vec<SignObservation>,
+    // navigation
+    location: GraphLocation,
+    odometry: Option<Pose2>,
+    planned: Option<MotionCommand>,
+    active_motion: Option<Action>,
+    guidance: Option<Guidance>,
+    following_cue: bool,
+    rejoin_node: Option<usize>,
+    arrived_via: Option<usize>,
+    edge_visits: Vec<u32>,
+    blocked: BTreeSet<usize>,
+    last_choice_reason: String,
+    arrived: bool,
+    // accounting
+    parser_calls: usize,
+    halted: usize,
+    path_length_m: f64,
+    last_truth: Option<Pose2>,
+    trajectory: Vec<[f64; 3]>,
+    events: Vec<MissionEvent>,
+    failure: Option<String>,
+    recording: Vec<RecordedCall>,
+    progress: Option<Box<dyn FnMut(&MissionEvent) + Send>>,
+}
+
+/// Everything a finished mission leaves behind.
+pub struct MissionOutcome {
+    pub report: MissionReport,
+    pub recording: Vec<RecordedCall>,
+    pub tick_log: Vec<TickLogEntry>,
+    pub observations: Vec<SignObservation>,
+}
+
+/// Resolves a goal name against the floor plan's places.
+pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError> {
+    match plan.find_place(goal) {
+        Some((p, _)) => Ok(p),
+        None => {
+            let mut scored: Vec<(f64, &str)> = plan
+                .places
+                .iter()
+                .map(|p| (place_name_similarity(goal, &p.name), p.name.as_str()))
+                .collect();
+            scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+            Err(MissionError::UnknownGoal {
+                goal: goal.to_string(),
+                map: plan.name.clone(),
+                suggestions: scored.iter().take(3).map(|(_, n)| n.to_string()).collect(),
+            })
+        }
+    }
+}
+
+/// The route node farthest (walking) from the goal, ties by id: a fixed, far start.
+pub fn default_start(plan: &FloorPlan, goal_place: usize) -> Option<usize> {
+    let d = plan.distances_to(&plan.places[goal_place].access_nodes);
+    plan.route_nodes()
+        .filter(|&n| d[n].is_finite())
+        .max_by(|&a, &b| {
+            d[a].total_cmp(&d[b])
+                .then(plan.nodes[b].id.cmp(&plan.nodes[a].id))
+        })
+}
+
+/// Along the start node's first walkable edge (by id).
+pub fn default_heading_rad(plan: &FloorPlan, node: usize) -> f64 {
+    plan.outgoing_walkable(node)
+        .first()
+        .and_then(|&e| plan.edge_bearing_deg(e))
+        .unwrap_or(0.0)
+        .to_radians()
+}
+
+impl<W: World> Mission<W> {
+    pub fn new(
+        plan: Arc<FloorPlan>,
+        world: W,
+        config: MissionConfig,
+    ) -> Result<Mission<W>, MissionError> {
+        let goal_place = resolve_goal(&plan, &config.goal)?;
+        if plan.places[goal_place].access_nodes.is_empty() {
+            return Err(MissionError::UnreachableGoal {
+                goal: config.goal.clone(),
+            });
+        }
+        if config.start_node >= plan.nodes.len() || !plan.is_route_node(config.start_node) {
+            return Err(MissionError::BadStart(config.start_node));
+        }
+        let goal_distances = plan.distances_to(&plan.places[goal_place].access_nodes);
+        let edges = plan.edges.len();
+        Ok(Mission {
+            goal_place,
+            goal_distances,
+            world,
+            tick: 0,
+            t_s: 0.0,
+            sightings_cache: None,
+            seen: BTreeSet::new(),
+            read: BTreeSet::new(),
+            attempts: BTreeMap::new(),
+            target: None,
+            viewpoint: None,
+            last_reading: None,
+            observations: Vec::new(),
+            location: GraphLocation::Node {
+                node: config.start_node,
+            },
+            odometry: None,
+            planned: None,
+            active_motion: None,
+            guidance: None,
+            following_cue: false,
+            rejoin_node: None,
+            arrived_via: None,
+            edge_visits: vec![0; edges],
+            blocked: BTreeSet::new(),
+            last_choice_reason: String::new(),
+            arrived: false,
+            parser_calls: 0,
+            halted: 0,
+            path_length_m: 0.0,
+            last_truth: None,
+            trajectory: Vec::new(),
+            events: Vec::new(),
+            failure: None,
+            recording: Vec::new(),
+            progress: None,
+            plan,
+            config,
+        })
+    }
+
+    /// Called with every event as it happens (the CLI prints them on stderr).
+    pub fn on_event(&mut self, f: impl FnMut(&MissionEvent) + Send + 'static) {
+        self.progress = Some(Box::new(f));
+    }
+
+    /// Runs the tree until it finishes or time runs out.
+    pub fn run(self, tree: &Behavior<Action>) -> MissionOutcome {
+        self.run_returning_world(tree).0
+    }
+
+    /// Like [`Mission::run`], and hands the world back (a replay reports its divergences).
+    pub fn run_returning_world(mut self, tree: &Behavior<Action>) -> (MissionOutcome, W) {
+        let mut runner = TreeRunner::new(tree, self.config.tick_log);
+        let goal_name = self.plan.places[self.goal_place].name.clone();
+        self.event(
+            "start",
+            format!(
+                "goal {goal_name:?}, strategy {}",
+                self.config.strategy.name()
+            ),
+        );
+        self.sample_truth();
+        let max_ticks = (self.config.max_time_s / self.config.dt_s).ceil() as u64;
+        let stop_reason = loop {
+            if self.tick >= max_ticks {
+                runner.halt_all(&mut self);
+                break "timeout".to_string();
+            }
+            self.tick += 1;
+            let dt_s = self.config.dt_s;
+            let status = runner.tick(&mut self, dt_s);
+            self.t_s = self.tick as f64 * self.config.dt_s;
+            self.sample_truth();
+            if runner.livelocked() {
+                runner.halt_all(&mut self);
+                break "error: the tree looped without consuming time (livelock)".to_string();
+            }
+            match status {
+                None | Some(Status::Running) => {}
+                Some(Status::Success) if self.arrived => break "arrived".to_string(),
+                Some(_) => break "gave_up".to_string(),
+            }
+        };
+        let truth = self.last_truth.or(self.odometry);
+        let near_goal = truth.is_some_and(|p| {
+            self.plan.places[self.goal_place]
+                .access_nodes
+                .iter()
+                .any(|&n| {
+                    let node = &self.plan.nodes[n];
+                    node.level == p.level
+                        && p.distance_to(node.x_m, node.y_m) <= self.config.success_radius_m
+                })
+        });
+        let success = self.arrived && near_goal && stop_reason == "arrived";
+        let stop_reason = if stop_reason == "arrived" && !success {
+            "gave_up".to_string()
+        } else {
+            stop_reason
+        };
+        match stop_reason.as_str() {
+            "arrived" => self.event("arrived", format!("at {goal_name:?}")),
+            "gave_up" => {
+                let why = self
+                    .failure
+                    .clone()
+                    .unwrap_or_else(|| "the tree finished without arriving".into());
+                self.event("gave_up", why)
+            }
+            other => {
+                let other = other.to_string();
+                self.event("stopped", other)
+            }
+        }
+        let shortest = self.goal_distances[self.config.start_node];
+        let report = MissionReport {
+            map: self.plan.name.clone(),
+            goal: self.config.goal.clone(),
+            seed: self.config.seed,
+            strategy: self.config.strategy.name().to_string(),
+            perception: self.config.perception.clone(),
+            start_node: self.plan.nodes[self.config.start_node].id,
+            success,
+            stop_reason,
+            path_length_m: round3(self.path_length_m),
+            shortest_path_m: round3(shortest),
+            spl: round3(spl(success, shortest, self.path_length_m)),
+            sim_time_s: round3(self.t_s),
+            ticks: runner.ticks(),
+            signs_seen: self.seen.len(),
+            signs_read: self.read.len(),
+            parser_calls: self.parser_calls,
+            localized_after_signs: None,
+            halted_actions: self.halted,
+            events: self.events,
+            trajectory: self.trajectory,
+        };
+        let outcome = MissionOutcome {
+            report,
+            recording: self.recording,
+            tick_log: runner.take_log(),
+            observations: self.observations,
+        };
+        (outcome, self.world)
+    }
+
+    fn call(&mut self, request: WorldRequest) -> WorldResponse {
+        let response = self.world.handle(&request);
+        if self.config.record {
+            self.recording.push(RecordedCall {
+                tick: self.tick,
+                request,
+                response: response.clone(),
+            });
+        }
+        response
+    }
+
+    fn event(&mut self, kind: &str, detail: String) {
+        let e = MissionEvent {
+            t_s: round3(self.t_s),
+            kind: kind.to_string(),
+            detail,
+        };
+        if let Some(p) = self.progress.as_mut() {
+            p(&e);
+        }
+        self.events.push(e);
+    }
+
+    fn sample_truth(&mut self) {
+        let pose = match self.call(WorldRequest::GroundTruth) {
+            WorldResponse::GroundTruth { pose: Some(p) } => Some(p),
+            _ => self.odometry,
+        };
+        if let (Some(p), Some(last)) = (pose, self.last_truth) {
+            self.path_length_m += p.distance_to(last.x_m, last.y_m);
+        }
+        if let Some(p) = pose {
+            if self.tick % 10 == 0 {
+                self.trajectory
+                    .push([round2(p.x_m), round2(p.y_m), p.level as f64]);
+            }
+        }
+        self.last_truth = pose.or(self.last_truth);
+    }
+
+    fn sightings(&mut self) -> Vec<SignSighting> {
+        if let Some((tick, s)) = &self.sightings_cache {
+            if *tick == self.tick {
+                return s.clone();
+            }
+        }
+        let signs = match self.call(WorldRequest::Sightings) {
+            WorldResponse::Sightings { signs } => signs,
+            _ => Vec::new(),
+        };
+        self.sightings_cache = Some((self.tick, signs.clone()));
+        signs
+    }
+
+    /// The sign the trigger fires on: nearest unread one not given up on.
+    fn trigger_candidate(&mut self) -> Option<SignSighting> {
+        if matches!(self.config.strategy, Strategy::Explore | Strategy::Oracle) {
+            return None;
+        }
+        let sightings = self.sightings();
+        for s in &sightings {
+            self.seen.insert(s.sign_id);
+        }
+        sightings
+            .into_iter()
+            .filter(|s| !self.read.contains(&s.sign_id))
+            .filter(|s| {
+                self.attempts.get(&s.sign_id).copied().unwrap_or(0) < self.config.max_parse_attempts
+            })
+            .min_by(|a, b| {
+                a.distance_m
+                    .total_cmp(&b.distance_m)
+                    .then(a.sign_id.cmp(&b.sign_id))
+            })
+    }
+
+    fn at_goal(&mut self) -> bool {
+        let names = match self.call(WorldRequest::PlacePlates) {
+            WorldResponse::PlacePlates { names } => names,
+            _ => return false,
+        };
+        let goal = &self.plan.places[self.goal_place];
+        names.iter().any(|n| {
+            std::iter::once(&goal.name)
+                .chain(&goal.aliases)
+                .any(|g| place_name_similarity(n, g) >= PLACE_MATCH_THRESHOLD)
+                && self.plan.find_place(n).map(|(p, _)| p) == Some(self.goal_place)
+        })
+    }
+
+    fn localize(&mut self) {
+        if let WorldResponse::Localized { odometry, location } = self.call(WorldRequest::Localize) {
+            self.odometry = Some(odometry);
+            self.location = location;
+        }
+    }
+
+    fn give_up_attempt(&mut self, sign_id: i64, why: String) {
+        *self.attempts.entry(sign_id).or_insert(0) += 1;
+        self.event("parse_failed", format!("sign {sign_id}: {why}"));
+        self.target = None;
+        self.viewpoint = None;
+    }
+
+    /// Drives the planned command as `action`; a newer motion command always cancels an
+    /// older one first, so at most one is active.
+    fn drive(&mut self, action: Action, command: MotionCommand, dt_s: f64) -> (Status, f64) {
+        if let Some(other) = self.active_motion {
+            if other != action {
+                self.call(WorldRequest::Stop);
+            }
+        }
+        self.active_motion = Some(action);
+        match self.call(WorldRequest::Drive {
+            command: command.clone(),
+            dt_s,
+        }) {
+            WorldResponse::Motion {
+                status: MotionStatus::Running,
+            } => (Status::Running, 0.0),
+            WorldResponse::Motion {
+                status: MotionStatus::Done { used_s },
+            } => {
+                self.active_motion = None;
+                self.motion_done(&command);
+                (Status::Success, (dt_s - used_s).max(0.0))
+            }
+            WorldResponse::Motion {
+                status: MotionStatus::Blocked { reason },
+            } => {
+                self.active_motion = None;
+                if let MotionCommand::FollowEdge { edge } = command {
+                    self.blocked.insert(edge);
+                }
+                self.planned = None;
+                self.event("blocked", reason);
+                (Status::Failure, dt_s)
+            }
+            other => {
+                self.active_motion = None;
+                self.planned = None;
+                self.failure = Some(format!("world did not answer a motion command: {other:?}"));
+                (Status::Failure, dt_s)
+            }
+        }
+    }
+
+    fn motion_done(&mut self, command: &MotionCommand) {
+        match *command {
+            MotionCommand::FollowEdge { edge } => {
+                let e = &self.plan.edges[edge];
+                // Lifts and stairs may cost more than their drawn length: count the cost.
+                self.path_length_m += (e.cost_m - polyline_length(&e.points)).max(0.0);
+                self.edge_visits[edge] += 1;
+                self.arrived_via = Some(edge);
+                let start = self.plan.edge_start(edge);
+                if self
+                    .guidance
+                    .as_ref()
+                    .is_some_and(|g| g.anchor_node == start)
+                {
+                    self.guidance = None;
+                    self.following_cue = true;
+                }
+                self.location = GraphLocation::Node {
+                    node: self.plan.edge_end(edge),
+                };
+                self.planned = None;
+            }
+            MotionCommand::RejoinGraph { node } => {
+                self.location = GraphLocation::Node { node };
+                self.arrived_via = None;
+                self.rejoin_node = None;
+                self.planned = None;
+            }
+            MotionCommand::DriveToPose { .. } => {}
+        }
+    }
+
+    /// Heading the robot travels on arrival at a node, degrees.
+    fn travel_heading_deg(&self) -> Option<f64> {
+        match self.arrived_via {
+            Some(e) => {
+                let pts = &self.plan.edges[e].points;
+                let n = pts.len();
+                (n >= 2 && polyline_length(pts) > 0.05).then(|| {
+                    crate::geometry::bearing_deg(
+                        pts[n - 2][0],
+                        pts[n - 2][1],
+                        pts[n - 1][0],
+                        pts[n - 1][1],
+                    )
+                })
+            }
+            None => self.odometry.map(|p| p.heading_rad.to_degrees()),
+        }
+    }
+
+    /// Picks the next edge at a node, with the reason.
+    fn choose_edge_at(&self, node: usize) -> Result<(usize, String), String> {
+        let plan = &self.plan;
+        let candidates: Vec<usize> = plan
+            .outgoing_walkable(node)
+            .into_iter()
+            .filter(|e| !self.blocked.contains(e))
+            .collect();
+        if candidates.is_empty() {
+            return Err(format!("dead end at node {}", plan.nodes[node].id));
+        }
+        if self.config.strategy == Strategy::Oracle {
+            return candidates
+                .iter()
+                .copied()
+                .filter(|&e| self.goal_distances[plan.edge_end(e)].is_finite())
+                .min_by(|&a, &b| {
+                    let ca = plan.edges[a].cost_m + self.goal_distances[plan.edge_end(a)];
+                    let cb = plan.edges[b].cost_m + self.goal_distances[plan.edge_end(b)];
+                    ca.total_cmp(&cb)
+                        .then(plan.edges[a].id.cmp(&plan.edges[b].id))
+                })
+                .map(|e| (e, "shortest path".to_string()))
+                .ok_or_else(|| "the goal is unreachable".to_string());
+        }
+        let reverse = self.arrived_via.and_then(|e| plan.reverse_edge(e));
+        let heading = self.travel_heading_deg();
+        let diff = |e: usize, bearing: f64| {
+            plan.edge_bearing_deg(e)
+                .map_or(90.0, |b| bearing_difference_deg(b, bearing))
+        };
+        // Vertical moves: take the lift or stairs to the goal's level when one is here.
+        let goal_level = plan.nodes[plan.places[self.goal_place].access_nodes[0]].level;
+        if plan.nodes[node].level != goal_level {
+            if let Some(&e) = candidates.iter().find(|&&e| {
+                let end = plan.edge_end(e);
+                plan.nodes[end].level != plan.nodes[node].level
+                    && (plan.nodes[end].level - goal_level).abs()
+                        < (plan.nodes[node].level - goal_level).abs()
+                    && self.edge_visits[e] < self.config.max_edge_visits
+            }) {
+                return Ok((e, format!("changing level towards level {goal_level}")));
+            }
+        }
+        if let Some(g) = self.guidance.as_ref().filter(|g| g.anchor_node == node) {
+            let best = candidates.iter().copied().min_by(|&a, &b| {
+                let da = g
+                    .bearings_deg
+                    .iter()
+                    .map(|&x| diff(a, x))
+                    .fold(f64::INFINITY, f64::min);
+                let db = g
+                    .bearings_deg
+                    .iter()
+                    .map(|&x| diff(b, x))
+                    .fold(f64::INFINITY, f64::min);
+                da.total_cmp(&db)
+                    .then(plan.edges[a].id.cmp(&plan.edges[b].id))
+            });
+            if let Some(e) = best.filter(|&e| self.edge_visits[e] < self.config.max_edge_visits) {
+                return Ok((
+                    e,
+                    format!(
+                        "cue {:?} {} on sign {}",
+                        g.cue.place,
+                        dir_text(&g.cue),
+                        g.sign_id
+                    ),
+                ));
+            }
+        }
+        let forward: Vec<usize> = candidates
+            .iter()
+            .copied()
+            .filter(|&e| Some(e) != reverse)
+            .collect();
+        if self.following_cue {
+            if let Some(h) = heading {
+                let straight = forward
+                    .iter()
+                    .copied()
+                    .filter(|&e| diff(e, h) <= 60.0 && self.edge_visits[e] < 2)
+                    .min_by(|&a, &b| {
+                        diff(a, h)
+                            .total_cmp(&diff(b, h))
+                            .then(plan.edges[a].id.cmp(&plan.edges[b].id))
+                    });
+                if let Some(e) = straight {
+                    return Ok((e, "keeping on the way the cue pointed".into()));
+                }
+            }
+            if forward.len() == 1 && self.edge_visits[forward[0]] < 2 {
+                return Ok((forward[0], "keeping on the way the cue pointed".into()));
+            }
+        }
+        let least = candidates
+            .iter()
+            .copied()
+            .min_by_key(|&e| {
+                (
+                    self.edge_visits[e],
+                    Some(e) == reverse,
+                    (heading.map_or(0.0, |h| diff(e, h)) * 10.0) as i64,
+                    plan.edges[e].id,
+                )
+            })
+            .filter(|&e| self.edge_visits[e] < self.config.max_edge_visits);
+        match least {
+            Some(e) => Ok((e, "exploring the least-visited way".into())),
+            None => Err("explored every way from here too often without finding the goal".into()),
+        }
+    }
+}
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+fn dir_text(cue: &Cue) -> String {
+    cue.dir
+        .iter()
+        .map(|d| d.label())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+impl<W: World> ActionExecutor for Mission<W> {
+    fn tick_action(&mut self, action: Action, dt_s: f64) -> (Status, f64) {
+        match action {
+            Action::AtGoal => (
+                if self.at_goal() {
+                    Status::Success
+                } else {
+                    Status::Failure
+                },
+                dt_s,
+            ),
+            Action::WaitUntilAtGoal => {
+                if self.at_goal() {
+                    (Status::Success, dt_s)
+                } else {
+                    (Status::Running, dt_s)
+                }
+            }
+            Action::SignTriggered => match self.trigger_candidate() {
+                Some(s) => {
+                    if self.target.as_ref().map(|t| t.sign_id) != Some(s.sign_id) {
+                        self.event(
+                            "sign_seen",
+                            format!(
+                                "sign {} at {:.1} m, {:.0} deg off its normal",
+                                s.sign_id, s.distance_m, s.view_angle_deg
+                            ),
+                        );
+                        self.viewpoint = None;
+                    }
+                    self.target = Some(s);
+                    (Status::Success, dt_s)
+                }
+                None => (Status::Failure, dt_s),
+            },
+            Action::WatchForSigns => match self.trigger_candidate() {
+                Some(_) => (Status::Success, dt_s),
+                None => (Status::Running, dt_s),
+            },
+            Action::DetectSign => {
+                let Some(id) = self.target.as_ref().map(|t| t.sign_id) else {
+                    return (Status::Failure, dt_s);
+                };
+                match self.sightings().into_iter().find(|s| s.sign_id == id) {
+                    Some(s) => {
+                        self.target = Some(s);
+                        (Status::Success, dt_s)
+                    }
+                    None => {
+                        self.give_up_attempt(id, "lost from view before detection".into());
+                        (Status::Failure, dt_s)
+                    }
+                }
+            }
+            Action::ServoToSign => {
+                let Some(target) = self.target.clone() else {
+                    return (Status::Failure, dt_s);
+                };
+                if self.viewpoint.is_none() {
+                    match canonical_viewpoint(
+                        &target.plane,
+                        &self.config.intrinsics,
+                        &self.config.servo,
+                    ) {
+                        Ok(vp) => self.viewpoint = Some(vp),
+                        Err(e) => {
+                            self.give_up_attempt(target.sign_id, format!("no viewpoint: {e}"));
+                            return (Status::Failure, dt_s);
+                        }
+                    }
+                }
+                let Some(vp) = self.viewpoint else {
+                    return (Status::Failure, dt_s);
+                };
+                let command = MotionCommand::DriveToPose {
+                    x_m: vp.x_m,
+                    y_m: vp.y_m,
+                    heading_rad: vp.heading_rad,
+                };
+                self.drive(Action::ServoToSign, command, dt_s)
+            }
+            Action::ParseSign => {
+                let Some(target) = self.target.clone() else {
+                    return (Status::Failure, dt_s);
+                };
+                self.parser_calls += 1;
+                match self.call(WorldRequest::ReadSign {
+                    sign_id: target.sign_id,
+                }) {
+                    WorldResponse::Reading {
+                        result: Ok(reading),
+                    } => {
+                        self.read.insert(target.sign_id);
+                        let cues: Vec<String> = reading
+                            .cues
+                            .iter()
+                            .map(|c| format!("{} {}", c.place, dir_text(c)))
+                            .collect();
+                        self.event(
+                            "sign_read",
+                            format!(
+                                "sign {}: {} cues [{}]",
+                                target.sign_id,
+                                reading.cues.len(),
+                                cues.join(", ")
+                            ),
+                        );
+                        self.last_reading = Some((target, reading));
+                        (Status::Success, dt_s)
+                    }
+                    WorldResponse::Reading { result: Err(e) } => {
+                        self.give_up_attempt(target.sign_id, e);
+                        (Status::Failure, dt_s)
+                    }
+                    other => {
+                        self.give_up_attempt(target.sign_id, format!("no answer: {other:?}"));
+                        (Status::Failure, dt_s)
+                    }
+                }
+            }
+            Action::UpdateMap => {
+                let Some((sighting, reading)) = self.last_reading.take() else {
+                    return (Status::Failure, dt_s);
+                };
+                let plane = &sighting.plane;
+                let facing_deg = plane.normal[1].atan2(plane.normal[0]).to_degrees();
+                let level = self.odometry.map_or(0, |p| p.level);
+                let anchor =
+                    self.plan
+                        .nearest_route_node(plane.centroid_m[0], plane.centroid_m[1], level);
+                self.rejoin_node = anchor;
+                let goal_cue = reading.cues.iter().find(|c| {
+                    self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place)
+                });
+                if let (Some(cue), Some(anchor)) = (goal_cue, anchor) {
+                    let bearings: Vec<f64> = cue
+                        .dir
+                        .iter()
+                        .filter_map(|d| d.navigation_offset_deg())
+                        .map(|off| wrap_deg(facing_deg + 180.0 + off))
+                        .collect();
+                    if !bearings.is_empty() {
+                        self.event(
+                            "goal_cue",
+                            format!(
+                                "sign {} says {:?} is {} (world bearing {:.0} deg)",
+                                sighting.sign_id,
+                                cue.place,
+                                dir_text(cue),
+                                bearings[0]
+                            ),
+                        );
+                        self.guidance = Some(Guidance {
+                            anchor_node: anchor,
+                            bearings_deg: bearings,
+                            sign_id: sighting.sign_id,
+                            cue: cue.clone(),
+                        });
+                        self.following_cue = false;
+                    }
+                }
+                self.observations.push(SignObservation {
+                    t_s: round3(self.t_s),
+                    sign_id: sighting.sign_id,
+                    pose: self.odometry.unwrap_or(Pose2 {
+                        x_m: 0.0,
+                        y_m: 0.0,
+                        heading_rad: 0.0,
+                        level,
+                    }),
+                    plane: sighting.plane.clone(),
+                    reading,
+                });
+                self.target = None;
+                self.viewpoint = None;
+                (Status::Success, dt_s)
+            }
+            Action::ChooseGoal => {
+                self.localize();
+                let (command, reason) = match self.location.clone() {
+                    GraphLocation::OffGraph => {
+                        let level = self.odometry.map_or(0, |p| p.level);
+                        let node = self.rejoin_node.or_else(|| {
+                            self.odometry
+                                .and_then(|p| self.plan.nearest_route_node(p.x_m, p.y_m, level))
+                        });
+                        match node {
+                            Some(node) => (
+                                MotionCommand::RejoinGraph { node },
+                                "back to the route graph".to_string(),
+                            ),
+                            None => {
+                                self.failure = Some("no route node to rejoin on this level".into());
+                                return (Status::Failure, dt_s);
+                            }
+                        }
+                    }
+                    GraphLocation::Edge { edge, .. } => (
+                        MotionCommand::FollowEdge { edge },
+                        self.last_choice_reason.clone(),
+                    ),
+                    GraphLocation::Node { node } => match self.choose_edge_at(node) {
+                        Ok((edge, reason)) => (MotionCommand::FollowEdge { edge }, reason),
+                        Err(why) => {
+                            self.failure = Some(why);
+                            return (Status::Failure, dt_s);
+                        }
+                    },
+                };
+                if self.planned.as_ref() != Some(&command) {
+                    if reason != self.last_choice_reason {
+                        let target = match &command {
+                            MotionCommand::FollowEdge { edge } => format!(
+                                "edge {} to node {}",
+                                self.plan.edges[*edge].id, self.plan.edges[*edge].end_id
+                            ),
+                            MotionCommand::RejoinGraph { node } => {
+                                format!("node {}", self.plan.nodes[*node].id)
+                            }
+                            MotionCommand::DriveToPose { .. } => "a pose".into(),
+                        };
+                        self.event("goal_chosen", format!("{target}: {reason}"));
+                    }
+                    self.last_choice_reason = reason;
+                    self.planned = Some(command);
+                }
+                (Status::Success, dt_s)
+            }
+            Action::FollowGoal => match self.planned.clone() {
+                Some(command) => self.drive(Action::FollowGoal, command, dt_s),
+                None => (Status::Failure, dt_s),
+            },
+            Action::DeclareArrival => {
+                if self.at_goal() {
+                    self.call(WorldRequest::Stop);
+                    self.active_motion = None;
+                    self.arrived = true;
+                    (Status::Success, dt_s)
+                } else {
+                    (Status::Failure, dt_s)
+                }
+            }
+        }
+    }
+
+    fn halt_action(&mut self, action: Action) {
+        self.halted += 1;
+        if action.is_motion() && self.active_motion == Some(action) {
+            self.call(WorldRequest::Stop);
+            self.active_motion = None;
+        }
+        if action == Action::ServoToSign {
+            self.viewpoint = None;
+        }
+        self.event("halted", action.name().to_string());
+    }
+}

@@ -1,0 +1,52 @@
+//! The mission report (FORMATS.md section 3).
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionEvent {
+    pub t_s: f64,
+    pub kind: String,
+    pub detail: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    pub map: String,
+    pub goal: String,
+    pub seed: u64,
+    pub strategy: String,
+    pub perception: String,
+    pub start_node: i64,
+    pub success: bool,
+    pub stop_reason: String,
+    pub path_length_m: f64,
+    pub shortest_path_m: f64,
+    pub spl: f64,
+    pub sim_time_s: f64,
+    pub ticks: u64,
+    pub signs_seen: usize,
+    pub signs_read: usize,
+    pub parser_calls: usize,
+    pub localized_after_signs: Option<usize>,
+    pub halted_actions: usize,
+    pub events: Vec<MissionEvent>,
+    /// Ground-truth trajectory `[x, y, level]`, one point per second, for rendering.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trajectory: Vec<[f64; 3]>,
+}
+
+/// Success weighted by path length.
+pub fn spl(success: bool, shortest_m: f64, path_m: f64) -> f64 {
+    if !success || !shortest_m.is_finite() {
+        return 0.0;
+    }
+    if shortest_m <= 0.0 {
+        return 1.0;
+    }
+    shortest_m / path_m.max(shortest_m)
+}
+
+/// Rounds for reports: stable text, no float noise in golden files.
+pub fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}

@@ -1,0 +1,179 @@
+//! Recording runs and replaying them offline.
+//!
+//! A recording is JSON lines: a header naming the format version and the mission's
+//! inputs, then one line per request the core made to its world with the response it
+//! got. Replaying serves the responses back in order, so the same tree on the same
+//! recording makes the same decisions and writes the same report, byte for byte. With
+//! another tree or map the requests diverge; the replay notes where and goes on with the
+//! recorded responses of the same kind, showing what would have changed.
+
+use crate::bt::{Action, Behavior};
+use crate::mission::RecordedCall;
+use crate::world::{World, WorldRequest, WorldResponse};
+use serde::{Deserialize, Serialize};
+use std::io::{BufRead, Write};
+use std::mem::discriminant;
+
+pub const RECORDING_FORMAT: &str = "signnav-recording";
+pub const RECORDING_VERSION: u32 = 1;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecordingHeader {
+    pub format: String,
+    pub version: u32,
+    /// Where the run came from: `sim`, or `ros` for a real robot.
+    pub source: String,
+    pub map: String,
+    pub goal: String,
+    pub start_node_id: i64,
+    pub seed: u64,
+    pub strategy: crate::mission::Strategy,
+    pub perception: String,
+    pub max_time_s: f64,
+    pub dt_s: f64,
+    pub success_radius_m: f64,
+    pub tree: Behavior<Action>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    pub header: RecordingHeader,
+    pub calls: Vec<RecordedCall>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("reading recording: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("recording line {line}: {reason}")]
+    Bad { line: usize, reason: String },
+}
+
+impl Recording {
+    pub fn write_to(&self, mut out: impl Write) -> std::io::Result<()> {
+        serde_json::to_writer(&mut out, &self.header)?;
+        out.write_all(b"\n")?;
+        for call in &self.calls {
+            serde_json::to_writer(&mut out, call)?;
+            out.write_all(b"\n")?;
+        }
+        Ok(())
+    }
+
+    pub fn read_from(input: impl BufRead) -> Result<Recording, RecordingError> {
+        let mut lines = input.lines().enumerate();
+        let header_line = match lines.next() {
+            Some((_, line)) => line?,
+            None => {
+                return Err(RecordingError::Bad {
+                    line: 1,
+                    reason: "empty file".into(),
+                })
+            }
+        };
+        let header: RecordingHeader =
+            serde_json::from_str(&header_line).map_err(|e| RecordingError::Bad {
+                line: 1,
+                reason: format!("not a recording header: {e}"),
+            })?;
+        if header.format != RECORDING_FORMAT {
+            return Err(RecordingError::Bad {
+                line: 1,
+                reason: format!(
+                    "format is {:?}, expected {RECORDING_FORMAT:?}",
+                    header.format
+                ),
+            });
+        }
+        if header.version > RECORDING_VERSION {
+            return Err(RecordingError::Bad {
+                line: 1,
+                reason: format!(
+                    "format version {} is newer than this signnav reads ({RECORDING_VERSION})",
+                    header.version
+                ),
+            });
+        }
+        let mut calls = Vec::new();
+        for (i, line) in lines {
+            let line = line?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            calls.push(
+                serde_json::from_str(&line).map_err(|e| RecordingError::Bad {
+                    line: i + 1,
+                    reason: e.to_string(),
+                })?,
+            );
+        }
+        Ok(Recording { header, calls })
+    }
+}
+
+/// Where a replay first asked something the recording did not hold.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Divergence {
+    /// Index of the recorded call that was expected.
+    pub call_index: usize,
+    pub recorded_tick: u64,
+    pub expected: WorldRequest,
+    pub asked: WorldRequest,
+}
+
+/// A world that answers from a recording.
+pub struct ReplayWorld {
+    calls: Vec<RecordedCall>,
+    cursor: usize,
+    pub divergences: Vec<Divergence>,
+}
+
+/// How far ahead to look for a response of the same kind after a divergence.
+const RESYNC_WINDOW: usize = 64;
+
+impl ReplayWorld {
+    pub fn new(calls: Vec<RecordedCall>) -> ReplayWorld {
+        ReplayWorld {
+            calls,
+            cursor: 0,
+            divergences: Vec::new(),
+        }
+    }
+
+    /// Calls of the recording the replay never asked for.
+    pub fn unused_calls(&self) -> usize {
+        self.calls.len().saturating_sub(self.cursor)
+    }
+}
+
+impl World for ReplayWorld {
+    fn handle(&mut self, request: &WorldRequest) -> WorldResponse {
+        let Some(next) = self.calls.get(self.cursor) else {
+            return WorldResponse::Unavailable {
+                reason: "the recording has ended".into(),
+            };
+        };
+        if &next.request == request {
+            self.cursor += 1;
+            return next.response.clone();
+        }
+        self.divergences.push(Divergence {
+            call_index: self.cursor,
+            recorded_tick: next.tick,
+            expected: next.request.clone(),
+            asked: request.clone(),
+        });
+        let end = (self.cursor + RESYNC_WINDOW).min(self.calls.len());
+        match (self.cursor..end)
+            .find(|&i| discriminant(&self.calls[i].request) == discriminant(request))
+        {
+            Some(i) => {
+                self.cursor = i + 1;
+                self.calls[i].response.clone()
+            }
+            None => WorldResponse::Unavailable {
+                reason: "the recording holds no answer to this request here".into(),
+            },
+        }
+    }
+}

@@ -1,0 +1,367 @@
+//! A deterministic simulated world built from a floor plan: the robot walks walkable
+//! edges (and leaves them for servo detours), a pinhole camera sees signs, and a
+//! perception model reads them. Everything random draws from one seeded RNG, in the
+//! order the core asks, so a seed fixes the whole run.
+
+pub mod perception;
+
+use crate::camera::CameraIntrinsics;
+use crate::floorplan::FloorPlan;
+use crate::geometry::{
+    bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
+};
+use crate::world::{
+    GraphLocation, MotionCommand, MotionStatus, SignPlane, SignSighting, World, WorldRequest,
+    WorldResponse,
+};
+use perception::{PerceptionModel, ViewGeometry};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+#[derive(Clone, Debug)]
+pub struct SimConfig {
+    pub speed_mps: f64,
+    pub intrinsics: CameraIntrinsics,
+    pub camera_height_m: f64,
+    pub sign_range_m: f64,
+    pub max_view_angle_deg: f64,
+    /// Odometry drift: fraction of distance (1 sigma) and heading drift per metre.
+    pub odometry_noise: Option<OdometryNoise>,
+    /// Plates (door signs) are read from this close.
+    pub plate_radius_m: f64,
+    /// Depth-based plane estimates: centroid and normal noise (1 sigma).
+    pub plane_noise_m: f64,
+    pub plane_noise_deg: f64,
+    /// Edges (indices) that are physically blocked.
+    pub blocked_edges: Vec<usize>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct OdometryNoise {
+    pub distance_fraction: f64,
+    pub heading_deg_per_m: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            speed_mps: 1.0,
+            intrinsics: CameraIntrinsics::default(),
+            camera_height_m: 1.2,
+            sign_range_m: 30.0,
+            max_view_angle_deg: 75.0,
+            odometry_noise: None,
+            plate_radius_m: 1.0,
+            plane_noise_m: 0.02,
+            plane_noise_deg: 1.0,
+            blocked_edges: Vec::new(),
+        }
+    }
+}
+
+pub struct SimWorld {
+    plan: Arc<FloorPlan>,
+    config: SimConfig,
+    pose: Pose2,
+    odometry: Pose2,
+    location: GraphLocation,
+    rng: ChaCha8Rng,
+    perception: Box<dyn PerceptionModel>,
+}
+
+impl SimWorld {
+    /// A robot standing at `start_node` facing `heading_rad`.
+    pub fn new(
+        plan: Arc<FloorPlan>,
+        config: SimConfig,
+        start_node: usize,
+        heading_rad: f64,
+        seed: u64,
+        perception: Box<dyn PerceptionModel>,
+    ) -> SimWorld {
+        let n = &plan.nodes[start_node];
+        let pose = Pose2 {
+            x_m: n.x_m,
+            y_m: n.y_m,
+            heading_rad,
+            level: n.level,
+        };
+        SimWorld {
+            plan,
+            config,
+            pose,
+            odometry: pose,
+            location: GraphLocation::Node { node: start_node },
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            perception,
+        }
+    }
+
+    pub fn pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// Viewing geometry of a sign from the current pose, if the camera sees it.
+    fn view_of(&self, sign: &crate::floorplan::SignFeature) -> Option<ViewGeometry> {
+        if sign.level != self.pose.level {
+            return None;
+        }
+        let (dx, dy) = (sign.x_m - self.pose.x_m, sign.y_m - self.pose.y_m);
+        let distance_m = dx.hypot(dy);
+        if distance_m > self.config.sign_range_m || distance_m < 0.05 {
+            return None;
+        }
+        let bearing = dy.atan2(dx).to_degrees();
+        let k = &self.config.intrinsics;
+        if bearing_difference_deg(bearing, self.pose.heading_rad.to_degrees()) > k.hfov_deg() / 2.0
+        {
+            return None;
+        }
+        let rise = sign.height_m - self.config.camera_height_m;
+        if rise.abs().atan2(distance_m).to_degrees() > k.vfov_deg() / 2.0 {
+            return None;
+        }
+        let view_angle_deg = bearing_difference_deg(sign.facing_deg, bearing + 180.0);
+        if view_angle_deg > self.config.max_view_angle_deg {
+            return None;
+        }
+        let from = [self.pose.x_m, self.pose.y_m];
+        let to = [sign.x_m, sign.y_m];
+        let blocked = self
+            .plan
+            .walls
+            .iter()
+            .filter(|w| w.level == sign.level)
+            .any(|w| {
+                w.points
+                    .windows(2)
+                    .any(|s| segments_cross(from, to, s[0], s[1]))
+            });
+        if blocked {
+            return None;
+        }
+        Some(ViewGeometry {
+            distance_m,
+            view_angle_deg,
+        })
+    }
+
+    fn sightings(&mut self) -> Vec<SignSighting> {
+        let plan = Arc::clone(&self.plan);
+        let mut out = Vec::new();
+        for sign in &plan.signs {
+            let Some(view) = self.view_of(sign) else {
+                continue;
+            };
+            let normal_error = gaussian(&mut self.rng) * self.config.plane_noise_deg.to_radians();
+            let facing = sign.facing_deg.to_radians() + normal_error;
+            let c = [
+                sign.x_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
+                sign.y_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
+                sign.height_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
+            ];
+            out.push(SignSighting {
+                sign_id: sign.id,
+                distance_m: view.distance_m,
+                view_angle_deg: view.view_angle_deg,
+                plane: SignPlane {
+                    centroid_m: c,
+                    normal: [facing.cos(), facing.sin(), 0.0],
+                    width_m: sign.size_m[0],
+                    height_m: sign.size_m[1],
+                },
+            });
+        }
+        out
+    }
+
+    fn place_plates(&self) -> Vec<String> {
+        let mut names: Vec<String> = self
+            .plan
+            .places
+            .iter()
+            .filter(|p| {
+                p.access_nodes.iter().any(|&n| {
+                    let node = &self.plan.nodes[n];
+                    node.level == self.pose.level
+                        && self.pose.distance_to(node.x_m, node.y_m) <= self.config.plate_radius_m
+                })
+            })
+            .map(|p| p.name.clone())
+            .collect();
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
+    fn move_to(&mut self, x_m: f64, y_m: f64, heading_rad: f64, level: i64) {
+        let step = self.pose.distance_to(x_m, y_m);
+        let turn = wrap_rad(heading_rad - self.pose.heading_rad);
+        let (mut odo_step, mut odo_turn) = (step, turn);
+        if let Some(noise) = self.config.odometry_noise {
+            odo_step += gaussian(&mut self.rng) * noise.distance_fraction * step;
+            odo_turn += gaussian(&mut self.rng) * noise.heading_deg_per_m.to_radians() * step;
+        }
+        self.odometry.heading_rad = wrap_rad(self.odometry.heading_rad + odo_turn);
+        self.odometry.x_m += odo_step * self.odometry.heading_rad.cos();
+        self.odometry.y_m += odo_step * self.odometry.heading_rad.sin();
+        self.odometry.level = level;
+        self.pose = Pose2 {
+            x_m,
+            y_m,
+            heading_rad,
+            level,
+        };
+    }
+
+    fn drive(&mut self, command: &MotionCommand, dt_s: f64) -> MotionStatus {
+        let reach_m = self.config.speed_mps * dt_s.max(0.0);
+        match *command {
+            MotionCommand::FollowEdge { edge } => {
+                let Some(e) = self.plan.edges.get(edge).filter(|e| e.walkable) else {
+                    return MotionStatus::Blocked {
+                        reason: format!("edge {edge} is not walkable"),
+                    };
+                };
+                let along = match self.location {
+                    GraphLocation::Node { node } if node == self.plan.edge_start(edge) => 0.0,
+                    GraphLocation::Edge { edge: on, along_m } if on == edge => along_m,
+                    _ => {
+                        return MotionStatus::Blocked {
+                            reason: format!("robot is not on edge id {}", e.id),
+                        }
+                    }
+                };
+                if self.config.blocked_edges.contains(&edge) {
+                    return MotionStatus::Blocked {
+                        reason: format!("edge id {} is blocked", e.id),
+                    };
+                }
+                // Time runs on the edge's cost, so a lift with a cost but no length takes time.
+                let length = e.cost_m.max(1e-6);
+                let geometric = polyline_length(&e.points);
+                let new_along = (along + reach_m).min(length);
+                let (p, bearing) = point_along(&e.points, new_along / length * geometric);
+                let end = &self.plan.nodes[self.plan.edge_end(edge)];
+                let heading = if geometric > 0.05 {
+                    bearing
+                } else {
+                    self.pose.heading_rad
+                };
+                let level = if new_along >= length {
+                    end.level
+                } else {
+                    self.pose.level
+                };
+                self.move_to(p[0], p[1], heading, level);
+                if new_along >= length {
+                    self.location = GraphLocation::Node {
+                        node: self.plan.edge_end(edge),
+                    };
+                    MotionStatus::Done {
+                        used_s: (length - along) / self.config.speed_mps,
+                    }
+                } else {
+                    self.location = GraphLocation::Edge {
+                        edge,
+                        along_m: new_along,
+                    };
+                    MotionStatus::Running
+                }
+            }
+            MotionCommand::DriveToPose {
+                x_m,
+                y_m,
+                heading_rad,
+            } => {
+                self.location = GraphLocation::OffGraph;
+                self.straight_line(x_m, y_m, Some(heading_rad), reach_m)
+            }
+            MotionCommand::RejoinGraph { node } => {
+                let Some(n) = self.plan.nodes.get(node).cloned() else {
+                    return MotionStatus::Blocked {
+                        reason: format!("no node index {node}"),
+                    };
+                };
+                let status = self.straight_line(n.x_m, n.y_m, None, reach_m);
+                if matches!(status, MotionStatus::Done { .. }) {
+                    self.location = GraphLocation::Node { node };
+                    let level = n.level;
+                    self.pose.level = level;
+                } else {
+                    self.location = GraphLocation::OffGraph;
+                }
+                status
+            }
+        }
+    }
+
+    fn straight_line(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        final_heading: Option<f64>,
+        reach_m: f64,
+    ) -> MotionStatus {
+        let remaining = self.pose.distance_to(x_m, y_m);
+        let heading = if remaining > 1e-6 {
+            (y_m - self.pose.y_m).atan2(x_m - self.pose.x_m)
+        } else {
+            self.pose.heading_rad
+        };
+        if remaining <= reach_m {
+            self.move_to(x_m, y_m, final_heading.unwrap_or(heading), self.pose.level);
+            MotionStatus::Done {
+                used_s: remaining / self.config.speed_mps,
+            }
+        } else {
+            let t = reach_m / remaining;
+            let nx = self.pose.x_m + t * (x_m - self.pose.x_m);
+            let ny = self.pose.y_m + t * (y_m - self.pose.y_m);
+            self.move_to(nx, ny, heading, self.pose.level);
+            MotionStatus::Running
+        }
+    }
+}
+
+impl World for SimWorld {
+    fn handle(&mut self, request: &WorldRequest) -> WorldResponse {
+        match request {
+            WorldRequest::Localize => WorldResponse::Localized {
+                odometry: self.odometry,
+                location: self.location.clone(),
+            },
+            WorldRequest::Sightings => WorldResponse::Sightings {
+                signs: self.sightings(),
+            },
+            WorldRequest::PlacePlates => WorldResponse::PlacePlates {
+                names: self.place_plates(),
+            },
+            WorldRequest::Drive { command, dt_s } => WorldResponse::Motion {
+                status: self.drive(command, *dt_s),
+            },
+            WorldRequest::Stop => WorldResponse::Stopped,
+            WorldRequest::ReadSign { sign_id } => {
+                let plan = Arc::clone(&self.plan);
+                let result = match plan.signs.iter().find(|s| s.id == *sign_id) {
+                    None => Err(format!("no sign with id {sign_id}")),
+                    Some(sign) => match self.view_of(sign) {
+                        None => Err(format!("sign {sign_id} is not in view")),
+                        Some(view) => self.perception.read(sign, view, &mut self.rng),
+                    },
+                };
+                WorldResponse::Reading { result }
+            }
+            WorldRequest::GroundTruth => WorldResponse::GroundTruth {
+                pose: Some(self.pose),
+            },
+        }
+    }
+}
+
+/// One standard normal draw.
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    rng.sample::<f64, _>(rand_distr::StandardNormal)
+}

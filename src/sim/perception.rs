@@ -1,0 +1,314 @@
+//! Perception models of the simulator: how a parser reads a sign from a viewpoint.
+
+use crate::cue::{Cue, Direction, Directions, Label, PLANAR_DIRECTIONS};
+use crate::floorplan::SignFeature;
+use crate::world::SignReading;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// How the camera sits relative to a sign when it is read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewGeometry {
+    pub distance_m: f64,
+    /// Angle between the board's normal and the direction to the camera.
+    pub view_angle_deg: f64,
+}
+
+/// A sign reader. Implementations must be deterministic given the RNG.
+pub trait PerceptionModel: Send {
+    fn name(&self) -> &'static str;
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        view: ViewGeometry,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String>;
+}
+
+/// Reads exactly the cues printed on the sign.
+pub struct OraclePerception;
+
+impl PerceptionModel for OraclePerception {
+    fn name(&self) -> &'static str {
+        "oracle"
+    }
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        _: ViewGeometry,
+        _: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        Ok(SignReading {
+            sign_id: sign.id,
+            cues: sign.cues.clone(),
+            errors: Vec::new(),
+        })
+    }
+}
+
+/// Returns the sign's recorded `reading` (what a real parser read), and fails on signs
+/// without one, as a parser that returned nothing would.
+pub struct RecordedPerception;
+
+impl PerceptionModel for RecordedPerception {
+    fn name(&self) -> &'static str {
+        "recorded"
+    }
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        _: ViewGeometry,
+        _: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        match &sign.reading {
+            Some(cues) => Ok(SignReading {
+                sign_id: sign.id,
+                cues: cues.clone(),
+                errors: Vec::new(),
+            }),
+            None => Err(format!("sign {} has no recorded reading", sign.id)),
+        }
+    }
+}
+
+/// Error rates of [`NoisyPerception`] for a head-on, close reading.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NoiseRates {
+    /// Per cue: the cue is missing from the reading.
+    pub drop_rate: f64,
+    /// Per cue: the direction is read wrong.
+    pub wrong_direction_rate: f64,
+    /// Per cue: the name is garbled (OCR-like edits or truncation).
+    pub name_corruption_rate: f64,
+    /// Per sign: the chance of each of up to two invented cues.
+    pub hallucination_rate: f64,
+    /// Rates grow by `1 + oblique_gain * (view_angle / 75 deg)^2`...
+    pub oblique_gain: f64,
+    /// ...and by `1 + distance_gain * (distance / 30 m)^2`.
+    pub distance_gain: f64,
+}
+
+impl Default for NoiseRates {
+    /// Tuned so a head-on reading of a typical board (5-6 cues) is fully right about 45%
+    /// of the time, as for Gemini-2.0-Flash in the paper (65 of 162 signs).
+    fn default() -> Self {
+        NoiseRates {
+            drop_rate: 0.05,
+            wrong_direction_rate: 0.05,
+            name_corruption_rate: 0.03,
+            hallucination_rate: 0.05,
+            oblique_gain: 2.0,
+            distance_gain: 1.5,
+        }
+    }
+}
+
+/// A seeded error model of a real VLM parser.
+pub struct NoisyPerception {
+    pub rates: NoiseRates,
+}
+
+/// Names a parser invents most often: symbols common on real boards.
+const HALLUCINATED_NAMES: [&str; 6] = [
+    "TOILET",
+    "EXIT",
+    "PASSENGER LIFTS",
+    "INFORMATION",
+    "WHEELCHAIR ACCESSIBILITY",
+    "STAIRS",
+];
+
+impl PerceptionModel for NoisyPerception {
+    fn name(&self) -> &'static str {
+        "noisy"
+    }
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        view: ViewGeometry,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        let r = &self.rates;
+        let angle = (view.view_angle_deg / 75.0).clamp(0.0, 2.0);
+        let dist = (view.distance_m / 30.0).clamp(0.0, 2.0);
+        let factor = (1.0 + r.oblique_gain * angle * angle) * (1.0 + r.distance_gain * dist * dist);
+        let p = |base: f64| (base * factor).clamp(0.0, 0.95);
+        let mut cues = Vec::new();
+        for cue in &sign.cues {
+            if rng.random_bool(p(r.drop_rate)) {
+                continue;
+            }
+            let mut cue = cue.clone();
+            if rng.random_bool(p(r.wrong_direction_rate)) {
+                cue.dir = Directions::one(confuse_direction(cue.dir.0[0], rng));
+            }
+            if rng.random_bool(p(r.name_corruption_rate)) {
+                cue.place = corrupt_name(&cue.place, rng);
+            }
+            cues.push(cue);
+        }
+        for _ in 0..2 {
+            if rng.random_bool(p(r.hallucination_rate)) {
+                let name = HALLUCINATED_NAMES[rng.random_range(0..HALLUCINATED_NAMES.len())];
+                let dir = PLANAR_DIRECTIONS[rng.random_range(0..PLANAR_DIRECTIONS.len())];
+                cues.push(Cue {
+                    place: name.to_string(),
+                    label: Label::Symbol,
+                    dir: Directions::one(dir),
+                });
+            }
+        }
+        Ok(SignReading {
+            sign_id: sign.id,
+            cues,
+            errors: Vec::new(),
+        })
+    }
+}
+
+/// Wrong directions are mostly a neighbouring sector, sometimes left/right swapped, as
+/// in the released VLM predictions.
+fn confuse_direction(d: Direction, rng: &mut ChaCha8Rng) -> Direction {
+    let Some(off) = d.navigation_offset_deg() else {
+        return PLANAR_DIRECTIONS[rng.random_range(0..PLANAR_DIRECTIONS.len())];
+    };
+    let roll: f64 = rng.random();
+    let new_off = if roll < 0.7 {
+        off + if rng.random_bool(0.5) { 45.0 } else { -45.0 }
+    } else if roll < 0.9 {
+        -off
+    } else {
+        off + 180.0
+    };
+    let candidate = Direction::from_offset_deg(new_off);
+    if candidate == d {
+        Direction::from_offset_deg(off + 90.0)
+    } else {
+        candidate
+    }
+}
+
+/// OCR-like damage: a character dropped or swapped, or the name truncated.
+fn corrupt_name(name: &str, rng: &mut ChaCha8Rng) -> String {
+    let chars: Vec<char> = name.chars().collect();
+    if chars.len() < 3 {
+        return format!("{name}?");
+    }
+    let i = rng.random_range(0..chars.len());
+    match rng.random_range(0..3) {
+        0 => chars
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, c)| *c)
+            .collect(),
+        1 => {
+            let mut c = chars.clone();
+            c[i] = if c[i] == 'O' {
+                '0'
+            } else if c[i] == 'I' {
+                '1'
+            } else {
+                'X'
+            };
+            c.into_iter().collect()
+        }
+        _ => chars[..chars.len() * 2 / 3].iter().collect(),
+    }
+}
+
+/// The perception model named on the command line.
+pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
+    match name {
+        "oracle" => Ok(Box::new(OraclePerception)),
+        "recorded" => Ok(Box::new(RecordedPerception)),
+        "noisy" => Ok(Box::new(NoisyPerception {
+            rates: NoiseRates::default(),
+        })),
+        other => Err(format!(
+            "unknown perception {other:?} (expected oracle, recorded or noisy)"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn board(n: usize) -> SignFeature {
+        SignFeature {
+            id: 1,
+            x_m: 0.0,
+            y_m: 0.0,
+            level: 0,
+            facing_deg: 0.0,
+            cues: (0..n)
+                .map(|i| Cue::text(&format!("PLACE NUMBER {i}"), Direction::Left))
+                .collect(),
+            size_m: [1.2, 0.6],
+            height_m: 2.2,
+            reading: None,
+            source: None,
+        }
+    }
+
+    fn fully_right_rate(view: ViewGeometry) -> f64 {
+        let mut model = NoisyPerception {
+            rates: NoiseRates::default(),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let sign = board(6);
+        let trials = 4000;
+        let right = (0..trials)
+            .filter(|_| {
+                model
+                    .read(&sign, view, &mut rng)
+                    .map(|r| r.cues == sign.cues)
+                    .unwrap_or(false)
+            })
+            .count();
+        right as f64 / trials as f64
+    }
+
+    #[test]
+    fn head_on_reading_is_fully_right_about_as_often_as_the_best_vlm() {
+        let rate = fully_right_rate(ViewGeometry {
+            distance_m: 2.0,
+            view_angle_deg: 0.0,
+        });
+        assert!(
+            (0.38..=0.55).contains(&rate),
+            "head-on fully-right rate {rate}"
+        );
+    }
+
+    #[test]
+    fn oblique_and_far_readings_are_worse() {
+        let head_on = fully_right_rate(ViewGeometry {
+            distance_m: 2.0,
+            view_angle_deg: 0.0,
+        });
+        let oblique = fully_right_rate(ViewGeometry {
+            distance_m: 2.0,
+            view_angle_deg: 60.0,
+        });
+        let far = fully_right_rate(ViewGeometry {
+            distance_m: 25.0,
+            view_angle_deg: 0.0,
+        });
+        assert!(oblique < head_on * 0.6, "{oblique} vs {head_on}");
+        assert!(far < head_on * 0.7, "{far} vs {head_on}");
+    }
+
+    #[test]
+    fn confusions_always_change_the_direction() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for d in PLANAR_DIRECTIONS {
+            for _ in 0..50 {
+                assert_ne!(confuse_direction(d, &mut rng), d);
+            }
+        }
+    }
+}

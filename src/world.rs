@@ -1,0 +1,138 @@
+//! The boundary between the core (tree, map, navigation) and whatever moves the robot:
+//! the simulator, a recording being replayed, or a real robot over ROS 2.
+//!
+//! The core talks to a world only through [`World::handle`] with a [`WorldRequest`], and
+//! gets a [`WorldResponse`] back. Keeping the boundary one enum wide is what makes
+//! recording and replay exact: a recording is the sequence of requests and responses,
+//! and replaying serves the responses back in order.
+
+use crate::cue::Cue;
+use crate::geometry::Pose2;
+use serde::{Deserialize, Serialize};
+
+/// Where the robot is relative to the route graph.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "on", rename_all = "snake_case")]
+pub enum GraphLocation {
+    /// At a route node (index into `FloorPlan::nodes`).
+    Node { node: usize },
+    /// On a walkable edge (index into `FloorPlan::edges`), `along_m` from its start.
+    Edge { edge: usize, along_m: f64 },
+    /// Off the graph, on a servo detour.
+    OffGraph,
+}
+
+/// A motion command. At most one is active at a time; a new one replaces the old.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum MotionCommand {
+    /// Walk a walkable edge from its start node to its end node.
+    FollowEdge { edge: usize },
+    /// Leave the graph and drive straight to a pose (the servo viewpoint).
+    DriveToPose {
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+    },
+    /// Drive straight back onto the graph at a route node.
+    RejoinGraph { node: usize },
+}
+
+/// Progress of the active motion command after a step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum MotionStatus {
+    Running,
+    /// The command finished; `used_s` of the step's time was spent moving.
+    Done {
+        used_s: f64,
+    },
+    Blocked {
+        reason: String,
+    },
+}
+
+/// A sign's board as seen: its plane in the map frame, estimated from depth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SignPlane {
+    /// Board centre, metres, map frame (z up from the floor).
+    pub centroid_m: [f64; 3],
+    /// Unit normal of the board pointing out of its face (towards a reader).
+    pub normal: [f64; 3],
+    pub width_m: f64,
+    pub height_m: f64,
+}
+
+/// A sign the camera sees now (it passed the trigger).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SignSighting {
+    /// Feature id of the sign.
+    pub sign_id: i64,
+    pub distance_m: f64,
+    /// Angle between the board's normal and the direction to the camera.
+    pub view_angle_deg: f64,
+    pub plane: SignPlane,
+}
+
+/// What a parser read off a sign.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SignReading {
+    pub sign_id: i64,
+    pub cues: Vec<Cue>,
+    /// Problems with this reading (unknown labels, empty answers...), kept, not dropped.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<String>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "request", rename_all = "snake_case")]
+pub enum WorldRequest {
+    /// Odometry pose and where on the graph the robot is.
+    Localize,
+    /// Signs the trigger fires on in the current camera frame.
+    Sightings,
+    /// Names of places whose plates (door signs) the robot reads where it stands.
+    PlacePlates,
+    /// Execute the command for `dt_s` seconds.
+    Drive { command: MotionCommand, dt_s: f64 },
+    /// Cancel all motion.
+    Stop,
+    /// Parse a sign from the current viewpoint.
+    ReadSign { sign_id: i64 },
+    /// The true pose, where the world knows it (simulation), for scoring only.
+    GroundTruth,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "response", rename_all = "snake_case")]
+pub enum WorldResponse {
+    Localized {
+        odometry: Pose2,
+        location: GraphLocation,
+    },
+    Sightings {
+        signs: Vec<SignSighting>,
+    },
+    PlacePlates {
+        names: Vec<String>,
+    },
+    Motion {
+        status: MotionStatus,
+    },
+    Stopped,
+    Reading {
+        result: Result<SignReading, String>,
+    },
+    GroundTruth {
+        pose: Option<Pose2>,
+    },
+    /// The world could not answer (a replay that ran out, a dropped connection).
+    Unavailable {
+        reason: String,
+    },
+}
+
+/// Something the core can drive.
+pub trait World {
+    fn handle(&mut self, request: &WorldRequest) -> WorldResponse;
+}
