@@ -161,6 +161,7 @@ class Map:
                 cues.append({"place": name.upper(), "label": label, "dir": d})
             meta["cues"] = cues
             meta["source"] = {"generator": "scripts/build_maps.py"}
+        meta["_junction"], meta["_from"] = junction, came_from
         self.signs.append((self.next_sign, j["x"] + offset * math.cos(h), j["y"] + offset * math.sin(h), meta))
         self.next_sign += 1
 
@@ -184,6 +185,7 @@ class Map:
                              "geometry": {"type": "MultiLineString",
                                           "coordinates": [[[na["x"], na["y"]], [nb["x"], nb["y"]]]]}})
         for sid, x, y, meta in self.signs:
+            meta = {k: v for k, v in meta.items() if not k.startswith("_")}
             features.append({"type": "Feature", "properties": {"id": sid, "metadata": meta},
                              "geometry": {"type": "Point", "coordinates": [round(x, 3), round(y, 3)]}})
         for wid, level, pts in self.walls:
@@ -195,6 +197,27 @@ class Map:
 def block(m, x0, y0, x1, y1, level=0):
     """A building block between corridors: a closed wall outline."""
     m.wall((x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0), level=level)
+
+
+def complete_signage(m, names, symbols, per_sign=5):
+    """Boards for every junction approach that has none yet: the nearest places."""
+    signed = set()
+    for _, x, y, meta in m.signs:
+        signed.add((round(x, 1), round(y, 1)))
+    have = {(s[3].get("_junction"), s[3].get("_from")) for s in m.signs}
+    degree = {}
+    for _, a, b, _ in m.edges:
+        degree.setdefault(a, set()).add(b)
+    for junction in sorted(degree):
+        if len(degree[junction]) < 3:
+            continue
+        for came_from in sorted(degree[junction]):
+            if (junction, came_from) in have:
+                continue
+            dist = {n: m.distances_to(m.place_nodes(n))[junction] for n in names + symbols}
+            listed = sorted(dist, key=lambda n: (dist[n], n))[:per_sign]
+            m.sign(junction, came_from, names=[n for n in listed if n not in symbols],
+                   symbols=[n for n in listed if n in symbols])
 
 
 def hospital(boards, readings):
@@ -284,6 +307,9 @@ def hospital(boards, readings):
     m.sign(10, 20, names=["Tower B", "Tower C", "Emergency"])
     m.sign(3, 2, names=["Tower A", "Clinics"], symbols=["Toilet"])
     m.sign(3, 5, names=["Main Entrance", "Tower B"], symbols=["Toilet"])
+    complete_signage(m, ["Tower A", "Tower B", "Tower C", "Emergency", "Clinics", "Main Entrance", "Radiology",
+                         "Day Surgery", "Wards", "Discharge Pharmacy", "Kidney Unit", "Cafe", "Rehabilitation Centre",
+                         "Visitor Lift Lobby A"], ["Toilet"])
     return m
 
 

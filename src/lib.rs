@@ -2,6 +2,7 @@
 //!
 //! See ARCHITECTURE.md for the bird's-eye view and the codemap.
 
+pub mod bench;
 pub mod bt;
 pub mod camera;
 pub mod cli;

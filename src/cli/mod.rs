@@ -1,5 +1,6 @@
 //! Command-line front end: one module per subcommand.
 
+mod bench;
 mod map;
 mod mission;
 mod replay;
@@ -34,6 +35,8 @@ enum Command {
     Tree(tree::TreeCommand),
     /// Re-run the tree offline on a recording.
     Replay(replay::ReplayArgs),
+    /// Benchmark navigation: random starts and goals, in parallel.
+    Bench(bench::BenchArgs),
 }
 
 /// Bad input from the user: exit status 2 with the reason.
@@ -62,6 +65,7 @@ pub fn main() -> ExitCode {
         Command::Map(cmd) => map::run(cmd, cli.quiet),
         Command::Tree(cmd) => tree::run(cmd),
         Command::Replay(args) => replay::run(args, cli.quiet),
+        Command::Bench(args) => bench::run(args, cli.quiet),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -146,6 +146,9 @@ pub struct Mission<W: World> {
     planned: Option<MotionCommand>,
     active_motion: Option<Action>,
     guidance: Option<Guidance>,
+    /// The best cue read for each junction, remembered: a world bearing stays true
+    /// whichever way the robot comes back.
+    remembered_cues: BTreeMap<usize, (bool, Guidance)>,
     following_cue: bool,
     rejoin_node: Option<usize>,
     arrived_via: Option<usize>,
@@ -251,6 +254,7 @@ impl<W: World> Mission<W> {
             planned: None,
             active_motion: None,
             guidance: None,
+            remembered_cues: BTreeMap::new(),
             following_cue: false,
             rejoin_node: None,
             arrived_via: None,
@@ -621,7 +625,12 @@ impl<W: World> Mission<W> {
                 return Ok((e, format!("changing level towards level {goal_level}")));
             }
         }
-        if let Some(g) = self.guidance.as_ref().filter(|g| g.anchor_node == node) {
+        let guidance = self
+            .guidance
+            .as_ref()
+            .filter(|g| g.anchor_node == node)
+            .or_else(|| self.remembered_cues.get(&node).map(|(_, g)| g));
+        if let Some(g) = guidance {
             let best = candidates.iter().copied().min_by(|&a, &b| {
                 let da = g
                     .bearings_deg
@@ -636,7 +645,10 @@ impl<W: World> Mission<W> {
                 da.total_cmp(&db)
                     .then(plan.edges[a].id.cmp(&plan.edges[b].id))
             });
-            if let Some(e) = best.filter(|&e| self.edge_visits[e] < self.config.max_edge_visits) {
+            let matches_corridor = |e: usize| g.bearings_deg.iter().any(|&x| diff(e, x) <= 60.0);
+            if let Some(e) = best.filter(|&e| {
+                self.edge_visits[e] < self.config.max_edge_visits && matches_corridor(e)
+            }) {
                 return Ok((
                     e,
                     format!(
@@ -672,22 +684,118 @@ impl<W: World> Mission<W> {
                 return Ok((forward[0], "keeping on the way the cue pointed".into()));
             }
         }
-        let least = candidates
+        // Explore: a way never taken here, else back along known ways to the nearest
+        // junction that still has one (the robot's own memory of where it has walked).
+        let leaves_goal_level = |e: usize| {
+            plan.nodes[node].level == goal_level && plan.nodes[plan.edge_end(e)].level != goal_level
+        };
+        let fresh = candidates
             .iter()
             .copied()
+            .filter(|&e| self.edge_visits[e] == 0 && !leaves_goal_level(e))
             .min_by_key(|&e| {
                 (
-                    self.edge_visits[e],
                     Some(e) == reverse,
                     (heading.map_or(0.0, |h| diff(e, h)) * 10.0) as i64,
                     plan.edges[e].id,
                 )
-            })
-            .filter(|&e| self.edge_visits[e] < self.config.max_edge_visits);
-        match least {
-            Some(e) => Ok((e, "exploring the least-visited way".into())),
-            None => Err("explored every way from here too often without finding the goal".into()),
+            });
+        if let Some(e) = fresh {
+            return Ok((e, "exploring a way not taken yet".into()));
         }
+        match self.way_to_frontier(node) {
+            Some(e) => Ok((e, "heading back to ways not taken yet".into())),
+            None => Err("explored every reachable way without finding the goal".into()),
+        }
+    }
+
+    /// The cue to follow from a reading: one naming the goal; else the one naming the
+    /// place the floor plan puts nearest the goal, if that place is nearer the goal than
+    /// the sign is. The second value names that place when it is not the goal.
+    fn best_cue(&self, cues: &[Cue], anchor: usize) -> Option<(Cue, Option<String>)> {
+        let directional = |c: &&Cue| c.dir.iter().any(|d| d.navigation_offset_deg().is_some());
+        if let Some(c) = cues
+            .iter()
+            .filter(directional)
+            .find(|c| self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place))
+        {
+            return Some((c.clone(), None));
+        }
+        let here = self.goal_distances[anchor];
+        cues.iter()
+            .filter(directional)
+            .filter_map(|c| {
+                let (p, _) = self.plan.find_place(&c.place)?;
+                let d = self.plan.places[p]
+                    .access_nodes
+                    .iter()
+                    .map(|&n| self.goal_distances[n])
+                    .fold(f64::INFINITY, f64::min);
+                (d < here).then(|| (d, c))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.place.cmp(&b.1.place)))
+            .map(|(_, c)| {
+                (
+                    c.clone(),
+                    self.plan
+                        .find_place(&c.place)
+                        .map(|(p, _)| self.plan.places[p].name.clone()),
+                )
+            })
+    }
+
+    /// First edge of the shortest path over walked edges to a node with an untaken way,
+    /// preferring untaken ways on the goal's level.
+    fn way_to_frontier(&self, from: usize) -> Option<usize> {
+        let goal_level = self.plan.nodes[self.plan.places[self.goal_place].access_nodes[0]].level;
+        self.way_to_frontier_on(from, Some(goal_level))
+            .or_else(|| self.way_to_frontier_on(from, None))
+    }
+
+    fn way_to_frontier_on(&self, from: usize, level: Option<i64>) -> Option<usize> {
+        let plan = &self.plan;
+        let is_frontier = |n: usize| {
+            level.is_none_or(|l| plan.nodes[n].level == l)
+                && plan
+                    .outgoing_walkable(n)
+                    .iter()
+                    .any(|e| self.edge_visits[*e] == 0 && !self.blocked.contains(e))
+        };
+        let mut dist = vec![f64::INFINITY; plan.nodes.len()];
+        let mut first: Vec<Option<usize>> = vec![None; plan.nodes.len()];
+        let mut heap = std::collections::BinaryHeap::new();
+        dist[from] = 0.0;
+        heap.push((std::cmp::Reverse(OrderedCost(0.0)), from));
+        while let Some((std::cmp::Reverse(OrderedCost(d)), n)) = heap.pop() {
+            if d > dist[n] {
+                continue;
+            }
+            if n != from && is_frontier(n) {
+                return first[n];
+            }
+            for e in plan.outgoing_walkable(n) {
+                if self.edge_visits[e] == 0 || self.blocked.contains(&e) {
+                    continue;
+                }
+                let m = plan.edge_end(e);
+                let nd = d + plan.edges[e].cost_m;
+                if nd < dist[m] {
+                    dist[m] = nd;
+                    first[m] = if n == from { Some(e) } else { first[n] };
+                    heap.push((std::cmp::Reverse(OrderedCost(nd)), m));
+                }
+            }
+        }
+        None
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+struct OrderedCost(f64);
+impl Eq for OrderedCost {}
+impl Ord for OrderedCost {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
     }
 }
 
@@ -834,34 +942,49 @@ impl<W: World> ActionExecutor for Mission<W> {
                     self.plan
                         .nearest_route_node(plane.centroid_m[0], plane.centroid_m[1], level);
                 self.rejoin_node = anchor;
-                let goal_cue = reading.cues.iter().find(|c| {
-                    self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place)
-                });
-                if let (Some(cue), Some(anchor)) = (goal_cue, anchor) {
-                    let bearings: Vec<f64> = cue
-                        .dir
-                        .iter()
-                        .filter_map(|d| d.navigation_offset_deg())
-                        .map(|off| wrap_deg(facing_deg + 180.0 + off))
-                        .collect();
-                    if !bearings.is_empty() {
-                        self.event(
-                            "goal_cue",
-                            format!(
-                                "sign {} says {:?} is {} (world bearing {:.0} deg)",
-                                sighting.sign_id,
-                                cue.place,
-                                dir_text(cue),
-                                bearings[0]
-                            ),
-                        );
-                        self.guidance = Some(Guidance {
-                            anchor_node: anchor,
-                            bearings_deg: bearings,
-                            sign_id: sighting.sign_id,
-                            cue: cue.clone(),
-                        });
-                        self.following_cue = false;
+                if let Some(anchor) = anchor {
+                    if let Some((cue, via)) = self.best_cue(&reading.cues, anchor) {
+                        let bearings: Vec<f64> = cue
+                            .dir
+                            .iter()
+                            .filter_map(|d| d.navigation_offset_deg())
+                            .map(|off| wrap_deg(facing_deg + 180.0 + off))
+                            .collect();
+                        if !bearings.is_empty() {
+                            let what = match &via {
+                                None => "the goal".to_string(),
+                                Some(name) => {
+                                    format!("{name:?}, the listed place nearest the goal")
+                                }
+                            };
+                            self.event(
+                                "goal_cue",
+                                format!(
+                                    "sign {} says {:?} is {} (world bearing {:.0} deg): following it to {what}",
+                                    sighting.sign_id,
+                                    cue.place,
+                                    dir_text(&cue),
+                                    bearings[0]
+                                ),
+                            );
+                            let guidance = Guidance {
+                                anchor_node: anchor,
+                                bearings_deg: bearings,
+                                sign_id: sighting.sign_id,
+                                cue,
+                            };
+                            let names_goal = via.is_none();
+                            let keep_old = self
+                                .remembered_cues
+                                .get(&anchor)
+                                .is_some_and(|(old_names_goal, _)| *old_names_goal && !names_goal);
+                            if !keep_old {
+                                self.remembered_cues
+                                    .insert(anchor, (names_goal, guidance.clone()));
+                            }
+                            self.guidance = Some(guidance);
+                            self.following_cue = false;
+                        }
                     }
                 }
                 self.observations.push(SignObservation {

@@ -1,0 +1,119 @@
+//! `signnav bench`: navigation benchmark over maps and strategies.
+
+use super::{write_output, BadInput, Outcome};
+use crate::bench::{run_episodes, sample_episodes, summarize, BenchSummary};
+use crate::bt::{default_tree, load_tree_file};
+use crate::floorplan::FloorPlan;
+use crate::mission::Strategy;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// A floor plan file or a folder of `*.geojson` files.
+    #[arg(long, default_value = "maps")]
+    pub maps: PathBuf,
+    #[arg(long, default_value_t = 50)]
+    pub episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Strategies to compare (repeat the flag); default: signs, explore and oracle.
+    #[arg(long, value_enum)]
+    pub strategy: Vec<Strategy>,
+    #[arg(long, default_value = "noisy")]
+    pub perception: String,
+    #[arg(long, default_value_t = 900.0)]
+    pub max_time_s: f64,
+    #[arg(long)]
+    pub tree: Option<PathBuf>,
+    /// Write all summaries and per-episode reports as JSON.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let files: Vec<PathBuf> = if args.maps.is_dir() {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(&args.maps)
+            .with_context(|| format!("reading {}", args.maps.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "geojson"))
+            .collect();
+        v.sort();
+        v
+    } else {
+        vec![args.maps.clone()]
+    };
+    if files.is_empty() {
+        return Err(BadInput(format!(
+            "no *.geojson floor plans in {}",
+            args.maps.display()
+        ))
+        .into());
+    }
+    let tree = match &args.tree {
+        Some(p) => load_tree_file(p).map_err(|e| BadInput(e.to_string()))?,
+        None => default_tree(),
+    };
+    let strategies = if args.strategy.is_empty() {
+        vec![Strategy::Signs, Strategy::Explore, Strategy::Oracle]
+    } else {
+        args.strategy.clone()
+    };
+    let mut summaries: Vec<BenchSummary> = Vec::new();
+    let mut all = Vec::new();
+    println!(
+        "{:<22} {:<8} {:>8} {:>8} {:>8} {:>10} {:>8} {:>9}",
+        "map", "strategy", "episodes", "success", "SPL", "path/short", "signs", "wall s"
+    );
+    for file in &files {
+        let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
+        let episodes = sample_episodes(&plan, args.episodes, args.seed);
+        for &strategy in &strategies {
+            let started = Instant::now();
+            let reports = run_episodes(
+                &plan,
+                &tree,
+                &episodes,
+                strategy,
+                &args.perception,
+                args.max_time_s,
+            )
+            .map_err(BadInput)?;
+            let wall = started.elapsed().as_secs_f64();
+            let s = summarize(&plan.name, strategy, &args.perception, &reports);
+            println!(
+                "{:<22} {:<8} {:>8} {:>8.3} {:>8.3} {:>10.3} {:>8.2} {:>9.2}",
+                s.map,
+                s.strategy,
+                s.episodes,
+                s.success_rate,
+                s.mean_spl,
+                s.mean_path_over_shortest,
+                s.mean_signs_read,
+                wall
+            );
+            if !quiet {
+                for r in reports.iter().filter(|r| !r.success).take(3) {
+                    eprintln!(
+                        "  failed: goal {:?} from node {} seed {}: {}",
+                        r.goal, r.start_node, r.seed, r.stop_reason
+                    );
+                }
+            }
+            all.push(serde_json::json!({"summary": s, "episodes": reports}));
+            summaries.push(s);
+        }
+    }
+    if let Some(out) = &args.out {
+        write_output(
+            out,
+            &serde_json::to_string_pretty(
+                &serde_json::json!({"summaries": summaries, "runs": all}),
+            )?,
+        )?;
+    }
+    Ok(Outcome::Success)
+}
