@@ -81,7 +81,13 @@ pub fn run_episodes(
             config.seed = e.seed;
             config.strategy = strategy;
             config.perception = perception.to_string();
-            config.max_time_s = max_time_s;
+            // Big real graphs have walks longer than the default limit allows.
+            let shortest_m = plan.distances_to(
+                &plan.places
+                    [crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?]
+                .access_nodes,
+            )[e.start_node];
+            config.max_time_s = max_time_s.max(5.0 * shortest_m);
             let mission =
                 Mission::new(Arc::clone(plan), world, config).map_err(|err| err.to_string())?;
             let mut report = mission.run(tree).report;

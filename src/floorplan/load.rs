@@ -221,9 +221,15 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
         }
         let start = &nodes[node_index_by_id[&edge.start_id]];
         let end = &nodes[node_index_by_id[&edge.end_id]];
-        // Geometry may be absent or degenerate; the route always runs node to node.
-        if edge.points.len() < 2 {
-            edge.points = vec![[start.x_m, start.y_m], [end.x_m, end.y_m]];
+        // Geometry may be absent, degenerate or stop short of the nodes (converted graphs):
+        // the route always runs from the start node's point to the end node's.
+        let (a, b) = ([start.x_m, start.y_m], [end.x_m, end.y_m]);
+        let near = |p: &[f64; 2], q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) <= 0.01;
+        if edge.points.first().is_none_or(|p| !near(p, &a)) {
+            edge.points.insert(0, a);
+        }
+        if edge.points.last().is_none_or(|p| !near(p, &b)) {
+            edge.points.push(b);
         }
         if edge.cost_m.is_nan() {
             edge.cost_m = crate::geometry::polyline_length(&edge.points);

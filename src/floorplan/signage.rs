@@ -84,7 +84,17 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             .iter()
             .map(|&e| plan.edges[e].cost_m)
             .fold(f64::INFINITY, f64::min);
-        let offset = options.offset_m.min(0.3 * shortest_edge).max(0.1);
+        // Keep the junction the nearest route node to its boards: that is where their cues apply.
+        let nearest_other = plan
+            .route_nodes()
+            .filter(|&n| n != junction && plan.nodes[n].level == j.level)
+            .map(|n| (plan.nodes[n].x_m - j.x_m).hypot(plan.nodes[n].y_m - j.y_m))
+            .fold(f64::INFINITY, f64::min);
+        let offset = options
+            .offset_m
+            .min(0.3 * shortest_edge)
+            .min(0.45 * nearest_other)
+            .max(0.01);
         for from in approaches {
             let f = &plan.nodes[from];
             // The board faces the walker coming from `from`: its normal points at them.

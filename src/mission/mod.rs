@@ -134,6 +134,8 @@ pub struct Mission<W: World> {
     // perception
     sightings_cache: Option<(u64, Vec<SignSighting>)>,
     seen: BTreeSet<i64>,
+    /// Route node nearest each sign seen (from its first plane estimate).
+    sign_anchors: BTreeMap<i64, Option<usize>>,
     read: BTreeSet<i64>,
     attempts: BTreeMap<i64, u32>,
     target: Option<SignSighting>,
@@ -144,7 +146,8 @@ pub struct Mission<W: World> {
     location: GraphLocation,
     odometry: Option<Pose2>,
     planned: Option<MotionCommand>,
-    active_motion: Option<Action>,
+    /// The motion action whose command the world is executing, and that command.
+    active_motion: Option<(Action, MotionCommand)>,
     guidance: Option<Guidance>,
     /// The best cue read for each junction, remembered: a world bearing stays true
     /// whichever way the robot comes back.
@@ -241,6 +244,7 @@ impl<W: World> Mission<W> {
             t_s: 0.0,
             sightings_cache: None,
             seen: BTreeSet::new(),
+            sign_anchors: BTreeMap::new(),
             read: BTreeSet::new(),
             attempts: BTreeMap::new(),
             target: None,
@@ -446,7 +450,27 @@ impl<W: World> Mission<W> {
         for s in &sightings {
             self.seen.insert(s.sign_id);
         }
-        sightings
+        // Only boards at the junctions of the way the robot is on: a servo detour stays
+        // local, and a board seen across a hall is read when the robot gets there.
+        let near: Vec<usize> = match &self.location {
+            GraphLocation::Node { node } => vec![*node],
+            GraphLocation::Edge { edge, .. } => {
+                vec![self.plan.edge_start(*edge), self.plan.edge_end(*edge)]
+            }
+            GraphLocation::OffGraph => self.rejoin_node.into_iter().collect(),
+        };
+        let level = self.odometry.map_or(0, |p| p.level);
+        let mut local = Vec::new();
+        for s in sightings {
+            let plan = &self.plan;
+            let anchor = *self.sign_anchors.entry(s.sign_id).or_insert_with(|| {
+                plan.nearest_route_node(s.plane.centroid_m[0], s.plane.centroid_m[1], level)
+            });
+            if anchor.is_some_and(|a| near.contains(&a)) {
+                local.push(s);
+            }
+        }
+        local
             .into_iter()
             .filter(|s| !self.read.contains(&s.sign_id))
             .filter(|s| {
@@ -487,15 +511,17 @@ impl<W: World> Mission<W> {
         self.viewpoint = None;
     }
 
-    /// Drives the planned command as `action`; a newer motion command always cancels an
-    /// older one first, so at most one is active.
+    /// Drives `command` for `action`. A different command is never sent while one is
+    /// active: the old one is cancelled first, so the world runs at most one at a time.
     fn drive(&mut self, action: Action, command: MotionCommand, dt_s: f64) -> (Status, f64) {
-        if let Some(other) = self.active_motion {
-            if other != action {
-                self.call(WorldRequest::Stop);
-            }
+        if self
+            .active_motion
+            .as_ref()
+            .is_some_and(|(_, active)| *active != command)
+        {
+            self.call(WorldRequest::Stop);
         }
-        self.active_motion = Some(action);
+        self.active_motion = Some((action, command.clone()));
         match self.call(WorldRequest::Drive {
             command: command.clone(),
             dt_s,
@@ -1073,7 +1099,12 @@ impl<W: World> ActionExecutor for Mission<W> {
 
     fn halt_action(&mut self, action: Action) {
         self.halted += 1;
-        if action.is_motion() && self.active_motion == Some(action) {
+        if action.is_motion()
+            && self
+                .active_motion
+                .as_ref()
+                .is_some_and(|(a, _)| *a == action)
+        {
             self.call(WorldRequest::Stop);
             self.active_motion = None;
         }

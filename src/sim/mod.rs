@@ -68,6 +68,13 @@ pub struct SimWorld {
     location: GraphLocation,
     rng: ChaCha8Rng,
     perception: Box<dyn PerceptionModel>,
+    /// Signs bucketed by level and a grid of `sign_range_m` cells, so a camera frame only
+    /// looks at the boards around the robot.
+    sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>>,
+}
+
+fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
+    ((x_m / cell_m).floor() as i64, (y_m / cell_m).floor() as i64)
 }
 
 impl SimWorld {
@@ -87,7 +94,15 @@ impl SimWorld {
             heading_rad,
             level: n.level,
         };
+        let cell = config.sign_range_m.max(1.0);
+        let mut sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>> =
+            std::collections::BTreeMap::new();
+        for (i, s) in plan.signs.iter().enumerate() {
+            let (cx, cy) = grid_cell(s.x_m, s.y_m, cell);
+            sign_grid.entry((s.level, cx, cy)).or_default().push(i);
+        }
         SimWorld {
+            sign_grid,
             plan,
             config,
             pose,
@@ -150,7 +165,21 @@ impl SimWorld {
     fn sightings(&mut self) -> Vec<SignSighting> {
         let plan = Arc::clone(&self.plan);
         let mut out = Vec::new();
-        for sign in &plan.signs {
+        let (cx, cy) = grid_cell(
+            self.pose.x_m,
+            self.pose.y_m,
+            self.config.sign_range_m.max(1.0),
+        );
+        let mut nearby: Vec<usize> = Vec::new();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                if let Some(v) = self.sign_grid.get(&(self.pose.level, cx + dx, cy + dy)) {
+                    nearby.extend(v);
+                }
+            }
+        }
+        nearby.sort_unstable();
+        for sign in nearby.into_iter().map(|i| &plan.signs[i]) {
             let Some(view) = self.view_of(sign) else {
                 continue;
             };
