@@ -98,7 +98,18 @@ impl World for ScriptedWorld {
             WorldRequest::Sightings => {
                 let signs = if self.now().sign_visible {
                     self.saw_sign_since_read = true;
-                    let s = &self.plan.signs[self.tick % self.plan.signs.len()];
+                    // The board nearest the robot, so the trigger's locality rule admits it.
+                    let here = &self.plan.nodes[self.node];
+                    let s = self
+                        .plan
+                        .signs
+                        .iter()
+                        .min_by(|a, b| {
+                            let da = (a.x_m - here.x_m).hypot(a.y_m - here.y_m);
+                            let db = (b.x_m - here.x_m).hypot(b.y_m - here.y_m);
+                            da.total_cmp(&db).then(a.id.cmp(&b.id))
+                        })
+                        .expect("the hospital has signs");
                     let f = s.facing_deg.to_radians();
                     vec![SignSighting {
                         sign_id: s.id,

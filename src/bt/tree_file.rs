@@ -73,9 +73,9 @@ fn walk(b: &Behavior<Action>, path: &str, problems: &mut Vec<String>) {
         }
     };
     match b {
-        Behavior::Wait(t) => time(*t as f64, "Wait"),
+        Behavior::Wait(t) => time(*t, "Wait"),
         Behavior::Timeout(t, child) => {
-            time(*t as f64, "Timeout");
+            time(*t, "Timeout");
             walk(child, &format!("{path}.Timeout"), problems);
         }
         Behavior::WaitForever | Behavior::Action(_) => {}

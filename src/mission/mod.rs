@@ -123,6 +123,9 @@ struct Guidance {
     cue: Cue,
 }
 
+/// Receives every mission event as it happens.
+pub type ProgressSink = Box<dyn FnMut(&MissionEvent) + Send>;
+
 pub struct Mission<W: World> {
     plan: Arc<FloorPlan>,
     world: W,
@@ -168,7 +171,7 @@ pub struct Mission<W: World> {
     events: Vec<MissionEvent>,
     failure: Option<String>,
     recording: Vec<RecordedCall>,
-    progress: Option<Box<dyn FnMut(&MissionEvent) + Send>>,
+    progress: Option<ProgressSink>,
 }
 
 /// Everything a finished mission leaves behind.
@@ -499,8 +502,25 @@ impl<W: World> Mission<W> {
 
     fn localize(&mut self) {
         if let WorldResponse::Localized { odometry, location } = self.call(WorldRequest::Localize) {
+            // A replayed or remote world may name places this floor plan does not have.
+            let on_plan = match &location {
+                GraphLocation::Node { node } => {
+                    *node < self.plan.nodes.len() && self.plan.is_route_node(*node)
+                }
+                GraphLocation::Edge { edge, .. } => {
+                    self.plan.edges.get(*edge).is_some_and(|e| e.walkable)
+                }
+                GraphLocation::OffGraph => true,
+            };
             self.odometry = Some(odometry);
-            self.location = location;
+            if on_plan {
+                self.location = location;
+            } else {
+                self.failure = Some(format!(
+                    "the world reported a location that is not on this floor plan: {location:?}"
+                ));
+                self.location = GraphLocation::OffGraph;
+            }
         }
     }
 
@@ -757,7 +777,7 @@ impl<W: World> Mission<W> {
                     .iter()
                     .map(|&n| self.goal_distances[n])
                     .fold(f64::INFINITY, f64::min);
-                (d < here).then(|| (d, c))
+                (d < here).then_some((d, c))
             })
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.place.cmp(&b.1.place)))
             .map(|(_, c)| {
@@ -816,9 +836,14 @@ impl<W: World> Mission<W> {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, PartialOrd)]
+#[derive(Clone, Copy, PartialEq)]
 struct OrderedCost(f64);
 impl Eq for OrderedCost {}
+impl PartialOrd for OrderedCost {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 impl Ord for OrderedCost {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)

@@ -1,0 +1,348 @@
+//! Real missions on every map in maps/, through the library and through the binary:
+//! success for oracle and noisy perception over several seeds, golden reports,
+//! record/replay, and exit codes for bad input.
+
+use signnav::bench::{run_episodes, sample_episodes};
+use signnav::bt::default_tree;
+use signnav::floorplan::FloorPlan;
+use signnav::mission::Strategy;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn maps() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("maps"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "geojson"))
+        .collect();
+    v.sort();
+    assert!(v.len() >= 3);
+    v
+}
+
+fn signnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run signnav")
+}
+
+#[test]
+fn missions_succeed_on_every_map_with_oracle_and_noisy_perception() {
+    let tree = default_tree();
+    for path in maps() {
+        let plan = Arc::new(FloorPlan::load(&path).unwrap());
+        for seed in 0..3u64 {
+            let episodes = sample_episodes(&plan, 12, seed);
+            for perception in ["oracle", "noisy"] {
+                let reports =
+                    run_episodes(&plan, &tree, &episodes, Strategy::Signs, perception, 900.0)
+                        .unwrap();
+                let failed: Vec<String> = reports
+                    .iter()
+                    .filter(|r| !r.success)
+                    .map(|r| {
+                        format!(
+                            "{} from node {} seed {}: {}",
+                            r.goal, r.start_node, r.seed, r.stop_reason
+                        )
+                    })
+                    .collect();
+                // Noisy perception may misread the only board naming a goal; allow one miss.
+                let allowed = if perception == "oracle" { 0 } else { 1 };
+                assert!(
+                    failed.len() <= allowed,
+                    "{} {perception} seed {seed}: {failed:?}",
+                    plan.name
+                );
+                for r in reports.iter().filter(|r| r.success) {
+                    assert!(r.spl > 0.0 && r.spl <= 1.0 && r.path_length_m > 0.0);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_oracle_strategy_walks_the_shortest_path_and_explore_needs_longer() {
+    let tree = default_tree();
+    let plan = Arc::new(FloorPlan::load(&root().join("maps/hospital.geojson")).unwrap());
+    let episodes = sample_episodes(&plan, 30, 11);
+    let oracle = run_episodes(&plan, &tree, &episodes, Strategy::Oracle, "noisy", 900.0).unwrap();
+    assert!(
+        oracle.iter().all(|r| r.success && r.spl > 0.9),
+        "{:?}",
+        oracle.iter().map(|r| r.spl).collect::<Vec<_>>()
+    );
+    let signs = run_episodes(&plan, &tree, &episodes, Strategy::Signs, "noisy", 900.0).unwrap();
+    let explore = run_episodes(&plan, &tree, &episodes, Strategy::Explore, "noisy", 900.0).unwrap();
+    let mean = |v: &[signnav::mission::report::MissionReport]| {
+        v.iter().map(|r| r.spl).sum::<f64>() / v.len() as f64
+    };
+    assert!(
+        mean(&signs) > mean(&explore) + 0.2,
+        "signs {} vs explore {}",
+        mean(&signs),
+        mean(&explore)
+    );
+    assert!(explore.iter().all(|r| r.signs_read == 0));
+}
+
+#[test]
+fn default_mission_reaches_tower_b_and_reports_per_formats() {
+    let out = signnav(&["-q", "mission", "--report", "-"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "map",
+        "goal",
+        "seed",
+        "strategy",
+        "success",
+        "stop_reason",
+        "path_length_m",
+        "shortest_path_m",
+        "spl",
+        "sim_time_s",
+        "ticks",
+        "signs_seen",
+        "signs_read",
+        "parser_calls",
+        "localized_after_signs",
+        "events",
+    ] {
+        assert!(report.get(key).is_some(), "report lacks {key}");
+    }
+    assert_eq!(report["goal"], "Tower B");
+    assert_eq!(report["success"], true);
+    assert_eq!(report["stop_reason"], "arrived");
+    assert!(report["signs_read"].as_u64().unwrap() >= 2);
+    let kinds: Vec<&str> = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["kind"].as_str().unwrap())
+        .collect();
+    assert!(
+        kinds.contains(&"sign_read")
+            && kinds.contains(&"goal_chosen")
+            && kinds.last() == Some(&"arrived"),
+        "{kinds:?}"
+    );
+}
+
+#[test]
+fn progress_goes_to_stderr_unless_quiet() {
+    let loud = signnav(&["mission", "--seed", "3"]);
+    let text = String::from_utf8_lossy(&loud.stderr);
+    assert!(
+        text.contains("sign_read") && text.contains("success"),
+        "{text}"
+    );
+    let quiet = signnav(&["-q", "mission", "--seed", "3"]);
+    assert!(
+        quiet.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&quiet.stderr)
+    );
+}
+
+/// Same flags and seed, byte-identical report; and it matches the committed golden file.
+/// Regenerate with `UPDATE_GOLDEN=1 cargo test --test missions golden`.
+#[test]
+fn golden_reports_are_byte_identical() {
+    for (map, goal, seed, perception) in [
+        ("maps/hospital.geojson", "Tower B", "7", "noisy"),
+        ("maps/mall.geojson", "Cinema", "1", "noisy"),
+        ("maps/campus.geojson", "Robotics Lab", "2", "oracle"),
+    ] {
+        let args = [
+            "-q",
+            "mission",
+            "--map",
+            map,
+            "--goal",
+            goal,
+            "--seed",
+            seed,
+            "--perception",
+            perception,
+            "--report",
+            "-",
+        ];
+        let a = signnav(&args);
+        let b = signnav(&args);
+        assert_eq!(a.stdout, b.stdout, "{map}: two runs differ");
+        let name = format!(
+            "{}_{}_{seed}.json",
+            Path::new(map).file_stem().unwrap().to_string_lossy(),
+            goal.replace(' ', "_").to_lowercase()
+        );
+        let golden = root().join("fixtures/golden").join(name);
+        if std::env::var_os("UPDATE_GOLDEN").is_some() {
+            std::fs::write(&golden, &a.stdout).unwrap();
+        }
+        let expected =
+            std::fs::read(&golden).unwrap_or_else(|_| panic!("missing {}", golden.display()));
+        assert!(
+            a.stdout == expected,
+            "{map}: report differs from {}",
+            golden.display()
+        );
+    }
+}
+
+#[test]
+fn a_recorded_mission_replays_to_the_same_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.jsonl");
+    let rec_s = rec.to_str().unwrap();
+    let original = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        "maps/campus.geojson",
+        "--goal",
+        "Dean's Office",
+        "--seed",
+        "4",
+        "--record",
+        rec_s,
+        "--report",
+        "-",
+    ]);
+    assert!(original.status.success());
+    let replayed = signnav(&["-q", "replay", rec_s, "--report", "-"]);
+    assert!(
+        replayed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replayed.stderr)
+    );
+    assert_eq!(original.stdout, replayed.stdout, "replay report differs");
+    let header: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(&rec)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(header["format"], "signnav-recording");
+    assert_eq!(header["version"], 1);
+
+    // Another tree (never reads signs) on the same recording diverges, and says where.
+    let tree = dir.path().join("blind.json");
+    std::fs::write(
+        &tree,
+        r#"{"Sequence": [{"While": [{"Action": "WaitUntilAtGoal"}, [{"Action": "ChooseGoal"}, {"AlwaysSucceed": {"Action": "FollowGoal"}}]]}, {"Action": "DeclareArrival"}]}"#,
+    )
+    .unwrap();
+    let other = signnav(&[
+        "replay",
+        rec_s,
+        "--tree",
+        tree.to_str().unwrap(),
+        "--report",
+        "-",
+    ]);
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(stderr.contains("diverged from the recording"), "{stderr}");
+    assert_ne!(other.stdout, original.stdout);
+}
+
+#[test]
+fn bad_input_exits_2_with_a_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.geojson");
+    std::fs::write(&bad, r#"{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"id": 1}, "geometry": {"type": "Point", "coordinates": [0, 0]}}, {"type": "Feature", "properties": {"id": 1}, "geometry": {"type": "Point", "coordinates": [1, 0]}}]}"#).unwrap();
+    let bad_s = bad.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["map", "check", bad_s], "duplicate id"),
+        (vec!["mission", "--map", bad_s], "duplicate id"),
+        (
+            vec!["mission", "--map", "no/such/file.geojson"],
+            "cannot read floor plan",
+        ),
+        (vec!["mission", "--goal", "Tower Z"], "unknown goal"),
+        (vec!["mission", "--start", "424242"], "no route node"),
+        (
+            vec!["mission", "--perception", "psychic"],
+            "unknown perception",
+        ),
+        (vec!["mission", "--max-time-s=-5"], "max-time-s"),
+        (vec!["mission", "--strategy", "teleport"], "invalid value"),
+        (
+            vec!["mission", "--tree", "no/such/tree.json"],
+            "cannot read tree",
+        ),
+        (
+            vec!["tree", "show", "--tree", bad_s],
+            "not a valid behaviour tree",
+        ),
+        (vec!["replay", bad_s], "recording"),
+    ];
+    for (args, reason) in cases {
+        let out = signnav(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(reason), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn a_failed_mission_exits_1() {
+    let out = signnav(&["-q", "mission", "--max-time-s", "5"]);
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn render_tick_log_and_tree_show_write_what_they_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("m.svg");
+    let png = dir.path().join("m.png");
+    let log = dir.path().join("ticks.jsonl");
+    for pic in [&svg, &png] {
+        let out = signnav(&[
+            "-q",
+            "mission",
+            "--render",
+            pic.to_str().unwrap(),
+            "--tick-log",
+            log.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.contains("<svg") && svg_text.contains("Tower B"));
+    let png_bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&png_bytes[1..4], b"PNG");
+    let first: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(&log)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    for key in ["tick", "action", "status", "halted"] {
+        assert!(first.get(key).is_some(), "tick log lacks {key}");
+    }
+    let dot = signnav(&["tree", "show"]);
+    assert!(String::from_utf8_lossy(&dot.stdout).starts_with("digraph"));
+}
