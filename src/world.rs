@@ -36,6 +36,20 @@ pub enum MotionCommand {
     },
     /// Drive straight back onto the graph at a route node.
     RejoinGraph { node: usize },
+    /// Drive straight back onto the graph at the nearest route node (after a servo
+    /// detour, when the robot does not know where it is on the floor plan).
+    RejoinNearest,
+}
+
+/// A corridor leaving the node the robot stands at, as its sensors see it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Opening {
+    /// Handle of the walkable edge (index into `FloorPlan::edges`) for `FollowEdge`.
+    pub edge: usize,
+    /// Bearing in the odometry frame, degrees; `None` for a lift or stairs shaft.
+    pub bearing_deg: Option<f64>,
+    /// Level the opening leads to (differs from the robot's for lifts and stairs).
+    pub to_level: i64,
 }
 
 /// Progress of the active motion command after a step.
@@ -87,7 +101,8 @@ pub struct SignReading {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "request", rename_all = "snake_case")]
 pub enum WorldRequest {
-    /// Odometry pose and where on the graph the robot is.
+    /// Odometry pose (in the odometry frame, which need not be the map's), where on the
+    /// graph the robot is as an opaque handle, and the corridors leaving its node.
     Localize,
     /// Signs the trigger fires on in the current camera frame.
     Sightings,
@@ -109,6 +124,9 @@ pub enum WorldResponse {
     Localized {
         odometry: Pose2,
         location: GraphLocation,
+        /// Corridors leaving the node the robot is at (empty elsewhere).
+        #[serde(default)]
+        openings: Vec<Opening>,
     },
     Sightings {
         signs: Vec<SignSighting>,

@@ -93,6 +93,19 @@ impl World for ScriptedWorld {
                         level: p.level,
                     },
                     location: self.location.clone(),
+                    openings: match self.location {
+                        GraphLocation::Node { node } => self
+                            .plan
+                            .outgoing_walkable(node)
+                            .into_iter()
+                            .map(|edge| Opening {
+                                edge,
+                                bearing_deg: self.plan.edge_bearing_deg(edge),
+                                to_level: 0,
+                            })
+                            .collect(),
+                        _ => Vec::new(),
+                    },
                 }
             }
             WorldRequest::Sightings => {
@@ -210,6 +223,10 @@ impl World for ScriptedWorld {
                     MotionCommand::RejoinGraph { node } => {
                         self.node = *node;
                         self.location = GraphLocation::Node { node: *node };
+                        MotionStatus::Done { used_s: 0.05 }
+                    }
+                    MotionCommand::RejoinNearest => {
+                        self.location = GraphLocation::Node { node: self.node };
                         MotionStatus::Done { used_s: 0.05 }
                     }
                 };

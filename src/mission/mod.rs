@@ -25,6 +25,8 @@ use std::sync::Arc;
 pub enum Strategy {
     /// Read signs and follow the cues that name the goal; explore where none does.
     Signs,
+    /// Read signs but use no floor plan: follow cues naming the goal, else explore.
+    Mapless,
     /// Never read signs: explore the least-visited ways (the baseline).
     Explore,
     /// Know the start and the floor plan: walk the shortest path (the upper bound).
@@ -35,6 +37,7 @@ impl Strategy {
     pub fn name(self) -> &'static str {
         match self {
             Strategy::Signs => "signs",
+            Strategy::Mapless => "mapless",
             Strategy::Explore => "explore",
             Strategy::Oracle => "oracle",
         }
@@ -57,6 +60,8 @@ pub struct MissionConfig {
     pub max_parse_attempts: u32,
     /// An edge walked this many times means the robot is going round in circles.
     pub max_edge_visits: u32,
+    /// The trigger fires on boards at most this far away.
+    pub trigger_range_m: f64,
     pub record: bool,
     pub tick_log: bool,
 }
@@ -76,6 +81,7 @@ impl MissionConfig {
             servo: ServoOptions::default(),
             max_parse_attempts: 2,
             max_edge_visits: 4,
+            trigger_range_m: 12.0,
             record: false,
             tick_log: false,
         }
@@ -117,7 +123,9 @@ pub struct SignObservation {
 /// Where a cue naming the goal says to go.
 #[derive(Clone, Debug, PartialEq)]
 struct Guidance {
-    anchor_node: usize,
+    /// The junction the cue applies at: set when the robot is back on the graph there.
+    anchor_node: Option<usize>,
+    names_goal: bool,
     bearings_deg: Vec<f64>,
     sign_id: i64,
     cue: Cue,
@@ -137,8 +145,6 @@ pub struct Mission<W: World> {
     // perception
     sightings_cache: Option<(u64, Vec<SignSighting>)>,
     seen: BTreeSet<i64>,
-    /// Route node nearest each sign seen (from its first plane estimate).
-    sign_anchors: BTreeMap<i64, Option<usize>>,
     read: BTreeSet<i64>,
     attempts: BTreeMap<i64, u32>,
     target: Option<SignSighting>,
@@ -156,7 +162,8 @@ pub struct Mission<W: World> {
     /// whichever way the robot comes back.
     remembered_cues: BTreeMap<usize, (bool, Guidance)>,
     following_cue: bool,
-    rejoin_node: Option<usize>,
+    /// Corridors leaving the robot's node, from the last localization.
+    openings: Vec<crate::world::Opening>,
     arrived_via: Option<usize>,
     edge_visits: Vec<u32>,
     blocked: BTreeSet<usize>,
@@ -247,7 +254,6 @@ impl<W: World> Mission<W> {
             t_s: 0.0,
             sightings_cache: None,
             seen: BTreeSet::new(),
-            sign_anchors: BTreeMap::new(),
             read: BTreeSet::new(),
             attempts: BTreeMap::new(),
             target: None,
@@ -263,7 +269,7 @@ impl<W: World> Mission<W> {
             guidance: None,
             remembered_cues: BTreeMap::new(),
             following_cue: false,
-            rejoin_node: None,
+            openings: Vec::new(),
             arrived_via: None,
             edge_visits: vec![0; edges],
             blocked: BTreeSet::new(),
@@ -453,28 +459,12 @@ impl<W: World> Mission<W> {
         for s in &sightings {
             self.seen.insert(s.sign_id);
         }
-        // Only boards at the junctions of the way the robot is on: a servo detour stays
-        // local, and a board seen across a hall is read when the robot gets there.
-        let near: Vec<usize> = match &self.location {
-            GraphLocation::Node { node } => vec![*node],
-            GraphLocation::Edge { edge, .. } => {
-                vec![self.plan.edge_start(*edge), self.plan.edge_end(*edge)]
-            }
-            GraphLocation::OffGraph => self.rejoin_node.into_iter().collect(),
-        };
-        let level = self.odometry.map_or(0, |p| p.level);
-        let mut local = Vec::new();
-        for s in sightings {
-            let plan = &self.plan;
-            let anchor = *self.sign_anchors.entry(s.sign_id).or_insert_with(|| {
-                plan.nearest_route_node(s.plane.centroid_m[0], s.plane.centroid_m[1], level)
-            });
-            if anchor.is_some_and(|a| near.contains(&a)) {
-                local.push(s);
-            }
-        }
-        local
+        // Only boards close by: a servo detour stays local, and a board seen down a
+        // corridor is read when the robot gets near it.
+        let range_m = self.config.trigger_range_m;
+        sightings
             .into_iter()
+            .filter(|s| s.distance_m <= range_m)
             .filter(|s| !self.read.contains(&s.sign_id))
             .filter(|s| {
                 self.attempts.get(&s.sign_id).copied().unwrap_or(0) < self.config.max_parse_attempts
@@ -501,7 +491,13 @@ impl<W: World> Mission<W> {
     }
 
     fn localize(&mut self) {
-        if let WorldResponse::Localized { odometry, location } = self.call(WorldRequest::Localize) {
+        if let WorldResponse::Localized {
+            odometry,
+            location,
+            openings,
+        } = self.call(WorldRequest::Localize)
+        {
+            self.openings = openings;
             // A replayed or remote world may name places this floor plan does not have.
             let on_plan = match &location {
                 GraphLocation::Node { node } => {
@@ -588,7 +584,7 @@ impl<W: World> Mission<W> {
                 if self
                     .guidance
                     .as_ref()
-                    .is_some_and(|g| g.anchor_node == start)
+                    .is_some_and(|g| g.anchor_node == Some(start))
                 {
                     self.guidance = None;
                     self.following_cue = true;
@@ -598,33 +594,51 @@ impl<W: World> Mission<W> {
                 };
                 self.planned = None;
             }
-            MotionCommand::RejoinGraph { node } => {
-                self.location = GraphLocation::Node { node };
+            MotionCommand::RejoinGraph { .. } | MotionCommand::RejoinNearest => {
                 self.arrived_via = None;
-                self.rejoin_node = None;
                 self.planned = None;
+                self.localize();
+                if let GraphLocation::Node { node } = self.location {
+                    self.anchor_guidance(node);
+                }
             }
             MotionCommand::DriveToPose { .. } => {}
         }
     }
 
-    /// Heading the robot travels on arrival at a node, degrees.
-    fn travel_heading_deg(&self) -> Option<f64> {
-        match self.arrived_via {
-            Some(e) => {
-                let pts = &self.plan.edges[e].points;
-                let n = pts.len();
-                (n >= 2 && polyline_length(pts) > 0.05).then(|| {
-                    crate::geometry::bearing_deg(
-                        pts[n - 2][0],
-                        pts[n - 2][1],
-                        pts[n - 1][0],
-                        pts[n - 1][1],
-                    )
-                })
-            }
-            None => self.odometry.map(|p| p.heading_rad.to_degrees()),
+    /// The cue read last applies at the junction the robot rejoins the graph at; remember
+    /// it there (a cue naming the goal is not replaced by one naming a nearby place).
+    fn anchor_guidance(&mut self, node: usize) {
+        let Some(g) = self.guidance.as_mut().filter(|g| g.anchor_node.is_none()) else {
+            return;
+        };
+        g.anchor_node = Some(node);
+        let g = g.clone();
+        let keep_old = self
+            .remembered_cues
+            .get(&node)
+            .is_some_and(|(old_names_goal, _)| *old_names_goal && !g.names_goal);
+        if !keep_old {
+            self.remembered_cues.insert(node, (g.names_goal, g));
         }
+    }
+
+    /// Heading the robot travels, degrees, odometry frame.
+    fn travel_heading_deg(&self) -> Option<f64> {
+        self.odometry.map(|p| p.heading_rad.to_degrees())
+    }
+
+    /// Bearing of the corridor `edge` leaving the robot's node, odometry frame.
+    fn opening_bearing_deg(&self, edge: usize) -> Option<f64> {
+        self.openings
+            .iter()
+            .find(|o| o.edge == edge)
+            .and_then(|o| o.bearing_deg)
+    }
+
+    /// The floor-plan node the belief is confident the robot is at.
+    fn localized_node(&self) -> Option<usize> {
+        None
     }
 
     /// Picks the next edge at a node, with the reason.
@@ -655,17 +669,22 @@ impl<W: World> Mission<W> {
         let reverse = self.arrived_via.and_then(|e| plan.reverse_edge(e));
         let heading = self.travel_heading_deg();
         let diff = |e: usize, bearing: f64| {
-            plan.edge_bearing_deg(e)
+            self.opening_bearing_deg(e)
                 .map_or(90.0, |b| bearing_difference_deg(b, bearing))
         };
+        let level_of = |e: usize| {
+            self.openings
+                .iter()
+                .find(|o| o.edge == e)
+                .map(|o| o.to_level)
+        };
+        let here_level = self.odometry.map_or(0, |p| p.level);
         // Vertical moves: take the lift or stairs to the goal's level when one is here.
         let goal_level = plan.nodes[plan.places[self.goal_place].access_nodes[0]].level;
-        if plan.nodes[node].level != goal_level {
+        if here_level != goal_level {
             if let Some(&e) = candidates.iter().find(|&&e| {
-                let end = plan.edge_end(e);
-                plan.nodes[end].level != plan.nodes[node].level
-                    && (plan.nodes[end].level - goal_level).abs()
-                        < (plan.nodes[node].level - goal_level).abs()
+                level_of(e)
+                    .is_some_and(|l| (l - goal_level).abs() < (here_level - goal_level).abs())
                     && self.edge_visits[e] < self.config.max_edge_visits
             }) {
                 return Ok((e, format!("changing level towards level {goal_level}")));
@@ -674,7 +693,7 @@ impl<W: World> Mission<W> {
         let guidance = self
             .guidance
             .as_ref()
-            .filter(|g| g.anchor_node == node)
+            .filter(|g| g.anchor_node == Some(node))
             .or_else(|| self.remembered_cues.get(&node).map(|(_, g)| g));
         if let Some(g) = guidance {
             let best = candidates.iter().copied().min_by(|&a, &b| {
@@ -732,9 +751,8 @@ impl<W: World> Mission<W> {
         }
         // Explore: a way never taken here, else back along known ways to the nearest
         // junction that still has one (the robot's own memory of where it has walked).
-        let leaves_goal_level = |e: usize| {
-            plan.nodes[node].level == goal_level && plan.nodes[plan.edge_end(e)].level != goal_level
-        };
+        let leaves_goal_level =
+            |e: usize| here_level == goal_level && level_of(e).is_some_and(|l| l != goal_level);
         let fresh = candidates
             .iter()
             .copied()
@@ -758,7 +776,7 @@ impl<W: World> Mission<W> {
     /// The cue to follow from a reading: one naming the goal; else the one naming the
     /// place the floor plan puts nearest the goal, if that place is nearer the goal than
     /// the sign is. The second value names that place when it is not the goal.
-    fn best_cue(&self, cues: &[Cue], anchor: usize) -> Option<(Cue, Option<String>)> {
+    fn best_cue(&self, cues: &[Cue]) -> Option<(Cue, Option<String>)> {
         let directional = |c: &&Cue| c.dir.iter().any(|d| d.navigation_offset_deg().is_some());
         if let Some(c) = cues
             .iter()
@@ -767,7 +785,14 @@ impl<W: World> Mission<W> {
         {
             return Some((c.clone(), None));
         }
-        let here = self.goal_distances[anchor];
+        if self.config.strategy == Strategy::Mapless {
+            return None;
+        }
+        // Without a floor-plan position, any listed place nearer the goal than the
+        // farthest point of the map is worth heading for.
+        let here = self
+            .localized_node()
+            .map_or(f64::INFINITY, |n| self.goal_distances[n]);
         cues.iter()
             .filter(directional)
             .filter_map(|c| {
@@ -989,53 +1014,36 @@ impl<W: World> ActionExecutor for Mission<W> {
                 let plane = &sighting.plane;
                 let facing_deg = plane.normal[1].atan2(plane.normal[0]).to_degrees();
                 let level = self.odometry.map_or(0, |p| p.level);
-                let anchor =
-                    self.plan
-                        .nearest_route_node(plane.centroid_m[0], plane.centroid_m[1], level);
-                self.rejoin_node = anchor;
-                if let Some(anchor) = anchor {
-                    if let Some((cue, via)) = self.best_cue(&reading.cues, anchor) {
-                        let bearings: Vec<f64> = cue
-                            .dir
-                            .iter()
-                            .filter_map(|d| d.navigation_offset_deg())
-                            .map(|off| wrap_deg(facing_deg + 180.0 + off))
-                            .collect();
-                        if !bearings.is_empty() {
-                            let what = match &via {
-                                None => "the goal".to_string(),
-                                Some(name) => {
-                                    format!("{name:?}, the listed place nearest the goal")
-                                }
-                            };
-                            self.event(
-                                "goal_cue",
-                                format!(
-                                    "sign {} says {:?} is {} (world bearing {:.0} deg): following it to {what}",
-                                    sighting.sign_id,
-                                    cue.place,
-                                    dir_text(&cue),
-                                    bearings[0]
-                                ),
-                            );
-                            let guidance = Guidance {
-                                anchor_node: anchor,
-                                bearings_deg: bearings,
-                                sign_id: sighting.sign_id,
-                                cue,
-                            };
-                            let names_goal = via.is_none();
-                            let keep_old = self
-                                .remembered_cues
-                                .get(&anchor)
-                                .is_some_and(|(old_names_goal, _)| *old_names_goal && !names_goal);
-                            if !keep_old {
-                                self.remembered_cues
-                                    .insert(anchor, (names_goal, guidance.clone()));
-                            }
-                            self.guidance = Some(guidance);
-                            self.following_cue = false;
-                        }
+                if let Some((cue, via)) = self.best_cue(&reading.cues) {
+                    let bearings: Vec<f64> = cue
+                        .dir
+                        .iter()
+                        .filter_map(|d| d.navigation_offset_deg())
+                        .map(|off| wrap_deg(facing_deg + 180.0 + off))
+                        .collect();
+                    if !bearings.is_empty() {
+                        let what = match &via {
+                            None => "the goal".to_string(),
+                            Some(name) => format!("{name:?}, the listed place nearest the goal"),
+                        };
+                        self.event(
+                            "goal_cue",
+                            format!(
+                                "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): following it to {what}",
+                                sighting.sign_id,
+                                cue.place,
+                                dir_text(&cue),
+                                bearings[0]
+                            ),
+                        );
+                        self.guidance = Some(Guidance {
+                            anchor_node: None,
+                            names_goal: via.is_none(),
+                            bearings_deg: bearings,
+                            sign_id: sighting.sign_id,
+                            cue,
+                        });
+                        self.following_cue = false;
                     }
                 }
                 self.observations.push(SignObservation {
@@ -1057,23 +1065,10 @@ impl<W: World> ActionExecutor for Mission<W> {
             Action::ChooseGoal => {
                 self.localize();
                 let (command, reason) = match self.location.clone() {
-                    GraphLocation::OffGraph => {
-                        let level = self.odometry.map_or(0, |p| p.level);
-                        let node = self.rejoin_node.or_else(|| {
-                            self.odometry
-                                .and_then(|p| self.plan.nearest_route_node(p.x_m, p.y_m, level))
-                        });
-                        match node {
-                            Some(node) => (
-                                MotionCommand::RejoinGraph { node },
-                                "back to the route graph".to_string(),
-                            ),
-                            None => {
-                                self.failure = Some("no route node to rejoin on this level".into());
-                                return (Status::Failure, dt_s);
-                            }
-                        }
-                    }
+                    GraphLocation::OffGraph => (
+                        MotionCommand::RejoinNearest,
+                        "back to the route graph".to_string(),
+                    ),
                     GraphLocation::Edge { edge, .. } => (
                         MotionCommand::FollowEdge { edge },
                         self.last_choice_reason.clone(),
@@ -1096,6 +1091,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                             MotionCommand::RejoinGraph { node } => {
                                 format!("node {}", self.plan.nodes[*node].id)
                             }
+                            MotionCommand::RejoinNearest => "the nearest route node".into(),
                             MotionCommand::DriveToPose { .. } => "a pose".into(),
                         };
                         self.event("goal_chosen", format!("{target}: {reason}"));

@@ -35,6 +35,10 @@ pub struct SimConfig {
     pub plane_noise_deg: f64,
     /// Edges (indices) that are physically blocked.
     pub blocked_edges: Vec<usize>,
+    /// Where the odometry frame sits in the map: `[x_m, y_m, yaw_rad]` of the odometry
+    /// origin. Odometry, sightings and openings are reported in that frame, so a robot
+    /// with an unknown start cannot read its map pose off them.
+    pub map_from_odom: [f64; 3],
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -56,6 +60,7 @@ impl Default for SimConfig {
             plane_noise_m: 0.02,
             plane_noise_deg: 1.0,
             blocked_edges: Vec::new(),
+            map_from_odom: [0.0, 0.0, 0.0],
         }
     }
 }
@@ -94,6 +99,7 @@ impl SimWorld {
             heading_rad,
             level: n.level,
         };
+        let odometry = odom_from_map_pose(&config.map_from_odom, &pose);
         let cell = config.sign_range_m.max(1.0);
         let mut sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>> =
             std::collections::BTreeMap::new();
@@ -106,7 +112,7 @@ impl SimWorld {
             plan,
             config,
             pose,
-            odometry: pose,
+            odometry,
             location: GraphLocation::Node { node: start_node },
             rng: ChaCha8Rng::seed_from_u64(seed),
             perception,
@@ -184,12 +190,21 @@ impl SimWorld {
                 continue;
             };
             let normal_error = gaussian(&mut self.rng) * self.config.plane_noise_deg.to_radians();
-            let facing = sign.facing_deg.to_radians() + normal_error;
-            let c = [
+            let map_c = [
                 sign.x_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
                 sign.y_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
+            ];
+            // The plane is measured from the robot: relative to the true pose, placed at the
+            // same offset from the odometry pose.
+            let (dx, dy) = (map_c[0] - self.pose.x_m, map_c[1] - self.pose.y_m);
+            let rot = self.odometry.heading_rad - self.pose.heading_rad;
+            let c = [
+                self.odometry.x_m + dx * rot.cos() - dy * rot.sin(),
+                self.odometry.y_m + dx * rot.sin() + dy * rot.cos(),
                 sign.height_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
             ];
+            // Facing in the odometry frame: the map facing turned as odometry is turned.
+            let facing = sign.facing_deg.to_radians() + normal_error + rot;
             out.push(SignSighting {
                 sign_id: sign.id,
                 distance_m: view.distance_m,
@@ -222,6 +237,26 @@ impl SimWorld {
         names.sort();
         names.dedup();
         names
+    }
+
+    /// Corridors leaving the robot's node, bearings in the odometry frame.
+    fn openings(&self) -> Vec<crate::world::Opening> {
+        let GraphLocation::Node { node } = self.location else {
+            return Vec::new();
+        };
+        let rot = self.odometry.heading_rad - self.pose.heading_rad;
+        self.plan
+            .outgoing_walkable(node)
+            .into_iter()
+            .map(|e| crate::world::Opening {
+                edge: e,
+                bearing_deg: self
+                    .plan
+                    .edge_bearing_deg(e)
+                    .map(|b| crate::geometry::wrap_deg(b + rot.to_degrees())),
+                to_level: self.plan.nodes[self.plan.edge_end(e)].level,
+            })
+            .collect()
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
@@ -308,6 +343,17 @@ impl SimWorld {
                 self.location = GraphLocation::OffGraph;
                 self.straight_line(x_m, y_m, Some(heading_rad), reach_m)
             }
+            MotionCommand::RejoinNearest => {
+                match self
+                    .plan
+                    .nearest_route_node(self.pose.x_m, self.pose.y_m, self.pose.level)
+                {
+                    Some(node) => self.drive(&MotionCommand::RejoinGraph { node }, dt_s),
+                    None => MotionStatus::Blocked {
+                        reason: "no route node on this level".into(),
+                    },
+                }
+            }
             MotionCommand::RejoinGraph { node } => {
                 let Some(n) = self.plan.nodes.get(node).cloned() else {
                     return MotionStatus::Blocked {
@@ -361,6 +407,7 @@ impl World for SimWorld {
             WorldRequest::Localize => WorldResponse::Localized {
                 odometry: self.odometry,
                 location: self.location.clone(),
+                openings: self.openings(),
             },
             WorldRequest::Sightings => WorldResponse::Sightings {
                 signs: self.sightings(),
@@ -387,6 +434,18 @@ impl World for SimWorld {
                 pose: Some(self.pose),
             },
         }
+    }
+}
+
+/// The odometry-frame pose of a map-frame pose.
+fn odom_from_map_pose(map_from_odom: &[f64; 3], p: &Pose2) -> Pose2 {
+    let [ox, oy, yaw] = *map_from_odom;
+    let (dx, dy) = (p.x_m - ox, p.y_m - oy);
+    Pose2 {
+        x_m: dx * yaw.cos() + dy * yaw.sin(),
+        y_m: -dx * yaw.sin() + dy * yaw.cos(),
+        heading_rad: wrap_rad(p.heading_rad - yaw),
+        level: p.level,
     }
 }
 
