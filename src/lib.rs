@@ -14,4 +14,5 @@ pub mod render;
 pub mod replay;
 pub mod servo;
 pub mod sim;
+pub mod topomap;
 pub mod world;

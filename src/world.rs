@@ -28,7 +28,8 @@ pub enum GraphLocation {
 pub enum MotionCommand {
     /// Walk a walkable edge from its start node to its end node.
     FollowEdge { edge: usize },
-    /// Leave the graph and drive straight to a pose (the servo viewpoint).
+    /// Leave the graph and drive straight to a pose (the servo viewpoint), given in the
+    /// odometry frame.
     DriveToPose {
         x_m: f64,
         y_m: f64,

@@ -218,6 +218,7 @@ pub(crate) fn print_progress(e: &crate::mission::report::MissionEvent) {
         "sign_read"
             | "goal_chosen"
             | "goal_cue"
+            | "localized"
             | "parse_failed"
             | "blocked"
             | "arrived"

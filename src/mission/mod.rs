@@ -10,6 +10,8 @@ use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
 use crate::floorplan::FloorPlan;
 use crate::geometry::{bearing_difference_deg, polyline_length, wrap_deg, Pose2};
 use crate::servo::{canonical_viewpoint, ServoOptions, Viewpoint};
+use crate::topomap::belief::{Belief, Hypothesis, SeenOpening, LOCALIZED_THRESHOLD};
+use crate::topomap::TopoMap;
 use crate::world::{
     GraphLocation, MotionCommand, MotionStatus, SignPlane, SignReading, SignSighting, World,
     WorldRequest, WorldResponse,
@@ -169,6 +171,18 @@ pub struct Mission<W: World> {
     blocked: BTreeSet<usize>,
     last_choice_reason: String,
     arrived: bool,
+    // the topo-semantic map and the floor-plan belief
+    pub topomap: TopoMap,
+    belief: Option<Belief>,
+    /// Odometry at the last junction, for motion updates.
+    last_node_odometry: Option<Pose2>,
+    /// A read sign's cues (odometry-frame bearings), applied when back on the graph.
+    pending_sign: Option<Vec<(Cue, Vec<f64>)>>,
+    plates_applied: bool,
+    localized_after_signs: Option<usize>,
+    localized_correctly: Option<bool>,
+    belief_samples: Vec<report::BeliefSample>,
+    last_top: Option<(i64, i64)>,
     // accounting
     parser_calls: usize,
     halted: usize,
@@ -275,6 +289,15 @@ impl<W: World> Mission<W> {
             blocked: BTreeSet::new(),
             last_choice_reason: String::new(),
             arrived: false,
+            topomap: TopoMap::default(),
+            belief: None,
+            last_node_odometry: None,
+            pending_sign: None,
+            plates_applied: false,
+            localized_after_signs: None,
+            localized_correctly: None,
+            belief_samples: Vec::new(),
+            last_top: None,
             parser_calls: 0,
             halted: 0,
             path_length_m: 0.0,
@@ -311,6 +334,7 @@ impl<W: World> Mission<W> {
             ),
         );
         self.sample_truth();
+        self.arrive_at_junction(false);
         let max_ticks = (self.config.max_time_s / self.config.dt_s).ceil() as u64;
         let stop_reason = loop {
             if self.tick >= max_ticks {
@@ -381,7 +405,9 @@ impl<W: World> Mission<W> {
             signs_seen: self.seen.len(),
             signs_read: self.read.len(),
             parser_calls: self.parser_calls,
-            localized_after_signs: None,
+            localized_after_signs: self.localized_after_signs,
+            localized_correctly: self.localized_correctly,
+            belief: self.belief_samples,
             halted_actions: self.halted,
             events: self.events,
             trajectory: self.trajectory,
@@ -481,6 +507,16 @@ impl<W: World> Mission<W> {
             WorldResponse::PlacePlates { names } => names,
             _ => return false,
         };
+        if !names.is_empty()
+            && !self.plates_applied
+            && matches!(self.location, GraphLocation::Node { .. })
+        {
+            self.plates_applied = true;
+            if let Some(b) = self.belief.as_mut() {
+                b.plate_update(&names);
+                self.after_belief_update();
+            }
+        }
         let goal = &self.plan.places[self.goal_place];
         names.iter().any(|n| {
             std::iter::once(&goal.name)
@@ -593,17 +629,117 @@ impl<W: World> Mission<W> {
                     node: self.plan.edge_end(edge),
                 };
                 self.planned = None;
+                self.arrive_at_junction(true);
             }
             MotionCommand::RejoinGraph { .. } | MotionCommand::RejoinNearest => {
                 self.arrived_via = None;
                 self.planned = None;
-                self.localize();
+                self.arrive_at_junction(true);
                 if let GraphLocation::Node { node } = self.location {
                     self.anchor_guidance(node);
                 }
             }
             MotionCommand::DriveToPose { .. } => {}
         }
+    }
+
+    /// The robot stands at a junction: a keyframe, and belief updates from the motion
+    /// since the last junction, the corridors seen here, and a sign read on the way.
+    fn arrive_at_junction(&mut self, moved: bool) {
+        self.localize();
+        let Some(odometry) = self.odometry else {
+            return;
+        };
+        if !matches!(self.location, GraphLocation::Node { .. }) {
+            return;
+        }
+        self.plates_applied = false;
+        self.topomap.add_keyframe(round3(self.t_s), odometry);
+        if self.config.strategy != Strategy::Signs {
+            self.last_node_odometry = Some(odometry);
+            return;
+        }
+        let belief = self
+            .belief
+            .get_or_insert_with(|| Belief::uniform(Arc::clone(&self.plan), odometry.level));
+        if moved {
+            if let Some(last) = self.last_node_odometry {
+                belief.motion_update(
+                    [odometry.x_m - last.x_m, odometry.y_m - last.y_m],
+                    odometry.level,
+                );
+            }
+        }
+        let seen: Vec<SeenOpening> = self
+            .openings
+            .iter()
+            .map(|o| SeenOpening {
+                bearing_deg: o.bearing_deg,
+                to_level: o.to_level,
+            })
+            .collect();
+        belief.openings_update(&seen);
+        if let Some(cues) = self.pending_sign.take() {
+            belief.sign_update(&cues);
+        }
+        self.last_node_odometry = Some(odometry);
+        self.after_belief_update();
+    }
+
+    /// Records the belief's top hypothesis when it changes, and the first localization.
+    fn after_belief_update(&mut self) {
+        let Some(top) = self.belief.as_ref().map(Belief::top) else {
+            return;
+        };
+        let key = (top.node_id, (top.yaw_deg / 10.0).round() as i64);
+        let correct = self.hypothesis_correct(&top);
+        if self.last_top != Some(key) {
+            self.last_top = Some(key);
+            self.event(
+                "belief",
+                format!(
+                    "top hypothesis node {} yaw {:.0} deg p {:.2}",
+                    top.node_id, top.yaw_deg, top.probability
+                ),
+            );
+        }
+        self.belief_samples.push(report::BeliefSample {
+            t_s: round3(self.t_s),
+            signs_read: self.read.len(),
+            top_node: top.node_id,
+            yaw_deg: round3(top.yaw_deg),
+            probability: round3(top.probability),
+            correct,
+        });
+        if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
+            self.localized_after_signs = Some(self.read.len());
+            self.localized_correctly = correct;
+            self.event(
+                "localized",
+                format!(
+                    "at node {} after {} signs (p {:.2})",
+                    top.node_id,
+                    self.read.len(),
+                    top.probability
+                ),
+            );
+        }
+    }
+
+    /// Whether a hypothesis matches the ground truth (within 3 m and 45 degrees), where
+    /// the world knows it. Used for scoring only, never for decisions.
+    fn hypothesis_correct(&mut self, top: &Hypothesis) -> Option<bool> {
+        let truth = match self.call(WorldRequest::GroundTruth) {
+            WorldResponse::GroundTruth { pose: Some(p) } => p,
+            _ => return None,
+        };
+        let odometry = self.odometry?;
+        let n = &self.plan.nodes[top.node];
+        let true_yaw_deg = (truth.heading_rad - odometry.heading_rad).to_degrees();
+        Some(
+            truth.distance_to(n.x_m, n.y_m) <= 3.0
+                && bearing_difference_deg(top.yaw_deg, true_yaw_deg) <= 45.0,
+        )
     }
 
     /// The cue read last applies at the junction the robot rejoins the graph at; remember
@@ -638,7 +774,14 @@ impl<W: World> Mission<W> {
 
     /// The floor-plan node the belief is confident the robot is at.
     fn localized_node(&self) -> Option<usize> {
-        None
+        self.localized().map(|h| h.node)
+    }
+
+    fn localized(&self) -> Option<Hypothesis> {
+        self.belief
+            .as_ref()
+            .map(Belief::top)
+            .filter(|h| h.probability >= LOCALIZED_THRESHOLD)
     }
 
     /// Picks the next edge at a node, with the reason.
@@ -665,6 +808,40 @@ impl<W: World> Mission<W> {
                 })
                 .map(|e| (e, "shortest path".to_string()))
                 .ok_or_else(|| "the goal is unreachable".to_string());
+        }
+        if let Some(top) = self.localized() {
+            if let Some(first) = plan.first_edge_towards(top.node, &self.goal_distances) {
+                let to_level = plan.nodes[plan.edge_end(first)].level;
+                let pick = match plan.edge_bearing_deg(first) {
+                    Some(b) => {
+                        let want = wrap_deg(b - top.yaw_deg);
+                        candidates
+                            .iter()
+                            .copied()
+                            .filter_map(|e| {
+                                self.opening_bearing_deg(e)
+                                    .map(|ob| (e, bearing_difference_deg(ob, want)))
+                            })
+                            .filter(|(_, d)| *d <= 45.0)
+                            .min_by(|a, b| a.1.total_cmp(&b.1))
+                            .map(|(e, _)| e)
+                    }
+                    None => candidates.iter().copied().find(|&e| {
+                        self.openings.iter().any(|o| {
+                            o.edge == e && o.bearing_deg.is_none() && o.to_level == to_level
+                        })
+                    }),
+                };
+                if let Some(e) = pick {
+                    return Ok((
+                        e,
+                        format!(
+                            "localized at node {}: shortest path to the goal",
+                            top.node_id
+                        ),
+                    ));
+                }
+            }
         }
         let reverse = self.arrived_via.and_then(|e| plan.reverse_edge(e));
         let heading = self.travel_heading_deg();
@@ -1014,6 +1191,36 @@ impl<W: World> ActionExecutor for Mission<W> {
                 let plane = &sighting.plane;
                 let facing_deg = plane.normal[1].atan2(plane.normal[0]).to_degrees();
                 let level = self.odometry.map_or(0, |p| p.level);
+                let with_bearings: Vec<(Cue, Vec<f64>)> = reading
+                    .cues
+                    .iter()
+                    .map(|c| {
+                        let b = c
+                            .dir
+                            .iter()
+                            .filter_map(|d| d.navigation_offset_deg())
+                            .map(|off| round3(wrap_deg(facing_deg + 180.0 + off)))
+                            .collect();
+                        (c.clone(), b)
+                    })
+                    .collect();
+                let viewpoint = self.odometry.unwrap_or(Pose2 {
+                    x_m: 0.0,
+                    y_m: 0.0,
+                    heading_rad: 0.0,
+                    level,
+                });
+                let plan_for_names =
+                    (self.config.strategy != Strategy::Mapless).then_some(&*self.plan);
+                self.topomap.add_sign(
+                    plan_for_names,
+                    round3(self.t_s),
+                    sighting.sign_id,
+                    viewpoint,
+                    round3(facing_deg),
+                    &with_bearings,
+                );
+                self.pending_sign = Some(with_bearings);
                 if let Some((cue, via)) = self.best_cue(&reading.cues) {
                     let bearings: Vec<f64> = cue
                         .dir

@@ -28,11 +28,28 @@ pub struct MissionReport {
     pub signs_read: usize,
     pub parser_calls: usize,
     pub localized_after_signs: Option<usize>,
+    /// Whether the hypothesis that first passed the threshold was right (ground truth).
+    pub localized_correctly: Option<bool>,
+    /// The belief's top hypothesis after each update (strategy `signs`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub belief: Vec<BeliefSample>,
     pub halted_actions: usize,
     pub events: Vec<MissionEvent>,
     /// Ground-truth trajectory `[x, y, level]`, one point per second, for rendering.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<[f64; 3]>,
+}
+
+/// The floor-plan belief at one moment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BeliefSample {
+    pub t_s: f64,
+    pub signs_read: usize,
+    pub top_node: i64,
+    pub yaw_deg: f64,
+    pub probability: f64,
+    /// Against ground truth (within 3 m and 45 degrees), where the world knows it.
+    pub correct: Option<bool>,
 }
 
 /// Success weighted by path length.

@@ -36,9 +36,10 @@ pub struct SimConfig {
     /// Edges (indices) that are physically blocked.
     pub blocked_edges: Vec<usize>,
     /// Where the odometry frame sits in the map: `[x_m, y_m, yaw_rad]` of the odometry
-    /// origin. Odometry, sightings and openings are reported in that frame, so a robot
-    /// with an unknown start cannot read its map pose off them.
-    pub map_from_odom: [f64; 3],
+    /// origin; `None`: the start pose, as robots' odometry starts at zero. Odometry,
+    /// sightings and openings are reported in that frame, so a robot with an unknown
+    /// start cannot read its map pose off them.
+    pub map_from_odom: Option<[f64; 3]>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -60,7 +61,7 @@ impl Default for SimConfig {
             plane_noise_m: 0.02,
             plane_noise_deg: 1.0,
             blocked_edges: Vec::new(),
-            map_from_odom: [0.0, 0.0, 0.0],
+            map_from_odom: None,
         }
     }
 }
@@ -99,7 +100,10 @@ impl SimWorld {
             heading_rad,
             level: n.level,
         };
-        let odometry = odom_from_map_pose(&config.map_from_odom, &pose);
+        let map_from_odom = config
+            .map_from_odom
+            .unwrap_or([pose.x_m, pose.y_m, pose.heading_rad]);
+        let odometry = odom_from_map_pose(&map_from_odom, &pose);
         let cell = config.sign_range_m.max(1.0);
         let mut sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>> =
             std::collections::BTreeMap::new();
@@ -340,8 +344,15 @@ impl SimWorld {
                 y_m,
                 heading_rad,
             } => {
+                // The target is in the odometry frame: place it relative to where the robot
+                // believes it is, as a real controller driving on odometry would.
+                let rot = self.odometry.heading_rad - self.pose.heading_rad;
+                let (dx, dy) = (x_m - self.odometry.x_m, y_m - self.odometry.y_m);
+                let (c, s) = (rot.cos(), rot.sin());
+                let target_x = self.pose.x_m + c * dx + s * dy;
+                let target_y = self.pose.y_m - s * dx + c * dy;
                 self.location = GraphLocation::OffGraph;
-                self.straight_line(x_m, y_m, Some(heading_rad), reach_m)
+                self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
             MotionCommand::RejoinNearest => {
                 match self

@@ -1,0 +1,432 @@
+//! Global localization against the floor plan: a discrete Bayes filter over
+//! (route node, yaw of the odometry frame in the map), 10 degree bins.
+//!
+//! Observation models:
+//! - **motion**: the odometry displacement between two junctions, turned into the map by
+//!   the hypothesis' yaw, must match the displacement between the hypothesised nodes
+//!   (any node within two walkable hops, so servo detours that rejoin elsewhere fit);
+//! - **openings**: the corridors seen leaving a junction must match the node's walkable
+//!   edges turned by the yaw;
+//! - **signs**: a cue's bearing, turned into the map, should agree with the first edge of
+//!   the shortest walkable path from the node to the named place; a locational cue says
+//!   the place is here. Each cue may be misread (`CUE_MISREAD`) and a whole reading may be
+//!   junk (`READING_JUNK`), so one bad sign cannot wipe out the true hypothesis;
+//! - **plates**: a door plate read at a node says the node is that place's.
+//!
+//! After every update a little uniform mass is mixed back in, so the filter can recover
+//! from a run of bad evidence.
+
+use crate::cue::{Cue, Direction};
+use crate::floorplan::FloorPlan;
+use crate::geometry::{bearing_difference_deg, wrap_deg};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+pub const YAW_BINS: usize = 36;
+const BIN_DEG: f64 = 360.0 / YAW_BINS as f64;
+/// Probability that one cue is misread (wrong direction, wrong name, invented).
+const CUE_MISREAD: f64 = 0.15;
+/// Probability that a whole reading carries no information.
+const READING_JUNK: f64 = 0.02;
+/// Uniform mass mixed back after each update.
+const RECOVERY: f64 = 1e-4;
+/// Mass on one (node, yaw +- 1 bin) needed to call the robot localized.
+pub const LOCALIZED_THRESHOLD: f64 = 0.7;
+
+/// The belief's best guess.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Hypothesis {
+    /// Index into `FloorPlan::nodes`.
+    pub node: usize,
+    pub node_id: i64,
+    /// Yaw of the odometry frame in the map, degrees.
+    pub yaw_deg: f64,
+    /// Mass on this node with the yaw within one bin.
+    pub probability: f64,
+}
+
+pub struct Belief {
+    plan: Arc<FloorPlan>,
+    route: Vec<usize>,
+    index_of: BTreeMap<usize, usize>,
+    /// Route nodes within two walkable hops of each route node (by route index).
+    near: Vec<Vec<usize>>,
+    /// `prob[r * YAW_BINS + b]`.
+    prob: Vec<f64>,
+    bearings: BTreeMap<usize, PlaceBearings>,
+}
+
+struct PlaceBearings {
+    distance: Vec<f64>,
+    first_bearing: Vec<Option<Option<f64>>>,
+}
+
+/// A corridor seen leaving the junction, odometry frame.
+#[derive(Clone, Copy, Debug)]
+pub struct SeenOpening {
+    pub bearing_deg: Option<f64>,
+    pub to_level: i64,
+}
+
+impl Belief {
+    /// A uniform belief over the route nodes of `level`.
+    pub fn uniform(plan: Arc<FloorPlan>, level: i64) -> Belief {
+        let route: Vec<usize> = plan
+            .route_nodes()
+            .filter(|&n| plan.nodes[n].level == level)
+            .collect();
+        let all_route: Vec<usize> = plan.route_nodes().collect();
+        let index_of: BTreeMap<usize, usize> =
+            all_route.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+        let near = all_route
+            .iter()
+            .map(|&n| {
+                let mut set = vec![n];
+                for e in plan.outgoing_walkable(n) {
+                    let m = plan.edge_end(e);
+                    set.push(m);
+                    for f in plan.outgoing_walkable(m) {
+                        set.push(plan.edge_end(f));
+                    }
+                }
+                set.sort_unstable();
+                set.dedup();
+                set.into_iter()
+                    .filter_map(|m| index_of.get(&m).copied())
+                    .collect()
+            })
+            .collect();
+        let mut prob = vec![0.0; all_route.len() * YAW_BINS];
+        let on_level: Vec<usize> = route
+            .iter()
+            .filter_map(|n| index_of.get(n).copied())
+            .collect();
+        let p = 1.0 / (on_level.len().max(1) * YAW_BINS) as f64;
+        for r in on_level {
+            for b in 0..YAW_BINS {
+                prob[r * YAW_BINS + b] = p;
+            }
+        }
+        Belief {
+            plan,
+            route: all_route,
+            index_of,
+            near,
+            prob,
+            bearings: BTreeMap::new(),
+        }
+    }
+
+    fn yaw_deg(bin: usize) -> f64 {
+        bin as f64 * BIN_DEG
+    }
+
+    /// The junction moved from one node to another: `odom_delta` is the displacement in
+    /// the odometry frame, `to_level` the level arrived at.
+    pub fn motion_update(&mut self, odom_delta: [f64; 2], to_level: i64) {
+        let length = odom_delta[0].hypot(odom_delta[1]);
+        let sigma = 1.5 + 0.1 * length;
+        let mut next = vec![0.0; self.prob.len()];
+        for r in 0..self.route.len() {
+            let n = &self.plan.nodes[self.route[r]];
+            for b in 0..YAW_BINS {
+                let p = self.prob[r * YAW_BINS + b];
+                if p < 1e-12 {
+                    continue;
+                }
+                let yaw = Self::yaw_deg(b).to_radians();
+                let (c, s) = (yaw.cos(), yaw.sin());
+                let u = [
+                    c * odom_delta[0] - s * odom_delta[1],
+                    s * odom_delta[0] + c * odom_delta[1],
+                ];
+                for &q in &self.near[r] {
+                    let m = &self.plan.nodes[self.route[q]];
+                    if m.level != to_level {
+                        continue;
+                    }
+                    let w = [m.x_m - n.x_m - u[0], m.y_m - n.y_m - u[1]];
+                    let d2 = w[0] * w[0] + w[1] * w[1];
+                    next[q * YAW_BINS + b] += p * (-d2 / (2.0 * sigma * sigma)).exp();
+                }
+            }
+        }
+        self.prob = next;
+        self.finish_update();
+    }
+
+    /// The corridors seen leaving the current junction.
+    pub fn openings_update(&mut self, openings: &[SeenOpening]) {
+        let seen: Vec<f64> = openings.iter().filter_map(|o| o.bearing_deg).collect();
+        if seen.is_empty() {
+            return;
+        }
+        let map_bearings: Vec<Vec<f64>> = self
+            .route
+            .iter()
+            .map(|&n| {
+                self.plan
+                    .outgoing_walkable(n)
+                    .into_iter()
+                    .filter_map(|e| self.plan.edge_bearing_deg(e))
+                    .collect()
+            })
+            .collect();
+        for (r, edges) in map_bearings.iter().enumerate() {
+            for b in 0..YAW_BINS {
+                let i = r * YAW_BINS + b;
+                if self.prob[i] < 1e-15 {
+                    continue;
+                }
+                let yaw = Self::yaw_deg(b);
+                let mut l = 1.0;
+                for &o in &seen {
+                    let best = edges
+                        .iter()
+                        .map(|&e| bearing_difference_deg(e, o + yaw))
+                        .fold(180.0, f64::min);
+                    l *= 0.05 + (-(best * best) / (2.0 * 15.0 * 15.0)).exp();
+                }
+                if edges.len() != seen.len() {
+                    l *= 0.2;
+                }
+                self.prob[i] *= l;
+            }
+        }
+        self.finish_update();
+    }
+
+    /// A sign read at the current junction: cues with bearings in the odometry frame.
+    pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) {
+        let mut known: Vec<(usize, bool, &Vec<f64>)> = Vec::new();
+        for (cue, bearings) in cues {
+            if let Some((p, _)) = self.plan.find_place(&cue.place) {
+                if self.plan.places[p].access_nodes.is_empty() {
+                    continue;
+                }
+                known.push((
+                    p,
+                    cue.dir.iter().any(|d| d == Direction::Locational),
+                    bearings,
+                ));
+            }
+        }
+        if known.is_empty() {
+            return;
+        }
+        for &(p, _, _) in &known {
+            self.ensure_place(p);
+        }
+        for r in 0..self.route.len() {
+            let node = self.route[r];
+            let node_bearings: Vec<(f64, Option<f64>)> = known
+                .iter()
+                .map(|&(p, _, _)| self.bearing_from(p, node))
+                .collect();
+            for b in 0..YAW_BINS {
+                let i = r * YAW_BINS + b;
+                if self.prob[i] < 1e-15 {
+                    continue;
+                }
+                let yaw = Self::yaw_deg(b);
+                let mut l = 1.0;
+                for (k, &(_, locational, bearings)) in known.iter().enumerate() {
+                    let (distance, path_bearing) = node_bearings[k];
+                    let agrees = if locational {
+                        distance <= 15.0
+                    } else {
+                        match path_bearing {
+                            Some(pb) => bearings
+                                .iter()
+                                .any(|&x| bearing_difference_deg(x + yaw, pb) <= 45.0),
+                            None => false,
+                        }
+                    };
+                    l *= if agrees {
+                        1.0 - CUE_MISREAD
+                    } else {
+                        CUE_MISREAD
+                    };
+                }
+                self.prob[i] *= READING_JUNK + (1.0 - READING_JUNK) * l;
+            }
+        }
+        self.finish_update();
+    }
+
+    /// Door plates read at the current node.
+    pub fn plate_update(&mut self, names: &[String]) {
+        let places: Vec<usize> = names
+            .iter()
+            .filter_map(|n| self.plan.find_place(n).map(|(p, _)| p))
+            .collect();
+        if places.is_empty() {
+            return;
+        }
+        for r in 0..self.route.len() {
+            let node = self.route[r];
+            let here = places
+                .iter()
+                .all(|&p| self.plan.places[p].access_nodes.contains(&node));
+            let l = if here { 1.0 } else { 0.02 };
+            for b in 0..YAW_BINS {
+                self.prob[r * YAW_BINS + b] *= l;
+            }
+        }
+        self.finish_update();
+    }
+
+    fn ensure_place(&mut self, p: usize) {
+        if !self.bearings.contains_key(&p) {
+            let distance = self.plan.distances_to(&self.plan.places[p].access_nodes);
+            let first_bearing = vec![None; self.plan.nodes.len()];
+            self.bearings.insert(
+                p,
+                PlaceBearings {
+                    distance,
+                    first_bearing,
+                },
+            );
+        }
+    }
+
+    /// Walking distance from `node` to place `p` and the bearing its path leaves at.
+    fn bearing_from(&mut self, p: usize, node: usize) -> (f64, Option<f64>) {
+        let plan = Arc::clone(&self.plan);
+        let Some(pb) = self.bearings.get_mut(&p) else {
+            return (f64::INFINITY, None);
+        };
+        let bearing = *pb.first_bearing[node]
+            .get_or_insert_with(|| plan.path_bearing_deg(node, &pb.distance));
+        (pb.distance[node], bearing)
+    }
+
+    fn finish_update(&mut self) {
+        let total: f64 = self.prob.iter().sum();
+        let n = self.prob.len().max(1) as f64;
+        if !(total.is_finite() && total > 0.0) {
+            // Nothing explained the evidence: start over rather than divide by zero.
+            self.prob.iter_mut().for_each(|p| *p = 1.0 / n);
+            return;
+        }
+        for p in &mut self.prob {
+            *p = (1.0 - RECOVERY) * (*p / total) + RECOVERY / n;
+        }
+    }
+
+    /// Sum of all mass (1 up to rounding).
+    pub fn total(&self) -> f64 {
+        self.prob.iter().sum()
+    }
+
+    /// Probability of the hypothesis (node, yaw bin of `yaw_deg`), for tests.
+    pub fn probability_of(&self, node: usize, yaw_deg: f64) -> f64 {
+        let Some(&r) = self.index_of.get(&node) else {
+            return 0.0;
+        };
+        let b = ((wrap_deg(yaw_deg) + 360.0) / BIN_DEG).round() as usize % YAW_BINS;
+        self.prob[r * YAW_BINS + b]
+    }
+
+    /// The most probable node and yaw, with the mass on that node within one yaw bin.
+    pub fn top(&self) -> Hypothesis {
+        let (best, _) =
+            self.prob
+                .iter()
+                .enumerate()
+                .fold((0, f64::NEG_INFINITY), |(bi, bp), (i, &p)| {
+                    if p > bp {
+                        (i, p)
+                    } else {
+                        (bi, bp)
+                    }
+                });
+        let (r, b) = (best / YAW_BINS, best % YAW_BINS);
+        let probability: f64 = [YAW_BINS - 1, 0, 1]
+            .iter()
+            .map(|d| self.prob[r * YAW_BINS + (b + d) % YAW_BINS])
+            .sum();
+        let node = self.route[r];
+        Hypothesis {
+            node,
+            node_id: self.plan.nodes[node].id,
+            yaw_deg: wrap_deg(Self::yaw_deg(b)),
+            probability,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cue::Cue;
+    use crate::floorplan::{parse_floor_plan, DEFAULT_MAP_GEOJSON};
+
+    fn hospital() -> Arc<FloorPlan> {
+        Arc::new(parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").unwrap())
+    }
+
+    /// Cues of a sign as the robot would read them with the odometry frame turned by
+    /// `yaw_deg` from the map.
+    fn observed(plan: &FloorPlan, sign_index: usize, yaw_deg: f64) -> Vec<(Cue, Vec<f64>)> {
+        let sign = &plan.signs[sign_index];
+        sign.cues
+            .iter()
+            .map(|c| {
+                let b = c
+                    .dir
+                    .iter()
+                    .filter_map(|d| d.navigation_offset_deg())
+                    .map(|o| wrap_deg(sign.facing_deg + 180.0 + o - yaw_deg))
+                    .collect();
+                (c.clone(), b)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn exact_readings_never_rule_out_the_true_pose_and_localize() {
+        let plan = hospital();
+        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let yaw = 40.0;
+        // Signs 0 and 2 stand at node 2 and node 7 of the hospital (ids 2 and 7).
+        let n2 = plan.node_index(2).unwrap();
+        let n7 = plan.node_index(7).unwrap();
+        belief.sign_update(&observed(&plan, 0, yaw));
+        assert!(belief.probability_of(n2, yaw) > 1e-6);
+        let (a, b) = (&plan.nodes[n2], &plan.nodes[n7]);
+        let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
+        let r = (-yaw).to_radians();
+        belief.motion_update(
+            [dx * r.cos() - dy * r.sin(), dx * r.sin() + dy * r.cos()],
+            0,
+        );
+        belief.sign_update(&observed(&plan, 2, yaw));
+        let top = belief.top();
+        assert_eq!(top.node, n7, "{top:?}");
+        assert!(bearing_difference_deg(top.yaw_deg, yaw) <= 10.0, "{top:?}");
+        assert!(top.probability > LOCALIZED_THRESHOLD, "{top:?}");
+        assert!((belief.total() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn one_garbage_reading_does_not_destroy_the_true_hypothesis() {
+        let plan = hospital();
+        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let n2 = plan.node_index(2).unwrap();
+        belief.sign_update(&observed(&plan, 0, 0.0));
+        belief.sign_update(&observed(&plan, 1, 0.0));
+        let before = belief.probability_of(n2, 0.0);
+        // Every arrow reversed.
+        let garbage: Vec<(Cue, Vec<f64>)> = observed(&plan, 0, 0.0)
+            .into_iter()
+            .map(|(c, b)| (c, b.iter().map(|x| x + 180.0).collect()))
+            .collect();
+        belief.sign_update(&garbage);
+        let after = belief.probability_of(n2, 0.0);
+        assert!(after > before * 1e-3, "{before} -> {after}");
+        belief.sign_update(&observed(&plan, 0, 0.0));
+        assert_eq!(belief.top().node, n2);
+    }
+}
