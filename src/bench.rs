@@ -111,6 +111,13 @@ pub struct BenchSummary {
     pub mean_path_over_shortest: f64,
     pub mean_signs_read: f64,
     pub mean_sim_time_s: f64,
+    /// Median of `localized_after_signs` over episodes that localized.
+    pub localized_after_signs_median: Option<f64>,
+    /// Episodes whose belief passed the threshold with a wrong hypothesis.
+    pub wrong_localization_rate: f64,
+    /// Episodes whose top hypothesis was right (3 m, 45 deg) once at most two signs had
+    /// been read, among episodes with a belief.
+    pub correct_after_two_signs_rate: Option<f64>,
 }
 
 pub fn summarize(
@@ -139,5 +146,153 @@ pub fn summarize(
         },
         mean_signs_read: reports.iter().map(|r| r.signs_read as f64).sum::<f64>() / n,
         mean_sim_time_s: reports.iter().map(|r| r.sim_time_s).sum::<f64>() / n,
+        localized_after_signs_median: median(
+            reports
+                .iter()
+                .filter_map(|r| r.localized_after_signs.map(|v| v as f64))
+                .collect(),
+        ),
+        wrong_localization_rate: reports
+            .iter()
+            .filter(|r| r.localized_correctly == Some(false))
+            .count() as f64
+            / n,
+        correct_after_two_signs_rate: {
+            let judged: Vec<bool> = reports.iter().filter_map(correct_after_two_signs).collect();
+            (!judged.is_empty())
+                .then(|| judged.iter().filter(|c| **c).count() as f64 / judged.len() as f64)
+        },
     }
+}
+
+/// Whether the belief's top hypothesis was right at the last update with at most two
+/// signs read (the quality bar of the floor-plan localization).
+pub fn correct_after_two_signs(report: &MissionReport) -> Option<bool> {
+    report
+        .belief
+        .iter()
+        .rev()
+        .find(|b| b.signs_read <= 2)
+        .and_then(|b| b.correct)
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    Some(if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        (v[m - 1] + v[m]) / 2.0
+    })
+}
+
+/// A bar chart of mean SPL per map and strategy (.svg with labels, or .png without).
+pub fn plot_spl(summaries: &[BenchSummary], path: &std::path::Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "svg" => draw_spl(
+            SVGBackend::new(path, (900, 500)).into_drawing_area(),
+            summaries,
+            true,
+        ),
+        "png" => draw_spl(
+            BitMapBackend::new(path, (900, 500)).into_drawing_area(),
+            summaries,
+            false,
+        ),
+        other => Err(format!(
+            "unsupported plot format {other:?} (use .svg or .png)"
+        )),
+    }
+}
+
+fn draw_spl<DB: plotters::prelude::DrawingBackend>(
+    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    summaries: &[BenchSummary],
+    labels: bool,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let mut maps: Vec<String> = summaries.iter().map(|s| s.map.clone()).collect();
+    maps.dedup();
+    let mut strategies: Vec<String> = summaries.iter().map(|s| s.strategy.clone()).collect();
+    strategies.sort();
+    strategies.dedup();
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+    ];
+    let e = |x: String| x;
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let groups = maps.len().max(1) as f64;
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(20);
+    if labels {
+        builder
+            .caption("mean SPL per map and strategy", ("sans-serif", 20))
+            .x_label_area_size(40)
+            .y_label_area_size(50);
+    }
+    let mut chart = builder
+        .build_cartesian_2d(0.0..groups, 0.0..1.05)
+        .map_err(|x| e(x.to_string()))?;
+    if labels {
+        let names = maps.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(maps.len() * 2 + 1)
+            .x_label_formatter(&|x: &f64| {
+                let i = x.floor() as usize;
+                if (x - x.floor() - 0.5).abs() < 0.26 {
+                    names.get(i).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("SPL")
+            .draw()
+            .map_err(|x| e(x.to_string()))?;
+    }
+    let width = 0.8 / strategies.len().max(1) as f64;
+    for (si, strategy) in strategies.iter().enumerate() {
+        let colour = colours[si % colours.len()];
+        let bars: Vec<Rectangle<(f64, f64)>> = summaries
+            .iter()
+            .filter(|s| &s.strategy == strategy)
+            .filter_map(|s| {
+                let mi = maps.iter().position(|m| m == &s.map)? as f64;
+                let x0 = mi + 0.1 + si as f64 * width;
+                Some(Rectangle::new(
+                    [(x0, 0.0), (x0 + width * 0.9, s.mean_spl)],
+                    colour.filled(),
+                ))
+            })
+            .collect();
+        let series = chart.draw_series(bars).map_err(|x| e(x.to_string()))?;
+        if labels {
+            series.label(strategy.clone()).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
+            });
+        }
+    }
+    if labels {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|x| e(x.to_string()))?;
+    }
+    root.present().map_err(|x| e(x.to_string()))
 }

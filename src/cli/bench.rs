@@ -32,6 +32,9 @@ pub struct BenchArgs {
     /// Write all summaries and per-episode reports as JSON.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Draw mean SPL per strategy and map (.svg or .png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -58,15 +61,30 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         None => default_tree(),
     };
     let strategies = if args.strategy.is_empty() {
-        vec![Strategy::Signs, Strategy::Explore, Strategy::Oracle]
+        vec![
+            Strategy::Signs,
+            Strategy::Mapless,
+            Strategy::Explore,
+            Strategy::Oracle,
+        ]
     } else {
         args.strategy.clone()
     };
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     println!(
-        "{:<22} {:<8} {:>8} {:>8} {:>8} {:>10} {:>8} {:>9}",
-        "map", "strategy", "episodes", "success", "SPL", "path/short", "signs", "wall s"
+        "{:<18} {:<8} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7}",
+        "map",
+        "strategy",
+        "episodes",
+        "success",
+        "SPL",
+        "path/short",
+        "signs",
+        "loc.after",
+        "wrong",
+        "ok<=2sig",
+        "wall s"
     );
     for file in &files {
         let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
@@ -84,8 +102,11 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .map_err(BadInput)?;
             let wall = started.elapsed().as_secs_f64();
             let s = summarize(&plan.name, strategy, &args.perception, &reports);
+            let opt = |v: Option<f64>, digits: usize| {
+                v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
+            };
             println!(
-                "{:<22} {:<8} {:>8} {:>8.3} {:>8.3} {:>10.3} {:>8.2} {:>9.2}",
+                "{:<18} {:<8} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.2}",
                 s.map,
                 s.strategy,
                 s.episodes,
@@ -93,6 +114,9 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 s.mean_spl,
                 s.mean_path_over_shortest,
                 s.mean_signs_read,
+                opt(s.localized_after_signs_median, 1),
+                s.wrong_localization_rate,
+                opt(s.correct_after_two_signs_rate, 3),
                 wall
             );
             if !quiet {
@@ -106,6 +130,10 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             all.push(serde_json::json!({"summary": s, "episodes": reports}));
             summaries.push(s);
         }
+    }
+    if let Some(plot) = &args.plot {
+        crate::bench::plot_spl(&summaries, plot)
+            .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {
         write_output(

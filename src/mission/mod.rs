@@ -178,7 +178,6 @@ pub struct Mission<W: World> {
     last_node_odometry: Option<Pose2>,
     /// A read sign's cues (odometry-frame bearings), applied when back on the graph.
     pending_sign: Option<Vec<(Cue, Vec<f64>)>>,
-    plates_applied: bool,
     localized_after_signs: Option<usize>,
     localized_correctly: Option<bool>,
     belief_samples: Vec<report::BeliefSample>,
@@ -293,7 +292,6 @@ impl<W: World> Mission<W> {
             belief: None,
             last_node_odometry: None,
             pending_sign: None,
-            plates_applied: false,
             localized_after_signs: None,
             localized_correctly: None,
             belief_samples: Vec::new(),
@@ -507,16 +505,6 @@ impl<W: World> Mission<W> {
             WorldResponse::PlacePlates { names } => names,
             _ => return false,
         };
-        if !names.is_empty()
-            && !self.plates_applied
-            && matches!(self.location, GraphLocation::Node { .. })
-        {
-            self.plates_applied = true;
-            if let Some(b) = self.belief.as_mut() {
-                b.plate_update(&names);
-                self.after_belief_update();
-            }
-        }
         let goal = &self.plan.places[self.goal_place];
         names.iter().any(|n| {
             std::iter::once(&goal.name)
@@ -653,7 +641,6 @@ impl<W: World> Mission<W> {
         if !matches!(self.location, GraphLocation::Node { .. }) {
             return;
         }
-        self.plates_applied = false;
         self.topomap.add_keyframe(round3(self.t_s), odometry);
         if self.config.strategy != Strategy::Signs {
             self.last_node_odometry = Some(odometry);
@@ -683,6 +670,11 @@ impl<W: World> Mission<W> {
             belief.sign_update(&cues);
         }
         self.last_node_odometry = Some(odometry);
+        if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {
+            if let Some(belief) = self.belief.as_mut() {
+                belief.plate_update(&names);
+            }
+        }
         self.after_belief_update();
     }
 
