@@ -35,6 +35,10 @@ pub struct BenchArgs {
     /// Draw mean SPL per strategy and map (.svg or .png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Instead of missions, time belief updates on each map and on synthetic grids of
+    /// these sizes (e.g. `--belief-timing 1000,10000`).
+    #[arg(long, value_delimiter = ',')]
+    pub belief_timing: Option<Vec<usize>>,
 }
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -55,6 +59,37 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             args.maps.display()
         ))
         .into());
+    }
+    if let Some(sizes) = &args.belief_timing {
+        println!(
+            "{:<22} {:>11} {:>10} {:>10} {:>11} {:>10} {:>9}",
+            "map", "route nodes", "hypotheses", "motion ms", "openings ms", "sign ms", "sign p90"
+        );
+        let mut plans = Vec::new();
+        for file in &files {
+            plans.push(Arc::new(
+                FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?,
+            ));
+        }
+        for &n in sizes {
+            plans.push(Arc::new(
+                crate::bench::synthetic_grid_plan(n).map_err(BadInput)?,
+            ));
+        }
+        for plan in &plans {
+            let t = crate::bench::time_belief_updates(plan, 20);
+            println!(
+                "{:<22} {:>11} {:>10} {:>10.3} {:>11.3} {:>10.3} {:>9.3}",
+                t.map,
+                t.route_nodes,
+                t.hypotheses,
+                t.motion_ms_median,
+                t.openings_ms_median,
+                t.sign_ms_median,
+                t.sign_ms_p90
+            );
+        }
+        return Ok(Outcome::Success);
     }
     let tree = match &args.tree {
         Some(p) => load_tree_file(p).map_err(|e| BadInput(e.to_string()))?,

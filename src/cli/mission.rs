@@ -55,6 +55,9 @@ pub struct MissionArgs {
     /// Record what the robot perceived and did, for `signnav replay`.
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Write the robot's topo-semantic map (JSON).
+    #[arg(long)]
+    pub map_out: Option<PathBuf>,
     /// Noisy odometry (2% of distance, 0.5 deg per metre).
     #[arg(long)]
     pub noisy_odometry: bool,
@@ -142,6 +145,13 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         mission.on_event(print_progress);
     }
     let outcome = mission.run(&tree);
+    if let Some(path) = &args.map_out {
+        std::fs::write(
+            path,
+            serde_json::to_string_pretty(&outcome.topomap.to_file())?,
+        )
+        .with_context(|| format!("writing {}", path.display()))?;
+    }
     finish(
         &plan,
         outcome,

@@ -172,7 +172,7 @@ pub struct Mission<W: World> {
     last_choice_reason: String,
     arrived: bool,
     // the topo-semantic map and the floor-plan belief
-    pub topomap: TopoMap,
+    topomap: TopoMap,
     belief: Option<Belief>,
     /// Odometry at the last junction, for motion updates.
     last_node_odometry: Option<Pose2>,
@@ -200,6 +200,7 @@ pub struct MissionOutcome {
     pub recording: Vec<RecordedCall>,
     pub tick_log: Vec<TickLogEntry>,
     pub observations: Vec<SignObservation>,
+    pub topomap: TopoMap,
 }
 
 /// Resolves a goal name against the floor plan's places.
@@ -415,6 +416,7 @@ impl<W: World> Mission<W> {
             recording: self.recording,
             tick_log: runner.take_log(),
             observations: self.observations,
+            topomap: self.topomap,
         };
         (outcome, self.world)
     }

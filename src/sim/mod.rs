@@ -77,6 +77,9 @@ pub struct SimWorld {
     /// Signs bucketed by level and a grid of `sign_range_m` cells, so a camera frame only
     /// looks at the boards around the robot.
     sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>>,
+    /// Route nodes around where the robot left the graph: a detour rejoins among them,
+    /// as a robot can only drive back through the space it came from.
+    rejoin_candidates: Vec<usize>,
 }
 
 fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
@@ -112,6 +115,7 @@ impl SimWorld {
             sign_grid.entry((s.level, cx, cy)).or_default().push(i);
         }
         SimWorld {
+            rejoin_candidates: Vec::new(),
             sign_grid,
             plan,
             config,
@@ -351,14 +355,48 @@ impl SimWorld {
                 let (c, s) = (rot.cos(), rot.sin());
                 let target_x = self.pose.x_m + c * dx + s * dy;
                 let target_y = self.pose.y_m - s * dx + c * dy;
+                let around: Vec<usize> = match self.location {
+                    GraphLocation::Node { node } => vec![node],
+                    GraphLocation::Edge { edge, .. } => {
+                        vec![self.plan.edge_start(edge), self.plan.edge_end(edge)]
+                    }
+                    GraphLocation::OffGraph => Vec::new(),
+                };
+                if !around.is_empty() {
+                    let mut c = around.clone();
+                    for n in around {
+                        c.extend(
+                            self.plan
+                                .outgoing_walkable(n)
+                                .into_iter()
+                                .map(|e| self.plan.edge_end(e)),
+                        );
+                    }
+                    c.sort_unstable();
+                    c.dedup();
+                    self.rejoin_candidates = c;
+                }
                 self.location = GraphLocation::OffGraph;
                 self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
             MotionCommand::RejoinNearest => {
-                match self
-                    .plan
-                    .nearest_route_node(self.pose.x_m, self.pose.y_m, self.pose.level)
-                {
+                let nearest = self
+                    .rejoin_candidates
+                    .iter()
+                    .copied()
+                    .filter(|&n| self.plan.nodes[n].level == self.pose.level)
+                    .min_by(|&a, &b| {
+                        let (na, nb) = (&self.plan.nodes[a], &self.plan.nodes[b]);
+                        self.pose
+                            .distance_to(na.x_m, na.y_m)
+                            .total_cmp(&self.pose.distance_to(nb.x_m, nb.y_m))
+                            .then(na.id.cmp(&nb.id))
+                    })
+                    .or_else(|| {
+                        self.plan
+                            .nearest_route_node(self.pose.x_m, self.pose.y_m, self.pose.level)
+                    });
+                match nearest {
                     Some(node) => self.drive(&MotionCommand::RejoinGraph { node }, dt_s),
                     None => MotionStatus::Blocked {
                         reason: "no route node on this level".into(),

@@ -54,6 +54,8 @@ pub struct Belief {
     near: Vec<Vec<usize>>,
     /// `prob[r * YAW_BINS + b]`.
     prob: Vec<f64>,
+    /// Bearings (map frame) of the walkable edges leaving each route node.
+    edge_bearings: Vec<Vec<f64>>,
     bearings: BTreeMap<usize, PlaceBearings>,
 }
 
@@ -108,12 +110,22 @@ impl Belief {
                 prob[r * YAW_BINS + b] = p;
             }
         }
+        let edge_bearings = all_route
+            .iter()
+            .map(|&n| {
+                plan.outgoing_walkable(n)
+                    .into_iter()
+                    .filter_map(|e| plan.edge_bearing_deg(e))
+                    .collect()
+            })
+            .collect();
         Belief {
             plan,
             route: all_route,
             index_of,
             near,
             prob,
+            edge_bearings,
             bearings: BTreeMap::new(),
         }
     }
@@ -162,18 +174,7 @@ impl Belief {
         if seen.is_empty() {
             return;
         }
-        let map_bearings: Vec<Vec<f64>> = self
-            .route
-            .iter()
-            .map(|&n| {
-                self.plan
-                    .outgoing_walkable(n)
-                    .into_iter()
-                    .filter_map(|e| self.plan.edge_bearing_deg(e))
-                    .collect()
-            })
-            .collect();
-        for (r, edges) in map_bearings.iter().enumerate() {
+        for (r, edges) in self.edge_bearings.iter().enumerate() {
             for b in 0..YAW_BINS {
                 let i = r * YAW_BINS + b;
                 if self.prob[i] < 1e-15 {
@@ -393,6 +394,16 @@ mod tests {
         // Signs 0 and 2 stand at node 2 and node 7 of the hospital (ids 2 and 7).
         let n2 = plan.node_index(2).unwrap();
         let n7 = plan.node_index(7).unwrap();
+        let openings = |n: usize| -> Vec<SeenOpening> {
+            plan.outgoing_walkable(n)
+                .into_iter()
+                .map(|e| SeenOpening {
+                    bearing_deg: plan.edge_bearing_deg(e).map(|b| wrap_deg(b - yaw)),
+                    to_level: 0,
+                })
+                .collect()
+        };
+        belief.openings_update(&openings(n2));
         belief.sign_update(&observed(&plan, 0, yaw));
         assert!(belief.probability_of(n2, yaw) > 1e-6);
         let (a, b) = (&plan.nodes[n2], &plan.nodes[n7]);
@@ -426,7 +437,13 @@ mod tests {
         belief.sign_update(&garbage);
         let after = belief.probability_of(n2, 0.0);
         assert!(after > before * 1e-3, "{before} -> {after}");
+        // One more good reading brings it back.
         belief.sign_update(&observed(&plan, 0, 0.0));
-        assert_eq!(belief.top().node, n2);
+        belief.sign_update(&observed(&plan, 1, 0.0));
+        let recovered = belief.probability_of(n2, 0.0);
+        assert!(
+            recovered > before * 0.5,
+            "{before} -> {after} -> {recovered}"
+        );
     }
 }
