@@ -212,13 +212,30 @@ fn draw<DB: DrawingBackend>(
             ))
             .map_err(|e| err(e.to_string()))?;
         }
-        for o in observations.iter().filter(|o| o.pose.level == level) {
+        // Where each sign was read, with its cues as arrows (map frame, from ground truth).
+        for o in observations {
+            let Some(p) = o.true_pose.filter(|p| p.level == level) else {
+                continue;
+            };
             plot.draw(&Cross::new(
-                (o.pose.x_m, o.pose.y_m),
+                (p.x_m, p.y_m),
                 6,
                 RGBColor(0, 150, 0).stroke_width(2),
             ))
             .map_err(|e| err(e.to_string()))?;
+            let turn = p.heading_rad - o.pose.heading_rad;
+            let facing = o.plane.normal[1].atan2(o.plane.normal[0]) + turn;
+            for cue in &o.reading.cues {
+                for off in cue.dir.iter().filter_map(|d| d.navigation_offset_deg()) {
+                    let b = facing + std::f64::consts::PI + off.to_radians();
+                    let tip = (p.x_m + 3.0 * b.cos(), p.y_m + 3.0 * b.sin());
+                    plot.draw(&PathElement::new(
+                        vec![(p.x_m, p.y_m), tip],
+                        RGBColor(0, 150, 0).mix(0.5).stroke_width(1),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+                }
+            }
         }
     }
     root.present().map_err(|e| err(e.to_string()))

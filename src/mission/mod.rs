@@ -117,7 +117,10 @@ pub struct RecordedCall {
 pub struct SignObservation {
     pub t_s: f64,
     pub sign_id: i64,
+    /// Odometry frame.
     pub pose: Pose2,
+    /// Map frame, where the world knows it (simulation): for pictures and scoring.
+    pub true_pose: Option<Pose2>,
     pub plane: SignPlane,
     pub reading: SignReading,
 }
@@ -1256,6 +1259,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                         heading_rad: 0.0,
                         level,
                     }),
+                    true_pose: self.last_truth,
                     plane: sighting.plane.clone(),
                     reading,
                 });
