@@ -7,6 +7,7 @@ pub mod bt;
 pub mod camera;
 pub mod cli;
 pub mod cue;
+pub mod eval;
 pub mod floorplan;
 pub mod geometry;
 pub mod mission;

@@ -1,6 +1,7 @@
 //! Command-line front end: one module per subcommand.
 
 mod bench;
+mod eval;
 mod map;
 mod mission;
 mod replay;
@@ -37,6 +38,9 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Benchmark navigation: random starts and goals, in parallel.
     Bench(bench::BenchArgs),
+    /// The paper's perception metrics on the released data.
+    #[command(subcommand)]
+    Eval(eval::EvalCommand),
 }
 
 /// Bad input from the user: exit status 2 with the reason.
@@ -66,6 +70,7 @@ pub fn main() -> ExitCode {
         Command::Tree(cmd) => tree::run(cmd),
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args, cli.quiet),
+        Command::Eval(cmd) => eval::run(cmd),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

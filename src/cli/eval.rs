@@ -1,0 +1,156 @@
+//! `signnav eval`: the paper's metrics on the released data format.
+
+use super::{BadInput, Outcome};
+use crate::eval::recognition::{
+    load_ground_truth, load_predictions, score_full_pipeline, score_recognition,
+};
+use clap::{Subcommand, ValueEnum};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SymbolSimilarity {
+    /// Char-set Jaccard of the names.
+    Charset,
+    /// all-MiniLM-L6-v2 sentence embeddings (needs the model set-up; not in this build).
+    Minilm,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum EvalCommand {
+    /// Cue precision, recall and per-sign success on sign crops.
+    Recognition {
+        #[arg(long)]
+        gt: PathBuf,
+        #[arg(long)]
+        pred: PathBuf,
+        /// Crops to leave out, one `<key>.jpg` per line.
+        #[arg(long)]
+        exclude: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = SymbolSimilarity::Charset)]
+        symbol_sim: SymbolSimilarity,
+        /// The corrected rules instead of the original ones.
+        #[arg(long)]
+        strict: bool,
+        /// Both the original and the corrected rules.
+        #[arg(long, conflicts_with = "strict")]
+        both: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Per-sign precision and recall of detection + parsing, from matched detections.
+    FullPipeline {
+        #[arg(long)]
+        gt: PathBuf,
+        #[arg(long)]
+        matched: PathBuf,
+        /// Whole images to leave out, one file name per line.
+        #[arg(long)]
+        exclude: Option<PathBuf>,
+        #[arg(long, default_value_t = 0.5)]
+        min_iou: f64,
+        #[arg(long)]
+        strict: bool,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn read_json(path: &Path) -> anyhow::Result<serde_json::Value> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+    Ok(serde_json::from_str(&text)
+        .map_err(|e| BadInput(format!("{} is not JSON: {e}", path.display())))?)
+}
+
+fn read_list(path: &Option<PathBuf>) -> anyhow::Result<BTreeSet<String>> {
+    let Some(path) = path else {
+        return Ok(BTreeSet::new());
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+    Ok(text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(|l| l.rsplit_once('.').map_or(l, |(s, _)| s).to_string())
+        .collect())
+}
+
+pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
+    match cmd {
+        EvalCommand::Recognition {
+            gt,
+            pred,
+            exclude,
+            symbol_sim,
+            strict,
+            both,
+            json,
+        } => {
+            if symbol_sim == SymbolSimilarity::Minilm {
+                return Err(BadInput(
+                    "--symbol-sim minilm needs the all-MiniLM-L6-v2 model and ONNX Runtime, which this build does not set up yet; use --symbol-sim charset".into(),
+                )
+                .into());
+            }
+            let gt_json = read_json(&gt)?;
+            let pred_json = read_json(&pred)?;
+            let excluded = read_list(&exclude)?;
+            let modes: Vec<bool> = if both {
+                vec![false, true]
+            } else {
+                vec![strict]
+            };
+            let mut all = Vec::new();
+            for strict in modes {
+                let mut problems = Vec::new();
+                let g = load_ground_truth(&gt_json, strict, &mut problems);
+                let p = load_predictions(&pred_json, strict, &mut problems);
+                let scores = score_recognition(&g, &p, &excluded, strict, problems);
+                if !json {
+                    print!("{scores}");
+                }
+                all.push(scores);
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&all)?);
+            }
+            Ok(Outcome::Success)
+        }
+        EvalCommand::FullPipeline {
+            gt,
+            matched,
+            exclude,
+            min_iou,
+            strict,
+            json,
+        } => {
+            let scores = score_full_pipeline(
+                &read_json(&matched)?,
+                &read_json(&gt)?,
+                &read_list(&exclude)?,
+                min_iou,
+                strict,
+            );
+            if json {
+                println!("{}", serde_json::to_string_pretty(&scores)?);
+            } else {
+                println!(
+                    "full pipeline ({} rules, substring text, char-set symbols): precision {}/{} ({:.1}%), recall {}/{} ({:.1}%)",
+                    if strict { "strict" } else { "original" },
+                    scores.understood,
+                    scores.matched_detections,
+                    100.0 * scores.precision,
+                    scores.understood,
+                    scores.readable_ground_truth_signs,
+                    100.0 * scores.recall
+                );
+                if !scores.problems.is_empty() {
+                    println!("{} input problems (see --json)", scores.problems.len());
+                }
+            }
+            Ok(Outcome::Success)
+        }
+    }
+}

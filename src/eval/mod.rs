@@ -1,0 +1,5 @@
+//! The paper's benchmark metrics (`signnav eval`): sign recognition and the full
+//! detection + recognition pipeline, on the released data format.
+
+pub mod pyliteral;
+pub mod recognition;

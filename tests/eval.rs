@@ -1,0 +1,199 @@
+//! `signnav eval` on the released data: the reference numbers of
+//! fixtures/sign-understanding/README.md, and bad inputs reported per item.
+
+use std::process::Command;
+
+fn signnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+const GT: &str = "fixtures/sign-understanding/gt_annotation.json";
+const PRED: &str = "fixtures/sign-understanding/gemini-2.0-flash_recognition.json";
+const EXCL: &str = "fixtures/sign-understanding/recognition-exclude-imgs.txt";
+
+fn recognition_json(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "eval",
+        "recognition",
+        "--gt",
+        GT,
+        "--pred",
+        PRED,
+        "--exclude",
+        EXCL,
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let out = signnav(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn recognition_reproduces_the_reference_text_and_charset_symbol_cells() {
+    let all = recognition_json(&[]);
+    let s = &all[0];
+    assert_eq!(s["signs"], 162);
+    let cell = |kind: &str, field: &str| format!("{:.4}", s[kind][field].as_f64().unwrap());
+    assert_eq!(
+        (
+            cell("text_exact", "precision"),
+            cell("text_exact", "recall")
+        ),
+        ("0.7476".into(), "0.6492".into())
+    );
+    assert_eq!(
+        (
+            cell("text_substring", "precision"),
+            cell("text_substring", "recall")
+        ),
+        ("0.7622".into(), "0.6620".into())
+    );
+    assert_eq!(s["text_exact"]["signs_succeeded"], 74);
+    assert_eq!(s["text_substring"]["signs_succeeded"], 75);
+    assert_eq!(
+        (cell("symbol", "precision"), cell("symbol", "recall")),
+        ("0.7810".into(), "0.6544".into())
+    );
+    assert_eq!(s["symbol"]["signs_succeeded"], 103);
+    // The reference gives 65 and 66; this rule set is one sign above both (see the
+    // module docs of eval::recognition and the issue note).
+    assert_eq!(s["overall_exact_signs"], 66);
+    assert_eq!(s["overall_substring_signs"], 67);
+    assert!(
+        s["problems"].as_array().unwrap().is_empty(),
+        "{}",
+        s["problems"]
+    );
+}
+
+#[test]
+fn both_prints_original_and_strict_and_the_table_reads_like_the_paper() {
+    let all = recognition_json(&["--both"]);
+    assert_eq!(all.as_array().unwrap().len(), 2);
+    assert_eq!(all[0]["rules"], "original");
+    assert_eq!(all[1]["rules"], "strict");
+    let out = signnav(&[
+        "eval",
+        "recognition",
+        "--gt",
+        GT,
+        "--pred",
+        PRED,
+        "--exclude",
+        EXCL,
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("precision") && text.contains("0.7476") && text.contains("char-set Jaccard"),
+        "{text}"
+    );
+    let minilm = signnav(&[
+        "eval",
+        "recognition",
+        "--gt",
+        GT,
+        "--pred",
+        PRED,
+        "--symbol-sim",
+        "minilm",
+    ]);
+    assert_eq!(minilm.status.code(), Some(2));
+}
+
+#[test]
+fn full_pipeline_reproduces_69_of_174_and_69_of_175() {
+    let out = signnav(&[
+        "eval",
+        "full-pipeline",
+        "--gt",
+        GT,
+        "--matched",
+        "fixtures/sign-understanding/gdino_gemini_fullpipeline_matched.json",
+        "--exclude",
+        "fixtures/sign-understanding/full-pipeline-exclude-imgs.txt",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (
+            s["understood"].as_u64(),
+            s["matched_detections"].as_u64(),
+            s["readable_ground_truth_signs"].as_u64()
+        ),
+        (Some(69), Some(174), Some(175))
+    );
+}
+
+#[test]
+fn bad_items_are_counted_not_skipped_or_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt.json");
+    let pred = dir.path().join("pred.json");
+    std::fs::write(
+        &gt,
+        r#"[{"imagePath": "A.jpg", "annotation": [{"objectID": 0, "text labels": {"TOWER B": "left", "X": 5}}]}, {"annotation": []}]"#,
+    )
+    .unwrap();
+    std::fs::write(
+        &pred,
+        r#"[{"frame_path": "p/A_0.jpg", "voted response": "{'T': {'TOWERB': 'LEFT'}"},
+            {"frame_path": "p/B_0.jpg", "voted response": "{'T': {}}"},
+            {"voted response": "{}"}]"#,
+    )
+    .unwrap();
+    let out = signnav(&[
+        "eval",
+        "recognition",
+        "--gt",
+        gt.to_str().unwrap(),
+        "--pred",
+        pred.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let problems: Vec<String> = s[0]["problems"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| format!("{}: {}", p["item"], p["problem"]))
+        .collect();
+    let all = problems.join("\n");
+    for expected in [
+        "missing imagePath",
+        "not a label",
+        "unparsable answer",
+        "missing frame_path",
+        "without ground truth",
+        "no prediction",
+    ] {
+        assert!(all.contains(expected), "no {expected:?} in:\n{all}");
+    }
+    let missing = signnav(&[
+        "eval",
+        "recognition",
+        "--gt",
+        "no/such.json",
+        "--pred",
+        pred.to_str().unwrap(),
+    ]);
+    assert_eq!(missing.status.code(), Some(2));
+}
