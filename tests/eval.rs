@@ -197,3 +197,50 @@ fn bad_items_are_counted_not_skipped_or_fatal() {
     ]);
     assert_eq!(missing.status.code(), Some(2));
 }
+
+#[test]
+fn the_shipped_noisy_model_is_the_calibration_of_the_released_answers() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("model.json");
+    let run = signnav(&[
+        "eval",
+        "calibrate",
+        "--gt",
+        GT,
+        "--pred",
+        PRED,
+        "--exclude",
+        EXCL,
+        "--source",
+        "Gemini-2.0-Flash: released recognition answers of the sign-understanding benchmark (162 signs), by signnav eval calibrate",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let fresh: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let shipped: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/perception/gemini-2.0-flash.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        fresh, shipped,
+        "regenerate fixtures/perception/gemini-2.0-flash.json with signnav eval calibrate"
+    );
+    assert_eq!(
+        signnav::sim::perception::NoiseRates::default().perfect_reading_rate,
+        fresh["perfect_reading_rate"].as_f64().unwrap()
+    );
+    // 66 of 162 signs fully right; text cues on the others dropped about a quarter of the time.
+    assert!((fresh["perfect_reading_rate"].as_f64().unwrap() - 66.0 / 162.0).abs() < 1e-3);
+    let drop = fresh["text"]["drop_rate"].as_f64().unwrap();
+    assert!((0.2..0.3).contains(&drop), "{drop}");
+}

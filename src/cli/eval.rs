@@ -38,6 +38,21 @@ pub enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Estimate the simulator's noisy perception model from a parser's answers.
+    Calibrate {
+        #[arg(long)]
+        gt: PathBuf,
+        #[arg(long)]
+        pred: PathBuf,
+        #[arg(long)]
+        exclude: Option<PathBuf>,
+        /// Write the model (the format `noisy` perception reads).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Names the source in the model file.
+        #[arg(long, default_value = "released predictions")]
+        source: String,
+    },
     /// Per-sign precision and recall of detection + parsing, from matched detections.
     FullPipeline {
         #[arg(long)]
@@ -115,6 +130,44 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             }
             if json {
                 println!("{}", serde_json::to_string_pretty(&all)?);
+            }
+            Ok(Outcome::Success)
+        }
+        EvalCommand::Calibrate {
+            gt,
+            pred,
+            exclude,
+            out,
+            source,
+        } => {
+            let c = crate::eval::calibrate::calibrate(
+                &read_json(&gt)?,
+                &read_json(&pred)?,
+                &read_list(&exclude)?,
+                &source,
+            );
+            println!(
+                "calibrated on {} signs ({} input problems): {} read fully right ({:.3}); on the others:",
+                c.signs,
+                c.problems.len(),
+                c.perfect_signs,
+                c.model.perfect_reading_rate
+            );
+            for (kind, k, r) in [
+                ("text", &c.text, &c.model.text),
+                ("symbol", &c.symbol, &c.model.symbol),
+            ] {
+                println!(
+                    "  {kind:<6} {} cues: dropped {:.3}, wrong direction {:.3}, corrupted name {:.3}; {} invented",
+                    k.ground_truth, r.drop_rate, r.wrong_direction_rate, r.name_corruption_rate, k.invented
+                );
+            }
+            println!(
+                "  invented cues: chance {:.3} for each of two slots per sign",
+                c.model.hallucination_rate
+            );
+            if let Some(out) = out {
+                super::write_output(&out, &serde_json::to_string_pretty(&c.model)?)?;
             }
             Ok(Outcome::Success)
         }

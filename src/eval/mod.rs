@@ -1,5 +1,6 @@
 //! The paper's benchmark metrics (`signnav eval`): sign recognition and the full
 //! detection + recognition pipeline, on the released data format.
 
+pub mod calibrate;
 pub mod pyliteral;
 pub mod recognition;

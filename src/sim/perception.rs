@@ -6,6 +6,7 @@ use crate::world::SignReading;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// How the camera sits relative to a sign when it is read.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,35 +73,76 @@ impl PerceptionModel for RecordedPerception {
     }
 }
 
+/// Per-cue error rates of one kind of cue (text or symbol).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CueErrorRates {
+    /// The cue is missing from the reading.
+    pub drop_rate: f64,
+    /// The direction is read wrong.
+    pub wrong_direction_rate: f64,
+    /// The name is garbled (OCR-like edits or truncation).
+    pub name_corruption_rate: f64,
+}
+
 /// Error rates of [`NoisyPerception`] for a head-on, close reading.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NoiseRates {
-    /// Per cue: the cue is missing from the reading.
-    pub drop_rate: f64,
-    /// Per cue: the direction is read wrong.
-    pub wrong_direction_rate: f64,
-    /// Per cue: the name is garbled (OCR-like edits or truncation).
-    pub name_corruption_rate: f64,
+    /// Real parsers' errors cluster on hard boards: this share of readings is fully
+    /// right, and the per-cue rates below apply to the others.
+    #[serde(default)]
+    pub perfect_reading_rate: f64,
+    pub text: CueErrorRates,
+    pub symbol: CueErrorRates,
     /// Per sign: the chance of each of up to two invented cues.
     pub hallucination_rate: f64,
     /// Rates grow by `1 + oblique_gain * (view_angle / 75 deg)^2`...
     pub oblique_gain: f64,
     /// ...and by `1 + distance_gain * (distance / 30 m)^2`.
     pub distance_gain: f64,
+    /// Where a direction is misread, what it is read as (rows sum to 1); directions
+    /// without a row use a generic confusion (mostly a neighbouring sector).
+    #[serde(default)]
+    pub direction_confusion: BTreeMap<Direction, BTreeMap<Direction, f64>>,
+    /// Where the numbers come from.
+    #[serde(default)]
+    pub source: Option<String>,
 }
 
-impl Default for NoiseRates {
-    /// Tuned so a head-on reading of a typical board (5-6 cues) is fully right about 45%
-    /// of the time, as for Gemini-2.0-Flash in the paper (65 of 162 signs).
-    fn default() -> Self {
-        NoiseRates {
+/// The model calibrated from Gemini-2.0-Flash's released answers (`signnav eval calibrate`).
+pub const GEMINI_MODEL_JSON: &str = include_str!("../../fixtures/perception/gemini-2.0-flash.json");
+
+impl NoiseRates {
+    /// Hand-set rates: a head-on read of a 5-6 cue board is fully right about 45% of the
+    /// time. The gains for angle and distance are not in the released data.
+    pub fn uncalibrated() -> Self {
+        let rates = CueErrorRates {
             drop_rate: 0.05,
             wrong_direction_rate: 0.05,
             name_corruption_rate: 0.03,
+        };
+        NoiseRates {
+            perfect_reading_rate: 0.0,
+            text: rates.clone(),
+            symbol: rates,
             hallucination_rate: 0.05,
             oblique_gain: 2.0,
             distance_gain: 1.5,
+            direction_confusion: BTreeMap::new(),
+            source: None,
         }
+    }
+
+    /// The calibrated Gemini-2.0-Flash model.
+    pub fn gemini() -> Self {
+        // The embedded file is tested; a broken one is a build defect, not user input.
+        serde_json::from_str(GEMINI_MODEL_JSON)
+            .unwrap_or_else(|e| panic!("embedded perception model: {e}"))
+    }
+}
+
+impl Default for NoiseRates {
+    fn default() -> Self {
+        NoiseRates::gemini()
     }
 }
 
@@ -134,16 +176,36 @@ impl PerceptionModel for NoisyPerception {
         let dist = (view.distance_m / 30.0).clamp(0.0, 2.0);
         let factor = (1.0 + r.oblique_gain * angle * angle) * (1.0 + r.distance_gain * dist * dist);
         let p = |base: f64| (base * factor).clamp(0.0, 0.95);
+        let perfect = rng.random_bool((r.perfect_reading_rate / factor).clamp(0.0, 1.0));
         let mut cues = Vec::new();
-        for cue in &sign.cues {
-            if rng.random_bool(p(r.drop_rate)) {
+        for cue in sign.cues.iter().filter(|_| perfect) {
+            cues.push(cue.clone());
+        }
+        for cue in sign.cues.iter().filter(|_| !perfect) {
+            let k = if cue.label == Label::Text {
+                &r.text
+            } else {
+                &r.symbol
+            };
+            if rng.random_bool(p(k.drop_rate)) {
                 continue;
             }
             let mut cue = cue.clone();
-            if rng.random_bool(p(r.wrong_direction_rate)) {
-                cue.dir = Directions::one(confuse_direction(cue.dir.0[0], rng));
+            if rng.random_bool(p(k.wrong_direction_rate)) {
+                let from = cue.dir.0[0];
+                let to = match r
+                    .direction_confusion
+                    .get(&from)
+                    .filter(|row| !row.is_empty())
+                {
+                    Some(row) => {
+                        sample_row(row, rng).unwrap_or_else(|| confuse_direction(from, rng))
+                    }
+                    None => confuse_direction(from, rng),
+                };
+                cue.dir = Directions::one(to);
             }
-            if rng.random_bool(p(r.name_corruption_rate)) {
+            if rng.random_bool(p(k.name_corruption_rate)) {
                 cue.place = corrupt_name(&cue.place, rng);
             }
             cues.push(cue);
@@ -165,6 +227,22 @@ impl PerceptionModel for NoisyPerception {
             errors: Vec::new(),
         })
     }
+}
+
+/// Draws a direction from a confusion-matrix row.
+fn sample_row(row: &BTreeMap<Direction, f64>, rng: &mut ChaCha8Rng) -> Option<Direction> {
+    let total: f64 = row.values().sum();
+    if total.is_nan() || total <= 0.0 {
+        return None;
+    }
+    let mut x = rng.random::<f64>() * total;
+    for (d, w) in row {
+        if x < *w {
+            return Some(*d);
+        }
+        x -= w;
+    }
+    row.keys().last().copied()
 }
 
 /// Wrong directions are mostly a neighbouring sector, sometimes left/right swapped, as
@@ -226,8 +304,11 @@ pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String
         "noisy" => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::default(),
         })),
+        "noisy-uncalibrated" => Ok(Box::new(NoisyPerception {
+            rates: NoiseRates::uncalibrated(),
+        })),
         other => Err(format!(
-            "unknown perception {other:?} (expected oracle, recorded or noisy)"
+            "unknown perception {other:?} (expected oracle, recorded, noisy or noisy-uncalibrated)"
         )),
     }
 }
@@ -265,7 +346,8 @@ mod tests {
             .filter(|_| {
                 model
                     .read(&sign, view, &mut rng)
-                    .map(|r| r.cues == sign.cues)
+                    // As the paper scores signs: every printed cue read right, extras allowed.
+                    .map(|r| sign.cues.iter().all(|c| r.cues.contains(c)))
                     .unwrap_or(false)
             })
             .count();
