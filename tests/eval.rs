@@ -244,3 +244,72 @@ fn the_shipped_noisy_model_is_the_calibration_of_the_released_answers() {
     let drop = fresh["text"]["drop_rate"].as_f64().unwrap();
     assert!((0.2..0.3).contains(&drop), "{drop}");
 }
+
+#[test]
+fn detection_matches_pycocotools_within_1e_9() {
+    let out = signnav(&[
+        "eval",
+        "detection",
+        "--gt",
+        "fixtures/coco/gt.json",
+        "--pred",
+        "fixtures/coco/pred.json",
+        "--box-format",
+        "xyxy",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ours: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/coco/expected.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let expected = expected["metrics"].as_array().unwrap();
+    assert_eq!(expected.len(), 48);
+    for m in expected {
+        let mine = ours["metrics"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| {
+                x["iou"] == m["iou"] && x["area"] == m["area"] && x["max_dets"] == m["max_dets"]
+            })
+            .unwrap_or_else(|| panic!("missing {m}"));
+        for key in ["ap", "ar"] {
+            let (a, b) = (mine[key].as_f64().unwrap(), m[key].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-9, "{key} {m}: {a} vs {b}");
+        }
+    }
+    // The box format is never guessed.
+    let missing = signnav(&[
+        "eval",
+        "detection",
+        "--gt",
+        "fixtures/coco/gt.json",
+        "--pred",
+        "fixtures/coco/pred.json",
+    ]);
+    assert_eq!(missing.status.code(), Some(2));
+    // Reading the same boxes as if they were cxcywh gives other numbers.
+    let wrong = signnav(&[
+        "eval",
+        "detection",
+        "--gt",
+        "fixtures/coco/gt.json",
+        "--pred",
+        "fixtures/coco/pred.json",
+        "--box-format",
+        "cxcywh",
+        "--json",
+    ]);
+    let wrong: serde_json::Value = serde_json::from_slice(&wrong.stdout).unwrap();
+    assert_ne!(wrong["metrics"], ours["metrics"]);
+}

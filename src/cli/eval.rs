@@ -38,6 +38,22 @@ pub enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// COCO-style AP and AR of sign detections (as pycocotools computes them).
+    Detection {
+        #[arg(long)]
+        gt: PathBuf,
+        /// Detections: `[{"image": "<file name>", "bbox": [...], "score": s}]`.
+        #[arg(long)]
+        pred: PathBuf,
+        /// Box layout of the detections; required, never guessed.
+        #[arg(long, value_enum)]
+        box_format: crate::eval::detection::BoxFormat,
+        /// Box layout of the ground truth (the released file uses cxcywh).
+        #[arg(long, value_enum, default_value = "cxcywh")]
+        gt_box_format: crate::eval::detection::BoxFormat,
+        #[arg(long)]
+        json: bool,
+    },
     /// Estimate the simulator's noisy perception model from a parser's answers.
     Calibrate {
         #[arg(long)]
@@ -130,6 +146,60 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             }
             if json {
                 println!("{}", serde_json::to_string_pretty(&all)?);
+            }
+            Ok(Outcome::Success)
+        }
+        EvalCommand::Detection {
+            gt,
+            pred,
+            box_format,
+            gt_box_format,
+            json,
+        } => {
+            let s = crate::eval::detection::score_detection(
+                &read_json(&gt)?,
+                &read_json(&pred)?,
+                gt_box_format,
+                box_format,
+            );
+            if json {
+                println!("{}", serde_json::to_string_pretty(&s)?);
+                return Ok(Outcome::Success);
+            }
+            println!(
+                "sign detection: {} images, {} ground-truth boxes, {} detections",
+                s.images, s.ground_truth_boxes, s.detections
+            );
+            println!(
+                "{:<8} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8}",
+                "area", "maxDets", "AP@0.25", "AP@0.5", "AP@0.75", "AP mean", "AR mean"
+            );
+            for area in ["all", "small", "medium", "large"] {
+                for md in [1, 10, 100] {
+                    let get = |iou: &str| {
+                        s.metrics
+                            .iter()
+                            .find(|m| m.area == area && m.max_dets == md && m.iou == iou)
+                    };
+                    let f = |m: Option<&crate::eval::detection::DetectionMetric>, ap: bool| {
+                        m.map_or("-".to_string(), |m| {
+                            format!("{:.3}", if ap { m.ap } else { m.ar })
+                        })
+                    };
+                    println!(
+                        "{:<8} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8}",
+                        area,
+                        md,
+                        f(get("0.25"), true),
+                        f(get("0.5"), true),
+                        f(get("0.75"), true),
+                        f(get("mean"), true),
+                        f(get("mean"), false)
+                    );
+                }
+            }
+            if !s.problems.is_empty() {
+                println!("{} input problems (see --json)", s.problems.len());
             }
             Ok(Outcome::Success)
         }

@@ -2,5 +2,6 @@
 //! detection + recognition pipeline, on the released data format.
 
 pub mod calibrate;
+pub mod detection;
 pub mod pyliteral;
 pub mod recognition;
