@@ -96,17 +96,6 @@ fn both_prints_original_and_strict_and_the_table_reads_like_the_paper() {
         text.contains("precision") && text.contains("0.7476") && text.contains("char-set Jaccard"),
         "{text}"
     );
-    let minilm = signnav(&[
-        "eval",
-        "recognition",
-        "--gt",
-        GT,
-        "--pred",
-        PRED,
-        "--symbol-sim",
-        "minilm",
-    ]);
-    assert_eq!(minilm.status.code(), Some(2));
 }
 
 #[test]
@@ -312,4 +301,109 @@ fn detection_matches_pycocotools_within_1e_9() {
     ]);
     let wrong: serde_json::Value = serde_json::from_slice(&wrong.stdout).unwrap();
     assert_ne!(wrong["metrics"], ours["metrics"]);
+}
+
+/// Needs the model files: `bash scripts/fetch_models.sh` (the test command runs it).
+fn models() -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".cache/models");
+    assert!(
+        dir.join(signnav::eval::embedding::MODEL_FILE).is_file(),
+        "model files missing in {}: run `bash scripts/fetch_models.sh` (scripts/test.sh does)",
+        dir.display()
+    );
+    dir
+}
+
+#[test]
+fn minilm_symbol_cells_match_the_reference() {
+    let dir = models();
+    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "eval",
+            "recognition",
+            "--gt",
+            GT,
+            "--pred",
+            PRED,
+            "--exclude",
+            EXCL,
+            "--symbol-sim",
+            "minilm",
+            "--json",
+        ])
+        .env("SIGNNAV_MODELS", &dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &s[0];
+    assert_eq!(s["symbol_similarity"], "minilm");
+    // Reference (README): 0.7847 / 0.6575 / 104 of 162; within 0.005.
+    assert!(
+        (s["symbol"]["precision"].as_f64().unwrap() - 0.7847).abs() < 0.005,
+        "{}",
+        s["symbol"]
+    );
+    assert!(
+        (s["symbol"]["recall"].as_f64().unwrap() - 0.6575).abs() < 0.005,
+        "{}",
+        s["symbol"]
+    );
+    assert!(
+        (s["symbol"]["signs_succeeded"].as_i64().unwrap() - 104).abs() <= 1,
+        "{}",
+        s["symbol"]
+    );
+    // Text cells do not depend on the symbol similarity.
+    assert_eq!(
+        format!("{:.4}", s["text_exact"]["precision"].as_f64().unwrap()),
+        "0.7476"
+    );
+}
+
+#[test]
+fn sentence_embeddings_rank_near_synonyms_first() {
+    let mut e = signnav::eval::embedding::SentenceEmbedder::load(&models()).unwrap();
+    let same = e
+        .similarity("symbol of TOILET", "symbol of TOILETS")
+        .unwrap();
+    let other = e
+        .similarity("symbol of TOILET", "symbol of PASSENGERLIFTS")
+        .unwrap();
+    assert!(same > 0.9 && other < 0.6 && same > other, "{same} {other}");
+    let v = e.embed("symbol of TAXI").unwrap();
+    assert_eq!(v.len(), 384);
+    assert!((v.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_missing_model_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = signnav::eval::embedding::SentenceEmbedder::load(dir.path())
+        .err()
+        .expect("no models there")
+        .to_string();
+    assert!(err.contains("scripts/fetch_models.sh"), "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "eval",
+            "recognition",
+            "--gt",
+            GT,
+            "--pred",
+            PRED,
+            "--symbol-sim",
+            "minilm",
+        ])
+        .env("SIGNNAV_MODELS", dir.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fetch_models.sh"));
 }

@@ -3,6 +3,7 @@
 use super::{BadInput, Outcome};
 use crate::eval::recognition::{
     load_ground_truth, load_predictions, score_full_pipeline, score_recognition,
+    score_recognition_with,
 };
 use clap::{Subcommand, ValueEnum};
 use std::collections::BTreeSet;
@@ -12,7 +13,7 @@ use std::path::{Path, PathBuf};
 pub enum SymbolSimilarity {
     /// Char-set Jaccard of the names.
     Charset,
-    /// all-MiniLM-L6-v2 sentence embeddings (needs the model set-up; not in this build).
+    /// all-MiniLM-L6-v2 sentence embeddings (`bash scripts/fetch_models.sh` first).
     Minilm,
 }
 
@@ -119,12 +120,19 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             both,
             json,
         } => {
-            if symbol_sim == SymbolSimilarity::Minilm {
-                return Err(BadInput(
-                    "--symbol-sim minilm needs the all-MiniLM-L6-v2 model and ONNX Runtime, which this build does not set up yet; use --symbol-sim charset".into(),
-                )
-                .into());
-            }
+            let mut embedder = match symbol_sim {
+                SymbolSimilarity::Minilm => Some(
+                    crate::eval::embedding::SentenceEmbedder::load(
+                        &crate::eval::embedding::models_dir(),
+                    )
+                    .map_err(|e| {
+                        BadInput(format!(
+                            "--symbol-sim minilm: {e}; or use --symbol-sim charset"
+                        ))
+                    })?,
+                ),
+                SymbolSimilarity::Charset => None,
+            };
             let gt_json = read_json(&gt)?;
             let pred_json = read_json(&pred)?;
             let excluded = read_list(&exclude)?;
@@ -138,7 +146,30 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 let mut problems = Vec::new();
                 let g = load_ground_truth(&gt_json, strict, &mut problems);
                 let p = load_predictions(&pred_json, strict, &mut problems);
-                let scores = score_recognition(&g, &p, &excluded, strict, problems);
+                let mut embedding_errors: Vec<String> = Vec::new();
+                let scores = match embedder.as_mut() {
+                    Some(e) => {
+                        let mut sim = |a: &str, b: &str| match e
+                            .similarity(&format!("symbol of {a}"), &format!("symbol of {b}"))
+                        {
+                            Ok(s) => s,
+                            Err(err) => {
+                                embedding_errors.push(err.to_string());
+                                0.0
+                            }
+                        };
+                        score_recognition_with(
+                            &g, &p, &excluded, strict, problems, "minilm", &mut sim,
+                        )
+                    }
+                    None => score_recognition(&g, &p, &excluded, strict, problems),
+                };
+                if let Some(first) = embedding_errors.first() {
+                    return Err(anyhow::anyhow!(
+                        "embedding failed ({} times): {first}",
+                        embedding_errors.len()
+                    ));
+                }
                 if !json {
                     print!("{scores}");
                 }

@@ -3,5 +3,6 @@
 
 pub mod calibrate;
 pub mod detection;
+pub mod embedding;
 pub mod pyliteral;
 pub mod recognition;

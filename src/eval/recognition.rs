@@ -348,6 +348,25 @@ impl Similarity {
 
 /// Ground-truth keys matched (rule 4).
 pub fn match_cues(gt: &CueMap, pred: &CueMap, similarity: Similarity) -> BTreeSet<String> {
+    if similarity == Similarity::None {
+        return match_cues_with(gt, pred, None);
+    }
+    match_cues_with(
+        gt,
+        pred,
+        Some(&mut |a: &str, b: &str| similarity.score(a, b)),
+    )
+}
+
+/// A similarity of two normalised names.
+pub type NameSimilarity<'a> = dyn FnMut(&str, &str) -> f64 + 'a;
+
+/// Rule 4 with any similarity (`None`: exact matches only).
+pub fn match_cues_with(
+    gt: &CueMap,
+    pred: &CueMap,
+    mut similarity: Option<&mut NameSimilarity<'_>>,
+) -> BTreeSet<String> {
     let mut left_gt: Vec<(String, NormDirection)> = Vec::new();
     let mut left_pred: Vec<(String, NormDirection)> = pred.0.clone();
     let mut matched = BTreeSet::new();
@@ -360,14 +379,14 @@ pub fn match_cues(gt: &CueMap, pred: &CueMap, similarity: Similarity) -> BTreeSe
             None => left_gt.push((k.clone(), d.clone())),
         }
     }
-    if similarity == Similarity::None {
+    let Some(score) = similarity.as_mut() else {
         return matched;
-    }
+    };
     while !left_gt.is_empty() && !left_pred.is_empty() {
         let mut best: Option<(f64, usize, usize)> = None;
         for (gi, (gk, _)) in left_gt.iter().enumerate() {
             for (pi, (pk, _)) in left_pred.iter().enumerate() {
-                let s = similarity.score(gk, pk);
+                let s = score(gk, pk);
                 if best.is_none_or(|(b, _, _)| s > b) {
                     best = Some((s, gi, pi));
                 }
@@ -432,12 +451,20 @@ pub fn sign_understood(
     pred: &PredictedSign,
     text_similarity: Similarity,
 ) -> bool {
+    sign_understood_with(gt, pred, text_similarity, &mut |a: &str, b: &str| {
+        Similarity::Charset.score(a, b)
+    })
+}
+
+/// [`sign_understood`] with another symbol similarity.
+pub fn sign_understood_with(
+    gt: &GroundTruthSign,
+    pred: &PredictedSign,
+    text_similarity: Similarity,
+    symbol: &mut dyn FnMut(&str, &str) -> f64,
+) -> bool {
     let tm = match_cues(&gt.text.merged(&gt.mixed), &pred.text, text_similarity);
-    let sm = match_cues(
-        &gt.symbol.merged(&gt.mixed),
-        &pred.symbol,
-        Similarity::Charset,
-    );
+    let sm = match_cues_with(&gt.symbol.merged(&gt.mixed), &pred.symbol, Some(symbol));
     gt.text.keys().all(|k| tm.contains(k))
         && gt.symbol.keys().all(|k| sm.contains(k))
         && gt.mixed.keys().all(|k| tm.contains(k) || sm.contains(k))
@@ -451,7 +478,28 @@ pub fn score_recognition(
     pred: &BTreeMap<String, PredictedSign>,
     exclude: &BTreeSet<String>,
     strict: bool,
+    problems: Vec<ItemProblem>,
+) -> RecognitionScores {
+    score_recognition_with(
+        gt,
+        pred,
+        exclude,
+        strict,
+        problems,
+        "charset",
+        &mut |a: &str, b: &str| Similarity::Charset.score(a, b),
+    )
+}
+
+/// [`score_recognition`] with another symbol similarity, named in the output.
+pub fn score_recognition_with(
+    gt: &BTreeMap<String, (GroundTruthSign, Value)>,
+    pred: &BTreeMap<String, PredictedSign>,
+    exclude: &BTreeSet<String>,
+    strict: bool,
     mut problems: Vec<ItemProblem>,
+    symbol_similarity: &'static str,
+    symbol: &mut dyn FnMut(&str, &str) -> f64,
 ) -> RecognitionScores {
     let (mut te, mut ts, mut sy) = (
         KindScore::default(),
@@ -494,11 +542,14 @@ pub fn score_recognition(
             (g.text.merged(&g.mixed), g.symbol.merged(&g.mixed))
         };
         for (score, gt_map, pred_map, sim) in [
-            (&mut te, &text_gt, &p.text, Similarity::None),
-            (&mut ts, &text_gt, &p.text, Similarity::TextSubstring),
-            (&mut sy, &symbol_gt, &p.symbol, Similarity::Charset),
+            (&mut te, &text_gt, &p.text, Some(Similarity::None)),
+            (&mut ts, &text_gt, &p.text, Some(Similarity::TextSubstring)),
+            (&mut sy, &symbol_gt, &p.symbol, None),
         ] {
-            let m = match_cues(gt_map, pred_map, sim);
+            let m = match sim {
+                Some(sim) => match_cues(gt_map, pred_map, sim),
+                None => match_cues_with(gt_map, pred_map, Some(&mut *symbol)),
+            };
             score.matched += m.len();
             score.predicted += pred_map.len();
             score.ground_truth += gt_map.len();
@@ -506,12 +557,17 @@ pub fn score_recognition(
                 score.signs_succeeded += 1;
             }
         }
-        overall_e += usize::from(sign_understood(g, p, Similarity::None));
-        overall_s += usize::from(sign_understood(g, p, Similarity::TextSubstring));
+        overall_e += usize::from(sign_understood_with(g, p, Similarity::None, &mut *symbol));
+        overall_s += usize::from(sign_understood_with(
+            g,
+            p,
+            Similarity::TextSubstring,
+            &mut *symbol,
+        ));
     }
     RecognitionScores {
         rules: if strict { "strict" } else { "original" },
-        symbol_similarity: "charset",
+        symbol_similarity,
         signs,
         text_exact: te.finish(),
         text_substring: ts.finish(),
@@ -605,9 +661,14 @@ pub fn score_full_pipeline(
 
 impl std::fmt::Display for RecognitionScores {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sim = if self.symbol_similarity == "minilm" {
+            "all-MiniLM-L6-v2 cosine"
+        } else {
+            "char-set Jaccard"
+        };
         writeln!(
             f,
-            "sign recognition, {} signs ({} rules; symbol similarity: char-set Jaccard)",
+            "sign recognition, {} signs ({} rules; symbol similarity: {sim})",
             self.signs, self.rules
         )?;
         writeln!(
