@@ -166,6 +166,16 @@ impl Directions {
     pub fn is_locational(&self) -> bool {
         self.0.contains(&Direction::Locational)
     }
+
+    /// World bearings (degrees) these arrows point to on a board whose face points along
+    /// `facing_deg`: you read it looking along `facing + 180`, so each arrow points to
+    /// `facing + 180 + offset` (FORMATS.md section 1). Locational gives none.
+    pub fn world_bearings_deg(&self, facing_deg: f64) -> Vec<f64> {
+        self.iter()
+            .filter_map(|d| d.navigation_offset_deg())
+            .map(|off| crate::geometry::wrap_deg(facing_deg + 180.0 + off))
+            .collect()
+    }
 }
 
 impl Serialize for Directions {

@@ -42,15 +42,7 @@ fn exact_signs_at(plan: &FloorPlan, node: usize, yaw_deg: f64) -> Vec<Vec<(Cue, 
         .map(|s| {
             s.cues
                 .iter()
-                .map(|c| {
-                    let b = c
-                        .dir
-                        .iter()
-                        .filter_map(|d| d.navigation_offset_deg())
-                        .map(|o| wrap_deg(s.facing_deg + 180.0 + o - yaw_deg))
-                        .collect();
-                    (c.clone(), b)
-                })
+                .map(|c| (c.clone(), c.dir.world_bearings_deg(s.facing_deg - yaw_deg)))
                 .collect()
         })
         .collect()

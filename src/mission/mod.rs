@@ -1194,9 +1194,9 @@ impl<W: World> ActionExecutor for Mission<W> {
                     .map(|c| {
                         let b = c
                             .dir
-                            .iter()
-                            .filter_map(|d| d.navigation_offset_deg())
-                            .map(|off| round3(wrap_deg(facing_deg + 180.0 + off)))
+                            .world_bearings_deg(facing_deg)
+                            .into_iter()
+                            .map(round3)
                             .collect();
                         (c.clone(), b)
                     })
@@ -1219,12 +1219,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                 );
                 self.pending_sign = Some(with_bearings);
                 if let Some((cue, via)) = self.best_cue(&reading.cues) {
-                    let bearings: Vec<f64> = cue
-                        .dir
-                        .iter()
-                        .filter_map(|d| d.navigation_offset_deg())
-                        .map(|off| wrap_deg(facing_deg + 180.0 + off))
-                        .collect();
+                    let bearings = cue.dir.world_bearings_deg(facing_deg);
                     if !bearings.is_empty() {
                         let what = match &via {
                             None => "the goal".to_string(),

@@ -375,13 +375,10 @@ mod tests {
         sign.cues
             .iter()
             .map(|c| {
-                let b = c
-                    .dir
-                    .iter()
-                    .filter_map(|d| d.navigation_offset_deg())
-                    .map(|o| wrap_deg(sign.facing_deg + 180.0 + o - yaw_deg))
-                    .collect();
-                (c.clone(), b)
+                (
+                    c.clone(),
+                    c.dir.world_bearings_deg(sign.facing_deg - yaw_deg),
+                )
             })
             .collect()
     }
