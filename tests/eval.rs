@@ -39,7 +39,7 @@ fn recognition_json(extra: &[&str]) -> serde_json::Value {
 
 #[test]
 fn recognition_reproduces_the_reference_text_and_charset_symbol_cells() {
-    let all = recognition_json(&[]);
+    let all = recognition_json(&["--symbol-sim", "charset"]);
     let s = &all[0];
     assert_eq!(s["signs"], 162);
     let cell = |kind: &str, field: &str| format!("{:.4}", s[kind][field].as_f64().unwrap());
@@ -77,7 +77,7 @@ fn recognition_reproduces_the_reference_text_and_charset_symbol_cells() {
 
 #[test]
 fn both_prints_original_and_strict_and_the_table_reads_like_the_paper() {
-    let all = recognition_json(&["--both"]);
+    let all = recognition_json(&["--both", "--symbol-sim", "charset"]);
     assert_eq!(all.as_array().unwrap().len(), 2);
     assert_eq!(all[0]["rules"], "original");
     assert_eq!(all[1]["rules"], "strict");
@@ -90,6 +90,8 @@ fn both_prints_original_and_strict_and_the_table_reads_like_the_paper() {
         PRED,
         "--exclude",
         EXCL,
+        "--symbol-sim",
+        "charset",
     ]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -379,6 +381,46 @@ fn sentence_embeddings_rank_near_synonyms_first() {
     let v = e.embed("symbol of TAXI").unwrap();
     assert_eq!(v.len(), 384);
     assert!((v.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_default_uses_minilm_when_fetched_and_says_when_it_falls_back() {
+    let dir = models();
+    let with = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "eval",
+            "recognition",
+            "--gt",
+            GT,
+            "--pred",
+            PRED,
+            "--exclude",
+            EXCL,
+        ])
+        .env("SIGNNAV_MODELS", &dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&with.stdout).contains("all-MiniLM-L6-v2"));
+    let empty = tempfile::tempdir().unwrap();
+    let without = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "eval",
+            "recognition",
+            "--gt",
+            GT,
+            "--pred",
+            PRED,
+            "--exclude",
+            EXCL,
+        ])
+        .env("SIGNNAV_MODELS", empty.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(without.status.success());
+    assert!(String::from_utf8_lossy(&without.stdout).contains("char-set Jaccard"));
+    assert!(String::from_utf8_lossy(&without.stderr).contains("falls back"));
 }
 
 #[test]

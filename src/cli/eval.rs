@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SymbolSimilarity {
+    /// MiniLM when its model files are in the cache, else char-set Jaccard (said in the output).
+    Auto,
     /// Char-set Jaccard of the names.
     Charset,
     /// all-MiniLM-L6-v2 sentence embeddings (`bash scripts/fetch_models.sh` first).
@@ -28,7 +30,7 @@ pub enum EvalCommand {
         /// Crops to leave out, one `<key>.jpg` per line.
         #[arg(long)]
         exclude: Option<PathBuf>,
-        #[arg(long, value_enum, default_value_t = SymbolSimilarity::Charset)]
+        #[arg(long, value_enum, default_value_t = SymbolSimilarity::Auto)]
         symbol_sim: SymbolSimilarity,
         /// The corrected rules instead of the original ones.
         #[arg(long)]
@@ -120,17 +122,22 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             both,
             json,
         } => {
+            let load = || {
+                crate::eval::embedding::SentenceEmbedder::load(&crate::eval::embedding::models_dir())
+            };
             let mut embedder = match symbol_sim {
-                SymbolSimilarity::Minilm => Some(
-                    crate::eval::embedding::SentenceEmbedder::load(
-                        &crate::eval::embedding::models_dir(),
-                    )
-                    .map_err(|e| {
-                        BadInput(format!(
-                            "--symbol-sim minilm: {e}; or use --symbol-sim charset"
-                        ))
-                    })?,
-                ),
+                SymbolSimilarity::Minilm => Some(load().map_err(|e| {
+                    BadInput(format!(
+                        "--symbol-sim minilm: {e}; or use --symbol-sim charset"
+                    ))
+                })?),
+                SymbolSimilarity::Auto => match load() {
+                    Ok(e) => Some(e),
+                    Err(e) => {
+                        eprintln!("note: symbol similarity falls back to char-set Jaccard ({e})");
+                        None
+                    }
+                },
                 SymbolSimilarity::Charset => None,
             };
             let gt_json = read_json(&gt)?;
