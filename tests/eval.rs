@@ -11,6 +11,16 @@ fn signnav(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Runs signnav with `SIGNNAV_MODELS` pointing at `models`.
+fn signnav_with_models(args: &[&str], models: impl AsRef<std::ffi::OsStr>) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .env("SIGNNAV_MODELS", models)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
 const GT: &str = "fixtures/sign-understanding/gt_annotation.json";
 const PRED: &str = "fixtures/sign-understanding/gemini-2.0-flash_recognition.json";
 const EXCL: &str = "fixtures/sign-understanding/recognition-exclude-imgs.txt";
@@ -319,8 +329,8 @@ fn models() -> std::path::PathBuf {
 #[test]
 fn minilm_symbol_cells_match_the_reference() {
     let dir = models();
-    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args([
+    let out = signnav_with_models(
+        &[
             "eval",
             "recognition",
             "--gt",
@@ -332,11 +342,9 @@ fn minilm_symbol_cells_match_the_reference() {
             "--symbol-sim",
             "minilm",
             "--json",
-        ])
-        .env("SIGNNAV_MODELS", &dir)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+        ],
+        &dir,
+    );
     assert!(
         out.status.success(),
         "{}",
@@ -386,8 +394,8 @@ fn sentence_embeddings_rank_near_synonyms_first() {
 #[test]
 fn the_default_uses_minilm_when_fetched_and_says_when_it_falls_back() {
     let dir = models();
-    let with = Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args([
+    let with = signnav_with_models(
+        &[
             "eval",
             "recognition",
             "--gt",
@@ -396,15 +404,13 @@ fn the_default_uses_minilm_when_fetched_and_says_when_it_falls_back() {
             PRED,
             "--exclude",
             EXCL,
-        ])
-        .env("SIGNNAV_MODELS", &dir)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+        ],
+        &dir,
+    );
     assert!(String::from_utf8_lossy(&with.stdout).contains("all-MiniLM-L6-v2"));
     let empty = tempfile::tempdir().unwrap();
-    let without = Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args([
+    let without = signnav_with_models(
+        &[
             "eval",
             "recognition",
             "--gt",
@@ -413,11 +419,9 @@ fn the_default_uses_minilm_when_fetched_and_says_when_it_falls_back() {
             PRED,
             "--exclude",
             EXCL,
-        ])
-        .env("SIGNNAV_MODELS", empty.path())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+        ],
+        empty.path(),
+    );
     assert!(without.status.success());
     assert!(String::from_utf8_lossy(&without.stdout).contains("char-set Jaccard"));
     assert!(String::from_utf8_lossy(&without.stderr).contains("falls back"));
@@ -431,8 +435,8 @@ fn a_missing_model_is_a_clear_error() {
         .expect("no models there")
         .to_string();
     assert!(err.contains("scripts/fetch_models.sh"), "{err}");
-    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args([
+    let out = signnav_with_models(
+        &[
             "eval",
             "recognition",
             "--gt",
@@ -441,11 +445,9 @@ fn a_missing_model_is_a_clear_error() {
             PRED,
             "--symbol-sim",
             "minilm",
-        ])
-        .env("SIGNNAV_MODELS", dir.path())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+        ],
+        dir.path(),
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("fetch_models.sh"));
 }
