@@ -9,8 +9,8 @@
 //! signs read fully right is estimated on its own and the per-cue rates on the others.
 
 use super::recognition::{
-    load_ground_truth, load_predictions, sign_understood, CueMap, ItemProblem, NormDirection,
-    Similarity,
+    charset_jaccard, load_ground_truth, load_predictions, sign_understood, CueMap, ItemProblem,
+    NormDirection, Similarity,
 };
 use crate::cue::Direction;
 use crate::sim::perception::{CueErrorRates, NoiseRates};
@@ -41,17 +41,6 @@ pub struct Calibration {
     pub symbol: KindCounts,
     pub model: NoiseRates,
     pub problems: Vec<ItemProblem>,
-}
-
-fn jaccard(a: &str, b: &str) -> f64 {
-    let sa: BTreeSet<char> = a.chars().collect();
-    let sb: BTreeSet<char> = b.chars().collect();
-    let u = sa.union(&sb).count();
-    if u == 0 {
-        0.0
-    } else {
-        sa.intersection(&sb).count() as f64 / u as f64
-    }
 }
 
 fn first_direction(d: &NormDirection) -> Option<Direction> {
@@ -86,7 +75,7 @@ fn pair(
         let mut best: Option<(f64, usize, usize)> = None;
         for (gi, g) in left_gt.iter().enumerate() {
             for (pi, p) in left_pred.iter().enumerate() {
-                let s = jaccard(&g.0, &p.0);
+                let s = charset_jaccard(&g.0, &p.0);
                 if s >= MIN_NAME_SIMILARITY && best.is_none_or(|(b, _, _)| s > b) {
                     best = Some((s, gi, pi));
                 }

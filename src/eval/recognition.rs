@@ -308,7 +308,8 @@ pub fn load_predictions(
     out
 }
 
-fn charset_jaccard(a: &str, b: &str) -> f64 {
+/// Char-set Jaccard similarity of two names (the original's text and charset measure).
+pub(crate) fn charset_jaccard(a: &str, b: &str) -> f64 {
     let sa: BTreeSet<char> = a.chars().collect();
     let sb: BTreeSet<char> = b.chars().collect();
     let union = sa.union(&sb).count();
