@@ -93,3 +93,61 @@ proptest! {
         let _ = Recording::read_from(lines.join("\n").as_bytes());
     }
 }
+
+fn generated_cues() -> impl Strategy<Value = Vec<signnav::cue::Cue>> {
+    use signnav::cue::{Cue, Label, ALL_DIRECTIONS};
+    let cue = (
+        "[A-Z][A-Z0-9 /'&-]{0,14}[A-Z0-9]",
+        prop::bool::ANY,
+        prop::collection::btree_set(prop::sample::select(ALL_DIRECTIONS.to_vec()), 1..3),
+    )
+        .prop_map(|(place, symbol, dirs)| Cue {
+            place,
+            label: if symbol { Label::Symbol } else { Label::Text },
+            dir: Directions(dirs.into_iter().collect()),
+        });
+    prop::collection::vec(cue, 1..6).prop_map(|mut cues| {
+        // One cue per (label, place), as a dict answer can hold.
+        let mut seen = std::collections::BTreeSet::new();
+        cues.retain(|c| seen.insert((c.label, c.place.clone())));
+        cues
+    })
+}
+
+proptest! {
+    #[test]
+    fn vlm_answer_parser_never_panics(text in ".{0,300}") {
+        let _ = signnav::perception::vlm::parse_answer(&text);
+    }
+
+    #[test]
+    fn vlm_answer_parser_never_panics_on_near_answers(
+        text in r#"[\[\]{}'":, A-Za-z`\n\\-]{0,200}"#
+    ) {
+        let parsed = signnav::perception::vlm::parse_answer(&text);
+        prop_assert!(parsed.cues.iter().all(|c| !c.place.trim().is_empty() && !c.dir.0.is_empty()));
+    }
+
+    #[test]
+    fn vlm_answers_round_trip_in_both_shapes(cues in generated_cues(), prose in "[a-z .]{0,30}") {
+        use signnav::cue::Label;
+        let mut want = cues.clone();
+        want.sort();
+        // The released Python-dict shape, in a code fence with prose around it.
+        let dict = signnav::perception::vlm::replay_server::released_style_answer(&cues);
+        let fenced = format!("{prose}\n```python\n{dict}\n```\n{prose}");
+        // The JSON shape of our prompt, followed by prose.
+        let group = |label: Label| -> serde_json::Map<String, serde_json::Value> {
+            cues.iter().filter(|c| c.label == label)
+                .map(|c| (c.place.clone(), serde_json::to_value(&c.dir).unwrap())).collect()
+        };
+        let json = serde_json::json!({"text": group(Label::Text), "symbol": group(Label::Symbol)});
+        for text in [fenced, format!("{json} {prose}")] {
+            let parsed = signnav::perception::vlm::parse_answer(&text);
+            let mut got = parsed.cues.clone();
+            got.sort();
+            prop_assert_eq!(&got, &want, "{}", text);
+            prop_assert!(parsed.errors.is_empty(), "{:?}", parsed.errors);
+        }
+    }
+}

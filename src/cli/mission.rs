@@ -33,9 +33,11 @@ pub struct MissionArgs {
     pub heading_deg: Option<f64>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// oracle, recorded or noisy.
+    /// oracle, recorded, noisy, noisy-uncalibrated, or vlm (needs --endpoint or a key).
     #[arg(long, default_value = "noisy")]
     pub perception: String,
+    #[command(flatten)]
+    pub vlm: super::parse::VlmArgs,
     #[arg(long, value_enum, default_value_t = Strategy::Signs)]
     pub strategy: Strategy,
     #[arg(long, default_value_t = 900.0)]
@@ -77,7 +79,19 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let perception = perception_by_name(&args.perception).map_err(BadInput)?;
+    let mut vlm_usage = None;
+    let perception: Box<dyn crate::sim::perception::PerceptionModel> = if args.perception == "vlm" {
+        let reader = args.vlm.reader()?;
+        vlm_usage = Some(reader.usage());
+        let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
+        Box::new(crate::sim::perception::VlmPerception {
+            prompt: args.vlm.prompt()?.fill(&places),
+            reader,
+            crop_width_px: 640,
+        })
+    } else {
+        perception_by_name(&args.perception).map_err(BadInput)?
+    };
     let goal_place =
         crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
     let start_node = match args.start {
@@ -144,7 +158,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if !quiet {
         mission.on_event(print_progress);
     }
-    let outcome = mission.run(&tree);
+    let mut outcome = mission.run(&tree);
+    outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
     if let Some(path) = &args.map_out {
         std::fs::write(
             path,

@@ -4,8 +4,10 @@ mod bench;
 mod eval;
 mod map;
 mod mission;
+mod parse;
 mod replay;
 mod tree;
+mod vlm_replay;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -41,6 +43,10 @@ enum Command {
     /// The paper's perception metrics on the released data.
     #[command(subcommand)]
     Eval(eval::EvalCommand),
+    /// Read one sign image with a VLM and print the voted reading (JSON).
+    Parse(parse::ParseArgs),
+    /// Serve recorded VLM answers over the OpenAI and Gemini wire formats.
+    VlmReplay(vlm_replay::VlmReplayArgs),
 }
 
 /// Bad input from the user: exit status 2 with the reason.
@@ -71,6 +77,8 @@ pub fn main() -> ExitCode {
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args, cli.quiet),
         Command::Eval(cmd) => eval::run(cmd),
+        Command::Parse(args) => parse::run(args),
+        Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -62,6 +62,31 @@ pub struct SignFeature {
     pub source: Option<serde_json::Value>,
 }
 
+impl SignFeature {
+    /// The key a VLM replay server knows this sign by: its dataset crop name
+    /// (`<image stem>_<object index>`, as the benchmark keys crops) when the board copies a
+    /// real one (`metadata.source`), else `sign-<id>`.
+    pub fn replay_key(&self) -> String {
+        let source = self.source.as_ref();
+        let image = source
+            .and_then(|s| s.get("image"))
+            .and_then(serde_json::Value::as_str);
+        let object = source
+            .and_then(|s| s.get("object"))
+            .and_then(serde_json::Value::as_i64);
+        match (image, object) {
+            (Some(image), Some(object)) => {
+                let stem = std::path::Path::new(image)
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or(image);
+                format!("{stem}_{object}")
+            }
+            _ => format!("sign-{}", self.id),
+        }
+    }
+}
+
 /// A wall: a polyline that blocks line of sight.
 #[derive(Clone, Debug, Serialize)]
 pub struct Wall {

@@ -413,6 +413,7 @@ impl<W: World> Mission<W> {
             halted_actions: self.halted,
             events: self.events,
             trajectory: self.trajectory,
+            vlm: None,
         };
         let outcome = MissionOutcome {
             report,

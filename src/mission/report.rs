@@ -38,6 +38,9 @@ pub struct MissionReport {
     /// Ground-truth trajectory `[x, y, level]`, one point per second, for rendering.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<[f64; 3]>,
+    /// Calls, tokens and latency of the VLM parser (perception `vlm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vlm: Option<crate::perception::vlm::VlmUsage>,
 }
 
 /// The floor-plan belief at one moment.

@@ -1,4 +1,6 @@
-//! Perception on real sensor data. So far: depth images and the sign-plane fit that feeds
-//! the servo viewpoint. (OCR, detection and VLM parsing are still to come.)
+//! Perception on real sensor data: depth images and the sign-plane fit that feeds the servo
+//! viewpoint, and sign parsing by vision-language models. (OCR and detection are still to
+//! come.)
 
 pub mod plane;
+pub mod vlm;

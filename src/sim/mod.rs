@@ -3,6 +3,7 @@
 //! perception model reads them. Everything random draws from one seeded RNG, in the
 //! order the core asks, so a seed fixes the whole run.
 
+pub mod board;
 pub mod perception;
 
 use crate::camera::CameraIntrinsics;

@@ -296,6 +296,47 @@ fn corrupt_name(name: &str, rng: &mut ChaCha8Rng) -> String {
     }
 }
 
+/// Sign parsing by a vision-language model: the board is drawn as the camera crop
+/// ([`crate::sim::board`]) and sent with the structured prompt; the voted answer is the
+/// reading. A failed or unreadable parse is an error on the read, and the mission goes on.
+pub struct VlmPerception {
+    pub reader: crate::perception::vlm::VlmReader,
+    /// The filled prompt (known places of the floor plan included).
+    pub prompt: String,
+    pub crop_width_px: u32,
+}
+
+impl PerceptionModel for VlmPerception {
+    fn name(&self) -> &'static str {
+        "vlm"
+    }
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        _: ViewGeometry,
+        _: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        let crop = crate::sim::board::render_board(sign, self.crop_width_px);
+        let png = crate::sim::board::png_bytes(&crop);
+        let key = sign.replay_key();
+        let voted = self
+            .reader
+            .read(&self.prompt, &png, "image/png", Some(&key))
+            .map_err(|e| format!("VLM: {e}"))?;
+        if voted.cues.is_empty() {
+            return Err(format!(
+                "VLM: no place agreed on by half the answers ({})",
+                voted.errors.join("; ")
+            ));
+        }
+        Ok(SignReading {
+            sign_id: sign.id,
+            cues: voted.cues.into_iter().map(|v| v.cue).collect(),
+            errors: voted.errors,
+        })
+    }
+}
+
 /// The perception model named on the command line.
 pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
     match name {
@@ -307,8 +348,11 @@ pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String
         "noisy-uncalibrated" => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::uncalibrated(),
         })),
+        "vlm" => Err("vlm perception needs a VLM endpoint: build it with VlmPerception \
+                      (the CLI does so from --vlm-endpoint/--vlm-config)"
+            .to_string()),
         other => Err(format!(
-            "unknown perception {other:?} (expected oracle, recorded, noisy or noisy-uncalibrated)"
+            "unknown perception {other:?} (expected oracle, recorded, noisy, noisy-uncalibrated or vlm)"
         )),
     }
 }

@@ -1,0 +1,142 @@
+//! `signnav parse IMAGE`: read one sign image with a VLM and print the voted reading. Also
+//! home of the VLM flags that `mission --perception vlm` shares.
+
+use super::{BadInput, Outcome};
+use crate::perception::vlm::{Api, PromptTemplate, VlmConfig, VlmReader};
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+
+/// VLM settings: a TOML file (`--vlm-config`) with flags on top. API keys come only from
+/// the environment (`OPENAI_API_KEY`, `GEMINI_API_KEY`, or the variable the config names).
+#[derive(Args, Debug, Clone, Default)]
+pub struct VlmArgs {
+    /// TOML file with VLM settings (api, endpoint, model, temperature, timeout_s, samples...).
+    #[arg(long)]
+    pub vlm_config: Option<PathBuf>,
+    /// Which API to speak.
+    #[arg(long, value_enum)]
+    pub vlm: Option<Api>,
+    /// Base URL, e.g. http://127.0.0.1:8000/v1 for a local vLLM or `signnav vlm-replay`.
+    #[arg(long)]
+    pub endpoint: Option<String>,
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Answers sampled and voted per sign (default 5).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    #[arg(long)]
+    pub temperature: Option<f64>,
+    /// Per-request timeout in seconds.
+    #[arg(long)]
+    pub timeout_s: Option<f64>,
+    /// Prompt template (default: prompts/sign_parse.md, embedded).
+    #[arg(long)]
+    pub prompt: Option<PathBuf>,
+    /// Write each sign's raw answers to DIR/<image sha256>.json, for `vlm-replay`.
+    #[arg(long)]
+    pub save_answers: Option<PathBuf>,
+}
+
+impl VlmArgs {
+    pub fn config(&self) -> Result<VlmConfig, BadInput> {
+        let mut config = match &self.vlm_config {
+            Some(path) => VlmConfig::load(path).map_err(BadInput)?,
+            None => VlmConfig::default(),
+        };
+        if let Some(api) = self.vlm {
+            if self.vlm_config.is_none() && self.model.is_none() && api == Api::Gemini {
+                config.model = "gemini-2.0-flash".to_string();
+            }
+            config.api = api;
+        }
+        if let Some(e) = &self.endpoint {
+            config.endpoint = Some(e.clone());
+        }
+        if let Some(m) = &self.model {
+            config.model = m.clone();
+        }
+        if let Some(n) = self.samples {
+            config.samples = n;
+        }
+        if let Some(t) = self.temperature {
+            config.temperature = t;
+        }
+        if let Some(t) = self.timeout_s {
+            config.timeout_s = t;
+        }
+        config.validate().map_err(BadInput)?;
+        Ok(config)
+    }
+
+    pub fn prompt(&self) -> Result<PromptTemplate, BadInput> {
+        match &self.prompt {
+            Some(path) => PromptTemplate::load(path).map_err(BadInput),
+            None => Ok(PromptTemplate::builtin()),
+        }
+    }
+
+    /// A reader, or a [`BadInput`] naming what is missing.
+    pub fn reader(&self) -> Result<VlmReader, BadInput> {
+        let mut reader = VlmReader::new(self.config()?).map_err(|e| BadInput(e.to_string()))?;
+        if let Some(dir) = &self.save_answers {
+            reader.save_answers_to(dir.clone());
+        }
+        Ok(reader)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct ParseArgs {
+    /// The sign image (PNG or JPEG), cropped to the sign.
+    pub image: PathBuf,
+    #[command(flatten)]
+    pub vlm: VlmArgs,
+    /// Floor plan whose place names go into the prompt.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Key sent in the x-signnav-sign header (a replay server may answer by it).
+    #[arg(long)]
+    pub sign_key: Option<String>,
+}
+
+pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
+    let image = std::fs::read(&args.image)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?;
+    let mime = match image::guess_format(&image) {
+        Ok(image::ImageFormat::Png) => "image/png",
+        Ok(image::ImageFormat::Jpeg) => "image/jpeg",
+        _ => {
+            return Err(BadInput(format!(
+                "{} is neither a PNG nor a JPEG image",
+                args.image.display()
+            ))
+            .into())
+        }
+    };
+    let places: Vec<String> = match &args.map {
+        Some(path) => super::load_map(Some(path))?
+            .plan
+            .places
+            .iter()
+            .map(|p| p.name.clone())
+            .collect(),
+        None => Vec::new(),
+    };
+    let prompt = args.vlm.prompt()?.fill(&places);
+    let mut reader = args.vlm.reader()?;
+    let reading = reader
+        .read(&prompt, &image, mime, args.sign_key.as_deref())
+        .with_context(|| format!("parsing {}", args.image.display()))?;
+    let out = serde_json::json!({
+        "image": args.image.display().to_string(),
+        "reading": reading,
+        "usage": reader.usage().snapshot(),
+    });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(if reading.cues.is_empty() {
+        Outcome::Failed
+    } else {
+        Outcome::Success
+    })
+}

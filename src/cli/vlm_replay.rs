@@ -1,0 +1,60 @@
+//! `signnav vlm-replay`: serve recorded VLM answers over both wire formats on loopback.
+
+use super::{BadInput, Outcome};
+use crate::perception::vlm::replay_server::{serve, AnswerBook, ReplayState};
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct VlmReplayArgs {
+    /// Port to listen on (0 picks a free one and prints it).
+    #[arg(long, default_value_t = 8011)]
+    pub port: u16,
+    /// Address to bind; loopback unless you mean to serve other machines.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// Answers: a folder of <key>.json/.txt files, the released predictions JSON, or an
+    /// object of key -> answer(s).
+    #[arg(long, required_unless_present = "map")]
+    pub answers: Option<PathBuf>,
+    /// Also answer every sign of this floor plan (its recorded reading, else its cues),
+    /// so `mission --perception vlm` can run against this server.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+}
+
+pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let mut book = match &args.answers {
+        Some(path) => AnswerBook::load(path).map_err(|e| BadInput(e.to_string()))?,
+        None => AnswerBook::default(),
+    };
+    if let Some(path) = &args.map {
+        let plan = super::load_map(Some(path))?.plan;
+        book.add_floor_plan_signs(&plan);
+    }
+    let keys = book.len();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind((args.bind, args.port))
+            .await
+            .with_context(|| format!("binding {}:{}", args.bind, args.port))?;
+        let address = listener.local_addr()?;
+        if !quiet {
+            eprintln!(
+                "vlm-replay: {keys} recorded keys on http://{address} \
+                 (OpenAI: /v1/chat/completions, Gemini: /v1beta/models/M:generateContent)"
+            );
+        }
+        // The bound address on stdout, for scripts that asked for port 0.
+        println!("http://{address}");
+        serve(listener, ReplayState::new(book))
+            .await
+            .context("serving")?;
+        Ok(Outcome::Success)
+    })
+}

@@ -1,0 +1,390 @@
+//! One HTTP client for either API: per-request timeout, retries with exponential backoff
+//! and full jitter on 408/429/5xx, connection errors, timeouts and unreadable bodies,
+//! honouring `Retry-After`; a semaphore bounds the requests in flight.
+
+use super::wire::{completion_from_body, request_body, Api, Completion, ImagePrompt};
+use super::VlmConfig;
+use rand::Rng;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+use tokio::sync::Semaphore;
+
+/// The header carrying a sign's key (its dataset crop name or `sign-<id>`), so a replay
+/// server can answer by sign when the image alone does not identify it. Real servers
+/// ignore it.
+pub const SIGN_KEY_HEADER: &str = "x-signnav-sign";
+
+/// Why a request failed, after its retries.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum VlmError {
+    #[error("no API key: set the environment variable {variable} (or point --endpoint at a local server)")]
+    MissingApiKey { variable: String },
+    #[error("{url}: no answer within {timeout_s} s ({attempts} attempts)")]
+    Timeout {
+        url: String,
+        timeout_s: f64,
+        attempts: u32,
+    },
+    #[error("{url}: cannot connect: {reason} ({attempts} attempts)")]
+    Connect {
+        url: String,
+        reason: String,
+        attempts: u32,
+    },
+    #[error("{url}: HTTP {status}: {message} ({attempts} attempts)")]
+    Status {
+        url: String,
+        status: u16,
+        message: String,
+        attempts: u32,
+    },
+    #[error("{url}: unusable response: {reason} ({attempts} attempts)")]
+    BadResponse {
+        url: String,
+        reason: String,
+        attempts: u32,
+    },
+    #[error("{url}: rate limited, and the server asks to wait {retry_after_s} s, more than the {max_wait_s} s allowed")]
+    RetryAfterTooLong {
+        url: String,
+        retry_after_s: f64,
+        max_wait_s: f64,
+    },
+    #[error("VLM endpoint skipped: the circuit breaker is open after {failures} failures in a row (next try in {retry_in_s:.1} s)")]
+    CircuitOpen { failures: u32, retry_in_s: f64 },
+    #[error("cannot build the HTTP client: {0}")]
+    Client(String),
+}
+
+impl VlmError {
+    /// Whether this says the endpoint is unwell (counts toward the circuit breaker), as
+    /// opposed to a request it answered but refused.
+    pub fn is_endpoint_failure(&self) -> bool {
+        match self {
+            VlmError::Timeout { .. }
+            | VlmError::Connect { .. }
+            | VlmError::BadResponse { .. }
+            | VlmError::RetryAfterTooLong { .. } => true,
+            VlmError::Status { status, .. } => *status == 408 || *status == 429 || *status >= 500,
+            VlmError::MissingApiKey { .. } | VlmError::CircuitOpen { .. } | VlmError::Client(_) => {
+                false
+            }
+        }
+    }
+}
+
+/// A finished request: the answer and what it cost.
+#[derive(Clone, Debug)]
+pub struct CallOutcome {
+    pub completion: Completion,
+    /// Wall time of the attempt that succeeded.
+    pub latency: Duration,
+    pub attempts: u32,
+}
+
+/// An API key, never printed.
+#[derive(Clone)]
+struct ApiKey(String);
+
+impl std::fmt::Debug for ApiKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ApiKey(<redacted>)")
+    }
+}
+
+#[derive(Debug)]
+pub struct VlmClient {
+    http: reqwest::Client,
+    config: VlmConfig,
+    url: String,
+    api_key: Option<ApiKey>,
+    in_flight: Arc<Semaphore>,
+}
+
+impl VlmClient {
+    /// A client for `config`. The API key comes from the configured environment variable;
+    /// it is required only for the public endpoints (local servers need none).
+    pub fn new(config: VlmConfig) -> Result<Self, VlmError> {
+        let variable = config
+            .api_key_env
+            .clone()
+            .unwrap_or_else(|| config.api.default_key_variable().to_string());
+        let api_key = std::env::var(&variable)
+            .ok()
+            .filter(|k| !k.trim().is_empty())
+            .map(ApiKey);
+        if api_key.is_none() && config.endpoint.is_none() {
+            return Err(VlmError::MissingApiKey { variable });
+        }
+        let base = config
+            .endpoint
+            .clone()
+            .unwrap_or_else(|| config.api.default_endpoint().to_string());
+        let url = config.api.request_url(&base, &config.model);
+        let http = reqwest::Client::builder()
+            .connect_timeout(Duration::from_secs_f64(config.timeout_s.clamp(0.05, 30.0)))
+            .user_agent(concat!("signnav/", env!("CARGO_PKG_VERSION")))
+            .build()
+            .map_err(|e| VlmError::Client(e.to_string()))?;
+        Ok(VlmClient {
+            http,
+            in_flight: Arc::new(Semaphore::new(config.max_concurrent.max(1))),
+            config,
+            url,
+            api_key,
+        })
+    }
+
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    pub fn config(&self) -> &VlmConfig {
+        &self.config
+    }
+
+    /// Sends one request, retrying what is worth retrying.
+    pub async fn complete(
+        &self,
+        prompt: &str,
+        image: &[u8],
+        mime_type: &str,
+        sign_key: Option<&str>,
+    ) -> Result<CallOutcome, VlmError> {
+        let body = request_body(
+            self.config.api,
+            &ImagePrompt {
+                prompt,
+                image,
+                mime_type,
+                model: &self.config.model,
+                temperature: self.config.temperature,
+                max_output_tokens: self.config.max_output_tokens,
+            },
+        );
+        let timeout = Duration::from_secs_f64(self.config.timeout_s);
+        let mut attempt: u32 = 0;
+        loop {
+            attempt += 1;
+            let started = Instant::now();
+            let result = {
+                // Released before any backoff sleep, so waiting does not hold a slot.
+                let _permit = self
+                    .in_flight
+                    .acquire()
+                    .await
+                    .map_err(|e| VlmError::Client(e.to_string()))?;
+                self.attempt(&body, sign_key, timeout, attempt).await
+            };
+            let failure = match result {
+                Ok(completion) => {
+                    return Ok(CallOutcome {
+                        completion,
+                        latency: started.elapsed(),
+                        attempts: attempt,
+                    })
+                }
+                Err(failure) => failure,
+            };
+            if !failure.retryable || attempt > self.config.max_retries {
+                return Err(failure.error);
+            }
+            let wait = match failure.retry_after {
+                Some(wait) if wait.as_secs_f64() > self.config.backoff_max_s => {
+                    return Err(VlmError::RetryAfterTooLong {
+                        url: self.url.clone(),
+                        retry_after_s: wait.as_secs_f64(),
+                        max_wait_s: self.config.backoff_max_s,
+                    })
+                }
+                Some(wait) => wait,
+                None => self.backoff(attempt),
+            };
+            tracing::debug!(
+                attempt,
+                wait_ms = wait.as_millis() as u64,
+                error = %failure.error,
+                "VLM request failed; retrying"
+            );
+            tokio::time::sleep(wait).await;
+        }
+    }
+
+    /// Full jitter: uniform in [0, min(max, initial * 2^(attempt-1))].
+    fn backoff(&self, attempt: u32) -> Duration {
+        let cap = (self.config.backoff_initial_s * 2f64.powi(attempt as i32 - 1))
+            .min(self.config.backoff_max_s)
+            .max(0.0);
+        Duration::from_secs_f64(rand::rng().random_range(0.0..=cap))
+    }
+
+    async fn attempt(
+        &self,
+        body: &serde_json::Value,
+        sign_key: Option<&str>,
+        timeout: Duration,
+        attempts: u32,
+    ) -> Result<Completion, Failure> {
+        let mut request = self.http.post(&self.url).timeout(timeout).json(body);
+        if let Some(key) = &self.api_key {
+            request = match self.config.api {
+                Api::Openai => request.bearer_auth(&key.0),
+                Api::Gemini => request.header("x-goog-api-key", &key.0),
+            };
+        }
+        if let Some(sign) = sign_key {
+            request = request.header(SIGN_KEY_HEADER, sign);
+        }
+        let url = || self.url.clone();
+        let transport = |e: reqwest::Error| {
+            let error = if e.is_timeout() {
+                VlmError::Timeout {
+                    url: url(),
+                    timeout_s: self.config.timeout_s,
+                    attempts,
+                }
+            } else if e.is_connect() {
+                VlmError::Connect {
+                    url: url(),
+                    reason: innermost_reason(&e),
+                    attempts,
+                }
+            } else {
+                VlmError::BadResponse {
+                    url: url(),
+                    reason: innermost_reason(&e),
+                    attempts,
+                }
+            };
+            Failure {
+                error,
+                retryable: true,
+                retry_after: None,
+            }
+        };
+        let response = request.send().await.map_err(transport)?;
+        let status = response.status().as_u16();
+        let retry_after = response
+            .headers()
+            .get(reqwest::header::RETRY_AFTER)
+            .and_then(|v| v.to_str().ok())
+            .and_then(parse_retry_after);
+        let bytes = response.bytes().await.map_err(transport)?;
+        if !(200..300).contains(&status) {
+            let message = serde_json::from_slice::<serde_json::Value>(&bytes)
+                .ok()
+                .and_then(|v| {
+                    v.pointer("/error/message")
+                        .and_then(|m| m.as_str())
+                        .map(str::to_string)
+                })
+                .unwrap_or_else(|| excerpt(&String::from_utf8_lossy(&bytes)));
+            return Err(Failure {
+                error: VlmError::Status {
+                    url: url(),
+                    status,
+                    message,
+                    attempts,
+                },
+                retryable: status == 408 || status == 429 || status >= 500,
+                retry_after,
+            });
+        }
+        let value: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| Failure {
+            error: VlmError::BadResponse {
+                url: url(),
+                reason: format!(
+                    "body is not JSON ({e}): {}",
+                    excerpt(&String::from_utf8_lossy(&bytes))
+                ),
+                attempts,
+            },
+            // A cut-off or garbled body is usually a transient fault of the server.
+            retryable: true,
+            retry_after: None,
+        })?;
+        completion_from_body(self.config.api, &value).map_err(|e| Failure {
+            error: VlmError::BadResponse {
+                url: url(),
+                reason: e.to_string(),
+                attempts,
+            },
+            retryable: false,
+            retry_after: None,
+        })
+    }
+}
+
+struct Failure {
+    error: VlmError,
+    retryable: bool,
+    retry_after: Option<Duration>,
+}
+
+/// `Retry-After` as delta-seconds or an HTTP date.
+pub fn parse_retry_after(value: &str) -> Option<Duration> {
+    let value = value.trim();
+    if let Ok(seconds) = value.parse::<f64>() {
+        return (seconds.is_finite() && seconds >= 0.0).then(|| Duration::from_secs_f64(seconds));
+    }
+    let when = httpdate::parse_http_date(value).ok()?;
+    Some(
+        when.duration_since(SystemTime::now())
+            .unwrap_or(Duration::ZERO),
+    )
+}
+
+fn innermost_reason(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut source = e;
+    while let Some(inner) = source.source() {
+        source = inner;
+    }
+    source.to_string()
+}
+
+fn excerpt(s: &str) -> String {
+    let mut out: String = s.trim().chars().take(160).collect();
+    if s.trim().chars().count() > 160 {
+        out.push('…');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn retry_after_reads_seconds_and_dates() {
+        assert_eq!(parse_retry_after("2"), Some(Duration::from_secs(2)));
+        assert_eq!(parse_retry_after(" 0.5 "), Some(Duration::from_millis(500)));
+        assert_eq!(parse_retry_after("-1"), None);
+        assert_eq!(parse_retry_after("soon"), None);
+        let past = httpdate::fmt_http_date(SystemTime::now() - Duration::from_secs(60));
+        assert_eq!(parse_retry_after(&past), Some(Duration::ZERO));
+        let future = httpdate::fmt_http_date(SystemTime::now() + Duration::from_secs(120));
+        let wait = parse_retry_after(&future).unwrap();
+        assert!(wait > Duration::from_secs(100) && wait <= Duration::from_secs(120));
+    }
+
+    #[test]
+    fn public_endpoints_need_a_key_and_local_ones_do_not() {
+        let config = VlmConfig {
+            api_key_env: Some("SIGNNAV_TEST_KEY_THAT_IS_NOT_SET".into()),
+            ..VlmConfig::default()
+        };
+        assert!(matches!(
+            VlmClient::new(config.clone()),
+            Err(VlmError::MissingApiKey { .. })
+        ));
+        let local = VlmConfig {
+            endpoint: Some("http://127.0.0.1:9/v1".into()),
+            ..config
+        };
+        assert!(VlmClient::new(local).is_ok());
+        assert_eq!(
+            format!("{:?}", ApiKey("sk-secret".into())),
+            "ApiKey(<redacted>)"
+        );
+    }
+}

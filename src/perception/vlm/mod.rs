@@ -1,0 +1,534 @@
+//! Reading signs with vision-language models, as the paper's best parser does: a structured
+//! prompt (`prompts/`), several sampled answers per sign over an OpenAI-compatible or Gemini
+//! endpoint, answers parsed whatever their shape, and a vote.
+//!
+//! [`VlmReader`] is the blocking face the simulator and the CLI use: it owns a small tokio
+//! runtime, runs the samples of one sign concurrently (bounded), caches voted readings by
+//! image + prompt + model, and keeps a circuit breaker so a dead endpoint makes the parse
+//! fail fast (the tree goes on exploring) instead of costing a timeout per sign.
+
+pub mod answer;
+pub mod breaker;
+pub mod client;
+pub mod replay_server;
+pub mod vote;
+pub mod wire;
+
+pub use answer::{parse_answer, ParsedAnswer};
+pub use client::{VlmClient, VlmError, SIGN_KEY_HEADER};
+pub use vote::{vote, VotedCue};
+pub use wire::Api;
+
+use breaker::CircuitBreaker;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Everything configurable about a VLM reader; loadable from a TOML file
+/// (`--vlm-config`), with flags overriding. API keys are never part of it: only the name
+/// of the environment variable that holds one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VlmConfig {
+    pub api: Api,
+    /// Base URL (`http://127.0.0.1:8000/v1` for vLLM, `http://127.0.0.1:11434/v1` for
+    /// Ollama...). Unset: the API's public endpoint, which needs a key.
+    pub endpoint: Option<String>,
+    pub model: String,
+    pub temperature: f64,
+    /// Per HTTP request.
+    pub timeout_s: f64,
+    /// Answers sampled per sign and voted over.
+    pub samples: usize,
+    /// Requests in flight at once.
+    pub max_concurrent: usize,
+    /// Retries after the first attempt of each request.
+    pub max_retries: u32,
+    pub backoff_initial_s: f64,
+    /// Longest wait between attempts; a `Retry-After` asking for more gives up instead.
+    pub backoff_max_s: f64,
+    /// Failed signs in a row that open the circuit breaker.
+    pub breaker_failures: u32,
+    pub breaker_cooldown_s: f64,
+    /// Environment variable holding the API key (default `OPENAI_API_KEY` or `GEMINI_API_KEY`).
+    pub api_key_env: Option<String>,
+    pub max_output_tokens: u32,
+}
+
+impl Default for VlmConfig {
+    fn default() -> Self {
+        VlmConfig {
+            api: Api::Openai,
+            endpoint: None,
+            model: "gpt-4o".to_string(),
+            temperature: 0.4,
+            timeout_s: 30.0,
+            samples: 5,
+            max_concurrent: 4,
+            max_retries: 3,
+            backoff_initial_s: 0.5,
+            backoff_max_s: 20.0,
+            breaker_failures: 3,
+            breaker_cooldown_s: 30.0,
+            api_key_env: None,
+            max_output_tokens: 1024,
+        }
+    }
+}
+
+impl VlmConfig {
+    /// Reads a TOML config file.
+    pub fn load(path: &Path) -> Result<VlmConfig, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read VLM config {}: {e}", path.display()))?;
+        let config: VlmConfig =
+            toml::from_str(&text).map_err(|e| format!("VLM config {}: {e}", path.display()))?;
+        config.validate().map(|()| config)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("VLM {name} must be a positive number, got {v}"))
+            }
+        };
+        positive("timeout_s", self.timeout_s)?;
+        positive("backoff_max_s", self.backoff_max_s)?;
+        positive("breaker_cooldown_s", self.breaker_cooldown_s)?;
+        if !(self.backoff_initial_s.is_finite() && self.backoff_initial_s >= 0.0) {
+            return Err(format!(
+                "VLM backoff_initial_s must be >= 0, got {}",
+                self.backoff_initial_s
+            ));
+        }
+        if !(self.temperature.is_finite() && (0.0..=2.0).contains(&self.temperature)) {
+            return Err(format!(
+                "VLM temperature must be in 0..=2, got {}",
+                self.temperature
+            ));
+        }
+        if self.samples == 0 || self.samples > 64 {
+            return Err(format!("VLM samples must be 1..=64, got {}", self.samples));
+        }
+        if self.max_concurrent == 0 {
+            return Err("VLM max_concurrent must be at least 1".to_string());
+        }
+        if self.model.trim().is_empty() {
+            return Err("VLM model must not be empty".to_string());
+        }
+        if let Some(endpoint) = &self.endpoint {
+            if !(endpoint.starts_with("http://") || endpoint.starts_with("https://")) {
+                return Err(format!(
+                    "VLM endpoint must be an http(s) URL, got {endpoint:?}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The built-in prompt (`prompts/sign_parse.md`).
+pub const DEFAULT_PROMPT: &str = include_str!("../../../prompts/sign_parse.md");
+/// Symbol names the prompt gives as examples (from the benchmark's annotation guide).
+pub const SYMBOL_EXAMPLES: &str = include_str!("../../../prompts/symbol_examples.txt");
+
+/// A prompt template with `{{symbol_examples}}` and `{{known_places}}` placeholders.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PromptTemplate {
+    pub text: String,
+}
+
+impl PromptTemplate {
+    pub fn builtin() -> Self {
+        PromptTemplate {
+            text: DEFAULT_PROMPT.to_string(),
+        }
+    }
+
+    /// Loads a template, rejecting placeholders it would leave unfilled.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read prompt {}: {e}", path.display()))?;
+        let template = PromptTemplate { text };
+        template
+            .check()
+            .map_err(|e| format!("prompt {}: {e}", path.display()))?;
+        Ok(template)
+    }
+
+    fn check(&self) -> Result<(), String> {
+        let mut rest = self.text.as_str();
+        while let Some(start) = rest.find("{{") {
+            let after = &rest[start + 2..];
+            let end = after
+                .find("}}")
+                .ok_or_else(|| "a '{{' placeholder is never closed".to_string())?;
+            let name = after[..end].trim();
+            if !matches!(name, "symbol_examples" | "known_places") {
+                return Err(format!(
+                    "unknown placeholder {{{{{name}}}}} (known: symbol_examples, known_places)"
+                ));
+            }
+            rest = &after[end + 2..];
+        }
+        Ok(())
+    }
+
+    /// The prompt with placeholders filled. `known_places` are the floor plan's names
+    /// (the parser may prefer their spellings); none gives an empty line.
+    pub fn fill(&self, known_places: &[String]) -> String {
+        let examples: Vec<&str> = SYMBOL_EXAMPLES
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        let examples = examples
+            .iter()
+            .map(|e| format!("\"{e}\""))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let places = if known_places.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "Places in this building include: {}. When a name on the sign is one of \
+                 these, use this spelling.\n",
+                known_places.join(", ")
+            )
+        };
+        self.text
+            .replace("{{symbol_examples}}", &examples)
+            .replace("{{ symbol_examples }}", &examples)
+            .replace("{{known_places}}", &places)
+            .replace("{{ known_places }}", &places)
+    }
+}
+
+/// A sign read by voting over sampled answers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VotedReading {
+    pub cues: Vec<VotedCue>,
+    /// Answers requested and answers received (some requests may have failed).
+    pub samples: usize,
+    pub answered: usize,
+    /// Raw answer texts, kept for replay (`vlm-replay --answers`).
+    pub answers: Vec<String>,
+    /// Per-sample problems: failed requests, unreadable answers, bad cues.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<String>,
+}
+
+/// What the VLM cost over a run, for mission reports.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VlmUsage {
+    pub api: String,
+    pub model: String,
+    /// Signs asked for, and how many of those the cache answered.
+    pub signs: usize,
+    pub cache_hits: usize,
+    /// Requests (samples) sent, HTTP attempts including retries, requests that failed.
+    pub requests: usize,
+    pub attempts: usize,
+    pub failed_requests: usize,
+    /// Signs refused at once because the circuit breaker was open.
+    pub circuit_open_skips: usize,
+    pub prompt_tokens: u64,
+    pub completion_tokens: u64,
+    pub latency_ms_median: Option<f64>,
+    pub latency_ms_p95: Option<f64>,
+    pub latency_ms_max: Option<f64>,
+}
+
+#[derive(Debug, Default)]
+struct Tally {
+    usage: VlmUsage,
+    latencies_ms: Vec<f64>,
+}
+
+/// A shared view of a reader's usage, readable after the reader moved into a world.
+#[derive(Clone, Debug)]
+pub struct UsageHandle(Arc<Mutex<Tally>>);
+
+impl UsageHandle {
+    pub fn snapshot(&self) -> VlmUsage {
+        let tally = match self.0.lock() {
+            Ok(t) => t,
+            Err(poisoned) => poisoned.into_inner(),
+        };
+        let mut usage = tally.usage.clone();
+        let mut sorted = tally.latencies_ms.clone();
+        sorted.sort_by(f64::total_cmp);
+        usage.latency_ms_median = percentile(&sorted, 0.5);
+        usage.latency_ms_p95 = percentile(&sorted, 0.95);
+        usage.latency_ms_max = sorted.last().copied();
+        usage
+    }
+}
+
+fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = (q * (sorted.len() - 1) as f64).round() as usize;
+    sorted.get(rank.min(sorted.len() - 1)).copied()
+}
+
+/// Hex SHA-256 of image bytes: the key recorded answers are filed under.
+pub fn image_sha256(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The blocking sign reader.
+pub struct VlmReader {
+    runtime: tokio::runtime::Runtime,
+    client: Arc<VlmClient>,
+    breaker: CircuitBreaker,
+    cache: HashMap<String, VotedReading>,
+    save_answers: Option<PathBuf>,
+    tally: Arc<Mutex<Tally>>,
+}
+
+impl VlmReader {
+    pub fn new(config: VlmConfig) -> Result<Self, VlmError> {
+        config.validate().map_err(VlmError::Client)?;
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| VlmError::Client(format!("cannot start the async runtime: {e}")))?;
+        let breaker = CircuitBreaker::new(
+            config.breaker_failures,
+            Duration::from_secs_f64(config.breaker_cooldown_s),
+        );
+        let tally = Tally {
+            usage: VlmUsage {
+                api: config.api.name().to_string(),
+                model: config.model.clone(),
+                ..VlmUsage::default()
+            },
+            latencies_ms: Vec::new(),
+        };
+        let client = VlmClient::new(config)?;
+        Ok(VlmReader {
+            runtime,
+            client: Arc::new(client),
+            breaker,
+            cache: HashMap::new(),
+            save_answers: None,
+            tally: Arc::new(Mutex::new(tally)),
+        })
+    }
+
+    /// Also write each sign's raw answers to `DIR/<image sha256>.json`, the layout
+    /// `signnav vlm-replay --answers DIR` serves.
+    pub fn save_answers_to(&mut self, dir: PathBuf) {
+        self.save_answers = Some(dir);
+    }
+
+    pub fn usage(&self) -> UsageHandle {
+        UsageHandle(Arc::clone(&self.tally))
+    }
+
+    pub fn config(&self) -> &VlmConfig {
+        self.client.config()
+    }
+
+    /// Reads one sign image: `samples` concurrent requests, parsed and voted. Fails when
+    /// no request got an answer, or at once while the circuit breaker is open.
+    pub fn read(
+        &mut self,
+        prompt: &str,
+        image: &[u8],
+        mime_type: &str,
+        sign_key: Option<&str>,
+    ) -> Result<VotedReading, VlmError> {
+        let config = self.client.config().clone();
+        let image_hash = image_sha256(image);
+        let cache_key = {
+            let mut h = Sha256::new();
+            for part in [
+                config.api.name().as_bytes(),
+                config.model.as_bytes(),
+                &config.temperature.to_le_bytes(),
+                &(config.samples as u64).to_le_bytes(),
+                prompt.as_bytes(),
+                image_hash.as_bytes(),
+            ] {
+                h.update((part.len() as u64).to_le_bytes());
+                h.update(part);
+            }
+            hex(&h.finalize())
+        };
+        self.with_tally(|t| t.usage.signs += 1);
+        if let Some(hit) = self.cache.get(&cache_key) {
+            self.with_tally(|t| t.usage.cache_hits += 1);
+            return Ok(hit.clone());
+        }
+        if let Err(left) = self.breaker.check(Instant::now()) {
+            self.with_tally(|t| t.usage.circuit_open_skips += 1);
+            return Err(VlmError::CircuitOpen {
+                failures: self.breaker.consecutive_failures(),
+                retry_in_s: left.as_secs_f64(),
+            });
+        }
+        let prompt: Arc<str> = Arc::from(prompt);
+        let image: Arc<[u8]> = Arc::from(image);
+        let mime: Arc<str> = Arc::from(mime_type);
+        let key: Option<Arc<str>> = sign_key.map(Arc::from);
+        let client = Arc::clone(&self.client);
+        let results = self.runtime.block_on(async move {
+            let mut set = tokio::task::JoinSet::new();
+            for index in 0..config.samples {
+                let (client, prompt, image, mime, key) = (
+                    Arc::clone(&client),
+                    Arc::clone(&prompt),
+                    Arc::clone(&image),
+                    Arc::clone(&mime),
+                    key.clone(),
+                );
+                set.spawn(async move {
+                    let r = client
+                        .complete(&prompt, &image, &mime, key.as_deref())
+                        .await;
+                    (index, r)
+                });
+            }
+            let mut results = Vec::with_capacity(config.samples);
+            while let Some(joined) = set.join_next().await {
+                match joined {
+                    Ok(r) => results.push(r),
+                    Err(e) => results.push((
+                        usize::MAX,
+                        Err(VlmError::Client(format!("request task failed: {e}"))),
+                    )),
+                }
+            }
+            // Answer order, not completion order: voting ties must not depend on timing.
+            results.sort_by_key(|(i, _)| *i);
+            results
+        });
+        let mut parsed = Vec::new();
+        let mut answers = Vec::new();
+        let mut errors = Vec::new();
+        let mut first_error: Option<VlmError> = None;
+        for (index, result) in results {
+            match result {
+                Ok(outcome) => {
+                    self.with_tally(|t| {
+                        t.usage.requests += 1;
+                        t.usage.attempts += outcome.attempts as usize;
+                        t.usage.prompt_tokens += outcome.completion.prompt_tokens;
+                        t.usage.completion_tokens += outcome.completion.completion_tokens;
+                        t.latencies_ms.push(outcome.latency.as_secs_f64() * 1e3);
+                    });
+                    let answer = parse_answer(&outcome.completion.text);
+                    for e in &answer.errors {
+                        errors.push(format!("sample {}: {e}", index + 1));
+                    }
+                    if !answer.is_unreadable() {
+                        parsed.push(answer);
+                    }
+                    answers.push(outcome.completion.text);
+                }
+                Err(error) => {
+                    let attempts = match &error {
+                        VlmError::Timeout { attempts, .. }
+                        | VlmError::Connect { attempts, .. }
+                        | VlmError::Status { attempts, .. }
+                        | VlmError::BadResponse { attempts, .. } => *attempts as usize,
+                        _ => 1,
+                    };
+                    self.with_tally(|t| {
+                        t.usage.requests += 1;
+                        t.usage.failed_requests += 1;
+                        t.usage.attempts += attempts;
+                    });
+                    errors.push(format!("sample {}: {error}", index.saturating_add(1)));
+                    first_error.get_or_insert(error);
+                }
+            }
+        }
+        if answers.is_empty() {
+            let error = first_error.unwrap_or_else(|| VlmError::Client("no samples".into()));
+            if error.is_endpoint_failure() {
+                self.breaker.record_failure(Instant::now());
+            }
+            return Err(error);
+        }
+        self.breaker.record_success();
+        let reading = VotedReading {
+            cues: vote(&parsed),
+            samples: config.samples,
+            answered: answers.len(),
+            answers,
+            errors,
+        };
+        if let Some(dir) = &self.save_answers {
+            let path = dir.join(format!("{image_hash}.json"));
+            let body = serde_json::json!({"answers": reading.answers, "sign": sign_key});
+            if let Err(e) =
+                std::fs::create_dir_all(dir).and_then(|()| std::fs::write(&path, body.to_string()))
+            {
+                tracing::warn!("cannot save VLM answers to {}: {e}", path.display());
+            }
+        }
+        self.cache.insert(cache_key, reading.clone());
+        Ok(reading)
+    }
+
+    fn with_tally(&self, f: impl FnOnce(&mut Tally)) {
+        match self.tally.lock() {
+            Ok(mut t) => f(&mut t),
+            Err(poisoned) => f(&mut poisoned.into_inner()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_builtin_prompt_fills_every_placeholder() {
+        let t = PromptTemplate::builtin();
+        t.check().unwrap();
+        let filled = t.fill(&["Tower B".to_string(), "Radiology".to_string()]);
+        assert!(!filled.contains("{{"), "{filled}");
+        assert!(filled.contains("\"DEFIBRILLATOR\""));
+        assert!(filled.contains("Tower B, Radiology"));
+        for label in ["straight-left", "back-right", "locational", "down-left"] {
+            assert!(filled.contains(label), "prompt lacks {label}");
+        }
+    }
+
+    #[test]
+    fn unknown_placeholders_are_rejected() {
+        let t = PromptTemplate {
+            text: "read {{sign}}".into(),
+        };
+        assert!(t.check().unwrap_err().contains("sign"));
+    }
+
+    #[test]
+    fn config_files_are_validated() {
+        let bad = VlmConfig {
+            samples: 0,
+            ..VlmConfig::default()
+        };
+        assert!(bad.validate().is_err());
+        let parsed: VlmConfig =
+            toml::from_str("api = \"gemini\"\nmodel = \"gemini-2.0-flash\"\nsamples = 3").unwrap();
+        assert_eq!(parsed.api, Api::Gemini);
+        assert_eq!(parsed.samples, 3);
+        assert_eq!(parsed.timeout_s, 30.0);
+        assert!(toml::from_str::<VlmConfig>("api_key = \"sk-secret\"").is_err());
+    }
+}

@@ -1,0 +1,221 @@
+//! Drawing a sign board as a picture: a dark panel with one row per cue, an arrow glyph per
+//! direction on the left and the place name in white (the bundled DejaVu Sans Bold), as
+//! hospital and mall boards look. Symbol cues get a pictogram tile instead of text. The
+//! simulator textures its boards with this, and VLM perception sends it as the sign crop.
+
+use crate::cue::{Direction, Label};
+use crate::floorplan::SignFeature;
+use ab_glyph::{FontRef, PxScale};
+use image::{ImageEncoder, Rgb, RgbImage};
+use imageproc::drawing::{
+    draw_filled_circle_mut, draw_filled_rect_mut, draw_polygon_mut, draw_text_mut, text_size,
+};
+use imageproc::point::Point;
+use imageproc::rect::Rect;
+use std::sync::OnceLock;
+
+/// The bundled font (DejaVu Sans Bold, Bitstream Vera licence: assets/fonts/).
+pub const FONT_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf");
+
+pub const PANEL_RGB: Rgb<u8> = Rgb([16, 46, 92]);
+pub const INK_RGB: Rgb<u8> = Rgb([250, 250, 250]);
+
+/// The bundled font, parsed once.
+pub fn font() -> &'static FontRef<'static> {
+    static FONT: OnceLock<FontRef<'static>> = OnceLock::new();
+    FONT.get_or_init(|| match FontRef::try_from_slice(FONT_TTF) {
+        Ok(font) => font,
+        // The bytes are compiled in and checked by a unit test; failing here is a build
+        // defect, not input.
+        Err(e) => unreachable!("the bundled font does not parse: {e}"),
+    })
+}
+
+/// Renders the board `width_px` wide, with the board's aspect ratio (at least one row's
+/// height per cue so that text stays legible on crowded boards).
+pub fn render_board(sign: &SignFeature, width_px: u32) -> RgbImage {
+    let width_px = width_px.clamp(64, 4096);
+    let [w_m, h_m] = sign.size_m;
+    let aspect = if w_m > 0.0 && h_m > 0.0 {
+        h_m / w_m
+    } else {
+        0.5
+    };
+    let rows = sign.cues.len().max(1) as u32;
+    let min_row_px = (width_px / 10).max(24);
+    let height_px = ((width_px as f64 * aspect) as u32)
+        .max(rows * min_row_px)
+        .min(4096);
+    let mut image = RgbImage::from_pixel(width_px, height_px, PANEL_RGB);
+    let margin = (height_px / rows / 8).max(2);
+    let row_px = (height_px - 2 * margin) / rows;
+    for (i, cue) in sign.cues.iter().enumerate() {
+        let top = margin + i as u32 * row_px;
+        let glyph = (row_px as f32 * 0.72) as i32;
+        let mut x = margin as i32 * 2;
+        let cy = (top + row_px / 2) as i32;
+        for d in cue.dir.iter() {
+            draw_direction(&mut image, d, x + glyph / 2, cy, glyph);
+            x += glyph + glyph / 4;
+        }
+        x += glyph / 4;
+        match cue.label {
+            Label::Text => {
+                let available = width_px as i32 - x - margin as i32 * 2;
+                draw_fitted_text(&mut image, &cue.place, x, top as i32, row_px, available);
+            }
+            Label::Symbol => draw_pictogram(&mut image, x, cy, glyph),
+        }
+    }
+    image
+}
+
+/// PNG bytes of an image (what the VLM client sends).
+pub fn png_bytes(image: &RgbImage) -> Vec<u8> {
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut out);
+    // Writing to a Vec cannot fail for a well-formed RGB buffer.
+    let _ = encoder.write_image(
+        image.as_raw(),
+        image.width(),
+        image.height(),
+        image::ExtendedColorType::Rgb8,
+    );
+    out
+}
+
+fn draw_fitted_text(
+    image: &mut RgbImage,
+    text: &str,
+    x: i32,
+    top: i32,
+    row_px: u32,
+    available: i32,
+) {
+    let font = font();
+    let mut scale = row_px as f32 * 0.62;
+    let (mut w, _) = text_size(PxScale::from(scale), font, text);
+    if available > 8 && w as i32 > available {
+        scale *= available as f32 / w as f32;
+        w = text_size(PxScale::from(scale), font, text).0;
+    }
+    let _ = w;
+    let y = top + ((row_px as f32 - scale) / 2.0) as i32;
+    draw_text_mut(image, INK_RGB, x, y, PxScale::from(scale), font, text);
+}
+
+/// An arrow glyph centred at (cx, cy), `size` px across. Floor and ceiling arrows are drawn
+/// as the plain arrow plus a bar at the end they point to.
+fn draw_direction(image: &mut RgbImage, direction: Direction, cx: i32, cy: i32, size: i32) {
+    let angle_deg = match direction {
+        Direction::Locational => {
+            draw_filled_circle_mut(image, (cx, cy), size / 4, INK_RGB);
+            return;
+        }
+        Direction::Down => 180.0,
+        Direction::DownLeft => 135.0,
+        Direction::DownRight => -135.0,
+        Direction::Up => 0.0,
+        planar => planar.navigation_offset_deg().unwrap_or(0.0),
+    };
+    // Sign frame: 0 = straight = up in the image, counter-clockwise positive.
+    let theta = (angle_deg as f32).to_radians();
+    let (ux, uy) = (-theta.sin(), -theta.cos());
+    let (px, py) = (-uy, ux);
+    let s = size as f32 / 2.0;
+    // Arrow outline in (along, across) units of s: shaft then head.
+    let outline = [
+        (-0.9, -0.18),
+        (0.1, -0.18),
+        (0.1, -0.5),
+        (0.9, 0.0),
+        (0.1, 0.5),
+        (0.1, 0.18),
+        (-0.9, 0.18),
+    ];
+    let points: Vec<Point<i32>> = outline
+        .iter()
+        .map(|(a, c)| {
+            Point::new(
+                (cx as f32 + s * (a * ux + c * px)).round() as i32,
+                (cy as f32 + s * (a * uy + c * py)).round() as i32,
+            )
+        })
+        .collect();
+    draw_polygon_mut(image, &points, INK_RGB);
+    if matches!(
+        direction,
+        Direction::Down | Direction::DownLeft | Direction::DownRight | Direction::Up
+    ) {
+        let bar = Rect::at(
+            cx - size / 2,
+            if direction == Direction::Up {
+                cy - size / 2 - 3
+            } else {
+                cy + size / 2
+            },
+        )
+        .of_size(size.max(1) as u32, 3);
+        draw_filled_rect_mut(image, bar, INK_RGB);
+    }
+}
+
+/// A white tile with a stick figure: symbols are pictures, not text.
+fn draw_pictogram(image: &mut RgbImage, x: i32, cy: i32, size: i32) {
+    let size = size.max(8);
+    let tile = Rect::at(x, cy - size / 2).of_size(size as u32, size as u32);
+    draw_filled_rect_mut(image, tile, INK_RGB);
+    let cx = x + size / 2;
+    draw_filled_circle_mut(image, (cx, cy - size / 4), size / 8, PANEL_RGB);
+    let body = Rect::at(cx - size / 10, cy - size / 8)
+        .of_size((size / 5).max(1) as u32, (size / 2).max(1) as u32);
+    draw_filled_rect_mut(image, body, PANEL_RGB);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cue::{Cue, Directions};
+
+    fn board(cues: Vec<Cue>) -> SignFeature {
+        SignFeature {
+            id: 1,
+            x_m: 0.0,
+            y_m: 0.0,
+            level: 0,
+            facing_deg: 0.0,
+            cues,
+            size_m: [1.2, 0.6],
+            height_m: 2.0,
+            reading: None,
+            source: None,
+        }
+    }
+
+    #[test]
+    fn boards_render_text_rows_and_arrows_in_ink() {
+        let _ = font();
+        let sign = board(vec![
+            Cue::text("TOWER B", Direction::Right),
+            Cue {
+                place: "TOILET".into(),
+                label: Label::Symbol,
+                dir: Directions(vec![Direction::Left, Direction::Straight]),
+            },
+            Cue::text("YOU ARE HERE", Direction::Locational),
+        ]);
+        let image = render_board(&sign, 600);
+        assert_eq!(image.width(), 600);
+        assert!(image.height() >= 3 * 60);
+        let ink = image
+            .pixels()
+            .filter(|p| p.0[0] > 200 && p.0[2] > 200)
+            .count();
+        let share = ink as f64 / (image.width() * image.height()) as f64;
+        assert!(share > 0.03 && share < 0.5, "ink share {share}");
+        let png = png_bytes(&image);
+        assert_eq!(&png[1..4], b"PNG");
+        // Same board, same picture: the VLM cache and replay key on these bytes.
+        assert_eq!(png, png_bytes(&render_board(&sign, 600)));
+    }
+}
