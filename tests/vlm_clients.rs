@@ -553,3 +553,59 @@ fn the_mission_goes_on_when_the_vlm_is_down() {
         .count();
     assert!(failures >= 2);
 }
+
+#[test]
+fn parse_prints_the_voted_reading_of_an_image_file() {
+    let plan = signnav::floorplan::FloorPlan::load(&root().join("maps/hospital.geojson")).unwrap();
+    let sign = &plan.signs[0];
+    let dir = tempfile::tempdir().unwrap();
+    let image_path = dir.path().join("board.png");
+    signnav::sim::board::render_board(sign, 640)
+        .save(&image_path)
+        .unwrap();
+    let hash = signnav::perception::vlm::image_sha256(&std::fs::read(&image_path).unwrap());
+    let answer = signnav::perception::vlm::replay_server::released_style_answer(&sign.cues);
+    let (address, _state) = replay_with(vec![(hash.as_str(), vec![answer.as_str()])]);
+    let saved = dir.path().join("answers");
+    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "parse",
+            "--vlm",
+            "gemini",
+            "--samples",
+            "2",
+            "--map",
+            "maps/hospital.geojson",
+        ])
+        .arg("--endpoint")
+        .arg(format!("http://{address}"))
+        .arg("--save-answers")
+        .arg(&saved)
+        .arg(&image_path)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cues = printed["reading"]["cues"].as_array().unwrap();
+    assert_eq!(cues.len(), sign.cues.len(), "{printed}");
+    assert!(cues.iter().all(|c| c["confidence"] == 1.0));
+    assert_eq!(printed["usage"]["requests"], 2);
+    // What it saved is what vlm-replay serves.
+    let book = AnswerBook::load(&saved).unwrap();
+    assert_eq!(book.by_key[&hash], vec![answer.clone(), answer]);
+
+    // Not an image: exit 2 with the reason.
+    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(["parse", "--endpoint", "http://127.0.0.1:9/v1", "Cargo.toml"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("neither a PNG nor a JPEG"));
+}
