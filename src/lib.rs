@@ -11,6 +11,7 @@ pub mod eval;
 pub mod floorplan;
 pub mod geometry;
 pub mod mission;
+pub mod onnx_runtime;
 pub mod perception;
 pub mod render;
 pub mod replay;

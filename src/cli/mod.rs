@@ -4,9 +4,12 @@ mod bench;
 mod eval;
 mod map;
 mod mission;
+mod ocr;
 mod parse;
 mod replay;
 mod tree;
+mod trigger;
+mod trigger_bench;
 mod vlm_replay;
 
 use clap::{Parser, Subcommand};
@@ -43,6 +46,12 @@ enum Command {
     /// The paper's perception metrics on the released data.
     #[command(subcommand)]
     Eval(eval::EvalCommand),
+    /// Read the text in an image (PP-OCRv6 tiny).
+    Ocr(ocr::OcrArgs),
+    /// Would this frame wake the sign detector? (OCR trigger, fuzzy place matching.)
+    Trigger(trigger::TriggerArgs),
+    /// Benchmark the trigger on a rendered 640x480 camera stream.
+    TriggerBench(trigger_bench::TriggerBenchArgs),
     /// Read one sign image with a VLM and print the voted reading (JSON).
     Parse(parse::ParseArgs),
     /// Serve recorded VLM answers over the OpenAI and Gemini wire formats.
@@ -78,6 +87,9 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args, cli.quiet),
         Command::Eval(cmd) => eval::run(cmd),
         Command::Parse(args) => parse::run(args),
+        Command::Ocr(args) => ocr::run(args),
+        Command::Trigger(args) => trigger::run(args),
+        Command::TriggerBench(args) => trigger_bench::run(args, cli.quiet),
         Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),
     };
     match result {

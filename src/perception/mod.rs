@@ -2,5 +2,7 @@
 //! viewpoint, and sign parsing by vision-language models. (OCR and detection are still to
 //! come.)
 
+pub mod ocr;
 pub mod plane;
+pub mod trigger;
 pub mod vlm;

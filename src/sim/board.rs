@@ -43,7 +43,7 @@ pub fn render_board(sign: &SignFeature, width_px: u32) -> RgbImage {
     };
     let rows = sign.cues.len().max(1) as u32;
     let min_row_px = (width_px / 10).max(24);
-    let height_px = ((width_px as f64 * aspect) as u32)
+    let height_px = ((width_px as f64 * aspect).round() as u32)
         .max(rows * min_row_px)
         .min(4096);
     let mut image = RgbImage::from_pixel(width_px, height_px, PANEL_RGB);

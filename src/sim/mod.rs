@@ -4,6 +4,7 @@
 //! order the core asks, so a seed fixes the whole run.
 
 pub mod board;
+pub mod camera_render;
 pub mod perception;
 
 use crate::camera::CameraIntrinsics;

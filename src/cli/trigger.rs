@@ -1,0 +1,55 @@
+//! `signnav trigger IMAGE`: would this frame wake the sign detector? With `--map`, which of
+//! the floor plan's places it names.
+
+use super::ocr::load_rgb;
+use super::Outcome;
+use crate::onnx_runtime::models_dir;
+use crate::perception::ocr::OcrEngine;
+use crate::perception::trigger::SignTrigger;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct TriggerArgs {
+    pub image: PathBuf,
+    /// Floor plan whose place names the trigger looks for.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: TriggerArgs) -> anyhow::Result<Outcome> {
+    let image = load_rgb(&args.image)?;
+    let places = match &args.map {
+        Some(path) => super::load_map(Some(path))?
+            .plan
+            .places
+            .iter()
+            .map(|p| p.name.clone())
+            .collect(),
+        None => Vec::new(),
+    };
+    let ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;
+    let mut trigger = SignTrigger::new(ocr, places);
+    let decision = trigger.decide(&image).context("running the trigger")?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&decision)?);
+    } else {
+        println!(
+            "{}: {}",
+            if decision.fire { "fire" } else { "no" },
+            decision.reason
+        );
+        for p in &decision.places_seen {
+            println!("  {} (read {:?}, score {:.2})", p.place, p.text, p.score);
+        }
+        eprintln!("{:.1} ms", decision.total_ms);
+    }
+    Ok(if decision.fire {
+        Outcome::Success
+    } else {
+        Outcome::Failed
+    })
+}
