@@ -57,3 +57,15 @@ PY
   fi
 done <<< "$manifest"
 echo "models ready in $cache" >&2
+
+# Tiny generated ONNX models for the adapter tests (scripts/make_test_models.py), built
+# with the `onnx` package in a private virtual environment.
+if [ ! -f "$cache/test/tiny_detector.onnx" ] || [ ! -f "$cache/test/tiny_depth.onnx" ]; then
+  venv="$(dirname "$cache")/venv-onnx"
+  if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv" >&2
+    "$venv/bin/python" -m pip install --quiet onnx==1.17.0 >&2
+  fi
+  "$venv/bin/python" scripts/make_test_models.py "$cache/test" >&2
+  echo "test models ready in $cache/test" >&2
+fi

@@ -174,3 +174,170 @@ fn the_trigger_rejects_bare_walls_and_fires_on_boards_naming_known_places() {
     let blank = RgbImage::from_pixel(640, 480, PANEL_RGB);
     assert!(!trigger.decide(&blank).unwrap().fire);
 }
+
+fn iou(a: [f64; 4], b: [f32; 4]) -> f64 {
+    let b = b.map(f64::from);
+    let w = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
+    let h = (a[3].min(b[3]) - a[1].max(b[1])).max(0.0);
+    let i = w * h;
+    i / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - i)
+}
+
+#[test]
+fn the_builtin_detector_finds_rendered_boards_and_ignores_blank_panels() {
+    use signnav::perception::detect::{BoardDetector, SignDetector};
+    let plan = hospital();
+    let mut detector = BoardDetector::new(OcrEngine::load(&models()).unwrap());
+    let k = CameraIntrinsics::default();
+    let mut renderer = SceneRenderer::new();
+    let mut checked = 0;
+    for (i, sign) in plan.signs.iter().enumerate().step_by(5).take(5) {
+        let f = sign.facing_deg.to_radians();
+        let standoff = 1.6 + 0.3 * (i % 3) as f64;
+        let camera = CameraPose {
+            x_m: sign.x_m + standoff * f.cos(),
+            y_m: sign.y_m + standoff * f.sin(),
+            level: sign.level,
+            heading_rad: f + std::f64::consts::PI + 0.15,
+            height_m: 1.5,
+        };
+        // A blank panel of the same colour beside the board: a distractor.
+        let right = [-f.sin(), f.cos()];
+        let offset = sign.size_m[0] * 0.5 + 0.5;
+        let distractor = SignFeature {
+            id: -1,
+            x_m: sign.x_m - right[0] * offset,
+            y_m: sign.y_m - right[1] * offset,
+            cues: Vec::new(),
+            size_m: [0.6, 0.5],
+            ..sign.clone()
+        };
+        let frame = renderer.render(&plan, &k, &camera, std::slice::from_ref(&distractor));
+        let truth = SceneRenderer::board_bounds_px(sign, &k, &camera).unwrap();
+        let fake = SceneRenderer::board_bounds_px(&distractor, &k, &camera);
+        let detections = detector.detect(&frame.rgb).unwrap();
+        let best = detections
+            .iter()
+            .map(|d| iou(truth, d.bbox))
+            .fold(0.0, f64::max);
+        assert!(
+            best >= 0.5,
+            "sign {}: best IoU {best:.2}, truth {truth:?}, got {detections:?}",
+            sign.id
+        );
+        if let Some(fake) = fake {
+            for d in &detections {
+                assert!(
+                    iou(fake, d.bbox) < 0.3,
+                    "sign {}: the blank panel was detected: {d:?}",
+                    sign.id
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 5);
+}
+
+fn test_model(name: &str) -> PathBuf {
+    let path = models().join("test").join(name);
+    assert!(
+        path.is_file(),
+        "{} missing: run `bash scripts/fetch_models.sh`",
+        path.display()
+    );
+    path
+}
+
+#[test]
+fn the_onnx_detector_adapter_feeds_the_prompt_and_decodes_boxes() {
+    use signnav::perception::detect::{
+        OnnxBoxLayout, OnnxDetector, OnnxDetectorConfig, SignDetector,
+    };
+    let config = OnnxDetectorConfig {
+        model: test_model("tiny_detector.onnx"),
+        image_input: "pixel_values".into(),
+        input_width: 64,
+        input_height: 48,
+        prompt_token_ids: vec![101, 2183, 1012, 102],
+        text_input: Some("input_ids".into()),
+        text_mask_input: Some("attention_mask".into()),
+        boxes_output: "boxes".into(),
+        scores_output: "logits".into(),
+        box_layout: OnnxBoxLayout::CxcywhNormalized,
+        scores_are_logits: true,
+        score_threshold: 0.5,
+        ..OnnxDetectorConfig::default()
+    };
+    let mut detector = OnnxDetector::load(&models(), config.clone()).unwrap();
+    // The model scores box 0 high on bright images and box 1 high on dark ones.
+    let bright = detector
+        .detect(&RgbImage::from_pixel(640, 480, Rgb([255, 255, 255])))
+        .unwrap();
+    assert_eq!(bright.len(), 1, "{bright:?}");
+    let b = bright[0].bbox;
+    assert!(
+        (b[0] - 192.0).abs() < 1e-3 && (b[1] - 168.0).abs() < 1e-3,
+        "{b:?}"
+    );
+    assert!(
+        (b[2] - 448.0).abs() < 1e-3 && (b[3] - 312.0).abs() < 1e-3,
+        "{b:?}"
+    );
+    assert!(bright[0].score > 0.99);
+    let dark = detector.detect(&RgbImage::new(640, 480)).unwrap();
+    assert_eq!(dark.len(), 1);
+    assert!((dark[0].bbox[0] - 96.0).abs() < 1e-3, "{:?}", dark[0]);
+    // Wrong tensor names are clear errors.
+    let bad = OnnxDetectorConfig {
+        scores_output: "scores".into(),
+        ..config
+    };
+    let err = OnnxDetector::load(&models(), bad)
+        .unwrap()
+        .detect(&RgbImage::new(64, 48))
+        .unwrap_err();
+    assert!(err.to_string().contains("scores"), "{err}");
+}
+
+#[test]
+fn the_monocular_depth_adapter_maps_the_output_to_metres_at_image_size() {
+    use signnav::perception::mono_depth::{DepthOutput, MonoDepth, MonoDepthConfig};
+    let config = MonoDepthConfig {
+        model: test_model("tiny_depth.onnx"),
+        input: "image".into(),
+        output: "depth".into(),
+        input_width: 32,
+        input_height: 24,
+        mean: [0.0; 3],
+        std: [1.0; 3],
+        output_kind: DepthOutput::Metric,
+        scale: 1.0,
+        shift: 0.0,
+    };
+    let mut model = MonoDepth::load(&models(), config.clone()).unwrap();
+    // The model says depth = 2 + 3 * grey (grey in 0..1): a grey of 0.5 is 3.5 m.
+    let image = RgbImage::from_pixel(160, 120, Rgb([255, 0, 127]));
+    let depth = model.estimate(&image).unwrap();
+    assert_eq!(depth.size(), (160, 120));
+    let expected = 2.0 + 3.0 * ((1.0 + 0.0 + 127.0 / 255.0) / 3.0);
+    assert!((depth.depth_m(80, 60).unwrap() - expected).abs() < 1e-4);
+    // Inverse depth: 1 / (scale * y + shift).
+    let mut inverse = MonoDepth::load(
+        &models(),
+        MonoDepthConfig {
+            output_kind: DepthOutput::InverseDepth,
+            scale: 0.5,
+            shift: 0.0,
+            ..config
+        },
+    )
+    .unwrap();
+    let d = inverse.estimate(&image).unwrap().depth_m(10, 10).unwrap();
+    assert!((d - 1.0 / (0.5 * expected)).abs() < 1e-4, "{d}");
+    // A missing model is an error naming the fix.
+    let missing = MonoDepth::load(&models(), MonoDepthConfig::default())
+        .err()
+        .unwrap();
+    assert!(missing.to_string().contains("fetch_models.sh"), "{missing}");
+}

@@ -2,6 +2,8 @@
 //! viewpoint, and sign parsing by vision-language models. (OCR and detection are still to
 //! come.)
 
+pub mod detect;
+pub mod mono_depth;
 pub mod ocr;
 pub mod plane;
 pub mod trigger;

@@ -51,7 +51,7 @@ pub fn parse_answer(text: &str) -> ParsedAnswer {
 
 /// The first structured value found in the text: inside a code fence if there is one,
 /// else the first balanced `{...}` or `[...]`, as JSON or else as a Python literal.
-fn structured_value(text: &str) -> Option<Value> {
+pub fn structured_value(text: &str) -> Option<Value> {
     let mut candidates: Vec<&str> = Vec::new();
     if let Some(fenced) = fenced_block(text) {
         candidates.push(fenced);

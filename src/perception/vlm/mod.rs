@@ -484,6 +484,51 @@ impl VlmReader {
         Ok(reading)
     }
 
+    /// One raw answer to an arbitrary prompt (detection, say): breaker and usage as for
+    /// [`VlmReader::read`], no voting, no cache.
+    pub fn ask(
+        &mut self,
+        prompt: &str,
+        image: &[u8],
+        mime_type: &str,
+        sign_key: Option<&str>,
+    ) -> Result<String, VlmError> {
+        if let Err(left) = self.breaker.check(Instant::now()) {
+            self.with_tally(|t| t.usage.circuit_open_skips += 1);
+            return Err(VlmError::CircuitOpen {
+                failures: self.breaker.consecutive_failures(),
+                retry_in_s: left.as_secs_f64(),
+            });
+        }
+        let client = Arc::clone(&self.client);
+        let result = self
+            .runtime
+            .block_on(async move { client.complete(prompt, image, mime_type, sign_key).await });
+        match result {
+            Ok(outcome) => {
+                self.breaker.record_success();
+                self.with_tally(|t| {
+                    t.usage.requests += 1;
+                    t.usage.attempts += outcome.attempts as usize;
+                    t.usage.prompt_tokens += outcome.completion.prompt_tokens;
+                    t.usage.completion_tokens += outcome.completion.completion_tokens;
+                    t.latencies_ms.push(outcome.latency.as_secs_f64() * 1e3);
+                });
+                Ok(outcome.completion.text)
+            }
+            Err(error) => {
+                if error.is_endpoint_failure() {
+                    self.breaker.record_failure(Instant::now());
+                }
+                self.with_tally(|t| {
+                    t.usage.requests += 1;
+                    t.usage.failed_requests += 1;
+                });
+                Err(error)
+            }
+        }
+    }
+
     fn with_tally(&self, f: impl FnOnce(&mut Tally)) {
         match self.tally.lock() {
             Ok(mut t) => f(&mut t),

@@ -1,0 +1,548 @@
+//! Sign detection: boxes with scores, in the layout `signnav eval detection` reads
+//! (`{"image", "bbox": [x1, y1, x2, y2], "score"}`, `--box-format xyxy`).
+//!
+//! Three detectors behind one trait:
+//! - [`BoardDetector`], built in and offline: signs are uniform panels with rows of text,
+//!   so each OCR text line (arrow glyphs included) seeds a region that grows while its
+//!   edges stay the colour of the panel around the text; lines whose panels overlap are
+//!   one board. Text painted straight on a wall grows to no panel and is dropped.
+//! - [`OnnxDetector`], an adapter for open-vocabulary detectors exported to ONNX
+//!   (GroundingDINO / OWL-ViT style): input and output tensor names, input size,
+//!   normalisation, box layout, and the text prompt (token ids) are configuration.
+//! - [`VlmDetector`]: boxes from a vision-language model, as the paper's Gemini variant
+//!   (`box_2d` as `[ymin, xmin, ymax, xmax]` in 0..1000, or `bbox` in pixels).
+
+use super::ocr::{OcrEngine, TextLine};
+use super::trigger::iou;
+use crate::onnx_runtime::{load_session, OnnxError};
+use image::RgbImage;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A detected sign.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// `[x1, y1, x2, y2]`, pixels.
+    pub bbox: [f32; 4],
+    pub score: f32,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DetectError {
+    #[error(transparent)]
+    Onnx(#[from] OnnxError),
+    #[error("VLM detection: {0}")]
+    Vlm(String),
+    #[error("detector output: {0}")]
+    Output(String),
+}
+
+pub trait SignDetector {
+    fn name(&self) -> &'static str;
+    fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError>;
+}
+
+/// The built-in detector: OCR lines grouped into uniform panels.
+pub struct BoardDetector {
+    pub ocr: OcrEngine,
+    /// Mean absolute RGB difference for a pixel to count as panel colour.
+    pub colour_tolerance: f32,
+    /// Share of an edge's pixels that must be panel colour for the region to grow over it.
+    pub edge_share: f32,
+    /// Lines below this recognition confidence (and not arrows) do not seed boards.
+    pub min_line_confidence: f32,
+}
+
+impl BoardDetector {
+    pub fn new(ocr: OcrEngine) -> Self {
+        BoardDetector {
+            ocr,
+            colour_tolerance: 28.0,
+            edge_share: 0.6,
+            min_line_confidence: 0.5,
+        }
+    }
+
+    /// Boards from lines already read (the trigger has them), without running OCR again.
+    pub fn boards_from_lines(&self, image: &RgbImage, lines: &[TextLine]) -> Vec<Detection> {
+        let (w, h) = image.dimensions();
+        let mut boards: Vec<(Detection, usize)> = Vec::new();
+        for line in lines {
+            let arrows_only =
+                !line.text.is_empty() && super::ocr::split_arrows(&line.text).1.is_empty();
+            if line.confidence < self.min_line_confidence && !arrows_only {
+                continue;
+            }
+            let b = line.bounds_px();
+            let Some(panel) = self.panel_colour(image, b) else {
+                continue;
+            };
+            let Some(region) = self.grow(image, b, panel) else {
+                continue;
+            };
+            // A "panel" that fills the frame is a wall, not a board.
+            let area = (region[2] - region[0]) * (region[3] - region[1]);
+            if area > 0.8 * (w * h) as f32 {
+                continue;
+            }
+            let score = line.box_score.min(1.0) * 0.5 + line.confidence.min(1.0) * 0.5;
+            match boards.iter_mut().find(|(d, _)| overlaps(&d.bbox, &region)) {
+                Some((d, n)) => {
+                    d.bbox = union(&d.bbox, &region);
+                    d.score = (d.score * *n as f32 + score) / (*n + 1) as f32;
+                    *n += 1;
+                }
+                None => boards.push((
+                    Detection {
+                        bbox: region,
+                        score,
+                    },
+                    1,
+                )),
+            }
+        }
+        // Merging can make two boards overlap: merge again until stable.
+        let mut merged: Vec<(Detection, usize)> = Vec::new();
+        for (d, n) in boards {
+            match merged.iter_mut().find(|(m, _)| overlaps(&m.bbox, &d.bbox)) {
+                Some((m, k)) => {
+                    m.bbox = union(&m.bbox, &d.bbox);
+                    m.score = (m.score * *k as f32 + d.score * n as f32) / (*k + n) as f32;
+                    *k += n;
+                }
+                None => merged.push((d, n)),
+            }
+        }
+        // More text rows, more confidence that this is a sign.
+        let mut out: Vec<Detection> = merged
+            .into_iter()
+            .map(|(mut d, n)| {
+                d.score = (d.score * (1.0 - 0.5f32.powi(n as i32))).clamp(0.0, 1.0);
+                d
+            })
+            .collect();
+        out.sort_by(|a, b| b.score.total_cmp(&a.score));
+        out
+    }
+
+    /// The most common colour on the ring just outside the text box.
+    fn panel_colour(&self, image: &RgbImage, b: [f32; 4]) -> Option<[f32; 3]> {
+        let (w, h) = image.dimensions();
+        let pad = ((b[3] - b[1]) * 0.15).max(2.0);
+        let (x0, y0) = ((b[0] - pad).max(0.0) as u32, (b[1] - pad).max(0.0) as u32);
+        let (x1, y1) = (
+            ((b[2] + pad) as u32).min(w - 1),
+            ((b[3] + pad) as u32).min(h - 1),
+        );
+        let mut samples: Vec<[u8; 3]> = Vec::new();
+        for x in x0..=x1 {
+            samples.push(image.get_pixel(x, y0).0);
+            samples.push(image.get_pixel(x, y1).0);
+        }
+        for y in y0..=y1 {
+            samples.push(image.get_pixel(x0, y).0);
+            samples.push(image.get_pixel(x1, y).0);
+        }
+        // Mode over coarse colour bins, then the mean of that bin.
+        let bin = |p: &[u8; 3]| (p[0] / 32, p[1] / 32, p[2] / 32);
+        let mut counts: std::collections::HashMap<(u8, u8, u8), (usize, [f32; 3])> =
+            std::collections::HashMap::new();
+        for p in &samples {
+            let e = counts.entry(bin(p)).or_insert((0, [0.0; 3]));
+            e.0 += 1;
+            for c in 0..3 {
+                e.1[c] += f32::from(p[c]);
+            }
+        }
+        let (n, sum) = counts
+            .into_values()
+            .max_by(|a, b| a.0.cmp(&b.0).then(a.1[0].total_cmp(&b.1[0])))?;
+        if n * 3 < samples.len() {
+            return None;
+        }
+        Some(sum.map(|s| s / n as f32))
+    }
+
+    /// Grows a box one pixel at a time on each side while that side's edge is mostly
+    /// panel colour. `None` when the region never found its border (no panel).
+    fn grow(&self, image: &RgbImage, b: [f32; 4], panel: [f32; 3]) -> Option<[f32; 4]> {
+        let (w, h) = image.dimensions();
+        let is_panel = |x: u32, y: u32| {
+            let p = image.get_pixel(x, y).0;
+            (0..3)
+                .map(|c| (f32::from(p[c]) - panel[c]).abs())
+                .sum::<f32>()
+                / 3.0
+                <= self.colour_tolerance
+        };
+        let (mut x0, mut y0) = (b[0].max(0.0) as u32, b[1].max(0.0) as u32);
+        let (mut x1, mut y1) = ((b[2] as u32).min(w - 1), (b[3] as u32).min(h - 1));
+        let share = |xs: std::ops::RangeInclusive<u32>, ys: std::ops::RangeInclusive<u32>| {
+            let mut n = 0usize;
+            let mut hits = 0usize;
+            for y in ys {
+                for x in xs.clone() {
+                    n += 1;
+                    hits += usize::from(is_panel(x, y));
+                }
+            }
+            hits as f32 / n.max(1) as f32
+        };
+        let mut touched_border = 0;
+        loop {
+            let mut grew = false;
+            if x0 > 0 && share(x0 - 1..=x0 - 1, y0..=y1) >= self.edge_share {
+                x0 -= 1;
+                grew = true;
+            }
+            if x1 + 1 < w && share(x1 + 1..=x1 + 1, y0..=y1) >= self.edge_share {
+                x1 += 1;
+                grew = true;
+            }
+            if y0 > 0 && share(x0..=x1, y0 - 1..=y0 - 1) >= self.edge_share {
+                y0 -= 1;
+                grew = true;
+            }
+            if y1 + 1 < h && share(x0..=x1, y1 + 1..=y1 + 1) >= self.edge_share {
+                y1 += 1;
+                grew = true;
+            }
+            if !grew {
+                break;
+            }
+        }
+        touched_border += usize::from(x0 == 0) + usize::from(y0 == 0);
+        touched_border += usize::from(x1 + 1 == w) + usize::from(y1 + 1 == h);
+        // A panel reaching three image borders is a wall or the floor.
+        if touched_border >= 3 {
+            return None;
+        }
+        // The panel must extend past the text a little: text on a bare wall does not.
+        let grown =
+            (b[0] - x0 as f32) + (x1 as f32 - b[2]) + (b[1] - y0 as f32) + (y1 as f32 - b[3]);
+        if grown < 2.0 {
+            return None;
+        }
+        Some([x0 as f32, y0 as f32, (x1 + 1) as f32, (y1 + 1) as f32])
+    }
+}
+
+impl SignDetector for BoardDetector {
+    fn name(&self) -> &'static str {
+        "builtin"
+    }
+    fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError> {
+        let lines = self.ocr.read(image)?;
+        Ok(self.boards_from_lines(image, &lines))
+    }
+}
+
+fn overlaps(a: &[f32; 4], b: &[f32; 4]) -> bool {
+    let inter_w = a[2].min(b[2]) - a[0].max(b[0]);
+    let inter_h = a[3].min(b[3]) - a[1].max(b[1]);
+    if inter_w <= 0.0 || inter_h <= 0.0 {
+        return false;
+    }
+    let smaller = ((a[2] - a[0]) * (a[3] - a[1])).min((b[2] - b[0]) * (b[3] - b[1]));
+    iou(a, b) > 0.3 || inter_w * inter_h > 0.5 * smaller
+}
+
+fn union(a: &[f32; 4], b: &[f32; 4]) -> [f32; 4] {
+    [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].max(b[3]),
+    ]
+}
+
+/// How an ONNX detector lays out its boxes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnnxBoxLayout {
+    /// `[cx, cy, w, h]` in 0..1 of the input (GroundingDINO, OWL-ViT).
+    CxcywhNormalized,
+    /// `[x1, y1, x2, y2]` in 0..1.
+    XyxyNormalized,
+    /// `[x1, y1, x2, y2]` in input pixels.
+    XyxyPixels,
+}
+
+/// Everything about an exported open-vocabulary detector that varies between exports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OnnxDetectorConfig {
+    pub model: PathBuf,
+    pub image_input: String,
+    pub input_width: u32,
+    pub input_height: u32,
+    /// Per-channel (RGB) mean and std applied to v/255.
+    pub mean: [f32; 3],
+    pub std: [f32; 3],
+    /// Token ids of the text prompt (e.g. "sign . signboard ."), already tokenised for
+    /// the model, fed to `text_input` (and an all-ones `text_mask_input` if named).
+    pub prompt_token_ids: Vec<i64>,
+    pub text_input: Option<String>,
+    pub text_mask_input: Option<String>,
+    pub boxes_output: String,
+    pub scores_output: String,
+    pub box_layout: OnnxBoxLayout,
+    /// Scores are logits: apply a sigmoid. With a per-token last axis, the max is used.
+    pub scores_are_logits: bool,
+    pub score_threshold: f32,
+}
+
+impl Default for OnnxDetectorConfig {
+    fn default() -> Self {
+        OnnxDetectorConfig {
+            model: PathBuf::new(),
+            image_input: "pixel_values".into(),
+            input_width: 800,
+            input_height: 800,
+            mean: [0.485, 0.456, 0.406],
+            std: [0.229, 0.224, 0.225],
+            prompt_token_ids: Vec::new(),
+            text_input: None,
+            text_mask_input: None,
+            boxes_output: "boxes".into(),
+            scores_output: "scores".into(),
+            box_layout: OnnxBoxLayout::CxcywhNormalized,
+            scores_are_logits: true,
+            score_threshold: 0.3,
+        }
+    }
+}
+
+pub struct OnnxDetector {
+    session: ort::session::Session,
+    pub config: OnnxDetectorConfig,
+}
+
+impl OnnxDetector {
+    pub fn load(models_dir: &Path, config: OnnxDetectorConfig) -> Result<Self, DetectError> {
+        if !config.model.is_file() {
+            return Err(OnnxError::Missing {
+                what: "the ONNX detector model",
+                path: config.model.display().to_string(),
+            }
+            .into());
+        }
+        let session = load_session(models_dir, &config.model, 2)?;
+        Ok(OnnxDetector { session, config })
+    }
+}
+
+impl SignDetector for OnnxDetector {
+    fn name(&self) -> &'static str {
+        "onnx"
+    }
+    fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError> {
+        use ort::value::Tensor;
+        let c = &self.config;
+        let (iw, ih) = (c.input_width.max(1), c.input_height.max(1));
+        let resized = image::imageops::resize(image, iw, ih, image::imageops::FilterType::Triangle);
+        let plane = (iw * ih) as usize;
+        let mut data = vec![0f32; 3 * plane];
+        for (i, p) in resized.pixels().enumerate() {
+            for ch in 0..3 {
+                data[ch * plane + i] =
+                    (f32::from(p.0[ch]) / 255.0 - c.mean[ch]) / c.std[ch].max(1e-6);
+            }
+        }
+        let runtime = |e: ort::Error| DetectError::Onnx(OnnxError::Runtime(e.to_string()));
+        let mut inputs: Vec<(String, ort::value::DynValue)> = vec![(
+            c.image_input.clone(),
+            Tensor::from_array(([1usize, 3, ih as usize, iw as usize], data))
+                .map_err(runtime)?
+                .into_dyn(),
+        )];
+        if let Some(name) = &c.text_input {
+            let n = c.prompt_token_ids.len();
+            inputs.push((
+                name.clone(),
+                Tensor::from_array(([1usize, n], c.prompt_token_ids.clone()))
+                    .map_err(runtime)?
+                    .into_dyn(),
+            ));
+            if let Some(mask) = &c.text_mask_input {
+                inputs.push((
+                    mask.clone(),
+                    Tensor::from_array(([1usize, n], vec![1i64; n]))
+                        .map_err(runtime)?
+                        .into_dyn(),
+                ));
+            }
+        }
+        let outputs = self.session.run(inputs).map_err(runtime)?;
+        let boxes_value = outputs
+            .get(c.boxes_output.as_str())
+            .ok_or_else(|| DetectError::Output(format!("no output named {:?}", c.boxes_output)))?;
+        let (bshape, boxes) = boxes_value.try_extract_tensor::<f32>().map_err(runtime)?;
+        let scores_value = outputs
+            .get(c.scores_output.as_str())
+            .ok_or_else(|| DetectError::Output(format!("no output named {:?}", c.scores_output)))?;
+        let (sshape, scores) = scores_value.try_extract_tensor::<f32>().map_err(runtime)?;
+        let n = boxes.len() / 4;
+        if boxes.len() % 4 != 0 || bshape.last().copied() != Some(4) {
+            return Err(DetectError::Output(format!(
+                "boxes have shape {bshape:?}, expected [.., N, 4]"
+            )));
+        }
+        if n == 0 || scores.len() % n != 0 {
+            return Ok(Vec::new());
+        }
+        let per_box = scores.len() / n;
+        let _ = sshape;
+        let (sx, sy) = (image.width() as f32, image.height() as f32);
+        let mut out = Vec::new();
+        for i in 0..n {
+            let raw = scores[i * per_box..(i + 1) * per_box]
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max);
+            let score = if c.scores_are_logits {
+                1.0 / (1.0 + (-raw).exp())
+            } else {
+                raw
+            };
+            if !(score >= c.score_threshold) {
+                continue;
+            }
+            let b = &boxes[i * 4..i * 4 + 4];
+            let [x1, y1, x2, y2] = match c.box_layout {
+                OnnxBoxLayout::CxcywhNormalized => [
+                    (b[0] - b[2] / 2.0) * sx,
+                    (b[1] - b[3] / 2.0) * sy,
+                    (b[0] + b[2] / 2.0) * sx,
+                    (b[1] + b[3] / 2.0) * sy,
+                ],
+                OnnxBoxLayout::XyxyNormalized => [b[0] * sx, b[1] * sy, b[2] * sx, b[3] * sy],
+                OnnxBoxLayout::XyxyPixels => [
+                    b[0] * sx / iw as f32,
+                    b[1] * sy / ih as f32,
+                    b[2] * sx / iw as f32,
+                    b[3] * sy / ih as f32,
+                ],
+            };
+            if [x1, y1, x2, y2].iter().all(|v| v.is_finite()) && x2 > x1 && y2 > y1 {
+                out.push(Detection {
+                    bbox: [x1.max(0.0), y1.max(0.0), x2.min(sx), y2.min(sy)],
+                    score,
+                });
+            }
+        }
+        out.sort_by(|a, b| b.score.total_cmp(&a.score));
+        Ok(out)
+    }
+}
+
+/// The prompt for VLM detection: boxes in Gemini's convention.
+pub const VLM_DETECTION_PROMPT: &str = "Find every navigational sign (a board with place \
+names, arrows or pictograms) in the image. Answer with JSON only: {\"signs\": [{\"box_2d\": \
+[ymin, xmin, ymax, xmax], \"score\": 0.0-1.0}]}, coordinates normalised to 0-1000. Use an \
+empty list when there is no sign.";
+
+/// Detection by a VLM.
+pub struct VlmDetector {
+    pub reader: super::vlm::VlmReader,
+    pub prompt: String,
+}
+
+impl SignDetector for VlmDetector {
+    fn name(&self) -> &'static str {
+        "vlm"
+    }
+    fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError> {
+        let png = crate::sim::board::png_bytes(image);
+        let answer = self
+            .reader
+            .ask(&self.prompt, &png, "image/png", None)
+            .map_err(|e| DetectError::Vlm(e.to_string()))?;
+        parse_vlm_boxes(&answer, image.width(), image.height()).map_err(DetectError::Vlm)
+    }
+}
+
+/// Boxes from a VLM answer: `box_2d` (`[ymin, xmin, ymax, xmax]`, 0..1000) or `bbox`
+/// (`[x1, y1, x2, y2]` pixels), in a `signs` list or a bare list; prose and fences allowed.
+pub fn parse_vlm_boxes(answer: &str, width: u32, height: u32) -> Result<Vec<Detection>, String> {
+    let value = super::vlm::answer::structured_value(answer)
+        .ok_or_else(|| "no JSON in the answer".to_string())?;
+    let items = match &value {
+        serde_json::Value::Array(items) => items.clone(),
+        serde_json::Value::Object(map) => match map.get("signs").or_else(|| map.get("boxes")) {
+            Some(serde_json::Value::Array(items)) => items.clone(),
+            _ => return Err("the answer has no \"signs\" list".to_string()),
+        },
+        _ => return Err("the answer is not a list of boxes".to_string()),
+    };
+    let number = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite());
+    let mut out = Vec::new();
+    for item in &items {
+        let four = |key: &str| -> Option<[f64; 4]> {
+            let list = item.get(key)?.as_array()?;
+            if list.len() != 4 {
+                return None;
+            }
+            Some([
+                number(&list[0])?,
+                number(&list[1])?,
+                number(&list[2])?,
+                number(&list[3])?,
+            ])
+        };
+        let (w, h) = (f64::from(width), f64::from(height));
+        let bbox = if let Some([ymin, xmin, ymax, xmax]) = four("box_2d") {
+            [
+                xmin / 1000.0 * w,
+                ymin / 1000.0 * h,
+                xmax / 1000.0 * w,
+                ymax / 1000.0 * h,
+            ]
+        } else if let Some(b) = four("bbox") {
+            b
+        } else {
+            return Err(format!("a box without box_2d or bbox: {item}"));
+        };
+        let bbox = [
+            bbox[0].clamp(0.0, w) as f32,
+            bbox[1].clamp(0.0, h) as f32,
+            bbox[2].clamp(0.0, w) as f32,
+            bbox[3].clamp(0.0, h) as f32,
+        ];
+        if bbox[2] <= bbox[0] || bbox[3] <= bbox[1] {
+            continue;
+        }
+        let score = item.get("score").and_then(number).unwrap_or(1.0) as f32;
+        out.push(Detection { bbox, score });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vlm_boxes_in_both_conventions() {
+        let d = parse_vlm_boxes(
+            "Here:\n```json\n{\"signs\": [{\"box_2d\": [100, 250, 500, 750], \"score\": 0.9}]}\n```",
+            640,
+            480,
+        )
+        .unwrap();
+        assert_eq!(
+            d,
+            vec![Detection {
+                bbox: [160.0, 48.0, 480.0, 240.0],
+                score: 0.9
+            }]
+        );
+        let d = parse_vlm_boxes("[{\"bbox\": [1, 2, 30, 40]}]", 640, 480).unwrap();
+        assert_eq!(d[0].bbox, [1.0, 2.0, 30.0, 40.0]);
+        assert!(parse_vlm_boxes("{\"signs\": []}", 640, 480)
+            .unwrap()
+            .is_empty());
+        assert!(parse_vlm_boxes("no", 640, 480).is_err());
+        assert!(parse_vlm_boxes("[{\"box_2d\": [1, 2]}]", 640, 480).is_err());
+    }
+}
