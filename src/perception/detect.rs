@@ -150,8 +150,8 @@ impl BoardDetector {
         for p in &samples {
             let e = counts.entry(bin(p)).or_insert((0, [0.0; 3]));
             e.0 += 1;
-            for c in 0..3 {
-                e.1[c] += f32::from(p[c]);
+            for (sum, &v) in e.1.iter_mut().zip(p) {
+                *sum += f32::from(v);
             }
         }
         let (n, sum) = counts
@@ -405,7 +405,7 @@ impl SignDetector for OnnxDetector {
             } else {
                 raw
             };
-            if !(score >= c.score_threshold) {
+            if score.is_nan() || score < c.score_threshold {
                 continue;
             }
             let b = &boxes[i * 4..i * 4 + 4];
