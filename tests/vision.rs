@@ -341,3 +341,96 @@ fn the_monocular_depth_adapter_maps_the_output_to_metres_at_image_size() {
         .unwrap();
     assert!(missing.to_string().contains("fetch_models.sh"), "{missing}");
 }
+
+#[test]
+fn a_mission_runs_the_real_chain_on_rendered_frames() {
+    use std::process::{Command, Stdio};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let signnav = env!("CARGO_BIN_EXE_signnav");
+    let mut server = Command::new(signnav)
+        .args([
+            "vlm-replay",
+            "-q",
+            "--port",
+            "0",
+            "--map",
+            "maps/hospital.geojson",
+        ])
+        .current_dir(&root)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut url = String::new();
+    {
+        use std::io::BufRead;
+        let stdout = server.stdout.take().unwrap();
+        std::io::BufReader::new(stdout).read_line(&mut url).unwrap();
+    }
+    let frames = tempfile::tempdir().unwrap();
+    let report = tempfile::NamedTempFile::new().unwrap();
+    let out = Command::new(signnav)
+        .args([
+            "mission",
+            "-q",
+            "--goal",
+            "Tower B",
+            "--perception",
+            "rendered",
+            "--samples",
+            "1",
+        ])
+        .arg("--endpoint")
+        .arg(format!("{}/v1", url.trim()))
+        .arg("--frames")
+        .arg(frames.path())
+        .arg("--report")
+        .arg(report.path())
+        .env("SIGNNAV_MODELS", models())
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.path()).unwrap()).unwrap();
+    assert_eq!(r["success"], true, "{r}");
+    assert_eq!(r["perception"], "rendered+vlm");
+    let rendered = &r["rendered"];
+    assert!(rendered["fired"].as_u64().unwrap() >= 2, "{rendered}");
+    assert!(rendered["crops"].as_u64().unwrap() >= 2, "{rendered}");
+    assert!(r["signs_read"].as_u64().unwrap() >= 2, "{r}");
+    assert_eq!(r["vlm"]["failed_requests"], 0);
+    // What the robot saw is on disk: frames, depth, and every crop it parsed.
+    let names: Vec<String> = std::fs::read_dir(frames.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let crops = names.iter().filter(|n| n.ends_with("_crop.png")).count();
+    assert_eq!(crops as u64, rendered["crops"].as_u64().unwrap());
+    assert!(names.iter().any(|n| n.ends_with("_depth_mm.png")));
+    // Each crop is a board: mostly panel colour.
+    let crop_name = names.iter().find(|n| n.ends_with("_crop.png")).unwrap();
+    let crop = image::open(frames.path().join(crop_name))
+        .unwrap()
+        .to_rgb8();
+    let panel = crop.pixels().filter(|p| **p == PANEL_RGB).count();
+    assert!(
+        panel * 2 > (crop.width() * crop.height()) as usize,
+        "{crop_name}"
+    );
+
+    // Rendered perception without a parser endpoint: a clear error, exit 2.
+    let out = Command::new(signnav)
+        .args(["mission", "-q", "--perception", "rendered"])
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--endpoint"));
+}

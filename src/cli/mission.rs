@@ -33,9 +33,19 @@ pub struct MissionArgs {
     pub heading_deg: Option<f64>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// oracle, recorded, noisy, noisy-uncalibrated, or vlm (needs --endpoint or a key).
+    /// oracle, recorded, noisy, noisy-uncalibrated, vlm (needs --endpoint or a key), or
+    /// rendered: camera frames are rendered and the real chain runs on them (OCR trigger,
+    /// board detection, depth plane fit, crop), the crop parsed by --parser.
     #[arg(long, default_value = "noisy")]
     pub perception: String,
+    /// With --perception rendered: what parses the crops (vlm, or oracle/recorded/noisy,
+    /// which ignore the pixels). Default vlm.
+    #[arg(long)]
+    pub parser: Option<String>,
+    /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm) and
+    /// each crop sent to the parser in DIR.
+    #[arg(long)]
+    pub frames: Option<PathBuf>,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     #[arg(long, value_enum, default_value_t = Strategy::Signs)]
@@ -79,8 +89,25 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
+    let rendered = args.perception == "rendered";
+    if !rendered && (args.parser.is_some() || args.frames.is_some()) {
+        return Err(BadInput("--parser and --frames go with --perception rendered".into()).into());
+    }
+    let parser = if rendered {
+        args.parser.clone().unwrap_or_else(|| "vlm".to_string())
+    } else {
+        args.perception.clone()
+    };
+    if rendered && parser == "vlm" && args.vlm.endpoint.is_none() && args.vlm.vlm_config.is_none() {
+        return Err(BadInput(
+            "--perception rendered parses crops with a VLM: give --endpoint (a local server, \
+             e.g. `signnav vlm-replay --map MAP`) or --parser oracle|recorded|noisy"
+                .into(),
+        )
+        .into());
+    }
     let mut vlm_usage = None;
-    let perception: Box<dyn crate::sim::perception::PerceptionModel> = if args.perception == "vlm" {
+    let perception: Box<dyn crate::sim::perception::PerceptionModel> = if parser == "vlm" {
         let reader = args.vlm.reader()?;
         vlm_usage = Some(reader.usage());
         let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
@@ -90,7 +117,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             crop_width_px: 640,
         })
     } else {
-        perception_by_name(&args.perception).map_err(BadInput)?
+        perception_by_name(&parser).map_err(BadInput)?
     };
     let goal_place =
         crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
@@ -119,7 +146,11 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut config = MissionConfig::new(&args.goal, start_node);
     config.seed = args.seed;
     config.strategy = args.strategy;
-    config.perception = args.perception.clone();
+    config.perception = if rendered {
+        format!("rendered+{parser}")
+    } else {
+        args.perception.clone()
+    };
     config.max_time_s = args.max_time_s;
     config.record = args.record.is_some();
     config.tick_log = args.tick_log.is_some();
@@ -130,7 +161,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }),
         ..SimConfig::default()
     };
-    let world = SimWorld::new(
+    let mut world = SimWorld::new(
         Arc::clone(&plan),
         sim_config,
         start_node,
@@ -138,6 +169,16 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         args.seed,
         perception,
     );
+    if rendered {
+        let places = plan.places.iter().map(|p| p.name.clone()).collect();
+        let camera = crate::sim::rendered::RenderedCamera::new(
+            &crate::onnx_runtime::models_dir(),
+            places,
+            args.frames.clone(),
+        )
+        .context("setting up the rendered camera")?;
+        world = world.with_rendered_camera(camera);
+    }
     let header = RecordingHeader {
         format: RECORDING_FORMAT.into(),
         version: RECORDING_VERSION,
@@ -147,7 +188,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         start_node_id: plan.nodes[start_node].id,
         seed: args.seed,
         strategy: args.strategy,
-        perception: args.perception.clone(),
+        perception: config.perception.clone(),
         max_time_s: config.max_time_s,
         dt_s: config.dt_s,
         success_radius_m: config.success_radius_m,
@@ -158,8 +199,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if !quiet {
         mission.on_event(print_progress);
     }
-    let mut outcome = mission.run(&tree);
+    let (mut outcome, world) = mission.run_returning_world(&tree);
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
+    outcome.report.rendered = world.rendered_stats();
     if let Some(path) = &args.map_out {
         std::fs::write(
             path,

@@ -1,6 +1,7 @@
 //! Command-line front end: one module per subcommand.
 
 mod bench;
+mod detect;
 mod eval;
 mod map;
 mod mission;
@@ -32,7 +33,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a goal-directed mission in the simulator.
-    Mission(mission::MissionArgs),
+    Mission(Box<mission::MissionArgs>),
     /// Check floor plans and place signs on them.
     #[command(subcommand)]
     Map(map::MapCommand),
@@ -46,6 +47,8 @@ enum Command {
     /// The paper's perception metrics on the released data.
     #[command(subcommand)]
     Eval(eval::EvalCommand),
+    /// Detect sign boards in images (built-in, ONNX or VLM detector).
+    Detect(detect::DetectArgs),
     /// Read the text in an image (PP-OCRv6 tiny).
     Ocr(ocr::OcrArgs),
     /// Would this frame wake the sign detector? (OCR trigger, fuzzy place matching.)
@@ -80,7 +83,7 @@ pub fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let result = match cli.command {
-        Command::Mission(args) => mission::run(args, cli.quiet),
+        Command::Mission(args) => mission::run(*args, cli.quiet),
         Command::Map(cmd) => map::run(cmd, cli.quiet),
         Command::Tree(cmd) => tree::run(cmd),
         Command::Replay(args) => replay::run(args, cli.quiet),
@@ -88,6 +91,7 @@ pub fn main() -> ExitCode {
         Command::Eval(cmd) => eval::run(cmd),
         Command::Parse(args) => parse::run(args),
         Command::Ocr(args) => ocr::run(args),
+        Command::Detect(args) => detect::run(args),
         Command::Trigger(args) => trigger::run(args),
         Command::TriggerBench(args) => trigger_bench::run(args, cli.quiet),
         Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),

@@ -414,6 +414,7 @@ impl<W: World> Mission<W> {
             events: self.events,
             trajectory: self.trajectory,
             vlm: None,
+            rendered: None,
         };
         let outcome = MissionOutcome {
             report,

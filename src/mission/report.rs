@@ -41,6 +41,10 @@ pub struct MissionReport {
     /// Calls, tokens and latency of the VLM parser (perception `vlm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vlm: Option<crate::perception::vlm::VlmUsage>,
+    /// What the rendered camera did (perception `rendered`): frames, trigger firings,
+    /// boards detected, plane fits, crops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rendered: Option<crate::sim::rendered::RenderedStats>,
 }
 
 /// The floor-plan belief at one moment.

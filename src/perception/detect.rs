@@ -3,9 +3,9 @@
 //!
 //! Three detectors behind one trait:
 //! - [`BoardDetector`], built in and offline: signs are uniform panels with rows of text,
-//!   so each OCR text line (arrow glyphs included) seeds a region that grows while its
-//!   edges stay the colour of the panel around the text; lines whose panels overlap are
-//!   one board. Text painted straight on a wall grows to no panel and is dropped.
+//!   so each OCR text line (arrow glyphs included) seeds a flood fill of the colour around
+//!   it; the filled region's bounds are the board, and lines whose boards overlap are one
+//!   board. Text painted straight on a wall or floor floods out of the frame and is dropped.
 //! - [`OnnxDetector`], an adapter for open-vocabulary detectors exported to ONNX
 //!   (GroundingDINO / OWL-ViT style): input and output tensor names, input size,
 //!   normalisation, box layout, and the text prompt (token ids) are configuration.
@@ -45,27 +45,42 @@ pub trait SignDetector {
 /// The built-in detector: OCR lines grouped into uniform panels.
 pub struct BoardDetector {
     pub ocr: OcrEngine,
-    /// Mean absolute RGB difference for a pixel to count as panel colour.
-    pub colour_tolerance: f32,
-    /// Share of an edge's pixels that must be panel colour for the region to grow over it.
-    pub edge_share: f32,
-    /// Lines below this recognition confidence (and not arrows) do not seed boards.
-    pub min_line_confidence: f32,
+    pub grouping: BoardGrouping,
 }
 
 impl BoardDetector {
     pub fn new(ocr: OcrEngine) -> Self {
         BoardDetector {
             ocr,
+            grouping: BoardGrouping::default(),
+        }
+    }
+}
+
+/// How text lines become boards (the half of [`BoardDetector`] that needs no model, so the
+/// trigger's lines can be grouped without reading the frame again).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoardGrouping {
+    /// Mean absolute RGB difference for a pixel to count as panel colour.
+    pub colour_tolerance: f32,
+    /// Lines below this recognition confidence (and not arrows) do not seed boards.
+    pub min_line_confidence: f32,
+}
+
+impl Default for BoardGrouping {
+    fn default() -> Self {
+        BoardGrouping {
             colour_tolerance: 28.0,
-            edge_share: 0.6,
             min_line_confidence: 0.5,
         }
     }
+}
 
+impl BoardGrouping {
     /// Boards from lines already read (the trigger has them), without running OCR again.
     pub fn boards_from_lines(&self, image: &RgbImage, lines: &[TextLine]) -> Vec<Detection> {
         let (w, h) = image.dimensions();
+        let mut labels = FloodLabels::new(w, h);
         let mut boards: Vec<(Detection, usize)> = Vec::new();
         for line in lines {
             let arrows_only =
@@ -77,7 +92,7 @@ impl BoardDetector {
             let Some(panel) = self.panel_colour(image, b) else {
                 continue;
             };
-            let Some(region) = self.grow(image, b, panel) else {
+            let Some(region) = self.flood(image, b, panel, &mut labels) else {
                 continue;
             };
             // A "panel" that fills the frame is a wall, not a board.
@@ -163,67 +178,133 @@ impl BoardDetector {
         Some(sum.map(|s| s / n as f32))
     }
 
-    /// Grows a box one pixel at a time on each side while that side's edge is mostly
-    /// panel colour. `None` when the region never found its border (no panel).
-    fn grow(&self, image: &RgbImage, b: [f32; 4], panel: [f32; 3]) -> Option<[f32; 4]> {
+    /// The panel around a text box: the connected region of panel-coloured pixels that
+    /// touches the ring just outside the text (text strokes are holes in it, so its bounds
+    /// are the board's). `None` when the region spills over three image borders (a wall or
+    /// the floor, not a board) or does not reach past the text (text on a bare surface).
+    fn flood(
+        &self,
+        image: &RgbImage,
+        b: [f32; 4],
+        panel: [f32; 3],
+        labels: &mut FloodLabels,
+    ) -> Option<[f32; 4]> {
         let (w, h) = image.dimensions();
-        let is_panel = |x: u32, y: u32| {
+        let close = |x: u32, y: u32| {
             let p = image.get_pixel(x, y).0;
             (0..3)
-                .map(|c| (f32::from(p[c]) - panel[c]).abs())
+                .map(|i| (f32::from(p[i]) - panel[i]).abs())
                 .sum::<f32>()
                 / 3.0
                 <= self.colour_tolerance
         };
-        let (mut x0, mut y0) = (b[0].max(0.0) as u32, b[1].max(0.0) as u32);
-        let (mut x1, mut y1) = ((b[2] as u32).min(w - 1), (b[3] as u32).min(h - 1));
-        let share = |xs: std::ops::RangeInclusive<u32>, ys: std::ops::RangeInclusive<u32>| {
-            let mut n = 0usize;
-            let mut hits = 0usize;
-            for y in ys {
-                for x in xs.clone() {
-                    n += 1;
-                    hits += usize::from(is_panel(x, y));
-                }
-            }
-            hits as f32 / n.max(1) as f32
-        };
-        let mut touched_border = 0;
-        loop {
-            let mut grew = false;
-            if x0 > 0 && share(x0 - 1..=x0 - 1, y0..=y1) >= self.edge_share {
-                x0 -= 1;
-                grew = true;
-            }
-            if x1 + 1 < w && share(x1 + 1..=x1 + 1, y0..=y1) >= self.edge_share {
-                x1 += 1;
-                grew = true;
-            }
-            if y0 > 0 && share(x0..=x1, y0 - 1..=y0 - 1) >= self.edge_share {
-                y0 -= 1;
-                grew = true;
-            }
-            if y1 + 1 < h && share(x0..=x1, y1 + 1..=y1 + 1) >= self.edge_share {
-                y1 += 1;
-                grew = true;
-            }
-            if !grew {
-                break;
-            }
+        let pad = ((b[3] - b[1]) * 0.15).max(2.0);
+        let (rx0, ry0) = ((b[0] - pad).max(0.0) as u32, (b[1] - pad).max(0.0) as u32);
+        let (rx1, ry1) = (
+            ((b[2] + pad) as u32).min(w - 1),
+            ((b[3] + pad) as u32).min(h - 1),
+        );
+        let mut ring = Vec::new();
+        for x in rx0..=rx1 {
+            ring.push((x, ry0));
+            ring.push((x, ry1));
         }
-        touched_border += usize::from(x0 == 0) + usize::from(y0 == 0);
-        touched_border += usize::from(x1 + 1 == w) + usize::from(y1 + 1 == h);
-        // A panel reaching three image borders is a wall or the floor.
-        if touched_border >= 3 {
+        for y in ry0..=ry1 {
+            ring.push((rx0, y));
+            ring.push((rx1, y));
+        }
+        let mut bounds: Option<[u32; 4]> = None;
+        for (x, y) in ring {
+            if !close(x, y) {
+                continue;
+            }
+            let component = match labels.label_at(x, y) {
+                Some(c) => c,
+                None => labels.fill(x, y, w, h, &close),
+            };
+            let c = labels.bounds[component];
+            bounds = Some(match bounds {
+                None => c,
+                Some(a) => [
+                    a[0].min(c[0]),
+                    a[1].min(c[1]),
+                    a[2].max(c[2]),
+                    a[3].max(c[3]),
+                ],
+            });
+        }
+        let [x0, y0, x1, y1] = bounds?;
+        let touched = usize::from(x0 == 0)
+            + usize::from(y0 == 0)
+            + usize::from(x1 + 1 >= w)
+            + usize::from(y1 + 1 >= h);
+        if touched >= 3 {
             return None;
         }
-        // The panel must extend past the text a little: text on a bare wall does not.
-        let grown =
+        let beyond =
             (b[0] - x0 as f32) + (x1 as f32 - b[2]) + (b[1] - y0 as f32) + (y1 as f32 - b[3]);
-        if grown < 2.0 {
+        if beyond < 2.0 {
             return None;
         }
         Some([x0 as f32, y0 as f32, (x1 + 1) as f32, (y1 + 1) as f32])
+    }
+}
+
+/// Connected components found so far in one frame, so lines on the same board share one
+/// flood fill.
+struct FloodLabels {
+    width: u32,
+    label: Vec<u32>,
+    bounds: Vec<[u32; 4]>,
+}
+
+impl FloodLabels {
+    fn new(width: u32, height: u32) -> Self {
+        FloodLabels {
+            width,
+            label: vec![0; (width * height) as usize],
+            bounds: Vec::new(),
+        }
+    }
+
+    fn label_at(&self, x: u32, y: u32) -> Option<usize> {
+        match self.label[(y * self.width + x) as usize] {
+            0 => None,
+            l => Some(l as usize - 1),
+        }
+    }
+
+    /// Fills the 4-connected region of pixels where `inside` holds, from (x, y).
+    fn fill(&mut self, x: u32, y: u32, w: u32, h: u32, inside: &dyn Fn(u32, u32) -> bool) -> usize {
+        let id = self.bounds.len();
+        let tag = id as u32 + 1;
+        let mut b = [x, y, x, y];
+        let mut stack = vec![(x, y)];
+        self.label[(y * w + x) as usize] = tag;
+        while let Some((px, py)) = stack.pop() {
+            b = [b[0].min(px), b[1].min(py), b[2].max(px), b[3].max(py)];
+            let mut visit = |nx: u32, ny: u32, stack: &mut Vec<(u32, u32)>| {
+                let i = (ny * w + nx) as usize;
+                if self.label[i] == 0 && inside(nx, ny) {
+                    self.label[i] = tag;
+                    stack.push((nx, ny));
+                }
+            };
+            if px > 0 {
+                visit(px - 1, py, &mut stack);
+            }
+            if px + 1 < w {
+                visit(px + 1, py, &mut stack);
+            }
+            if py > 0 {
+                visit(px, py - 1, &mut stack);
+            }
+            if py + 1 < h {
+                visit(px, py + 1, &mut stack);
+            }
+        }
+        self.bounds.push(b);
+        id
     }
 }
 
@@ -233,7 +314,7 @@ impl SignDetector for BoardDetector {
     }
     fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError> {
         let lines = self.ocr.read(image)?;
-        Ok(self.boards_from_lines(image, &lines))
+        Ok(self.grouping.boards_from_lines(image, &lines))
     }
 }
 

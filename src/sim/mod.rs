@@ -6,6 +6,7 @@
 pub mod board;
 pub mod camera_render;
 pub mod perception;
+pub mod rendered;
 
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
@@ -82,6 +83,10 @@ pub struct SimWorld {
     /// Route nodes around where the robot left the graph: a detour rejoins among them,
     /// as a robot can only drive back through the space it came from.
     rejoin_candidates: Vec<usize>,
+    /// The `rendered` camera, when the real perception chain runs on rendered frames.
+    rendered: Option<rendered::RenderedCamera>,
+    /// Simulated time driven so far (the rendered camera's frame clock).
+    clock_s: f64,
 }
 
 fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
@@ -117,6 +122,8 @@ impl SimWorld {
             sign_grid.entry((s.level, cx, cy)).or_default().push(i);
         }
         SimWorld {
+            rendered: None,
+            clock_s: 0.0,
             rejoin_candidates: Vec::new(),
             sign_grid,
             plan,
@@ -131,6 +138,26 @@ impl SimWorld {
 
     pub fn pose(&self) -> Pose2 {
         self.pose
+    }
+
+    /// Sees through a rendered camera and the real perception chain (see [`rendered`]).
+    pub fn with_rendered_camera(mut self, camera: rendered::RenderedCamera) -> SimWorld {
+        self.rendered = Some(camera);
+        self
+    }
+
+    pub fn rendered_stats(&self) -> Option<rendered::RenderedStats> {
+        self.rendered.as_ref().map(|r| r.stats())
+    }
+
+    fn camera_pose(&self) -> camera_render::CameraPose {
+        camera_render::CameraPose {
+            x_m: self.pose.x_m,
+            y_m: self.pose.y_m,
+            level: self.pose.level,
+            heading_rad: self.pose.heading_rad,
+            height_m: self.config.camera_height_m,
+        }
     }
 
     /// Viewing geometry of a sign from the current pose, if the camera sees it.
@@ -180,6 +207,13 @@ impl SimWorld {
 
     fn sightings(&mut self) -> Vec<SignSighting> {
         let plan = Arc::clone(&self.plan);
+        if self.rendered.is_some() {
+            let camera = self.camera_pose();
+            let (k, odometry, clock_s) = (self.config.intrinsics, self.odometry, self.clock_s);
+            if let Some(rendered) = self.rendered.as_mut() {
+                return rendered.sightings(&plan, &k, &camera, &odometry, clock_s);
+            }
+        }
         let mut out = Vec::new();
         let (cx, cy) = grid_cell(
             self.pose.x_m,
@@ -466,9 +500,12 @@ impl World for SimWorld {
             WorldRequest::PlacePlates => WorldResponse::PlacePlates {
                 names: self.place_plates(),
             },
-            WorldRequest::Drive { command, dt_s } => WorldResponse::Motion {
-                status: self.drive(command, *dt_s),
-            },
+            WorldRequest::Drive { command, dt_s } => {
+                self.clock_s += dt_s.max(0.0);
+                WorldResponse::Motion {
+                    status: self.drive(command, *dt_s),
+                }
+            }
             WorldRequest::Stop => WorldResponse::Stopped,
             WorldRequest::ReadSign { sign_id } => {
                 let plan = Arc::clone(&self.plan);
@@ -476,7 +513,18 @@ impl World for SimWorld {
                     None => Err(format!("no sign with id {sign_id}")),
                     Some(sign) => match self.view_of(sign) {
                         None => Err(format!("sign {sign_id} is not in view")),
-                        Some(view) => self.perception.read(sign, view, &mut self.rng),
+                        Some(view) => {
+                            let camera = self.camera_pose();
+                            let k = self.config.intrinsics;
+                            match self.rendered.as_mut() {
+                                Some(rendered) => {
+                                    rendered.crop_of(&plan, &k, &camera, sign).and_then(|crop| {
+                                        self.perception.read_crop(sign, view, &crop, &mut self.rng)
+                                    })
+                                }
+                                None => self.perception.read(sign, view, &mut self.rng),
+                            }
+                        }
                     },
                 };
                 WorldResponse::Reading { result }

@@ -25,6 +25,18 @@ pub trait PerceptionModel: Send {
         view: ViewGeometry,
         rng: &mut ChaCha8Rng,
     ) -> Result<SignReading, String>;
+
+    /// Reads the sign from a camera crop (`rendered` camera). Models that do not look at
+    /// pixels read the sign as [`PerceptionModel::read`] does.
+    fn read_crop(
+        &mut self,
+        sign: &SignFeature,
+        view: ViewGeometry,
+        _crop: &image::RgbImage,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        self.read(sign, view, rng)
+    }
 }
 
 /// Reads exactly the cues printed on the sign.
@@ -317,7 +329,27 @@ impl PerceptionModel for VlmPerception {
         _: &mut ChaCha8Rng,
     ) -> Result<SignReading, String> {
         let crop = crate::sim::board::render_board(sign, self.crop_width_px);
-        let png = crate::sim::board::png_bytes(&crop);
+        self.parse_image(sign, &crop)
+    }
+
+    fn read_crop(
+        &mut self,
+        sign: &SignFeature,
+        _: ViewGeometry,
+        crop: &image::RgbImage,
+        _: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        self.parse_image(sign, crop)
+    }
+}
+
+impl VlmPerception {
+    fn parse_image(
+        &mut self,
+        sign: &SignFeature,
+        crop: &image::RgbImage,
+    ) -> Result<SignReading, String> {
+        let png = crate::sim::board::png_bytes(crop);
         let key = sign.replay_key();
         let voted = self
             .reader

@@ -1,0 +1,82 @@
+//! `signnav detect IMAGE...`: sign boxes with scores, written as `signnav eval detection`
+//! reads them (`--box-format xyxy`).
+
+use super::ocr::load_rgb;
+use super::{BadInput, Outcome};
+use crate::onnx_runtime::models_dir;
+use crate::perception::detect::{
+    BoardDetector, OnnxDetector, OnnxDetectorConfig, SignDetector, VlmDetector,
+    VLM_DETECTION_PROMPT,
+};
+use crate::perception::ocr::OcrEngine;
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum DetectorKind {
+    /// OCR lines grown into uniform panels (offline, the OCR models only).
+    Builtin,
+    /// An exported open-vocabulary detector (--onnx-config FILE.toml).
+    Onnx,
+    /// Boxes from a vision-language model (the VLM flags).
+    Vlm,
+}
+
+#[derive(Args, Debug)]
+pub struct DetectArgs {
+    /// Images to detect signs in.
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    #[arg(long, value_enum, default_value_t = DetectorKind::Builtin)]
+    pub detector: DetectorKind,
+    /// TOML with the ONNX detector's settings (model, image_input, input_width,
+    /// input_height, mean, std, prompt_token_ids, text_input, text_mask_input,
+    /// boxes_output, scores_output, box_layout, scores_are_logits, score_threshold).
+    #[arg(long)]
+    pub onnx_config: Option<PathBuf>,
+    #[command(flatten)]
+    pub vlm: super::parse::VlmArgs,
+    /// Write the detections (JSON list) to FILE, or `-` for stdout (the default).
+    #[arg(long, default_value = "-")]
+    pub out: PathBuf,
+}
+
+pub fn run(args: DetectArgs) -> anyhow::Result<Outcome> {
+    let mut detector: Box<dyn SignDetector> = match args.detector {
+        DetectorKind::Builtin => Box::new(BoardDetector::new(
+            OcrEngine::load(&models_dir()).context("loading the OCR models")?,
+        )),
+        DetectorKind::Onnx => {
+            let path = args
+                .onnx_config
+                .as_ref()
+                .ok_or_else(|| BadInput("--detector onnx needs --onnx-config FILE.toml".into()))?;
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+            let config: OnnxDetectorConfig =
+                toml::from_str(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+            Box::new(OnnxDetector::load(&models_dir(), config)?)
+        }
+        DetectorKind::Vlm => Box::new(VlmDetector {
+            reader: args.vlm.reader()?,
+            prompt: VLM_DETECTION_PROMPT.to_string(),
+        }),
+    };
+    let mut out = Vec::new();
+    for path in &args.images {
+        let image = load_rgb(path)?;
+        let detections = detector
+            .detect(&image)
+            .with_context(|| format!("detecting signs in {}", path.display()))?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        for d in detections {
+            out.push(serde_json::json!({"image": name, "bbox": d.bbox, "score": d.score}));
+        }
+    }
+    super::write_output(&args.out, &serde_json::to_string_pretty(&out)?)?;
+    Ok(Outcome::Success)
+}
