@@ -609,3 +609,26 @@ fn parse_prints_the_voted_reading_of_an_image_file() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("neither a PNG nor a JPEG"));
 }
+
+#[test]
+fn vlm_detection_reads_boxes_from_the_model_answer() {
+    use signnav::perception::detect::{SignDetector, VlmDetector, VLM_DETECTION_PROMPT};
+    let image = image::RgbImage::from_pixel(640, 480, image::Rgb([200, 200, 200]));
+    let png = signnav::sim::board::png_bytes(&image);
+    let hash = signnav::perception::vlm::image_sha256(&png);
+    let (address, state) = replay_with(vec![(
+        hash.as_str(),
+        vec!["```json\n{\"signs\": [{\"box_2d\": [100, 250, 500, 750], \"score\": 0.8}]}\n```"],
+    )]);
+    let mut detector = VlmDetector {
+        reader: VlmReader::new(config(Api::Gemini, address)).unwrap(),
+        prompt: VLM_DETECTION_PROMPT.to_string(),
+    };
+    let boxes = detector.detect(&image).unwrap();
+    assert_eq!(boxes.len(), 1);
+    assert_eq!(boxes[0].bbox, [160.0, 48.0, 480.0, 240.0]);
+    assert_eq!(state.served(), 1);
+    // An unknown image gets a 404 from the replay server: an error, not a panic.
+    let other = image::RgbImage::new(64, 48);
+    assert!(detector.detect(&other).is_err());
+}
