@@ -7,4 +7,6 @@ cd "$(dirname "$0")/.."
 bash scripts/fetch_models.sh
 cargo fmt --check
 cargo clippy --all-targets --all-features -- -D warnings
-cargo test --all-targets
+# --all-features builds the ROS 2 bridge too; its DDS tests run in private network
+# namespaces with only loopback up (see tests/ros_bridge.rs).
+cargo test --all-targets --all-features

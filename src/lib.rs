@@ -15,6 +15,8 @@ pub mod onnx_runtime;
 pub mod perception;
 pub mod render;
 pub mod replay;
+#[cfg(feature = "ros")]
+pub mod ros;
 pub mod servo;
 pub mod sim;
 pub mod topomap;

@@ -8,6 +8,10 @@ mod mission;
 mod ocr;
 mod parse;
 mod replay;
+#[cfg(feature = "ros")]
+mod ros;
+#[cfg(feature = "ros")]
+mod sim_robot;
 mod tree;
 mod trigger;
 mod trigger_bench;
@@ -57,6 +61,13 @@ enum Command {
     TriggerBench(trigger_bench::TriggerBenchArgs),
     /// Read one sign image with a VLM and print the voted reading (JSON).
     Parse(parse::ParseArgs),
+    /// The simulator as a ROS 2 robot: camera, depth, odometry over DDS (feature `ros`).
+    #[cfg(feature = "ros")]
+    SimRobot(sim_robot::SimRobotArgs),
+    /// The ROS 2 bridge (feature `ros`).
+    #[cfg(feature = "ros")]
+    #[command(subcommand)]
+    Ros(ros::RosCommand),
     /// Serve recorded VLM answers over the OpenAI and Gemini wire formats.
     VlmReplay(vlm_replay::VlmReplayArgs),
 }
@@ -95,6 +106,10 @@ pub fn main() -> ExitCode {
         Command::Trigger(args) => trigger::run(args),
         Command::TriggerBench(args) => trigger_bench::run(args, cli.quiet),
         Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),
+        #[cfg(feature = "ros")]
+        Command::SimRobot(args) => sim_robot::run(args, cli.quiet),
+        #[cfg(feature = "ros")]
+        Command::Ros(cmd) => ros::run(cmd, cli.quiet),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -1,0 +1,84 @@
+//! `signnav ros ...`: the ROS 2 side of the bridge.
+
+use super::{BadInput, Outcome};
+use crate::ros::watch::{run as run_watch, WatchSettings};
+use crate::ros::RosOptions;
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Subcommand, Debug)]
+pub enum RosCommand {
+    /// Subscribe to a camera stream: count frames, measure latency, optionally run the
+    /// sign trigger on each frame and publish its decisions.
+    Watch(WatchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct WatchArgs {
+    #[arg(long, default_value = "/camera/image_raw")]
+    pub image_topic: String,
+    #[arg(long, default_value = "/signnav/trigger")]
+    pub decision_topic: String,
+    /// Stop after N frames.
+    #[arg(long, default_value_t = 100)]
+    pub frames: u64,
+    /// Give up after this many seconds in all.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout_s: f64,
+    /// Stop when no frame came for this long (after the first).
+    #[arg(long, default_value_t = 3.0)]
+    pub idle_timeout_s: f64,
+    /// Run the sign trigger on every frame (needs the OCR models).
+    #[arg(long)]
+    pub trigger: bool,
+    /// Floor plan whose place names the trigger looks for.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    #[arg(long)]
+    pub localhost_only: bool,
+    #[arg(long)]
+    pub reliable: bool,
+}
+
+pub fn run(command: RosCommand, _quiet: bool) -> anyhow::Result<Outcome> {
+    match command {
+        RosCommand::Watch(args) => {
+            let mut options =
+                RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
+            options.reliable_sensors = args.reliable;
+            let trigger = if args.trigger {
+                let places = match &args.map {
+                    Some(p) => super::load_map(Some(p))?
+                        .plan
+                        .places
+                        .iter()
+                        .map(|p| p.name.clone())
+                        .collect(),
+                    None => Vec::new(),
+                };
+                let ocr =
+                    crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
+                        .context("loading the OCR models")?;
+                Some(crate::perception::trigger::SignTrigger::new(ocr, places))
+            } else {
+                None
+            };
+            let settings = WatchSettings {
+                image_topic: args.image_topic,
+                decision_topic: args.decision_topic,
+                frames: args.frames,
+                timeout: Duration::from_secs_f64(args.timeout_s.max(0.1)),
+                idle_timeout: Duration::from_secs_f64(args.idle_timeout_s.max(0.1)),
+            };
+            let summary = run_watch(&options, &settings, trigger).context("watching the camera")?;
+            println!("{}", serde_json::to_string(&summary)?);
+            Ok(if summary.frames_received > 0 {
+                Outcome::Success
+            } else {
+                Outcome::Failed
+            })
+        }
+    }
+}

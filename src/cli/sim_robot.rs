@@ -1,0 +1,104 @@
+//! `signnav sim-robot`: the simulator as a ROS 2 robot (see `ros::sim_robot`).
+
+use super::{BadInput, Outcome};
+use crate::ros::sim_robot::{run as run_robot, SimRobotSettings};
+use crate::ros::RosOptions;
+use crate::sim::camera_render::CameraPose;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Args, Debug)]
+pub struct SimRobotArgs {
+    /// Floor plan; default: the embedded hospital.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Start route node id; default: the first route node.
+    #[arg(long)]
+    pub start: Option<i64>,
+    /// Initial heading, degrees counter-clockwise from east.
+    #[arg(long, default_value_t = 0.0)]
+    pub heading_deg: f64,
+    /// Camera frame rate.
+    #[arg(long, default_value_t = 10.0)]
+    pub rate_hz: f64,
+    /// Stop after N frames.
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// Stop after this many seconds.
+    #[arg(long, default_value_t = 3600.0)]
+    pub duration_s: f64,
+    /// Only 127.0.0.1: nothing leaves the machine.
+    #[arg(long)]
+    pub localhost_only: bool,
+    /// Reliable QoS for the camera topics (default: best-effort sensor data).
+    #[arg(long)]
+    pub reliable: bool,
+    /// Wait up to this long for a camera subscriber before the first frame.
+    #[arg(long, default_value_t = 0.0)]
+    pub wait_for_subscriber_s: f64,
+    #[arg(long, default_value = "/camera/image_raw")]
+    pub image_topic: String,
+    #[arg(long, default_value = "/camera/depth/image_raw")]
+    pub depth_topic: String,
+    #[arg(long, default_value = "/camera/camera_info")]
+    pub info_topic: String,
+    #[arg(long, default_value = "/odom")]
+    pub odom_topic: String,
+    #[arg(long, default_value = "/cmd_vel")]
+    pub cmd_vel_topic: String,
+}
+
+pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let plan = super::load_map(args.map.as_deref())?.plan;
+    let node = match args.start {
+        Some(id) => plan
+            .node_index(id)
+            .ok_or_else(|| BadInput(format!("--start {id}: no node with that id")))?,
+        None => (0..plan.nodes.len())
+            .find(|&n| plan.is_route_node(n))
+            .ok_or_else(|| BadInput("the floor plan has no route node".into()))?,
+    };
+    if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.duration_s > 0.0) {
+        return Err(BadInput("--rate-hz and --duration-s must be positive".into()).into());
+    }
+    let n = &plan.nodes[node];
+    let mut options =
+        RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
+    options.reliable_sensors = args.reliable;
+    let settings = SimRobotSettings {
+        rate_hz: args.rate_hz,
+        frames: args.frames,
+        duration: Duration::from_secs_f64(args.duration_s),
+        start: CameraPose {
+            x_m: n.x_m,
+            y_m: n.y_m,
+            level: n.level,
+            heading_rad: args.heading_deg.to_radians(),
+            height_m: 1.2,
+        },
+        image_topic: args.image_topic,
+        depth_topic: args.depth_topic,
+        info_topic: args.info_topic,
+        odom_topic: args.odom_topic,
+        cmd_vel_topic: args.cmd_vel_topic,
+        wait_for_subscriber: Duration::from_secs_f64(args.wait_for_subscriber_s.clamp(0.0, 600.0)),
+    };
+    if !quiet {
+        eprintln!(
+            "sim-robot: ROS domain {}{}, {} Hz on {}",
+            options.domain_id,
+            if options.localhost_only {
+                " (localhost only)"
+            } else {
+                ""
+            },
+            settings.rate_hz,
+            settings.image_topic
+        );
+    }
+    let summary = run_robot(&plan, &options, &settings).context("running the simulated robot")?;
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(Outcome::Success)
+}

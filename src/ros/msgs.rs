@@ -1,0 +1,206 @@
+//! ROS 2 message layouts as serde structs (CDR on the wire through RustDDS). Field order
+//! and types follow the `.msg` definitions of Jazzy exactly: CDR has no field names, so a
+//! wrong order is a wrong message.
+
+use serde::{Deserialize, Serialize};
+use serde_big_array::BigArray;
+
+macro_rules! messages {
+    ($($t:ty),*) => { $(impl ros2_client::Message for $t {})* };
+}
+
+/// builtin_interfaces/Time
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl Time {
+    pub fn from_secs_f64(t: f64) -> Time {
+        let sec = t.floor();
+        Time {
+            sec: sec as i32,
+            nanosec: ((t - sec) * 1e9).round().min(999_999_999.0) as u32,
+        }
+    }
+    pub fn as_secs_f64(&self) -> f64 {
+        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+}
+
+/// std_msgs/Header
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub stamp: Time,
+    pub frame_id: String,
+}
+
+/// sensor_msgs/Image
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Image {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub encoding: String,
+    pub is_bigendian: u8,
+    pub step: u32,
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+
+/// sensor_msgs/RegionOfInterest
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RegionOfInterest {
+    pub x_offset: u32,
+    pub y_offset: u32,
+    pub height: u32,
+    pub width: u32,
+    pub do_rectify: bool,
+}
+
+/// sensor_msgs/CameraInfo
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CameraInfo {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub distortion_model: String,
+    pub d: Vec<f64>,
+    pub k: [f64; 9],
+    pub r: [f64; 9],
+    #[serde(with = "BigArray")]
+    pub p: [f64; 12],
+    pub binning_x: u32,
+    pub binning_y: u32,
+    pub roi: RegionOfInterest,
+}
+
+/// geometry_msgs/Point and Vector3 (same layout)
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// geometry_msgs/Quaternion
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Quaternion::from_yaw(0.0)
+    }
+}
+
+impl Quaternion {
+    /// A rotation about +z (REP 103: counter-clockwise from +x).
+    pub fn from_yaw(yaw_rad: f64) -> Self {
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: (yaw_rad / 2.0).sin(),
+            w: (yaw_rad / 2.0).cos(),
+        }
+    }
+    pub fn yaw_rad(&self) -> f64 {
+        (2.0 * (self.w * self.z + self.x * self.y))
+            .atan2(1.0 - 2.0 * (self.y * self.y + self.z * self.z))
+    }
+}
+
+/// geometry_msgs/Pose
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Vector3,
+    pub orientation: Quaternion,
+}
+
+/// geometry_msgs/PoseStamped
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+
+/// geometry_msgs/PoseWithCovariance
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    pub pose: Pose,
+    #[serde(with = "BigArray")]
+    pub covariance: [f64; 36],
+}
+
+/// geometry_msgs/Twist
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    pub linear: Vector3,
+    pub angular: Vector3,
+}
+
+/// geometry_msgs/TwistWithCovariance
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    pub twist: Twist,
+    #[serde(with = "BigArray")]
+    pub covariance: [f64; 36],
+}
+
+/// nav_msgs/Odometry
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Odometry {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub pose: PoseWithCovariance,
+    pub twist: TwistWithCovariance,
+}
+
+/// signloc_msgs/SignElement: a place, its arrows, and a probability per arrow.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SignElement {
+    pub place: String,
+    pub directions: Vec<String>,
+    pub probs: Vec<f64>,
+}
+
+/// signloc_msgs/Sign, the layout SignLoc's localizer consumes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sign {
+    pub header: Header,
+    pub elements: Vec<SignElement>,
+}
+
+messages!(Image, CameraInfo, PoseStamped, Odometry, Twist, Sign);
+
+impl Sign {
+    /// A reading as a Sign message: one element per cue, each direction with the cue's
+    /// confidence (1 where the parser gave none).
+    pub fn from_reading(
+        reading: &crate::world::SignReading,
+        confidence: &[f64],
+        header: Header,
+    ) -> Sign {
+        Sign {
+            header,
+            elements: reading
+                .cues
+                .iter()
+                .enumerate()
+                .map(|(i, cue)| {
+                    let p = confidence.get(i).copied().unwrap_or(1.0);
+                    SignElement {
+                        place: cue.place.clone(),
+                        directions: cue.dir.iter().map(|d| d.label().to_string()).collect(),
+                        probs: cue.dir.iter().map(|_| p).collect(),
+                    }
+                })
+                .collect(),
+        }
+    }
+}

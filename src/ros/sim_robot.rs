@@ -1,0 +1,228 @@
+//! `signnav sim-robot`: the simulator as a ROS 2 robot in its own process. It publishes
+//! rendered camera frames (`sensor_msgs/Image` rgb8), camera info, depth (32FC1, metres)
+//! and odometry, and drives by `geometry_msgs/Twist` on `cmd_vel`. Stamps are wall-clock
+//! time (as a robot's drivers stamp them), so a subscriber can measure latency.
+
+use super::msgs::*;
+use super::{node, topic, RosError, RosOptions};
+use crate::camera::CameraIntrinsics;
+use crate::floorplan::FloorPlan;
+use crate::sim::camera_render::{CameraPose, SceneRenderer};
+use std::time::{Duration, Instant, SystemTime};
+
+#[derive(Clone, Debug)]
+pub struct SimRobotSettings {
+    pub rate_hz: f64,
+    /// Stop after this many frames (None: run until `duration`).
+    pub frames: Option<u64>,
+    pub duration: Duration,
+    pub start: CameraPose,
+    pub image_topic: String,
+    pub depth_topic: String,
+    pub info_topic: String,
+    pub odom_topic: String,
+    pub cmd_vel_topic: String,
+    /// Before the first frame, wait up to this long for a camera subscriber (frames sent
+    /// before one matches are lost to it).
+    pub wait_for_subscriber: Duration,
+}
+
+/// What the robot did.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SimRobotSummary {
+    pub frames_published: u64,
+    pub twists_received: u64,
+    pub wall_s: f64,
+}
+
+pub fn wall_stamp() -> Time {
+    let t = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time {
+        sec: t.as_secs() as i32,
+        nanosec: t.subsec_nanos(),
+    }
+}
+
+pub fn run(
+    plan: &FloorPlan,
+    options: &RosOptions,
+    settings: &SimRobotSettings,
+) -> Result<SimRobotSummary, RosError> {
+    let context = options.context()?;
+    let mut node = node(&context, "sim_robot")?;
+    let qos = options.sensor_qos();
+    let reliable = ros2_client::QosProfile::publisher_default();
+    let dds = |e: ros2_client::CreateError| RosError::Dds(e.to_string());
+    let image_pub = node
+        .create_publisher::<Image>(
+            &topic(&node, &settings.image_topic, "sensor_msgs", "Image", &qos)?,
+            None,
+        )
+        .map_err(dds)?;
+    let depth_pub = node
+        .create_publisher::<Image>(
+            &topic(&node, &settings.depth_topic, "sensor_msgs", "Image", &qos)?,
+            None,
+        )
+        .map_err(dds)?;
+    let info_pub = node
+        .create_publisher::<CameraInfo>(
+            &topic(
+                &node,
+                &settings.info_topic,
+                "sensor_msgs",
+                "CameraInfo",
+                &qos,
+            )?,
+            None,
+        )
+        .map_err(dds)?;
+    let odom_pub = node
+        .create_publisher::<Odometry>(
+            &topic(
+                &node,
+                &settings.odom_topic,
+                "nav_msgs",
+                "Odometry",
+                &reliable,
+            )?,
+            None,
+        )
+        .map_err(dds)?;
+    let cmd_vel = node
+        .create_subscription::<Twist>(
+            &topic(
+                &node,
+                &settings.cmd_vel_topic,
+                "geometry_msgs",
+                "Twist",
+                &reliable,
+            )?,
+            None,
+        )
+        .map_err(dds)?;
+    super::spawn_spinner(&mut node)?;
+    let waiting = Instant::now();
+    while image_pub.get_subscription_count(&node) == 0
+        && waiting.elapsed() < settings.wait_for_subscriber
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Matching is two-sided: give the subscriber's side a moment to finish too.
+    if waiting.elapsed() < settings.wait_for_subscriber {
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let k = CameraIntrinsics::default();
+    let mut renderer = SceneRenderer::new();
+    let mut pose = settings.start;
+    let mut twist = Twist::default();
+    let period = Duration::from_secs_f64(1.0 / settings.rate_hz.clamp(0.1, 100.0));
+    let started = Instant::now();
+    let mut summary = SimRobotSummary::default();
+    let (x0, y0, yaw0) = (pose.x_m, pose.y_m, pose.heading_rad);
+    let mut next = Instant::now();
+    while started.elapsed() < settings.duration
+        && settings.frames.is_none_or(|n| summary.frames_published < n)
+    {
+        while let Ok(Some((t, _))) = cmd_vel.take() {
+            twist = t;
+            summary.twists_received += 1;
+        }
+        let dt = period.as_secs_f64();
+        pose.heading_rad += twist.angular.z * dt;
+        pose.x_m += twist.linear.x * dt * pose.heading_rad.cos();
+        pose.y_m += twist.linear.x * dt * pose.heading_rad.sin();
+        let frame = renderer.render(plan, &k, &pose, &[]);
+        let stamp = wall_stamp();
+        let camera_header = Header {
+            stamp,
+            frame_id: "camera_optical".into(),
+        };
+        let (w, h) = frame.rgb.dimensions();
+        let image = Image {
+            header: camera_header.clone(),
+            height: h,
+            width: w,
+            encoding: "rgb8".into(),
+            is_bigendian: 0,
+            step: w * 3,
+            data: frame.rgb.into_raw(),
+        };
+        let depth_bytes: Vec<u8> = frame
+            .depth_m
+            .iter()
+            .flat_map(|d| if d.is_finite() { *d } else { 0.0 }.to_le_bytes())
+            .collect();
+        let depth = Image {
+            header: camera_header.clone(),
+            height: h,
+            width: w,
+            encoding: "32FC1".into(),
+            is_bigendian: 0,
+            step: w * 4,
+            data: depth_bytes,
+        };
+        let info = CameraInfo {
+            header: camera_header,
+            height: h,
+            width: w,
+            distortion_model: "plumb_bob".into(),
+            d: vec![0.0; 5],
+            k: [k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0],
+            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            p: [
+                k.fx_px, 0.0, k.cx_px, 0.0, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0,
+            ],
+            ..CameraInfo::default()
+        };
+        // Odometry in its own frame: origin and heading zero at the start (REP 105).
+        let (dx, dy) = (pose.x_m - x0, pose.y_m - y0);
+        let odom = Odometry {
+            header: Header {
+                stamp,
+                frame_id: "odom".into(),
+            },
+            child_frame_id: "base_link".into(),
+            pose: PoseWithCovariance {
+                pose: Pose {
+                    position: Vector3 {
+                        x: dx * yaw0.cos() + dy * yaw0.sin(),
+                        y: -dx * yaw0.sin() + dy * yaw0.cos(),
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::from_yaw(pose.heading_rad - yaw0),
+                },
+                covariance: [0.0; 36],
+            },
+            twist: TwistWithCovariance {
+                twist,
+                covariance: [0.0; 36],
+            },
+        };
+        let write = |e: String| RosError::Dds(e);
+        image_pub
+            .publish(image)
+            .map_err(|e| write(format!("{e:?}")))?;
+        depth_pub
+            .publish(depth)
+            .map_err(|e| write(format!("{e:?}")))?;
+        info_pub
+            .publish(info)
+            .map_err(|e| write(format!("{e:?}")))?;
+        odom_pub
+            .publish(odom)
+            .map_err(|e| write(format!("{e:?}")))?;
+        summary.frames_published += 1;
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else {
+            next = now;
+        }
+    }
+    summary.wall_s = started.elapsed().as_secs_f64();
+    Ok(summary)
+}
