@@ -425,6 +425,57 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
         "{crop_name}"
     );
 
+    // Same flags, same report, but for the wall-clock measurements (latencies).
+    let again = tempfile::NamedTempFile::new().unwrap();
+    let out = Command::new(signnav)
+        .args([
+            "mission",
+            "-q",
+            "--goal",
+            "Tower B",
+            "--perception",
+            "rendered",
+            "--samples",
+            "1",
+        ])
+        .args(["--parser", "recorded", "--report"])
+        .arg(again.path())
+        .env("SIGNNAV_MODELS", models())
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    assert!(out.status.code().is_some());
+    let third = tempfile::NamedTempFile::new().unwrap();
+    Command::new(signnav)
+        .args([
+            "mission",
+            "-q",
+            "--goal",
+            "Tower B",
+            "--perception",
+            "rendered",
+            "--samples",
+            "1",
+        ])
+        .args(["--parser", "recorded", "--report"])
+        .arg(third.path())
+        .env("SIGNNAV_MODELS", models())
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    let strip = |path: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        v["rendered"]["trigger_ms_median"] = serde_json::Value::Null;
+        v
+    };
+    let (a, b) = (strip(again.path()), strip(third.path()));
+    assert_eq!(a["perception"], "rendered+recorded");
+    assert_eq!(
+        a, b,
+        "rendered missions must be deterministic but for timings"
+    );
+
     // Rendered perception without a parser endpoint: a clear error, exit 2.
     let out = Command::new(signnav)
         .args(["mission", "-q", "--perception", "rendered"])
