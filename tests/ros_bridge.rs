@@ -111,3 +111,46 @@ rm -f "$OUT"
     assert_eq!(watch["trigger_decisions"], 10, "{watch}");
     assert!(watch["frame_to_decision_ms_median"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn navigate_to_pose_goals_reach_the_robot_and_cancels_stop_it() {
+    let Some(out) = in_private_network(
+        r#"
+export ROS_DOMAIN_ID=43
+OUT=$(mktemp)
+"$SIGNNAV" -q sim-robot --localhost-only --duration-s 14 --rate-hz 10 > "$OUT" &
+R=$!
+"$SIGNNAV" -q ros goto --localhost-only --x 2 --y 0 --timeout-s 20
+"$SIGNNAV" -q ros goto --localhost-only --x -3 --y 4 --cancel-after-s 0.5 --timeout-s 10
+wait $R
+cat "$OUT"
+rm -f "$OUT"
+"#,
+    ) else {
+        return;
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = json_lines(&out.stdout);
+    let goals: Vec<&serde_json::Value> = lines
+        .iter()
+        .filter(|v| v.get("accepted").is_some())
+        .collect();
+    assert_eq!(goals.len(), 2, "{stdout}");
+    assert_eq!(goals[0]["status_name"], "succeeded", "{}", goals[0]);
+    assert!(goals[0]["feedback_messages"].as_u64().unwrap() > 0);
+    assert_eq!(goals[1]["status_name"], "canceled", "{}", goals[1]);
+    assert_eq!(goals[1]["canceled_by_us"], true);
+    // The server saw both goals and the cancel.
+    let robot = lines
+        .iter()
+        .find(|v| v.get("goals_received").is_some())
+        .unwrap();
+    assert_eq!(robot["goals_received"], 2, "{robot}");
+    assert_eq!(robot["goals_succeeded"], 1, "{robot}");
+    assert_eq!(robot["goals_canceled"], 1, "{robot}");
+}

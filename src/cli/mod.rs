@@ -85,7 +85,12 @@ pub enum Outcome {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let filter = if cli.quiet { "error" } else { "warn" };
+    // RustDDS warns about every discovery hiccup on loopback; keep its errors only.
+    let filter = if cli.quiet {
+        "error"
+    } else {
+        "warn,rustdds=error"
+    };
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_env("SIGNNAV_LOG")

@@ -13,6 +13,27 @@ pub enum RosCommand {
     /// Subscribe to a camera stream: count frames, measure latency, optionally run the
     /// sign trigger on each frame and publish its decisions.
     Watch(WatchArgs),
+    /// Send a Nav2 NavigateToPose goal (odom frame) and wait for its result; with
+    /// --cancel-after-s, cancel it first, as a halted tree action does.
+    Goto(GotoArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct GotoArgs {
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: f64,
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub yaw_deg: f64,
+    #[arg(long, default_value = "/navigate_to_pose")]
+    pub action: String,
+    #[arg(long)]
+    pub cancel_after_s: Option<f64>,
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout_s: f64,
+    #[arg(long)]
+    pub localhost_only: bool,
 }
 
 #[derive(Args, Debug)]
@@ -44,6 +65,32 @@ pub struct WatchArgs {
 
 pub fn run(command: RosCommand, _quiet: bool) -> anyhow::Result<Outcome> {
     match command {
+        RosCommand::Goto(args) => {
+            if ![args.x, args.y, args.yaw_deg].iter().all(|v| v.is_finite()) {
+                return Err(BadInput("--x, --y and --yaw-deg must be finite".into()).into());
+            }
+            let options =
+                RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
+            let context = options.context()?;
+            let mut node = crate::ros::node(&context, "goto")?;
+            crate::ros::spawn_spinner(&mut node)?;
+            let outcome = crate::ros::navigate::send_goal_and_wait(
+                &mut node,
+                &args.action,
+                [args.x, args.y, args.yaw_deg.to_radians()],
+                args.cancel_after_s
+                    .map(|s| Duration::from_secs_f64(s.max(0.0))),
+                Duration::from_secs_f64(args.timeout_s.clamp(0.1, 3600.0)),
+            )?;
+            println!("{}", serde_json::to_string(&outcome)?);
+            Ok(
+                if outcome.status == 4 || (outcome.canceled_by_us && outcome.status == 5) {
+                    Outcome::Success
+                } else {
+                    Outcome::Failed
+                },
+            )
+        }
         RosCommand::Watch(args) => {
             let mut options =
                 RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;

@@ -6,6 +6,7 @@
 //! always set (and run inside a private network namespace with only loopback up).
 
 pub mod msgs;
+pub mod navigate;
 pub mod sim_robot;
 pub mod watch;
 

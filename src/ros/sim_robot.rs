@@ -32,6 +32,9 @@ pub struct SimRobotSettings {
 pub struct SimRobotSummary {
     pub frames_published: u64,
     pub twists_received: u64,
+    pub goals_received: u64,
+    pub goals_succeeded: u64,
+    pub goals_canceled: u64,
     pub wall_s: f64,
 }
 
@@ -103,6 +106,8 @@ pub fn run(
             None,
         )
         .map_err(dds)?;
+    let nav = std::sync::Arc::new(std::sync::Mutex::new(super::navigate::NavState::default()));
+    super::navigate::spawn_server(&mut node, "/navigate_to_pose", std::sync::Arc::clone(&nav))?;
     super::spawn_spinner(&mut node)?;
     let waiting = Instant::now();
     while image_pub.get_subscription_count(&node) == 0
@@ -131,9 +136,54 @@ pub fn run(
             summary.twists_received += 1;
         }
         let dt = period.as_secs_f64();
-        pose.heading_rad += twist.angular.z * dt;
-        pose.x_m += twist.linear.x * dt * pose.heading_rad.cos();
-        pose.y_m += twist.linear.x * dt * pose.heading_rad.sin();
+        // The odom frame: origin and heading zero at the start (REP 105).
+        let to_odom = |x: f64, y: f64, yaw: f64| {
+            let (dx, dy) = (x - x0, y - y0);
+            [
+                dx * yaw0.cos() + dy * yaw0.sin(),
+                -dx * yaw0.sin() + dy * yaw0.cos(),
+                yaw - yaw0,
+            ]
+        };
+        let target = {
+            let s = match nav.lock() {
+                Ok(s) => s,
+                Err(p) => p.into_inner(),
+            };
+            s.target
+        };
+        let mut command = twist;
+        if let Some([tx, ty, _]) = target {
+            // Drive a NavigateToPose goal: turn towards it, then go at up to 1 m/s.
+            let here = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
+            let (ex, ey) = (tx - here[0], ty - here[1]);
+            let distance = ex.hypot(ey);
+            let turn = crate::geometry::wrap_rad(ey.atan2(ex) - here[2]);
+            command = Twist::default();
+            if distance > 0.1 {
+                command.angular.z = (turn / dt).clamp(-1.5, 1.5);
+                command.linear.x = if turn.abs() < 0.3 {
+                    distance.min(1.0)
+                } else {
+                    0.0
+                };
+            }
+        }
+        pose.heading_rad += command.angular.z * dt;
+        pose.x_m += command.linear.x * dt * pose.heading_rad.cos();
+        pose.y_m += command.linear.x * dt * pose.heading_rad.sin();
+        {
+            let mut s = match nav.lock() {
+                Ok(s) => s,
+                Err(p) => p.into_inner(),
+            };
+            s.odom_pose = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
+            if let Some([tx, ty, _]) = s.target {
+                if (tx - s.odom_pose[0]).hypot(ty - s.odom_pose[1]) <= 0.1 {
+                    s.reached = true;
+                }
+            }
+        }
         let frame = renderer.render(plan, &k, &pose, &[]);
         let stamp = wall_stamp();
         let camera_header = Header {
@@ -197,7 +247,7 @@ pub fn run(
                 covariance: [0.0; 36],
             },
             twist: TwistWithCovariance {
-                twist,
+                twist: command,
                 covariance: [0.0; 36],
             },
         };
@@ -224,5 +274,14 @@ pub fn run(
         }
     }
     summary.wall_s = started.elapsed().as_secs_f64();
+    {
+        let s = match nav.lock() {
+            Ok(s) => s,
+            Err(p) => p.into_inner(),
+        };
+        summary.goals_received = s.goals_received;
+        summary.goals_succeeded = s.goals_succeeded;
+        summary.goals_canceled = s.goals_canceled;
+    }
     Ok(summary)
 }
