@@ -151,3 +151,20 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #[test]
+    fn vlm_box_parser_never_panics(
+        text in r#"[\[\]{}'":, 0-9.a-z_\n-]{0,200}"#,
+        w in 0u32..4000,
+        h in 0u32..4000,
+    ) {
+        let text = format!("{{\"signs\": [{{\"box_2d\": {text}}}]}} {text}");
+        if let Ok(boxes) = signnav::perception::detect::parse_vlm_boxes(&text, w, h) {
+            for b in boxes {
+                prop_assert!(b.bbox[0] < b.bbox[2] && b.bbox[1] < b.bbox[3]);
+                prop_assert!(b.bbox.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
+}
