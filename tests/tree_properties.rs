@@ -55,6 +55,9 @@ struct ScriptedWorld {
     saw_sign_since_read: bool,
     last_done_tick: usize,
     violations: Vec<String>,
+    /// Whether the last door-plate answer put the robot at the goal: arrival may only be
+    /// declared on the world's word.
+    plates_said_goal: bool,
 }
 
 impl ScriptedWorld {
@@ -141,7 +144,8 @@ impl World for ScriptedWorld {
                 WorldResponse::Sightings { signs }
             }
             WorldRequest::PlacePlates => {
-                let names = if self.now().at_goal {
+                self.plates_said_goal = self.now().at_goal;
+                let names = if self.plates_said_goal {
                     vec!["Tower B".to_string()]
                 } else {
                     Vec::new()
@@ -277,6 +281,7 @@ struct Run {
     report: MissionReport,
     log: Vec<TickLogEntry>,
     violations: Vec<String>,
+    plates_said_goal: bool,
 }
 
 fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) -> Run {
@@ -293,6 +298,7 @@ fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) ->
         saw_sign_since_read: false,
         last_done_tick: usize::MAX,
         violations: Vec::new(),
+        plates_said_goal: false,
     };
     let mut config = MissionConfig::new("Tower B", start);
     config.strategy = NavStrategy::Signs;
@@ -304,6 +310,7 @@ fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) ->
         report: outcome.report,
         log: outcome.tick_log,
         violations: world.violations,
+        plates_said_goal: world.plates_said_goal,
     }
 }
 
@@ -362,8 +369,10 @@ proptest! {
         prop_assert!(a.violations.is_empty(), "{:?}", a.violations);
         check_halts(&a.log, a.report.ticks).map_err(TestCaseError::fail)?;
         if a.report.success {
-            let last = &script[(a.report.ticks as usize).min(script.len() - 1)];
-            prop_assert!(last.at_goal, "success away from the goal");
+            // The world's last answer about where the robot is must have been the goal.
+            // (Indexing the script by the report's tick count was off by one when the
+            // arrival came in the same tick as another action finishing.)
+            prop_assert!(a.plates_said_goal, "success away from the goal");
             prop_assert_eq!(a.report.stop_reason.as_str(), "arrived");
         }
         // Same script, same trace.
