@@ -55,6 +55,27 @@ pub fn environment(models_dir: &Path) -> Result<ort::environment::Environment, O
         .map_err(OnnxError::Runtime)
 }
 
+/// `image` resized to `width` x `height` as planar RGB floats, `(v/255 - mean) / std` per
+/// channel: the input layout of most exported vision models.
+pub fn normalized_rgb_planes(
+    image: &image::RgbImage,
+    width: u32,
+    height: u32,
+    mean: [f32; 3],
+    std: [f32; 3],
+) -> Vec<f32> {
+    let resized =
+        image::imageops::resize(image, width, height, image::imageops::FilterType::Triangle);
+    let plane = (width * height) as usize;
+    let mut data = vec![0f32; 3 * plane];
+    for (i, p) in resized.pixels().enumerate() {
+        for ch in 0..3 {
+            data[ch * plane + i] = (f32::from(p.0[ch]) / 255.0 - mean[ch]) / std[ch].max(1e-6);
+        }
+    }
+    data
+}
+
 /// A session for `model` with `threads` intra-op threads and no spinning.
 pub fn load_session(models_dir: &Path, model: &Path, threads: usize) -> Result<Session, OnnxError> {
     let env = environment(models_dir)?;

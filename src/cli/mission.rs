@@ -110,7 +110,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let perception: Box<dyn crate::sim::perception::PerceptionModel> = if parser == "vlm" {
         let reader = args.vlm.reader()?;
         vlm_usage = Some(reader.usage());
-        let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
+        let places = plan.place_names();
         Box::new(crate::sim::perception::VlmPerception {
             prompt: args.vlm.prompt()?.fill(&places),
             reader,
@@ -170,7 +170,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         perception,
     );
     if rendered {
-        let places = plan.places.iter().map(|p| p.name.clone()).collect();
+        let places = plan.place_names();
         let camera = crate::sim::rendered::RenderedCamera::new(
             &crate::onnx_runtime::models_dir(),
             places,

@@ -148,6 +148,14 @@ pub(crate) fn load_map(path: Option<&std::path::Path>) -> anyhow::Result<signnav
     signnav_map::load(path)
 }
 
+/// The place names of `--map FILE`, or none without one.
+pub(crate) fn map_place_names(path: Option<&std::path::Path>) -> anyhow::Result<Vec<String>> {
+    match path {
+        Some(p) => Ok(load_map(Some(p))?.plan.place_names()),
+        None => Ok(Vec::new()),
+    }
+}
+
 pub(crate) mod signnav_map {
     use super::BadInput;
     use crate::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};

@@ -114,15 +114,7 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
             .into())
         }
     };
-    let places: Vec<String> = match &args.map {
-        Some(path) => super::load_map(Some(path))?
-            .plan
-            .places
-            .iter()
-            .map(|p| p.name.clone())
-            .collect(),
-        None => Vec::new(),
-    };
+    let places = super::map_place_names(args.map.as_deref())?;
     let prompt = args.vlm.prompt()?.fill(&places);
     let mut reader = args.vlm.reader()?;
     let reading = reader

@@ -96,15 +96,7 @@ pub fn run(command: RosCommand, _quiet: bool) -> anyhow::Result<Outcome> {
                 RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
             options.reliable_sensors = args.reliable;
             let trigger = if args.trigger {
-                let places = match &args.map {
-                    Some(p) => super::load_map(Some(p))?
-                        .plan
-                        .places
-                        .iter()
-                        .map(|p| p.name.clone())
-                        .collect(),
-                    None => Vec::new(),
-                };
+                let places = super::map_place_names(args.map.as_deref())?;
                 let ocr =
                     crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
                         .context("loading the OCR models")?;

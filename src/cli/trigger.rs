@@ -22,15 +22,7 @@ pub struct TriggerArgs {
 
 pub fn run(args: TriggerArgs) -> anyhow::Result<Outcome> {
     let image = load_rgb(&args.image)?;
-    let places = match &args.map {
-        Some(path) => super::load_map(Some(path))?
-            .plan
-            .places
-            .iter()
-            .map(|p| p.name.clone())
-            .collect(),
-        None => Vec::new(),
-    };
+    let places = super::map_place_names(args.map.as_deref())?;
     let ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;
     let mut trigger = SignTrigger::new(ocr, places);
     let decision = trigger.decide(&image).context("running the trigger")?;

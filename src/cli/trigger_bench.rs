@@ -72,7 +72,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
     }
     let dir = models_dir();
-    let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
+    let places = plan.place_names();
     let mut trigger = SignTrigger::new(
         OcrEngine::load(&dir).context("loading the OCR models")?,
         places,
@@ -150,11 +150,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
 
 fn percentiles(values: &mut [f64]) -> serde_json::Value {
     values.sort_by(f64::total_cmp);
-    let at = |q: f64| {
-        values
-            .get(((values.len().max(1) - 1) as f64 * q).round() as usize)
-            .copied()
-    };
+    let at = |q: f64| crate::bench::percentile(values, q);
     serde_json::json!({"p50": at(0.5), "p90": at(0.9), "p99": at(0.99), "max": values.last()})
 }
 

@@ -62,6 +62,13 @@ pub struct SignFeature {
     pub source: Option<serde_json::Value>,
 }
 
+impl FloorPlan {
+    /// Every place's name, in file order (what prompts and the trigger look for).
+    pub fn place_names(&self) -> Vec<String> {
+        self.places.iter().map(|p| p.name.clone()).collect()
+    }
+}
+
 impl SignFeature {
     /// The key a VLM replay server knows this sign by: its dataset crop name
     /// (`<image stem>_<object index>`, as the benchmark keys crops) when the board copies a

@@ -76,15 +76,7 @@ impl MonoDepth {
         use ort::value::Tensor;
         let c = &self.config;
         let (iw, ih) = (c.input_width.max(1), c.input_height.max(1));
-        let resized = image::imageops::resize(image, iw, ih, image::imageops::FilterType::Triangle);
-        let plane = (iw * ih) as usize;
-        let mut data = vec![0f32; 3 * plane];
-        for (i, p) in resized.pixels().enumerate() {
-            for ch in 0..3 {
-                data[ch * plane + i] =
-                    (f32::from(p.0[ch]) / 255.0 - c.mean[ch]) / c.std[ch].max(1e-6);
-            }
-        }
+        let data = crate::onnx_runtime::normalized_rgb_planes(image, iw, ih, c.mean, c.std);
         let runtime = |e: ort::Error| OnnxError::Runtime(e.to_string());
         let tensor =
             Tensor::from_array(([1usize, 3, ih as usize, iw as usize], data)).map_err(runtime)?;

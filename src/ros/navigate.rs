@@ -121,7 +121,7 @@ pub fn spawn_server(
     Ok(())
 }
 
-fn lock(state: &Mutex<NavState>) -> std::sync::MutexGuard<'_, NavState> {
+pub(crate) fn lock(state: &Mutex<NavState>) -> std::sync::MutexGuard<'_, NavState> {
     match state.lock() {
         Ok(s) => s,
         Err(poisoned) => poisoned.into_inner(),

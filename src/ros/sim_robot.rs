@@ -146,10 +146,7 @@ pub fn run(
             ]
         };
         let target = {
-            let s = match nav.lock() {
-                Ok(s) => s,
-                Err(p) => p.into_inner(),
-            };
+            let s = super::navigate::lock(&nav);
             s.target
         };
         let mut command = twist;
@@ -173,10 +170,7 @@ pub fn run(
         pose.x_m += command.linear.x * dt * pose.heading_rad.cos();
         pose.y_m += command.linear.x * dt * pose.heading_rad.sin();
         {
-            let mut s = match nav.lock() {
-                Ok(s) => s,
-                Err(p) => p.into_inner(),
-            };
+            let mut s = super::navigate::lock(&nav);
             s.odom_pose = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
             if let Some([tx, ty, _]) = s.target {
                 if (tx - s.odom_pose[0]).hypot(ty - s.odom_pose[1]) <= 0.1 {
@@ -275,10 +269,7 @@ pub fn run(
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     {
-        let s = match nav.lock() {
-            Ok(s) => s,
-            Err(p) => p.into_inner(),
-        };
+        let s = super::navigate::lock(&nav);
         summary.goals_received = s.goals_received;
         summary.goals_succeeded = s.goals_succeeded;
         summary.goals_canceled = s.goals_canceled;

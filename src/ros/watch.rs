@@ -111,8 +111,7 @@ pub fn run(
     }
     let median = |v: &mut Vec<f64>, q: f64| {
         v.sort_by(f64::total_cmp);
-        v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
-            .copied()
+        crate::bench::percentile(v, q)
     };
     summary.latency_ms_median = median(&mut latencies, 0.5);
     summary.latency_ms_p95 = median(&mut latencies, 0.95);

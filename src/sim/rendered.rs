@@ -76,7 +76,7 @@ impl RenderedCamera {
         let mut s = self.stats.clone();
         let mut t = self.trigger_ms.clone();
         t.sort_by(f64::total_cmp);
-        s.trigger_ms_median = t.get(t.len() / 2).copied();
+        s.trigger_ms_median = crate::bench::percentile(&t, 0.5);
         s
     }
 

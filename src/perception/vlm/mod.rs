@@ -19,6 +19,7 @@ pub use client::{VlmClient, VlmError, SIGN_KEY_HEADER};
 pub use vote::{vote, VotedCue};
 pub use wire::Api;
 
+use crate::bench::percentile;
 use breaker::CircuitBreaker;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -268,14 +269,6 @@ impl UsageHandle {
         usage.latency_ms_max = sorted.last().copied();
         usage
     }
-}
-
-fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = (q * (sorted.len() - 1) as f64).round() as usize;
-    sorted.get(rank.min(sorted.len() - 1)).copied()
 }
 
 /// Hex SHA-256 of image bytes: the key recorded answers are filed under.
