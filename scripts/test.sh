@@ -5,6 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/fetch_models.sh
+# The DDS tests bring up loopback in a private network namespace with `ip` (iproute2).
+if ! command -v ip >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  (apt-get update -qq && apt-get install -y -qq iproute2) >&2 || echo "warning: could not install iproute2" >&2
+fi
 cargo fmt --check
 cargo clippy --all-targets --all-features -- -D warnings
 # --all-features builds the ROS 2 bridge too; its DDS tests run in private network
