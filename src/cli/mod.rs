@@ -11,6 +11,8 @@ mod replay;
 #[cfg(feature = "ros")]
 mod ros;
 #[cfg(feature = "ros")]
+mod ros_mission;
+#[cfg(feature = "ros")]
 mod sim_robot;
 mod tree;
 mod trigger;
@@ -89,7 +91,7 @@ pub fn main() -> ExitCode {
     let filter = if cli.quiet {
         "error"
     } else {
-        "warn,rustdds=error"
+        "warn,rustdds=error,ros2_client::distributions=error"
     };
     tracing_subscriber::fmt()
         .with_env_filter(

@@ -16,6 +16,9 @@ pub enum RosCommand {
     /// Send a Nav2 NavigateToPose goal (odom frame) and wait for its result; with
     /// --cancel-after-s, cancel it first, as a halted tree action does.
     Goto(GotoArgs),
+    /// Run a mission on a robot over ROS 2: camera, depth and odometry in; NavigateToPose
+    /// goals and Twist out; each parsed sign, the goal, the belief and events published.
+    Mission(Box<super::ros_mission::RosMissionArgs>),
 }
 
 #[derive(Args, Debug)]
@@ -63,8 +66,9 @@ pub struct WatchArgs {
     pub reliable: bool,
 }
 
-pub fn run(command: RosCommand, _quiet: bool) -> anyhow::Result<Outcome> {
+pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
     match command {
+        RosCommand::Mission(args) => super::ros_mission::run(*args, quiet),
         RosCommand::Goto(args) => {
             if ![args.x, args.y, args.yaw_deg].iter().all(|v| v.is_finite()) {
                 return Err(BadInput("--x, --y and --yaw-deg must be finite".into()).into());

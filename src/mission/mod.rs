@@ -139,6 +139,9 @@ struct Guidance {
 /// Receives every mission event as it happens.
 pub type ProgressSink = Box<dyn FnMut(&MissionEvent) + Send>;
 
+/// Receives every belief sample (the floor-plan hypothesis at the top) as it is taken.
+pub type BeliefSink = Box<dyn FnMut(&report::BeliefSample) + Send>;
+
 pub struct Mission<W: World> {
     plan: Arc<FloorPlan>,
     world: W,
@@ -195,6 +198,7 @@ pub struct Mission<W: World> {
     failure: Option<String>,
     recording: Vec<RecordedCall>,
     progress: Option<ProgressSink>,
+    belief_sink: Option<BeliefSink>,
 }
 
 /// Everything a finished mission leaves behind.
@@ -309,6 +313,7 @@ impl<W: World> Mission<W> {
             failure: None,
             recording: Vec::new(),
             progress: None,
+            belief_sink: None,
             plan,
             config,
         })
@@ -317,6 +322,12 @@ impl<W: World> Mission<W> {
     /// Called with every event as it happens (the CLI prints them on stderr).
     pub fn on_event(&mut self, f: impl FnMut(&MissionEvent) + Send + 'static) {
         self.progress = Some(Box::new(f));
+    }
+
+    /// Called with every belief sample as it is taken (the ROS bridge publishes the top
+    /// hypothesis as a pose).
+    pub fn on_belief(&mut self, f: impl FnMut(&report::BeliefSample) + Send + 'static) {
+        self.belief_sink = Some(Box::new(f));
     }
 
     /// Runs the tree until it finishes or time runs out.
@@ -415,6 +426,7 @@ impl<W: World> Mission<W> {
             trajectory: self.trajectory,
             vlm: None,
             rendered: None,
+            ros: None,
         };
         let outcome = MissionOutcome {
             report,
@@ -702,14 +714,18 @@ impl<W: World> Mission<W> {
                 ),
             );
         }
-        self.belief_samples.push(report::BeliefSample {
+        let sample = report::BeliefSample {
             t_s: round3(self.t_s),
             signs_read: self.read.len(),
             top_node: top.node_id,
             yaw_deg: round3(top.yaw_deg),
             probability: round3(top.probability),
             correct,
-        });
+        };
+        if let Some(sink) = self.belief_sink.as_mut() {
+            sink(&sample);
+        }
+        self.belief_samples.push(sample);
         if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
             self.localized_after_signs = Some(self.read.len());
             self.localized_correctly = correct;

@@ -45,6 +45,11 @@ pub struct MissionReport {
     /// boards detected, plane fits, crops.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rendered: Option<crate::sim::rendered::RenderedStats>,
+    /// What the ROS 2 bridge did (`signnav ros mission`): frames, boards tracked, goals
+    /// sent, succeeded and cancelled, twists, signs published. Free-form JSON because the
+    /// bridge is an optional feature the core does not link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ros: Option<serde_json::Value>,
 }
 
 /// The floor-plan belief at one moment.

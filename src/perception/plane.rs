@@ -244,6 +244,61 @@ impl PlaneFit {
     }
 }
 
+/// A detected board as the robot sees it: its plane in the robot's world frame and where
+/// the camera stands relative to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoardPlane {
+    pub plane: crate::world::SignPlane,
+    pub distance_m: f64,
+    /// Angle between the board's normal and the direction to the camera.
+    pub view_angle_deg: f64,
+}
+
+/// Share of a detected box trimmed off each side before the plane fit: the box edges
+/// often take in wall pixels around the panel.
+pub const BOARD_BOX_SHRINK: f32 = 0.12;
+
+/// Fits the plane of a detected board (`bbox` in pixels) from its depth pixels and places
+/// it in the world frame of `robot` (the camera `camera_height_m` above the floor, level,
+/// along the heading). The sizes are scaled back up for the trimmed box edges.
+pub fn board_plane(
+    bbox: [f32; 4],
+    depth: &DepthImage,
+    k: &CameraIntrinsics,
+    robot: &crate::geometry::Pose2,
+    camera_height_m: f64,
+    seed: u64,
+) -> Result<BoardPlane, PlaneFitError> {
+    let f = BOARD_BOX_SHRINK;
+    let (dw, dh) = ((bbox[2] - bbox[0]) * f, (bbox[3] - bbox[1]) * f);
+    let inner = [bbox[0] + dw, bbox[1] + dh, bbox[2] - dw, bbox[3] - dh];
+    let points = backproject_box(depth, k, inner.map(f64::from), 3);
+    let fit = fit_plane(
+        &points,
+        &PlaneFitOptions {
+            seed,
+            ..PlaneFitOptions::default()
+        },
+    )?;
+    let mut plane = fit.in_world(robot, camera_height_m);
+    let scale = 1.0 / (1.0 - 2.0 * f64::from(f));
+    plane.width_m = (plane.width_m * scale).max(plane.width_m);
+    plane.height_m = (plane.height_m * scale).max(plane.height_m);
+    let (dx, dy) = (
+        plane.centroid_m[0] - robot.x_m,
+        plane.centroid_m[1] - robot.y_m,
+    );
+    let to_camera = (-dy).atan2(-dx);
+    let facing = plane.normal[1].atan2(plane.normal[0]);
+    Ok(BoardPlane {
+        distance_m: dx.hypot(dy),
+        view_angle_deg: crate::geometry::wrap_rad(facing - to_camera)
+            .abs()
+            .to_degrees(),
+        plane,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

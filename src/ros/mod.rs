@@ -7,6 +7,7 @@
 
 pub mod msgs;
 pub mod navigate;
+pub mod robot_world;
 pub mod sim_robot;
 pub mod watch;
 
@@ -19,6 +20,8 @@ pub enum RosError {
     DomainId(String),
     #[error("DDS: {0}")]
     Dds(String),
+    #[error("{0}")]
+    Setup(String),
 }
 
 /// Where and how to join the ROS graph.

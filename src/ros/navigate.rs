@@ -221,6 +221,53 @@ async fn serve(
     }
 }
 
+/// A `NavigateToPose` action client.
+pub type NavigateClient = ros2_client::action::ActionClient<
+    NavigateToPoseGoal,
+    NavigateToPoseResult,
+    NavigateToPoseFeedback,
+>;
+
+/// A `NavigateToPose` client for the action `name` (e.g. `/navigate_to_pose`).
+pub fn create_client(node: &mut Node, name: &str) -> Result<NavigateClient, RosError> {
+    node.create_action_client::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
+        ServiceMapping::Enhanced,
+        &action_name(name)?,
+        &action_type(),
+        ActionClientQosPolicies {
+            goal_service: service_qos(),
+            result_service: service_qos(),
+            cancel_service: service_qos(),
+            feedback_subscription: QosProfile::publisher_default(),
+            status_subscription: QosProfile::publisher_default()
+                .history(History::KeepLast { depth: 1 })
+                .durability(Durability::TransientLocal),
+        },
+    )
+    .map_err(|e| RosError::Dds(e.to_string()))
+}
+
+/// A goal at `[x, y, yaw]` (metres, radians) in `frame_id` (`odom` or `map`).
+pub fn goal_message(target: [f64; 3], frame_id: &str) -> NavigateToPoseGoal {
+    NavigateToPoseGoal {
+        pose: PoseStamped {
+            header: Header {
+                stamp: super::sim_robot::wall_stamp(),
+                frame_id: frame_id.into(),
+            },
+            pose: Pose {
+                position: Vector3 {
+                    x: target[0],
+                    y: target[1],
+                    z: 0.0,
+                },
+                orientation: Quaternion::from_yaw(target[2]),
+            },
+        },
+        behavior_tree: String::new(),
+    }
+}
+
 /// How a goal ended, for the client.
 #[derive(Clone, Debug, Serialize)]
 pub struct GoalOutcome {
@@ -243,39 +290,8 @@ pub fn send_goal_and_wait(
     cancel_after: Option<Duration>,
     timeout: Duration,
 ) -> Result<GoalOutcome, RosError> {
-    let client = node
-        .create_action_client::<NavigateToPoseGoal, NavigateToPoseResult, NavigateToPoseFeedback>(
-            ServiceMapping::Enhanced,
-            &action_name(name)?,
-            &action_type(),
-            ActionClientQosPolicies {
-                goal_service: service_qos(),
-                result_service: service_qos(),
-                cancel_service: service_qos(),
-                feedback_subscription: QosProfile::publisher_default(),
-                status_subscription: QosProfile::publisher_default()
-                    .history(History::KeepLast { depth: 1 })
-                    .durability(Durability::TransientLocal),
-            },
-        )
-        .map_err(|e| RosError::Dds(e.to_string()))?;
-    let goal = NavigateToPoseGoal {
-        pose: PoseStamped {
-            header: Header {
-                stamp: super::sim_robot::wall_stamp(),
-                frame_id: "odom".into(),
-            },
-            pose: Pose {
-                position: Vector3 {
-                    x: target[0],
-                    y: target[1],
-                    z: 0.0,
-                },
-                orientation: Quaternion::from_yaw(target[2]),
-            },
-        },
-        behavior_tree: String::new(),
-    };
+    let client = create_client(node, name)?;
+    let goal = goal_message(target, "odom");
     let started = Instant::now();
     let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
         .enable_all()

@@ -8,6 +8,8 @@ use super::{node, topic, RosError, RosOptions};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
 use crate::sim::camera_render::{CameraPose, SceneRenderer};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
 #[derive(Clone, Debug)]
@@ -25,6 +27,8 @@ pub struct SimRobotSettings {
     /// Before the first frame, wait up to this long for a camera subscriber (frames sent
     /// before one matches are lost to it).
     pub wait_for_subscriber: Duration,
+    /// Set (by a signal handler) to stop the robot and return the summary.
+    pub stop: Arc<AtomicBool>,
 }
 
 /// What the robot did.
@@ -130,6 +134,7 @@ pub fn run(
     let mut next = Instant::now();
     while started.elapsed() < settings.duration
         && settings.frames.is_none_or(|n| summary.frames_published < n)
+        && !settings.stop.load(Ordering::Relaxed)
     {
         while let Ok(Some((t, _))) = cmd_vel.take() {
             twist = t;

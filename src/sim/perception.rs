@@ -37,6 +37,20 @@ pub trait PerceptionModel: Send {
     ) -> Result<SignReading, String> {
         self.read(sign, view, rng)
     }
+
+    /// Reads a board that is on no floor plan (a robot's tracker found it) from its crop.
+    /// Only models that look at pixels can; the others say so.
+    fn read_unmapped_crop(
+        &mut self,
+        sign_id: i64,
+        _crop: &image::RgbImage,
+    ) -> Result<SignReading, String> {
+        Err(format!(
+            "board {sign_id} matches no sign of the floor plan, and the {} parser reads only \
+             floor-plan signs (use a VLM)",
+            self.name()
+        ))
+    }
 }
 
 /// Reads exactly the cues printed on the sign.
@@ -341,6 +355,14 @@ impl PerceptionModel for VlmPerception {
     ) -> Result<SignReading, String> {
         self.parse_image(sign, crop)
     }
+
+    fn read_unmapped_crop(
+        &mut self,
+        sign_id: i64,
+        crop: &image::RgbImage,
+    ) -> Result<SignReading, String> {
+        self.parse_png(sign_id, &crate::sim::board::png_bytes(crop), None)
+    }
 }
 
 impl VlmPerception {
@@ -350,10 +372,18 @@ impl VlmPerception {
         crop: &image::RgbImage,
     ) -> Result<SignReading, String> {
         let png = crate::sim::board::png_bytes(crop);
-        let key = sign.replay_key();
+        self.parse_png(sign.id, &png, Some(&sign.replay_key()))
+    }
+
+    fn parse_png(
+        &mut self,
+        sign_id: i64,
+        png: &[u8],
+        key: Option<&str>,
+    ) -> Result<SignReading, String> {
         let voted = self
             .reader
-            .read(&self.prompt, &png, "image/png", Some(&key))
+            .read(&self.prompt, png, "image/png", key)
             .map_err(|e| format!("VLM: {e}"))?;
         if voted.cues.is_empty() {
             return Err(format!(
@@ -362,7 +392,7 @@ impl VlmPerception {
             ));
         }
         Ok(SignReading {
-            sign_id: sign.id,
+            sign_id,
             cues: voted.cues.into_iter().map(|v| v.cue).collect(),
             errors: voted.errors,
         })

@@ -14,7 +14,7 @@ use crate::geometry::Pose2;
 use crate::onnx_runtime::OnnxError;
 use crate::perception::detect::{BoardGrouping, Detection};
 use crate::perception::ocr::OcrEngine;
-use crate::perception::plane::{backproject_box, fit_plane, PlaneFitOptions};
+use crate::perception::plane::board_plane;
 use crate::perception::trigger::{iou, SignTrigger};
 use crate::world::SignSighting;
 use image::RgbImage;
@@ -115,41 +115,26 @@ impl RenderedCamera {
         self.save(&frame, "frame", None);
         let mut out = Vec::new();
         for (board, sign) in self.match_to_signs(plan, k, camera, &boards) {
-            let inner = shrink(board.bbox, 0.12);
-            let points = backproject_box(&frame.depth_image(), k, inner.map(f64::from), 3);
-            let fit = match fit_plane(
-                &points,
-                &PlaneFitOptions {
-                    seed: sign.id as u64,
-                    ..PlaneFitOptions::default()
-                },
+            let seen = match board_plane(
+                board.bbox,
+                &frame.depth_image(),
+                k,
+                odometry,
+                camera.height_m,
+                sign.id as u64,
             ) {
-                Ok(fit) => fit,
+                Ok(seen) => seen,
                 Err(e) => {
                     tracing::debug!("sign {}: plane fit failed: {e}", sign.id);
                     self.stats.plane_fits_failed += 1;
                     continue;
                 }
             };
-            let mut plane = fit.in_world(odometry, camera.height_m);
-            // The fit sees only the part of the board inside the shrunk box.
-            plane.width_m = (plane.width_m / (1.0 - 2.0 * 0.12)).max(plane.width_m);
-            plane.height_m = (plane.height_m / (1.0 - 2.0 * 0.12)).max(plane.height_m);
-            let (dx, dy) = (
-                plane.centroid_m[0] - odometry.x_m,
-                plane.centroid_m[1] - odometry.y_m,
-            );
-            let distance_m = dx.hypot(dy);
-            let to_camera = (-dy).atan2(-dx);
-            let facing = plane.normal[1].atan2(plane.normal[0]);
-            let view_angle_deg = crate::geometry::wrap_rad(facing - to_camera)
-                .abs()
-                .to_degrees();
             out.push(SignSighting {
                 sign_id: sign.id,
-                distance_m,
-                view_angle_deg,
-                plane,
+                distance_m: seen.distance_m,
+                view_angle_deg: seen.view_angle_deg,
+                plane: seen.plane,
             });
         }
         self.cached = out.clone();
@@ -254,9 +239,4 @@ impl RenderedCamera {
             tracing::warn!("cannot save frame {n} to {}: {e}", dir.display());
         }
     }
-}
-
-fn shrink(b: [f32; 4], fraction: f32) -> [f32; 4] {
-    let (dw, dh) = ((b[2] - b[0]) * fraction, (b[3] - b[1]) * fraction);
-    [b[0] + dw, b[1] + dh, b[2] - dw, b[3] - dh]
 }
