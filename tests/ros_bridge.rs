@@ -14,6 +14,10 @@ fn root() -> PathBuf {
 /// Runs `script` with `sh` in a fresh network namespace with loopback up; `None` (with
 /// the reason printed) where namespaces are not permitted.
 fn in_private_network(script: &str) -> Option<std::process::Output> {
+    in_private_network_for(script, 120)
+}
+
+fn in_private_network_for(script: &str, timeout_s: u32) -> Option<std::process::Output> {
     let probe = Command::new("unshare").args(["-n", "true"]).output();
     if !probe.as_ref().is_ok_and(|o| o.status.success()) {
         eprintln!("SKIPPED: cannot create a network namespace here (unshare -n needs root)");
@@ -22,13 +26,39 @@ fn in_private_network(script: &str) -> Option<std::process::Output> {
     let full = format!("set -e\nip link set lo up\n{script}");
     Some(
         Command::new("timeout")
-            .args(["120", "unshare", "-n", "sh", "-c", &full])
+            .args([&timeout_s.to_string(), "unshare", "-n", "sh", "-c", &full])
             .env("SIGNNAV", env!("CARGO_BIN_EXE_signnav"))
             .env("SIGNNAV_MODELS", root().join(".cache/models"))
+            .env("PEER_PYTHON", root().join(".cache/venv-ros/bin/python"))
+            .env(
+                "FASTDDS_DEFAULT_PROFILES_FILE",
+                root().join("tests/ros_peer/fastdds_localhost.xml"),
+            )
+            .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
             .current_dir(root())
             .output()
             .unwrap(),
     )
+}
+
+/// Whether the rclpy peer can run (scripts/fetch_ros_peer.sh installs it); prints why not.
+fn rclpy_available() -> bool {
+    let python = root().join(".cache/venv-ros/bin/python");
+    let ok = Command::new(&python)
+        .args([
+            "-c",
+            "import rclpy, sensor_msgs.msg, geometry_msgs.msg, std_msgs.msg",
+        ])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        let why = std::fs::read_to_string(root().join(".cache/venv-ros.unavailable"))
+            .unwrap_or_else(|_| {
+                "run `bash scripts/fetch_ros_peer.sh` (scripts/test.sh does)".into()
+            });
+        eprintln!("SKIPPED the rclpy peer: {why}");
+    }
+    ok
 }
 
 fn json_lines(out: &[u8]) -> Vec<serde_json::Value> {
@@ -153,4 +183,163 @@ rm -f "$OUT"
     assert_eq!(robot["goals_received"], 2, "{robot}");
     assert_eq!(robot["goals_succeeded"], 1, "{robot}");
     assert_eq!(robot["goals_canceled"], 1, "{robot}");
+}
+
+/// The whole product over DDS: `sim-robot` in one process (rendered camera, depth,
+/// odometry, NavigateToPose, Twist), `ros mission` in another (the tree, trigger, board
+/// tracker, servo, VLM parsing through a loopback replay server), and, where the ROS 2
+/// wheels are installed, an rclpy peer on Fast DDS hearing what the mission publishes.
+/// The recording of the run then replays offline to the same result.
+#[test]
+fn a_mission_over_dds_reaches_the_goal_and_a_ros2_peer_hears_it() {
+    assert!(
+        root().join(".cache/models/ppocrv6-tiny/det.onnx").is_file(),
+        "run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
+    );
+    let peer = rclpy_available();
+    let dir = tempfile::tempdir().unwrap();
+    let script = format!(
+        r#"
+export ROS_DOMAIN_ID=44
+D={dir}
+"$SIGNNAV" -q vlm-replay --port 0 --map maps/hospital.geojson > "$D/url" &
+V=$!
+if [ {peer} = true ]; then
+  "$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 150 > "$D/peer.json" &
+  P=$!
+fi
+"$SIGNNAV" -q sim-robot --localhost-only --start 8 --duration-s 240 > "$D/robot.json" &
+R=$!
+for i in $(seq 50); do [ -s "$D/url" ] && break; sleep 0.1; done
+"$SIGNNAV" -q ros mission --localhost-only --start 8 --goal "Tower B" \
+  --endpoint "$(head -n 1 "$D/url")/v1" --samples 1 --max-time-s 180 \
+  --report "$D/report.json" --record "$D/run.jsonl" --crops "$D/crops" || echo "mission exit $?"
+if [ {peer} = true ]; then wait $P || true; fi
+kill -TERM $R
+wait $R || true
+kill $V || true
+"#,
+        dir = dir.path().display(),
+        peer = peer
+    );
+    let Some(out) = in_private_network_for(&script, 300) else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(!stdout.contains("mission exit"), "{stdout}\n{stderr}");
+    let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
+    let report: serde_json::Value = serde_json::from_str(&read("report.json")).unwrap();
+    assert_eq!(report["success"], true, "{report}");
+    assert_eq!(report["perception"], "ros+vlm");
+    assert!(report["signs_read"].as_u64().unwrap() >= 1, "{report}");
+    let ros = &report["ros"];
+    assert!(ros["frames_processed"].as_u64().unwrap() >= 20, "{ros}");
+    assert!(ros["boards_on_floor_plan"].as_u64().unwrap() >= 1, "{ros}");
+    assert!(ros["crops"].as_u64().unwrap() >= 1, "{ros}");
+    assert_eq!(ros["signs_published"], ros["crops"], "{ros}");
+    assert!(ros["goals_succeeded"].as_u64().unwrap() >= 1, "{ros}");
+    assert!(
+        ros["twists_sent"].as_u64().unwrap() >= 1,
+        "servo moves: {ros}"
+    );
+    assert_eq!(report["vlm"]["failed_requests"], 0);
+    // The robot saw the goals and every cancel the mission sent when it halted a move.
+    let robot: serde_json::Value = serde_json::from_str(read("robot.json").trim()).unwrap();
+    assert!(robot["twists_received"].as_u64().unwrap() >= 1, "{robot}");
+    assert_eq!(
+        robot["goals_succeeded"], ros["goals_succeeded"],
+        "{robot} {ros}"
+    );
+    assert_eq!(
+        robot["goals_canceled"], ros["goals_canceled"],
+        "{robot} {ros}"
+    );
+    let crops = std::fs::read_dir(dir.path().join("crops")).unwrap().count() as u64;
+    assert_eq!(crops, ros["crops"].as_u64().unwrap());
+    // Offline, the recording replays to the same mission.
+    let replay = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(["-q", "replay"])
+        .arg(dir.path().join("run.jsonl"))
+        .args(["--map", "maps/hospital.geojson", "--report", "-"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        replay.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replay.stderr)
+    );
+    let replayed: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
+    for key in ["success", "signs_read", "path_length_m", "ticks", "events"] {
+        assert_eq!(replayed[key], report[key], "{key}");
+    }
+    if peer {
+        let heard: serde_json::Value =
+            serde_json::from_str(read("peer.json").lines().last().unwrap_or_default()).unwrap();
+        assert!(heard["goals"].as_u64().unwrap() >= 1, "{heard}");
+        assert_eq!(heard["goal_frames"], serde_json::json!(["map"]), "{heard}");
+        assert_eq!(heard["goals_finite"], true);
+        assert!(
+            heard["sign_ids"].as_array().unwrap().len() as u64 >= 1,
+            "{heard}"
+        );
+        assert!(
+            heard["sign_places"].as_array().unwrap().iter().any(|p| p
+                .as_str()
+                .unwrap()
+                .replace(' ', "")
+                .eq_ignore_ascii_case("TOWERB")),
+            "{heard}"
+        );
+        let kinds = heard["event_kinds"].as_array().unwrap();
+        assert!(kinds.iter().any(|k| k == "sign_read"), "{heard}");
+        assert_eq!(kinds.last().unwrap(), "arrived", "{heard}");
+    }
+}
+
+/// A real ROS 2 stack (rclpy over Fast DDS) publishes 640x480 bgr8 frames; signnav's
+/// subscriber gets every one and runs the trigger on it, and the peer hears the decisions.
+#[test]
+fn frames_from_rclpy_arrive_and_the_peer_hears_the_trigger() {
+    if !rclpy_available() {
+        return;
+    }
+    let Some(out) = in_private_network(
+        r#"
+export ROS_DOMAIN_ID=45
+OUT=$(mktemp)
+PEER=$(mktemp)
+"$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 25 > "$PEER" &
+L=$!
+"$SIGNNAV" -q ros watch --localhost-only --reliable --frames 30 --timeout-s 40 --trigger > "$OUT" &
+W=$!
+"$PEER_PYTHON" tests/ros_peer/peer.py images --count 30 --rate-hz 10 --encoding bgr8
+wait $W
+wait $L
+cat "$OUT" "$PEER"
+rm -f "$OUT" "$PEER"
+"#,
+    ) else {
+        return;
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = json_lines(&out.stdout);
+    let sent = lines.iter().find(|v| v.get("published").is_some()).unwrap();
+    assert_eq!(sent["published"], 30, "{sent}");
+    let watch = lines
+        .iter()
+        .find(|v| v.get("frames_received").is_some())
+        .unwrap();
+    assert_eq!(watch["frames_received"], 30, "{watch}");
+    assert_eq!(watch["bytes_received"], 30 * 640 * 480 * 3);
+    assert_eq!(watch["encodings"], serde_json::json!(["bgr8"]));
+    assert_eq!(watch["trigger_decisions"], 30, "{watch}");
+    let heard = lines.iter().find(|v| v.get("trigger").is_some()).unwrap();
+    assert_eq!(heard["trigger"], 30, "{heard}");
 }

@@ -1,0 +1,156 @@
+"""A ROS 2 peer on the real stack (rclpy over Fast DDS) for signnav's interop tests.
+
+  peer.py images --count N [--rate-hz R] [--encoding bgr8|rgb8]
+      waits (bounded) for a subscriber on /camera/image_raw, then publishes N 640x480
+      frames with a moving pattern; prints {"published": N, ...} as JSON.
+  peer.py listen --seconds S
+      subscribes to what signnav publishes (/signnav/goal and /signnav/belief_pose as
+      geometry_msgs/PoseStamped, /signnav/sign_json, /signnav/events and /signnav/trigger
+      as std_msgs/String) until S seconds pass or a mission-ending event arrives; prints
+      counts and what it decoded as JSON.
+
+Every wait is bounded. Run it inside a private network namespace (the tests do).
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from std_msgs.msg import String
+
+
+def publish_images(node, count, rate_hz, encoding):
+    qos = QoSProfile(
+        depth=30,
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.RELIABLE,
+    )
+    pub = node.create_publisher(Image, "/camera/image_raw", qos)
+    deadline = time.monotonic() + 20.0
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    if pub.get_subscription_count() == 0:
+        print(json.dumps({"published": 0, "error": "no subscriber within 20 s"}))
+        return 1
+    # Matching is two-sided: give the reader's side a moment too.
+    time.sleep(0.5)
+    width, height = 640, 480
+    row = bytes((x * 255 // (width - 1)) for x in range(width))
+    period = 1.0 / rate_hz
+    for i in range(count):
+        msg = Image()
+        now = node.get_clock().now().to_msg()
+        msg.header.stamp = now
+        msg.header.frame_id = "camera_optical"
+        msg.height, msg.width = height, width
+        msg.encoding = encoding
+        msg.is_bigendian = 0
+        msg.step = width * 3
+        shade = (i * 8) % 256
+        pixel_row = bytearray()
+        for v in row:
+            pixel_row += bytes((v, shade, 255 - v))
+        msg.data = bytes(pixel_row) * height
+        pub.publish(msg)
+        rclpy.spin_once(node, timeout_sec=0.0)
+        time.sleep(period)
+    # Let reliable delivery finish before the participant goes away.
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({"published": count, "bytes_each": width * height * 3,
+                      "encoding": encoding}))
+    return 0
+
+
+def listen(node, seconds):
+    seen = {
+        "goals": [],
+        "beliefs": 0,
+        "signs": [],
+        "events": [],
+        "trigger": 0,
+    }
+
+    def on_goal(msg):
+        p = msg.pose.position
+        q = msg.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        seen["goals"].append({"frame_id": msg.header.frame_id, "x": p.x, "y": p.y,
+                              "yaw": yaw, "stamp_s": msg.header.stamp.sec})
+
+    def on_belief(msg):
+        seen["beliefs"] += 1
+
+    def on_sign(msg):
+        seen["signs"].append(json.loads(msg.data))
+
+    def on_event(msg):
+        seen["events"].append(json.loads(msg.data))
+
+    def on_trigger(msg):
+        json.loads(msg.data)
+        seen["trigger"] += 1
+
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(PoseStamped, "/signnav/goal", on_goal, qos)
+    node.create_subscription(PoseStamped, "/signnav/belief_pose", on_belief, qos)
+    node.create_subscription(String, "/signnav/sign_json", on_sign, qos)
+    node.create_subscription(String, "/signnav/events", on_event, qos)
+    node.create_subscription(String, "/signnav/trigger", on_trigger, qos)
+    print(json.dumps({"listening": True}), flush=True)
+    deadline = time.monotonic() + seconds
+    ended_at = None
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if ended_at is None and any(
+            e.get("kind") in ("arrived", "gave_up", "stopped") for e in seen["events"]
+        ):
+            ended_at = time.monotonic()
+        if ended_at is not None and time.monotonic() - ended_at > 1.0:
+            break
+    summary = {
+        "goals": len(seen["goals"]),
+        "goal_frames": sorted({g["frame_id"] for g in seen["goals"]}),
+        "goals_finite": all(math.isfinite(g["x"]) and math.isfinite(g["y"])
+                            for g in seen["goals"]),
+        "first_goal": seen["goals"][0] if seen["goals"] else None,
+        "beliefs": seen["beliefs"],
+        "sign_ids": [s.get("sign_id") for s in seen["signs"]],
+        "sign_places": sorted({c["place"] for s in seen["signs"] for c in s.get("cues", [])}),
+        "event_kinds": [e.get("kind") for e in seen["events"]],
+        "trigger": seen["trigger"],
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="mode", required=True)
+    images = sub.add_parser("images")
+    images.add_argument("--count", type=int, default=30)
+    images.add_argument("--rate-hz", type=float, default=10.0)
+    images.add_argument("--encoding", default="bgr8", choices=["bgr8", "rgb8"])
+    lis = sub.add_parser("listen")
+    lis.add_argument("--seconds", type=float, default=60.0)
+    args = parser.parse_args()
+    rclpy.init()
+    node = rclpy.create_node("signnav_peer")
+    try:
+        if args.mode == "images":
+            return publish_images(node, args.count, args.rate_hz, args.encoding)
+        return listen(node, min(args.seconds, 600.0))
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
