@@ -30,7 +30,10 @@ pub struct WatchSummary {
     pub trigger_decisions: u64,
     pub trigger_fired: u64,
     pub frame_to_decision_ms_median: Option<f64>,
+    pub frame_to_decision_ms_p95: Option<f64>,
+    /// User + system CPU seconds of this process, and per second of stream received.
     pub cpu_s: Option<f64>,
+    pub cpu_per_stream_s: Option<f64>,
 }
 
 pub fn run(
@@ -116,7 +119,11 @@ pub fn run(
     summary.latency_ms_median = median(&mut latencies, 0.5);
     summary.latency_ms_p95 = median(&mut latencies, 0.95);
     summary.frame_to_decision_ms_median = median(&mut decision_ms, 0.5);
+    summary.frame_to_decision_ms_p95 = median(&mut decision_ms, 0.95);
     summary.cpu_s = process_cpu_s();
+    if summary.first_to_last_s > 0.0 {
+        summary.cpu_per_stream_s = summary.cpu_s.map(|c| c / summary.first_to_last_s);
+    }
     Ok(summary)
 }
 
