@@ -137,6 +137,9 @@ pub struct RosWorldStats {
     pub goals_succeeded: u64,
     pub goals_failed: u64,
     pub goals_canceled: u64,
+    /// NavigateToPose feedback messages received, and the last distance remaining.
+    pub goal_feedback: u64,
+    pub last_distance_remaining_m: Option<f64>,
     pub twists_sent: u64,
     pub trigger_ms_median: Option<f64>,
     /// Stamp to processing start, for frames the trigger ran on.
@@ -927,44 +930,51 @@ impl RosWorld {
                 goal_id,
                 result_request,
                 asked,
-            }) => match self.navigator.receive_result(result_request) {
-                Ok(Some((GoalStatusEnum::Succeeded, _))) => {
-                    self.stats.goals_succeeded += 1;
-                    if let Some(node) = active.end_node {
-                        self.location = GraphLocation::Node { node };
+            }) => {
+                while let Ok(Some(feedback)) = self.navigator.receive_feedback(goal_id) {
+                    self.stats.goal_feedback += 1;
+                    self.stats.last_distance_remaining_m =
+                        Some(f64::from(feedback.distance_remaining));
+                }
+                match self.navigator.receive_result(result_request) {
+                    Ok(Some((GoalStatusEnum::Succeeded, _))) => {
+                        self.stats.goals_succeeded += 1;
+                        if let Some(node) = active.end_node {
+                            self.location = GraphLocation::Node { node };
+                        }
+                        return MotionStatus::Done { used_s: 0.0 };
                     }
-                    return MotionStatus::Done { used_s: 0.0 };
-                }
-                Ok(Some((status, result))) => {
-                    self.stats.goals_failed += 1;
-                    return MotionStatus::Blocked {
-                        reason: format!(
-                            "NavigateToPose ended {status:?} (error {} {:?})",
-                            result.error_code, result.error_msg
-                        ),
-                    };
-                }
-                // A result request can be lost like any other: ask again now and then.
-                _ if asked.elapsed() > Duration::from_secs(5) => {
-                    match self.navigator.request_result(goal_id) {
-                        Ok(result_request) => Some(GoalPhase::Executing {
-                            goal_id,
-                            result_request,
-                            asked: Instant::now(),
-                        }),
-                        Err(_) => Some(GoalPhase::Executing {
-                            goal_id,
-                            result_request,
-                            asked,
-                        }),
+                    Ok(Some((status, result))) => {
+                        self.stats.goals_failed += 1;
+                        return MotionStatus::Blocked {
+                            reason: format!(
+                                "NavigateToPose ended {status:?} (error {} {:?})",
+                                result.error_code, result.error_msg
+                            ),
+                        };
                     }
+                    // A result request can be lost like any other: ask again now and then.
+                    _ if asked.elapsed() > Duration::from_secs(5) => {
+                        match self.navigator.request_result(goal_id) {
+                            Ok(result_request) => Some(GoalPhase::Executing {
+                                goal_id,
+                                result_request,
+                                asked: Instant::now(),
+                            }),
+                            Err(_) => Some(GoalPhase::Executing {
+                                goal_id,
+                                result_request,
+                                asked,
+                            }),
+                        }
+                    }
+                    _ => Some(GoalPhase::Executing {
+                        goal_id,
+                        result_request,
+                        asked,
+                    }),
                 }
-                _ => Some(GoalPhase::Executing {
-                    goal_id,
-                    result_request,
-                    asked,
-                }),
-            },
+            }
         };
         active.phase = phase;
         if let (MotionCommand::FollowEdge { edge }, Some(pose)) =
