@@ -35,6 +35,9 @@ fn in_private_network_for(script: &str, timeout_s: u32) -> Option<std::process::
                 root().join("tests/ros_peer/fastdds_localhost.xml"),
             )
             .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+            // signloc_msgs for rclpy, built by scripts/fetch_ros_peer.sh.
+            .env("PYTHONPATH", root().join(".cache/ros-peer-msgs"))
+            .env("LD_LIBRARY_PATH", root().join(".cache/ros-peer-msgs/lib"))
             .current_dir(root())
             .output()
             .unwrap(),
@@ -293,6 +296,34 @@ kill $V || true
                 .eq_ignore_ascii_case("TOWERB")),
             "{heard}"
         );
+        // The binary Sign, decoded by rclpy's own signloc_msgs type support, says what
+        // the JSON twin says.
+        if heard["sign_type"].is_null() {
+            eprintln!(
+                "SKIPPED the signloc_msgs/Sign check: {}",
+                std::fs::read_to_string(root().join(".cache/ros-peer-msgs.unavailable"))
+                    .unwrap_or_else(|_| heard["sign_type_missing"].to_string())
+            );
+        } else {
+            let msgs = heard["sign_msgs"].as_array().unwrap();
+            let json = heard["sign_json_cues"].as_array().unwrap();
+            assert_eq!(msgs.len(), json.len(), "{heard}");
+            for (msg, cues) in msgs.iter().zip(json) {
+                assert_eq!(msg["frame_id"], "map");
+                let elements = msg["elements"].as_array().unwrap();
+                let cues = cues.as_array().unwrap();
+                assert_eq!(elements.len(), cues.len(), "{heard}");
+                for (e, c) in elements.iter().zip(cues) {
+                    assert_eq!(e["place"], c["place"], "{heard}");
+                    let directions = e["directions"].as_array().unwrap();
+                    assert!(!directions.is_empty(), "{heard}");
+                    assert_eq!(e["probs"].as_array().unwrap().len(), directions.len());
+                    if let Some(one) = c["dir"].as_str() {
+                        assert_eq!(directions, &vec![serde_json::json!(one)], "{heard}");
+                    }
+                }
+            }
+        }
         let kinds = heard["event_kinds"].as_array().unwrap();
         assert!(kinds.iter().any(|k| k == "sign_read"), "{heard}");
         assert_eq!(kinds.last().unwrap(), "arrived", "{heard}");

@@ -6,8 +6,9 @@
   peer.py listen --seconds S
       subscribes to what signnav publishes (/signnav/goal and /signnav/belief_pose as
       geometry_msgs/PoseStamped, /signnav/sign_json, /signnav/events and /signnav/trigger
-      as std_msgs/String) until S seconds pass or a mission-ending event arrives; prints
-      counts and what it decoded as JSON.
+      as std_msgs/String, and /signnav/sign as signloc_msgs/Sign where that package is
+      importable: build_signloc_msgs.py builds it) until S seconds pass or a
+      mission-ending event arrives; prints counts and what it decoded as JSON.
 
 Every wait is bounded. Run it inside a private network namespace (the tests do).
 """
@@ -23,6 +24,12 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import String
+
+try:
+    from signloc_msgs.msg import Sign
+except ImportError as error:
+    Sign = None
+    SIGN_MISSING = str(error)
 
 
 def publish_images(node, count, rate_hz, encoding):
@@ -76,6 +83,7 @@ def listen(node, seconds):
         "signs": [],
         "events": [],
         "trigger": 0,
+        "sign_msgs": [],
     }
 
     def on_goal(msg):
@@ -94,6 +102,13 @@ def listen(node, seconds):
     def on_event(msg):
         seen["events"].append(json.loads(msg.data))
 
+    def on_sign_msg(msg):
+        seen["sign_msgs"].append({
+            "frame_id": msg.header.frame_id,
+            "elements": [{"place": e.place, "directions": list(e.directions),
+                          "probs": list(e.probs)} for e in msg.elements],
+        })
+
     def on_trigger(msg):
         json.loads(msg.data)
         seen["trigger"] += 1
@@ -104,6 +119,8 @@ def listen(node, seconds):
     node.create_subscription(String, "/signnav/sign_json", on_sign, qos)
     node.create_subscription(String, "/signnav/events", on_event, qos)
     node.create_subscription(String, "/signnav/trigger", on_trigger, qos)
+    if Sign is not None:
+        node.create_subscription(Sign, "/signnav/sign", on_sign_msg, qos)
     print(json.dumps({"listening": True}), flush=True)
     deadline = time.monotonic() + seconds
     ended_at = None
@@ -126,6 +143,11 @@ def listen(node, seconds):
         "sign_places": sorted({c["place"] for s in seen["signs"] for c in s.get("cues", [])}),
         "event_kinds": [e.get("kind") for e in seen["events"]],
         "trigger": seen["trigger"],
+        "sign_type": "signloc_msgs/Sign" if Sign is not None else None,
+        "sign_type_missing": None if Sign is not None else SIGN_MISSING,
+        "sign_msgs": seen["sign_msgs"],
+        "sign_json_cues": [[{"place": c["place"], "dir": c.get("dir")} for c in s.get("cues", [])]
+                           for s in seen["signs"]],
     }
     print(json.dumps(summary))
     return 0

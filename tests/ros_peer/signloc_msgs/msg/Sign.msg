@@ -1,0 +1,3 @@
+# A parsed sign (SignLoc layout): what signnav publishes on /signnav/sign.
+std_msgs/Header header
+SignElement[] elements
