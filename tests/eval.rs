@@ -74,10 +74,9 @@ fn recognition_reproduces_the_reference_text_and_charset_symbol_cells() {
         ("0.7810".into(), "0.6544".into())
     );
     assert_eq!(s["symbol"]["signs_succeeded"], 103);
-    // The reference gives 65 and 66; this rule set is one sign above both (see the
-    // module docs of eval::recognition and the issue note).
-    assert_eq!(s["overall_exact_signs"], 66);
-    assert_eq!(s["overall_substring_signs"], 67);
+    // The reference: 65 and 66 (the original's overall arithmetic, rule 6).
+    assert_eq!(s["overall_exact_signs"], 65);
+    assert_eq!(s["overall_substring_signs"], 66);
     assert!(
         s["problems"].as_array().unwrap().is_empty(),
         "{}",
@@ -110,25 +109,34 @@ fn both_prints_original_and_strict_and_the_table_reads_like_the_paper() {
     );
 }
 
-#[test]
-fn full_pipeline_reproduces_69_of_174_and_69_of_175() {
-    let out = signnav(&[
-        "eval",
-        "full-pipeline",
-        "--gt",
-        GT,
-        "--matched",
-        "fixtures/sign-understanding/gdino_gemini_fullpipeline_matched.json",
-        "--exclude",
-        "fixtures/sign-understanding/full-pipeline-exclude-imgs.txt",
-        "--json",
-    ]);
+fn full_pipeline(symbol_sim: &str) -> serde_json::Value {
+    let out = signnav_with_models(
+        &[
+            "eval",
+            "full-pipeline",
+            "--gt",
+            GT,
+            "--matched",
+            "fixtures/sign-understanding/gdino_gemini_fullpipeline_matched.json",
+            "--exclude",
+            "fixtures/sign-understanding/full-pipeline-exclude-imgs.txt",
+            "--symbol-sim",
+            symbol_sim,
+            "--json",
+        ],
+        models(),
+    );
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn full_pipeline_reproduces_69_of_174_and_69_of_175() {
+    let s = full_pipeline("minilm");
     assert_eq!(
         (
             s["understood"].as_u64(),
@@ -137,6 +145,9 @@ fn full_pipeline_reproduces_69_of_174_and_69_of_175() {
         ),
         (Some(69), Some(174), Some(175))
     );
+    // The reference pairs symbols by MiniLM; with char-set Jaccard one sign
+    // (IMG_6551_frame_0019) pairs its symbols differently and falls.
+    assert_eq!(full_pipeline("charset")["understood"], 68);
 }
 
 #[test]
@@ -374,6 +385,9 @@ fn minilm_symbol_cells_match_the_reference() {
         format!("{:.4}", s["text_exact"]["precision"].as_f64().unwrap()),
         "0.7476"
     );
+    // Overall per-sign success: exactly the reference's 65 and 66 of 162.
+    assert_eq!(s["overall_exact_signs"], 65);
+    assert_eq!(s["overall_substring_signs"], 66);
 }
 
 #[test]

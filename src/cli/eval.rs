@@ -85,9 +85,37 @@ pub enum EvalCommand {
         min_iou: f64,
         #[arg(long)]
         strict: bool,
+        /// Symbol name similarity: MiniLM embeddings where the model is fetched (auto),
+        /// or char-set Jaccard.
+        #[arg(long, value_enum, default_value_t = SymbolSimilarity::Auto)]
+        symbol_sim: SymbolSimilarity,
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The MiniLM embedder `--symbol-sim` asks for: required (`minilm`), where available
+/// (`auto`, saying so when it falls back to char-set Jaccard), or none (`charset`).
+fn symbol_embedder(
+    symbol_sim: SymbolSimilarity,
+) -> Result<Option<crate::eval::embedding::SentenceEmbedder>, BadInput> {
+    let load =
+        || crate::eval::embedding::SentenceEmbedder::load(&crate::eval::embedding::models_dir());
+    Ok(match symbol_sim {
+        SymbolSimilarity::Minilm => Some(load().map_err(|e| {
+            BadInput(format!(
+                "--symbol-sim minilm: {e}; or use --symbol-sim charset"
+            ))
+        })?),
+        SymbolSimilarity::Auto => match load() {
+            Ok(e) => Some(e),
+            Err(e) => {
+                eprintln!("note: symbol similarity falls back to char-set Jaccard ({e})");
+                None
+            }
+        },
+        SymbolSimilarity::Charset => None,
+    })
 }
 
 fn read_json(path: &Path) -> anyhow::Result<serde_json::Value> {
@@ -122,24 +150,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             both,
             json,
         } => {
-            let load = || {
-                crate::eval::embedding::SentenceEmbedder::load(&crate::eval::embedding::models_dir())
-            };
-            let mut embedder = match symbol_sim {
-                SymbolSimilarity::Minilm => Some(load().map_err(|e| {
-                    BadInput(format!(
-                        "--symbol-sim minilm: {e}; or use --symbol-sim charset"
-                    ))
-                })?),
-                SymbolSimilarity::Auto => match load() {
-                    Ok(e) => Some(e),
-                    Err(e) => {
-                        eprintln!("note: symbol similarity falls back to char-set Jaccard ({e})");
-                        None
-                    }
-                },
-                SymbolSimilarity::Charset => None,
-            };
+            let mut embedder = symbol_embedder(symbol_sim)?;
             let gt_json = read_json(&gt)?;
             let pred_json = read_json(&pred)?;
             let excluded = read_list(&exclude)?;
@@ -285,20 +296,40 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             exclude,
             min_iou,
             strict,
+            symbol_sim,
             json,
         } => {
-            let scores = score_full_pipeline(
-                &read_json(&matched)?,
-                &read_json(&gt)?,
-                &read_list(&exclude)?,
-                min_iou,
-                strict,
-            );
+            let matched = read_json(&matched)?;
+            let gt = read_json(&gt)?;
+            let exclude = read_list(&exclude)?;
+            let embedder = symbol_embedder(symbol_sim)?;
+            let (scores, symbols) = if let Some(mut embedder) = embedder {
+                let mut failure: Option<String> = None;
+                let mut sim = |a: &str, b: &str| match embedder
+                    .similarity(&format!("symbol of {a}"), &format!("symbol of {b}"))
+                {
+                    Ok(s) => s,
+                    Err(e) => {
+                        failure.get_or_insert(e.to_string());
+                        0.0
+                    }
+                };
+                let scores = crate::eval::recognition::score_full_pipeline_with(
+                    &matched, &gt, &exclude, min_iou, strict, &mut sim,
+                );
+                if let Some(e) = failure {
+                    return Err(anyhow::anyhow!("symbol embeddings failed: {e}"));
+                }
+                (scores, "MiniLM")
+            } else {
+                let scores = score_full_pipeline(&matched, &gt, &exclude, min_iou, strict);
+                (scores, "char-set")
+            };
             if json {
                 println!("{}", serde_json::to_string_pretty(&scores)?);
             } else {
                 println!(
-                    "full pipeline ({} rules, substring text, char-set symbols): precision {}/{} ({:.1}%), recall {}/{} ({:.1}%)",
+                    "full pipeline ({} rules, substring text, {symbols} symbols): precision {}/{} ({:.1}%), recall {}/{} ({:.1}%)",
                     if strict { "strict" } else { "original" },
                     scores.understood,
                     scores.matched_detections,

@@ -9,8 +9,8 @@
 //! signs read fully right is estimated on its own and the per-cue rates on the others.
 
 use super::recognition::{
-    charset_jaccard, load_ground_truth, load_predictions, sign_understood, CueMap, ItemProblem,
-    NormDirection, Similarity,
+    charset_jaccard, load_ground_truth, load_predictions, sign_understood_with, CueMap,
+    ItemProblem, NormDirection, OverallRule, Similarity,
 };
 use crate::cue::Direction;
 use crate::sim::perception::{CueErrorRates, NoiseRates};
@@ -137,7 +137,15 @@ pub fn calibrate(
     for (key, (g, _)) in gt.iter().filter(|(k, _)| !exclude.contains(*k)) {
         signs += 1;
         let p = pred.get(key).unwrap_or(&empty);
-        if sign_understood(g, p, Similarity::None) {
+        // Every cue right (the strict overall rule): the original's arithmetic can count a
+        // sign with a missed cue as understood.
+        if sign_understood_with(
+            g,
+            p,
+            Similarity::None,
+            &mut |a: &str, b: &str| charset_jaccard(a, b),
+            OverallRule::Strict,
+        ) {
             // Fully right: counts towards the perfect share; its extra cues still count
             // as invented, the rest of its cues do not dilute the error rates.
             perfect_signs += 1;

@@ -21,13 +21,22 @@
 //! 5. **Precision** = matched / predicted cues, **recall** = matched / ground-truth cues,
 //!    micro-averaged over all signs, separately for text (exact, substring) and symbols.
 //! 6. **Per-sign success** for text or symbols: every ground-truth cue of that kind
-//!    matched (extra predictions allowed). **Overall**: every text cue matched by the
-//!    text predictions, every symbol cue by the symbol predictions, and every mixed cue by
-//!    either.
+//!    matched (extra predictions allowed). **Overall** is the original's arithmetic: with
+//!    T and S the text and symbol cues matched (mixed cues merged into both, rule 3), a
+//!    sign succeeds when T and S are both complete, or when
+//!    `S + T - common == |symbol gt| + |text gt| - |mixed|`, where `|mixed|` counts the
+//!    raw `mixed` keys of the file (also those dropped by rule 2) and `common` the raw
+//!    mixed keys matched both as text and as symbol, looked up in maps keyed by
+//!    normalised names (so a key with a space or lower case never counts). The quirks
+//!    are kept on purpose: a sign whose only mixed cue was dropped can succeed with a
+//!    cue missed. `--strict` instead asks for every text cue matched by text, every
+//!    symbol cue by symbols and every mixed cue by either.
 //!
 //! The full pipeline scores each released matched detection (IoU >= 0.5 with a readable
-//! ground-truth sign) by the overall rule with substring text: precision over matched
+//! ground-truth sign) by the overall rule with substring text and (like the reference)
+//! MiniLM symbol similarity where the model is fetched: precision over matched
 //! detections, recall over all readable ground-truth signs of the evaluated images.
+//! `eval calibrate` judges a "perfect reading" by the strict rule (every cue right).
 
 use crate::eval::pyliteral::parse_python_literal;
 use serde::Serialize;
@@ -77,6 +86,15 @@ pub struct GroundTruthSign {
     pub text: CueMap,
     pub symbol: CueMap,
     pub mixed: CueMap,
+    /// The `mixed` keys as written in the file (not normalised, none dropped): the
+    /// original overall rule counts and looks up these.
+    pub mixed_raw_keys: Vec<String>,
+}
+
+fn raw_keys(v: Option<&Value>) -> Vec<String> {
+    v.and_then(Value::as_object)
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default()
 }
 
 /// A parser's answer for one sign.
@@ -189,6 +207,7 @@ pub fn load_ground_truth(
                 text: cue_map(ann.get("text labels"), strict, &key, problems),
                 symbol: cue_map(ann.get("symbol labels"), strict, &key, problems),
                 mixed: cue_map(ann.get("mixed"), strict, &key, problems),
+                mixed_raw_keys: raw_keys(ann.get("mixed")),
             };
             out.insert(
                 key,
@@ -446,29 +465,66 @@ pub struct RecognitionScores {
     pub problems: Vec<ItemProblem>,
 }
 
-/// Whether a sign is fully understood (rule 6, overall).
+/// Whether a sign is fully understood (rule 6, overall), by the original rule
+/// ([`OverallRule::Original`]).
 pub fn sign_understood(
     gt: &GroundTruthSign,
     pred: &PredictedSign,
     text_similarity: Similarity,
 ) -> bool {
-    sign_understood_with(gt, pred, text_similarity, &mut |a: &str, b: &str| {
-        Similarity::Charset.score(a, b)
-    })
+    sign_understood_with(
+        gt,
+        pred,
+        text_similarity,
+        &mut |a: &str, b: &str| Similarity::Charset.score(a, b),
+        OverallRule::Original,
+    )
 }
 
-/// [`sign_understood`] with another symbol similarity.
+/// How per-sign overall success is judged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OverallRule {
+    /// The original's arithmetic (rule 6).
+    Original,
+    /// Every text cue matched by text, every symbol cue by symbols, every mixed cue by
+    /// either.
+    Strict,
+}
+
+/// [`sign_understood`] with another symbol similarity and rule.
 pub fn sign_understood_with(
     gt: &GroundTruthSign,
     pred: &PredictedSign,
     text_similarity: Similarity,
     symbol: &mut dyn FnMut(&str, &str) -> f64,
+    rule: OverallRule,
 ) -> bool {
-    let tm = match_cues(&gt.text.merged(&gt.mixed), &pred.text, text_similarity);
-    let sm = match_cues_with(&gt.symbol.merged(&gt.mixed), &pred.symbol, Some(symbol));
-    gt.text.keys().all(|k| tm.contains(k))
-        && gt.symbol.keys().all(|k| sm.contains(k))
-        && gt.mixed.keys().all(|k| tm.contains(k) || sm.contains(k))
+    let text_gt = gt.text.merged(&gt.mixed);
+    let symbol_gt = gt.symbol.merged(&gt.mixed);
+    let tm = match_cues(&text_gt, &pred.text, text_similarity);
+    let sm = match_cues_with(&symbol_gt, &pred.symbol, Some(symbol));
+    match rule {
+        OverallRule::Strict => {
+            gt.text.keys().all(|k| tm.contains(k))
+                && gt.symbol.keys().all(|k| sm.contains(k))
+                && gt.mixed.keys().all(|k| tm.contains(k) || sm.contains(k))
+        }
+        OverallRule::Original => {
+            let (t, s) = (tm.len() as i64, sm.len() as i64);
+            let (t_gt, s_gt) = (text_gt.len() as i64, symbol_gt.len() as i64);
+            if t == t_gt && s == s_gt {
+                return true;
+            }
+            // Mixed cues read right both as text and as symbol, counted once: looked up
+            // by their raw keys in maps keyed by normalised names.
+            let common = gt
+                .mixed_raw_keys
+                .iter()
+                .filter(|k| tm.contains(*k) && sm.contains(*k))
+                .count() as i64;
+            s + t - common == s_gt + t_gt - gt.mixed_raw_keys.len() as i64
+        }
+    }
 }
 
 /// Scores predictions against ground truth (rules 1-6). In strict mode mixed cues are
@@ -558,12 +614,24 @@ pub fn score_recognition_with(
                 score.signs_succeeded += 1;
             }
         }
-        overall_e += usize::from(sign_understood_with(g, p, Similarity::None, &mut *symbol));
+        let rule = if strict {
+            OverallRule::Strict
+        } else {
+            OverallRule::Original
+        };
+        overall_e += usize::from(sign_understood_with(
+            g,
+            p,
+            Similarity::None,
+            &mut *symbol,
+            rule,
+        ));
         overall_s += usize::from(sign_understood_with(
             g,
             p,
             Similarity::TextSubstring,
             &mut *symbol,
+            rule,
         ));
     }
     RecognitionScores {
@@ -596,6 +664,25 @@ pub fn score_full_pipeline(
     exclude_images: &BTreeSet<String>,
     min_iou: f64,
     strict: bool,
+) -> FullPipelineScores {
+    score_full_pipeline_with(
+        matched,
+        gt,
+        exclude_images,
+        min_iou,
+        strict,
+        &mut |a: &str, b: &str| Similarity::Charset.score(a, b),
+    )
+}
+
+/// [`score_full_pipeline`] with another symbol similarity.
+pub fn score_full_pipeline_with(
+    matched: &Value,
+    gt: &Value,
+    exclude_images: &BTreeSet<String>,
+    min_iou: f64,
+    strict: bool,
+    symbol: &mut dyn FnMut(&str, &str) -> f64,
 ) -> FullPipelineScores {
     let mut problems = Vec::new();
     let gt_signs = load_ground_truth(gt, strict, &mut problems);
@@ -630,6 +717,7 @@ pub fn score_full_pipeline(
             text: cue_map(gt_response.get("text labels"), strict, &item, &mut local),
             symbol: cue_map(gt_response.get("symbol labels"), strict, &item, &mut local),
             mixed: cue_map(gt_response.get("mixed"), strict, &item, &mut local),
+            mixed_raw_keys: raw_keys(gt_response.get("mixed")),
         };
         problems.extend(local);
         let readable_gt = ["text labels", "symbol labels", "mixed"].iter().any(|f| {
@@ -648,7 +736,18 @@ pub fn score_full_pipeline(
         else {
             continue;
         };
-        understood += usize::from(sign_understood(&g, &p, Similarity::TextSubstring));
+        let rule = if strict {
+            OverallRule::Strict
+        } else {
+            OverallRule::Original
+        };
+        understood += usize::from(sign_understood_with(
+            &g,
+            &p,
+            Similarity::TextSubstring,
+            &mut *symbol,
+            rule,
+        ));
     }
     FullPipelineScores {
         understood,
