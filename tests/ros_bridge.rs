@@ -151,10 +151,13 @@ fn navigate_to_pose_goals_reach_the_robot_and_cancels_stop_it() {
         r#"
 export ROS_DOMAIN_ID=43
 OUT=$(mktemp)
-"$SIGNNAV" -q sim-robot --localhost-only --duration-s 14 --rate-hz 10 > "$OUT" &
+"$SIGNNAV" -q sim-robot --localhost-only --start 8 --duration-s 24 --rate-hz 10 > "$OUT" &
 R=$!
 "$SIGNNAV" -q ros goto --localhost-only --x 2 --y 0 --timeout-s 20
 "$SIGNNAV" -q ros goto --localhost-only --x -3 --y 4 --cancel-after-s 0.5 --timeout-s 10
+# Node 8 is at (55, 60) in the floor plan, where the odom frame starts facing east.
+"$SIGNNAV" -q ros goto --localhost-only --frame map --x 55 --y 61 --timeout-s 20
+"$SIGNNAV" -q ros goto --localhost-only --frame base_footprint --x 1 --y 1 --timeout-s 10 || true
 wait $R
 cat "$OUT"
 rm -f "$OUT"
@@ -173,19 +176,29 @@ rm -f "$OUT"
         .iter()
         .filter(|v| v.get("accepted").is_some())
         .collect();
-    assert_eq!(goals.len(), 2, "{stdout}");
+    assert_eq!(goals.len(), 4, "{stdout}");
     assert_eq!(goals[0]["status_name"], "succeeded", "{}", goals[0]);
     assert!(goals[0]["feedback_messages"].as_u64().unwrap() > 0);
     assert_eq!(goals[1]["status_name"], "canceled", "{}", goals[1]);
     assert_eq!(goals[1]["canceled_by_us"], true);
-    // The server saw both goals and the cancel.
+    assert_eq!(goals[2]["status_name"], "succeeded", "{}", goals[2]);
+    assert_eq!(
+        goals[3]["accepted"], false,
+        "a frame the robot cannot place"
+    );
+    // The server saw the goals and the cancel, and the map-frame goal ended where the
+    // floor plan puts it.
     let robot = lines
         .iter()
         .find(|v| v.get("goals_received").is_some())
         .unwrap();
-    assert_eq!(robot["goals_received"], 2, "{robot}");
-    assert_eq!(robot["goals_succeeded"], 1, "{robot}");
+    assert_eq!(robot["goals_received"], 3, "{robot}");
+    assert_eq!(robot["goals_succeeded"], 2, "{robot}");
     assert_eq!(robot["goals_canceled"], 1, "{robot}");
+    assert_eq!(robot["goals_rejected"], 1, "{robot}");
+    let end = &robot["final_pose_map"];
+    let (x, y) = (end[0].as_f64().unwrap(), end[1].as_f64().unwrap());
+    assert!((x - 55.0).hypot(y - 61.0) <= 0.15, "{robot}");
 }
 
 /// The whole product over DDS: `sim-robot` in one process (rendered camera, depth,

@@ -13,7 +13,7 @@ pub enum RosCommand {
     /// Subscribe to a camera stream: count frames, measure latency, optionally run the
     /// sign trigger on each frame and publish its decisions.
     Watch(WatchArgs),
-    /// Send a Nav2 NavigateToPose goal (odom frame) and wait for its result; with
+    /// Send a Nav2 NavigateToPose goal (odom or map frame) and wait for its result; with
     /// --cancel-after-s, cancel it first, as a halted tree action does.
     Goto(GotoArgs),
     /// Run a mission on a robot over ROS 2: camera, depth and odometry in; NavigateToPose
@@ -29,6 +29,9 @@ pub struct GotoArgs {
     pub y: f64,
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw_deg: f64,
+    /// Frame of the goal pose: odom, or map (for a robot localized in the map).
+    #[arg(long, default_value = "odom")]
+    pub frame: String,
     #[arg(long, default_value = "/navigate_to_pose")]
     pub action: String,
     #[arg(long)]
@@ -82,6 +85,7 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 &mut node,
                 &args.action,
                 [args.x, args.y, args.yaw_deg.to_radians()],
+                &args.frame,
                 args.cancel_after_s
                     .map(|s| Duration::from_secs_f64(s.max(0.0))),
                 Duration::from_secs_f64(args.timeout_s.clamp(0.1, 3600.0)),

@@ -1,6 +1,7 @@
 //! Nav2's `NavigateToPose` action (Jazzy layout): the messages, the server the simulated
-//! robot runs, and a client. Goals are poses in the `odom` frame (a map frame needs a
-//! localizer the simulated robot does not run). A cancelled goal stops the robot.
+//! robot runs, and a client. The simulated robot takes goals in `odom`, and in `map`
+//! (the floor plan's frame, which it knows from its start pose). A cancelled goal stops
+//! the robot.
 
 use super::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
 use super::RosError;
@@ -74,6 +75,10 @@ fn action_type() -> ActionTypeName {
 pub struct NavState {
     /// The goal being driven to, `[x, y, yaw]` in the odom frame.
     pub target: Option<[f64; 3]>,
+    /// Where the odom frame sits in the map frame (`[x, y, yaw]`), when the robot knows
+    /// (the simulated robot does): goals in `map` are accepted then.
+    pub map_from_odom: Option<[f64; 3]>,
+    pub goals_rejected: u64,
     /// The robot's pose in the odom frame, `[x, y, yaw]`.
     pub odom_pose: [f64; 3],
     pub reached: bool,
@@ -145,11 +150,31 @@ async fn serve(
             continue;
         };
         let p = &goal.pose.pose;
-        let target = [p.position.x, p.position.y, p.orientation.yaw_rad()];
-        if !target.iter().all(|v| v.is_finite()) {
+        let given = [p.position.x, p.position.y, p.orientation.yaw_rad()];
+        let map_from_odom = lock(&state).map_from_odom;
+        // Goals in odom as they are; in map only where the robot knows its map pose; an
+        // empty frame id means odom, as for Nav2's global frame default here.
+        let target = match (goal.pose.header.frame_id.as_str(), map_from_odom) {
+            ("odom" | "", _) => Some(given),
+            ("map", Some([tx, ty, yaw])) => {
+                let (dx, dy) = (given[0] - tx, given[1] - ty);
+                Some([
+                    dx * yaw.cos() + dy * yaw.sin(),
+                    -dx * yaw.sin() + dy * yaw.cos(),
+                    given[2] - yaw,
+                ])
+            }
+            _ => None,
+        };
+        let Some(target) = target.filter(|t| t.iter().all(|v| v.is_finite())) else {
+            tracing::warn!(
+                "NavigateToPose: rejected a goal in frame {:?}",
+                goal.pose.header.frame_id
+            );
+            lock(&state).goals_rejected += 1;
             let _ = server.reject_goal(handle).await;
             continue;
-        }
+        };
         let Ok(accepted) = server.accept_goal(handle).await else {
             continue;
         };
@@ -287,11 +312,12 @@ pub fn send_goal_and_wait(
     node: &mut Node,
     name: &str,
     target: [f64; 3],
+    frame_id: &str,
     cancel_after: Option<Duration>,
     timeout: Duration,
 ) -> Result<GoalOutcome, RosError> {
     let client = create_client(node, name)?;
-    let goal = goal_message(target, "odom");
+    let goal = goal_message(target, frame_id);
     let started = Instant::now();
     let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
         .enable_all()

@@ -39,6 +39,9 @@ pub struct SimRobotSummary {
     pub goals_received: u64,
     pub goals_succeeded: u64,
     pub goals_canceled: u64,
+    pub goals_rejected: u64,
+    /// Where the robot ended, `[x, y, heading]` in the floor plan's frame.
+    pub final_pose_map: [f64; 3],
     pub wall_s: f64,
 }
 
@@ -110,7 +113,14 @@ pub fn run(
             None,
         )
         .map_err(dds)?;
-    let nav = std::sync::Arc::new(std::sync::Mutex::new(super::navigate::NavState::default()));
+    let nav = std::sync::Arc::new(std::sync::Mutex::new(super::navigate::NavState {
+        map_from_odom: Some([
+            settings.start.x_m,
+            settings.start.y_m,
+            settings.start.heading_rad,
+        ]),
+        ..super::navigate::NavState::default()
+    }));
     super::navigate::spawn_server(&mut node, "/navigate_to_pose", std::sync::Arc::clone(&nav))?;
     super::spawn_spinner(&mut node)?;
     let waiting = Instant::now();
@@ -273,11 +283,13 @@ pub fn run(
         }
     }
     summary.wall_s = started.elapsed().as_secs_f64();
+    summary.final_pose_map = [pose.x_m, pose.y_m, pose.heading_rad];
     {
         let s = super::navigate::lock(&nav);
         summary.goals_received = s.goals_received;
         summary.goals_succeeded = s.goals_succeeded;
         summary.goals_canceled = s.goals_canceled;
+        summary.goals_rejected = s.goals_rejected;
     }
     Ok(summary)
 }
