@@ -343,6 +343,40 @@ kill $V || true
     }
 }
 
+/// The other way: signnav's simulated robot streams 640x480 rgb8 frames (fragmented over
+/// UDP) to an rclpy subscriber on Fast DDS, whose socket buffers the XML profile enlarges.
+#[test]
+fn frames_from_signnav_reach_an_rclpy_subscriber_without_loss() {
+    if !rclpy_available() {
+        return;
+    }
+    let Some(out) = in_private_network(
+        r#"
+export ROS_DOMAIN_ID=47
+PEER=$(mktemp)
+"$PEER_PYTHON" tests/ros_peer/peer.py receive --count 30 --seconds 60 > "$PEER" &
+P=$!
+"$SIGNNAV" -q sim-robot --localhost-only --reliable --frames 30 --rate-hz 10 --wait-for-subscriber-s 30
+wait $P
+cat "$PEER"
+rm -f "$PEER"
+"#,
+    ) else {
+        return;
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = json_lines(&out.stdout);
+    let got = lines.iter().find(|v| v.get("received").is_some()).unwrap();
+    assert_eq!(got["received"], 30, "{got}");
+    assert_eq!(got["bytes"], 30 * 640 * 480 * 3);
+    assert_eq!(got["encodings"], serde_json::json!(["rgb8"]));
+    assert_eq!(got["sizes"], serde_json::json!(["640x480"]));
+}
+
 /// A real ROS 2 stack (rclpy over Fast DDS) publishes 640x480 bgr8 frames; signnav's
 /// subscriber gets every one and runs the trigger on it, and the peer hears the decisions.
 #[test]

@@ -3,6 +3,9 @@
   peer.py images --count N [--rate-hz R] [--encoding bgr8|rgb8]
       waits (bounded) for a subscriber on /camera/image_raw, then publishes N 640x480
       frames with a moving pattern; prints {"published": N, ...} as JSON.
+  peer.py receive --count N [--seconds S]
+      subscribes (reliable) to /camera/image_raw until N frames came or S seconds passed;
+      prints {"received": n, "bytes": ..., "encodings": [...]} as JSON.
   peer.py listen --seconds S
       subscribes to what signnav publishes (/signnav/goal and /signnav/belief_pose as
       geometry_msgs/PoseStamped, /signnav/sign_json, /signnav/events and /signnav/trigger
@@ -73,6 +76,26 @@ def publish_images(node, count, rate_hz, encoding):
         rclpy.spin_once(node, timeout_sec=0.05)
     print(json.dumps({"published": count, "bytes_each": width * height * 3,
                       "encoding": encoding}))
+    return 0
+
+
+def receive_images(node, count, seconds):
+    got = {"received": 0, "bytes": 0, "encodings": set(), "sizes": set()}
+
+    def on_image(msg):
+        got["received"] += 1
+        got["bytes"] += len(msg.data)
+        got["encodings"].add(msg.encoding)
+        got["sizes"].add(f"{msg.width}x{msg.height}")
+
+    qos = QoSProfile(depth=30, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(Image, "/camera/image_raw", on_image, qos)
+    print(json.dumps({"receiving": True}), flush=True)
+    deadline = time.monotonic() + seconds
+    while got["received"] < count and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({"received": got["received"], "bytes": got["bytes"],
+                      "encodings": sorted(got["encodings"]), "sizes": sorted(got["sizes"])}))
     return 0
 
 
@@ -160,6 +183,9 @@ def main():
     images.add_argument("--count", type=int, default=30)
     images.add_argument("--rate-hz", type=float, default=10.0)
     images.add_argument("--encoding", default="bgr8", choices=["bgr8", "rgb8"])
+    rec = sub.add_parser("receive")
+    rec.add_argument("--count", type=int, default=30)
+    rec.add_argument("--seconds", type=float, default=60.0)
     lis = sub.add_parser("listen")
     lis.add_argument("--seconds", type=float, default=60.0)
     args = parser.parse_args()
@@ -168,6 +194,8 @@ def main():
     try:
         if args.mode == "images":
             return publish_images(node, args.count, args.rate_hz, args.encoding)
+        if args.mode == "receive":
+            return receive_images(node, args.count, min(args.seconds, 600.0))
         return listen(node, min(args.seconds, 600.0))
     finally:
         node.destroy_node()
