@@ -360,14 +360,19 @@ impl RosWorld {
         while world.odometry.is_none() || world.latest_image.is_none() {
             world.drain_inputs();
             if waiting.elapsed() >= world.settings.sensor_timeout {
+                let topic = if world.odometry.is_none() {
+                    format!("odometry on {}", world.settings.odom_topic)
+                } else {
+                    format!("camera frame on {}", world.settings.image_topic)
+                };
+                let timeout_s = world.settings.sensor_timeout.as_secs_f64();
+                // Torn down entity by entity, RustDDS logs an error for each reader and
+                // writer once its event loop has stopped; the caller is about to report
+                // this error and exit, so leave them to the process exit.
+                std::mem::forget(world);
                 return Err(RosError::Setup(format!(
-                    "no {} within {:.0} s (is the robot running, on ROS_DOMAIN_ID {}?)",
-                    if world.odometry.is_none() {
-                        format!("odometry on {}", world.settings.odom_topic)
-                    } else {
-                        format!("camera frame on {}", world.settings.image_topic)
-                    },
-                    world.settings.sensor_timeout.as_secs_f64(),
+                    "no {topic} within {timeout_s:.0} s (is the robot running, on \
+                     ROS_DOMAIN_ID {}?)",
                     options.domain_id
                 )));
             }
