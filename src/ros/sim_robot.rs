@@ -124,8 +124,10 @@ pub fn run(
     super::navigate::spawn_server(&mut node, "/navigate_to_pose", std::sync::Arc::clone(&nav))?;
     super::spawn_spinner(&mut node)?;
     let waiting = Instant::now();
-    while image_pub.get_subscription_count(&node) == 0
-        && waiting.elapsed() < settings.wait_for_subscriber
+    // Time first: asking for the count before the spinner has registered the publisher
+    // logs an error, so do not ask when there is no wait.
+    while waiting.elapsed() < settings.wait_for_subscriber
+        && image_pub.get_subscription_count(&node) == 0
     {
         std::thread::sleep(Duration::from_millis(20));
     }
