@@ -17,6 +17,29 @@ impl Pose2 {
     }
 }
 
+/// A planar rigid transform `[x_m, y_m, yaw_rad]`: where a child frame's origin and x
+/// axis sit in its parent (`map_from_odom`, for example).
+pub type Transform2 = [f64; 3];
+
+/// `[x, y, yaw]` in the child frame -> the same pose in the parent frame.
+pub fn to_parent_frame(parent_from_child: &Transform2, child: [f64; 3]) -> [f64; 3] {
+    let [tx, ty, yaw] = *parent_from_child;
+    let (c, s) = (yaw.cos(), yaw.sin());
+    [
+        tx + c * child[0] - s * child[1],
+        ty + s * child[0] + c * child[1],
+        wrap_rad(child[2] + yaw),
+    ]
+}
+
+/// `[x, y, yaw]` in the parent frame -> the same pose in the child frame.
+pub fn to_child_frame(parent_from_child: &Transform2, parent: [f64; 3]) -> [f64; 3] {
+    let [tx, ty, yaw] = *parent_from_child;
+    let (dx, dy) = (parent[0] - tx, parent[1] - ty);
+    let (c, s) = (yaw.cos(), yaw.sin());
+    [c * dx + s * dy, -s * dx + c * dy, wrap_rad(parent[2] - yaw)]
+}
+
 /// Wraps an angle to (-180, 180] degrees.
 pub fn wrap_deg(angle_deg: f64) -> f64 {
     let mut a = angle_deg % 360.0;
@@ -90,6 +113,22 @@ pub fn point_along(points: &[[f64; 2]], s_m: f64) -> ([f64; 2], f64) {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn frame_transforms_invert_each_other() {
+        let map_from_odom = [55.0, 60.0, 1.2];
+        let odom = [2.0, -1.0, 0.4];
+        let map = to_parent_frame(&map_from_odom, odom);
+        let back = to_child_frame(&map_from_odom, map);
+        for (a, b) in odom.iter().zip(back) {
+            assert!((a - b).abs() < 1e-12, "{odom:?} {back:?}");
+        }
+        // The odom origin is the transform's position; its x axis points along its yaw.
+        assert_eq!(to_parent_frame(&map_from_odom, [0.0; 3])[..2], [55.0, 60.0]);
+        let ahead = to_parent_frame(&map_from_odom, [1.0, 0.0, 0.0]);
+        assert!((ahead[0] - (55.0 + 1.2f64.cos())).abs() < 1e-12);
+    }
+
     use super::*;
 
     #[test]

@@ -155,3 +155,85 @@ pub enum WorldResponse {
 pub trait World {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse;
 }
+
+/// What every world adapter works out the same way from the floor plan.
+pub mod on_plan {
+    use super::{GraphLocation, Opening};
+    use crate::floorplan::FloorPlan;
+    use crate::geometry::Pose2;
+
+    /// Corridors leaving `node`, bearings turned by `odom_from_map_deg` into the
+    /// odometry frame.
+    pub fn openings(plan: &FloorPlan, node: usize, odom_from_map_deg: f64) -> Vec<Opening> {
+        plan.outgoing_walkable(node)
+            .into_iter()
+            .map(|e| Opening {
+                edge: e,
+                bearing_deg: plan
+                    .edge_bearing_deg(e)
+                    .map(|b| crate::geometry::wrap_deg(b + odom_from_map_deg)),
+                to_level: plan.nodes[plan.edge_end(e)].level,
+            })
+            .collect()
+    }
+
+    /// Names of the places whose plates are legible from `pose` (map frame): an access
+    /// node on its level within `radius_m`. Sorted, each once.
+    pub fn place_plates(plan: &FloorPlan, pose: &Pose2, radius_m: f64) -> Vec<String> {
+        let mut names: Vec<String> = plan
+            .places
+            .iter()
+            .filter(|p| {
+                p.access_nodes.iter().any(|&n| {
+                    let node = &plan.nodes[n];
+                    node.level == pose.level && pose.distance_to(node.x_m, node.y_m) <= radius_m
+                })
+            })
+            .map(|p| p.name.clone())
+            .collect();
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// Route nodes a servo detour leaving `location` may rejoin at: the nodes there and
+    /// their neighbours, sorted. `None` off the graph (the earlier candidates still hold).
+    pub fn rejoin_candidates(plan: &FloorPlan, location: &GraphLocation) -> Option<Vec<usize>> {
+        let around: Vec<usize> = match *location {
+            GraphLocation::Node { node } => vec![node],
+            GraphLocation::Edge { edge, .. } => vec![plan.edge_start(edge), plan.edge_end(edge)],
+            GraphLocation::OffGraph => return None,
+        };
+        let mut c = around.clone();
+        for n in around {
+            c.extend(
+                plan.outgoing_walkable(n)
+                    .into_iter()
+                    .map(|e| plan.edge_end(e)),
+            );
+        }
+        c.sort_unstable();
+        c.dedup();
+        Some(c)
+    }
+
+    /// The candidate nearest `pose` on its level (ties by id), else the nearest route
+    /// node on that level.
+    pub fn nearest_rejoin_node(
+        plan: &FloorPlan,
+        candidates: &[usize],
+        pose: &Pose2,
+    ) -> Option<usize> {
+        candidates
+            .iter()
+            .copied()
+            .filter(|&n| plan.nodes[n].level == pose.level)
+            .min_by(|&a, &b| {
+                let (na, nb) = (&plan.nodes[a], &plan.nodes[b]);
+                pose.distance_to(na.x_m, na.y_m)
+                    .total_cmp(&pose.distance_to(nb.x_m, nb.y_m))
+                    .then(na.id.cmp(&nb.id))
+            })
+            .or_else(|| plan.nearest_route_node(pose.x_m, pose.y_m, pose.level))
+    }
+}

@@ -21,6 +21,21 @@ pub enum RosCommand {
     Mission(Box<super::ros_mission::RosMissionArgs>),
 }
 
+/// The robot's topics, as a driver stack names them by default.
+#[derive(Args, Debug)]
+pub struct RobotTopics {
+    #[arg(long, default_value = "/camera/image_raw")]
+    pub image_topic: String,
+    #[arg(long, default_value = "/camera/depth/image_raw")]
+    pub depth_topic: String,
+    #[arg(long, default_value = "/camera/camera_info")]
+    pub info_topic: String,
+    #[arg(long, default_value = "/odom")]
+    pub odom_topic: String,
+    #[arg(long, default_value = "/cmd_vel")]
+    pub cmd_vel_topic: String,
+}
+
 #[derive(Args, Debug)]
 pub struct GotoArgs {
     #[arg(long, allow_hyphen_values = true)]

@@ -72,16 +72,8 @@ pub struct RosMissionArgs {
     /// Reliable QoS for the camera topics (default: best-effort sensor data).
     #[arg(long)]
     pub reliable: bool,
-    #[arg(long, default_value = "/camera/image_raw")]
-    pub image_topic: String,
-    #[arg(long, default_value = "/camera/depth/image_raw")]
-    pub depth_topic: String,
-    #[arg(long, default_value = "/camera/camera_info")]
-    pub info_topic: String,
-    #[arg(long, default_value = "/odom")]
-    pub odom_topic: String,
-    #[arg(long, default_value = "/cmd_vel")]
-    pub cmd_vel_topic: String,
+    #[command(flatten)]
+    pub topics: super::ros::RobotTopics,
     #[arg(long, default_value = "/navigate_to_pose")]
     pub action: String,
 }
@@ -144,11 +136,11 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
     options.reliable_sensors = args.reliable;
     let mut settings = RosWorldSettings::new(start_node, args.heading_deg.to_radians());
-    settings.image_topic = args.image_topic.clone();
-    settings.depth_topic = args.depth_topic.clone();
-    settings.info_topic = args.info_topic.clone();
-    settings.odom_topic = args.odom_topic.clone();
-    settings.cmd_vel_topic = args.cmd_vel_topic.clone();
+    settings.image_topic = args.topics.image_topic.clone();
+    settings.depth_topic = args.topics.depth_topic.clone();
+    settings.info_topic = args.topics.info_topic.clone();
+    settings.odom_topic = args.topics.odom_topic.clone();
+    settings.cmd_vel_topic = args.topics.cmd_vel_topic.clone();
     settings.action = args.action.clone();
     settings.goal_frame = args.goal_frame;
     settings.camera_height_m = args.camera_height_m;

@@ -40,16 +40,8 @@ pub struct SimRobotArgs {
     /// Wait up to this long for a camera subscriber before the first frame.
     #[arg(long, default_value_t = 0.0)]
     pub wait_for_subscriber_s: f64,
-    #[arg(long, default_value = "/camera/image_raw")]
-    pub image_topic: String,
-    #[arg(long, default_value = "/camera/depth/image_raw")]
-    pub depth_topic: String,
-    #[arg(long, default_value = "/camera/camera_info")]
-    pub info_topic: String,
-    #[arg(long, default_value = "/odom")]
-    pub odom_topic: String,
-    #[arg(long, default_value = "/cmd_vel")]
-    pub cmd_vel_topic: String,
+    #[command(flatten)]
+    pub topics: super::ros::RobotTopics,
 }
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -80,11 +72,11 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             heading_rad: args.heading_deg.to_radians(),
             height_m: 1.2,
         },
-        image_topic: args.image_topic,
-        depth_topic: args.depth_topic,
-        info_topic: args.info_topic,
-        odom_topic: args.odom_topic,
-        cmd_vel_topic: args.cmd_vel_topic,
+        image_topic: args.topics.image_topic,
+        depth_topic: args.topics.depth_topic,
+        info_topic: args.topics.info_topic,
+        odom_topic: args.topics.odom_topic,
+        cmd_vel_topic: args.topics.cmd_vel_topic,
         wait_for_subscriber: Duration::from_secs_f64(args.wait_for_subscriber_s.clamp(0.0, 600.0)),
         stop: stop_on_signal(),
     };

@@ -156,13 +156,8 @@ async fn serve(
         // empty frame id means odom, as for Nav2's global frame default here.
         let target = match (goal.pose.header.frame_id.as_str(), map_from_odom) {
             ("odom" | "", _) => Some(given),
-            ("map", Some([tx, ty, yaw])) => {
-                let (dx, dy) = (given[0] - tx, given[1] - ty);
-                Some([
-                    dx * yaw.cos() + dy * yaw.sin(),
-                    -dx * yaw.sin() + dy * yaw.cos(),
-                    given[2] - yaw,
-                ])
+            ("map", Some(map_from_odom)) => {
+                Some(crate::geometry::to_child_frame(&map_from_odom, given))
             }
             _ => None,
         };

@@ -36,7 +36,7 @@ use crate::perception::plane::{board_plane, DepthImage};
 use crate::perception::trigger::SignTrigger;
 use crate::sim::perception::{PerceptionModel, ViewGeometry};
 use crate::world::{
-    GraphLocation, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World,
+    on_plan, GraphLocation, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World,
     WorldRequest, WorldResponse,
 };
 use rand::SeedableRng;
@@ -500,22 +500,20 @@ impl RosWorld {
 
     /// The map-frame pose of an odometry-frame pose.
     fn to_map(&self, p: &Pose2) -> Pose2 {
-        let [tx, ty, yaw] = self.map_from_odom();
-        let (c, s) = (yaw.cos(), yaw.sin());
+        let [x_m, y_m, heading_rad] =
+            crate::geometry::to_parent_frame(&self.map_from_odom(), [p.x_m, p.y_m, p.heading_rad]);
         Pose2 {
-            x_m: tx + c * p.x_m - s * p.y_m,
-            y_m: ty + s * p.x_m + c * p.y_m,
-            heading_rad: wrap_rad(p.heading_rad + yaw),
+            x_m,
+            y_m,
+            heading_rad,
             level: p.level,
         }
     }
 
     /// The odometry-frame point of a map-frame point.
     fn to_odom(&self, x_m: f64, y_m: f64) -> [f64; 2] {
-        let [tx, ty, yaw] = self.map_from_odom();
-        let (dx, dy) = (x_m - tx, y_m - ty);
-        let (c, s) = (yaw.cos(), yaw.sin());
-        [c * dx + s * dy, -s * dx + c * dy]
+        let [x, y, _] = crate::geometry::to_child_frame(&self.map_from_odom(), [x_m, y_m, 0.0]);
+        [x, y]
     }
 
     fn mapped_pose(&self) -> Option<Pose2> {
@@ -723,41 +721,13 @@ impl RosWorld {
         let GraphLocation::Node { node } = self.location else {
             return Vec::new();
         };
-        let yaw_deg = self.map_from_odom()[2].to_degrees();
-        self.plan
-            .outgoing_walkable(node)
-            .into_iter()
-            .map(|e| Opening {
-                edge: e,
-                bearing_deg: self
-                    .plan
-                    .edge_bearing_deg(e)
-                    .map(|b| crate::geometry::wrap_deg(b - yaw_deg)),
-                to_level: self.plan.nodes[self.plan.edge_end(e)].level,
-            })
-            .collect()
+        on_plan::openings(&self.plan, node, -self.map_from_odom()[2].to_degrees())
     }
 
     fn place_plates(&self) -> Vec<String> {
-        let Some(pose) = self.mapped_pose() else {
-            return Vec::new();
-        };
-        let mut names: Vec<String> = self
-            .plan
-            .places
-            .iter()
-            .filter(|p| {
-                p.access_nodes.iter().any(|&n| {
-                    let node = &self.plan.nodes[n];
-                    node.level == self.level
-                        && pose.distance_to(node.x_m, node.y_m) <= self.settings.plate_radius_m
-                })
-            })
-            .map(|p| p.name.clone())
-            .collect();
-        names.sort();
-        names.dedup();
-        names
+        self.mapped_pose().map_or_else(Vec::new, |pose| {
+            on_plan::place_plates(&self.plan, &pose, self.settings.plate_radius_m)
+        })
     }
 
     fn send_twist(&mut self, linear_mps: f64, angular_radps: f64) {
@@ -1005,25 +975,7 @@ impl RosWorld {
     ) -> MotionStatus {
         if self.active.as_ref().map(|a| &a.command) != Some(command) {
             self.stop();
-            let around: Vec<usize> = match self.location {
-                GraphLocation::Node { node } => vec![node],
-                GraphLocation::Edge { edge, .. } => {
-                    vec![self.plan.edge_start(edge), self.plan.edge_end(edge)]
-                }
-                GraphLocation::OffGraph => Vec::new(),
-            };
-            if !around.is_empty() {
-                let mut c = around.clone();
-                for n in around {
-                    c.extend(
-                        self.plan
-                            .outgoing_walkable(n)
-                            .into_iter()
-                            .map(|e| self.plan.edge_end(e)),
-                    );
-                }
-                c.sort_unstable();
-                c.dedup();
+            if let Some(c) = on_plan::rejoin_candidates(&self.plan, &self.location) {
                 self.rejoin_candidates = c;
             }
             self.location = GraphLocation::OffGraph;
@@ -1104,19 +1056,8 @@ impl RosWorld {
                 self.drive_to_node(command, node)
             }
             MotionCommand::RejoinNearest => {
-                let pose = self.mapped_pose();
-                let nearest = pose.and_then(|p| {
-                    self.rejoin_candidates
-                        .iter()
-                        .copied()
-                        .filter(|&n| self.plan.nodes[n].level == self.level)
-                        .min_by(|&a, &b| {
-                            let (na, nb) = (&self.plan.nodes[a], &self.plan.nodes[b]);
-                            p.distance_to(na.x_m, na.y_m)
-                                .total_cmp(&p.distance_to(nb.x_m, nb.y_m))
-                                .then(na.id.cmp(&nb.id))
-                        })
-                        .or_else(|| self.plan.nearest_route_node(p.x_m, p.y_m, self.level))
+                let nearest = self.mapped_pose().and_then(|p| {
+                    on_plan::nearest_rejoin_node(&self.plan, &self.rejoin_candidates, &p)
                 });
                 match nearest {
                     Some(node) => self.drive_to_node(command, node),

@@ -142,7 +142,8 @@ pub fn run(
     let period = Duration::from_secs_f64(1.0 / settings.rate_hz.clamp(0.1, 100.0));
     let started = Instant::now();
     let mut summary = SimRobotSummary::default();
-    let (x0, y0, yaw0) = (pose.x_m, pose.y_m, pose.heading_rad);
+    // The odom frame: origin and heading zero at the start (REP 105).
+    let map_from_odom = [pose.x_m, pose.y_m, pose.heading_rad];
     let mut next = Instant::now();
     while started.elapsed() < settings.duration
         && settings.frames.is_none_or(|n| summary.frames_published < n)
@@ -153,15 +154,8 @@ pub fn run(
             summary.twists_received += 1;
         }
         let dt = period.as_secs_f64();
-        // The odom frame: origin and heading zero at the start (REP 105).
-        let to_odom = |x: f64, y: f64, yaw: f64| {
-            let (dx, dy) = (x - x0, y - y0);
-            [
-                dx * yaw0.cos() + dy * yaw0.sin(),
-                -dx * yaw0.sin() + dy * yaw0.cos(),
-                yaw - yaw0,
-            ]
-        };
+        let to_odom =
+            |x: f64, y: f64, yaw: f64| crate::geometry::to_child_frame(&map_from_odom, [x, y, yaw]);
         let target = {
             let s = super::navigate::lock(&nav);
             s.target
@@ -238,8 +232,7 @@ pub fn run(
             ],
             ..CameraInfo::default()
         };
-        // Odometry in its own frame: origin and heading zero at the start (REP 105).
-        let (dx, dy) = (pose.x_m - x0, pose.y_m - y0);
+        let [odom_x, odom_y, odom_yaw] = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
         let odom = Odometry {
             header: Header {
                 stamp,
@@ -249,11 +242,11 @@ pub fn run(
             pose: PoseWithCovariance {
                 pose: Pose {
                     position: Vector3 {
-                        x: dx * yaw0.cos() + dy * yaw0.sin(),
-                        y: -dx * yaw0.sin() + dy * yaw0.cos(),
+                        x: odom_x,
+                        y: odom_y,
                         z: 0.0,
                     },
-                    orientation: Quaternion::from_yaw(pose.heading_rad - yaw0),
+                    orientation: Quaternion::from_yaw(odom_yaw),
                 },
                 covariance: [0.0; 36],
             },

@@ -265,22 +265,7 @@ impl SimWorld {
     }
 
     fn place_plates(&self) -> Vec<String> {
-        let mut names: Vec<String> = self
-            .plan
-            .places
-            .iter()
-            .filter(|p| {
-                p.access_nodes.iter().any(|&n| {
-                    let node = &self.plan.nodes[n];
-                    node.level == self.pose.level
-                        && self.pose.distance_to(node.x_m, node.y_m) <= self.config.plate_radius_m
-                })
-            })
-            .map(|p| p.name.clone())
-            .collect();
-        names.sort();
-        names.dedup();
-        names
+        crate::world::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m)
     }
 
     /// Corridors leaving the robot's node, bearings in the odometry frame.
@@ -289,18 +274,7 @@ impl SimWorld {
             return Vec::new();
         };
         let rot = self.odometry.heading_rad - self.pose.heading_rad;
-        self.plan
-            .outgoing_walkable(node)
-            .into_iter()
-            .map(|e| crate::world::Opening {
-                edge: e,
-                bearing_deg: self
-                    .plan
-                    .edge_bearing_deg(e)
-                    .map(|b| crate::geometry::wrap_deg(b + rot.to_degrees())),
-                to_level: self.plan.nodes[self.plan.edge_end(e)].level,
-            })
-            .collect()
+        crate::world::on_plan::openings(&self.plan, node, rot.to_degrees())
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
@@ -391,47 +365,20 @@ impl SimWorld {
                 let (c, s) = (rot.cos(), rot.sin());
                 let target_x = self.pose.x_m + c * dx + s * dy;
                 let target_y = self.pose.y_m - s * dx + c * dy;
-                let around: Vec<usize> = match self.location {
-                    GraphLocation::Node { node } => vec![node],
-                    GraphLocation::Edge { edge, .. } => {
-                        vec![self.plan.edge_start(edge), self.plan.edge_end(edge)]
-                    }
-                    GraphLocation::OffGraph => Vec::new(),
-                };
-                if !around.is_empty() {
-                    let mut c = around.clone();
-                    for n in around {
-                        c.extend(
-                            self.plan
-                                .outgoing_walkable(n)
-                                .into_iter()
-                                .map(|e| self.plan.edge_end(e)),
-                        );
-                    }
-                    c.sort_unstable();
-                    c.dedup();
+                if let Some(c) =
+                    crate::world::on_plan::rejoin_candidates(&self.plan, &self.location)
+                {
                     self.rejoin_candidates = c;
                 }
                 self.location = GraphLocation::OffGraph;
                 self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
             MotionCommand::RejoinNearest => {
-                let nearest = self
-                    .rejoin_candidates
-                    .iter()
-                    .copied()
-                    .filter(|&n| self.plan.nodes[n].level == self.pose.level)
-                    .min_by(|&a, &b| {
-                        let (na, nb) = (&self.plan.nodes[a], &self.plan.nodes[b]);
-                        self.pose
-                            .distance_to(na.x_m, na.y_m)
-                            .total_cmp(&self.pose.distance_to(nb.x_m, nb.y_m))
-                            .then(na.id.cmp(&nb.id))
-                    })
-                    .or_else(|| {
-                        self.plan
-                            .nearest_route_node(self.pose.x_m, self.pose.y_m, self.pose.level)
-                    });
+                let nearest = crate::world::on_plan::nearest_rejoin_node(
+                    &self.plan,
+                    &self.rejoin_candidates,
+                    &self.pose,
+                );
                 match nearest {
                     Some(node) => self.drive(&MotionCommand::RejoinGraph { node }, dt_s),
                     None => MotionStatus::Blocked {
@@ -538,12 +485,12 @@ impl World for SimWorld {
 
 /// The odometry-frame pose of a map-frame pose.
 fn odom_from_map_pose(map_from_odom: &[f64; 3], p: &Pose2) -> Pose2 {
-    let [ox, oy, yaw] = *map_from_odom;
-    let (dx, dy) = (p.x_m - ox, p.y_m - oy);
+    let [x_m, y_m, heading_rad] =
+        crate::geometry::to_child_frame(map_from_odom, [p.x_m, p.y_m, p.heading_rad]);
     Pose2 {
-        x_m: dx * yaw.cos() + dy * yaw.sin(),
-        y_m: -dx * yaw.sin() + dy * yaw.cos(),
-        heading_rad: wrap_rad(p.heading_rad - yaw),
+        x_m,
+        y_m,
+        heading_rad,
         level: p.level,
     }
 }
