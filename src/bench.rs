@@ -6,7 +6,7 @@ use crate::floorplan::FloorPlan;
 use crate::mission::report::MissionReport;
 use crate::mission::{default_heading_rad, Mission, MissionConfig, Strategy};
 use crate::sim::perception::perception_by_name;
-use crate::sim::{SimConfig, SimWorld};
+use crate::sim::{Sensors, SimConfig, SimWorld};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -61,6 +61,7 @@ pub fn run_episodes(
     episodes: &[Episode],
     strategy: Strategy,
     perception: &str,
+    sensors: Sensors,
     max_time_s: f64,
 ) -> Result<Vec<MissionReport>, String> {
     perception_by_name(perception)?;
@@ -69,9 +70,11 @@ pub fn run_episodes(
         .map(|e| {
             let perception_model = perception_by_name(perception)?;
             let heading = default_heading_rad(plan, e.start_node);
+            let mut sim_config = SimConfig::default();
+            sensors.apply(&mut sim_config);
             let world = SimWorld::new(
                 Arc::clone(plan),
-                SimConfig::default(),
+                sim_config,
                 e.start_node,
                 heading,
                 e.seed,
@@ -80,6 +83,7 @@ pub fn run_episodes(
             let mut config = MissionConfig::new(&e.goal, e.start_node);
             config.seed = e.seed;
             config.strategy = strategy;
+            config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
             // Big real graphs have walks longer than the default limit allows.
             let shortest_m = plan.distances_to(
@@ -105,6 +109,8 @@ pub struct BenchSummary {
     pub map: String,
     pub strategy: String,
     pub perception: String,
+    /// `noisy` or `ideal` simulated sensors.
+    pub sensors: String,
     pub episodes: usize,
     pub success_rate: f64,
     pub mean_spl: f64,
@@ -115,6 +121,8 @@ pub struct BenchSummary {
     pub localized_after_signs_median: Option<f64>,
     /// Episodes whose belief passed the threshold with a wrong hypothesis.
     pub wrong_localization_rate: f64,
+    /// Episodes that ran out of time.
+    pub time_capped_rate: f64,
     /// Episodes whose top hypothesis was right (3 m, 45 deg) once at most two signs had
     /// been read, among episodes with a belief.
     pub correct_after_two_signs_rate: Option<f64>,
@@ -124,6 +132,7 @@ pub fn summarize(
     map: &str,
     strategy: Strategy,
     perception: &str,
+    sensors: Sensors,
     reports: &[MissionReport],
 ) -> BenchSummary {
     let n = reports.len().max(1) as f64;
@@ -132,6 +141,7 @@ pub fn summarize(
         map: map.to_string(),
         strategy: strategy.name().to_string(),
         perception: perception.to_string(),
+        sensors: sensors.name().to_string(),
         episodes: reports.len(),
         success_rate: successes.len() as f64 / n,
         mean_spl: reports.iter().map(|r| r.spl).sum::<f64>() / n,
@@ -155,6 +165,11 @@ pub fn summarize(
         wrong_localization_rate: reports
             .iter()
             .filter(|r| r.localized_correctly == Some(false))
+            .count() as f64
+            / n,
+        time_capped_rate: reports
+            .iter()
+            .filter(|r| r.stop_reason == "timeout")
             .count() as f64
             / n,
         correct_after_two_signs_rate: {
@@ -360,8 +375,7 @@ pub fn time_belief_updates(plan: &Arc<FloorPlan>, repeats: usize) -> BeliefTimin
     use crate::cue::{Cue, Direction};
     use crate::topomap::belief::{Belief, SeenOpening, YAW_BINS};
     use std::time::Instant;
-    let level = plan.route_nodes().next().map_or(0, |n| plan.nodes[n].level);
-    let mut belief = Belief::uniform(Arc::clone(plan), level);
+    let mut belief = Belief::uniform(Arc::clone(plan));
     let names: Vec<Cue> = plan
         .places
         .iter()
@@ -372,17 +386,17 @@ pub fn time_belief_updates(plan: &Arc<FloorPlan>, repeats: usize) -> BeliefTimin
     let openings = [
         SeenOpening {
             bearing_deg: Some(0.0),
-            to_level: level,
+            level_change: 0,
         },
         SeenOpening {
             bearing_deg: Some(90.0),
-            to_level: level,
+            level_change: 0,
         },
     ];
     let (mut motion, mut open, mut sign) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..repeats.max(1) {
         let t = Instant::now();
-        belief.motion_update([10.0, (i % 3) as f64], level);
+        belief.motion_update([10.0, (i % 3) as f64], 0);
         motion.push(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         belief.openings_update(&openings);

@@ -151,8 +151,20 @@ fn draw<DB: DrawingBackend>(
                 .map_err(|e| err(e.to_string()))?;
             }
         }
-        let read: std::collections::BTreeSet<i64> =
-            observations.iter().map(|o| o.sign_id).collect();
+        // Observations carry tracker ids, not sign ids: a board counts as read when it
+        // faces a viewpoint the robot truly read from, within 8 m.
+        let read: std::collections::BTreeSet<i64> = plan
+            .signs
+            .iter()
+            .filter(|s| {
+                observations.iter().any(|o| {
+                    o.true_pose.is_some_and(|p| {
+                        p.level == s.level && p.distance_to(s.x_m, s.y_m) <= 8.0
+                    })
+                })
+            })
+            .map(|s| s.id)
+            .collect();
         for s in plan.signs.iter().filter(|s| s.level == level) {
             let colour = if read.contains(&s.id) {
                 RGBColor(0, 150, 0)

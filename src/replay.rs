@@ -15,7 +15,9 @@ use std::io::{BufRead, Write};
 use std::mem::discriminant;
 
 pub const RECORDING_FORMAT: &str = "signnav-recording";
-pub const RECORDING_VERSION: u32 = 1;
+/// 2: the sensor-only boundary (junction/corridor locations, opening handles, tracker
+/// ids, relative levels); version 1 recordings carried floor-plan indices.
+pub const RECORDING_VERSION: u32 = 2;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RecordingHeader {
@@ -32,6 +34,10 @@ pub struct RecordingHeader {
     pub max_time_s: f64,
     pub dt_s: f64,
     pub success_radius_m: f64,
+    /// Yaw of the odometry frame in the floor plan at the start, degrees (told to the
+    /// `oracle` strategy only).
+    #[serde(default)]
+    pub start_yaw_deg: f64,
     pub tree: Behavior<Action>,
 }
 
@@ -90,6 +96,16 @@ impl Recording {
                 line: 1,
                 reason: format!(
                     "format version {} is newer than this signnav reads ({RECORDING_VERSION})",
+                    header.version
+                ),
+            });
+        }
+        if header.version < RECORDING_VERSION {
+            return Err(RecordingError::Bad {
+                line: 1,
+                reason: format!(
+                    "format version {} predates the sensor-only world boundary (version \
+                     {RECORDING_VERSION}); record the run again with this signnav",
                     header.version
                 ),
             });

@@ -5,52 +5,65 @@
 //! gets a [`WorldResponse`] back. Keeping the boundary one enum wide is what makes
 //! recording and replay exact: a recording is the sequence of requests and responses,
 //! and replaying serves the responses back in order.
+//!
+//! **The core never receives what a robot could not sense.** Nothing that crosses this
+//! boundary is a floor-plan index: the robot knows whether it stands at a junction, the
+//! corridors it sees leaving it (bearings in the odometry frame, with handles that are
+//! only valid until it moves on), its odometry (which drifts), boards with the ids its
+//! own tracker gave them, door-plate text as it read it, and the level changes it made
+//! itself. Where on the floor plan all that is, is the belief's job
+//! (`topomap::belief`). The one exception is [`WorldRequest::GroundTruth`], which the
+//! core uses only to score a run, never to decide.
 
 use crate::cue::Cue;
 use crate::geometry::Pose2;
 use serde::{Deserialize, Serialize};
 
-/// Where the robot is relative to the route graph.
+/// Where the robot is, as its own motion and sensors tell it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "on", rename_all = "snake_case")]
-pub enum GraphLocation {
-    /// At a route node (index into `FloorPlan::nodes`).
-    Node { node: usize },
-    /// On a walkable edge (index into `FloorPlan::edges`), `along_m` from its start.
-    Edge { edge: usize, along_m: f64 },
-    /// Off the graph, on a servo detour.
-    OffGraph,
+pub enum Location {
+    /// Standing where corridors meet (a junction, a dead end, a door).
+    Junction,
+    /// In the corridor it entered through `opening`, `along_m` along it (odometer).
+    Corridor { opening: u64, along_m: f64 },
+    /// Off the corridors, on a servo detour.
+    OffRoute,
 }
 
 /// A motion command. At most one is active at a time; a new one replaces the old.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum MotionCommand {
-    /// Walk a walkable edge from its start node to its end node.
-    FollowEdge { edge: usize },
-    /// Leave the graph and drive straight to a pose (the servo viewpoint), given in the
-    /// odometry frame.
+    /// Take the opening with this handle (from the last `Localized` at this junction) and
+    /// follow its corridor to the next junction; also resumes that corridor when the
+    /// robot was stopped in it. Where it ends is the world's business.
+    TakeOpening { opening: u64 },
+    /// Leave the corridor and drive straight to a pose (the servo viewpoint), given in
+    /// the odometry frame.
     DriveToPose {
         x_m: f64,
         y_m: f64,
         heading_rad: f64,
     },
-    /// Drive straight back onto the graph at a route node.
-    RejoinGraph { node: usize },
-    /// Drive straight back onto the graph at the nearest route node (after a servo
-    /// detour, when the robot does not know where it is on the floor plan).
+    /// Drive straight back to the nearest junction around where the detour began.
     RejoinNearest,
 }
 
-/// A corridor leaving the node the robot stands at, as its sensors see it.
+/// A corridor leaving the junction the robot stands at, as its sensors see it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Opening {
-    /// Handle of the walkable edge (index into `FloorPlan::edges`) for `FollowEdge`.
-    pub edge: usize,
+    /// Handle for `TakeOpening`; valid until the robot leaves this junction.
+    pub handle: u64,
     /// Bearing in the odometry frame, degrees; `None` for a lift or stairs shaft.
     pub bearing_deg: Option<f64>,
-    /// Level the opening leads to (differs from the robot's for lifts and stairs).
-    pub to_level: i64,
+    /// Free width seen, metres (0 when the sensor gives none).
+    #[serde(default)]
+    pub width_m: f64,
+    /// Levels the opening changes by (a lift or stairs going up 1 is `1`), 0 for a
+    /// corridor on this level.
+    #[serde(default)]
+    pub level_change: i64,
 }
 
 /// Progress of the active motion command after a step.
@@ -67,10 +80,10 @@ pub enum MotionStatus {
     },
 }
 
-/// A sign's board as seen: its plane in the map frame, estimated from depth.
+/// A sign's board as seen: its plane in the odometry frame, estimated from depth.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SignPlane {
-    /// Board centre, metres, map frame (z up from the floor).
+    /// Board centre, metres, odometry frame (z up from the floor).
     pub centroid_m: [f64; 3],
     /// Unit normal of the board pointing out of its face (towards a reader).
     pub normal: [f64; 3],
@@ -81,8 +94,9 @@ pub struct SignPlane {
 /// A sign the camera sees now (it passed the trigger).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SignSighting {
-    /// Feature id of the sign.
-    pub sign_id: i64,
+    /// The id the robot's board tracker gave this board: the same board keeps it while
+    /// it is tracked, a board re-acquired later may get a new one. Not a floor-plan id.
+    pub track_id: i64,
     pub distance_m: f64,
     /// Angle between the board's normal and the direction to the camera.
     pub view_angle_deg: f64,
@@ -92,7 +106,8 @@ pub struct SignSighting {
 /// What a parser read off a sign.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SignReading {
-    pub sign_id: i64,
+    /// The tracker id of the board read.
+    pub track_id: i64,
     pub cues: Vec<Cue>,
     /// Problems with this reading (unknown labels, empty answers...), kept, not dropped.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -102,19 +117,21 @@ pub struct SignReading {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "request", rename_all = "snake_case")]
 pub enum WorldRequest {
-    /// Odometry pose (in the odometry frame, which need not be the map's), where on the
-    /// graph the robot is as an opaque handle, and the corridors leaving its node.
+    /// Odometry pose (odometry frame; its `level` counts the level changes the robot
+    /// made since it started), whether it is at a junction, and the corridors it sees
+    /// leaving it.
     Localize,
     /// Signs the trigger fires on in the current camera frame.
     Sightings,
-    /// Names of places whose plates (door signs) the robot reads where it stands.
+    /// Door-plate text the robot reads where it stands, as read (plates can be missed
+    /// and misread).
     PlacePlates,
     /// Execute the command for `dt_s` seconds.
     Drive { command: MotionCommand, dt_s: f64 },
     /// Cancel all motion.
     Stop,
     /// Parse a sign from the current viewpoint.
-    ReadSign { sign_id: i64 },
+    ReadSign { track_id: i64 },
     /// The true pose, where the world knows it (simulation), for scoring only.
     GroundTruth,
 }
@@ -124,8 +141,8 @@ pub enum WorldRequest {
 pub enum WorldResponse {
     Localized {
         odometry: Pose2,
-        location: GraphLocation,
-        /// Corridors leaving the node the robot is at (empty elsewhere).
+        location: Location,
+        /// Corridors seen leaving the junction the robot is at (empty elsewhere).
         #[serde(default)]
         openings: Vec<Opening>,
     },
@@ -144,6 +161,10 @@ pub enum WorldResponse {
     },
     GroundTruth {
         pose: Option<Pose2>,
+        /// Metres travelled so far by the world's own count (a lift ride counts its
+        /// cost), where the world knows it.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        travelled_m: Option<f64>,
     },
     /// The world could not answer (a replay that ran out, a dropped connection).
     Unavailable {
@@ -156,25 +177,58 @@ pub trait World {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse;
 }
 
-/// What every world adapter works out the same way from the floor plan.
+
+/// What every world adapter that knows the floor plan (the simulator, and the ROS bridge
+/// for now) works out the same way from it. The core never calls these.
 pub mod on_plan {
-    use super::{GraphLocation, Opening};
+    use super::Opening;
     use crate::floorplan::FloorPlan;
     use crate::geometry::Pose2;
 
-    /// Corridors leaving `node`, bearings turned by `odom_from_map_deg` into the
-    /// odometry frame.
-    pub fn openings(plan: &FloorPlan, node: usize, odom_from_map_deg: f64) -> Vec<Opening> {
-        plan.outgoing_walkable(node)
+    /// Corridors leaving `node` with the walkable edge each one is, bearings turned by
+    /// `odom_from_map_deg` into the odometry frame, handles `first_handle..` in bearing
+    /// order (so a handle says nothing about the plan's numbering).
+    pub fn openings(
+        plan: &FloorPlan,
+        node: usize,
+        odom_from_map_deg: f64,
+        first_handle: u64,
+    ) -> Vec<(usize, Opening)> {
+        let level = plan.nodes[node].level;
+        let mut out: Vec<(usize, Opening)> = plan
+            .outgoing_walkable(node)
             .into_iter()
-            .map(|e| Opening {
-                edge: e,
-                bearing_deg: plan
-                    .edge_bearing_deg(e)
-                    .map(|b| crate::geometry::wrap_deg(b + odom_from_map_deg)),
-                to_level: plan.nodes[plan.edge_end(e)].level,
+            .map(|e| {
+                (
+                    e,
+                    Opening {
+                        handle: 0,
+                        bearing_deg: plan
+                            .edge_bearing_deg(e)
+                            .map(|b| crate::geometry::wrap_deg(b + odom_from_map_deg)),
+                        width_m: 2.0,
+                        level_change: plan.nodes[plan.edge_end(e)].level - level,
+                    },
+                )
             })
-            .collect()
+            .collect();
+        sort_by_bearing(&mut out);
+        for (i, (_, o)) in out.iter_mut().enumerate() {
+            o.handle = first_handle + i as u64;
+        }
+        out
+    }
+
+    /// Bearing order (shafts last, by level change), the order handles are given in.
+    pub fn sort_by_bearing<T>(openings: &mut [(T, Opening)]) {
+        openings.sort_by(|(_, a), (_, b)| {
+            let key = |o: &Opening| (o.bearing_deg.is_none(), o.level_change);
+            key(a).cmp(&key(b)).then(
+                a.bearing_deg
+                    .unwrap_or(0.0)
+                    .total_cmp(&b.bearing_deg.unwrap_or(0.0)),
+            )
+        });
     }
 
     /// Names of the places whose plates are legible from `pose` (map frame): an access
@@ -196,16 +250,11 @@ pub mod on_plan {
         names
     }
 
-    /// Route nodes a servo detour leaving `location` may rejoin at: the nodes there and
-    /// their neighbours, sorted. `None` off the graph (the earlier candidates still hold).
-    pub fn rejoin_candidates(plan: &FloorPlan, location: &GraphLocation) -> Option<Vec<usize>> {
-        let around: Vec<usize> = match *location {
-            GraphLocation::Node { node } => vec![node],
-            GraphLocation::Edge { edge, .. } => vec![plan.edge_start(edge), plan.edge_end(edge)],
-            GraphLocation::OffGraph => return None,
-        };
-        let mut c = around.clone();
-        for n in around {
+    /// Route nodes a servo detour may rejoin at: the nodes `around` and their
+    /// neighbours, sorted.
+    pub fn rejoin_candidates(plan: &FloorPlan, around: &[usize]) -> Vec<usize> {
+        let mut c = around.to_vec();
+        for &n in around {
             c.extend(
                 plan.outgoing_walkable(n)
                     .into_iter()
@@ -214,7 +263,7 @@ pub mod on_plan {
         }
         c.sort_unstable();
         c.dedup();
-        Some(c)
+        c
     }
 
     /// The candidate nearest `pose` on its level (ties by id), else the nearest route

@@ -30,7 +30,7 @@ fn openings_at(plan: &FloorPlan, node: usize, yaw_deg: f64) -> Vec<SeenOpening> 
         .into_iter()
         .map(|e| SeenOpening {
             bearing_deg: plan.edge_bearing_deg(e).map(|b| wrap_deg(b - yaw_deg)),
-            to_level: plan.nodes[plan.edge_end(e)].level,
+            level_change: plan.nodes[plan.edge_end(e)].level - plan.nodes[node].level,
         })
         .collect()
 }
@@ -63,7 +63,7 @@ proptest! {
     fn exact_evidence_never_rules_out_the_truth(start in 0usize..22, yaw in -180.0f64..180.0, walk in prop::collection::vec(0usize..4, 1..12)) {
         let plan = hospital();
         let mut node = start % plan.nodes.len();
-        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let mut belief = Belief::uniform(Arc::clone(&plan));
         let check = |belief: &Belief, node: usize| -> Result<(), TestCaseError> {
             prop_assert!((belief.total() - 1.0).abs() < 1e-9, "total {}", belief.total());
             let best = plan.route_nodes().map(|n| node_mass(belief, n)).fold(0.0, f64::max);
@@ -77,7 +77,7 @@ proptest! {
             let e = out[step % out.len()];
             let next = plan.edge_end(e);
             let (a, b) = (&plan.nodes[node], &plan.nodes[next]);
-            belief.motion_update(to_odom([b.x_m - a.x_m, b.y_m - a.y_m], yaw), b.level);
+            belief.motion_update(to_odom([b.x_m - a.x_m, b.y_m - a.y_m], yaw), b.level - a.level);
             node = next;
             belief.openings_update(&openings_at(&plan, node, yaw));
             check(&belief, node)?;
@@ -94,12 +94,12 @@ proptest! {
                                          bearings in prop::collection::vec(-400.0f64..400.0, 0..6),
                                          names in prop::collection::vec(prop::sample::select(vec!["TOWER B", "TOWER A", "EMERGENCY", "XYZ", "", "TOILET"]), 0..6)) {
         let plan = hospital();
-        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let mut belief = Belief::uniform(Arc::clone(&plan));
         for (i, m) in moves.iter().enumerate() {
             belief.motion_update([m.0, m.1], 0);
             let cues: Vec<(Cue, Vec<f64>)> = names.iter().zip(&bearings).map(|(n, b)| (Cue::text(n, signnav::cue::Direction::Left), vec![*b])).collect();
             belief.sign_update(&cues);
-            belief.openings_update(&[SeenOpening { bearing_deg: Some(bearings.get(i).copied().unwrap_or(0.0)), to_level: 0 }]);
+            belief.openings_update(&[SeenOpening { bearing_deg: Some(bearings.get(i).copied().unwrap_or(0.0)), level_change: 0 }]);
             belief.plate_update(&names.iter().map(|s| s.to_string()).collect::<Vec<_>>());
             prop_assert!((belief.total() - 1.0).abs() < 1e-9);
             let top = belief.top();
@@ -127,8 +127,8 @@ fn every_strategy_runs_on_every_map_and_signs_beats_the_baselines() {
             Strategy::Explore,
             Strategy::Oracle,
         ] {
-            let reports = run_episodes(&plan, &tree, &episodes, strategy, "noisy", 900.0).unwrap();
-            let s = summarize(&plan.name, strategy, "noisy", &reports);
+            let reports = run_episodes(&plan, &tree, &episodes, strategy, "noisy", signnav::sim::Sensors::Noisy, 900.0).unwrap();
+            let s = summarize(&plan.name, strategy, "noisy", signnav::sim::Sensors::Noisy, &reports);
             spl.insert(strategy.name(), s.mean_spl);
             match strategy {
                 Strategy::Signs => {

@@ -6,6 +6,7 @@ use signnav::bench::{run_episodes, sample_episodes};
 use signnav::bt::default_tree;
 use signnav::floorplan::FloorPlan;
 use signnav::mission::Strategy;
+use signnav::sim::Sensors;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
@@ -42,7 +43,7 @@ fn missions_succeed_on_every_map_with_oracle_and_noisy_perception() {
             let episodes = sample_episodes(&plan, 12, seed);
             for perception in ["oracle", "noisy"] {
                 let reports =
-                    run_episodes(&plan, &tree, &episodes, Strategy::Signs, perception, 900.0)
+                    run_episodes(&plan, &tree, &episodes, Strategy::Signs, perception, Sensors::Noisy, 900.0)
                         .unwrap();
                 let failed: Vec<String> = reports
                     .iter()
@@ -74,14 +75,14 @@ fn the_oracle_strategy_walks_the_shortest_path_and_explore_needs_longer() {
     let tree = default_tree();
     let plan = Arc::new(FloorPlan::load(&root().join("maps/hospital.geojson")).unwrap());
     let episodes = sample_episodes(&plan, 30, 11);
-    let oracle = run_episodes(&plan, &tree, &episodes, Strategy::Oracle, "noisy", 900.0).unwrap();
+    let oracle = run_episodes(&plan, &tree, &episodes, Strategy::Oracle, "noisy", Sensors::Noisy, 900.0).unwrap();
     assert!(
         oracle.iter().all(|r| r.success && r.spl > 0.9),
         "{:?}",
         oracle.iter().map(|r| r.spl).collect::<Vec<_>>()
     );
-    let signs = run_episodes(&plan, &tree, &episodes, Strategy::Signs, "noisy", 900.0).unwrap();
-    let explore = run_episodes(&plan, &tree, &episodes, Strategy::Explore, "noisy", 900.0).unwrap();
+    let signs = run_episodes(&plan, &tree, &episodes, Strategy::Signs, "noisy", Sensors::Noisy, 900.0).unwrap();
+    let explore = run_episodes(&plan, &tree, &episodes, Strategy::Explore, "noisy", Sensors::Noisy, 900.0).unwrap();
     let mean = |v: &[signnav::mission::report::MissionReport]| {
         v.iter().map(|r| r.spl).sum::<f64>() / v.len() as f64
     };

@@ -43,6 +43,14 @@ fn tick_script() -> impl Strategy<Value = TickScript> {
         )
 }
 
+/// Where the scripted robot is on the plan (the world's own business).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scripted {
+    Node(usize),
+    Edge(usize),
+    Off,
+}
+
 /// A world that follows a script, and checks the rules a robot's motion layer needs.
 struct ScriptedWorld {
     plan: Arc<FloorPlan>,
@@ -50,7 +58,7 @@ struct ScriptedWorld {
     tick: usize,
     node: usize,
     goal_node: usize,
-    location: GraphLocation,
+    location: Scripted,
     active: Option<MotionCommand>,
     saw_sign_since_read: bool,
     last_done_tick: usize,
@@ -84,6 +92,7 @@ impl World for ScriptedWorld {
                         heading_rad: 0.0,
                         level: p.level,
                     }),
+                    travelled_m: None,
                 }
             }
             WorldRequest::Localize => {
@@ -95,16 +104,26 @@ impl World for ScriptedWorld {
                         heading_rad: 0.0,
                         level: p.level,
                     },
-                    location: self.location.clone(),
+                    location: match self.location {
+                        Scripted::Node(_) => Location::Junction,
+                        Scripted::Edge(edge) => Location::Corridor {
+                            opening: edge as u64,
+                            along_m: 1.0,
+                        },
+                        Scripted::Off => Location::OffRoute,
+                    },
+                    // This scripted world's handles are its edge indices: the core must
+                    // treat them as opaque, and may only send them back.
                     openings: match self.location {
-                        GraphLocation::Node { node } => self
+                        Scripted::Node(node) => self
                             .plan
                             .outgoing_walkable(node)
                             .into_iter()
                             .map(|edge| Opening {
-                                edge,
+                                handle: edge as u64,
                                 bearing_deg: self.plan.edge_bearing_deg(edge),
-                                to_level: 0,
+                                width_m: 2.0,
+                                level_change: 0,
                             })
                             .collect(),
                         _ => Vec::new(),
@@ -128,7 +147,7 @@ impl World for ScriptedWorld {
                         .expect("the hospital has signs");
                     let f = s.facing_deg.to_radians();
                     vec![SignSighting {
-                        sign_id: s.id,
+                        track_id: s.id,
                         distance_m: 5.0,
                         view_angle_deg: 10.0,
                         plane: SignPlane {
@@ -156,17 +175,17 @@ impl World for ScriptedWorld {
                 self.active = None;
                 WorldResponse::Stopped
             }
-            WorldRequest::ReadSign { sign_id } => {
+            WorldRequest::ReadSign { track_id } => {
                 self.saw_sign_since_read = false;
                 let result = match self.now().parse {
                     0 => Ok(SignReading {
-                        sign_id: *sign_id,
+                        track_id: *track_id,
                         cues: vec![Cue::text("TOWER B", Direction::Left)],
                         errors: vec![],
                     }),
                     1 => Err("parser timed out".to_string()),
                     _ => Ok(SignReading {
-                        sign_id: *sign_id,
+                        track_id: *track_id,
                         cues: vec![Cue::text("#@!", Direction::Up)],
                         errors: vec!["garbage".into()],
                     }),
@@ -188,17 +207,15 @@ impl World for ScriptedWorld {
                         .push(format!("tick {}: servo without a sign in view", self.tick));
                 }
                 let status = match command {
-                    MotionCommand::FollowEdge { edge } => {
+                    MotionCommand::TakeOpening { opening } => {
+                        let edge = &(*opening as usize);
                         if self.now().edge_blocked {
                             MotionStatus::Blocked {
                                 reason: "scripted block".into(),
                             }
-                        } else if self.plan.edge_start(*edge) != self.node
-                            && self.location
-                                != (GraphLocation::Edge {
-                                    edge: *edge,
-                                    along_m: 1.0,
-                                })
+                        } else if *edge >= self.plan.edges.len()
+                            || (self.plan.edge_start(*edge) != self.node
+                                && self.location != Scripted::Edge(*edge))
                         {
                             MotionStatus::Blocked {
                                 reason: "not at the edge's start".into(),
@@ -206,31 +223,23 @@ impl World for ScriptedWorld {
                         } else if self.tick % 3 == 0 && self.last_done_tick != self.tick {
                             self.last_done_tick = self.tick;
                             self.node = self.plan.edge_end(*edge);
-                            self.location = GraphLocation::Node { node: self.node };
+                            self.location = Scripted::Node(self.node);
                             MotionStatus::Done { used_s: 0.05 }
                         } else {
-                            self.location = GraphLocation::Edge {
-                                edge: *edge,
-                                along_m: 1.0,
-                            };
+                            self.location = Scripted::Edge(*edge);
                             MotionStatus::Running
                         }
                     }
                     MotionCommand::DriveToPose { .. } => {
-                        self.location = GraphLocation::OffGraph;
+                        self.location = Scripted::Off;
                         if self.now().servo_arrives {
                             MotionStatus::Done { used_s: 0.05 }
                         } else {
                             MotionStatus::Running
                         }
                     }
-                    MotionCommand::RejoinGraph { node } => {
-                        self.node = *node;
-                        self.location = GraphLocation::Node { node: *node };
-                        MotionStatus::Done { used_s: 0.05 }
-                    }
                     MotionCommand::RejoinNearest => {
-                        self.location = GraphLocation::Node { node: self.node };
+                        self.location = Scripted::Node(self.node);
                         MotionStatus::Done { used_s: 0.05 }
                     }
                 };
@@ -244,7 +253,7 @@ impl World for ScriptedWorld {
 fn leaf() -> impl Strategy<Value = Behavior<Action>> {
     prop_oneof![
         8 => prop::sample::select(Action::ALL.to_vec()).prop_map(Behavior::Action),
-        1 => (0.0f64..3.0).prop_map(Behavior::Wait),
+        1 => (0.01f64..3.0).prop_map(Behavior::Wait),
         1 => Just(Behavior::WaitForever),
     ]
 }
@@ -260,7 +269,7 @@ fn tree() -> impl Strategy<Value = Behavior<Action>> {
             inner
                 .clone()
                 .prop_map(|c| Behavior::AlwaysSucceed(Box::new(c))),
-            (0.0f64..5.0, inner.clone()).prop_map(|(t, c)| Behavior::Timeout(t, Box::new(c))),
+            (0.01f64..5.0, inner.clone()).prop_map(|(t, c)| Behavior::Timeout(t, Box::new(c))),
             (inner.clone(), inner.clone(), inner.clone()).prop_map(|(c, s, f)| Behavior::If(
                 Box::new(c),
                 Box::new(s),
@@ -293,7 +302,7 @@ fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) ->
         tick: 0,
         node: start,
         goal_node,
-        location: GraphLocation::Node { node: start },
+        location: Scripted::Node(start),
         active: None,
         saw_sign_since_read: false,
         last_done_tick: usize::MAX,

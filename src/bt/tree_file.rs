@@ -64,11 +64,20 @@ pub fn validate_tree(tree: &Behavior<Action>) -> Result<(), Vec<String>> {
     }
 }
 
+/// The shortest `Wait` or `Timeout` a tree may hold. A zero-time wait completes without
+/// consuming time, so a loop around it spins inside one tick without calling any action
+/// (bonsai-bt loops `While` bodies within a tick): it would never end. A tenth of a
+/// 10 Hz tick bounds such a loop to ten turns per tick.
+pub const MIN_WAIT_S: f64 = 0.01;
+/// The longest (a day): a longer wait is a typo, and huge values overflow durations.
+pub const MAX_WAIT_S: f64 = 86_400.0;
+
 fn walk(b: &Behavior<Action>, path: &str, problems: &mut Vec<String>) {
     let mut time = |t: f64, what: &str| {
-        if !t.is_finite() || t < 0.0 {
+        if !(t.is_finite() && (MIN_WAIT_S..=MAX_WAIT_S).contains(&t)) {
             problems.push(format!(
-                "{path}: {what} time must be a finite number of seconds >= 0, found {t}"
+                "{path}: {what} time must be a number of seconds from {MIN_WAIT_S} to \
+                 {MAX_WAIT_S}, found {t}"
             ));
         }
     };

@@ -25,6 +25,10 @@ pub struct BenchArgs {
     pub strategy: Vec<Strategy>,
     #[arg(long, default_value = "noisy")]
     pub perception: String,
+    /// Simulated sensors (repeat to compare): `noisy` (the default: drifting odometry,
+    /// noisy openings, missed and misread plates, tracker id switches) or `ideal`.
+    #[arg(long, value_enum)]
+    pub sensors: Vec<crate::sim::Sensors>,
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
     #[arg(long)]
@@ -105,12 +109,18 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     } else {
         args.strategy.clone()
     };
+    let sensor_choices = if args.sensors.is_empty() {
+        vec![crate::sim::Sensors::Noisy]
+    } else {
+        args.sensors.clone()
+    };
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     println!(
-        "{:<18} {:<8} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7}",
+        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>7}",
         "map",
         "strategy",
+        "sensors",
         "episodes",
         "success",
         "SPL",
@@ -119,12 +129,16 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         "loc.after",
         "wrong",
         "ok<=2sig",
+        "timecap",
         "wall s"
     );
     for file in &files {
         let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
         let episodes = sample_episodes(&plan, args.episodes, args.seed);
-        for &strategy in &strategies {
+        for (&strategy, &sensors) in strategies
+            .iter()
+            .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
+        {
             let started = Instant::now();
             let reports = run_episodes(
                 &plan,
@@ -132,18 +146,20 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 &episodes,
                 strategy,
                 &args.perception,
+                sensors,
                 args.max_time_s,
             )
             .map_err(BadInput)?;
             let wall = started.elapsed().as_secs_f64();
-            let s = summarize(&plan.name, strategy, &args.perception, &reports);
+            let s = summarize(&plan.name, strategy, &args.perception, sensors, &reports);
             let opt = |v: Option<f64>, digits: usize| {
                 v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
             };
             println!(
-                "{:<18} {:<8} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.2}",
+                "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>7.2}",
                 s.map,
                 s.strategy,
+                s.sensors,
                 s.episodes,
                 s.success_rate,
                 s.mean_spl,
@@ -152,6 +168,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 opt(s.localized_after_signs_median, 1),
                 s.wrong_localization_rate,
                 opt(s.correct_after_two_signs_rate, 3),
+                s.time_capped_rate,
                 wall
             );
             if !quiet {

@@ -13,7 +13,7 @@ mod signnav_core {
     pub use crate::mission::{Mission, MissionConfig, MissionOutcome, Strategy};
     pub use crate::replay::{Recording, RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
     pub use crate::sim::perception::perception_by_name;
-    pub use crate::sim::{OdometryNoise, SimConfig, SimWorld};
+    pub use crate::sim::{SimConfig, SimWorld};
 }
 
 #[derive(Args, Debug)]
@@ -70,9 +70,11 @@ pub struct MissionArgs {
     /// Write the robot's topo-semantic map (JSON).
     #[arg(long)]
     pub map_out: Option<PathBuf>,
-    /// Noisy odometry (2% of distance, 0.5 deg per metre).
-    #[arg(long)]
-    pub noisy_odometry: bool,
+    /// Simulated sensors: `noisy` (drifting odometry, noisy and missed openings, missed
+    /// and misread door plates, tracker id switches) or `ideal` (all exact, for
+    /// comparison).
+    #[arg(long, value_enum, default_value_t = crate::sim::Sensors::Noisy)]
+    pub sensors: crate::sim::Sensors,
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -154,13 +156,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.max_time_s = args.max_time_s;
     config.record = args.record.is_some();
     config.tick_log = args.tick_log.is_some();
-    let sim_config = SimConfig {
-        odometry_noise: args.noisy_odometry.then_some(OdometryNoise {
-            distance_fraction: 0.02,
-            heading_deg_per_m: 0.5,
-        }),
-        ..SimConfig::default()
-    };
+    config.start_yaw_deg = heading_rad.to_degrees();
+    let mut sim_config = SimConfig::default();
+    args.sensors.apply(&mut sim_config);
     let mut world = SimWorld::new(
         Arc::clone(&plan),
         sim_config,
@@ -192,6 +190,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         max_time_s: config.max_time_s,
         dt_s: config.dt_s,
         success_radius_m: config.success_radius_m,
+        start_yaw_deg: config.start_yaw_deg,
         tree: tree.clone(),
     };
     let mut mission =

@@ -38,6 +38,20 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let map_path = match &args.map {
         Some(p) => Some(p.clone()),
         None => {
+            // The name comes from a file: never let it point outside `maps/`.
+            let plain = !header.map.is_empty()
+                && header
+                    .map
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | ' ' | '.'))
+                && !header.map.contains("..");
+            if !plain {
+                return Err(BadInput(format!(
+                    "the recording names its map {:?}, which is not a plain name; pass the map with --map",
+                    header.map
+                ))
+                .into());
+            }
             let guess = Path::new("maps").join(format!("{}.geojson", header.map));
             if guess.exists() {
                 Some(guess)
@@ -56,7 +70,17 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
         Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
-        None => header.tree.clone(),
+        None => {
+            // A recording is input like any other: its tree is checked as `--tree` is.
+            crate::bt::validate_tree(&header.tree).map_err(|problems| {
+                BadInput(format!(
+                    "{}: the recorded tree is invalid: {}",
+                    args.file.display(),
+                    problems.join("; ")
+                ))
+            })?;
+            header.tree.clone()
+        }
     };
     let start = plan.node_index(header.start_node_id).ok_or_else(|| {
         BadInput(format!(
@@ -71,6 +95,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.max_time_s = header.max_time_s;
     config.dt_s = header.dt_s;
     config.success_radius_m = header.success_radius_m;
+    config.start_yaw_deg = header.start_yaw_deg;
     config.tick_log = args.tick_log.is_some();
     let world = ReplayWorld::new(recording.calls.clone());
     let mut mission =
@@ -92,7 +117,8 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
             ),
         }
     }
-    finish(
+    let diverged = !world.divergences.is_empty();
+    let outcome = finish(
         &plan,
         outcome,
         None,
@@ -102,5 +128,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         &None,
         quiet,
     )
-    .context("writing replay outputs")
+    .context("writing replay outputs")?;
+    // A replay that did not follow its recording did not reproduce the run.
+    Ok(if diverged { Outcome::Failed } else { outcome })
 }

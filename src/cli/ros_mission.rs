@@ -189,6 +189,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         max_time_s: config.max_time_s,
         dt_s: config.dt_s,
         success_radius_m: config.success_radius_m,
+        start_yaw_deg: config.start_yaw_deg,
         tree: tree.clone(),
     };
     let mut mission =

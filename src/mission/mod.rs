@@ -2,18 +2,20 @@
 //! they use, and the report. The mission sees the world only through `WorldRequest`s,
 //! which is why the same mission runs in simulation, in replay and on a robot.
 
+pub mod navigator;
 pub mod report;
 
 use crate::bt::{Action, ActionExecutor, Behavior, Status, TickLogEntry, TreeRunner};
 use crate::camera::CameraIntrinsics;
 use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
 use crate::floorplan::FloorPlan;
-use crate::geometry::{bearing_difference_deg, polyline_length, wrap_deg, Pose2};
+use crate::geometry::{bearing_difference_deg, Pose2};
 use crate::servo::{canonical_viewpoint, ServoOptions, Viewpoint};
 use crate::topomap::belief::{Belief, Hypothesis, SeenOpening, LOCALIZED_THRESHOLD};
+use crate::topomap::junctions::JunctionMemory;
 use crate::topomap::TopoMap;
 use crate::world::{
-    GraphLocation, MotionCommand, MotionStatus, SignPlane, SignReading, SignSighting, World,
+    Location, MotionCommand, MotionStatus, Opening, SignPlane, SignReading, SignSighting, World,
     WorldRequest, WorldResponse,
 };
 use report::{round3, spl, MissionEvent, MissionReport};
@@ -49,7 +51,11 @@ impl Strategy {
 #[derive(Clone, Debug)]
 pub struct MissionConfig {
     pub goal: String,
+    /// The start, for scoring (shortest path, SPL) and for the `oracle` strategy, which is
+    /// told it; the other strategies never see it.
     pub start_node: usize,
+    /// Yaw of the odometry frame in the floor plan's, degrees: told to `oracle` only.
+    pub start_yaw_deg: f64,
     pub seed: u64,
     pub strategy: Strategy,
     pub perception: String,
@@ -73,6 +79,7 @@ impl MissionConfig {
         MissionConfig {
             goal: goal.to_string(),
             start_node,
+            start_yaw_deg: 0.0,
             seed: 0,
             strategy: Strategy::Signs,
             perception: "noisy".into(),
@@ -102,6 +109,44 @@ pub enum MissionError {
     UnreachableGoal { goal: String },
     #[error("start node index {0} is not a route node")]
     BadStart(usize),
+    #[error("{0}")]
+    BadConfig(String),
+}
+
+/// At most this many ticks in one mission (at 10 Hz, about 115 days).
+pub const MAX_TICKS: f64 = 1e8;
+
+impl MissionConfig {
+    /// Checks every number of the configuration, wherever it came from (flags, a
+    /// recording's header, a benchmark): one check for every entry point.
+    pub fn validate(&self) -> Result<(), MissionError> {
+        let bad = |what: &str, v: f64, rule: &str| {
+            Err(MissionError::BadConfig(format!("{what} must be {rule}, got {v}")))
+        };
+        if !(self.dt_s.is_finite() && self.dt_s >= 0.001 && self.dt_s <= 1.0) {
+            return bad("the tick length dt_s", self.dt_s, "from 0.001 to 1 s");
+        }
+        if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
+            return bad("the time limit max_time_s", self.max_time_s, "a positive number of seconds");
+        }
+        if self.max_time_s / self.dt_s > MAX_TICKS {
+            return bad(
+                "the time limit max_time_s",
+                self.max_time_s,
+                &format!("at most {MAX_TICKS} ticks of dt_s"),
+            );
+        }
+        if !(self.success_radius_m.is_finite() && self.success_radius_m > 0.0) {
+            return bad("the success radius", self.success_radius_m, "a positive number of metres");
+        }
+        if !(self.trigger_range_m.is_finite() && self.trigger_range_m > 0.0) {
+            return bad("the trigger range", self.trigger_range_m, "a positive number of metres");
+        }
+        if !self.start_yaw_deg.is_finite() {
+            return bad("the start yaw", self.start_yaw_deg, "finite");
+        }
+        Ok(())
+    }
 }
 
 /// One line of a recording: a request the core made and what the world answered.
@@ -116,7 +161,7 @@ pub struct RecordedCall {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SignObservation {
     pub t_s: f64,
-    pub sign_id: i64,
+    pub track_id: i64,
     /// Odometry frame.
     pub pose: Pose2,
     /// Map frame, where the world knows it (simulation): for pictures and scoring.
@@ -128,11 +173,12 @@ pub struct SignObservation {
 /// Where a cue naming the goal says to go.
 #[derive(Clone, Debug, PartialEq)]
 struct Guidance {
-    /// The junction the cue applies at: set when the robot is back on the graph there.
-    anchor_node: Option<usize>,
+    /// The junction (the robot's own, `JunctionMemory`) the cue applies at: set when the
+    /// robot is back at a junction after reading it.
+    anchor_junction: Option<usize>,
     names_goal: bool,
     bearings_deg: Vec<f64>,
-    sign_id: i64,
+    track_id: i64,
     cue: Cue,
 }
 
@@ -160,21 +206,26 @@ pub struct Mission<W: World> {
     last_reading: Option<(SignSighting, SignReading)>,
     pub observations: Vec<SignObservation>,
     // navigation
-    location: GraphLocation,
+    location: Location,
     odometry: Option<Pose2>,
     planned: Option<MotionCommand>,
     /// The motion action whose command the world is executing, and that command.
     active_motion: Option<(Action, MotionCommand)>,
     guidance: Option<Guidance>,
-    /// The best cue read for each junction, remembered: a world bearing stays true
-    /// whichever way the robot comes back.
+    /// The best cue read for each junction (the robot's own junction ids), remembered: a
+    /// world bearing stays true whichever way the robot comes back.
     remembered_cues: BTreeMap<usize, (bool, Guidance)>,
     following_cue: bool,
-    /// Corridors leaving the robot's node, from the last localization.
-    openings: Vec<crate::world::Opening>,
-    arrived_via: Option<usize>,
-    edge_visits: Vec<u32>,
-    blocked: BTreeSet<usize>,
+    /// Corridors seen leaving the robot's junction, from the last localization there, and
+    /// the way of the robot's memory each one is.
+    openings: Vec<Opening>,
+    opening_ways: Vec<usize>,
+    /// The junction the robot stands at (or last stood at), in its own memory.
+    junction: Option<usize>,
+    /// The junction and way the corridor being walked was taken from.
+    leaving: Option<(usize, usize)>,
+    /// The robot's own memory of junctions and the ways between them.
+    junctions: JunctionMemory,
     last_choice_reason: String,
     arrived: bool,
     // the topo-semantic map and the floor-plan belief
@@ -256,6 +307,7 @@ impl<W: World> Mission<W> {
         world: W,
         config: MissionConfig,
     ) -> Result<Mission<W>, MissionError> {
+        config.validate()?;
         let goal_place = resolve_goal(&plan, &config.goal)?;
         if plan.places[goal_place].access_nodes.is_empty() {
             return Err(MissionError::UnreachableGoal {
@@ -266,7 +318,6 @@ impl<W: World> Mission<W> {
             return Err(MissionError::BadStart(config.start_node));
         }
         let goal_distances = plan.distances_to(&plan.places[goal_place].access_nodes);
-        let edges = plan.edges.len();
         Ok(Mission {
             goal_place,
             goal_distances,
@@ -281,9 +332,7 @@ impl<W: World> Mission<W> {
             viewpoint: None,
             last_reading: None,
             observations: Vec::new(),
-            location: GraphLocation::Node {
-                node: config.start_node,
-            },
+            location: Location::Junction,
             odometry: None,
             planned: None,
             active_motion: None,
@@ -291,9 +340,10 @@ impl<W: World> Mission<W> {
             remembered_cues: BTreeMap::new(),
             following_cue: false,
             openings: Vec::new(),
-            arrived_via: None,
-            edge_visits: vec![0; edges],
-            blocked: BTreeSet::new(),
+            opening_ways: Vec::new(),
+            junction: None,
+            leaving: None,
+            junctions: JunctionMemory::default(),
             last_choice_reason: String::new(),
             arrived: false,
             topomap: TopoMap::default(),
@@ -347,7 +397,7 @@ impl<W: World> Mission<W> {
             ),
         );
         self.sample_truth();
-        self.arrive_at_junction(false);
+        self.arrive_at_junction(false, None);
         let max_ticks = (self.config.max_time_s / self.config.dt_s).ceil() as u64;
         let stop_reason = loop {
             if self.tick >= max_ticks {
@@ -433,7 +483,7 @@ impl<W: World> Mission<W> {
             recording: self.recording,
             tick_log: runner.take_log(),
             observations: self.observations,
-            topomap: self.topomap,
+            topomap: self.topomap.with_junctions(self.junctions),
         };
         (outcome, self.world)
     }
@@ -463,12 +513,21 @@ impl<W: World> Mission<W> {
     }
 
     fn sample_truth(&mut self) {
-        let pose = match self.call(WorldRequest::GroundTruth) {
-            WorldResponse::GroundTruth { pose: Some(p) } => Some(p),
-            _ => self.odometry,
+        let (pose, travelled_m) = match self.call(WorldRequest::GroundTruth) {
+            WorldResponse::GroundTruth {
+                pose: Some(p),
+                travelled_m,
+            } => (Some(p), travelled_m.filter(|t| t.is_finite() && *t >= 0.0)),
+            _ => (self.odometry, None),
         };
-        if let (Some(p), Some(last)) = (pose, self.last_truth) {
-            self.path_length_m += p.distance_to(last.x_m, last.y_m);
+        match travelled_m {
+            // The world counts what it drove (a lift ride at its cost).
+            Some(t) => self.path_length_m = t,
+            None => {
+                if let (Some(p), Some(last)) = (pose, self.last_truth) {
+                    self.path_length_m += p.distance_to(last.x_m, last.y_m);
+                }
+            }
         }
         if let Some(p) = pose {
             if self.tick % 10 == 0 {
@@ -500,7 +559,7 @@ impl<W: World> Mission<W> {
         }
         let sightings = self.sightings();
         for s in &sightings {
-            self.seen.insert(s.sign_id);
+            self.seen.insert(s.track_id);
         }
         // Only boards close by: a servo detour stays local, and a board seen down a
         // corridor is read when the robot gets near it.
@@ -508,14 +567,14 @@ impl<W: World> Mission<W> {
         sightings
             .into_iter()
             .filter(|s| s.distance_m <= range_m)
-            .filter(|s| !self.read.contains(&s.sign_id))
+            .filter(|s| !self.read.contains(&s.track_id))
             .filter(|s| {
-                self.attempts.get(&s.sign_id).copied().unwrap_or(0) < self.config.max_parse_attempts
+                self.attempts.get(&s.track_id).copied().unwrap_or(0) < self.config.max_parse_attempts
             })
             .min_by(|a, b| {
                 a.distance_m
                     .total_cmp(&b.distance_m)
-                    .then(a.sign_id.cmp(&b.sign_id))
+                    .then(a.track_id.cmp(&b.track_id))
             })
     }
 
@@ -533,39 +592,37 @@ impl<W: World> Mission<W> {
         })
     }
 
+    /// At most this many openings are taken from one localization (a junction has a
+    /// handful; a world answering thousands is broken).
+    const MAX_OPENINGS: usize = 64;
+
     fn localize(&mut self) {
         if let WorldResponse::Localized {
             odometry,
             location,
-            openings,
+            mut openings,
         } = self.call(WorldRequest::Localize)
         {
-            self.openings = openings;
-            // A replayed or remote world may name places this floor plan does not have.
-            let on_plan = match &location {
-                GraphLocation::Node { node } => {
-                    *node < self.plan.nodes.len() && self.plan.is_route_node(*node)
-                }
-                GraphLocation::Edge { edge, .. } => {
-                    self.plan.edges.get(*edge).is_some_and(|e| e.walkable)
-                }
-                GraphLocation::OffGraph => true,
-            };
-            self.odometry = Some(odometry);
-            if on_plan {
-                self.location = location;
-            } else {
-                self.failure = Some(format!(
-                    "the world reported a location that is not on this floor plan: {location:?}"
-                ));
-                self.location = GraphLocation::OffGraph;
+            let finite = odometry.x_m.is_finite()
+                && odometry.y_m.is_finite()
+                && odometry.heading_rad.is_finite();
+            if !finite {
+                self.failure = Some(format!("the world reported a non-finite odometry pose: {odometry:?}"));
+                return;
             }
+            // A replayed or remote world may answer nonsense: keep only usable openings.
+            openings.retain(|o| o.bearing_deg.is_none_or(f64::is_finite));
+            openings.truncate(Self::MAX_OPENINGS);
+            self.openings = openings;
+            self.odometry = Some(odometry);
+            self.junctions.odometry(&odometry);
+            self.location = location;
         }
     }
 
-    fn give_up_attempt(&mut self, sign_id: i64, why: String) {
-        *self.attempts.entry(sign_id).or_insert(0) += 1;
-        self.event("parse_failed", format!("sign {sign_id}: {why}"));
+    fn give_up_attempt(&mut self, track_id: i64, why: String) {
+        *self.attempts.entry(track_id).or_insert(0) += 1;
+        self.event("parse_failed", format!("sign {track_id}: {why}"));
         self.target = None;
         self.viewpoint = None;
     }
@@ -599,8 +656,10 @@ impl<W: World> Mission<W> {
                 status: MotionStatus::Blocked { reason },
             } => {
                 self.active_motion = None;
-                if let MotionCommand::FollowEdge { edge } = command {
-                    self.blocked.insert(edge);
+                if let MotionCommand::TakeOpening { .. } = command {
+                    if let Some((junction, way)) = self.leaving.take() {
+                        self.junctions.mark_blocked(junction, way);
+                    }
                 }
                 self.planned = None;
                 self.event("blocked", reason);
@@ -617,62 +676,82 @@ impl<W: World> Mission<W> {
 
     fn motion_done(&mut self, command: &MotionCommand) {
         match *command {
-            MotionCommand::FollowEdge { edge } => {
-                let e = &self.plan.edges[edge];
-                // Lifts and stairs may cost more than their drawn length: count the cost.
-                self.path_length_m += (e.cost_m - polyline_length(&e.points)).max(0.0);
-                self.edge_visits[edge] += 1;
-                self.arrived_via = Some(edge);
-                let start = self.plan.edge_start(edge);
-                if self
-                    .guidance
-                    .as_ref()
-                    .is_some_and(|g| g.anchor_node == Some(start))
-                {
-                    self.guidance = None;
-                    self.following_cue = true;
+            MotionCommand::TakeOpening { .. } => {
+                let left = self.leaving.take();
+                if let Some((junction, _)) = left {
+                    if self
+                        .guidance
+                        .as_ref()
+                        .is_some_and(|g| g.anchor_junction == Some(junction))
+                    {
+                        self.guidance = None;
+                        self.following_cue = true;
+                    }
                 }
-                self.location = GraphLocation::Node {
-                    node: self.plan.edge_end(edge),
-                };
                 self.planned = None;
-                self.arrive_at_junction(true);
+                self.arrive_at_junction(true, left);
             }
-            MotionCommand::RejoinGraph { .. } | MotionCommand::RejoinNearest => {
-                self.arrived_via = None;
+            MotionCommand::RejoinNearest => {
                 self.planned = None;
-                self.arrive_at_junction(true);
-                if let GraphLocation::Node { node } = self.location {
-                    self.anchor_guidance(node);
+                // The corridor left for the detour is not known to lead anywhere.
+                self.leaving = None;
+                self.arrive_at_junction(true, None);
+                if let Some(j) = self.junction {
+                    self.anchor_guidance(j);
                 }
             }
             MotionCommand::DriveToPose { .. } => {}
         }
     }
 
-    /// The robot stands at a junction: a keyframe, and belief updates from the motion
-    /// since the last junction, the corridors seen here, and a sign read on the way.
-    fn arrive_at_junction(&mut self, moved: bool) {
+    /// The robot stands at a junction: a keyframe, the junction recognised or added in
+    /// its own memory, and belief updates from the motion since the last junction, the
+    /// corridors seen here, and a sign read on the way. `came_by`: the (junction, way) of
+    /// the corridor it walked here, if it did.
+    fn arrive_at_junction(&mut self, moved: bool, came_by: Option<(usize, usize)>) {
         self.localize();
         let Some(odometry) = self.odometry else {
             return;
         };
-        if !matches!(self.location, GraphLocation::Node { .. }) {
+        if self.location != Location::Junction {
             return;
         }
         self.topomap.add_keyframe(round3(self.t_s), odometry);
-        if self.config.strategy != Strategy::Signs {
-            self.last_node_odometry = Some(odometry);
-            return;
+        if self.config.strategy == Strategy::Signs || self.config.strategy == Strategy::Oracle {
+            self.update_belief(moved, odometry);
         }
-        let belief = self
-            .belief
-            .get_or_insert_with(|| Belief::uniform(Arc::clone(&self.plan), odometry.level));
+        self.last_node_odometry = Some(odometry);
+        let plan_node = self.localized_node();
+        let arrival = self
+            .junctions
+            .arrive(&odometry, &self.openings, came_by, plan_node);
+        self.junction = Some(arrival.junction);
+        self.opening_ways = arrival.ways;
+        self.after_belief_update();
+    }
+
+    /// Belief updates at a junction: motion since the last one, openings, a pending sign,
+    /// door plates (signs only).
+    fn update_belief(&mut self, moved: bool, odometry: Pose2) {
+        let plan = Arc::clone(&self.plan);
+        let belief = match self.config.strategy {
+            // Told the start: all mass on it, then tracked by the same updates.
+            Strategy::Oracle => self.belief.get_or_insert_with(|| {
+                Belief::known(
+                    Arc::clone(&plan),
+                    self.config.start_node,
+                    self.config.start_yaw_deg,
+                )
+            }),
+            _ => self
+                .belief
+                .get_or_insert_with(|| Belief::uniform(Arc::clone(&plan))),
+        };
         if moved {
             if let Some(last) = self.last_node_odometry {
                 belief.motion_update(
                     [odometry.x_m - last.x_m, odometry.y_m - last.y_m],
-                    odometry.level,
+                    odometry.level - last.level,
                 );
             }
         }
@@ -681,20 +760,20 @@ impl<W: World> Mission<W> {
             .iter()
             .map(|o| SeenOpening {
                 bearing_deg: o.bearing_deg,
-                to_level: o.to_level,
+                level_change: o.level_change,
             })
             .collect();
         belief.openings_update(&seen);
         if let Some(cues) = self.pending_sign.take() {
             belief.sign_update(&cues);
         }
-        self.last_node_odometry = Some(odometry);
-        if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {
-            if let Some(belief) = self.belief.as_mut() {
-                belief.plate_update(&names);
+        if self.config.strategy == Strategy::Signs {
+            if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {
+                if let Some(belief) = self.belief.as_mut() {
+                    belief.plate_update(&names);
+                }
             }
         }
-        self.after_belief_update();
     }
 
     /// Records the belief's top hypothesis when it changes, and the first localization.
@@ -745,46 +824,39 @@ impl<W: World> Mission<W> {
     /// the world knows it. Used for scoring only, never for decisions.
     fn hypothesis_correct(&mut self, top: &Hypothesis) -> Option<bool> {
         let truth = match self.call(WorldRequest::GroundTruth) {
-            WorldResponse::GroundTruth { pose: Some(p) } => p,
+            WorldResponse::GroundTruth { pose: Some(p), .. } => p,
             _ => return None,
         };
         let odometry = self.odometry?;
         let n = &self.plan.nodes[top.node];
         let true_yaw_deg = (truth.heading_rad - odometry.heading_rad).to_degrees();
         Some(
-            truth.distance_to(n.x_m, n.y_m) <= 3.0
+            n.level == truth.level
+                && truth.distance_to(n.x_m, n.y_m) <= 3.0
                 && bearing_difference_deg(top.yaw_deg, true_yaw_deg) <= 45.0,
         )
     }
 
-    /// The cue read last applies at the junction the robot rejoins the graph at; remember
-    /// it there (a cue naming the goal is not replaced by one naming a nearby place).
-    fn anchor_guidance(&mut self, node: usize) {
-        let Some(g) = self.guidance.as_mut().filter(|g| g.anchor_node.is_none()) else {
+    /// The cue read last applies at the junction the robot returns to; remember it there
+    /// (a cue naming the goal is not replaced by one naming a nearby place).
+    fn anchor_guidance(&mut self, junction: usize) {
+        let Some(g) = self.guidance.as_mut().filter(|g| g.anchor_junction.is_none()) else {
             return;
         };
-        g.anchor_node = Some(node);
+        g.anchor_junction = Some(junction);
         let g = g.clone();
         let keep_old = self
             .remembered_cues
-            .get(&node)
+            .get(&junction)
             .is_some_and(|(old_names_goal, _)| *old_names_goal && !g.names_goal);
         if !keep_old {
-            self.remembered_cues.insert(node, (g.names_goal, g));
+            self.remembered_cues.insert(junction, (g.names_goal, g));
         }
     }
 
     /// Heading the robot travels, degrees, odometry frame.
     fn travel_heading_deg(&self) -> Option<f64> {
         self.odometry.map(|p| p.heading_rad.to_degrees())
-    }
-
-    /// Bearing of the corridor `edge` leaving the robot's node, odometry frame.
-    fn opening_bearing_deg(&self, edge: usize) -> Option<f64> {
-        self.openings
-            .iter()
-            .find(|o| o.edge == edge)
-            .and_then(|o| o.bearing_deg)
     }
 
     /// The floor-plan node the belief is confident the robot is at.
@@ -799,272 +871,6 @@ impl<W: World> Mission<W> {
             .filter(|h| h.probability >= LOCALIZED_THRESHOLD)
     }
 
-    /// Picks the next edge at a node, with the reason.
-    fn choose_edge_at(&self, node: usize) -> Result<(usize, String), String> {
-        let plan = &self.plan;
-        let candidates: Vec<usize> = plan
-            .outgoing_walkable(node)
-            .into_iter()
-            .filter(|e| !self.blocked.contains(e))
-            .collect();
-        if candidates.is_empty() {
-            return Err(format!("dead end at node {}", plan.nodes[node].id));
-        }
-        if self.config.strategy == Strategy::Oracle {
-            return candidates
-                .iter()
-                .copied()
-                .filter(|&e| self.goal_distances[plan.edge_end(e)].is_finite())
-                .min_by(|&a, &b| {
-                    let ca = plan.edges[a].cost_m + self.goal_distances[plan.edge_end(a)];
-                    let cb = plan.edges[b].cost_m + self.goal_distances[plan.edge_end(b)];
-                    ca.total_cmp(&cb)
-                        .then(plan.edges[a].id.cmp(&plan.edges[b].id))
-                })
-                .map(|e| (e, "shortest path".to_string()))
-                .ok_or_else(|| "the goal is unreachable".to_string());
-        }
-        if let Some(top) = self.localized() {
-            if let Some(first) = plan.first_edge_towards(top.node, &self.goal_distances) {
-                let to_level = plan.nodes[plan.edge_end(first)].level;
-                let pick = match plan.edge_bearing_deg(first) {
-                    Some(b) => {
-                        let want = wrap_deg(b - top.yaw_deg);
-                        candidates
-                            .iter()
-                            .copied()
-                            .filter_map(|e| {
-                                self.opening_bearing_deg(e)
-                                    .map(|ob| (e, bearing_difference_deg(ob, want)))
-                            })
-                            .filter(|(_, d)| *d <= 45.0)
-                            .min_by(|a, b| a.1.total_cmp(&b.1))
-                            .map(|(e, _)| e)
-                    }
-                    None => candidates.iter().copied().find(|&e| {
-                        self.openings.iter().any(|o| {
-                            o.edge == e && o.bearing_deg.is_none() && o.to_level == to_level
-                        })
-                    }),
-                };
-                if let Some(e) = pick {
-                    return Ok((
-                        e,
-                        format!(
-                            "localized at node {}: shortest path to the goal",
-                            top.node_id
-                        ),
-                    ));
-                }
-            }
-        }
-        let reverse = self.arrived_via.and_then(|e| plan.reverse_edge(e));
-        let heading = self.travel_heading_deg();
-        let diff = |e: usize, bearing: f64| {
-            self.opening_bearing_deg(e)
-                .map_or(90.0, |b| bearing_difference_deg(b, bearing))
-        };
-        let level_of = |e: usize| {
-            self.openings
-                .iter()
-                .find(|o| o.edge == e)
-                .map(|o| o.to_level)
-        };
-        let here_level = self.odometry.map_or(0, |p| p.level);
-        // Vertical moves: take the lift or stairs to the goal's level when one is here.
-        let goal_level = plan.nodes[plan.places[self.goal_place].access_nodes[0]].level;
-        if here_level != goal_level {
-            if let Some(&e) = candidates.iter().find(|&&e| {
-                level_of(e)
-                    .is_some_and(|l| (l - goal_level).abs() < (here_level - goal_level).abs())
-                    && self.edge_visits[e] < self.config.max_edge_visits
-            }) {
-                return Ok((e, format!("changing level towards level {goal_level}")));
-            }
-        }
-        let guidance = self
-            .guidance
-            .as_ref()
-            .filter(|g| g.anchor_node == Some(node))
-            .or_else(|| self.remembered_cues.get(&node).map(|(_, g)| g));
-        if let Some(g) = guidance {
-            let best = candidates.iter().copied().min_by(|&a, &b| {
-                let da = g
-                    .bearings_deg
-                    .iter()
-                    .map(|&x| diff(a, x))
-                    .fold(f64::INFINITY, f64::min);
-                let db = g
-                    .bearings_deg
-                    .iter()
-                    .map(|&x| diff(b, x))
-                    .fold(f64::INFINITY, f64::min);
-                da.total_cmp(&db)
-                    .then(plan.edges[a].id.cmp(&plan.edges[b].id))
-            });
-            let matches_corridor = |e: usize| g.bearings_deg.iter().any(|&x| diff(e, x) <= 60.0);
-            if let Some(e) = best.filter(|&e| {
-                self.edge_visits[e] < self.config.max_edge_visits && matches_corridor(e)
-            }) {
-                return Ok((
-                    e,
-                    format!(
-                        "cue {:?} {} on sign {}",
-                        g.cue.place,
-                        dir_text(&g.cue),
-                        g.sign_id
-                    ),
-                ));
-            }
-        }
-        let forward: Vec<usize> = candidates
-            .iter()
-            .copied()
-            .filter(|&e| Some(e) != reverse)
-            .collect();
-        if self.following_cue {
-            if let Some(h) = heading {
-                let straight = forward
-                    .iter()
-                    .copied()
-                    .filter(|&e| diff(e, h) <= 60.0 && self.edge_visits[e] < 2)
-                    .min_by(|&a, &b| {
-                        diff(a, h)
-                            .total_cmp(&diff(b, h))
-                            .then(plan.edges[a].id.cmp(&plan.edges[b].id))
-                    });
-                if let Some(e) = straight {
-                    return Ok((e, "keeping on the way the cue pointed".into()));
-                }
-            }
-            if forward.len() == 1 && self.edge_visits[forward[0]] < 2 {
-                return Ok((forward[0], "keeping on the way the cue pointed".into()));
-            }
-        }
-        // Explore: a way never taken here, else back along known ways to the nearest
-        // junction that still has one (the robot's own memory of where it has walked).
-        let leaves_goal_level =
-            |e: usize| here_level == goal_level && level_of(e).is_some_and(|l| l != goal_level);
-        let fresh = candidates
-            .iter()
-            .copied()
-            .filter(|&e| self.edge_visits[e] == 0 && !leaves_goal_level(e))
-            .min_by_key(|&e| {
-                (
-                    Some(e) == reverse,
-                    (heading.map_or(0.0, |h| diff(e, h)) * 10.0) as i64,
-                    plan.edges[e].id,
-                )
-            });
-        if let Some(e) = fresh {
-            return Ok((e, "exploring a way not taken yet".into()));
-        }
-        match self.way_to_frontier(node) {
-            Some(e) => Ok((e, "heading back to ways not taken yet".into())),
-            None => Err("explored every reachable way without finding the goal".into()),
-        }
-    }
-
-    /// The cue to follow from a reading: one naming the goal; else the one naming the
-    /// place the floor plan puts nearest the goal, if that place is nearer the goal than
-    /// the sign is. The second value names that place when it is not the goal.
-    fn best_cue(&self, cues: &[Cue]) -> Option<(Cue, Option<String>)> {
-        let directional = |c: &&Cue| c.dir.iter().any(|d| d.navigation_offset_deg().is_some());
-        if let Some(c) = cues
-            .iter()
-            .filter(directional)
-            .find(|c| self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place))
-        {
-            return Some((c.clone(), None));
-        }
-        if self.config.strategy == Strategy::Mapless {
-            return None;
-        }
-        // Without a floor-plan position, any listed place nearer the goal than the
-        // farthest point of the map is worth heading for.
-        let here = self
-            .localized_node()
-            .map_or(f64::INFINITY, |n| self.goal_distances[n]);
-        cues.iter()
-            .filter(directional)
-            .filter_map(|c| {
-                let (p, _) = self.plan.find_place(&c.place)?;
-                let d = self.plan.places[p]
-                    .access_nodes
-                    .iter()
-                    .map(|&n| self.goal_distances[n])
-                    .fold(f64::INFINITY, f64::min);
-                (d < here).then_some((d, c))
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.place.cmp(&b.1.place)))
-            .map(|(_, c)| {
-                (
-                    c.clone(),
-                    self.plan
-                        .find_place(&c.place)
-                        .map(|(p, _)| self.plan.places[p].name.clone()),
-                )
-            })
-    }
-
-    /// First edge of the shortest path over walked edges to a node with an untaken way,
-    /// preferring untaken ways on the goal's level.
-    fn way_to_frontier(&self, from: usize) -> Option<usize> {
-        let goal_level = self.plan.nodes[self.plan.places[self.goal_place].access_nodes[0]].level;
-        self.way_to_frontier_on(from, Some(goal_level))
-            .or_else(|| self.way_to_frontier_on(from, None))
-    }
-
-    fn way_to_frontier_on(&self, from: usize, level: Option<i64>) -> Option<usize> {
-        let plan = &self.plan;
-        let is_frontier = |n: usize| {
-            level.is_none_or(|l| plan.nodes[n].level == l)
-                && plan
-                    .outgoing_walkable(n)
-                    .iter()
-                    .any(|e| self.edge_visits[*e] == 0 && !self.blocked.contains(e))
-        };
-        let mut dist = vec![f64::INFINITY; plan.nodes.len()];
-        let mut first: Vec<Option<usize>> = vec![None; plan.nodes.len()];
-        let mut heap = std::collections::BinaryHeap::new();
-        dist[from] = 0.0;
-        heap.push((std::cmp::Reverse(OrderedCost(0.0)), from));
-        while let Some((std::cmp::Reverse(OrderedCost(d)), n)) = heap.pop() {
-            if d > dist[n] {
-                continue;
-            }
-            if n != from && is_frontier(n) {
-                return first[n];
-            }
-            for e in plan.outgoing_walkable(n) {
-                if self.edge_visits[e] == 0 || self.blocked.contains(&e) {
-                    continue;
-                }
-                let m = plan.edge_end(e);
-                let nd = d + plan.edges[e].cost_m;
-                if nd < dist[m] {
-                    dist[m] = nd;
-                    first[m] = if n == from { Some(e) } else { first[n] };
-                    heap.push((std::cmp::Reverse(OrderedCost(nd)), m));
-                }
-            }
-        }
-        None
-    }
-}
-
-#[derive(Clone, Copy, PartialEq)]
-struct OrderedCost(f64);
-impl Eq for OrderedCost {}
-impl PartialOrd for OrderedCost {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for OrderedCost {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
 }
 
 fn round2(v: f64) -> f64 {
@@ -1099,12 +905,12 @@ impl<W: World> ActionExecutor for Mission<W> {
             }
             Action::SignTriggered => match self.trigger_candidate() {
                 Some(s) => {
-                    if self.target.as_ref().map(|t| t.sign_id) != Some(s.sign_id) {
+                    if self.target.as_ref().map(|t| t.track_id) != Some(s.track_id) {
                         self.event(
                             "sign_seen",
                             format!(
                                 "sign {} at {:.1} m, {:.0} deg off its normal",
-                                s.sign_id, s.distance_m, s.view_angle_deg
+                                s.track_id, s.distance_m, s.view_angle_deg
                             ),
                         );
                         self.viewpoint = None;
@@ -1119,10 +925,10 @@ impl<W: World> ActionExecutor for Mission<W> {
                 None => (Status::Running, dt_s),
             },
             Action::DetectSign => {
-                let Some(id) = self.target.as_ref().map(|t| t.sign_id) else {
+                let Some(id) = self.target.as_ref().map(|t| t.track_id) else {
                     return (Status::Failure, dt_s);
                 };
-                match self.sightings().into_iter().find(|s| s.sign_id == id) {
+                match self.sightings().into_iter().find(|s| s.track_id == id) {
                     Some(s) => {
                         self.target = Some(s);
                         (Status::Success, dt_s)
@@ -1145,7 +951,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                     ) {
                         Ok(vp) => self.viewpoint = Some(vp),
                         Err(e) => {
-                            self.give_up_attempt(target.sign_id, format!("no viewpoint: {e}"));
+                            self.give_up_attempt(target.track_id, format!("no viewpoint: {e}"));
                             return (Status::Failure, dt_s);
                         }
                     }
@@ -1166,12 +972,12 @@ impl<W: World> ActionExecutor for Mission<W> {
                 };
                 self.parser_calls += 1;
                 match self.call(WorldRequest::ReadSign {
-                    sign_id: target.sign_id,
+                    track_id: target.track_id,
                 }) {
                     WorldResponse::Reading {
                         result: Ok(reading),
                     } => {
-                        self.read.insert(target.sign_id);
+                        self.read.insert(target.track_id);
                         let cues: Vec<String> = reading
                             .cues
                             .iter()
@@ -1181,7 +987,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                             "sign_read",
                             format!(
                                 "sign {}: {} cues [{}]",
-                                target.sign_id,
+                                target.track_id,
                                 reading.cues.len(),
                                 cues.join(", ")
                             ),
@@ -1190,11 +996,11 @@ impl<W: World> ActionExecutor for Mission<W> {
                         (Status::Success, dt_s)
                     }
                     WorldResponse::Reading { result: Err(e) } => {
-                        self.give_up_attempt(target.sign_id, e);
+                        self.give_up_attempt(target.track_id, e);
                         (Status::Failure, dt_s)
                     }
                     other => {
-                        self.give_up_attempt(target.sign_id, format!("no answer: {other:?}"));
+                        self.give_up_attempt(target.track_id, format!("no answer: {other:?}"));
                         (Status::Failure, dt_s)
                     }
                 }
@@ -1230,7 +1036,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                 self.topomap.add_sign(
                     plan_for_names,
                     round3(self.t_s),
-                    sighting.sign_id,
+                    sighting.track_id,
                     viewpoint,
                     round3(facing_deg),
                     &with_bearings,
@@ -1247,17 +1053,17 @@ impl<W: World> ActionExecutor for Mission<W> {
                             "goal_cue",
                             format!(
                                 "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): following it to {what}",
-                                sighting.sign_id,
+                                sighting.track_id,
                                 cue.place,
                                 dir_text(&cue),
                                 bearings[0]
                             ),
                         );
                         self.guidance = Some(Guidance {
-                            anchor_node: None,
+                            anchor_junction: None,
                             names_goal: via.is_none(),
                             bearings_deg: bearings,
-                            sign_id: sighting.sign_id,
+                            track_id: sighting.track_id,
                             cue,
                         });
                         self.following_cue = false;
@@ -1265,7 +1071,7 @@ impl<W: World> ActionExecutor for Mission<W> {
                 }
                 self.observations.push(SignObservation {
                     t_s: round3(self.t_s),
-                    sign_id: sighting.sign_id,
+                    track_id: sighting.track_id,
                     pose: self.odometry.unwrap_or(Pose2 {
                         x_m: 0.0,
                         y_m: 0.0,
@@ -1283,16 +1089,30 @@ impl<W: World> ActionExecutor for Mission<W> {
             Action::ChooseGoal => {
                 self.localize();
                 let (command, reason) = match self.location.clone() {
-                    GraphLocation::OffGraph => (
+                    Location::OffRoute => (
                         MotionCommand::RejoinNearest,
-                        "back to the route graph".to_string(),
+                        "back to the nearest junction".to_string(),
                     ),
-                    GraphLocation::Edge { edge, .. } => (
-                        MotionCommand::FollowEdge { edge },
+                    Location::Corridor { opening, .. } => (
+                        MotionCommand::TakeOpening { opening },
                         self.last_choice_reason.clone(),
                     ),
-                    GraphLocation::Node { node } => match self.choose_edge_at(node) {
-                        Ok((edge, reason)) => (MotionCommand::FollowEdge { edge }, reason),
+                    Location::Junction => match self.choose_way() {
+                        Ok((i, reason)) => {
+                            let junction = self.junction.unwrap_or(0);
+                            let way = self.opening_ways.get(i).copied().unwrap_or(0);
+                            // Counted once per choice, not per re-plan of the same one.
+                            if self.leaving != Some((junction, way)) {
+                                self.junctions.mark_taken(junction, way);
+                                self.leaving = Some((junction, way));
+                            }
+                            (
+                                MotionCommand::TakeOpening {
+                                    opening: self.openings[i].handle,
+                                },
+                                reason,
+                            )
+                        }
                         Err(why) => {
                             self.failure = Some(why);
                             return (Status::Failure, dt_s);
@@ -1302,14 +1122,19 @@ impl<W: World> ActionExecutor for Mission<W> {
                 if self.planned.as_ref() != Some(&command) {
                     if reason != self.last_choice_reason {
                         let target = match &command {
-                            MotionCommand::FollowEdge { edge } => format!(
-                                "edge {} to node {}",
-                                self.plan.edges[*edge].id, self.plan.edges[*edge].end_id
-                            ),
-                            MotionCommand::RejoinGraph { node } => {
-                                format!("node {}", self.plan.nodes[*node].id)
+                            MotionCommand::TakeOpening { opening } => {
+                                match self.openings.iter().find(|o| o.handle == *opening) {
+                                    Some(Opening {
+                                        bearing_deg: Some(b),
+                                        ..
+                                    }) => format!("the way at {b:.0} deg (odometry frame)"),
+                                    Some(o) => {
+                                        format!("the lift/stairs ({:+} levels)", o.level_change)
+                                    }
+                                    None => "on along the corridor".into(),
+                                }
                             }
-                            MotionCommand::RejoinNearest => "the nearest route node".into(),
+                            MotionCommand::RejoinNearest => "the nearest junction".into(),
                             MotionCommand::DriveToPose { .. } => "a pose".into(),
                         };
                         self.event("goal_chosen", format!("{target}: {reason}"));

@@ -25,6 +25,15 @@
 //! Everything the robot reads is published: each parsed sign as `signloc_msgs/Sign` and as
 //! JSON on `std_msgs/String`, each goal as `geometry_msgs/PoseStamped` (map frame).
 
+/// Where on the floor plan the bridge assumes the robot is (internal; the core gets a
+/// `Location` without indices).
+#[derive(Clone, Debug, PartialEq)]
+enum PlanPlace {
+    Node { node: usize },
+    Edge { edge: usize, along_m: f64 },
+    OffGraph,
+}
+
 use super::msgs::*;
 use super::navigate::{goal_message, NavigateClient};
 use super::{node, topic, RosError, RosOptions};
@@ -36,7 +45,7 @@ use crate::perception::plane::{board_plane, DepthImage};
 use crate::perception::trigger::SignTrigger;
 use crate::sim::perception::{PerceptionModel, ViewGeometry};
 use crate::world::{
-    on_plan, GraphLocation, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World,
+    on_plan, Location, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World,
     WorldRequest, WorldResponse,
 };
 use rand::SeedableRng;
@@ -213,7 +222,14 @@ pub struct RosWorld {
     odometry: Option<Pose2>,
     map_from_odom: Option<[f64; 3]>,
     level: i64,
-    location: GraphLocation,
+    /// Where on the floor plan the bridge assumes the robot is (from `--start` and the
+    /// goals that completed); never sent to the core, which gets only `Location`.
+    location: PlanPlace,
+    /// The openings last shown at the current node: (edge, opening with its handle).
+    shown_openings: Option<(usize, Vec<(usize, Opening)>)>,
+    next_handle: u64,
+    /// The corridor being walked: the handle it was taken by and its edge.
+    walking: Option<(u64, usize)>,
     rejoin_candidates: Vec<usize>,
     tracks: Vec<Track>,
     processed: Option<ProcessedFrame>,
@@ -318,9 +334,12 @@ impl RosWorld {
         let level = plan.nodes[settings.start_node].level;
         let seed = settings.seed;
         let mut world = RosWorld {
-            location: GraphLocation::Node {
+            location: PlanPlace::Node {
                 node: settings.start_node,
             },
+            shown_openings: None,
+            next_handle: 1,
+            walking: None,
             plan,
             settings,
             node,
@@ -619,12 +638,12 @@ impl RosWorld {
                             continue;
                         }
                         let id = self.track(&seen.plane);
-                        if sightings.iter().any(|s: &SignSighting| s.sign_id == id) {
+                        if sightings.iter().any(|s: &SignSighting| s.track_id == id) {
                             continue;
                         }
                         boards.push((board, id));
                         sightings.push(SignSighting {
-                            sign_id: id,
+                            track_id: id,
                             distance_m: seen.distance_m,
                             view_angle_deg: seen.view_angle_deg,
                             plane: seen.plane,
@@ -717,11 +736,38 @@ impl RosWorld {
         }
     }
 
-    fn openings(&self) -> Vec<Opening> {
-        let GraphLocation::Node { node } = self.location else {
+    /// The corridors at the assumed node, with fresh handles once per arrival.
+    fn openings(&mut self) -> Vec<Opening> {
+        let PlanPlace::Node { node } = self.location else {
             return Vec::new();
         };
-        on_plan::openings(&self.plan, node, -self.map_from_odom()[2].to_degrees())
+        if let Some((at, shown)) = &self.shown_openings {
+            if *at == node {
+                return shown.iter().map(|(_, o)| o.clone()).collect();
+            }
+        }
+        let shown = on_plan::openings(
+            &self.plan,
+            node,
+            -self.map_from_odom()[2].to_degrees(),
+            self.next_handle,
+        );
+        self.next_handle += shown.len() as u64;
+        let out = shown.iter().map(|(_, o)| o.clone()).collect();
+        self.shown_openings = Some((node, shown));
+        out
+    }
+
+    /// Where the robot is, as the core may know it.
+    fn location_seen(&self) -> Location {
+        match (&self.location, self.walking) {
+            (PlanPlace::Node { .. }, _) => Location::Junction,
+            (PlanPlace::Edge { along_m, .. }, Some((opening, _))) => Location::Corridor {
+                opening,
+                along_m: *along_m,
+            },
+            _ => Location::OffRoute,
+        }
     }
 
     fn place_plates(&self) -> Vec<String> {
@@ -915,7 +961,8 @@ impl RosWorld {
                     Ok(Some((GoalStatusEnum::Succeeded, _))) => {
                         self.stats.goals_succeeded += 1;
                         if let Some(node) = active.end_node {
-                            self.location = GraphLocation::Node { node };
+                            self.location = PlanPlace::Node { node };
+                            self.walking = None;
                         }
                         return MotionStatus::Done { used_s: 0.0 };
                     }
@@ -952,12 +999,12 @@ impl RosWorld {
             }
         };
         active.phase = phase;
-        if let (MotionCommand::FollowEdge { edge }, Some(pose)) =
-            (&active.command, self.mapped_pose())
+        if let (MotionCommand::TakeOpening { .. }, Some((_, edge)), Some(pose)) =
+            (&active.command, self.walking, self.mapped_pose())
         {
-            let start = &self.plan.nodes[self.plan.edge_start(*edge)];
-            self.location = GraphLocation::Edge {
-                edge: *edge,
+            let start = &self.plan.nodes[self.plan.edge_start(edge)];
+            self.location = PlanPlace::Edge {
+                edge,
                 along_m: pose.distance_to(start.x_m, start.y_m),
             };
         }
@@ -975,10 +1022,18 @@ impl RosWorld {
     ) -> MotionStatus {
         if self.active.as_ref().map(|a| &a.command) != Some(command) {
             self.stop();
-            if let Some(c) = on_plan::rejoin_candidates(&self.plan, &self.location) {
-                self.rejoin_candidates = c;
+            let around = match self.location {
+                PlanPlace::Node { node } => Some(vec![node]),
+                PlanPlace::Edge { edge, .. } => {
+                    Some(vec![self.plan.edge_start(edge), self.plan.edge_end(edge)])
+                }
+                PlanPlace::OffGraph => None,
+            };
+            if let Some(around) = around {
+                self.rejoin_candidates = on_plan::rejoin_candidates(&self.plan, &around);
             }
-            self.location = GraphLocation::OffGraph;
+            self.location = PlanPlace::OffGraph;
+            self.walking = None;
             let target_map = self.to_map(&Pose2 {
                 x_m,
                 y_m,
@@ -1028,32 +1083,40 @@ impl RosWorld {
     fn drive(&mut self, command: &MotionCommand) -> MotionStatus {
         self.drain_inputs();
         match *command {
-            MotionCommand::FollowEdge { edge } => {
-                let Some(e) = self.plan.edges.get(edge).filter(|e| e.walkable) else {
-                    return MotionStatus::Blocked {
-                        reason: format!("edge {edge} is not walkable"),
-                    };
+            MotionCommand::TakeOpening { opening } => {
+                let edge = match (&self.location, self.walking) {
+                    (PlanPlace::Edge { .. }, Some((handle, edge))) if handle == opening => edge,
+                    (PlanPlace::Node { node }, _) => {
+                        let shown = self
+                            .shown_openings
+                            .as_ref()
+                            .filter(|(at, _)| at == node)
+                            .and_then(|(_, v)| v.iter().find(|(_, o)| o.handle == opening));
+                        match shown {
+                            Some((edge, _)) => *edge,
+                            None => {
+                                return MotionStatus::Blocked {
+                                    reason: format!(
+                                        "opening {opening} is not one seen at this junction"
+                                    ),
+                                }
+                            }
+                        }
+                    }
+                    _ => {
+                        return MotionStatus::Blocked {
+                            reason: format!("the robot is not at opening {opening}"),
+                        }
+                    }
                 };
-                let on_it = match self.location {
-                    GraphLocation::Node { node } => node == self.plan.edge_start(edge),
-                    GraphLocation::Edge { edge: on, .. } => on == edge,
-                    GraphLocation::OffGraph => false,
-                };
-                if !on_it {
+                if !self.plan.edges.get(edge).is_some_and(|e| e.walkable) {
                     return MotionStatus::Blocked {
-                        reason: format!("robot is not on edge id {}", e.id),
+                        reason: format!("opening {opening} is not walkable"),
                     };
                 }
+                self.walking = Some((opening, edge));
                 let end = self.plan.edge_end(edge);
                 self.drive_to_node(command, end)
-            }
-            MotionCommand::RejoinGraph { node } => {
-                if node >= self.plan.nodes.len() {
-                    return MotionStatus::Blocked {
-                        reason: format!("no node index {node}"),
-                    };
-                }
-                self.drive_to_node(command, node)
             }
             MotionCommand::RejoinNearest => {
                 let nearest = self.mapped_pose().and_then(|p| {
@@ -1074,7 +1137,7 @@ impl RosWorld {
         }
     }
 
-    fn read_sign(&mut self, sign_id: i64) -> Result<SignReading, String> {
+    fn read_sign(&mut self, track_id: i64) -> Result<SignReading, String> {
         // A frame taken now, from the viewpoint (the robot has stopped there).
         let asked = super::sim_robot::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
@@ -1091,26 +1154,26 @@ impl RosWorld {
         let Some(frame) = self.processed.as_ref() else {
             return Err("no camera frame".into());
         };
-        let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == sign_id) else {
+        let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == track_id) else {
             return Err(format!(
-                "board {sign_id} was not detected from the viewpoint"
+                "board {track_id} was not detected from the viewpoint"
             ));
         };
         let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
         let (w, h) = frame.rgb.dimensions();
         let (x2, y2) = (x2.min(w), y2.min(h));
         if x2 <= x1 + 4 || y2 <= y1 + 4 {
-            return Err(format!("board {sign_id}: the detected box is degenerate"));
+            return Err(format!("board {track_id}: the detected box is degenerate"));
         }
         let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
         self.stats.crops += 1;
         if let Some(dir) = &self.settings.crops_dir {
-            let path = dir.join(format!("crop_{:03}_sign{sign_id}.png", self.stats.crops));
+            let path = dir.join(format!("crop_{:03}_sign{track_id}.png", self.stats.crops));
             if let Err(e) = crop.save(&path) {
                 tracing::warn!("cannot save {}: {e}", path.display());
             }
         }
-        let view = self.sightings.iter().find(|s| s.sign_id == sign_id).map_or(
+        let view = self.sightings.iter().find(|s| s.track_id == track_id).map_or(
             ViewGeometry {
                 distance_m: 0.0,
                 view_angle_deg: 0.0,
@@ -1121,11 +1184,11 @@ impl RosWorld {
             },
         );
         let plan = Arc::clone(&self.plan);
-        let reading = match plan.signs.iter().find(|s| s.id == sign_id) {
+        let reading = match plan.signs.iter().find(|s| s.id == track_id) {
             Some(sign) => self
                 .perception
                 .read_crop(sign, view, &crop, &mut self.rng)?,
-            None => self.perception.read_unmapped_crop(sign_id, &crop)?,
+            None => self.perception.read_unmapped_crop(track_id, &crop)?,
         };
         self.publish_reading(&reading);
         Ok(reading)
@@ -1139,11 +1202,11 @@ impl RosWorld {
         let plane = self
             .sightings
             .iter()
-            .find(|s| s.sign_id == reading.sign_id)
+            .find(|s| s.track_id == reading.track_id)
             .map(|s| s.plane.clone());
         let json = serde_json::json!({
             "stamp": header.stamp.as_secs_f64(),
-            "sign_id": reading.sign_id,
+            "sign_id": reading.track_id,
             "cues": reading.cues,
             "errors": reading.errors,
             "plane_odom": plane,
@@ -1177,9 +1240,13 @@ impl World for RosWorld {
             WorldRequest::Localize => {
                 self.drain_inputs();
                 match self.odometry {
+                    // The core counts levels from the start (this bridge stays on one).
                     Some(odometry) => WorldResponse::Localized {
-                        odometry,
-                        location: self.location.clone(),
+                        odometry: Pose2 {
+                            level: odometry.level - self.level,
+                            ..odometry
+                        },
+                        location: self.location_seen(),
                         openings: self.openings(),
                     },
                     None => WorldResponse::Unavailable {
@@ -1200,14 +1267,15 @@ impl World for RosWorld {
                 self.stop();
                 WorldResponse::Stopped
             }
-            WorldRequest::ReadSign { sign_id } => WorldResponse::Reading {
-                result: self.read_sign(*sign_id),
+            WorldRequest::ReadSign { track_id } => WorldResponse::Reading {
+                result: self.read_sign(*track_id),
             },
             WorldRequest::GroundTruth => {
                 self.pace();
                 self.drain_inputs();
                 WorldResponse::GroundTruth {
                     pose: self.mapped_pose(),
+                    travelled_m: None,
                 }
             }
         }

@@ -14,8 +14,8 @@ use crate::geometry::{
     bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
 };
 use crate::world::{
-    GraphLocation, MotionCommand, MotionStatus, SignPlane, SignSighting, World, WorldRequest,
-    WorldResponse,
+    Location, MotionCommand, MotionStatus, Opening, SignPlane, SignSighting, World,
+    WorldRequest, WorldResponse,
 };
 use perception::{PerceptionModel, ViewGeometry};
 use rand::{Rng, SeedableRng};
@@ -29,8 +29,11 @@ pub struct SimConfig {
     pub camera_height_m: f64,
     pub sign_range_m: f64,
     pub max_view_angle_deg: f64,
-    /// Odometry drift: fraction of distance (1 sigma) and heading drift per metre.
+    /// Odometry drift: fraction of distance (1 sigma) and heading drift per metre;
+    /// `None`: exact odometry.
     pub odometry_noise: Option<OdometryNoise>,
+    /// How the robot's other sensors miss and err (openings, plates, board tracker).
+    pub sensors: SensorNoise,
     /// Plates (door signs) are read from this close.
     pub plate_radius_m: f64,
     /// Depth-based plane estimates: centroid and normal noise (1 sigma).
@@ -45,10 +48,98 @@ pub struct SimConfig {
     pub map_from_odom: Option<[f64; 3]>,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OdometryNoise {
+    /// Random error of each step, as a fraction of its length (1 sigma).
     pub distance_fraction: f64,
+    /// Random heading error per metre driven, degrees (1 sigma; a random walk).
     pub heading_deg_per_m: f64,
+    /// A wheel-radius error fixed for the run: the odometer's scale is off by a fraction
+    /// drawn once with this sigma.
+    pub scale_bias: f64,
+}
+
+impl OdometryNoise {
+    /// Wheel odometry with a gyro, as on a typical indoor base: about 2-3 % of distance
+    /// and a heading random walk of about 0.5 deg per metre.
+    pub const DEFAULT: OdometryNoise = OdometryNoise {
+        distance_fraction: 0.03,
+        heading_deg_per_m: 1.5,
+        scale_bias: 0.02,
+    };
+}
+
+/// Error rates of the simulated robot's sensors other than odometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorNoise {
+    /// Opening bearings, degrees (1 sigma).
+    pub opening_bearing_deg: f64,
+    /// Share of corridors not seen at a junction (a closed door, a corridor in shadow).
+    pub opening_miss: f64,
+    /// Chance that a junction shows a corridor that is not there (a recess, a glass
+    /// wall); taking it ends blocked.
+    pub opening_spurious: f64,
+    /// Chance that a legible door plate is not read on one look.
+    pub plate_miss: f64,
+    /// Chance that a plate read is misread (one character wrong).
+    pub plate_misread: f64,
+    /// Chance that a board re-acquired after leaving the view gets a new tracker id.
+    pub track_switch: f64,
+}
+
+impl SensorNoise {
+    /// Every sensor perfect: the idealised run, for comparison.
+    pub const IDEAL: SensorNoise = SensorNoise {
+        opening_bearing_deg: 0.0,
+        opening_miss: 0.0,
+        opening_spurious: 0.0,
+        plate_miss: 0.0,
+        plate_misread: 0.0,
+        track_switch: 0.0,
+    };
+    /// The default: a laser-scan corridor detector and an OCR plate reader of the kind
+    /// `ros mission` runs, with the miss rates seen on them.
+    pub const DEFAULT: SensorNoise = SensorNoise {
+        opening_bearing_deg: 4.0,
+        opening_miss: 0.03,
+        opening_spurious: 0.03,
+        plate_miss: 0.3,
+        plate_misread: 0.05,
+        track_switch: 0.05,
+    };
+}
+
+/// Which sensor models a simulated run uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Sensors {
+    /// Drifting odometry, noisy openings, missed and misread plates, tracker id switches.
+    #[default]
+    Noisy,
+    /// Exact odometry and perfect openings, plates and tracking (today's idealised run).
+    Ideal,
+}
+
+impl Sensors {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sensors::Noisy => "noisy",
+            Sensors::Ideal => "ideal",
+        }
+    }
+
+    /// Sets the odometry and sensor models of `config` to this choice.
+    pub fn apply(self, config: &mut SimConfig) {
+        match self {
+            Sensors::Noisy => {
+                config.odometry_noise = Some(OdometryNoise::DEFAULT);
+                config.sensors = SensorNoise::DEFAULT;
+            }
+            Sensors::Ideal => {
+                config.odometry_noise = None;
+                config.sensors = SensorNoise::IDEAL;
+            }
+        }
+    }
 }
 
 impl Default for SimConfig {
@@ -59,7 +150,8 @@ impl Default for SimConfig {
             camera_height_m: 1.2,
             sign_range_m: 30.0,
             max_view_angle_deg: 75.0,
-            odometry_noise: None,
+            odometry_noise: Some(OdometryNoise::DEFAULT),
+            sensors: SensorNoise::DEFAULT,
             plate_radius_m: 1.0,
             plane_noise_m: 0.02,
             plane_noise_deg: 1.0,
@@ -69,12 +161,45 @@ impl Default for SimConfig {
     }
 }
 
+/// Where the simulated robot truly is on the route graph (never shown to the core).
+#[derive(Clone, Debug, PartialEq)]
+enum OnGraph {
+    Node(usize),
+    Edge { edge: usize, along_m: f64 },
+    OffGraph,
+}
+
+/// The openings the robot's sensors showed at the junction it stands at: each handle
+/// with the edge it is (`None`: a spurious opening, no way through).
+#[derive(Clone, Debug)]
+struct SeenOpenings {
+    node: usize,
+    openings: Vec<(Option<usize>, Opening)>,
+}
+
 pub struct SimWorld {
     plan: Arc<FloorPlan>,
     config: SimConfig,
     pose: Pose2,
     odometry: Pose2,
-    location: GraphLocation,
+    /// Level of the start: odometry counts levels from it.
+    start_level: i64,
+    /// Odometer scale error fixed for the run (1 + bias).
+    odometry_scale: f64,
+    on_graph: OnGraph,
+    /// The openings last shown, valid until the robot leaves their junction.
+    seen_openings: Option<SeenOpenings>,
+    next_handle: u64,
+    /// The corridor being walked: the handle it was taken by and its edge.
+    walking: Option<(u64, usize)>,
+    /// Metres travelled, lift and stairs rides counted at their cost.
+    travelled_m: f64,
+    /// The board tracker: floor-plan sign id -> tracker id, the signs in the last frame,
+    /// and tracker id -> sign id for reads.
+    tracks: std::collections::BTreeMap<i64, i64>,
+    in_view: std::collections::BTreeSet<i64>,
+    track_sign: std::collections::BTreeMap<i64, i64>,
+    next_track: i64,
     rng: ChaCha8Rng,
     perception: Box<dyn PerceptionModel>,
     /// Signs bucketed by level and a grid of `sign_range_m` cells, so a camera frame only
@@ -113,7 +238,13 @@ impl SimWorld {
         let map_from_odom = config
             .map_from_odom
             .unwrap_or([pose.x_m, pose.y_m, pose.heading_rad]);
-        let odometry = odom_from_map_pose(&map_from_odom, &pose);
+        let mut odometry = odom_from_map_pose(&map_from_odom, &pose);
+        odometry.level = 0;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let odometry_scale = match config.odometry_noise {
+            Some(noise) if noise.scale_bias > 0.0 => 1.0 + gaussian(&mut rng) * noise.scale_bias,
+            _ => 1.0,
+        };
         let cell = config.sign_range_m.max(1.0);
         let mut sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>> =
             std::collections::BTreeMap::new();
@@ -126,12 +257,22 @@ impl SimWorld {
             clock_s: 0.0,
             rejoin_candidates: Vec::new(),
             sign_grid,
+            start_level: pose.level,
+            odometry_scale,
+            on_graph: OnGraph::Node(start_node),
+            seen_openings: None,
+            next_handle: 1,
+            walking: None,
+            travelled_m: 0.0,
+            tracks: std::collections::BTreeMap::new(),
+            in_view: std::collections::BTreeSet::new(),
+            track_sign: std::collections::BTreeMap::new(),
+            next_track: 1,
             plan,
             config,
             pose,
             odometry,
-            location: GraphLocation::Node { node: start_node },
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng,
             perception,
         }
     }
@@ -205,6 +346,36 @@ impl SimWorld {
         })
     }
 
+    /// Boards in view with tracker ids: a board keeps its id while it stays in view; one
+    /// that comes back into view may get a new one (`track_switch`).
+    fn tracked_sightings(&mut self) -> Vec<SignSighting> {
+        let mut signs = self.sightings();
+        let mut now = std::collections::BTreeSet::new();
+        for s in &mut signs {
+            let sign_id = s.track_id;
+            now.insert(sign_id);
+            let reacquired = !self.in_view.contains(&sign_id);
+            let switch = reacquired
+                && self.tracks.contains_key(&sign_id)
+                && self.config.sensors.track_switch > 0.0
+                && self.rng.random::<f64>() < self.config.sensors.track_switch;
+            let track = match self.tracks.get(&sign_id) {
+                Some(&t) if !switch => t,
+                _ => {
+                    let t = self.next_track;
+                    self.next_track += 1;
+                    self.tracks.insert(sign_id, t);
+                    self.track_sign.insert(t, sign_id);
+                    t
+                }
+            };
+            s.track_id = track;
+        }
+        self.in_view = now;
+        signs
+    }
+
+    /// Boards in view, identified by their floor-plan sign id (the tracker renames them).
     fn sightings(&mut self) -> Vec<SignSighting> {
         let plan = Arc::clone(&self.plan);
         if self.rendered.is_some() {
@@ -250,7 +421,7 @@ impl SimWorld {
             // Facing in the odometry frame: the map facing turned as odometry is turned.
             let facing = sign.facing_deg.to_radians() + normal_error + rot;
             out.push(SignSighting {
-                sign_id: sign.id,
+                track_id: sign.id,
                 distance_m: view.distance_m,
                 view_angle_deg: view.view_angle_deg,
                 plane: SignPlane {
@@ -264,24 +435,106 @@ impl SimWorld {
         out
     }
 
-    fn place_plates(&self) -> Vec<String> {
-        crate::world::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m)
+    /// Door plates as read: each legible plate may be missed or misread on this look.
+    fn place_plates(&mut self) -> Vec<String> {
+        let legible =
+            crate::world::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m);
+        let noise = self.config.sensors;
+        let mut out = Vec::new();
+        for name in legible {
+            if noise.plate_miss > 0.0 && self.rng.random::<f64>() < noise.plate_miss {
+                continue;
+            }
+            if noise.plate_misread > 0.0 && self.rng.random::<f64>() < noise.plate_misread {
+                out.push(misread(&name, &mut self.rng));
+            } else {
+                out.push(name);
+            }
+        }
+        out
     }
 
-    /// Corridors leaving the robot's node, bearings in the odometry frame.
-    fn openings(&self) -> Vec<crate::world::Opening> {
-        let GraphLocation::Node { node } = self.location else {
+    /// Where the robot is, as it knows it.
+    fn location(&self) -> Location {
+        match (&self.on_graph, self.walking) {
+            (OnGraph::Node(_), _) => Location::Junction,
+            (OnGraph::Edge { along_m, .. }, Some((handle, _))) => Location::Corridor {
+                opening: handle,
+                along_m: (along_m * 1000.0).round() / 1000.0,
+            },
+            _ => Location::OffRoute,
+        }
+    }
+
+    /// Corridors the robot sees leaving its junction, bearings in the odometry frame;
+    /// drawn once per arrival (the same answer until it moves on).
+    fn openings(&mut self) -> Vec<Opening> {
+        let OnGraph::Node(node) = self.on_graph else {
             return Vec::new();
         };
-        let rot = self.odometry.heading_rad - self.pose.heading_rad;
-        crate::world::on_plan::openings(&self.plan, node, rot.to_degrees())
+        if let Some(seen) = self.seen_openings.as_ref().filter(|s| s.node == node) {
+            return seen.openings.iter().map(|(_, o)| o.clone()).collect();
+        }
+        let rot_deg = (self.odometry.heading_rad - self.pose.heading_rad).to_degrees();
+        let noise = self.config.sensors;
+        let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg, 0);
+        let mut seen: Vec<(Option<usize>, Opening)> = Vec::new();
+        for (edge, mut o) in truth.iter().cloned() {
+            if noise.opening_miss > 0.0 && self.rng.random::<f64>() < noise.opening_miss {
+                continue;
+            }
+            if let Some(b) = o.bearing_deg.as_mut() {
+                *b = crate::geometry::wrap_deg(
+                    *b + gaussian(&mut self.rng) * noise.opening_bearing_deg,
+                );
+            }
+            o.width_m = (o.width_m + gaussian(&mut self.rng) * 0.2 * noise.opening_bearing_deg / 4.0)
+                .max(0.5);
+            seen.push((Some(edge), o));
+        }
+        if seen.is_empty() {
+            // A robot always sees the way it can move; keep the first true opening.
+            if let Some((edge, o)) = truth.first().cloned() {
+                seen.push((Some(edge), o));
+            }
+        }
+        if noise.opening_spurious > 0.0 && self.rng.random::<f64>() < noise.opening_spurious {
+            let bearing = crate::geometry::wrap_deg(self.rng.random_range(-180.0..180.0));
+            let clear = seen.iter().all(|(_, o)| {
+                o.bearing_deg
+                    .is_none_or(|b| bearing_difference_deg(b, bearing) > 40.0)
+            });
+            if clear {
+                seen.push((
+                    None,
+                    Opening {
+                        handle: 0,
+                        bearing_deg: Some(bearing),
+                        width_m: 1.0,
+                        level_change: 0,
+                    },
+                ));
+            }
+        }
+        crate::world::on_plan::sort_by_bearing(&mut seen);
+        for (_, o) in seen.iter_mut() {
+            o.handle = self.next_handle;
+            self.next_handle += 1;
+        }
+        let out = seen.iter().map(|(_, o)| o.clone()).collect();
+        self.seen_openings = Some(SeenOpenings {
+            node,
+            openings: seen,
+        });
+        out
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
     fn move_to(&mut self, x_m: f64, y_m: f64, heading_rad: f64, level: i64) {
         let step = self.pose.distance_to(x_m, y_m);
+        self.travelled_m += step;
         let turn = wrap_rad(heading_rad - self.pose.heading_rad);
-        let (mut odo_step, mut odo_turn) = (step, turn);
+        let (mut odo_step, mut odo_turn) = (step * self.odometry_scale, turn);
         if let Some(noise) = self.config.odometry_noise {
             odo_step += gaussian(&mut self.rng) * noise.distance_fraction * step;
             odo_turn += gaussian(&mut self.rng) * noise.heading_deg_per_m.to_radians() * step;
@@ -289,7 +542,8 @@ impl SimWorld {
         self.odometry.heading_rad = wrap_rad(self.odometry.heading_rad + odo_turn);
         self.odometry.x_m += odo_step * self.odometry.heading_rad.cos();
         self.odometry.y_m += odo_step * self.odometry.heading_rad.sin();
-        self.odometry.level = level;
+        // The robot knows the level changes it made (it rode the lift), not the level.
+        self.odometry.level = level - self.start_level;
         self.pose = Pose2 {
             x_m,
             y_m,
@@ -301,55 +555,89 @@ impl SimWorld {
     fn drive(&mut self, command: &MotionCommand, dt_s: f64) -> MotionStatus {
         let reach_m = self.config.speed_mps * dt_s.max(0.0);
         match *command {
-            MotionCommand::FollowEdge { edge } => {
-                let Some(e) = self.plan.edges.get(edge).filter(|e| e.walkable) else {
-                    return MotionStatus::Blocked {
-                        reason: format!("edge {edge} is not walkable"),
-                    };
-                };
-                let along = match self.location {
-                    GraphLocation::Node { node } if node == self.plan.edge_start(edge) => 0.0,
-                    GraphLocation::Edge { edge: on, along_m } if on == edge => along_m,
+            MotionCommand::TakeOpening { opening } => {
+                let edge = match (&self.on_graph, self.walking) {
+                    (OnGraph::Edge { edge, .. }, Some((handle, walking))) if handle == opening => {
+                        debug_assert_eq!(*edge, walking);
+                        walking
+                    }
+                    (OnGraph::Node(node), _) => {
+                        let shown = self
+                            .seen_openings
+                            .as_ref()
+                            .filter(|s| s.node == *node)
+                            .and_then(|s| s.openings.iter().find(|(_, o)| o.handle == opening));
+                        match shown {
+                            Some((Some(edge), _)) => *edge,
+                            Some((None, _)) => {
+                                return MotionStatus::Blocked {
+                                    reason: format!(
+                                        "opening {opening} is no way through (a recess or a wall)"
+                                    ),
+                                }
+                            }
+                            None => {
+                                return MotionStatus::Blocked {
+                                    reason: format!(
+                                        "opening {opening} is not one seen at this junction"
+                                    ),
+                                }
+                            }
+                        }
+                    }
                     _ => {
                         return MotionStatus::Blocked {
-                            reason: format!("robot is not on edge id {}", e.id),
+                            reason: format!("the robot is not at opening {opening}"),
                         }
                     }
                 };
+                let plan = Arc::clone(&self.plan);
+                let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {
+                    return MotionStatus::Blocked {
+                        reason: format!("opening {opening} is not walkable"),
+                    };
+                };
                 if self.config.blocked_edges.contains(&edge) {
                     return MotionStatus::Blocked {
-                        reason: format!("edge id {} is blocked", e.id),
+                        reason: format!("the corridor through opening {opening} is blocked"),
                     };
                 }
+                let along = match self.on_graph {
+                    OnGraph::Edge { along_m, .. } => along_m,
+                    _ => 0.0,
+                };
                 // Time runs on the edge's cost, so a lift with a cost but no length takes time.
                 let length = e.cost_m.max(1e-6);
                 let geometric = polyline_length(&e.points);
                 let new_along = (along + reach_m).min(length);
                 let (p, bearing) = point_along(&e.points, new_along / length * geometric);
-                let end = &self.plan.nodes[self.plan.edge_end(edge)];
+                let end = self.plan.edge_end(edge);
                 let heading = if geometric > 0.05 {
                     bearing
                 } else {
                     self.pose.heading_rad
                 };
                 let level = if new_along >= length {
-                    end.level
+                    self.plan.nodes[end].level
                 } else {
                     self.pose.level
                 };
                 self.move_to(p[0], p[1], heading, level);
                 if new_along >= length {
-                    self.location = GraphLocation::Node {
-                        node: self.plan.edge_end(edge),
-                    };
+                    self.travelled_m += (e.cost_m - geometric).max(0.0);
+                    self.on_graph = OnGraph::Node(end);
+                    self.walking = None;
+                    self.seen_openings = None;
                     MotionStatus::Done {
                         used_s: (length - along) / self.config.speed_mps,
                     }
                 } else {
-                    self.location = GraphLocation::Edge {
+                    self.on_graph = OnGraph::Edge {
                         edge,
                         along_m: new_along,
                     };
+                    self.walking = Some((opening, edge));
+                    self.seen_openings = None;
                     MotionStatus::Running
                 }
             }
@@ -358,6 +646,11 @@ impl SimWorld {
                 y_m,
                 heading_rad,
             } => {
+                if !(x_m.is_finite() && y_m.is_finite() && heading_rad.is_finite()) {
+                    return MotionStatus::Blocked {
+                        reason: "the target pose is not finite".into(),
+                    };
+                }
                 // The target is in the odometry frame: place it relative to where the robot
                 // believes it is, as a real controller driving on odometry would.
                 let rot = self.odometry.heading_rad - self.pose.heading_rad;
@@ -365,40 +658,44 @@ impl SimWorld {
                 let (c, s) = (rot.cos(), rot.sin());
                 let target_x = self.pose.x_m + c * dx + s * dy;
                 let target_y = self.pose.y_m - s * dx + c * dy;
-                if let Some(c) =
-                    crate::world::on_plan::rejoin_candidates(&self.plan, &self.location)
-                {
-                    self.rejoin_candidates = c;
+                let around = match self.on_graph {
+                    OnGraph::Node(node) => Some(vec![node]),
+                    OnGraph::Edge { edge, .. } => {
+                        Some(vec![self.plan.edge_start(edge), self.plan.edge_end(edge)])
+                    }
+                    OnGraph::OffGraph => None,
+                };
+                if let Some(around) = around {
+                    self.rejoin_candidates =
+                        crate::world::on_plan::rejoin_candidates(&self.plan, &around);
                 }
-                self.location = GraphLocation::OffGraph;
+                self.on_graph = OnGraph::OffGraph;
+                self.walking = None;
+                self.seen_openings = None;
                 self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
             MotionCommand::RejoinNearest => {
+                if let OnGraph::Node(_) = self.on_graph {
+                    return MotionStatus::Done { used_s: 0.0 };
+                }
                 let nearest = crate::world::on_plan::nearest_rejoin_node(
                     &self.plan,
                     &self.rejoin_candidates,
                     &self.pose,
                 );
-                match nearest {
-                    Some(node) => self.drive(&MotionCommand::RejoinGraph { node }, dt_s),
-                    None => MotionStatus::Blocked {
-                        reason: "no route node on this level".into(),
-                    },
-                }
-            }
-            MotionCommand::RejoinGraph { node } => {
-                let Some(n) = self.plan.nodes.get(node).cloned() else {
+                let Some(node) = nearest else {
                     return MotionStatus::Blocked {
-                        reason: format!("no node index {node}"),
+                        reason: "no junction on this level to return to".into(),
                     };
                 };
+                let n = self.plan.nodes[node].clone();
+                self.walking = None;
                 let status = self.straight_line(n.x_m, n.y_m, None, reach_m);
                 if matches!(status, MotionStatus::Done { .. }) {
-                    self.location = GraphLocation::Node { node };
-                    let level = n.level;
-                    self.pose.level = level;
+                    self.on_graph = OnGraph::Node(node);
+                    self.seen_openings = None;
                 } else {
-                    self.location = GraphLocation::OffGraph;
+                    self.on_graph = OnGraph::OffGraph;
                 }
                 status
             }
@@ -438,11 +735,11 @@ impl World for SimWorld {
         match request {
             WorldRequest::Localize => WorldResponse::Localized {
                 odometry: self.odometry,
-                location: self.location.clone(),
+                location: self.location(),
                 openings: self.openings(),
             },
             WorldRequest::Sightings => WorldResponse::Sightings {
-                signs: self.sightings(),
+                signs: self.tracked_sightings(),
             },
             WorldRequest::PlacePlates => WorldResponse::PlacePlates {
                 names: self.place_plates(),
@@ -454,12 +751,13 @@ impl World for SimWorld {
                 }
             }
             WorldRequest::Stop => WorldResponse::Stopped,
-            WorldRequest::ReadSign { sign_id } => {
+            WorldRequest::ReadSign { track_id } => {
                 let plan = Arc::clone(&self.plan);
-                let result = match plan.signs.iter().find(|s| s.id == *sign_id) {
-                    None => Err(format!("no sign with id {sign_id}")),
+                let sign_id = self.track_sign.get(track_id).copied();
+                let result = match sign_id.and_then(|id| plan.signs.iter().find(|s| s.id == id)) {
+                    None => Err(format!("no board is tracked as {track_id}")),
                     Some(sign) => match self.view_of(sign) {
-                        None => Err(format!("sign {sign_id} is not in view")),
+                        None => Err(format!("sign {track_id} is not in view")),
                         Some(view) => {
                             let camera = self.camera_pose();
                             let k = self.config.intrinsics;
@@ -474,10 +772,16 @@ impl World for SimWorld {
                         }
                     },
                 };
+                // The reader names the board the robot asked about, by its tracker id.
+                let result = result.map(|mut r| {
+                    r.track_id = *track_id;
+                    r
+                });
                 WorldResponse::Reading { result }
             }
             WorldRequest::GroundTruth => WorldResponse::GroundTruth {
                 pose: Some(self.pose),
+                travelled_m: Some(self.travelled_m),
             },
         }
     }
@@ -493,6 +797,36 @@ fn odom_from_map_pose(map_from_odom: &[f64; 3], p: &Pose2) -> Pose2 {
         heading_rad,
         level: p.level,
     }
+}
+
+/// `name` with one character misread the way OCR misreads plates: a letter swapped for
+/// a look-alike, or dropped.
+fn misread(name: &str, rng: &mut ChaCha8Rng) -> String {
+    const LOOK_ALIKE: [(char, char); 10] = [
+        ('O', '0'),
+        ('I', '1'),
+        ('S', '5'),
+        ('B', '8'),
+        ('E', 'F'),
+        ('a', 'o'),
+        ('e', 'c'),
+        ('l', 'I'),
+        ('n', 'h'),
+        ('r', 'n'),
+    ];
+    let chars: Vec<char> = name.chars().collect();
+    if chars.is_empty() {
+        return String::new();
+    }
+    let i = rng.random_range(0..chars.len());
+    let mut out: Vec<char> = chars.clone();
+    match LOOK_ALIKE.iter().find(|(a, b)| *a == chars[i] || *b == chars[i]) {
+        Some(&(a, b)) => out[i] = if chars[i] == a { b } else { a },
+        None => {
+            out.remove(i);
+        }
+    }
+    out.into_iter().collect()
 }
 
 /// One standard normal draw.
@@ -528,7 +862,11 @@ mod tests {
     fn world_at(plan: &Arc<FloorPlan>, x: f64, heading_deg: f64) -> SimWorld {
         let mut w = SimWorld::new(
             Arc::clone(plan),
-            SimConfig::default(),
+            SimConfig {
+                sensors: SensorNoise::IDEAL,
+                odometry_noise: None,
+                ..SimConfig::default()
+            },
             0,
             heading_deg.to_radians(),
             1,
@@ -598,10 +936,10 @@ mod tests {
     fn motion_follows_edges_at_speed_and_only_from_their_start() {
         let plan = corridor(false);
         let mut w = world_at(&plan, 0.0, 0.0);
-        let edge = plan.outgoing_walkable(0)[0];
+        let opening = w.openings()[0].handle;
         let mut t = 0.0;
         loop {
-            match w.drive(&MotionCommand::FollowEdge { edge }, 0.1) {
+            match w.drive(&MotionCommand::TakeOpening { opening }, 0.1) {
                 MotionStatus::Running => t += 0.1,
                 MotionStatus::Done { used_s } => {
                     t += used_s;
@@ -611,9 +949,11 @@ mod tests {
             }
         }
         assert!((t - 40.0).abs() < 1e-6, "40 m at 1 m/s took {t} s");
-        assert_eq!(w.location, GraphLocation::Node { node: 1 });
+        assert_eq!(w.on_graph, OnGraph::Node(1));
+        assert_eq!(w.location(), Location::Junction);
+        // The handle was for the junction left behind: no longer valid.
         assert!(matches!(
-            w.drive(&MotionCommand::FollowEdge { edge }, 0.1),
+            w.drive(&MotionCommand::TakeOpening { opening }, 0.1),
             MotionStatus::Blocked { .. }
         ));
     }
@@ -626,7 +966,9 @@ mod tests {
                 odometry_noise: noisy.then_some(OdometryNoise {
                     distance_fraction: 0.05,
                     heading_deg_per_m: 1.0,
+                    scale_bias: 0.02,
                 }),
+                sensors: SensorNoise::IDEAL,
                 ..SimConfig::default()
             };
             let mut w = SimWorld::new(
@@ -637,9 +979,9 @@ mod tests {
                 3,
                 Box::new(OraclePerception),
             );
-            let edge = plan.outgoing_walkable(0)[0];
+            let opening = w.openings()[0].handle;
             while matches!(
-                w.drive(&MotionCommand::FollowEdge { edge }, 0.5),
+                w.drive(&MotionCommand::TakeOpening { opening }, 0.5),
                 MotionStatus::Running
             ) {}
             let error = w.odometry.distance_to(w.pose.x_m, w.pose.y_m);

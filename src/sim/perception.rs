@@ -42,11 +42,11 @@ pub trait PerceptionModel: Send {
     /// Only models that look at pixels can; the others say so.
     fn read_unmapped_crop(
         &mut self,
-        sign_id: i64,
+        track_id: i64,
         _crop: &image::RgbImage,
     ) -> Result<SignReading, String> {
         Err(format!(
-            "board {sign_id} matches no sign of the floor plan, and the {} parser reads only \
+            "board {track_id} matches no sign of the floor plan, and the {} parser reads only \
              floor-plan signs (use a VLM)",
             self.name()
         ))
@@ -67,7 +67,7 @@ impl PerceptionModel for OraclePerception {
         _: &mut ChaCha8Rng,
     ) -> Result<SignReading, String> {
         Ok(SignReading {
-            sign_id: sign.id,
+            track_id: sign.id,
             cues: sign.cues.clone(),
             errors: Vec::new(),
         })
@@ -90,7 +90,7 @@ impl PerceptionModel for RecordedPerception {
     ) -> Result<SignReading, String> {
         match &sign.reading {
             Some(cues) => Ok(SignReading {
-                sign_id: sign.id,
+                track_id: sign.id,
                 cues: cues.clone(),
                 errors: Vec::new(),
             }),
@@ -248,7 +248,7 @@ impl PerceptionModel for NoisyPerception {
             }
         }
         Ok(SignReading {
-            sign_id: sign.id,
+            track_id: sign.id,
             cues,
             errors: Vec::new(),
         })
@@ -358,10 +358,10 @@ impl PerceptionModel for VlmPerception {
 
     fn read_unmapped_crop(
         &mut self,
-        sign_id: i64,
+        track_id: i64,
         crop: &image::RgbImage,
     ) -> Result<SignReading, String> {
-        self.parse_png(sign_id, &crate::sim::board::png_bytes(crop), None)
+        self.parse_png(track_id, &crate::sim::board::png_bytes(crop), None)
     }
 }
 
@@ -377,7 +377,7 @@ impl VlmPerception {
 
     fn parse_png(
         &mut self,
-        sign_id: i64,
+        track_id: i64,
         png: &[u8],
         key: Option<&str>,
     ) -> Result<SignReading, String> {
@@ -392,7 +392,7 @@ impl VlmPerception {
             ));
         }
         Ok(SignReading {
-            sign_id,
+            track_id,
             cues: voted.cues.into_iter().map(|v| v.cue).collect(),
             errors: voted.errors,
         })

@@ -131,7 +131,7 @@ impl RenderedCamera {
                 }
             };
             out.push(SignSighting {
-                sign_id: sign.id,
+                track_id: sign.id,
                 distance_m: seen.distance_m,
                 view_angle_deg: seen.view_angle_deg,
                 plane: seen.plane,

@@ -68,15 +68,40 @@ struct PlaceBearings {
 #[derive(Clone, Copy, Debug)]
 pub struct SeenOpening {
     pub bearing_deg: Option<f64>,
-    pub to_level: i64,
+    /// Levels the opening changes by (lifts and stairs), 0 for a corridor.
+    pub level_change: i64,
 }
 
 impl Belief {
-    /// A uniform belief over the route nodes of `level`.
-    pub fn uniform(plan: Arc<FloorPlan>, level: i64) -> Belief {
+    /// A uniform belief over every route node and yaw: the robot knows neither where it
+    /// is nor on which level.
+    pub fn uniform(plan: Arc<FloorPlan>) -> Belief {
+        Self::uniform_over(plan, None)
+    }
+
+    /// A uniform belief over the route nodes of `level` (a robot told its floor).
+    pub fn uniform_on_level(plan: Arc<FloorPlan>, level: i64) -> Belief {
+        Self::uniform_over(plan, Some(level))
+    }
+
+    /// All mass on one node and yaw: a robot told where it starts (the `oracle`).
+    pub fn known(plan: Arc<FloorPlan>, node: usize, yaw_deg: f64) -> Belief {
+        let mut b = Self::uniform_over(plan, None);
+        b.prob.iter_mut().for_each(|p| *p = 0.0);
+        if let Some(&r) = b.index_of.get(&node) {
+            let bin = ((wrap_deg(yaw_deg) + 360.0) / BIN_DEG).round() as usize % YAW_BINS;
+            b.prob[r * YAW_BINS + bin] = 1.0;
+        } else {
+            let n = b.prob.len().max(1) as f64;
+            b.prob.iter_mut().for_each(|p| *p = 1.0 / n);
+        }
+        b
+    }
+
+    fn uniform_over(plan: Arc<FloorPlan>, level: Option<i64>) -> Belief {
         let route: Vec<usize> = plan
             .route_nodes()
-            .filter(|&n| plan.nodes[n].level == level)
+            .filter(|&n| level.is_none_or(|l| plan.nodes[n].level == l))
             .collect();
         let all_route: Vec<usize> = plan.route_nodes().collect();
         let index_of: BTreeMap<usize, usize> =
@@ -135,8 +160,8 @@ impl Belief {
     }
 
     /// The junction moved from one node to another: `odom_delta` is the displacement in
-    /// the odometry frame, `to_level` the level arrived at.
-    pub fn motion_update(&mut self, odom_delta: [f64; 2], to_level: i64) {
+    /// the odometry frame, `level_change` the levels the robot rode up (or down).
+    pub fn motion_update(&mut self, odom_delta: [f64; 2], level_change: i64) {
         let length = odom_delta[0].hypot(odom_delta[1]);
         let sigma = 1.5 + 0.1 * length;
         let mut next = vec![0.0; self.prob.len()];
@@ -155,7 +180,7 @@ impl Belief {
                 ];
                 for &q in &self.near[r] {
                     let m = &self.plan.nodes[self.route[q]];
-                    if m.level != to_level {
+                    if m.level - n.level != level_change {
                         continue;
                     }
                     let w = [m.x_m - n.x_m - u[0], m.y_m - n.y_m - u[1]];
@@ -330,6 +355,18 @@ impl Belief {
         self.prob[r * YAW_BINS + b]
     }
 
+    /// The most probable level and its mass (the robot is not told its level).
+    pub fn level_estimate(&self) -> Option<(i64, f64)> {
+        let mut by_level: BTreeMap<i64, f64> = BTreeMap::new();
+        for (r, &n) in self.route.iter().enumerate() {
+            let mass: f64 = self.prob[r * YAW_BINS..(r + 1) * YAW_BINS].iter().sum();
+            *by_level.entry(self.plan.nodes[n].level).or_insert(0.0) += mass;
+        }
+        by_level
+            .into_iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+    }
+
     /// The most probable node and yaw, with the mass on that node within one yaw bin.
     pub fn top(&self) -> Hypothesis {
         let (best, _) =
@@ -386,7 +423,7 @@ mod tests {
     #[test]
     fn exact_readings_never_rule_out_the_true_pose_and_localize() {
         let plan = hospital();
-        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let mut belief = Belief::uniform_on_level(Arc::clone(&plan), 0);
         let yaw = 40.0;
         // Signs 0 and 2 stand at node 2 and node 7 of the hospital (ids 2 and 7).
         let n2 = plan.node_index(2).unwrap();
@@ -396,7 +433,7 @@ mod tests {
                 .into_iter()
                 .map(|e| SeenOpening {
                     bearing_deg: plan.edge_bearing_deg(e).map(|b| wrap_deg(b - yaw)),
-                    to_level: 0,
+                    level_change: 0,
                 })
                 .collect()
         };
@@ -421,7 +458,7 @@ mod tests {
     #[test]
     fn one_garbage_reading_does_not_destroy_the_true_hypothesis() {
         let plan = hospital();
-        let mut belief = Belief::uniform(Arc::clone(&plan), 0);
+        let mut belief = Belief::uniform_on_level(Arc::clone(&plan), 0);
         let n2 = plan.node_index(2).unwrap();
         belief.sign_update(&observed(&plan, 0, 0.0));
         belief.sign_update(&observed(&plan, 1, 0.0));

@@ -4,6 +4,7 @@
 //! against the floor plan.
 
 pub mod belief;
+pub mod junctions;
 
 use crate::cue::{Cue, Directions};
 use crate::floorplan::FloorPlan;
@@ -21,7 +22,7 @@ pub enum TopoNode {
     /// A sign read from a viewpoint (odometry frame).
     Sign {
         t_s: f64,
-        sign_id: i64,
+        track_id: i64,
         viewpoint: Pose2,
         facing_deg: f64,
     },
@@ -53,6 +54,8 @@ pub enum TopoEdge {
 #[derive(Default)]
 pub struct TopoMap {
     pub graph: DiGraph<TopoNode, TopoEdge>,
+    /// The junctions the robot recognised and the ways between them.
+    pub junctions: junctions::JunctionMemory,
     places: BTreeMap<String, NodeIndex>,
     last_keyframe: Option<NodeIndex>,
 }
@@ -64,6 +67,9 @@ pub struct TopoMapFile<'a> {
     pub version: u32,
     pub nodes: Vec<&'a TopoNode>,
     pub edges: Vec<TopoMapEdge<'a>>,
+    /// The robot's own junctions (odometry frame), with the ways it saw, took, found
+    /// blocked, and where they led.
+    pub junctions: &'a [junctions::Junction],
 }
 
 #[derive(Serialize)]
@@ -75,6 +81,12 @@ pub struct TopoMapEdge<'a> {
 }
 
 impl TopoMap {
+    /// The map with the mission's junction memory attached (for `--map-out`).
+    pub fn with_junctions(mut self, junctions: junctions::JunctionMemory) -> TopoMap {
+        self.junctions = junctions;
+        self
+    }
+
     pub fn add_keyframe(&mut self, t_s: f64, odometry: Pose2) {
         let k = self.graph.add_node(TopoNode::Keyframe { t_s, odometry });
         if let Some(prev) = self.last_keyframe {
@@ -92,14 +104,14 @@ impl TopoMap {
         &mut self,
         plan: Option<&FloorPlan>,
         t_s: f64,
-        sign_id: i64,
+        track_id: i64,
         viewpoint: Pose2,
         facing_deg: f64,
         cues: &[(Cue, Vec<f64>)],
     ) {
         let s = self.graph.add_node(TopoNode::Sign {
             t_s,
-            sign_id,
+            track_id,
             viewpoint,
             facing_deg,
         });
@@ -142,7 +154,7 @@ impl TopoMap {
     pub fn to_file(&self) -> TopoMapFile<'_> {
         TopoMapFile {
             format: "signnav-topomap",
-            version: 1,
+            version: 2,
             nodes: self.graph.node_weights().collect(),
             edges: self
                 .graph
@@ -153,6 +165,7 @@ impl TopoMap {
                     edge: e.weight(),
                 })
                 .collect(),
+            junctions: &self.junctions.junctions,
         }
     }
 }

@@ -1,0 +1,253 @@
+//! Where to go next at a junction: the edge-choice policies of the strategies, on the
+//! openings the robot sees and its own junction memory. The floor plan enters only
+//! through the belief (a confident hypothesis, or the `oracle`'s known start tracked by
+//! the same filter).
+
+use super::{dir_text, Mission, Strategy};
+use crate::cue::Cue;
+use crate::geometry::{bearing_difference_deg, wrap_deg};
+use crate::topomap::belief::LOCALIZED_THRESHOLD;
+use crate::topomap::junctions::{JunctionMemory, Way};
+use crate::world::World;
+
+/// A corridor within this of a wanted bearing is taken as that way.
+const TAKE_WITHIN_DEG: f64 = 45.0;
+/// A cue's bearing matches a corridor within this.
+const CUE_CORRIDOR_DEG: f64 = 60.0;
+
+impl<W: World> Mission<W> {
+    /// The way of the robot's memory that opening `i` is.
+    fn way_of(&self, i: usize) -> Option<&Way> {
+        let junction = self.junctions.get(self.junction?)?;
+        junction.ways.get(*self.opening_ways.get(i)?)
+    }
+
+    /// Index of the opening pointing back the way the robot came (its heading + 180).
+    fn reverse_opening(&self) -> Option<usize> {
+        let back = wrap_deg(self.travel_heading_deg()? + 180.0);
+        self.openings
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| o.bearing_deg.map(|b| (i, bearing_difference_deg(b, back))))
+            .filter(|(_, d)| *d <= 50.0)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    /// The level the robot is on, where the belief is confident of it.
+    fn level_known(&self) -> Option<i64> {
+        self.belief
+            .as_ref()
+            .and_then(|b| b.level_estimate())
+            .filter(|(_, p)| *p >= LOCALIZED_THRESHOLD)
+            .map(|(l, _)| l)
+    }
+
+    /// Picks the opening to take at the junction the robot stands at (an index into
+    /// `self.openings`), with the reason.
+    pub(super) fn choose_way(&self) -> Result<(usize, String), String> {
+        let taken = |i: usize| self.way_of(i).map_or(0, |w| w.taken);
+        let candidates: Vec<usize> = (0..self.openings.len())
+            .filter(|&i| self.way_of(i).is_none_or(|w| !w.blocked))
+            .collect();
+        if candidates.is_empty() {
+            return Err(format!(
+                "dead end: no open way at junction {}",
+                self.junction.unwrap_or(0)
+            ));
+        }
+        if let Some(pick) = self.way_from_belief(&candidates) {
+            return Ok(pick);
+        }
+        if self.config.strategy == Strategy::Oracle {
+            return Err("the oracle lost track of where it is".into());
+        }
+        let reverse = self.reverse_opening();
+        let heading = self.travel_heading_deg();
+        let diff = |i: usize, bearing: f64| {
+            self.openings[i]
+                .bearing_deg
+                .map_or(90.0, |b| bearing_difference_deg(b, bearing))
+        };
+        let goal_level = self.plan.nodes[self.plan.places[self.goal_place].access_nodes[0]].level;
+        let here_level = self.level_known();
+        // Vertical moves: take the lift or stairs towards the goal's level when one is here.
+        if let Some(here) = here_level.filter(|&l| l != goal_level) {
+            if let Some(&i) = candidates.iter().find(|&&i| {
+                let change = self.openings[i].level_change;
+                change != 0
+                    && (here + change - goal_level).abs() < (here - goal_level).abs()
+                    && taken(i) < self.config.max_edge_visits
+            }) {
+                return Ok((i, format!("changing level towards level {goal_level}")));
+            }
+        }
+        let junction = self.junction;
+        let guidance = self
+            .guidance
+            .as_ref()
+            .filter(|g| g.anchor_junction.is_some() && g.anchor_junction == junction)
+            .or_else(|| {
+                junction
+                    .and_then(|j| self.remembered_cues.get(&j))
+                    .map(|(_, g)| g)
+            });
+        if let Some(g) = guidance {
+            let closest = |i: usize| {
+                g.bearings_deg
+                    .iter()
+                    .map(|&x| diff(i, x))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let best = candidates
+                .iter()
+                .copied()
+                .min_by(|&a, &b| closest(a).total_cmp(&closest(b)).then(a.cmp(&b)));
+            if let Some(i) = best.filter(|&i| {
+                taken(i) < self.config.max_edge_visits && closest(i) <= CUE_CORRIDOR_DEG
+            }) {
+                return Ok((
+                    i,
+                    format!(
+                        "cue {:?} {} on sign {}",
+                        g.cue.place,
+                        dir_text(&g.cue),
+                        g.track_id
+                    ),
+                ));
+            }
+        }
+        let forward: Vec<usize> = candidates
+            .iter()
+            .copied()
+            .filter(|&i| Some(i) != reverse)
+            .collect();
+        if self.following_cue {
+            if let Some(h) = heading {
+                let straight = forward
+                    .iter()
+                    .copied()
+                    .filter(|&i| diff(i, h) <= CUE_CORRIDOR_DEG && taken(i) < 2)
+                    .min_by(|&a, &b| diff(a, h).total_cmp(&diff(b, h)).then(a.cmp(&b)));
+                if let Some(i) = straight {
+                    return Ok((i, "keeping on the way the cue pointed".into()));
+                }
+            }
+            if forward.len() == 1 && taken(forward[0]) < 2 {
+                return Ok((forward[0], "keeping on the way the cue pointed".into()));
+            }
+        }
+        // Explore: a way never taken here, else back along known ways to the nearest
+        // junction that still has one (the robot's own memory of where it has walked).
+        let leaves_goal_level = |i: usize| {
+            here_level == Some(goal_level) && self.openings[i].level_change != 0
+        };
+        let fresh = candidates
+            .iter()
+            .copied()
+            .filter(|&i| self.way_of(i).is_none_or(JunctionMemory::is_fresh) && !leaves_goal_level(i))
+            .min_by_key(|&i| {
+                (
+                    Some(i) == reverse,
+                    (heading.map_or(0.0, |h| diff(i, h)) * 10.0) as i64,
+                    i,
+                )
+            });
+        if let Some(i) = fresh {
+            return Ok((i, "exploring a way not taken yet".into()));
+        }
+        let from = self.junction.ok_or("no junction to explore from")?;
+        let on_goal_level = |j: &crate::topomap::junctions::Junction| {
+            // Levels relative to the start are comparable to the goal's once the belief
+            // knows the level the robot is on.
+            match (here_level, self.junctions.get(from)) {
+                (Some(here), Some(cur)) => here - cur.level + j.level == goal_level,
+                _ => true,
+            }
+        };
+        let way = self.junctions.way_to_frontier(from, on_goal_level);
+        match way.and_then(|w| self.opening_ways.iter().position(|&x| x == w)) {
+            Some(i) if candidates.contains(&i) => Ok((i, "heading back to ways not taken yet".into())),
+            _ => Err("explored every reachable way without finding the goal".into()),
+        }
+    }
+
+    /// With a confident floor-plan hypothesis: the opening along the plan's shortest path
+    /// to the goal.
+    fn way_from_belief(&self, candidates: &[usize]) -> Option<(usize, String)> {
+        let top = self.localized()?;
+        let plan = &self.plan;
+        let first = plan.first_edge_towards(top.node, &self.goal_distances)?;
+        let level_change = plan.nodes[plan.edge_end(first)].level - plan.nodes[top.node].level;
+        let pick = match plan.edge_bearing_deg(first) {
+            Some(b) => {
+                let want = wrap_deg(b - top.yaw_deg);
+                candidates
+                    .iter()
+                    .copied()
+                    .filter_map(|i| {
+                        self.openings[i]
+                            .bearing_deg
+                            .map(|ob| (i, bearing_difference_deg(ob, want)))
+                    })
+                    .filter(|(_, d)| *d <= TAKE_WITHIN_DEG)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(i, _)| i)
+            }
+            None => candidates.iter().copied().find(|&i| {
+                self.openings[i].bearing_deg.is_none()
+                    && self.openings[i].level_change == level_change
+            }),
+        }?;
+        Some((
+            pick,
+            format!(
+                "localized at node {}: shortest path to the goal",
+                top.node_id
+            ),
+        ))
+    }
+
+    /// The cue to follow from a reading: one naming the goal; else the one naming the
+    /// place the floor plan puts nearest the goal, if that place is nearer the goal than
+    /// the sign is. The second value names that place when it is not the goal.
+    pub(super) fn best_cue(&self, cues: &[Cue]) -> Option<(Cue, Option<String>)> {
+        let directional = |c: &&Cue| c.dir.iter().any(|d| d.navigation_offset_deg().is_some());
+        if let Some(c) = cues
+            .iter()
+            .filter(directional)
+            .find(|c| self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place))
+        {
+            return Some((c.clone(), None));
+        }
+        if self.config.strategy == Strategy::Mapless {
+            return None;
+        }
+        // Without a floor-plan position, any listed place nearer the goal than the
+        // farthest point of the map is worth heading for.
+        let here = self
+            .localized_node()
+            .map_or(f64::INFINITY, |n| self.goal_distances[n]);
+        cues.iter()
+            .filter(directional)
+            .filter_map(|c| {
+                let (p, _) = self.plan.find_place(&c.place)?;
+                let d = self.plan.places[p]
+                    .access_nodes
+                    .iter()
+                    .map(|&n| self.goal_distances[n])
+                    .fold(f64::INFINITY, f64::min);
+                (d < here).then_some((d, c))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.place.cmp(&b.1.place)))
+            .map(|(_, c)| {
+                (
+                    c.clone(),
+                    self.plan
+                        .find_place(&c.place)
+                        .map(|(p, _)| self.plan.places[p].name.clone()),
+                )
+            })
+    }
+
+}
