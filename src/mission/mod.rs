@@ -227,6 +227,8 @@ pub struct Mission<W: World> {
     /// The robot's own memory of junctions and the ways between them.
     junctions: JunctionMemory,
     last_choice_reason: String,
+    /// The goal's plate was read where the robot stands (cleared when it moves).
+    goal_plate_read: bool,
     arrived: bool,
     // the topo-semantic map and the floor-plan belief
     topomap: TopoMap,
@@ -345,6 +347,7 @@ impl<W: World> Mission<W> {
             leaving: None,
             junctions: JunctionMemory::default(),
             last_choice_reason: String::new(),
+            goal_plate_read: false,
             arrived: false,
             topomap: TopoMap::default(),
             belief: None,
@@ -578,18 +581,25 @@ impl<W: World> Mission<W> {
             })
     }
 
+    /// Whether the goal's door plate is read here. A plate read stays read until the
+    /// robot moves (plates are missed on some looks: one miss after a read does not
+    /// unread it).
     fn at_goal(&mut self) -> bool {
+        if self.goal_plate_read {
+            return true;
+        }
         let names = match self.call(WorldRequest::PlacePlates) {
             WorldResponse::PlacePlates { names } => names,
             _ => return false,
         };
         let goal = &self.plan.places[self.goal_place];
-        names.iter().any(|n| {
+        self.goal_plate_read = names.iter().any(|n| {
             std::iter::once(&goal.name)
                 .chain(&goal.aliases)
                 .any(|g| place_name_similarity(n, g) >= PLACE_MATCH_THRESHOLD)
                 && self.plan.find_place(n).map(|(p, _)| p) == Some(self.goal_place)
-        })
+        });
+        self.goal_plate_read
     }
 
     /// At most this many openings are taken from one localization (a junction has a
@@ -638,6 +648,8 @@ impl<W: World> Mission<W> {
             self.call(WorldRequest::Stop);
         }
         self.active_motion = Some((action, command.clone()));
+        // Driving moves the robot away from any plate it read.
+        self.goal_plate_read = false;
         match self.call(WorldRequest::Drive {
             command: command.clone(),
             dt_s,

@@ -59,9 +59,8 @@ impl<W: World> Mission<W> {
         if let Some(pick) = self.way_from_belief(&candidates) {
             return Ok(pick);
         }
-        if self.config.strategy == Strategy::Oracle {
-            return Err("the oracle lost track of where it is".into());
-        }
+        // At the goal's node the plan has no first edge: the tree notices the plate on
+        // its next look; meanwhile the choice falls through to the local rules.
         let reverse = self.reverse_opening();
         let heading = self.travel_heading_deg();
         let diff = |i: usize, bearing: f64| {
@@ -175,7 +174,12 @@ impl<W: World> Mission<W> {
     /// With a confident floor-plan hypothesis: the opening along the plan's shortest path
     /// to the goal.
     fn way_from_belief(&self, candidates: &[usize]) -> Option<(usize, String)> {
-        let top = self.localized()?;
+        // The oracle knows its start and tracks it: its best hypothesis is its position,
+        // however spread the filter is; the others act only on a confident one.
+        let top = match self.config.strategy {
+            Strategy::Oracle => self.belief.as_ref().map(|b| b.top())?,
+            _ => self.localized()?,
+        };
         let plan = &self.plan;
         let first = plan.first_edge_towards(top.node, &self.goal_distances)?;
         let level_change = plan.nodes[plan.edge_end(first)].level - plan.nodes[top.node].level;
