@@ -158,9 +158,8 @@ fn draw<DB: DrawingBackend>(
             .iter()
             .filter(|s| {
                 observations.iter().any(|o| {
-                    o.true_pose.is_some_and(|p| {
-                        p.level == s.level && p.distance_to(s.x_m, s.y_m) <= 8.0
-                    })
+                    o.true_pose
+                        .is_some_and(|p| p.level == s.level && p.distance_to(s.x_m, s.y_m) <= 8.0)
                 })
             })
             .map(|s| s.id)

@@ -177,7 +177,6 @@ pub trait World {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse;
 }
 
-
 /// What every world adapter that knows the floor plan (the simulator, and the ROS bridge
 /// for now) works out the same way from it. The core never calls these.
 pub mod on_plan {

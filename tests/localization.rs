@@ -127,8 +127,23 @@ fn every_strategy_runs_on_every_map_and_signs_beats_the_baselines() {
             Strategy::Explore,
             Strategy::Oracle,
         ] {
-            let reports = run_episodes(&plan, &tree, &episodes, strategy, "noisy", signnav::sim::Sensors::Noisy, 900.0).unwrap();
-            let s = summarize(&plan.name, strategy, "noisy", signnav::sim::Sensors::Noisy, &reports);
+            let reports = run_episodes(
+                &plan,
+                &tree,
+                &episodes,
+                strategy,
+                "noisy",
+                signnav::sim::Sensors::Noisy,
+                900.0,
+            )
+            .unwrap();
+            let s = summarize(
+                &plan.name,
+                strategy,
+                "noisy",
+                signnav::sim::Sensors::Noisy,
+                &reports,
+            );
             spl.insert(strategy.name(), s.mean_spl);
             match strategy {
                 Strategy::Signs => {
@@ -150,7 +165,20 @@ fn every_strategy_runs_on_every_map_and_signs_beats_the_baselines() {
                         "{}: a signs episode never localized",
                         plan.name
                     );
-                    assert!(reports.iter().all(|r| correct_after_two_signs(r).is_some()));
+                    let unjudged: Vec<String> = reports
+                        .iter()
+                        .filter(|r| correct_after_two_signs(r).is_none())
+                        .map(|r| {
+                            format!(
+                                "{} from {} seed {}: {:?}",
+                                r.goal,
+                                r.start_node,
+                                r.seed,
+                                r.belief.first()
+                            )
+                        })
+                        .collect();
+                    assert!(unjudged.is_empty(), "{}: {unjudged:?}", plan.name);
                 }
                 Strategy::Mapless => assert!(
                     s.success_rate >= 0.8,

@@ -120,7 +120,11 @@ fn mission_report(
 /// every byte of the report alone.
 #[test]
 fn scrambled_opening_handles_change_no_decision() {
-    for (map, goal) in [("hospital", "Tower B"), ("mall", "Cinema"), ("campus", "Robotics Lab")] {
+    for (map, goal) in [
+        ("hospital", "Tower B"),
+        ("mall", "Cinema"),
+        ("campus", "Robotics Lab"),
+    ] {
         let plan = plan(map);
         for seed in [3u64, 17] {
             let (plain, _) = mission_report(&plan, goal, seed, None, false);
@@ -167,9 +171,15 @@ fn runs_with_drifting_sensors_are_byte_identical_per_seed() {
     let plan = plan("mall");
     let (a, ra) = mission_report(&plan, "Cinema", 9, None, true);
     let (b, rb) = mission_report(&plan, "Cinema", 9, None, true);
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
     assert_eq!(ra, rb);
     // And drift is on: odometry and truth part ways.
     let (c, _) = mission_report(&plan, "Cinema", 10, None, false);
-    assert_ne!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&c).unwrap());
+    assert_ne!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&c).unwrap()
+    );
 }

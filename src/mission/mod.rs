@@ -121,13 +121,19 @@ impl MissionConfig {
     /// recording's header, a benchmark): one check for every entry point.
     pub fn validate(&self) -> Result<(), MissionError> {
         let bad = |what: &str, v: f64, rule: &str| {
-            Err(MissionError::BadConfig(format!("{what} must be {rule}, got {v}")))
+            Err(MissionError::BadConfig(format!(
+                "{what} must be {rule}, got {v}"
+            )))
         };
         if !(self.dt_s.is_finite() && self.dt_s >= 0.001 && self.dt_s <= 1.0) {
             return bad("the tick length dt_s", self.dt_s, "from 0.001 to 1 s");
         }
         if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
-            return bad("the time limit max_time_s", self.max_time_s, "a positive number of seconds");
+            return bad(
+                "the time limit max_time_s",
+                self.max_time_s,
+                "a positive number of seconds",
+            );
         }
         if self.max_time_s / self.dt_s > MAX_TICKS {
             return bad(
@@ -137,10 +143,18 @@ impl MissionConfig {
             );
         }
         if !(self.success_radius_m.is_finite() && self.success_radius_m > 0.0) {
-            return bad("the success radius", self.success_radius_m, "a positive number of metres");
+            return bad(
+                "the success radius",
+                self.success_radius_m,
+                "a positive number of metres",
+            );
         }
         if !(self.trigger_range_m.is_finite() && self.trigger_range_m > 0.0) {
-            return bad("the trigger range", self.trigger_range_m, "a positive number of metres");
+            return bad(
+                "the trigger range",
+                self.trigger_range_m,
+                "a positive number of metres",
+            );
         }
         if !self.start_yaw_deg.is_finite() {
             return bad("the start yaw", self.start_yaw_deg, "finite");
@@ -572,7 +586,8 @@ impl<W: World> Mission<W> {
             .filter(|s| s.distance_m <= range_m)
             .filter(|s| !self.read.contains(&s.track_id))
             .filter(|s| {
-                self.attempts.get(&s.track_id).copied().unwrap_or(0) < self.config.max_parse_attempts
+                self.attempts.get(&s.track_id).copied().unwrap_or(0)
+                    < self.config.max_parse_attempts
             })
             .min_by(|a, b| {
                 a.distance_m
@@ -617,7 +632,9 @@ impl<W: World> Mission<W> {
                 && odometry.y_m.is_finite()
                 && odometry.heading_rad.is_finite();
             if !finite {
-                self.failure = Some(format!("the world reported a non-finite odometry pose: {odometry:?}"));
+                self.failure = Some(format!(
+                    "the world reported a non-finite odometry pose: {odometry:?}"
+                ));
                 return;
             }
             // A replayed or remote world may answer nonsense: keep only usable openings.
@@ -852,7 +869,11 @@ impl<W: World> Mission<W> {
     /// The cue read last applies at the junction the robot returns to; remember it there
     /// (a cue naming the goal is not replaced by one naming a nearby place).
     fn anchor_guidance(&mut self, junction: usize) {
-        let Some(g) = self.guidance.as_mut().filter(|g| g.anchor_junction.is_none()) else {
+        let Some(g) = self
+            .guidance
+            .as_mut()
+            .filter(|g| g.anchor_junction.is_none())
+        else {
             return;
         };
         g.anchor_junction = Some(junction);
@@ -882,7 +903,6 @@ impl<W: World> Mission<W> {
             .map(Belief::top)
             .filter(|h| h.probability >= LOCALIZED_THRESHOLD)
     }
-
 }
 
 fn round2(v: f64) -> f64 {

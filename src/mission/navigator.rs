@@ -138,13 +138,14 @@ impl<W: World> Mission<W> {
         }
         // Explore: a way never taken here, else back along known ways to the nearest
         // junction that still has one (the robot's own memory of where it has walked).
-        let leaves_goal_level = |i: usize| {
-            here_level == Some(goal_level) && self.openings[i].level_change != 0
-        };
+        let leaves_goal_level =
+            |i: usize| here_level == Some(goal_level) && self.openings[i].level_change != 0;
         let fresh = candidates
             .iter()
             .copied()
-            .filter(|&i| self.way_of(i).is_none_or(JunctionMemory::is_fresh) && !leaves_goal_level(i))
+            .filter(|&i| {
+                self.way_of(i).is_none_or(JunctionMemory::is_fresh) && !leaves_goal_level(i)
+            })
             .min_by_key(|&i| {
                 (
                     Some(i) == reverse,
@@ -166,7 +167,9 @@ impl<W: World> Mission<W> {
         };
         let way = self.junctions.way_to_frontier(from, on_goal_level);
         match way.and_then(|w| self.opening_ways.iter().position(|&x| x == w)) {
-            Some(i) if candidates.contains(&i) => Ok((i, "heading back to ways not taken yet".into())),
+            Some(i) if candidates.contains(&i) => {
+                Ok((i, "heading back to ways not taken yet".into()))
+            }
             _ => Err("explored every reachable way without finding the goal".into()),
         }
     }
@@ -253,5 +256,4 @@ impl<W: World> Mission<W> {
                 )
             })
     }
-
 }

@@ -1173,16 +1173,20 @@ impl RosWorld {
                 tracing::warn!("cannot save {}: {e}", path.display());
             }
         }
-        let view = self.sightings.iter().find(|s| s.track_id == track_id).map_or(
-            ViewGeometry {
-                distance_m: 0.0,
-                view_angle_deg: 0.0,
-            },
-            |s| ViewGeometry {
-                distance_m: s.distance_m,
-                view_angle_deg: s.view_angle_deg,
-            },
-        );
+        let view = self
+            .sightings
+            .iter()
+            .find(|s| s.track_id == track_id)
+            .map_or(
+                ViewGeometry {
+                    distance_m: 0.0,
+                    view_angle_deg: 0.0,
+                },
+                |s| ViewGeometry {
+                    distance_m: s.distance_m,
+                    view_angle_deg: s.view_angle_deg,
+                },
+            );
         let plan = Arc::clone(&self.plan);
         let reading = match plan.signs.iter().find(|s| s.id == track_id) {
             Some(sign) => self

@@ -14,8 +14,8 @@ use crate::geometry::{
     bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
 };
 use crate::world::{
-    Location, MotionCommand, MotionStatus, Opening, SignPlane, SignSighting, World,
-    WorldRequest, WorldResponse,
+    Location, MotionCommand, MotionStatus, Opening, SignPlane, SignSighting, World, WorldRequest,
+    WorldResponse,
 };
 use perception::{PerceptionModel, ViewGeometry};
 use rand::{Rng, SeedableRng};
@@ -488,7 +488,8 @@ impl SimWorld {
                     *b + gaussian(&mut self.rng) * noise.opening_bearing_deg,
                 );
             }
-            o.width_m = (o.width_m + gaussian(&mut self.rng) * 0.2 * noise.opening_bearing_deg / 4.0)
+            o.width_m = (o.width_m
+                + gaussian(&mut self.rng) * 0.2 * noise.opening_bearing_deg / 4.0)
                 .max(0.5);
             seen.push((Some(edge), o));
         }
@@ -820,7 +821,10 @@ fn misread(name: &str, rng: &mut ChaCha8Rng) -> String {
     }
     let i = rng.random_range(0..chars.len());
     let mut out: Vec<char> = chars.clone();
-    match LOOK_ALIKE.iter().find(|(a, b)| *a == chars[i] || *b == chars[i]) {
+    match LOOK_ALIKE
+        .iter()
+        .find(|(a, b)| *a == chars[i] || *b == chars[i])
+    {
         Some(&(a, b)) => out[i] = if chars[i] == a { b } else { a },
         None => {
             out.remove(i);

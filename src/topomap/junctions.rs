@@ -170,26 +170,36 @@ impl JunctionMemory {
         // Link the corridor walked: the way taken leads here, and the way pointing back
         // along the arrival heading leads there.
         if let Some((from, way)) = came_by {
-            if let Some(w) = self
+            let came = self
                 .junctions
                 .get_mut(from)
                 .and_then(|j| j.ways.get_mut(way))
-            {
-                w.leads_to = Some(junction);
-            }
-            let back = crate::geometry::wrap_deg(pose.heading_rad.to_degrees() + 180.0);
+                .map(|w| {
+                    w.leads_to = Some(junction);
+                    (w.bearing_deg, w.level_change)
+                });
             let j = &mut self.junctions[junction];
-            let back_way = ways
-                .iter()
-                .copied()
-                .filter_map(|w| {
-                    j.ways[w]
-                        .bearing_deg
-                        .map(|b| (w, bearing_difference_deg(b, back)))
-                })
-                .filter(|(_, d)| *d <= 50.0)
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(w, _)| w);
+            let back_way = match came {
+                // A lift or stairs: the way back is the shaft going the other way.
+                Some((None, change)) => ways.iter().copied().find(|&w| {
+                    j.ways[w].bearing_deg.is_none() && j.ways[w].level_change == -change
+                }),
+                // A corridor: the way pointing back along the arrival heading.
+                Some((Some(_), _)) => {
+                    let back = crate::geometry::wrap_deg(pose.heading_rad.to_degrees() + 180.0);
+                    ways.iter()
+                        .copied()
+                        .filter_map(|w| {
+                            j.ways[w]
+                                .bearing_deg
+                                .map(|b| (w, bearing_difference_deg(b, back)))
+                        })
+                        .filter(|(_, d)| *d <= 50.0)
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .map(|(w, _)| w)
+                }
+                None => None,
+            };
             if let Some(w) = back_way {
                 if from != junction && j.ways[w].leads_to.is_none() {
                     j.ways[w].leads_to = Some(from);
@@ -286,12 +296,20 @@ impl JunctionMemory {
     /// The way to take at `from` on the shortest known route (over ways that lead to
     /// known junctions) to another junction that still has a fresh way, preferring
     /// junctions that `prefer` accepts.
-    pub fn way_to_frontier(&self, from: usize, prefer: impl Fn(&Junction) -> bool) -> Option<usize> {
+    pub fn way_to_frontier(
+        &self,
+        from: usize,
+        prefer: impl Fn(&Junction) -> bool,
+    ) -> Option<usize> {
         self.way_to_frontier_where(from, &prefer)
             .or_else(|| self.way_to_frontier_where(from, &|_| true))
     }
 
-    fn way_to_frontier_where(&self, from: usize, accept: &dyn Fn(&Junction) -> bool) -> Option<usize> {
+    fn way_to_frontier_where(
+        &self,
+        from: usize,
+        accept: &dyn Fn(&Junction) -> bool,
+    ) -> Option<usize> {
         use std::cmp::Reverse;
         let n = self.junctions.len();
         if from >= n {
@@ -375,7 +393,12 @@ mod tests {
     #[test]
     fn a_junction_is_recognised_despite_drift_and_a_missed_opening() {
         let mut m = JunctionMemory::default();
-        let a = m.arrive(&pose(0.0, 0.0, 0.0), &openings(&[0.0, 90.0, 180.0]), None, None);
+        let a = m.arrive(
+            &pose(0.0, 0.0, 0.0),
+            &openings(&[0.0, 90.0, 180.0]),
+            None,
+            None,
+        );
         assert!(!a.recognised);
         m.mark_taken(a.junction, a.ways[0]);
         let b = m.arrive(
@@ -387,8 +410,14 @@ mod tests {
         assert_ne!(b.junction, a.junction);
         // The way back from b leads to a, and a's way 0 leads to b.
         let back = b.ways[0];
-        assert_eq!(m.get(b.junction).unwrap().ways[back].leads_to, Some(a.junction));
-        assert_eq!(m.get(a.junction).unwrap().ways[a.ways[0]].leads_to, Some(b.junction));
+        assert_eq!(
+            m.get(b.junction).unwrap().ways[back].leads_to,
+            Some(a.junction)
+        );
+        assert_eq!(
+            m.get(a.junction).unwrap().ways[a.ways[0]].leads_to,
+            Some(b.junction)
+        );
         m.mark_taken(b.junction, back);
         // Back at a with 1.5 m of drift, 8 degrees of heading error, and the 90-degree
         // corridor missed.
@@ -428,7 +457,9 @@ mod tests {
             Some((a.junction, a.ways[0])),
             None,
         );
-        assert!(!JunctionMemory::is_fresh(&m.get(b.junction).unwrap().ways[b.ways[0]]));
+        assert!(!JunctionMemory::is_fresh(
+            &m.get(b.junction).unwrap().ways[b.ways[0]]
+        ));
         assert_eq!(m.way_to_frontier(b.junction, |_| true), Some(b.ways[0]));
         // Nothing fresh anywhere once a's second way is blocked.
         m.mark_blocked(a.junction, a.ways[1]);
