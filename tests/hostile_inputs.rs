@@ -1,0 +1,152 @@
+//! Inputs a hostile or careless user gives: every run ends, bad input exits 2 with the
+//! reason, a run that did not do what it should exits 1. (Issue "Bounded and lossless":
+//! classes 1 and 4 so far.)
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs signnav with a hard wall-clock bound, so a hang fails the test instead of
+/// freezing the suite.
+fn signnav(args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run signnav");
+    let started = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if started.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("signnav {args:?} did not end within 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_zero_time_loop_is_refused_before_it_can_freeze_a_mission() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, tree) in [
+        r#"{"While":[{"Action":"WaitUntilAtGoal"},[{"Wait":0.0}]]}"#,
+        r#"{"While":[{"Action":"WaitUntilAtGoal"},[{"Wait":1e-300}]]}"#,
+        r#"{"Timeout":[0.0,{"Action":"FollowGoal"}]}"#,
+        r#"{"While":[{"Action":"WaitUntilAtGoal"},[{"Wait":-1.0}]]}"#,
+        r#"{"Sequence":[{"Wait":1e300}]}"#,
+    ]
+    .iter()
+    .enumerate()
+    {
+        let path = dir.path().join(format!("t{i}.json"));
+        std::fs::write(&path, tree).unwrap();
+        let out = signnav(&[
+            "-q",
+            "mission",
+            "--tree",
+            path.to_str().unwrap(),
+            "--max-time-s",
+            "0.1",
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{tree}: {stderr}");
+        assert!(stderr.contains("time must be"), "{tree}: {stderr}");
+    }
+    // The shortest allowed wait in a loop ends at the time limit.
+    let path = dir.path().join("ok.json");
+    std::fs::write(
+        &path,
+        r#"{"While":[{"Action":"WaitUntilAtGoal"},[{"Wait":0.01}]]}"#,
+    )
+    .unwrap();
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--tree",
+        path.to_str().unwrap(),
+        "--max-time-s",
+        "2",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A recording is checked as the flags are: its tree, its numbers and its map name.
+#[test]
+fn a_hostile_recording_header_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.jsonl");
+    let out = signnav(&["-q", "mission", "--record", rec.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let (header, calls) = text.split_once('\n').unwrap();
+    let header: serde_json::Value = serde_json::from_str(header).unwrap();
+    let cases: Vec<(&str, serde_json::Value, &str)> = vec![
+        ("tree", serde_json::json!({"Sequence": []}), "no children"),
+        ("tree", serde_json::json!({"Wait": 0.0}), "time must be"),
+        ("dt_s", serde_json::json!(0.0), "dt_s"),
+        ("max_time_s", serde_json::json!(-5.0), "max_time_s"),
+        (
+            "map",
+            serde_json::json!("../../etc/passwd"),
+            "not a plain name",
+        ),
+        ("version", serde_json::json!(1), "predates"),
+    ];
+    for (field, value, expect) in cases {
+        let mut h = header.clone();
+        h[field] = value.clone();
+        let path = dir.path().join(format!("bad_{field}.jsonl"));
+        std::fs::write(&path, format!("{h}\n{calls}")).unwrap();
+        let out = signnav(&["-q", "replay", path.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{field}={value}: {stderr}");
+        assert!(stderr.contains(expect), "{field}={value}: {stderr}");
+    }
+}
+
+#[test]
+fn a_replay_that_diverges_exits_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.jsonl");
+    let out = signnav(&["-q", "mission", "--record", rec.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    let blind = dir.path().join("blind.json");
+    std::fs::write(
+        &blind,
+        r#"{"Sequence": [{"While": [{"Action": "WaitUntilAtGoal"}, [{"Action": "ChooseGoal"}, {"AlwaysSucceed": {"Action": "FollowGoal"}}]]}, {"Action": "DeclareArrival"}]}"#,
+    )
+    .unwrap();
+    let out = signnav(&[
+        "-q",
+        "replay",
+        rec.to_str().unwrap(),
+        "--tree",
+        blind.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let same = signnav(&["-q", "replay", rec.to_str().unwrap()]);
+    assert_eq!(same.status.code(), Some(0));
+}
