@@ -7,8 +7,9 @@ cd "$(dirname "$0")/.."
 episodes="${1:-500}"
 out="${2:-target/bench}"
 mkdir -p "$out/maps"
-cargo build --release --quiet
-bin=target/release/signnav
+# The dev profile of this crate is optimised (Cargo.toml), so no release build is needed.
+cargo build --quiet
+bin=target/debug/signnav
 cp maps/*.geojson "$out/maps/"
 "$bin" -q map signage fixtures/nus_navgraph.geojson --out "$out/maps/nus_signed.geojson"
 "$bin" bench --maps "$out/maps" --episodes "$episodes" --seed 0 \
