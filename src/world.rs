@@ -180,18 +180,145 @@ pub trait World {
 /// What every world adapter that knows the floor plan (the simulator, and the ROS bridge
 /// for now) works out the same way from it. The core never calls these.
 pub mod on_plan {
-    use super::Opening;
+    use super::{Location, Opening};
     use crate::floorplan::FloorPlan;
     use crate::geometry::Pose2;
 
+    /// Where an adapter that knows the floor plan has the robot. Never sent to the core,
+    /// which gets a [`Location`] without indices.
+    #[derive(Clone, Debug, PartialEq)]
+    pub enum PlanPosition {
+        Node(usize),
+        Edge { edge: usize, along_m: f64 },
+        OffGraph,
+    }
+
+    impl PlanPosition {
+        /// The route nodes around the robot (where a detour leaving from here may
+        /// rejoin); `None` off the graph.
+        pub fn around(&self, plan: &FloorPlan) -> Option<Vec<usize>> {
+            match *self {
+                PlanPosition::Node(node) => Some(vec![node]),
+                PlanPosition::Edge { edge, .. } => {
+                    Some(vec![plan.edge_start(edge), plan.edge_end(edge)])
+                }
+                PlanPosition::OffGraph => None,
+            }
+        }
+    }
+
+    /// An opening shown to the core with the edge it is (`None`: no way through).
+    pub type ShownOpening = (Option<usize>, Opening);
+
+    /// The adapter's side of opening handles: the openings it showed at a junction
+    /// (each with its edge, `None` for one that is no way through), and the corridor
+    /// being walked with the handle it was taken by. Handles come from one counter, in
+    /// bearing order at each junction, so they say nothing about the plan's numbering,
+    /// and a stale one is recognisably stale.
+    #[derive(Clone, Debug)]
+    pub struct OpeningHandles {
+        shown: Option<(usize, Vec<ShownOpening>)>,
+        walking: Option<(u64, usize)>,
+        next_handle: u64,
+    }
+
+    impl Default for OpeningHandles {
+        fn default() -> Self {
+            OpeningHandles {
+                shown: None,
+                walking: None,
+                next_handle: 1,
+            }
+        }
+    }
+
+    impl OpeningHandles {
+        /// What was shown at `node`, if it was the last junction shown.
+        pub fn shown_at(&self, node: usize) -> Option<Vec<Opening>> {
+            self.shown
+                .as_ref()
+                .filter(|(at, _)| *at == node)
+                .map(|(_, v)| v.iter().map(|(_, o)| o.clone()).collect())
+        }
+
+        /// Shows `openings` at `node`: sorts them by bearing and gives them handles.
+        pub fn show(
+            &mut self,
+            node: usize,
+            mut openings: Vec<(Option<usize>, Opening)>,
+        ) -> Vec<Opening> {
+            sort_by_bearing(&mut openings);
+            for (_, o) in openings.iter_mut() {
+                o.handle = self.next_handle;
+                self.next_handle += 1;
+            }
+            let out = openings.iter().map(|(_, o)| o.clone()).collect();
+            self.shown = Some((node, openings));
+            out
+        }
+
+        /// The core's view of `position`.
+        pub fn location(&self, position: &PlanPosition) -> Location {
+            match (position, self.walking) {
+                (PlanPosition::Node(_), _) => Location::Junction,
+                (PlanPosition::Edge { along_m, .. }, Some((opening, _))) => Location::Corridor {
+                    opening,
+                    along_m: (along_m * 1000.0).round() / 1000.0,
+                },
+                _ => Location::OffRoute,
+            }
+        }
+
+        /// The edge `TakeOpening { opening }` means from `position`, or why it means none.
+        pub fn resolve(&self, position: &PlanPosition, opening: u64) -> Result<usize, String> {
+            match (position, self.walking) {
+                (PlanPosition::Edge { .. }, Some((handle, edge))) if handle == opening => Ok(edge),
+                (PlanPosition::Node(node), _) => {
+                    let shown = self
+                        .shown
+                        .as_ref()
+                        .filter(|(at, _)| at == node)
+                        .and_then(|(_, v)| v.iter().find(|(_, o)| o.handle == opening));
+                    match shown {
+                        Some((Some(edge), _)) => Ok(*edge),
+                        Some((None, _)) => Err(format!(
+                            "opening {opening} is no way through (a recess or a wall)"
+                        )),
+                        None => Err(format!(
+                            "opening {opening} is not one seen at this junction"
+                        )),
+                    }
+                }
+                _ => Err(format!("the robot is not at opening {opening}")),
+            }
+        }
+
+        /// The robot set off along `edge` through `opening`: the junction's handles are
+        /// spent, that one stays valid for resuming the corridor.
+        pub fn walk(&mut self, opening: u64, edge: usize) {
+            self.walking = Some((opening, edge));
+            self.shown = None;
+        }
+
+        /// The edge being walked, if any.
+        pub fn walking_edge(&self) -> Option<usize> {
+            self.walking.map(|(_, e)| e)
+        }
+
+        /// The robot reached a junction or left the corridors: every handle is spent.
+        pub fn moved_on(&mut self) {
+            self.walking = None;
+            self.shown = None;
+        }
+    }
+
     /// Corridors leaving `node` with the walkable edge each one is, bearings turned by
-    /// `odom_from_map_deg` into the odometry frame, handles `first_handle..` in bearing
-    /// order (so a handle says nothing about the plan's numbering).
+    /// `odom_from_map_deg` into the odometry frame; handles are given by
+    /// [`OpeningHandles::show`].
     pub fn openings(
         plan: &FloorPlan,
         node: usize,
         odom_from_map_deg: f64,
-        first_handle: u64,
     ) -> Vec<(usize, Opening)> {
         let level = plan.nodes[node].level;
         let mut out: Vec<(usize, Opening)> = plan
@@ -211,15 +338,14 @@ pub mod on_plan {
                 )
             })
             .collect();
+        // In bearing order, so noise drawn per opening does not depend on the plan's
+        // edge numbering.
         sort_by_bearing(&mut out);
-        for (i, (_, o)) in out.iter_mut().enumerate() {
-            o.handle = first_handle + i as u64;
-        }
         out
     }
 
     /// Bearing order (shafts last, by level change), the order handles are given in.
-    pub fn sort_by_bearing<T>(openings: &mut [(T, Opening)]) {
+    fn sort_by_bearing<T>(openings: &mut [(T, Opening)]) {
         openings.sort_by(|(_, a), (_, b)| {
             let key = |o: &Opening| (o.bearing_deg.is_none(), o.level_change);
             key(a).cmp(&key(b)).then(

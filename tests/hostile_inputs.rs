@@ -33,6 +33,19 @@ fn signnav(args: &[&str]) -> Output {
     }
 }
 
+/// Records the default mission into `dir` and returns the recording's path.
+fn record_default_mission(dir: &std::path::Path) -> PathBuf {
+    let rec = dir.join("run.jsonl");
+    let out = signnav(&["-q", "mission", "--record", rec.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    rec
+}
+
 #[test]
 fn a_zero_time_loop_is_refused_before_it_can_freeze_a_mission() {
     let dir = tempfile::tempdir().unwrap();
@@ -87,14 +100,7 @@ fn a_zero_time_loop_is_refused_before_it_can_freeze_a_mission() {
 #[test]
 fn a_hostile_recording_header_is_refused_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("run.jsonl");
-    let out = signnav(&["-q", "mission", "--record", rec.to_str().unwrap()]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let rec = record_default_mission(dir.path());
     let text = std::fs::read_to_string(&rec).unwrap();
     let (header, calls) = text.split_once('\n').unwrap();
     let header: serde_json::Value = serde_json::from_str(header).unwrap();
@@ -125,9 +131,7 @@ fn a_hostile_recording_header_is_refused_with_exit_2() {
 #[test]
 fn a_replay_that_diverges_exits_1() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("run.jsonl");
-    let out = signnav(&["-q", "mission", "--record", rec.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(0));
+    let rec = record_default_mission(dir.path());
     let blind = dir.path().join("blind.json");
     std::fs::write(
         &blind,

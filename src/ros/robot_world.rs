@@ -25,15 +25,6 @@
 //! Everything the robot reads is published: each parsed sign as `signloc_msgs/Sign` and as
 //! JSON on `std_msgs/String`, each goal as `geometry_msgs/PoseStamped` (map frame).
 
-/// Where on the floor plan the bridge assumes the robot is (internal; the core gets a
-/// `Location` without indices).
-#[derive(Clone, Debug, PartialEq)]
-enum PlanPlace {
-    Node { node: usize },
-    Edge { edge: usize, along_m: f64 },
-    OffGraph,
-}
-
 use super::msgs::*;
 use super::navigate::{goal_message, NavigateClient};
 use super::{node, topic, RosError, RosOptions};
@@ -44,9 +35,10 @@ use crate::perception::detect::{BoardGrouping, Detection};
 use crate::perception::plane::{board_plane, DepthImage};
 use crate::perception::trigger::SignTrigger;
 use crate::sim::perception::{PerceptionModel, ViewGeometry};
+use crate::world::on_plan::{OpeningHandles, PlanPosition};
 use crate::world::{
-    on_plan, Location, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World,
-    WorldRequest, WorldResponse,
+    on_plan, MotionCommand, MotionStatus, Opening, SignReading, SignSighting, World, WorldRequest,
+    WorldResponse,
 };
 use rand::SeedableRng;
 use ros2_client::action::{GoalId, GoalStatusEnum};
@@ -224,12 +216,9 @@ pub struct RosWorld {
     level: i64,
     /// Where on the floor plan the bridge assumes the robot is (from `--start` and the
     /// goals that completed); never sent to the core, which gets only `Location`.
-    location: PlanPlace,
-    /// The openings last shown at the current node: (edge, opening with its handle).
-    shown_openings: Option<(usize, Vec<(usize, Opening)>)>,
-    next_handle: u64,
-    /// The corridor being walked: the handle it was taken by and its edge.
-    walking: Option<(u64, usize)>,
+    location: PlanPosition,
+    /// The openings shown at the assumed node (with their edges) and the corridor walked.
+    handles: OpeningHandles,
     rejoin_candidates: Vec<usize>,
     tracks: Vec<Track>,
     processed: Option<ProcessedFrame>,
@@ -334,12 +323,8 @@ impl RosWorld {
         let level = plan.nodes[settings.start_node].level;
         let seed = settings.seed;
         let mut world = RosWorld {
-            location: PlanPlace::Node {
-                node: settings.start_node,
-            },
-            shown_openings: None,
-            next_handle: 1,
-            walking: None,
+            location: PlanPosition::Node(settings.start_node),
+            handles: OpeningHandles::default(),
             plan,
             settings,
             node,
@@ -738,36 +723,15 @@ impl RosWorld {
 
     /// The corridors at the assumed node, with fresh handles once per arrival.
     fn openings(&mut self) -> Vec<Opening> {
-        let PlanPlace::Node { node } = self.location else {
+        let PlanPosition::Node(node) = self.location else {
             return Vec::new();
         };
-        if let Some((at, shown)) = &self.shown_openings {
-            if *at == node {
-                return shown.iter().map(|(_, o)| o.clone()).collect();
-            }
+        if let Some(shown) = self.handles.shown_at(node) {
+            return shown;
         }
-        let shown = on_plan::openings(
-            &self.plan,
-            node,
-            -self.map_from_odom()[2].to_degrees(),
-            self.next_handle,
-        );
-        self.next_handle += shown.len() as u64;
-        let out = shown.iter().map(|(_, o)| o.clone()).collect();
-        self.shown_openings = Some((node, shown));
-        out
-    }
-
-    /// Where the robot is, as the core may know it.
-    fn location_seen(&self) -> Location {
-        match (&self.location, self.walking) {
-            (PlanPlace::Node { .. }, _) => Location::Junction,
-            (PlanPlace::Edge { along_m, .. }, Some((opening, _))) => Location::Corridor {
-                opening,
-                along_m: *along_m,
-            },
-            _ => Location::OffRoute,
-        }
+        let edges = on_plan::openings(&self.plan, node, -self.map_from_odom()[2].to_degrees());
+        self.handles
+            .show(node, edges.into_iter().map(|(e, o)| (Some(e), o)).collect())
     }
 
     fn place_plates(&self) -> Vec<String> {
@@ -961,8 +925,8 @@ impl RosWorld {
                     Ok(Some((GoalStatusEnum::Succeeded, _))) => {
                         self.stats.goals_succeeded += 1;
                         if let Some(node) = active.end_node {
-                            self.location = PlanPlace::Node { node };
-                            self.walking = None;
+                            self.location = PlanPosition::Node(node);
+                            self.handles.moved_on();
                         }
                         return MotionStatus::Done { used_s: 0.0 };
                     }
@@ -999,11 +963,13 @@ impl RosWorld {
             }
         };
         active.phase = phase;
-        if let (MotionCommand::TakeOpening { .. }, Some((_, edge)), Some(pose)) =
-            (&active.command, self.walking, self.mapped_pose())
-        {
+        if let (MotionCommand::TakeOpening { .. }, Some(edge), Some(pose)) = (
+            &active.command,
+            self.handles.walking_edge(),
+            self.mapped_pose(),
+        ) {
             let start = &self.plan.nodes[self.plan.edge_start(edge)];
-            self.location = PlanPlace::Edge {
+            self.location = PlanPosition::Edge {
                 edge,
                 along_m: pose.distance_to(start.x_m, start.y_m),
             };
@@ -1022,18 +988,12 @@ impl RosWorld {
     ) -> MotionStatus {
         if self.active.as_ref().map(|a| &a.command) != Some(command) {
             self.stop();
-            let around = match self.location {
-                PlanPlace::Node { node } => Some(vec![node]),
-                PlanPlace::Edge { edge, .. } => {
-                    Some(vec![self.plan.edge_start(edge), self.plan.edge_end(edge)])
-                }
-                PlanPlace::OffGraph => None,
-            };
+            let around = self.location.around(&self.plan);
             if let Some(around) = around {
                 self.rejoin_candidates = on_plan::rejoin_candidates(&self.plan, &around);
             }
-            self.location = PlanPlace::OffGraph;
-            self.walking = None;
+            self.location = PlanPosition::OffGraph;
+            self.handles.moved_on();
             let target_map = self.to_map(&Pose2 {
                 x_m,
                 y_m,
@@ -1084,37 +1044,16 @@ impl RosWorld {
         self.drain_inputs();
         match *command {
             MotionCommand::TakeOpening { opening } => {
-                let edge = match (&self.location, self.walking) {
-                    (PlanPlace::Edge { .. }, Some((handle, edge))) if handle == opening => edge,
-                    (PlanPlace::Node { node }, _) => {
-                        let shown = self
-                            .shown_openings
-                            .as_ref()
-                            .filter(|(at, _)| at == node)
-                            .and_then(|(_, v)| v.iter().find(|(_, o)| o.handle == opening));
-                        match shown {
-                            Some((edge, _)) => *edge,
-                            None => {
-                                return MotionStatus::Blocked {
-                                    reason: format!(
-                                        "opening {opening} is not one seen at this junction"
-                                    ),
-                                }
-                            }
-                        }
-                    }
-                    _ => {
-                        return MotionStatus::Blocked {
-                            reason: format!("the robot is not at opening {opening}"),
-                        }
-                    }
+                let edge = match self.handles.resolve(&self.location, opening) {
+                    Ok(edge) => edge,
+                    Err(reason) => return MotionStatus::Blocked { reason },
                 };
                 if !self.plan.edges.get(edge).is_some_and(|e| e.walkable) {
                     return MotionStatus::Blocked {
                         reason: format!("opening {opening} is not walkable"),
                     };
                 }
-                self.walking = Some((opening, edge));
+                self.handles.walk(opening, edge);
                 let end = self.plan.edge_end(edge);
                 self.drive_to_node(command, end)
             }
@@ -1250,7 +1189,7 @@ impl World for RosWorld {
                             level: odometry.level - self.level,
                             ..odometry
                         },
-                        location: self.location_seen(),
+                        location: self.handles.location(&self.location),
                         openings: self.openings(),
                     },
                     None => WorldResponse::Unavailable {

@@ -13,6 +13,7 @@ use crate::floorplan::FloorPlan;
 use crate::geometry::{
     bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
 };
+use crate::world::on_plan::{OpeningHandles, PlanPosition};
 use crate::world::{
     Location, MotionCommand, MotionStatus, Opening, SignPlane, SignSighting, World, WorldRequest,
     WorldResponse,
@@ -161,22 +162,6 @@ impl Default for SimConfig {
     }
 }
 
-/// Where the simulated robot truly is on the route graph (never shown to the core).
-#[derive(Clone, Debug, PartialEq)]
-enum OnGraph {
-    Node(usize),
-    Edge { edge: usize, along_m: f64 },
-    OffGraph,
-}
-
-/// The openings the robot's sensors showed at the junction it stands at: each handle
-/// with the edge it is (`None`: a spurious opening, no way through).
-#[derive(Clone, Debug)]
-struct SeenOpenings {
-    node: usize,
-    openings: Vec<(Option<usize>, Opening)>,
-}
-
 pub struct SimWorld {
     plan: Arc<FloorPlan>,
     config: SimConfig,
@@ -186,12 +171,10 @@ pub struct SimWorld {
     start_level: i64,
     /// Odometer scale error fixed for the run (1 + bias).
     odometry_scale: f64,
-    on_graph: OnGraph,
-    /// The openings last shown, valid until the robot leaves their junction.
-    seen_openings: Option<SeenOpenings>,
-    next_handle: u64,
-    /// The corridor being walked: the handle it was taken by and its edge.
-    walking: Option<(u64, usize)>,
+    /// Where the robot truly is on the route graph (never shown to the core).
+    on_graph: PlanPosition,
+    /// The openings shown at the junction (with their edges) and the corridor walked.
+    handles: OpeningHandles,
     /// Metres travelled, lift and stairs rides counted at their cost.
     travelled_m: f64,
     /// The board tracker: floor-plan sign id -> tracker id, the signs in the last frame,
@@ -259,10 +242,8 @@ impl SimWorld {
             sign_grid,
             start_level: pose.level,
             odometry_scale,
-            on_graph: OnGraph::Node(start_node),
-            seen_openings: None,
-            next_handle: 1,
-            walking: None,
+            on_graph: PlanPosition::Node(start_node),
+            handles: OpeningHandles::default(),
             travelled_m: 0.0,
             tracks: std::collections::BTreeMap::new(),
             in_view: std::collections::BTreeSet::new(),
@@ -456,28 +437,21 @@ impl SimWorld {
 
     /// Where the robot is, as it knows it.
     fn location(&self) -> Location {
-        match (&self.on_graph, self.walking) {
-            (OnGraph::Node(_), _) => Location::Junction,
-            (OnGraph::Edge { along_m, .. }, Some((handle, _))) => Location::Corridor {
-                opening: handle,
-                along_m: (along_m * 1000.0).round() / 1000.0,
-            },
-            _ => Location::OffRoute,
-        }
+        self.handles.location(&self.on_graph)
     }
 
     /// Corridors the robot sees leaving its junction, bearings in the odometry frame;
     /// drawn once per arrival (the same answer until it moves on).
     fn openings(&mut self) -> Vec<Opening> {
-        let OnGraph::Node(node) = self.on_graph else {
+        let PlanPosition::Node(node) = self.on_graph else {
             return Vec::new();
         };
-        if let Some(seen) = self.seen_openings.as_ref().filter(|s| s.node == node) {
-            return seen.openings.iter().map(|(_, o)| o.clone()).collect();
+        if let Some(shown) = self.handles.shown_at(node) {
+            return shown;
         }
         let rot_deg = (self.odometry.heading_rad - self.pose.heading_rad).to_degrees();
         let noise = self.config.sensors;
-        let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg, 0);
+        let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg);
         let mut seen: Vec<(Option<usize>, Opening)> = Vec::new();
         for (edge, mut o) in truth.iter().cloned() {
             if noise.opening_miss > 0.0 && self.rng.random::<f64>() < noise.opening_miss {
@@ -517,17 +491,7 @@ impl SimWorld {
                 ));
             }
         }
-        crate::world::on_plan::sort_by_bearing(&mut seen);
-        for (_, o) in seen.iter_mut() {
-            o.handle = self.next_handle;
-            self.next_handle += 1;
-        }
-        let out = seen.iter().map(|(_, o)| o.clone()).collect();
-        self.seen_openings = Some(SeenOpenings {
-            node,
-            openings: seen,
-        });
-        out
+        self.handles.show(node, seen)
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
@@ -557,40 +521,9 @@ impl SimWorld {
         let reach_m = self.config.speed_mps * dt_s.max(0.0);
         match *command {
             MotionCommand::TakeOpening { opening } => {
-                let edge = match (&self.on_graph, self.walking) {
-                    (OnGraph::Edge { edge, .. }, Some((handle, walking))) if handle == opening => {
-                        debug_assert_eq!(*edge, walking);
-                        walking
-                    }
-                    (OnGraph::Node(node), _) => {
-                        let shown = self
-                            .seen_openings
-                            .as_ref()
-                            .filter(|s| s.node == *node)
-                            .and_then(|s| s.openings.iter().find(|(_, o)| o.handle == opening));
-                        match shown {
-                            Some((Some(edge), _)) => *edge,
-                            Some((None, _)) => {
-                                return MotionStatus::Blocked {
-                                    reason: format!(
-                                        "opening {opening} is no way through (a recess or a wall)"
-                                    ),
-                                }
-                            }
-                            None => {
-                                return MotionStatus::Blocked {
-                                    reason: format!(
-                                        "opening {opening} is not one seen at this junction"
-                                    ),
-                                }
-                            }
-                        }
-                    }
-                    _ => {
-                        return MotionStatus::Blocked {
-                            reason: format!("the robot is not at opening {opening}"),
-                        }
-                    }
+                let edge = match self.handles.resolve(&self.on_graph, opening) {
+                    Ok(edge) => edge,
+                    Err(reason) => return MotionStatus::Blocked { reason },
                 };
                 let plan = Arc::clone(&self.plan);
                 let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {
@@ -604,7 +537,7 @@ impl SimWorld {
                     };
                 }
                 let along = match self.on_graph {
-                    OnGraph::Edge { along_m, .. } => along_m,
+                    PlanPosition::Edge { along_m, .. } => along_m,
                     _ => 0.0,
                 };
                 // Time runs on the edge's cost, so a lift with a cost but no length takes time.
@@ -626,19 +559,17 @@ impl SimWorld {
                 self.move_to(p[0], p[1], heading, level);
                 if new_along >= length {
                     self.travelled_m += (e.cost_m - geometric).max(0.0);
-                    self.on_graph = OnGraph::Node(end);
-                    self.walking = None;
-                    self.seen_openings = None;
+                    self.on_graph = PlanPosition::Node(end);
+                    self.handles.moved_on();
                     MotionStatus::Done {
                         used_s: (length - along) / self.config.speed_mps,
                     }
                 } else {
-                    self.on_graph = OnGraph::Edge {
+                    self.on_graph = PlanPosition::Edge {
                         edge,
                         along_m: new_along,
                     };
-                    self.walking = Some((opening, edge));
-                    self.seen_openings = None;
+                    self.handles.walk(opening, edge);
                     MotionStatus::Running
                 }
             }
@@ -659,24 +590,16 @@ impl SimWorld {
                 let (c, s) = (rot.cos(), rot.sin());
                 let target_x = self.pose.x_m + c * dx + s * dy;
                 let target_y = self.pose.y_m - s * dx + c * dy;
-                let around = match self.on_graph {
-                    OnGraph::Node(node) => Some(vec![node]),
-                    OnGraph::Edge { edge, .. } => {
-                        Some(vec![self.plan.edge_start(edge), self.plan.edge_end(edge)])
-                    }
-                    OnGraph::OffGraph => None,
-                };
-                if let Some(around) = around {
+                if let Some(around) = self.on_graph.around(&self.plan) {
                     self.rejoin_candidates =
                         crate::world::on_plan::rejoin_candidates(&self.plan, &around);
                 }
-                self.on_graph = OnGraph::OffGraph;
-                self.walking = None;
-                self.seen_openings = None;
+                self.on_graph = PlanPosition::OffGraph;
+                self.handles.moved_on();
                 self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
             MotionCommand::RejoinNearest => {
-                if let OnGraph::Node(_) = self.on_graph {
+                if let PlanPosition::Node(_) = self.on_graph {
                     return MotionStatus::Done { used_s: 0.0 };
                 }
                 let nearest = crate::world::on_plan::nearest_rejoin_node(
@@ -690,13 +613,12 @@ impl SimWorld {
                     };
                 };
                 let n = self.plan.nodes[node].clone();
-                self.walking = None;
+                self.handles.moved_on();
                 let status = self.straight_line(n.x_m, n.y_m, None, reach_m);
                 if matches!(status, MotionStatus::Done { .. }) {
-                    self.on_graph = OnGraph::Node(node);
-                    self.seen_openings = None;
+                    self.on_graph = PlanPosition::Node(node);
                 } else {
-                    self.on_graph = OnGraph::OffGraph;
+                    self.on_graph = PlanPosition::OffGraph;
                 }
                 status
             }
@@ -953,7 +875,7 @@ mod tests {
             }
         }
         assert!((t - 40.0).abs() < 1e-6, "40 m at 1 m/s took {t} s");
-        assert_eq!(w.on_graph, OnGraph::Node(1));
+        assert_eq!(w.on_graph, PlanPosition::Node(1));
         assert_eq!(w.location(), Location::Junction);
         // The handle was for the junction left behind: no longer valid.
         assert!(matches!(
