@@ -169,7 +169,7 @@ pub fn summarize(
             / n,
         time_capped_rate: reports
             .iter()
-            .filter(|r| r.stop_reason == "timeout")
+            .filter(|r| r.stop_reason == crate::mission::report::StopReason::Timeout)
             .count() as f64
             / n,
         correct_after_two_signs_rate: {

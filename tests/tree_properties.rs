@@ -453,6 +453,10 @@ fn default_tree_preempts_motion_for_a_sign_and_halts_it() {
         "FollowGoal was never halted: {trace:#?} {:?}",
         r.report.events
     );
-    assert!(r.report.events.iter().any(|e| e.kind == "sign_read"));
+    assert!(r
+        .report
+        .events
+        .iter()
+        .any(|e| e.kind == signnav::mission::report::EventKind::SignRead));
     check_halts(&r.log, r.report.ticks).unwrap();
 }

@@ -279,19 +279,9 @@ pub(crate) fn finish(
 }
 
 pub(crate) fn print_progress(e: &crate::mission::report::MissionEvent) {
-    if matches!(
-        e.kind.as_str(),
-        "sign_read"
-            | "goal_chosen"
-            | "goal_cue"
-            | "localized"
-            | "parse_failed"
-            | "blocked"
-            | "arrived"
-            | "gave_up"
-            | "stopped"
-            | "start"
-    ) {
+    use crate::mission::report::EventKind as K;
+    // Not every sighting, belief change and halt: those are in the report.
+    if !matches!(e.kind, K::SignSeen | K::Belief | K::Halted) {
         eprintln!("[{:>7.1} s] {:<12} {}", e.t_s, e.kind, e.detail);
     }
 }

@@ -2,6 +2,8 @@
 //! they use, and the report. The mission sees the world only through `WorldRequest`s,
 //! which is why the same mission runs in simulation, in replay and on a robot.
 
+mod accounting;
+mod attention;
 pub mod navigator;
 pub mod report;
 
@@ -9,8 +11,8 @@ use crate::bt::{Action, ActionExecutor, Behavior, Status, TickLogEntry, TreeRunn
 use crate::camera::CameraIntrinsics;
 use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
 use crate::floorplan::FloorPlan;
-use crate::geometry::{bearing_difference_deg, Pose2};
-use crate::servo::{canonical_viewpoint, ServoOptions, Viewpoint};
+use crate::geometry::Pose2;
+use crate::servo::{ServoOptions, Viewpoint};
 use crate::topomap::belief::{Belief, Hypothesis, SeenOpening, LOCALIZED_THRESHOLD};
 use crate::topomap::junctions::JunctionMemory;
 use crate::topomap::TopoMap;
@@ -18,7 +20,7 @@ use crate::world::{
     Location, MotionCommand, MotionStatus, Opening, SignPlane, SignReading, SignSighting, World,
     WorldRequest, WorldResponse,
 };
-use report::{round3, spl, MissionEvent, MissionReport};
+use report::{round3, EventKind, MissionEvent, MissionReport, StopReason};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -407,7 +409,7 @@ impl<W: World> Mission<W> {
         let mut runner = TreeRunner::new(tree, self.config.tick_log);
         let goal_name = self.plan.places[self.goal_place].name.clone();
         self.event(
-            "start",
+            EventKind::Start,
             format!(
                 "goal {goal_name:?}, strategy {}",
                 self.config.strategy.name()
@@ -416,10 +418,10 @@ impl<W: World> Mission<W> {
         self.sample_truth();
         self.arrive_at_junction(false, None);
         let max_ticks = (self.config.max_time_s / self.config.dt_s).ceil() as u64;
-        let stop_reason = loop {
+        let stop = loop {
             if self.tick >= max_ticks {
                 runner.halt_all(&mut self);
-                break "timeout".to_string();
+                break StopReason::Timeout;
             }
             self.tick += 1;
             let dt_s = self.config.dt_s;
@@ -428,81 +430,15 @@ impl<W: World> Mission<W> {
             self.sample_truth();
             if runner.livelocked() {
                 runner.halt_all(&mut self);
-                break "error: the tree looped without consuming time (livelock)".to_string();
+                break StopReason::Livelock;
             }
             match status {
                 None | Some(Status::Running) => {}
-                Some(Status::Success) if self.arrived => break "arrived".to_string(),
-                Some(_) => break "gave_up".to_string(),
+                Some(Status::Success) if self.arrived => break StopReason::Arrived,
+                Some(_) => break StopReason::GaveUp,
             }
         };
-        let truth = self.last_truth.or(self.odometry);
-        let near_goal = truth.is_some_and(|p| {
-            self.plan.places[self.goal_place]
-                .access_nodes
-                .iter()
-                .any(|&n| {
-                    let node = &self.plan.nodes[n];
-                    node.level == p.level
-                        && p.distance_to(node.x_m, node.y_m) <= self.config.success_radius_m
-                })
-        });
-        let success = self.arrived && near_goal && stop_reason == "arrived";
-        let stop_reason = if stop_reason == "arrived" && !success {
-            "gave_up".to_string()
-        } else {
-            stop_reason
-        };
-        match stop_reason.as_str() {
-            "arrived" => self.event("arrived", format!("at {goal_name:?}")),
-            "gave_up" => {
-                let why = self
-                    .failure
-                    .clone()
-                    .unwrap_or_else(|| "the tree finished without arriving".into());
-                self.event("gave_up", why)
-            }
-            other => {
-                let other = other.to_string();
-                self.event("stopped", other)
-            }
-        }
-        let shortest = self.goal_distances[self.config.start_node];
-        let report = MissionReport {
-            map: self.plan.name.clone(),
-            goal: self.config.goal.clone(),
-            seed: self.config.seed,
-            strategy: self.config.strategy.name().to_string(),
-            perception: self.config.perception.clone(),
-            start_node: self.plan.nodes[self.config.start_node].id,
-            success,
-            stop_reason,
-            path_length_m: round3(self.path_length_m),
-            shortest_path_m: round3(shortest),
-            spl: round3(spl(success, shortest, self.path_length_m)),
-            sim_time_s: round3(self.t_s),
-            ticks: runner.ticks(),
-            signs_seen: self.seen.len(),
-            signs_read: self.read.len(),
-            parser_calls: self.parser_calls,
-            localized_after_signs: self.localized_after_signs,
-            localized_correctly: self.localized_correctly,
-            belief: self.belief_samples,
-            halted_actions: self.halted,
-            events: self.events,
-            trajectory: self.trajectory,
-            vlm: None,
-            rendered: None,
-            ros: None,
-        };
-        let outcome = MissionOutcome {
-            report,
-            recording: self.recording,
-            tick_log: runner.take_log(),
-            observations: self.observations,
-            topomap: self.topomap.with_junctions(self.junctions),
-        };
-        (outcome, self.world)
+        self.finish(runner, stop)
     }
 
     fn call(&mut self, request: WorldRequest) -> WorldResponse {
@@ -515,85 +451,6 @@ impl<W: World> Mission<W> {
             });
         }
         response
-    }
-
-    fn event(&mut self, kind: &str, detail: String) {
-        let e = MissionEvent {
-            t_s: round3(self.t_s),
-            kind: kind.to_string(),
-            detail,
-        };
-        if let Some(p) = self.progress.as_mut() {
-            p(&e);
-        }
-        self.events.push(e);
-    }
-
-    fn sample_truth(&mut self) {
-        let (pose, travelled_m) = match self.call(WorldRequest::GroundTruth) {
-            WorldResponse::GroundTruth {
-                pose: Some(p),
-                travelled_m,
-            } => (Some(p), travelled_m.filter(|t| t.is_finite() && *t >= 0.0)),
-            _ => (self.odometry, None),
-        };
-        match travelled_m {
-            // The world counts what it drove (a lift ride at its cost).
-            Some(t) => self.path_length_m = t,
-            None => {
-                if let (Some(p), Some(last)) = (pose, self.last_truth) {
-                    self.path_length_m += p.distance_to(last.x_m, last.y_m);
-                }
-            }
-        }
-        if let Some(p) = pose {
-            if self.tick % 10 == 0 {
-                self.trajectory
-                    .push([round2(p.x_m), round2(p.y_m), p.level as f64]);
-            }
-        }
-        self.last_truth = pose.or(self.last_truth);
-    }
-
-    fn sightings(&mut self) -> Vec<SignSighting> {
-        if let Some((tick, s)) = &self.sightings_cache {
-            if *tick == self.tick {
-                return s.clone();
-            }
-        }
-        let signs = match self.call(WorldRequest::Sightings) {
-            WorldResponse::Sightings { signs } => signs,
-            _ => Vec::new(),
-        };
-        self.sightings_cache = Some((self.tick, signs.clone()));
-        signs
-    }
-
-    /// The sign the trigger fires on: nearest unread one not given up on.
-    fn trigger_candidate(&mut self) -> Option<SignSighting> {
-        if matches!(self.config.strategy, Strategy::Explore | Strategy::Oracle) {
-            return None;
-        }
-        let sightings = self.sightings();
-        for s in &sightings {
-            self.seen.insert(s.track_id);
-        }
-        // Only boards close by: a servo detour stays local, and a board seen down a
-        // corridor is read when the robot gets near it.
-        let range_m = self.config.trigger_range_m;
-        sightings
-            .into_iter()
-            .filter(|s| s.distance_m <= range_m)
-            .filter(|s| !self.read.contains(&s.track_id))
-            .filter(|s| {
-                self.attempts.get(&s.track_id).copied().unwrap_or(0)
-                    < self.config.max_parse_attempts
-            })
-            .min_by(|a, b| {
-                a.distance_m
-                    .total_cmp(&b.distance_m)
-                    .then(a.track_id.cmp(&b.track_id))
-            })
     }
 
     /// Whether the goal's door plate is read here. A plate read stays read until the
@@ -647,13 +504,6 @@ impl<W: World> Mission<W> {
         }
     }
 
-    fn give_up_attempt(&mut self, track_id: i64, why: String) {
-        *self.attempts.entry(track_id).or_insert(0) += 1;
-        self.event("parse_failed", format!("sign {track_id}: {why}"));
-        self.target = None;
-        self.viewpoint = None;
-    }
-
     /// Drives `command` for `action`. A different command is never sent while one is
     /// active: the old one is cancelled first, so the world runs at most one at a time.
     fn drive(&mut self, action: Action, command: MotionCommand, dt_s: f64) -> (Status, f64) {
@@ -691,7 +541,7 @@ impl<W: World> Mission<W> {
                     }
                 }
                 self.planned = None;
-                self.event("blocked", reason);
+                self.event(EventKind::Blocked, reason);
                 (Status::Failure, dt_s)
             }
             other => {
@@ -805,67 +655,6 @@ impl<W: World> Mission<W> {
         }
     }
 
-    /// Records the belief's top hypothesis when it changes, and the first localization.
-    fn after_belief_update(&mut self) {
-        let Some(top) = self.belief.as_ref().map(Belief::top) else {
-            return;
-        };
-        let key = (top.node_id, (top.yaw_deg / 10.0).round() as i64);
-        let correct = self.hypothesis_correct(&top);
-        if self.last_top != Some(key) {
-            self.last_top = Some(key);
-            self.event(
-                "belief",
-                format!(
-                    "top hypothesis node {} yaw {:.0} deg p {:.2}",
-                    top.node_id, top.yaw_deg, top.probability
-                ),
-            );
-        }
-        let sample = report::BeliefSample {
-            t_s: round3(self.t_s),
-            signs_read: self.read.len(),
-            top_node: top.node_id,
-            yaw_deg: round3(top.yaw_deg),
-            probability: round3(top.probability),
-            correct,
-        };
-        if let Some(sink) = self.belief_sink.as_mut() {
-            sink(&sample);
-        }
-        self.belief_samples.push(sample);
-        if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
-            self.localized_after_signs = Some(self.read.len());
-            self.localized_correctly = correct;
-            self.event(
-                "localized",
-                format!(
-                    "at node {} after {} signs (p {:.2})",
-                    top.node_id,
-                    self.read.len(),
-                    top.probability
-                ),
-            );
-        }
-    }
-
-    /// Whether a hypothesis matches the ground truth (within 3 m and 45 degrees), where
-    /// the world knows it. Used for scoring only, never for decisions.
-    fn hypothesis_correct(&mut self, top: &Hypothesis) -> Option<bool> {
-        let truth = match self.call(WorldRequest::GroundTruth) {
-            WorldResponse::GroundTruth { pose: Some(p), .. } => p,
-            _ => return None,
-        };
-        let odometry = self.odometry?;
-        let n = &self.plan.nodes[top.node];
-        let true_yaw_deg = (truth.heading_rad - odometry.heading_rad).to_degrees();
-        Some(
-            n.level == truth.level
-                && truth.distance_to(n.x_m, n.y_m) <= 3.0
-                && bearing_difference_deg(top.yaw_deg, true_yaw_deg) <= 45.0,
-        )
-    }
-
     /// The cue read last applies at the junction the robot returns to; remember it there
     /// (a cue naming the goal is not replaced by one naming a nearby place).
     fn anchor_guidance(&mut self, junction: usize) {
@@ -935,247 +724,13 @@ impl<W: World> ActionExecutor for Mission<W> {
                     (Status::Running, dt_s)
                 }
             }
-            Action::SignTriggered => match self.trigger_candidate() {
-                Some(s) => {
-                    if self.target.as_ref().map(|t| t.track_id) != Some(s.track_id) {
-                        self.event(
-                            "sign_seen",
-                            format!(
-                                "sign {} at {:.1} m, {:.0} deg off its normal",
-                                s.track_id, s.distance_m, s.view_angle_deg
-                            ),
-                        );
-                        self.viewpoint = None;
-                    }
-                    self.target = Some(s);
-                    (Status::Success, dt_s)
-                }
-                None => (Status::Failure, dt_s),
-            },
-            Action::WatchForSigns => match self.trigger_candidate() {
-                Some(_) => (Status::Success, dt_s),
-                None => (Status::Running, dt_s),
-            },
-            Action::DetectSign => {
-                let Some(id) = self.target.as_ref().map(|t| t.track_id) else {
-                    return (Status::Failure, dt_s);
-                };
-                match self.sightings().into_iter().find(|s| s.track_id == id) {
-                    Some(s) => {
-                        self.target = Some(s);
-                        (Status::Success, dt_s)
-                    }
-                    None => {
-                        self.give_up_attempt(id, "lost from view before detection".into());
-                        (Status::Failure, dt_s)
-                    }
-                }
-            }
-            Action::ServoToSign => {
-                let Some(target) = self.target.clone() else {
-                    return (Status::Failure, dt_s);
-                };
-                if self.viewpoint.is_none() {
-                    match canonical_viewpoint(
-                        &target.plane,
-                        &self.config.intrinsics,
-                        &self.config.servo,
-                    ) {
-                        Ok(vp) => self.viewpoint = Some(vp),
-                        Err(e) => {
-                            self.give_up_attempt(target.track_id, format!("no viewpoint: {e}"));
-                            return (Status::Failure, dt_s);
-                        }
-                    }
-                }
-                let Some(vp) = self.viewpoint else {
-                    return (Status::Failure, dt_s);
-                };
-                let command = MotionCommand::DriveToPose {
-                    x_m: vp.x_m,
-                    y_m: vp.y_m,
-                    heading_rad: vp.heading_rad,
-                };
-                self.drive(Action::ServoToSign, command, dt_s)
-            }
-            Action::ParseSign => {
-                let Some(target) = self.target.clone() else {
-                    return (Status::Failure, dt_s);
-                };
-                self.parser_calls += 1;
-                match self.call(WorldRequest::ReadSign {
-                    track_id: target.track_id,
-                }) {
-                    WorldResponse::Reading {
-                        result: Ok(reading),
-                    } => {
-                        self.read.insert(target.track_id);
-                        let cues: Vec<String> = reading
-                            .cues
-                            .iter()
-                            .map(|c| format!("{} {}", c.place, dir_text(c)))
-                            .collect();
-                        self.event(
-                            "sign_read",
-                            format!(
-                                "sign {}: {} cues [{}]",
-                                target.track_id,
-                                reading.cues.len(),
-                                cues.join(", ")
-                            ),
-                        );
-                        self.last_reading = Some((target, reading));
-                        (Status::Success, dt_s)
-                    }
-                    WorldResponse::Reading { result: Err(e) } => {
-                        self.give_up_attempt(target.track_id, e);
-                        (Status::Failure, dt_s)
-                    }
-                    other => {
-                        self.give_up_attempt(target.track_id, format!("no answer: {other:?}"));
-                        (Status::Failure, dt_s)
-                    }
-                }
-            }
-            Action::UpdateMap => {
-                let Some((sighting, reading)) = self.last_reading.take() else {
-                    return (Status::Failure, dt_s);
-                };
-                let plane = &sighting.plane;
-                let facing_deg = plane.normal[1].atan2(plane.normal[0]).to_degrees();
-                let level = self.odometry.map_or(0, |p| p.level);
-                let with_bearings: Vec<(Cue, Vec<f64>)> = reading
-                    .cues
-                    .iter()
-                    .map(|c| {
-                        let b = c
-                            .dir
-                            .world_bearings_deg(facing_deg)
-                            .into_iter()
-                            .map(round3)
-                            .collect();
-                        (c.clone(), b)
-                    })
-                    .collect();
-                let viewpoint = self.odometry.unwrap_or(Pose2 {
-                    x_m: 0.0,
-                    y_m: 0.0,
-                    heading_rad: 0.0,
-                    level,
-                });
-                let plan_for_names =
-                    (self.config.strategy != Strategy::Mapless).then_some(&*self.plan);
-                self.topomap.add_sign(
-                    plan_for_names,
-                    round3(self.t_s),
-                    sighting.track_id,
-                    viewpoint,
-                    round3(facing_deg),
-                    &with_bearings,
-                );
-                self.pending_sign = Some(with_bearings);
-                if let Some((cue, via)) = self.best_cue(&reading.cues) {
-                    let bearings = cue.dir.world_bearings_deg(facing_deg);
-                    if !bearings.is_empty() {
-                        let what = match &via {
-                            None => "the goal".to_string(),
-                            Some(name) => format!("{name:?}, the listed place nearest the goal"),
-                        };
-                        self.event(
-                            "goal_cue",
-                            format!(
-                                "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): following it to {what}",
-                                sighting.track_id,
-                                cue.place,
-                                dir_text(&cue),
-                                bearings[0]
-                            ),
-                        );
-                        self.guidance = Some(Guidance {
-                            anchor_junction: None,
-                            names_goal: via.is_none(),
-                            bearings_deg: bearings,
-                            track_id: sighting.track_id,
-                            cue,
-                        });
-                        self.following_cue = false;
-                    }
-                }
-                self.observations.push(SignObservation {
-                    t_s: round3(self.t_s),
-                    track_id: sighting.track_id,
-                    pose: self.odometry.unwrap_or(Pose2 {
-                        x_m: 0.0,
-                        y_m: 0.0,
-                        heading_rad: 0.0,
-                        level,
-                    }),
-                    true_pose: self.last_truth,
-                    plane: sighting.plane.clone(),
-                    reading,
-                });
-                self.target = None;
-                self.viewpoint = None;
-                (Status::Success, dt_s)
-            }
-            Action::ChooseGoal => {
-                self.localize();
-                let (command, reason) = match self.location.clone() {
-                    Location::OffRoute => (
-                        MotionCommand::RejoinNearest,
-                        "back to the nearest junction".to_string(),
-                    ),
-                    Location::Corridor { opening, .. } => (
-                        MotionCommand::TakeOpening { opening },
-                        self.last_choice_reason.clone(),
-                    ),
-                    Location::Junction => match self.choose_way() {
-                        Ok((i, reason)) => {
-                            let junction = self.junction.unwrap_or(0);
-                            let way = self.opening_ways.get(i).copied().unwrap_or(0);
-                            // Counted once per choice, not per re-plan of the same one.
-                            if self.leaving != Some((junction, way)) {
-                                self.junctions.mark_taken(junction, way);
-                                self.leaving = Some((junction, way));
-                            }
-                            (
-                                MotionCommand::TakeOpening {
-                                    opening: self.openings[i].handle,
-                                },
-                                reason,
-                            )
-                        }
-                        Err(why) => {
-                            self.failure = Some(why);
-                            return (Status::Failure, dt_s);
-                        }
-                    },
-                };
-                if self.planned.as_ref() != Some(&command) {
-                    if reason != self.last_choice_reason {
-                        let target = match &command {
-                            MotionCommand::TakeOpening { opening } => {
-                                match self.openings.iter().find(|o| o.handle == *opening) {
-                                    Some(Opening {
-                                        bearing_deg: Some(b),
-                                        ..
-                                    }) => format!("the way at {b:.0} deg (odometry frame)"),
-                                    Some(o) => {
-                                        format!("the lift/stairs ({:+} levels)", o.level_change)
-                                    }
-                                    None => "on along the corridor".into(),
-                                }
-                            }
-                            MotionCommand::RejoinNearest => "the nearest junction".into(),
-                            MotionCommand::DriveToPose { .. } => "a pose".into(),
-                        };
-                        self.event("goal_chosen", format!("{target}: {reason}"));
-                    }
-                    self.last_choice_reason = reason;
-                    self.planned = Some(command);
-                }
-                (Status::Success, dt_s)
-            }
+            Action::SignTriggered => self.sign_triggered(dt_s),
+            Action::WatchForSigns => self.watch_for_signs(dt_s),
+            Action::DetectSign => self.detect_sign(dt_s),
+            Action::ServoToSign => self.servo_to_sign(dt_s),
+            Action::ParseSign => self.parse_sign(dt_s),
+            Action::UpdateMap => self.update_map(dt_s),
+            Action::ChooseGoal => self.choose_goal(dt_s),
             Action::FollowGoal => match self.planned.clone() {
                 Some(command) => self.drive(Action::FollowGoal, command, dt_s),
                 None => (Status::Failure, dt_s),
@@ -1207,6 +762,6 @@ impl<W: World> ActionExecutor for Mission<W> {
         if action == Action::ServoToSign {
             self.viewpoint = None;
         }
-        self.event("halted", action.name().to_string());
+        self.event(EventKind::Halted, action.name().to_string());
     }
 }

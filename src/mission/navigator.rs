@@ -3,12 +3,14 @@
 //! through the belief (a confident hypothesis, or the `oracle`'s known start tracked by
 //! the same filter).
 
+use super::report::EventKind;
 use super::{dir_text, Mission, Strategy};
+use crate::bt::Status;
 use crate::cue::Cue;
 use crate::geometry::{bearing_difference_deg, wrap_deg};
 use crate::topomap::belief::LOCALIZED_THRESHOLD;
 use crate::topomap::junctions::{JunctionMemory, Way};
-use crate::world::World;
+use crate::world::{Location, MotionCommand, Opening, World};
 
 /// A corridor within this of a wanted bearing is taken as that way.
 const TAKE_WITHIN_DEG: f64 = 45.0;
@@ -255,5 +257,64 @@ impl<W: World> Mission<W> {
                         .map(|(p, _)| self.plan.places[p].name.clone()),
                 )
             })
+    }
+
+    pub(super) fn choose_goal(&mut self, dt_s: f64) -> (Status, f64) {
+        self.localize();
+        let (command, reason) = match self.location.clone() {
+            Location::OffRoute => (
+                MotionCommand::RejoinNearest,
+                "back to the nearest junction".to_string(),
+            ),
+            Location::Corridor { opening, .. } => (
+                MotionCommand::TakeOpening { opening },
+                self.last_choice_reason.clone(),
+            ),
+            Location::Junction => match self.choose_way() {
+                Ok((i, reason)) => {
+                    let junction = self.junction.unwrap_or(0);
+                    let way = self.opening_ways.get(i).copied().unwrap_or(0);
+                    // Counted once per choice, not per re-plan of the same one.
+                    if self.leaving != Some((junction, way)) {
+                        self.junctions.mark_taken(junction, way);
+                        self.leaving = Some((junction, way));
+                    }
+                    (
+                        MotionCommand::TakeOpening {
+                            opening: self.openings[i].handle,
+                        },
+                        reason,
+                    )
+                }
+                Err(why) => {
+                    self.failure = Some(why);
+                    return (Status::Failure, dt_s);
+                }
+            },
+        };
+        if self.planned.as_ref() != Some(&command) {
+            if reason != self.last_choice_reason {
+                let target = match &command {
+                    MotionCommand::TakeOpening { opening } => {
+                        match self.openings.iter().find(|o| o.handle == *opening) {
+                            Some(Opening {
+                                bearing_deg: Some(b),
+                                ..
+                            }) => format!("the way at {b:.0} deg (odometry frame)"),
+                            Some(o) => {
+                                format!("the lift/stairs ({:+} levels)", o.level_change)
+                            }
+                            None => "on along the corridor".into(),
+                        }
+                    }
+                    MotionCommand::RejoinNearest => "the nearest junction".into(),
+                    MotionCommand::DriveToPose { .. } => "a pose".into(),
+                };
+                self.event(EventKind::GoalChosen, format!("{target}: {reason}"));
+            }
+            self.last_choice_reason = reason;
+            self.planned = Some(command);
+        }
+        (Status::Success, dt_s)
     }
 }

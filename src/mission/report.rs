@@ -5,8 +5,109 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionEvent {
     pub t_s: f64,
-    pub kind: String,
+    pub kind: EventKind,
     pub detail: String,
+}
+
+/// What happened (the report's `events[].kind`, FORMATS.md section 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    Start,
+    SignSeen,
+    SignRead,
+    ParseFailed,
+    GoalCue,
+    GoalChosen,
+    Belief,
+    Localized,
+    Blocked,
+    Halted,
+    Arrived,
+    GaveUp,
+    Stopped,
+}
+
+impl EventKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::Start => "start",
+            EventKind::SignSeen => "sign_seen",
+            EventKind::SignRead => "sign_read",
+            EventKind::ParseFailed => "parse_failed",
+            EventKind::GoalCue => "goal_cue",
+            EventKind::GoalChosen => "goal_chosen",
+            EventKind::Belief => "belief",
+            EventKind::Localized => "localized",
+            EventKind::Blocked => "blocked",
+            EventKind::Halted => "halted",
+            EventKind::Arrived => "arrived",
+            EventKind::GaveUp => "gave_up",
+            EventKind::Stopped => "stopped",
+        }
+    }
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// Why a mission ended (the report's `stop_reason`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// Arrival declared and the world agrees the robot is at the goal.
+    Arrived,
+    /// The tree ended without a true arrival.
+    GaveUp,
+    /// The time limit was reached.
+    Timeout,
+    /// The tree looped without consuming time.
+    Livelock,
+}
+
+impl StopReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StopReason::Arrived => "arrived",
+            StopReason::GaveUp => "gave_up",
+            StopReason::Timeout => "timeout",
+            StopReason::Livelock => "error: the tree looped without consuming time (livelock)",
+        }
+    }
+
+    fn parse(s: &str) -> Option<StopReason> {
+        [
+            StopReason::Arrived,
+            StopReason::GaveUp,
+            StopReason::Timeout,
+            StopReason::Livelock,
+        ]
+        .into_iter()
+        .find(|r| r.as_str() == s)
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+// The report keeps the strings it always had.
+impl Serialize for StopReason {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for StopReason {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<StopReason, D::Error> {
+        let s = String::deserialize(d)?;
+        StopReason::parse(&s)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown stop_reason {s:?}")))
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -18,7 +119,7 @@ pub struct MissionReport {
     pub perception: String,
     pub start_node: i64,
     pub success: bool,
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     pub path_length_m: f64,
     pub shortest_path_m: f64,
     pub spl: f64,

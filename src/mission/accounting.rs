@@ -1,0 +1,184 @@
+//! What a mission counts and reports: events as they happen, the scored trajectory and
+//! path length (from the world's ground truth, never used to decide), belief samples and
+//! the first localization, and the final report.
+
+use super::report::{
+    round3, spl, BeliefSample, EventKind, MissionEvent, MissionReport, StopReason,
+};
+use super::{round2, Mission, MissionOutcome};
+use crate::bt::TreeRunner;
+use crate::geometry::bearing_difference_deg;
+use crate::topomap::belief::{Belief, Hypothesis, LOCALIZED_THRESHOLD};
+use crate::world::{World, WorldRequest, WorldResponse};
+
+impl<W: World> Mission<W> {
+    /// Judges the run by the world's truth and writes the report.
+    pub(super) fn finish(mut self, runner: TreeRunner, stop: StopReason) -> (MissionOutcome, W) {
+        let goal_name = self.plan.places[self.goal_place].name.clone();
+        let truth = self.last_truth.or(self.odometry);
+        let near_goal = truth.is_some_and(|p| {
+            self.plan.places[self.goal_place]
+                .access_nodes
+                .iter()
+                .any(|&n| {
+                    let node = &self.plan.nodes[n];
+                    node.level == p.level
+                        && p.distance_to(node.x_m, node.y_m) <= self.config.success_radius_m
+                })
+        });
+        let success = self.arrived && near_goal && stop == StopReason::Arrived;
+        // An arrival the world does not confirm is no arrival.
+        let stop = if stop == StopReason::Arrived && !success {
+            StopReason::GaveUp
+        } else {
+            stop
+        };
+        match stop {
+            StopReason::Arrived => self.event(EventKind::Arrived, format!("at {goal_name:?}")),
+            StopReason::GaveUp => {
+                let why = self
+                    .failure
+                    .clone()
+                    .unwrap_or_else(|| "the tree finished without arriving".into());
+                self.event(EventKind::GaveUp, why)
+            }
+            other => self.event(EventKind::Stopped, other.as_str().to_string()),
+        }
+        let shortest = self.goal_distances[self.config.start_node];
+        let report = MissionReport {
+            map: self.plan.name.clone(),
+            goal: self.config.goal.clone(),
+            seed: self.config.seed,
+            strategy: self.config.strategy.name().to_string(),
+            perception: self.config.perception.clone(),
+            start_node: self.plan.nodes[self.config.start_node].id,
+            success,
+            stop_reason: stop,
+            path_length_m: round3(self.path_length_m),
+            shortest_path_m: round3(shortest),
+            spl: round3(spl(success, shortest, self.path_length_m)),
+            sim_time_s: round3(self.t_s),
+            ticks: runner.ticks(),
+            signs_seen: self.seen.len(),
+            signs_read: self.read.len(),
+            parser_calls: self.parser_calls,
+            localized_after_signs: self.localized_after_signs,
+            localized_correctly: self.localized_correctly,
+            belief: self.belief_samples,
+            halted_actions: self.halted,
+            events: self.events,
+            trajectory: self.trajectory,
+            vlm: None,
+            rendered: None,
+            ros: None,
+        };
+        let mut runner = runner;
+        let outcome = MissionOutcome {
+            report,
+            recording: self.recording,
+            tick_log: runner.take_log(),
+            observations: self.observations,
+            topomap: self.topomap.with_junctions(self.junctions),
+        };
+        (outcome, self.world)
+    }
+
+    pub(super) fn event(&mut self, kind: EventKind, detail: String) {
+        let e = MissionEvent {
+            t_s: round3(self.t_s),
+            kind,
+            detail,
+        };
+        if let Some(p) = self.progress.as_mut() {
+            p(&e);
+        }
+        self.events.push(e);
+    }
+
+    pub(super) fn sample_truth(&mut self) {
+        let (pose, travelled_m) = match self.call(WorldRequest::GroundTruth) {
+            WorldResponse::GroundTruth {
+                pose: Some(p),
+                travelled_m,
+            } => (Some(p), travelled_m.filter(|t| t.is_finite() && *t >= 0.0)),
+            _ => (self.odometry, None),
+        };
+        match travelled_m {
+            // The world counts what it drove (a lift ride at its cost).
+            Some(t) => self.path_length_m = t,
+            None => {
+                if let (Some(p), Some(last)) = (pose, self.last_truth) {
+                    self.path_length_m += p.distance_to(last.x_m, last.y_m);
+                }
+            }
+        }
+        if let Some(p) = pose {
+            if self.tick % 10 == 0 {
+                self.trajectory
+                    .push([round2(p.x_m), round2(p.y_m), p.level as f64]);
+            }
+        }
+        self.last_truth = pose.or(self.last_truth);
+    }
+
+    /// Records the belief's top hypothesis when it changes, and the first localization.
+    pub(super) fn after_belief_update(&mut self) {
+        let Some(top) = self.belief.as_ref().map(Belief::top) else {
+            return;
+        };
+        let key = (top.node_id, (top.yaw_deg / 10.0).round() as i64);
+        let correct = self.hypothesis_correct(&top);
+        if self.last_top != Some(key) {
+            self.last_top = Some(key);
+            self.event(
+                EventKind::Belief,
+                format!(
+                    "top hypothesis node {} yaw {:.0} deg p {:.2}",
+                    top.node_id, top.yaw_deg, top.probability
+                ),
+            );
+        }
+        let sample = BeliefSample {
+            t_s: round3(self.t_s),
+            signs_read: self.read.len(),
+            top_node: top.node_id,
+            yaw_deg: round3(top.yaw_deg),
+            probability: round3(top.probability),
+            correct,
+        };
+        if let Some(sink) = self.belief_sink.as_mut() {
+            sink(&sample);
+        }
+        self.belief_samples.push(sample);
+        if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
+            self.localized_after_signs = Some(self.read.len());
+            self.localized_correctly = correct;
+            self.event(
+                EventKind::Localized,
+                format!(
+                    "at node {} after {} signs (p {:.2})",
+                    top.node_id,
+                    self.read.len(),
+                    top.probability
+                ),
+            );
+        }
+    }
+
+    /// Whether a hypothesis matches the ground truth (within 3 m and 45 degrees), where
+    /// the world knows it. Used for scoring only, never for decisions.
+    pub(super) fn hypothesis_correct(&mut self, top: &Hypothesis) -> Option<bool> {
+        let truth = match self.call(WorldRequest::GroundTruth) {
+            WorldResponse::GroundTruth { pose: Some(p), .. } => p,
+            _ => return None,
+        };
+        let odometry = self.odometry?;
+        let n = &self.plan.nodes[top.node];
+        let true_yaw_deg = (truth.heading_rad - odometry.heading_rad).to_degrees();
+        Some(
+            n.level == truth.level
+                && truth.distance_to(n.x_m, n.y_m) <= 3.0
+                && bearing_difference_deg(top.yaw_deg, true_yaw_deg) <= 45.0,
+        )
+    }
+}

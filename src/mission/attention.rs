@@ -1,0 +1,248 @@
+//! Sign attention: which board to read (the trigger's choice among tracked boards),
+//! the perception actions (detect, servo to the canonical viewpoint, parse) and what a
+//! reading puts into the map and the guidance.
+
+use super::report::{round3, EventKind};
+use super::{dir_text, Guidance, Mission, SignObservation, Strategy};
+use crate::bt::{Action, Status};
+use crate::cue::Cue;
+use crate::geometry::Pose2;
+use crate::servo::canonical_viewpoint;
+use crate::world::{MotionCommand, SignSighting, World, WorldRequest, WorldResponse};
+
+impl<W: World> Mission<W> {
+    pub(super) fn sightings(&mut self) -> Vec<SignSighting> {
+        if let Some((tick, s)) = &self.sightings_cache {
+            if *tick == self.tick {
+                return s.clone();
+            }
+        }
+        let signs = match self.call(WorldRequest::Sightings) {
+            WorldResponse::Sightings { signs } => signs,
+            _ => Vec::new(),
+        };
+        self.sightings_cache = Some((self.tick, signs.clone()));
+        signs
+    }
+
+    /// The sign the trigger fires on: nearest unread one not given up on.
+    pub(super) fn trigger_candidate(&mut self) -> Option<SignSighting> {
+        if matches!(self.config.strategy, Strategy::Explore | Strategy::Oracle) {
+            return None;
+        }
+        let sightings = self.sightings();
+        for s in &sightings {
+            self.seen.insert(s.track_id);
+        }
+        // Only boards close by: a servo detour stays local, and a board seen down a
+        // corridor is read when the robot gets near it.
+        let range_m = self.config.trigger_range_m;
+        sightings
+            .into_iter()
+            .filter(|s| s.distance_m <= range_m)
+            .filter(|s| !self.read.contains(&s.track_id))
+            .filter(|s| {
+                self.attempts.get(&s.track_id).copied().unwrap_or(0)
+                    < self.config.max_parse_attempts
+            })
+            .min_by(|a, b| {
+                a.distance_m
+                    .total_cmp(&b.distance_m)
+                    .then(a.track_id.cmp(&b.track_id))
+            })
+    }
+
+    pub(super) fn give_up_attempt(&mut self, track_id: i64, why: String) {
+        *self.attempts.entry(track_id).or_insert(0) += 1;
+        self.event(EventKind::ParseFailed, format!("sign {track_id}: {why}"));
+        self.target = None;
+        self.viewpoint = None;
+    }
+
+    pub(super) fn sign_triggered(&mut self, dt_s: f64) -> (Status, f64) {
+        match self.trigger_candidate() {
+            Some(s) => {
+                if self.target.as_ref().map(|t| t.track_id) != Some(s.track_id) {
+                    self.event(
+                        EventKind::SignSeen,
+                        format!(
+                            "sign {} at {:.1} m, {:.0} deg off its normal",
+                            s.track_id, s.distance_m, s.view_angle_deg
+                        ),
+                    );
+                    self.viewpoint = None;
+                }
+                self.target = Some(s);
+                (Status::Success, dt_s)
+            }
+            None => (Status::Failure, dt_s),
+        }
+    }
+
+    pub(super) fn watch_for_signs(&mut self, dt_s: f64) -> (Status, f64) {
+        match self.trigger_candidate() {
+            Some(_) => (Status::Success, dt_s),
+            None => (Status::Running, dt_s),
+        }
+    }
+
+    pub(super) fn detect_sign(&mut self, dt_s: f64) -> (Status, f64) {
+        let Some(id) = self.target.as_ref().map(|t| t.track_id) else {
+            return (Status::Failure, dt_s);
+        };
+        match self.sightings().into_iter().find(|s| s.track_id == id) {
+            Some(s) => {
+                self.target = Some(s);
+                (Status::Success, dt_s)
+            }
+            None => {
+                self.give_up_attempt(id, "lost from view before detection".into());
+                (Status::Failure, dt_s)
+            }
+        }
+    }
+
+    pub(super) fn servo_to_sign(&mut self, dt_s: f64) -> (Status, f64) {
+        let Some(target) = self.target.clone() else {
+            return (Status::Failure, dt_s);
+        };
+        if self.viewpoint.is_none() {
+            match canonical_viewpoint(&target.plane, &self.config.intrinsics, &self.config.servo) {
+                Ok(vp) => self.viewpoint = Some(vp),
+                Err(e) => {
+                    self.give_up_attempt(target.track_id, format!("no viewpoint: {e}"));
+                    return (Status::Failure, dt_s);
+                }
+            }
+        }
+        let Some(vp) = self.viewpoint else {
+            return (Status::Failure, dt_s);
+        };
+        let command = MotionCommand::DriveToPose {
+            x_m: vp.x_m,
+            y_m: vp.y_m,
+            heading_rad: vp.heading_rad,
+        };
+        self.drive(Action::ServoToSign, command, dt_s)
+    }
+
+    pub(super) fn parse_sign(&mut self, dt_s: f64) -> (Status, f64) {
+        let Some(target) = self.target.clone() else {
+            return (Status::Failure, dt_s);
+        };
+        self.parser_calls += 1;
+        match self.call(WorldRequest::ReadSign {
+            track_id: target.track_id,
+        }) {
+            WorldResponse::Reading {
+                result: Ok(reading),
+            } => {
+                self.read.insert(target.track_id);
+                let cues: Vec<String> = reading
+                    .cues
+                    .iter()
+                    .map(|c| format!("{} {}", c.place, dir_text(c)))
+                    .collect();
+                self.event(
+                    EventKind::SignRead,
+                    format!(
+                        "sign {}: {} cues [{}]",
+                        target.track_id,
+                        reading.cues.len(),
+                        cues.join(", ")
+                    ),
+                );
+                self.last_reading = Some((target, reading));
+                (Status::Success, dt_s)
+            }
+            WorldResponse::Reading { result: Err(e) } => {
+                self.give_up_attempt(target.track_id, e);
+                (Status::Failure, dt_s)
+            }
+            other => {
+                self.give_up_attempt(target.track_id, format!("no answer: {other:?}"));
+                (Status::Failure, dt_s)
+            }
+        }
+    }
+
+    pub(super) fn update_map(&mut self, dt_s: f64) -> (Status, f64) {
+        let Some((sighting, reading)) = self.last_reading.take() else {
+            return (Status::Failure, dt_s);
+        };
+        let plane = &sighting.plane;
+        let facing_deg = plane.normal[1].atan2(plane.normal[0]).to_degrees();
+        let level = self.odometry.map_or(0, |p| p.level);
+        let with_bearings: Vec<(Cue, Vec<f64>)> = reading
+            .cues
+            .iter()
+            .map(|c| {
+                let b = c
+                    .dir
+                    .world_bearings_deg(facing_deg)
+                    .into_iter()
+                    .map(round3)
+                    .collect();
+                (c.clone(), b)
+            })
+            .collect();
+        let viewpoint = self.odometry.unwrap_or(Pose2 {
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+            level,
+        });
+        let plan_for_names = (self.config.strategy != Strategy::Mapless).then_some(&*self.plan);
+        self.topomap.add_sign(
+            plan_for_names,
+            round3(self.t_s),
+            sighting.track_id,
+            viewpoint,
+            round3(facing_deg),
+            &with_bearings,
+        );
+        self.pending_sign = Some(with_bearings);
+        if let Some((cue, via)) = self.best_cue(&reading.cues) {
+            let bearings = cue.dir.world_bearings_deg(facing_deg);
+            if !bearings.is_empty() {
+                let what = match &via {
+                    None => "the goal".to_string(),
+                    Some(name) => format!("{name:?}, the listed place nearest the goal"),
+                };
+                self.event(EventKind::GoalCue,
+                            format!(
+                                "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): following it to {what}",
+                                sighting.track_id,
+                                cue.place,
+                                dir_text(&cue),
+                                bearings[0]
+                            ),
+                        );
+                self.guidance = Some(Guidance {
+                    anchor_junction: None,
+                    names_goal: via.is_none(),
+                    bearings_deg: bearings,
+                    track_id: sighting.track_id,
+                    cue,
+                });
+                self.following_cue = false;
+            }
+        }
+        self.observations.push(SignObservation {
+            t_s: round3(self.t_s),
+            track_id: sighting.track_id,
+            pose: self.odometry.unwrap_or(Pose2 {
+                x_m: 0.0,
+                y_m: 0.0,
+                heading_rad: 0.0,
+                level,
+            }),
+            true_pose: self.last_truth,
+            plane: sighting.plane.clone(),
+            reading,
+        });
+        self.target = None;
+        self.viewpoint = None;
+        (Status::Success, dt_s)
+    }
+}
