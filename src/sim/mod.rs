@@ -7,6 +7,9 @@ pub mod board;
 pub mod camera_render;
 pub mod perception;
 pub mod rendered;
+pub mod sensors;
+
+pub use sensors::{OdometryNoise, SensorNoise, Sensors};
 
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
@@ -47,100 +50,6 @@ pub struct SimConfig {
     /// sightings and openings are reported in that frame, so a robot with an unknown
     /// start cannot read its map pose off them.
     pub map_from_odom: Option<[f64; 3]>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OdometryNoise {
-    /// Random error of each step, as a fraction of its length (1 sigma).
-    pub distance_fraction: f64,
-    /// Random heading error per metre driven, degrees (1 sigma; a random walk).
-    pub heading_deg_per_m: f64,
-    /// A wheel-radius error fixed for the run: the odometer's scale is off by a fraction
-    /// drawn once with this sigma.
-    pub scale_bias: f64,
-}
-
-impl OdometryNoise {
-    /// Wheel odometry with a gyro, as on a typical indoor base: about 2-3 % of distance
-    /// and a heading random walk of about 0.5 deg per metre.
-    pub const DEFAULT: OdometryNoise = OdometryNoise {
-        distance_fraction: 0.03,
-        heading_deg_per_m: 1.5,
-        scale_bias: 0.02,
-    };
-}
-
-/// Error rates of the simulated robot's sensors other than odometry.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorNoise {
-    /// Opening bearings, degrees (1 sigma).
-    pub opening_bearing_deg: f64,
-    /// Share of corridors not seen at a junction (a closed door, a corridor in shadow).
-    pub opening_miss: f64,
-    /// Chance that a junction shows a corridor that is not there (a recess, a glass
-    /// wall); taking it ends blocked.
-    pub opening_spurious: f64,
-    /// Chance that a legible door plate is not read on one look.
-    pub plate_miss: f64,
-    /// Chance that a plate read is misread (one character wrong).
-    pub plate_misread: f64,
-    /// Chance that a board re-acquired after leaving the view gets a new tracker id.
-    pub track_switch: f64,
-}
-
-impl SensorNoise {
-    /// Every sensor perfect: the idealised run, for comparison.
-    pub const IDEAL: SensorNoise = SensorNoise {
-        opening_bearing_deg: 0.0,
-        opening_miss: 0.0,
-        opening_spurious: 0.0,
-        plate_miss: 0.0,
-        plate_misread: 0.0,
-        track_switch: 0.0,
-    };
-    /// The default: a laser-scan corridor detector and an OCR plate reader of the kind
-    /// `ros mission` runs, with the miss rates seen on them.
-    pub const DEFAULT: SensorNoise = SensorNoise {
-        opening_bearing_deg: 4.0,
-        opening_miss: 0.03,
-        opening_spurious: 0.03,
-        plate_miss: 0.3,
-        plate_misread: 0.05,
-        track_switch: 0.05,
-    };
-}
-
-/// Which sensor models a simulated run uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum Sensors {
-    /// Drifting odometry, noisy openings, missed and misread plates, tracker id switches.
-    #[default]
-    Noisy,
-    /// Exact odometry and perfect openings, plates and tracking (today's idealised run).
-    Ideal,
-}
-
-impl Sensors {
-    pub fn name(self) -> &'static str {
-        match self {
-            Sensors::Noisy => "noisy",
-            Sensors::Ideal => "ideal",
-        }
-    }
-
-    /// Sets the odometry and sensor models of `config` to this choice.
-    pub fn apply(self, config: &mut SimConfig) {
-        match self {
-            Sensors::Noisy => {
-                config.odometry_noise = Some(OdometryNoise::DEFAULT);
-                config.sensors = SensorNoise::DEFAULT;
-            }
-            Sensors::Ideal => {
-                config.odometry_noise = None;
-                config.sensors = SensorNoise::IDEAL;
-            }
-        }
-    }
 }
 
 impl Default for SimConfig {
@@ -420,19 +329,7 @@ impl SimWorld {
     fn place_plates(&mut self) -> Vec<String> {
         let legible =
             crate::world::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m);
-        let noise = self.config.sensors;
-        let mut out = Vec::new();
-        for name in legible {
-            if noise.plate_miss > 0.0 && self.rng.random::<f64>() < noise.plate_miss {
-                continue;
-            }
-            if noise.plate_misread > 0.0 && self.rng.random::<f64>() < noise.plate_misread {
-                out.push(misread(&name, &mut self.rng));
-            } else {
-                out.push(name);
-            }
-        }
-        out
+        sensors::read_plates(legible, &self.config.sensors, &mut self.rng)
     }
 
     /// Where the robot is, as it knows it.
@@ -450,47 +347,8 @@ impl SimWorld {
             return shown;
         }
         let rot_deg = (self.odometry.heading_rad - self.pose.heading_rad).to_degrees();
-        let noise = self.config.sensors;
         let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg);
-        let mut seen: Vec<(Option<usize>, Opening)> = Vec::new();
-        for (edge, mut o) in truth.iter().cloned() {
-            if noise.opening_miss > 0.0 && self.rng.random::<f64>() < noise.opening_miss {
-                continue;
-            }
-            if let Some(b) = o.bearing_deg.as_mut() {
-                *b = crate::geometry::wrap_deg(
-                    *b + gaussian(&mut self.rng) * noise.opening_bearing_deg,
-                );
-            }
-            o.width_m = (o.width_m
-                + gaussian(&mut self.rng) * 0.2 * noise.opening_bearing_deg / 4.0)
-                .max(0.5);
-            seen.push((Some(edge), o));
-        }
-        if seen.is_empty() {
-            // A robot always sees the way it can move; keep the first true opening.
-            if let Some((edge, o)) = truth.first().cloned() {
-                seen.push((Some(edge), o));
-            }
-        }
-        if noise.opening_spurious > 0.0 && self.rng.random::<f64>() < noise.opening_spurious {
-            let bearing = crate::geometry::wrap_deg(self.rng.random_range(-180.0..180.0));
-            let clear = seen.iter().all(|(_, o)| {
-                o.bearing_deg
-                    .is_none_or(|b| bearing_difference_deg(b, bearing) > 40.0)
-            });
-            if clear {
-                seen.push((
-                    None,
-                    Opening {
-                        handle: 0,
-                        bearing_deg: Some(bearing),
-                        width_m: 1.0,
-                        level_change: 0,
-                    },
-                ));
-            }
-        }
+        let seen = sensors::seen_openings(&truth, &self.config.sensors, &mut self.rng);
         self.handles.show(node, seen)
     }
 
@@ -722,41 +580,8 @@ fn odom_from_map_pose(map_from_odom: &[f64; 3], p: &Pose2) -> Pose2 {
     }
 }
 
-/// `name` with one character misread the way OCR misreads plates: a letter swapped for
-/// a look-alike, or dropped.
-fn misread(name: &str, rng: &mut ChaCha8Rng) -> String {
-    const LOOK_ALIKE: [(char, char); 10] = [
-        ('O', '0'),
-        ('I', '1'),
-        ('S', '5'),
-        ('B', '8'),
-        ('E', 'F'),
-        ('a', 'o'),
-        ('e', 'c'),
-        ('l', 'I'),
-        ('n', 'h'),
-        ('r', 'n'),
-    ];
-    let chars: Vec<char> = name.chars().collect();
-    if chars.is_empty() {
-        return String::new();
-    }
-    let i = rng.random_range(0..chars.len());
-    let mut out: Vec<char> = chars.clone();
-    match LOOK_ALIKE
-        .iter()
-        .find(|(a, b)| *a == chars[i] || *b == chars[i])
-    {
-        Some(&(a, b)) => out[i] = if chars[i] == a { b } else { a },
-        None => {
-            out.remove(i);
-        }
-    }
-    out.into_iter().collect()
-}
-
 /// One standard normal draw.
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     rng.sample::<f64, _>(rand_distr::StandardNormal)
 }
 
