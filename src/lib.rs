@@ -10,6 +10,7 @@ pub mod cue;
 pub mod eval;
 pub mod floorplan;
 pub mod geometry;
+pub mod limits;
 pub mod mission;
 pub mod onnx_runtime;
 pub mod perception;

@@ -154,3 +154,31 @@ fn a_replay_that_diverges_exits_1() {
     let same = signnav(&["-q", "replay", rec.to_str().unwrap()]);
     assert_eq!(same.status.code(), Some(0));
 }
+
+/// Counts, sizes and confident wrong answers: refused with exit 2 and the reason.
+#[test]
+fn counts_sizes_and_ambiguous_goals_are_refused_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let fake_png = dir.path().join("fake.png");
+    std::fs::write(&fake_png, b"\x89PNG\r\n\x1a\nthis is not an image at all").unwrap();
+    let fake = fake_png.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["bench", "--episodes", "1000000000000"], "--episodes"),
+        (vec!["bench", "--episodes", "0"], "--episodes"),
+        (vec!["bench", "--max-time-s", "NaN"], "--max-time-s"),
+        (vec!["trigger-bench", "--frames", "1000000000"], "--frames"),
+        (vec!["mission", "--goal", "Tower"], "ambiguous"),
+        (
+            vec!["parse", "--endpoint", "http://127.0.0.1:9/v1", fake],
+            "does not decode",
+        ),
+    ];
+    for (args, expect) in cases {
+        let mut full = vec!["-q"];
+        full.extend(&args);
+        let out = signnav(&full);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expect), "{args:?}: {stderr}");
+    }
+}

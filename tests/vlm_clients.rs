@@ -632,3 +632,95 @@ fn vlm_detection_reads_boxes_from_the_model_answer() {
     let other = image::RgbImage::new(64, 48);
     assert!(detector.detect(&other).is_err());
 }
+
+/// An endless body is refused once it passes the cap, without filling memory; a
+/// hostile `Retry-After` is clamped, never a panic.
+#[test]
+fn endless_bodies_and_hostile_retry_after_headers_end_with_an_error() {
+    let listener = TcpListener::bind("127.0.0.1:0").expect("bind");
+    let address = listener.local_addr().expect("address");
+    std::thread::spawn(move || {
+        // One connection, streamed for at most 20 s.
+        if let Some(Ok(mut stream)) = listener.incoming().next() {
+            let mut buf = [0u8; 65536];
+            let _ = stream.set_read_timeout(Some(Duration::from_millis(500)));
+            let _ = stream.read(&mut buf);
+            let _ = stream.write_all(
+                b"HTTP/1.1 200 OK\r\ncontent-type: application/json\r\ntransfer-encoding: chunked\r\n\r\n",
+            );
+            let chunk = vec![b'['; 65536];
+            let started = Instant::now();
+            while started.elapsed() < Duration::from_secs(20) {
+                let head = format!("{:x}\r\n", chunk.len());
+                if stream.write_all(head.as_bytes()).is_err()
+                    || stream.write_all(&chunk).is_err()
+                    || stream.write_all(b"\r\n").is_err()
+                {
+                    break;
+                }
+            }
+        }
+    });
+    let mut reader = VlmReader::new(VlmConfig {
+        timeout_s: 30.0,
+        max_retries: 0,
+        ..config(Api::Openai, address)
+    })
+    .unwrap();
+    let started = Instant::now();
+    let err = reader.read("p", IMAGE, "image/png", None).unwrap_err();
+    assert!(err.to_string().contains("response body is over"), "{err}");
+    assert!(
+        started.elapsed() < Duration::from_secs(15),
+        "{:?}",
+        started.elapsed()
+    );
+
+    let hostile: &'static [u8] = b"HTTP/1.1 429 Too Many Requests\r\nretry-after: 1e300\r\ncontent-length: 0\r\nconnection: close\r\n\r\n";
+    let address = raw_server(Some(hostile), 3);
+    let mut reader = VlmReader::new(VlmConfig {
+        max_retries: 2,
+        ..config(Api::Openai, address)
+    })
+    .unwrap();
+    let started = Instant::now();
+    let err = reader.read("p", IMAGE, "image/png", None).unwrap_err();
+    assert!(started.elapsed() < Duration::from_secs(5), "{err}");
+}
+
+#[test]
+fn settings_that_cannot_be_durations_are_refused_by_name() {
+    for (config, name) in [
+        (
+            VlmConfig {
+                timeout_s: 1e300,
+                ..VlmConfig::default()
+            },
+            "timeout_s",
+        ),
+        (
+            VlmConfig {
+                backoff_initial_s: f64::INFINITY,
+                ..VlmConfig::default()
+            },
+            "backoff_initial_s",
+        ),
+        (
+            VlmConfig {
+                breaker_cooldown_s: 1e20,
+                ..VlmConfig::default()
+            },
+            "breaker_cooldown_s",
+        ),
+        (
+            VlmConfig {
+                backoff_max_s: -1.0,
+                ..VlmConfig::default()
+            },
+            "backoff_max_s",
+        ),
+    ] {
+        let err = config.validate().unwrap_err();
+        assert!(err.contains(name), "{name}: {err}");
+    }
+}

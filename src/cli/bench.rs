@@ -46,6 +46,20 @@ pub struct BenchArgs {
 }
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    crate::limits::count(
+        "--episodes",
+        args.episodes,
+        1,
+        crate::limits::MAX_BENCH_EPISODES,
+    )
+    .map_err(|e| BadInput(e.to_string()))?;
+    if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
+        return Err(BadInput(format!(
+            "--max-time-s must be a positive number of seconds, got {}",
+            args.max_time_s
+        ))
+        .into());
+    }
     let files: Vec<PathBuf> = if args.maps.is_dir() {
         let mut v: Vec<PathBuf> = std::fs::read_dir(&args.maps)
             .with_context(|| format!("reading {}", args.maps.display()))?

@@ -101,6 +101,17 @@ pub struct ParseArgs {
 }
 
 pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
+    let size = std::fs::metadata(&args.image)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?
+        .len();
+    if size > crate::limits::MAX_UPLOAD_BYTES {
+        return Err(BadInput(format!(
+            "{} is {size} bytes; a sign image to upload may be at most {} (crop it to the sign)",
+            args.image.display(),
+            crate::limits::MAX_UPLOAD_BYTES
+        ))
+        .into());
+    }
     let image = std::fs::read(&args.image)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?;
     let mime = match image::guess_format(&image) {
@@ -114,6 +125,14 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
             .into())
         }
     };
+    // Magic bytes are not an image: it must decode before anything is uploaded.
+    if let Err(e) = image::load_from_memory(&image) {
+        return Err(BadInput(format!(
+            "{} does not decode as an image: {e}",
+            args.image.display()
+        ))
+        .into());
+    }
     let places = super::map_place_names(args.map.as_deref())?;
     let prompt = args.vlm.prompt()?.fill(&places);
     let mut reader = args.vlm.reader()?;

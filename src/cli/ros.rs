@@ -6,7 +6,6 @@ use crate::ros::RosOptions;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
-use std::time::Duration;
 
 #[derive(Subcommand, Debug)]
 pub enum RosCommand {
@@ -96,14 +95,20 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let context = options.context()?;
             let mut node = crate::ros::node(&context, "goto")?;
             crate::ros::spawn_spinner(&mut node)?;
+            let cancel_after = args
+                .cancel_after_s
+                .map(|s| crate::limits::seconds("--cancel-after-s", s, 0.0, 3600.0))
+                .transpose()
+                .map_err(|e| BadInput(e.to_string()))?;
+            let timeout = crate::limits::seconds("--timeout-s", args.timeout_s, 0.1, 3600.0)
+                .map_err(|e| BadInput(e.to_string()))?;
             let outcome = crate::ros::navigate::send_goal_and_wait(
                 &mut node,
                 &args.action,
                 [args.x, args.y, args.yaw_deg.to_radians()],
                 &args.frame,
-                args.cancel_after_s
-                    .map(|s| Duration::from_secs_f64(s.max(0.0))),
-                Duration::from_secs_f64(args.timeout_s.clamp(0.1, 3600.0)),
+                cancel_after,
+                timeout,
             )?;
             println!("{}", serde_json::to_string(&outcome)?);
             Ok(
@@ -131,8 +136,15 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 image_topic: args.image_topic,
                 decision_topic: args.decision_topic,
                 frames: args.frames,
-                timeout: Duration::from_secs_f64(args.timeout_s.max(0.1)),
-                idle_timeout: Duration::from_secs_f64(args.idle_timeout_s.max(0.1)),
+                timeout: crate::limits::seconds("--timeout-s", args.timeout_s, 0.1, 86_400.0)
+                    .map_err(|e| BadInput(e.to_string()))?,
+                idle_timeout: crate::limits::seconds(
+                    "--idle-timeout-s",
+                    args.idle_timeout_s,
+                    0.1,
+                    86_400.0,
+                )
+                .map_err(|e| BadInput(e.to_string()))?,
             };
             let summary = run_watch(&options, &settings, trigger).context("watching the camera")?;
             println!("{}", serde_json::to_string(&summary)?);

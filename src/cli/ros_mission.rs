@@ -12,7 +12,6 @@ use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Duration;
 
 #[derive(Args, Debug)]
 pub struct RosMissionArgs {
@@ -145,7 +144,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     settings.goal_frame = args.goal_frame;
     settings.camera_height_m = args.camera_height_m;
     settings.servo_speed_mps = args.servo_speed_mps;
-    settings.sensor_timeout = Duration::from_secs_f64(args.sensor_timeout_s.min(3600.0));
+    settings.sensor_timeout =
+        crate::limits::seconds("--sensor-timeout-s", args.sensor_timeout_s, 0.0, 3600.0)
+            .map_err(|e| BadInput(e.to_string()))?;
     settings.crops_dir = args.crops.clone();
     let mut config = MissionConfig::new(&args.goal, start_node);
     config.strategy = args.strategy;

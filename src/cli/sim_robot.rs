@@ -9,7 +9,6 @@ use clap::Args;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
 
 #[derive(Args, Debug)]
 pub struct SimRobotArgs {
@@ -64,7 +63,8 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let settings = SimRobotSettings {
         rate_hz: args.rate_hz,
         frames: args.frames,
-        duration: Duration::from_secs_f64(args.duration_s),
+        duration: crate::limits::seconds("--duration-s", args.duration_s, 0.001, 31_536_000.0)
+            .map_err(|e| BadInput(e.to_string()))?,
         start: CameraPose {
             x_m: n.x_m,
             y_m: n.y_m,
@@ -77,7 +77,13 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         info_topic: args.topics.info_topic,
         odom_topic: args.topics.odom_topic,
         cmd_vel_topic: args.topics.cmd_vel_topic,
-        wait_for_subscriber: Duration::from_secs_f64(args.wait_for_subscriber_s.clamp(0.0, 600.0)),
+        wait_for_subscriber: crate::limits::seconds(
+            "--wait-for-subscriber-s",
+            args.wait_for_subscriber_s,
+            0.0,
+            600.0,
+        )
+        .map_err(|e| BadInput(e.to_string()))?,
         stop: stop_on_signal(),
     };
     if !quiet {

@@ -30,6 +30,13 @@ pub struct TriggerBenchArgs {
 }
 
 pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    crate::limits::count(
+        "--frames",
+        args.frames,
+        1,
+        crate::limits::MAX_TRIGGER_FRAMES,
+    )
+    .map_err(|e| super::BadInput(e.to_string()))?;
     let plan = super::load_map(args.map.as_deref())?.plan;
     let k = CameraIntrinsics::default();
     let mut renderer = SceneRenderer::new();

@@ -111,6 +111,15 @@ pub enum MissionError {
     UnreachableGoal { goal: String },
     #[error("start node index {0} is not a route node")]
     BadStart(usize),
+    #[error("goal {goal:?} is ambiguous: it matches {} equally well; name one of them", candidates.join(", "))]
+    AmbiguousGoal {
+        goal: String,
+        candidates: Vec<String>,
+    },
+    #[error("the start (node id {start_id}) is already at goal {goal:?}: there is nothing to do")]
+    StartAtGoal { goal: String, start_id: i64 },
+    #[error("goal {goal:?} cannot be reached from the start (node id {start_id}), or the way there has no finite length")]
+    UnreachableFromStart { goal: String, start_id: i64 },
     #[error("{0}")]
     BadConfig(String),
 }
@@ -282,7 +291,35 @@ pub struct MissionOutcome {
 /// Resolves a goal name against the floor plan's places.
 pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError> {
     match plan.find_place(goal) {
-        Some((p, _)) => Ok(p),
+        Some((p, score)) => {
+            // "Tower" matches "Tower A" and "Tower B" alike: refuse rather than pick one.
+            let mut rivals: Vec<String> = plan
+                .places
+                .iter()
+                .filter(|q| {
+                    crate::cue::normalize_place_name(&q.name)
+                        != crate::cue::normalize_place_name(&plan.places[p].name)
+                })
+                .filter(|q| {
+                    let s = std::iter::once(&q.name)
+                        .chain(&q.aliases)
+                        .map(|n| place_name_similarity(goal, n))
+                        .fold(0.0, f64::max);
+                    s >= PLACE_MATCH_THRESHOLD && s >= score - 0.02
+                })
+                .map(|q| q.name.clone())
+                .collect();
+            if score < 0.999 && !rivals.is_empty() {
+                rivals.insert(0, plan.places[p].name.clone());
+                rivals.sort();
+                rivals.dedup();
+                return Err(MissionError::AmbiguousGoal {
+                    goal: goal.to_string(),
+                    candidates: rivals,
+                });
+            }
+            Ok(p)
+        }
         None => {
             let mut scored: Vec<(f64, &str)> = plan
                 .places
@@ -336,6 +373,21 @@ impl<W: World> Mission<W> {
             return Err(MissionError::BadStart(config.start_node));
         }
         let goal_distances = plan.distances_to(&plan.places[goal_place].access_nodes);
+        // A run that cannot fail or cannot succeed is refused, not scored.
+        let start_id = plan.nodes[config.start_node].id;
+        let to_goal = goal_distances[config.start_node];
+        if to_goal == 0.0 {
+            return Err(MissionError::StartAtGoal {
+                goal: config.goal.clone(),
+                start_id,
+            });
+        }
+        if !to_goal.is_finite() {
+            return Err(MissionError::UnreachableFromStart {
+                goal: config.goal.clone(),
+                start_id,
+            });
+        }
         Ok(Mission {
             goal_place,
             goal_distances,

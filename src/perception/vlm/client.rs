@@ -269,7 +269,24 @@ impl VlmClient {
             .get(reqwest::header::RETRY_AFTER)
             .and_then(|v| v.to_str().ok())
             .and_then(parse_retry_after);
-        let bytes = response.bytes().await.map_err(transport)?;
+        let bytes = read_capped(response, crate::limits::MAX_VLM_RESPONSE_BYTES)
+            .await
+            .map_err(|e| match e {
+                BodyError::Transport(e) => transport(e),
+                BodyError::TooLarge => Failure {
+                    error: VlmError::Status {
+                        url: url(),
+                        status,
+                        message: format!(
+                            "the response body is over {} bytes; refused",
+                            crate::limits::MAX_VLM_RESPONSE_BYTES
+                        ),
+                        attempts,
+                    },
+                    retryable: false,
+                    retry_after: None,
+                },
+            })?;
         if !(200..300).contains(&status) {
             let message = serde_json::from_slice::<serde_json::Value>(&bytes)
                 .ok()
@@ -315,6 +332,33 @@ impl VlmClient {
     }
 }
 
+enum BodyError {
+    Transport(reqwest::Error),
+    TooLarge,
+}
+
+/// The body, chunk by chunk, refusing it once it passes `max_bytes` (an endless body
+/// would otherwise fill memory).
+async fn read_capped(
+    mut response: reqwest::Response,
+    max_bytes: usize,
+) -> Result<Vec<u8>, BodyError> {
+    if response
+        .content_length()
+        .is_some_and(|n| n > max_bytes as u64)
+    {
+        return Err(BodyError::TooLarge);
+    }
+    let mut body = Vec::new();
+    while let Some(chunk) = response.chunk().await.map_err(BodyError::Transport)? {
+        if body.len() + chunk.len() > max_bytes {
+            return Err(BodyError::TooLarge);
+        }
+        body.extend_from_slice(&chunk);
+    }
+    Ok(body)
+}
+
 struct Failure {
     error: VlmError,
     retryable: bool,
@@ -325,7 +369,9 @@ struct Failure {
 pub fn parse_retry_after(value: &str) -> Option<Duration> {
     let value = value.trim();
     if let Ok(seconds) = value.parse::<f64>() {
-        return (seconds.is_finite() && seconds >= 0.0).then(|| Duration::from_secs_f64(seconds));
+        // A hostile server may send any number: clamp it, never panic on it.
+        return (seconds >= 0.0)
+            .then(|| crate::limits::clamped_seconds(seconds, crate::limits::MAX_SERVER_WAIT_S));
     }
     let when = httpdate::parse_http_date(value).ok()?;
     Some(

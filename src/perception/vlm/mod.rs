@@ -101,12 +101,21 @@ impl VlmConfig {
         positive("timeout_s", self.timeout_s)?;
         positive("backoff_max_s", self.backoff_max_s)?;
         positive("breaker_cooldown_s", self.breaker_cooldown_s)?;
-        if !(self.backoff_initial_s.is_finite() && self.backoff_initial_s >= 0.0) {
-            return Err(format!(
-                "VLM backoff_initial_s must be >= 0, got {}",
-                self.backoff_initial_s
-            ));
-        }
+        // Each becomes a Duration: bounded, so none can overflow one.
+        let bounded = |name: &str, v: f64, min: f64, max: f64| {
+            crate::limits::seconds(&format!("VLM {name}"), v, min, max)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        };
+        bounded("timeout_s", self.timeout_s, 0.01, 3600.0)?;
+        bounded("backoff_initial_s", self.backoff_initial_s, 0.0, 3600.0)?;
+        bounded("backoff_max_s", self.backoff_max_s, 0.001, 3600.0)?;
+        bounded(
+            "breaker_cooldown_s",
+            self.breaker_cooldown_s,
+            0.001,
+            86_400.0,
+        )?;
         if !(self.temperature.is_finite() && (0.0..=2.0).contains(&self.temperature)) {
             return Err(format!(
                 "VLM temperature must be in 0..=2, got {}",
