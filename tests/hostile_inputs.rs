@@ -182,3 +182,105 @@ fn counts_sizes_and_ambiguous_goals_are_refused_with_exit_2() {
         assert!(stderr.contains(expect), "{args:?}: {stderr}");
     }
 }
+
+/// A bad output path is found before the run, not after it.
+#[test]
+fn bad_output_paths_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/folder/report.json");
+    let as_dir = dir.path().to_str().unwrap().to_string();
+    for (flag, path) in [
+        ("--report", missing.to_str().unwrap().to_string()),
+        ("--record", as_dir.clone()),
+        ("--tick-log", missing.to_str().unwrap().to_string()),
+        ("--map-out", as_dir),
+    ] {
+        let started = Instant::now();
+        let out = signnav(&["-q", "mission", flag, &path]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {stderr}");
+        assert!(stderr.contains(flag), "{flag}: {stderr}");
+        assert!(started.elapsed() < Duration::from_secs(10));
+    }
+}
+
+/// SIGTERM in the middle of a mission: it stops at the next tick and writes a partial
+/// report; the recording streamed so far is on disk and replays.
+#[test]
+fn a_terminated_mission_leaves_a_partial_report_and_its_recording() {
+    // A VLM endpoint that accepts connections and never answers: every parse waits out
+    // its timeout, so the mission is slow enough to be stopped in the middle.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for s in listener.incoming().take(64).flatten() {
+            held.push(s);
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let (report, rec, ticks) = (
+        dir.path().join("report.json"),
+        dir.path().join("run.jsonl"),
+        dir.path().join("ticks.jsonl"),
+    );
+    let endpoint = format!("http://{address}/v1");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "-q",
+            "mission",
+            "--perception",
+            "vlm",
+            "--endpoint",
+            &endpoint,
+            "--timeout-s",
+            "0.3",
+            "--samples",
+            "1",
+            "--report",
+            report.to_str().unwrap(),
+            "--record",
+            rec.to_str().unwrap(),
+            "--tick-log",
+            ticks.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the recording has lines (the mission is running), then terminate it.
+    let started = Instant::now();
+    while std::fs::read_to_string(&rec).map_or(0, |t| t.lines().count()) < 20 {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no recording lines"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: kill(2) on the child's pid; no memory is shared.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+    let stopped = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        assert!(stopped.elapsed() < Duration::from_secs(30), "did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(report["stop_reason"], "interrupted", "{report}");
+    assert_eq!(report["success"], false);
+    let recorded = std::fs::read_to_string(&rec).unwrap();
+    assert!(recorded.lines().count() > 20);
+    assert!(recorded.ends_with('\n'), "a line was cut");
+    for line in recorded.lines() {
+        serde_json::from_str::<serde_json::Value>(line).unwrap();
+    }
+    assert!(std::fs::read_to_string(&ticks).unwrap().lines().count() > 0);
+}

@@ -4,14 +4,14 @@ use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
 use signnav_core::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 mod signnav_core {
     pub use crate::bt::{default_tree, load_tree_file};
     pub use crate::floorplan::FloorPlan;
     pub use crate::mission::{Mission, MissionConfig, MissionOutcome, Strategy};
-    pub use crate::replay::{Recording, RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
+    pub use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
     pub use crate::sim::perception::perception_by_name;
     pub use crate::sim::{SimConfig, SimWorld};
 }
@@ -52,6 +52,10 @@ pub struct MissionArgs {
     pub strategy: Strategy,
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
+    /// Stop after this much wall-clock time, seconds (a slow VLM or camera cannot hold
+    /// the run longer); the report says `wall_time_limit`.
+    #[arg(long, default_value_t = 3600.0)]
+    pub max_wall_s: f64,
     /// Behaviour tree (JSON); default: trees/default.json (embedded).
     #[arg(long)]
     pub tree: Option<PathBuf>,
@@ -78,6 +82,17 @@ pub struct MissionArgs {
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    for (flag, path) in [
+        ("--report", &args.report),
+        ("--render", &args.render),
+        ("--tick-log", &args.tick_log),
+        ("--record", &args.record),
+        ("--map-out", &args.map_out),
+    ] {
+        if let Some(path) = path {
+            check_output_path(flag, path)?;
+        }
+    }
     let loaded = load_map(args.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -154,8 +169,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         args.perception.clone()
     };
     config.max_time_s = args.max_time_s;
-    config.record = args.record.is_some();
-    config.tick_log = args.tick_log.is_some();
+    config.max_wall_s = Some(args.max_wall_s);
     config.start_yaw_deg = heading_rad.to_degrees();
     let mut sim_config = SimConfig::default();
     args.sensors.apply(&mut sim_config);
@@ -198,6 +212,14 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if !quiet {
         mission.on_event(print_progress);
     }
+    let stream_errors = StreamErrors::default();
+    stream_outputs(
+        &mut mission,
+        args.record.as_deref().map(|p| (p, &header)),
+        args.tick_log.as_deref(),
+        &stream_errors,
+    )?;
+    mission.stop_when(super::stop_on_signal());
     let (mut outcome, world) = mission.run_returning_world(&tree);
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
     outcome.report.rendered = world.rendered_stats();
@@ -211,49 +233,128 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     finish(
         &plan,
         outcome,
-        Some(header),
         &args.report,
         &args.render,
-        &args.tick_log,
-        &args.record,
+        &stream_errors,
         quiet,
     )
 }
 
-/// Writes what a finished mission produced; shared by `mission` and `replay`.
-#[allow(clippy::too_many_arguments)]
+/// An output path given by a flag, checked before the run: a run must not be lost to a
+/// path discovered bad at its end.
+pub(crate) fn check_output_path(flag: &str, path: &Path) -> Result<(), BadInput> {
+    if path.as_os_str() == "-" {
+        return Ok(());
+    }
+    if path.is_dir() {
+        return Err(BadInput(format!(
+            "{flag} {}: is a directory; give a file name",
+            path.display()
+        )));
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(BadInput(format!(
+            "{flag} {}: the folder {} does not exist",
+            path.display(),
+            parent.display()
+        )));
+    }
+    // Writable? Open without truncating, and remove what this check created.
+    let existed = path.exists();
+    match std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+    {
+        Ok(_) => {
+            if !existed {
+                let _ = std::fs::remove_file(path);
+            }
+            Ok(())
+        }
+        Err(e) => Err(BadInput(format!(
+            "{flag} {}: cannot write: {e}",
+            path.display()
+        ))),
+    }
+}
+
+/// The first error a streamed output met (a full disk); reported when the run ends.
+pub(crate) type StreamErrors = Arc<std::sync::Mutex<Option<String>>>;
+
+/// A JSON-lines file written line by line as the run goes, flushed at each line, so a
+/// killed run leaves everything up to its last line.
+fn line_stream(
+    path: &Path,
+    errors: &StreamErrors,
+) -> anyhow::Result<impl FnMut(&dyn erased::Line)> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut out = std::io::LineWriter::new(file);
+    let errors = Arc::clone(errors);
+    let label = path.display().to_string();
+    Ok(move |line: &dyn erased::Line| {
+        use std::io::Write;
+        let result = line
+            .json()
+            .map_err(|e| e.to_string())
+            .and_then(|text| writeln!(out, "{text}").map_err(|e| e.to_string()));
+        if let Err(e) = result {
+            if let Ok(mut first) = errors.lock() {
+                first.get_or_insert_with(|| format!("writing {label}: {e}"));
+            }
+        }
+    })
+}
+
+mod erased {
+    /// Anything written as one JSON line.
+    pub trait Line {
+        fn json(&self) -> serde_json::Result<String>;
+    }
+    impl<T: serde::Serialize> Line for T {
+        fn json(&self) -> serde_json::Result<String> {
+            serde_json::to_string(self)
+        }
+    }
+}
+
+/// Streams the recording (header first) and the tick log of `mission` to their files.
+pub(crate) fn stream_outputs<W: crate::world::World>(
+    mission: &mut Mission<W>,
+    record: Option<(&Path, &RecordingHeader)>,
+    tick_log: Option<&Path>,
+    errors: &StreamErrors,
+) -> anyhow::Result<()> {
+    if let Some((path, header)) = record {
+        let mut write = line_stream(path, errors)?;
+        write(header);
+        mission.on_record(move |call| write(call));
+    }
+    if let Some(path) = tick_log {
+        let mut write = line_stream(path, errors)?;
+        mission.on_tick_log(move |entry| write(entry));
+    }
+    Ok(())
+}
+
+/// Writes what a finished mission produced (the report, the picture; recording and tick
+/// log were streamed); shared by `mission`, `replay` and `ros mission`.
 pub(crate) fn finish(
     plan: &FloorPlan,
     outcome: MissionOutcome,
-    header: Option<RecordingHeader>,
     report: &Option<PathBuf>,
     render: &Option<PathBuf>,
-    tick_log: &Option<PathBuf>,
-    record: &Option<PathBuf>,
+    stream_errors: &StreamErrors,
     quiet: bool,
 ) -> anyhow::Result<Outcome> {
     let r = &outcome.report;
     if let Some(path) = report {
         write_output(path, &serde_json::to_string_pretty(r)?)?;
-    }
-    if let Some(path) = tick_log {
-        let mut text = String::new();
-        for entry in &outcome.tick_log {
-            text.push_str(&serde_json::to_string(entry)?);
-            text.push('\n');
-        }
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
-    if let (Some(path), Some(header)) = (record, header) {
-        let file =
-            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let recording = Recording {
-            header,
-            calls: outcome.recording.clone(),
-        };
-        recording
-            .write_to(std::io::BufWriter::new(file))
-            .with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(path) = render {
         crate::render::render_mission(plan, r, &outcome.observations, path)
@@ -270,6 +371,9 @@ pub(crate) fn finish(
             r.spl,
             r.signs_read
         );
+    }
+    if let Some(e) = stream_errors.lock().ok().and_then(|mut e| e.take()) {
+        anyhow::bail!("{e}");
     }
     Ok(if r.success {
         Outcome::Success

@@ -1,6 +1,6 @@
 //! `signnav replay`: re-run the tree and map offline on a recording.
 
-use super::mission::{finish, print_progress};
+use super::mission::{check_output_path, finish, print_progress, stream_outputs, StreamErrors};
 use super::{load_map, BadInput, Outcome};
 use crate::bt::load_tree_file;
 use crate::mission::{Mission, MissionConfig};
@@ -30,6 +30,15 @@ pub struct ReplayArgs {
 }
 
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    for (flag, path) in [
+        ("--report", &args.report),
+        ("--render", &args.render),
+        ("--tick-log", &args.tick_log),
+    ] {
+        if let Some(path) = path {
+            check_output_path(flag, path)?;
+        }
+    }
     let file = std::fs::File::open(&args.file)
         .map_err(|e| BadInput(format!("cannot open {}: {e}", args.file.display())))?;
     let recording = Recording::read_from(std::io::BufReader::new(file))
@@ -96,13 +105,15 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.dt_s = header.dt_s;
     config.success_radius_m = header.success_radius_m;
     config.start_yaw_deg = header.start_yaw_deg;
-    config.tick_log = args.tick_log.is_some();
     let world = ReplayWorld::new(recording.calls.clone());
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
         mission.on_event(print_progress);
     }
+    let stream_errors = StreamErrors::default();
+    stream_outputs(&mut mission, None, args.tick_log.as_deref(), &stream_errors)?;
+    mission.stop_when(super::stop_on_signal());
     let (outcome, world) = mission.run_returning_world(&tree);
     if !quiet {
         match world.divergences.first() {
@@ -121,11 +132,9 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let outcome = finish(
         &plan,
         outcome,
-        None,
         &args.report,
         &args.render,
-        &args.tick_log,
-        &None,
+        &stream_errors,
         quiet,
     )
     .context("writing replay outputs")?;

@@ -219,6 +219,14 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             },
         });
     });
+    let stream_errors = super::mission::StreamErrors::default();
+    super::mission::stream_outputs(
+        &mut mission,
+        args.record.as_deref().map(|p| (p, &header)),
+        None,
+        &stream_errors,
+    )?;
+    mission.stop_when(super::stop_on_signal());
     let (mut outcome, mut world) = mission.run_returning_world(&tree);
     world.stop();
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
@@ -230,11 +238,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     super::mission::finish(
         &plan,
         outcome,
-        Some(header),
         &args.report,
         &args.render,
-        &None,
-        &args.record,
+        &stream_errors,
         quiet,
     )
 }

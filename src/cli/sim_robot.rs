@@ -7,8 +7,6 @@ use crate::sim::camera_render::CameraPose;
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 #[derive(Args, Debug)]
 pub struct SimRobotArgs {
@@ -84,7 +82,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             600.0,
         )
         .map_err(|e| BadInput(e.to_string()))?,
-        stop: stop_on_signal(),
+        stop: super::stop_on_signal(),
     };
     if !quiet {
         eprintln!(
@@ -102,35 +100,4 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let summary = run_robot(&plan, &options, &settings).context("running the simulated robot")?;
     println!("{}", serde_json::to_string(&summary)?);
     Ok(Outcome::Success)
-}
-
-/// A flag set on SIGINT or SIGTERM, so the robot stops cleanly and prints its summary.
-fn stop_on_signal() -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
-    let spawned = std::thread::Builder::new()
-        .name("signals".into())
-        .spawn(move || {
-            let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-            else {
-                return;
-            };
-            runtime.block_on(async {
-                use tokio::signal::unix::{signal, SignalKind};
-                let Ok(mut term) = signal(SignalKind::terminate()) else {
-                    return;
-                };
-                tokio::select! {
-                    _ = tokio::signal::ctrl_c() => {}
-                    _ = term.recv() => {}
-                }
-            });
-            flag.store(true, Ordering::Relaxed);
-        });
-    if let Err(e) = spawned {
-        tracing::warn!("no signal handler ({e}): Ctrl-C will end the robot without a summary");
-    }
-    stop
 }

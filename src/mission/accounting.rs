@@ -73,10 +73,15 @@ impl<W: World> Mission<W> {
             ros: None,
         };
         let mut runner = runner;
+        let mut tick_log = runner.take_log();
+        // Halts at the end of a run are logged after the last tick: stream them too.
+        if let Some(sink) = self.tick_log_sink.as_mut() {
+            tick_log.drain(..).for_each(|e| sink(&e));
+        }
         let outcome = MissionOutcome {
             report,
             recording: self.recording,
-            tick_log: runner.take_log(),
+            tick_log,
             observations: self.observations,
             topomap: self.topomap.with_junctions(self.junctions),
         };

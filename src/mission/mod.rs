@@ -23,6 +23,7 @@ use crate::world::{
 use report::{round3, EventKind, MissionEvent, MissionReport, StopReason};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 /// How the robot decides where to go.
@@ -74,6 +75,9 @@ pub struct MissionConfig {
     pub trigger_range_m: f64,
     pub record: bool,
     pub tick_log: bool,
+    /// Stop after this much wall-clock time, seconds (`None`: no limit). Simulated time
+    /// is bounded by `max_time_s`; this bounds what a slow parser or world can cost.
+    pub max_wall_s: Option<f64>,
 }
 
 impl MissionConfig {
@@ -95,6 +99,7 @@ impl MissionConfig {
             trigger_range_m: 12.0,
             record: false,
             tick_log: false,
+            max_wall_s: None,
         }
     }
 }
@@ -167,6 +172,10 @@ impl MissionConfig {
                 "a positive number of metres",
             );
         }
+        if let Some(w) = self.max_wall_s {
+            crate::limits::seconds("the wall-clock limit max_wall_s", w, 0.001, 31_536_000.0)
+                .map_err(|e| MissionError::BadConfig(e.to_string()))?;
+        }
         if !self.start_yaw_deg.is_finite() {
             return bad("the start yaw", self.start_yaw_deg, "finite");
         }
@@ -209,6 +218,12 @@ struct Guidance {
 
 /// Receives every mission event as it happens.
 pub type ProgressSink = Box<dyn FnMut(&MissionEvent) + Send>;
+
+/// Receives every recorded world call as it is made (recordings are streamed).
+pub type RecordSink = Box<dyn FnMut(&RecordedCall) + Send>;
+
+/// Receives every tick-log entry at the end of its tick.
+pub type TickLogSink = Box<dyn FnMut(&TickLogEntry) + Send>;
 
 /// Receives every belief sample (the floor-plan hypothesis at the top) as it is taken.
 pub type BeliefSink = Box<dyn FnMut(&report::BeliefSample) + Send>;
@@ -277,6 +292,10 @@ pub struct Mission<W: World> {
     recording: Vec<RecordedCall>,
     progress: Option<ProgressSink>,
     belief_sink: Option<BeliefSink>,
+    record_sink: Option<RecordSink>,
+    tick_log_sink: Option<TickLogSink>,
+    /// Set from outside (a signal handler) to stop the run with a partial report.
+    stop_flag: Option<Arc<AtomicBool>>,
 }
 
 /// Everything a finished mission leaves behind.
@@ -435,6 +454,9 @@ impl<W: World> Mission<W> {
             recording: Vec::new(),
             progress: None,
             belief_sink: None,
+            record_sink: None,
+            tick_log_sink: None,
+            stop_flag: None,
             plan,
             config,
         })
@@ -449,6 +471,24 @@ impl<W: World> Mission<W> {
     /// hypothesis as a pose).
     pub fn on_belief(&mut self, f: impl FnMut(&report::BeliefSample) + Send + 'static) {
         self.belief_sink = Some(Box::new(f));
+    }
+
+    /// Streams the recording: every world call goes to `f` as it is made, and is not
+    /// kept in memory (`MissionOutcome::recording` stays empty).
+    pub fn on_record(&mut self, f: impl FnMut(&RecordedCall) + Send + 'static) {
+        self.record_sink = Some(Box::new(f));
+        self.config.record = true;
+    }
+
+    /// Streams the tick log: each tick's entries go to `f` when the tick ends.
+    pub fn on_tick_log(&mut self, f: impl FnMut(&TickLogEntry) + Send + 'static) {
+        self.tick_log_sink = Some(Box::new(f));
+        self.config.tick_log = true;
+    }
+
+    /// The run stops (with a partial report, stop reason `interrupted`) once `flag` is set.
+    pub fn stop_when(&mut self, flag: Arc<AtomicBool>) {
+        self.stop_flag = Some(flag);
     }
 
     /// Runs the tree until it finishes or time runs out.
@@ -470,14 +510,36 @@ impl<W: World> Mission<W> {
         self.sample_truth();
         self.arrive_at_junction(false, None);
         let max_ticks = (self.config.max_time_s / self.config.dt_s).ceil() as u64;
+        let started = std::time::Instant::now();
         let stop = loop {
             if self.tick >= max_ticks {
                 runner.halt_all(&mut self);
                 break StopReason::Timeout;
             }
+            if self
+                .stop_flag
+                .as_ref()
+                .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+            {
+                runner.halt_all(&mut self);
+                break StopReason::Interrupted;
+            }
+            if self
+                .config
+                .max_wall_s
+                .is_some_and(|w| started.elapsed().as_secs_f64() >= w)
+            {
+                runner.halt_all(&mut self);
+                break StopReason::WallTimeLimit;
+            }
             self.tick += 1;
             let dt_s = self.config.dt_s;
             let status = runner.tick(&mut self, dt_s);
+            if let Some(sink) = self.tick_log_sink.as_mut() {
+                for entry in runner.take_log() {
+                    sink(&entry);
+                }
+            }
             self.t_s = self.tick as f64 * self.config.dt_s;
             self.sample_truth();
             if runner.livelocked() {
@@ -496,11 +558,15 @@ impl<W: World> Mission<W> {
     fn call(&mut self, request: WorldRequest) -> WorldResponse {
         let response = self.world.handle(&request);
         if self.config.record {
-            self.recording.push(RecordedCall {
+            let call = RecordedCall {
                 tick: self.tick,
                 request,
                 response: response.clone(),
-            });
+            };
+            match self.record_sink.as_mut() {
+                Some(sink) => sink(&call),
+                None => self.recording.push(call),
+            }
         }
         response
     }

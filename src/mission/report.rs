@@ -65,6 +65,10 @@ pub enum StopReason {
     Timeout,
     /// The tree looped without consuming time.
     Livelock,
+    /// Stopped from outside (SIGINT/SIGTERM): the report is partial.
+    Interrupted,
+    /// The wall-clock limit (`--max-wall-s`) was reached.
+    WallTimeLimit,
 }
 
 impl StopReason {
@@ -74,6 +78,8 @@ impl StopReason {
             StopReason::GaveUp => "gave_up",
             StopReason::Timeout => "timeout",
             StopReason::Livelock => "error: the tree looped without consuming time (livelock)",
+            StopReason::Interrupted => "interrupted",
+            StopReason::WallTimeLimit => "wall_time_limit",
         }
     }
 
@@ -83,6 +89,8 @@ impl StopReason {
             StopReason::GaveUp,
             StopReason::Timeout,
             StopReason::Livelock,
+            StopReason::Interrupted,
+            StopReason::WallTimeLimit,
         ]
         .into_iter()
         .find(|r| r.as_str() == s)

@@ -33,6 +33,13 @@ pub fn parse_answer(text: &str) -> ParsedAnswer {
         parsed.errors.push("empty answer".to_string());
         return parsed;
     }
+    if trimmed.len() > MAX_ANSWER_BYTES {
+        parsed.errors.push(format!(
+            "the answer is {} bytes, over the {MAX_ANSWER_BYTES} a sign reading can need; not parsed",
+            trimmed.len()
+        ));
+        return parsed;
+    }
     let Some(value) = structured_value(trimmed) else {
         parsed.errors.push(format!(
             "no JSON or dict literal in the answer: {}",
@@ -49,6 +56,15 @@ pub fn parse_answer(text: &str) -> ParsedAnswer {
     parsed
 }
 
+/// Longest answer parsed: a sign's reading is a few hundred bytes, and a bounded input
+/// keeps parsing time bounded (each candidate start is one linear scan).
+pub const MAX_ANSWER_BYTES: usize = 64 * 1024;
+/// Opening brackets tried as the start of the answer's structure: prose before an answer
+/// has a few; thousands mean garbage, and trying each would be quadratic.
+const MAX_CANDIDATE_STARTS: usize = 16;
+/// Cues kept from one answer (a real sign lists at most a few dozen places).
+pub const MAX_CUES_PER_ANSWER: usize = 128;
+
 /// The first structured value found in the text: inside a code fence if there is one,
 /// else the first balanced `{...}` or `[...]`, as JSON or else as a Python literal.
 pub fn structured_value(text: &str) -> Option<Value> {
@@ -63,8 +79,13 @@ pub fn structured_value(text: &str) -> Option<Value> {
             return Some(v);
         }
         let mut from = 0;
+        let mut tried = 0;
         // Try each opening bracket in turn: prose before the answer may contain brackets.
         while let Some(offset) = candidate[from..].find(['{', '[']) {
+            tried += 1;
+            if tried > MAX_CANDIDATE_STARTS {
+                break;
+            }
             let start = from + offset;
             if let Some(end) = balanced_end(candidate, start) {
                 if let Some(v) = parse_structured(&candidate[start..end]) {
@@ -205,6 +226,16 @@ fn read_cue_list(items: &[Value], parsed: &mut ParsedAnswer) {
 }
 
 fn push_cue(place: &str, label: Label, dir: &Value, parsed: &mut ParsedAnswer) {
+    if parsed.cues.len() >= MAX_CUES_PER_ANSWER {
+        if parsed.cues.len() == MAX_CUES_PER_ANSWER
+            && !parsed.errors.iter().any(|e| e.starts_with("more than"))
+        {
+            parsed.errors.push(format!(
+                "more than {MAX_CUES_PER_ANSWER} cues in one answer; the rest ignored"
+            ));
+        }
+        return;
+    }
     let place = place.trim();
     if place.is_empty() {
         parsed
