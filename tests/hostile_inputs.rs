@@ -284,3 +284,40 @@ fn a_terminated_mission_leaves_a_partial_report_and_its_recording() {
     }
     assert!(std::fs::read_to_string(&ticks).unwrap().lines().count() > 0);
 }
+
+/// A key typed into the config, or pasted where a variable name goes, is refused without
+/// ever being printed.
+#[test]
+fn keys_in_the_wrong_place_are_refused_and_never_printed() {
+    let dir = tempfile::tempdir().unwrap();
+    let secret = "sk-proj-TOPSECRET0123456789";
+    for (i, toml) in [
+        format!("model = \"m\"\napi_key = \"{secret}\"\n"),
+        format!("model = \"m\"\napi_key_env = \"{secret}\"\n"),
+        format!("model = \"m\"\nendpoint = 5 # {secret}\n"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let path = dir.path().join(format!("vlm{i}.toml"));
+        std::fs::write(&path, toml).unwrap();
+        let out = signnav(&[
+            "mission",
+            "--perception",
+            "vlm",
+            "--vlm-config",
+            path.to_str().unwrap(),
+        ]);
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(out.status.code(), Some(2), "{toml}: {text}");
+        assert!(
+            !text.contains("TOPSECRET"),
+            "{toml}: the key was printed: {text}"
+        );
+        assert!(text.contains("VLM"), "{toml}: {text}");
+    }
+}

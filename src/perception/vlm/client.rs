@@ -120,6 +120,17 @@ impl VlmClient {
             .endpoint
             .clone()
             .unwrap_or_else(|| config.api.default_endpoint().to_string());
+        // A key travels only encrypted, or to this machine, unless the user says otherwise.
+        let api_key = match api_key {
+            Some(_) if !config.allow_insecure_key && !key_safe_to_send(&base) => {
+                tracing::warn!(
+                    "not sending the API key from {variable} to {base}: plain HTTP to another \
+                     host (use https, a loopback endpoint, or allow_insecure_key = true)"
+                );
+                None
+            }
+            key => key,
+        };
         let url = config.api.request_url(&base, &config.model);
         let http = reqwest::Client::builder()
             .connect_timeout(Duration::from_secs_f64(config.timeout_s.clamp(0.05, 30.0)))
@@ -296,6 +307,8 @@ impl VlmClient {
                         .map(str::to_string)
                 })
                 .unwrap_or_else(|| excerpt(&String::from_utf8_lossy(&bytes)));
+            // A server may echo the request (headers included): never print a key.
+            let message = redact(&message, self.api_key.as_ref().map(|k| k.0.as_str()));
             return Err(Failure {
                 error: VlmError::Status {
                     url: url(),
@@ -312,7 +325,10 @@ impl VlmClient {
                 url: url(),
                 reason: format!(
                     "body is not JSON ({e}): {}",
-                    excerpt(&String::from_utf8_lossy(&bytes))
+                    redact(
+                        &excerpt(&String::from_utf8_lossy(&bytes)),
+                        self.api_key.as_ref().map(|k| k.0.as_str())
+                    )
                 ),
                 attempts,
             },
@@ -388,12 +404,93 @@ fn innermost_reason(e: &(dyn std::error::Error + 'static)) -> String {
     source.to_string()
 }
 
+/// Whether a key may be sent to `base`: HTTPS, or plain HTTP to loopback.
+fn key_safe_to_send(base: &str) -> bool {
+    if base.starts_with("https://") {
+        return true;
+    }
+    let Some(rest) = base.strip_prefix("http://") else {
+        return false;
+    };
+    let authority = rest.split(['/', '?', '#']).next().unwrap_or("");
+    let host = authority.rsplit('@').next().unwrap_or("");
+    let host = if let Some(v6) = host.strip_prefix('[') {
+        v6.split(']').next().unwrap_or("")
+    } else {
+        host.split(':').next().unwrap_or("")
+    };
+    host == "localhost"
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
+/// `text` with anything that looks like a credential replaced: the key itself, bearer
+/// tokens, and `sk-`/`AIza`-style keys (a server may reflect the request's headers).
+pub(crate) fn redact(text: &str, key: Option<&str>) -> String {
+    let mut out = match key.filter(|k| k.len() >= 4) {
+        Some(k) => text.replace(k, "[redacted]"),
+        None => text.to_string(),
+    };
+    let words: Vec<String> = out.split_whitespace().map(str::to_string).collect();
+    let mut previous_bearer = false;
+    for w in words {
+        let bare = w.trim_matches(|c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '_');
+        let looks_like_key = (bare.starts_with("sk-") && bare.len() > 8)
+            || (bare.starts_with("AIza") && bare.len() > 20)
+            || (previous_bearer && bare.len() >= 8);
+        if looks_like_key {
+            out = out.replace(bare, "[redacted]");
+        }
+        previous_bearer = bare.eq_ignore_ascii_case("bearer");
+    }
+    out
+}
+
 fn excerpt(s: &str) -> String {
     let mut out: String = s.trim().chars().take(160).collect();
     if s.trim().chars().count() > 160 {
         out.push('…');
     }
     out
+}
+
+#[cfg(test)]
+mod redaction_tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_sent_only_over_https_or_to_loopback() {
+        for safe in [
+            "https://api.openai.com/v1",
+            "http://127.0.0.1:8011/v1",
+            "http://localhost:11434/v1",
+            "http://[::1]:8000/v1",
+            "http://user@127.0.0.2/v1",
+        ] {
+            assert!(key_safe_to_send(safe), "{safe}");
+        }
+        for unsafe_ in [
+            "http://10.0.0.5:8000/v1",
+            "http://127.0.0.1.evil.example/v1",
+            "http://localhost.example/v1",
+            "ftp://127.0.0.1/",
+        ] {
+            assert!(!key_safe_to_send(unsafe_), "{unsafe_}");
+        }
+    }
+
+    #[test]
+    fn reflected_credentials_are_redacted() {
+        let key = "sk-proj-abcdef0123456789";
+        let body = format!("bad request: Authorization: Bearer {key} and x-goog-api-key AIzaSyA1234567890abcdefghij");
+        let out = redact(&body, Some(key));
+        assert!(!out.contains("abcdef0123456789"), "{out}");
+        assert!(!out.contains("AIzaSyA1234567890"), "{out}");
+        assert!(out.contains("bad request"), "{out}");
+        assert_eq!(redact("model not found", None), "model not found");
+        assert!(!redact("Bearer tok_0123456789", None).contains("tok_0123456789"));
+    }
 }
 
 #[cfg(test)]

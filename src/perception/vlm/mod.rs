@@ -57,6 +57,9 @@ pub struct VlmConfig {
     /// Environment variable holding the API key (default `OPENAI_API_KEY` or `GEMINI_API_KEY`).
     pub api_key_env: Option<String>,
     pub max_output_tokens: u32,
+    /// Send the API key over plain HTTP to a host that is not this machine. Off: the key
+    /// goes only to `https://` endpoints and to loopback.
+    pub allow_insecure_key: bool,
 }
 
 impl Default for VlmConfig {
@@ -75,6 +78,7 @@ impl Default for VlmConfig {
             breaker_failures: 3,
             breaker_cooldown_s: 30.0,
             api_key_env: None,
+            allow_insecure_key: false,
             max_output_tokens: 1024,
         }
     }
@@ -85,8 +89,27 @@ impl VlmConfig {
     pub fn load(path: &Path) -> Result<VlmConfig, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read VLM config {}: {e}", path.display()))?;
-        let config: VlmConfig =
-            toml::from_str(&text).map_err(|e| format!("VLM config {}: {e}", path.display()))?;
+        // toml's own message quotes the offending line, which may hold a key someone
+        // typed in: say where and what, never the text.
+        let config: VlmConfig = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let key_hint =
+                if e.message().contains("api_key") && !e.message().contains("api_key_env") {
+                    "; API keys are read from the environment only (api_key_env names the variable)"
+                } else {
+                    ""
+                };
+            match line {
+                Some(l) => format!(
+                    "VLM config {} line {l}: {}{key_hint}",
+                    path.display(),
+                    e.message()
+                ),
+                None => format!("VLM config {}: {}{key_hint}", path.display(), e.message()),
+            }
+        })?;
         config.validate().map(|()| config)
     }
 
@@ -127,6 +150,20 @@ impl VlmConfig {
         }
         if self.max_concurrent == 0 {
             return Err("VLM max_concurrent must be at least 1".to_string());
+        }
+        if let Some(name) = &self.api_key_env {
+            let is_name = !name.is_empty()
+                && name.len() <= 128
+                && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && !name.starts_with(|c: char| c.is_ascii_digit());
+            if !is_name {
+                // It may be a key pasted in the wrong place: never echo it.
+                return Err(
+                    "VLM api_key_env must name an environment variable (letters, digits \
+                            and _), not hold a key; the value is not shown"
+                        .to_string(),
+                );
+            }
         }
         if self.model.trim().is_empty() {
             return Err("VLM model must not be empty".to_string());
