@@ -321,3 +321,68 @@ fn keys_in_the_wrong_place_are_refused_and_never_printed() {
         assert!(text.contains("VLM"), "{toml}: {text}");
     }
 }
+
+/// Scores of nothing are not scores: swapped or empty eval inputs exit 2, and
+/// `calibrate` writes no model from them.
+#[test]
+fn eval_refuses_inputs_that_score_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.json");
+    std::fs::write(&empty, "{}").unwrap();
+    let empty = empty.to_str().unwrap();
+    let gt = "fixtures/sign-understanding/gt_annotation.json";
+    let pred = "fixtures/sign-understanding/gemini-2.0-flash_recognition.json";
+    let model = dir.path().join("model.json");
+    let cases: Vec<Vec<&str>> = vec![
+        vec![
+            "eval",
+            "recognition",
+            "--gt",
+            pred,
+            "--pred",
+            gt,
+            "--symbol-sim",
+            "charset",
+        ],
+        vec![
+            "eval",
+            "recognition",
+            "--gt",
+            gt,
+            "--pred",
+            empty,
+            "--symbol-sim",
+            "charset",
+        ],
+        vec![
+            "eval",
+            "calibrate",
+            "--gt",
+            gt,
+            "--pred",
+            empty,
+            "--out",
+            model.to_str().unwrap(),
+        ],
+        vec![
+            "eval",
+            "detection",
+            "--gt",
+            empty,
+            "--pred",
+            empty,
+            "--box-format",
+            "xyxy",
+        ],
+    ];
+    for args in cases {
+        let out = signnav(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("nothing") || stderr.contains("no sign"),
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(!model.exists(), "calibrate wrote a model from nothing");
+}

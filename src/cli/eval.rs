@@ -139,6 +139,34 @@ fn read_list(path: &Option<PathBuf>) -> anyhow::Result<BTreeSet<String>> {
         .collect())
 }
 
+/// Refuses inputs that leave nothing to score: no ground-truth sign, or no prediction
+/// at all (swapped or empty files); 0/0 is no score. Predictions for none of the
+/// ground-truth signs are scored (every sign unanswered) with a warning.
+fn require_overlap<G, P>(
+    gt: &std::collections::BTreeMap<String, G>,
+    pred: &std::collections::BTreeMap<String, P>,
+    pred_path: &Path,
+    problems: usize,
+) -> Result<(), BadInput> {
+    if gt.is_empty() || pred.is_empty() {
+        return Err(BadInput(format!(
+            "nothing to score: {} ground-truth signs and {} predictions in {} ({problems} \
+             input problems); are the files swapped or empty? Nothing was written.",
+            gt.len(),
+            pred.len(),
+            pred_path.display()
+        )));
+    }
+    if !gt.keys().any(|k| pred.contains_key(k)) {
+        eprintln!(
+            "warning: no prediction in {} is for a ground-truth sign: every sign counts as \
+             unanswered (files from different datasets?)",
+            pred_path.display()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
     match cmd {
         EvalCommand::Recognition {
@@ -164,6 +192,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 let mut problems = Vec::new();
                 let g = load_ground_truth(&gt_json, strict, &mut problems);
                 let p = load_predictions(&pred_json, strict, &mut problems);
+                require_overlap(&g, &p, &pred, problems.len())?;
                 let mut embedding_errors: Vec<String> = Vec::new();
                 let scores = match embedder.as_mut() {
                     Some(e) => {
@@ -188,6 +217,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                         embedding_errors.len()
                     ));
                 }
+
                 if !json {
                     print!("{scores}");
                 }
@@ -211,6 +241,16 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 gt_box_format,
                 box_format,
             );
+            if s.images == 0 || s.ground_truth_boxes == 0 {
+                return Err(BadInput(format!(
+                    "{} has {} images and {} ground-truth boxes: nothing to score \
+                     (are --gt and --pred swapped?)",
+                    gt.display(),
+                    s.images,
+                    s.ground_truth_boxes
+                ))
+                .into());
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&s)?);
                 return Ok(Outcome::Success);
@@ -259,9 +299,17 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             out,
             source,
         } => {
+            let (gt_json, pred_json) = (read_json(&gt)?, read_json(&pred)?);
+            {
+                // Calibrating on no answers would write a confident, empty model.
+                let mut problems = Vec::new();
+                let g = load_ground_truth(&gt_json, false, &mut problems);
+                let p = load_predictions(&pred_json, false, &mut problems);
+                require_overlap(&g, &p, &pred, problems.len())?;
+            }
             let c = crate::eval::calibrate::calibrate(
-                &read_json(&gt)?,
-                &read_json(&pred)?,
+                &gt_json,
+                &pred_json,
                 &read_list(&exclude)?,
                 &source,
             );
@@ -325,6 +373,14 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 let scores = score_full_pipeline(&matched, &gt, &exclude, min_iou, strict);
                 (scores, "char-set")
             };
+            if scores.matched_detections == 0 && scores.readable_ground_truth_signs == 0 {
+                return Err(BadInput(format!(
+                    "no detection matched and no readable ground-truth sign ({} input \
+                     problems): are the files swapped or empty?",
+                    scores.problems.len()
+                ))
+                .into());
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&scores)?);
             } else {

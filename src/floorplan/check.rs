@@ -97,6 +97,42 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
             });
         }
     }
+    // One name for several places: a goal or a cue naming it means the first of them.
+    let mut by_name: std::collections::BTreeMap<String, Vec<i64>> = Default::default();
+    for p in &plan.places {
+        by_name
+            .entry(crate::cue::normalize_place_name(&p.name))
+            .or_default()
+            .push(plan.nodes[p.node].id);
+    }
+    for (name, ids) in by_name.iter().filter(|(_, ids)| ids.len() > 1) {
+        warnings.push(FloorPlanWarning {
+            feature_id: ids.first().copied(),
+            message: format!(
+                "place name {name:?} is used by {} places (ids {:?}): a goal or a cue naming it \
+                 resolves to the first",
+                ids.len(),
+                ids
+            ),
+        });
+    }
+    for e in plan.edges.iter().filter(|e| e.walkable) {
+        if e.cost_m == 0.0 && e.start_id != e.end_id {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(e.id),
+                message: "walkable edge with cost 0: a path through it costs nothing, so path \
+                          lengths and SPL over it are wrong"
+                    .to_string(),
+            });
+        } else if !e.cost_m.is_finite() {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(e.id),
+                message: "walkable edge whose length is not finite (coordinates too large?): \
+                          nothing beyond it is reachable"
+                    .to_string(),
+            });
+        }
+    }
     for sign in &plan.signs {
         for (cue, verdict) in check_sign_cues(plan, sign) {
             if let CueVerdict::Disagrees {
