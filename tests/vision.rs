@@ -485,3 +485,46 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--endpoint"));
 }
+
+/// `detect` over several images: one bad image costs only its own results.
+#[test]
+fn detect_reports_each_failed_image_and_keeps_the_others() {
+    let _ = models();
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("board.png");
+    // A camera frame 1.8 m in front of one of the hospital's boards.
+    let plan = hospital();
+    let sign = &plan.signs[0];
+    let f = sign.facing_deg.to_radians();
+    let camera = CameraPose {
+        x_m: sign.x_m + 1.8 * f.cos(),
+        y_m: sign.y_m + 1.8 * f.sin(),
+        level: sign.level,
+        heading_rad: f + std::f64::consts::PI,
+        height_m: 1.5,
+    };
+    let frame = SceneRenderer::new().render(&plan, &CameraIntrinsics::default(), &camera, &[]);
+    frame.rgb.save(&good).unwrap();
+    let bad = dir.path().join("broken.png");
+    std::fs::write(&bad, b"\x89PNG\r\n\x1a\nbroken").unwrap();
+    let out_json = dir.path().join("out.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "detect",
+            good.to_str().unwrap(),
+            bad.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(&out_json)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("broken.png"), "{stderr}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    let items = written.as_array().unwrap();
+    assert!(!items.is_empty(), "the good image's detections were lost");
+    assert!(items.iter().all(|d| d["image"] == "board.png"));
+}

@@ -63,20 +63,39 @@ pub fn run(args: DetectArgs) -> anyhow::Result<Outcome> {
             prompt: VLM_DETECTION_PROMPT.to_string(),
         }),
     };
+    // One bad image costs its own results, not everyone's: each failure is listed with
+    // its reason, and the command exits 1 if any image failed.
     let mut out = Vec::new();
+    let mut failed = 0usize;
     for path in &args.images {
-        let image = load_rgb(path)?;
-        let detections = detector
-            .detect(&image)
-            .with_context(|| format!("detecting signs in {}", path.display()))?;
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        for d in detections {
-            out.push(serde_json::json!({"image": name, "bbox": d.bbox, "score": d.score}));
+        let detections = load_rgb(path).and_then(|image| {
+            detector
+                .detect(&image)
+                .with_context(|| format!("detecting signs in {}", path.display()))
+        });
+        match detections {
+            Ok(detections) => {
+                for d in detections {
+                    out.push(serde_json::json!({"image": name, "bbox": d.bbox, "score": d.score}));
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {}: {e:#}", path.display());
+            }
         }
     }
     super::write_output(&args.out, &serde_json::to_string_pretty(&out)?)?;
+    if failed > 0 {
+        eprintln!(
+            "{failed} of {} images failed; the results of the others were written",
+            args.images.len()
+        );
+        return Ok(Outcome::Failed);
+    }
     Ok(Outcome::Success)
 }

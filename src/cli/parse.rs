@@ -80,6 +80,13 @@ impl VlmArgs {
     pub fn reader(&self) -> Result<VlmReader, BadInput> {
         let mut reader = VlmReader::new(self.config()?).map_err(|e| BadInput(e.to_string()))?;
         if let Some(dir) = &self.save_answers {
+            // Found out now, not after paying for the answers.
+            std::fs::create_dir_all(dir).map_err(|e| {
+                BadInput(format!(
+                    "--save-answers {}: cannot create it: {e}",
+                    dir.display()
+                ))
+            })?;
             reader.save_answers_to(dir.clone());
         }
         Ok(reader)
@@ -145,6 +152,11 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
         "usage": reader.usage().snapshot(),
     });
     println!("{}", serde_json::to_string_pretty(&out)?);
+    if let Some(e) = reader.save_failure() {
+        // Asked for and not done: an error even under -q.
+        eprintln!("error: {e}");
+        return Ok(Outcome::Failed);
+    }
     Ok(if reading.cues.is_empty() {
         Outcome::Failed
     } else {

@@ -333,6 +333,7 @@ pub struct VlmReader {
     breaker: CircuitBreaker,
     cache: HashMap<String, VotedReading>,
     save_answers: Option<PathBuf>,
+    save_failure: Option<String>,
     tally: Arc<Mutex<Tally>>,
 }
 
@@ -362,12 +363,18 @@ impl VlmReader {
             breaker,
             cache: HashMap::new(),
             save_answers: None,
+            save_failure: None,
             tally: Arc::new(Mutex::new(tally)),
         })
     }
 
     /// Also write each sign's raw answers to `DIR/<image sha256>.json`, the layout
     /// `signnav vlm-replay --answers DIR` serves.
+    /// The first failure to save answers (`save_answers_to`), if any.
+    pub fn save_failure(&self) -> Option<&str> {
+        self.save_failure.as_deref()
+    }
+
     pub fn save_answers_to(&mut self, dir: PathBuf) {
         self.save_answers = Some(dir);
     }
@@ -517,6 +524,9 @@ impl VlmReader {
                 std::fs::create_dir_all(dir).and_then(|()| std::fs::write(&path, body.to_string()))
             {
                 tracing::warn!("cannot save VLM answers to {}: {e}", path.display());
+                self.save_failure.get_or_insert_with(|| {
+                    format!("cannot save VLM answers to {}: {e}", path.display())
+                });
             }
         }
         self.cache.insert(cache_key, reading.clone());
