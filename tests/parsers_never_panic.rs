@@ -168,3 +168,174 @@ proptest! {
         }
     }
 }
+
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -100.0f64..100.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(-1e300),
+        1 => Just(0.0),
+    ]
+}
+
+fn hostile_response() -> impl Strategy<Value = signnav::world::WorldResponse> {
+    use signnav::geometry::Pose2;
+    use signnav::world::*;
+    let pose = (any_f64(), any_f64(), any_f64(), -3i64..3)
+        .prop_map(|(x, y, h, l)| Pose2 {
+            x_m: x,
+            y_m: y,
+            heading_rad: h,
+            level: l,
+        })
+        .boxed();
+    let opening = (0u64..6, prop::option::of(any_f64()), any_f64(), -2i64..3).prop_map(
+        |(handle, bearing_deg, width_m, level_change)| Opening {
+            handle,
+            bearing_deg,
+            width_m,
+            level_change,
+        },
+    );
+    let location = prop_oneof![
+        Just(Location::Junction),
+        (0u64..6, any_f64()).prop_map(|(opening, along_m)| Location::Corridor { opening, along_m }),
+        Just(Location::OffRoute),
+    ];
+    let plane = (any_f64(), any_f64(), any_f64(), any_f64()).prop_map(|(x, y, nx, w)| SignPlane {
+        centroid_m: [x, y, 2.0],
+        normal: [nx, 1.0 - nx, 0.0],
+        width_m: w,
+        height_m: w,
+    });
+    let sighting =
+        (0i64..5, any_f64(), any_f64(), plane).prop_map(|(track_id, d, a, plane)| SignSighting {
+            track_id,
+            distance_m: d,
+            view_angle_deg: a,
+            plane,
+        });
+    prop_oneof![
+        (pose.clone(), location, prop::collection::vec(opening, 0..5)).prop_map(
+            |(odometry, location, openings)| WorldResponse::Localized {
+                odometry,
+                location,
+                openings
+            }
+        ),
+        prop::collection::vec(sighting, 0..3).prop_map(|signs| WorldResponse::Sightings { signs }),
+        prop::collection::vec(
+            prop::sample::select(vec!["Tower B", "T0wer B", "", "Wards"]),
+            0..3
+        )
+        .prop_map(|n| WorldResponse::PlacePlates {
+            names: n.into_iter().map(String::from).collect()
+        }),
+        prop_oneof![
+            Just(MotionStatus::Running),
+            any_f64().prop_map(|used_s| MotionStatus::Done { used_s }),
+            Just(MotionStatus::Blocked {
+                reason: "no".into()
+            }),
+        ]
+        .prop_map(|status| WorldResponse::Motion { status }),
+        Just(WorldResponse::Stopped),
+        (0i64..5).prop_map(|track_id| WorldResponse::Reading {
+            result: Ok(SignReading {
+                track_id,
+                cues: vec![signnav::cue::Cue::text("TOWER B", Direction::Left)],
+                errors: vec![],
+            })
+        }),
+        prop::option::of(pose).prop_map(|pose| WorldResponse::GroundTruth {
+            pose,
+            travelled_m: None
+        }),
+        Just(WorldResponse::Unavailable {
+            reason: "gone".into()
+        }),
+    ]
+}
+
+/// A world that answers in order from a list, whatever was asked.
+struct Scripted(std::collections::VecDeque<signnav::world::WorldResponse>);
+
+impl signnav::world::World for Scripted {
+    fn handle(&mut self, _: &signnav::world::WorldRequest) -> signnav::world::WorldResponse {
+        self.0
+            .pop_front()
+            .unwrap_or(signnav::world::WorldResponse::Unavailable {
+                reason: "the script has ended".into(),
+            })
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// A world answering nonsense (NaN poses, stale handles, wrong response kinds) never
+    /// panics the mission, and the mission ends within its time limit.
+    #[test]
+    fn a_mission_survives_a_world_that_answers_nonsense(
+        responses in prop::collection::vec(hostile_response(), 0..300),
+        strategy in prop::sample::select(vec![
+            signnav::mission::Strategy::Signs,
+            signnav::mission::Strategy::Mapless,
+            signnav::mission::Strategy::Explore,
+            signnav::mission::Strategy::Oracle,
+        ]),
+    ) {
+        use std::sync::Arc;
+        let plan = Arc::new(
+            parse_floor_plan(signnav::floorplan::DEFAULT_MAP_GEOJSON, "hospital").unwrap(),
+        );
+        let goal = signnav::mission::resolve_goal(&plan, "Tower B").unwrap();
+        let start = signnav::mission::default_start(&plan, goal).unwrap();
+        let mut config = signnav::mission::MissionConfig::new("Tower B", start);
+        config.strategy = strategy;
+        config.max_time_s = 20.0;
+        let mission = signnav::mission::Mission::new(
+            Arc::clone(&plan),
+            Scripted(responses.into_iter().collect()),
+            config,
+        )
+        .unwrap();
+        let report = mission.run(&signnav::bt::default_tree()).report;
+        prop_assert!(report.sim_time_s <= 20.0 + 1e-9);
+        prop_assert!(report.ticks <= 201);
+    }
+
+    /// VLM settings from any TOML text are accepted or refused with a reason; accepted
+    /// ones build a reader.
+    #[test]
+    fn vlm_configs_never_panic(
+        text in "[a-z_ =\"0-9.\\-\n]{0,200}",
+        timeout in any_f64(),
+        cooldown in any_f64(),
+        backoff in any_f64(),
+    ) {
+        let _ = toml::from_str::<signnav::perception::vlm::VlmConfig>(&text);
+        let config = signnav::perception::vlm::VlmConfig {
+            endpoint: Some("http://127.0.0.1:9/v1".into()),
+            timeout_s: timeout,
+            breaker_cooldown_s: cooldown,
+            backoff_max_s: backoff,
+            ..Default::default()
+        };
+        if config.validate().is_ok() {
+            prop_assert!(signnav::perception::vlm::VlmReader::new(config).is_ok());
+        }
+    }
+
+    /// Eval inputs of any shape are scored or reported as problems, never a panic.
+    #[test]
+    fn eval_inputs_never_panic(gt in json_value(), pred in json_value(), strict in any::<bool>()) {
+        use signnav::eval::recognition::{load_ground_truth, load_predictions, score_recognition};
+        let mut problems = Vec::new();
+        let g = load_ground_truth(&gt, strict, &mut problems);
+        let p = load_predictions(&pred, strict, &mut problems);
+        let _ = score_recognition(&g, &p, &Default::default(), strict, problems);
+        let _ = signnav::eval::calibrate::calibrate(&gt, &pred, &Default::default(), "x");
+    }
+}
