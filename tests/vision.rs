@@ -405,6 +405,18 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
     assert!(rendered["fired"].as_u64().unwrap() >= 2, "{rendered}");
     assert!(rendered["crops"].as_u64().unwrap() >= 2, "{rendered}");
     assert!(r["signs_read"].as_u64().unwrap() >= 2, "{r}");
+    // Boards reach the core by tracker id; every crop read is counted as a floor-plan
+    // sign or as a board that is none.
+    assert!(
+        rendered["board_tracks"].as_u64().unwrap() >= 2,
+        "{rendered}"
+    );
+    assert_eq!(
+        rendered["reads_of_matched_signs"].as_u64().unwrap()
+            + rendered["reads_of_unmatched_boards"].as_u64().unwrap(),
+        rendered["crops"].as_u64().unwrap(),
+        "{rendered}"
+    );
     assert_eq!(r["vlm"]["failed_requests"], 0);
     // What the robot saw is on disk: frames, depth, and every crop it parsed.
     let names: Vec<String> = std::fs::read_dir(frames.path())

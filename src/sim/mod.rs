@@ -239,6 +239,10 @@ impl SimWorld {
     /// Boards in view with tracker ids: a board keeps its id while it stays in view; one
     /// that comes back into view may get a new one (`track_switch`).
     fn tracked_sightings(&mut self) -> Vec<SignSighting> {
+        if self.rendered.is_some() {
+            // The rendered camera tracks the boards it detects itself.
+            return self.sightings();
+        }
         let mut signs = self.sightings();
         let mut now = std::collections::BTreeSet::new();
         for s in &mut signs {
@@ -263,6 +267,56 @@ impl SimWorld {
         }
         self.in_view = now;
         signs
+    }
+
+    /// Reads the tracked board `track_id` through the rendered camera: its crop from where
+    /// the robot stands goes to the parser. Which floor-plan sign the board is (the sign
+    /// nearest its plane) is asked only here, because the simulated parsers read a sign's
+    /// cues; a board that is none goes to the parser as pixels only.
+    fn read_rendered_board(&mut self, track_id: i64) -> Result<crate::world::SignReading, String> {
+        let plan = Arc::clone(&self.plan);
+        let camera = self.camera_pose();
+        let (k, odometry) = (self.config.intrinsics, self.odometry);
+        let Some(rendered) = self.rendered.as_mut() else {
+            return Err("no rendered camera".into());
+        };
+        let plane = rendered
+            .track_plane(track_id)
+            .cloned()
+            .ok_or_else(|| format!("no board is tracked as {track_id}"))?;
+        let crop = rendered.crop_of_track(&plan, &k, &camera, &odometry, track_id)?;
+        let (x, y) = self.map_from_odometry_xy(plane.centroid_m[0], plane.centroid_m[1]);
+        let sign = plan
+            .signs
+            .iter()
+            .filter(|s| s.level == self.pose.level)
+            .map(|s| ((s.x_m - x).hypot(s.y_m - y), s))
+            .filter(|(d, _)| *d <= 1.5)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, s)| s);
+        let matched = sign.and_then(|s| self.view_of(s).map(|v| (s, v)));
+        if let Some(rendered) = self.rendered.as_mut() {
+            rendered.count_read(matched.is_some());
+        }
+        let result = match matched {
+            Some((sign, view)) => self.perception.read_crop(sign, view, &crop, &mut self.rng),
+            None => self.perception.read_unmapped_crop(track_id, &crop),
+        };
+        result.map(|mut r| {
+            r.track_id = track_id;
+            r
+        })
+    }
+
+    /// A point of the odometry frame in the map frame, by where the robot truly is.
+    fn map_from_odometry_xy(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        let rot = self.odometry.heading_rad - self.pose.heading_rad;
+        let (dx, dy) = (x_m - self.odometry.x_m, y_m - self.odometry.y_m);
+        let (c, s) = (rot.cos(), rot.sin());
+        (
+            self.pose.x_m + c * dx + s * dy,
+            self.pose.y_m - s * dx + c * dy,
+        )
     }
 
     /// Boards in view, identified by their floor-plan sign id (the tracker renames them).
@@ -444,10 +498,7 @@ impl SimWorld {
                 // The target is in the odometry frame: place it relative to where the robot
                 // believes it is, as a real controller driving on odometry would.
                 let rot = self.odometry.heading_rad - self.pose.heading_rad;
-                let (dx, dy) = (x_m - self.odometry.x_m, y_m - self.odometry.y_m);
-                let (c, s) = (rot.cos(), rot.sin());
-                let target_x = self.pose.x_m + c * dx + s * dy;
-                let target_y = self.pose.y_m - s * dx + c * dy;
+                let (target_x, target_y) = self.map_from_odometry_xy(x_m, y_m);
                 if let Some(around) = self.on_graph.around(&self.plan) {
                     self.rejoin_candidates =
                         crate::world::on_plan::rejoin_candidates(&self.plan, &around);
@@ -532,6 +583,11 @@ impl World for SimWorld {
                 }
             }
             WorldRequest::Stop => WorldResponse::Stopped,
+            WorldRequest::ReadSign { track_id } if self.rendered.is_some() => {
+                WorldResponse::Reading {
+                    result: self.read_rendered_board(*track_id),
+                }
+            }
             WorldRequest::ReadSign { track_id } => {
                 let plan = Arc::clone(&self.plan);
                 let sign_id = self.track_sign.get(track_id).copied();
@@ -539,18 +595,7 @@ impl World for SimWorld {
                     None => Err(format!("no board is tracked as {track_id}")),
                     Some(sign) => match self.view_of(sign) {
                         None => Err(format!("sign {track_id} is not in view")),
-                        Some(view) => {
-                            let camera = self.camera_pose();
-                            let k = self.config.intrinsics;
-                            match self.rendered.as_mut() {
-                                Some(rendered) => {
-                                    rendered.crop_of(&plan, &k, &camera, sign).and_then(|crop| {
-                                        self.perception.read_crop(sign, view, &crop, &mut self.rng)
-                                    })
-                                }
-                                None => self.perception.read(sign, view, &mut self.rng),
-                            }
-                        }
+                        Some(view) => self.perception.read(sign, view, &mut self.rng),
                     },
                 };
                 // The reader names the board the robot asked about, by its tracker id.

@@ -3,20 +3,22 @@
 //! them: trigger (OCR) -> board detection (text lines grown into panels) -> plane fit on
 //! the board's depth pixels -> (servo, by the mission) -> crop -> parse.
 //!
-//! The one thing it takes from ground truth is which map sign a detected board is (by
-//! overlap with the board's projection), the job a tracker does on a robot, so that
-//! readings keep the map's sign ids in reports and replays.
+//! Boards are tracked as a robot's tracker does, by their fitted plane in the odometry
+//! frame (the same board within 1 m, facing within 45 degrees), and reach the core with
+//! tracker ids, false detections included. No ground truth is used to decide what a board
+//! is; `SimWorld` asks which floor-plan sign a board is only when a simulated parser reads
+//! it, and counts how often that was so (`RenderedStats::reads_of_matched_signs`).
 
 use super::camera_render::{CameraPose, RenderedFrame, SceneRenderer};
 use crate::camera::CameraIntrinsics;
-use crate::floorplan::{FloorPlan, SignFeature};
+use crate::floorplan::FloorPlan;
 use crate::geometry::Pose2;
 use crate::onnx_runtime::OnnxError;
 use crate::perception::detect::{BoardGrouping, Detection};
 use crate::perception::ocr::OcrEngine;
 use crate::perception::plane::board_plane;
-use crate::perception::trigger::{iou, SignTrigger};
-use crate::world::SignSighting;
+use crate::perception::trigger::SignTrigger;
+use crate::world::{SignPlane, SignSighting};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -27,7 +29,17 @@ pub struct RenderedStats {
     pub frames: usize,
     pub fired: usize,
     pub boards_detected: usize,
-    pub boards_matched_to_signs: usize,
+    /// Boards the tracker started a track for (a board seen again keeps its track).
+    #[serde(default)]
+    pub board_tracks: usize,
+    /// Reads of a board that is a floor-plan sign: the parser was handed that sign (a
+    /// `vlm` parser then sends its replay key with the crop).
+    #[serde(default)]
+    pub reads_of_matched_signs: usize,
+    /// Reads of a board that matches no floor-plan sign (a false detection, or a sign the
+    /// plan lacks): only the pixels go to the parser.
+    #[serde(default)]
+    pub reads_of_unmatched_boards: usize,
     pub plane_fits_failed: usize,
     pub crops: usize,
     pub trigger_ms_median: Option<f64>,
@@ -44,6 +56,19 @@ pub struct RenderedCamera {
     frames_dir: Option<PathBuf>,
     stats: RenderedStats,
     trigger_ms: Vec<f64>,
+    /// The board tracker: each track's id and last plane (odometry frame).
+    tracks: Vec<(i64, SignPlane)>,
+}
+
+/// The same board: centres within this (metres, on the floor plane)...
+const SAME_BOARD_M: f64 = 1.0;
+/// ...and normals within 45 degrees.
+const SAME_BOARD_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+fn same_board(a: &SignPlane, b: &SignPlane) -> bool {
+    let d = (a.centroid_m[0] - b.centroid_m[0]).hypot(a.centroid_m[1] - b.centroid_m[1]);
+    let dot = a.normal[0] * b.normal[0] + a.normal[1] * b.normal[1];
+    d <= SAME_BOARD_M && dot >= SAME_BOARD_COS
 }
 
 impl RenderedCamera {
@@ -69,6 +94,7 @@ impl RenderedCamera {
             frames_dir,
             stats: RenderedStats::default(),
             trigger_ms: Vec::new(),
+            tracks: Vec::new(),
         })
     }
 
@@ -114,24 +140,14 @@ impl RenderedCamera {
         };
         self.save(&frame, "frame", None);
         let mut out = Vec::new();
-        for (board, sign) in self.match_to_signs(plan, k, camera, &boards) {
-            let seen = match board_plane(
-                board.bbox,
-                &frame.depth_image(),
-                k,
-                odometry,
-                camera.height_m,
-                sign.id as u64,
-            ) {
-                Ok(seen) => seen,
-                Err(e) => {
-                    tracing::debug!("sign {}: plane fit failed: {e}", sign.id);
-                    self.stats.plane_fits_failed += 1;
-                    continue;
-                }
-            };
+        for (board, seen) in self.planes_of(&frame, k, camera, odometry, &boards) {
+            let _ = board;
+            let track_id = self.track(&seen.plane);
+            if out.iter().any(|s: &SignSighting| s.track_id == track_id) {
+                continue;
+            }
             out.push(SignSighting {
-                track_id: sign.id,
+                track_id,
                 distance_m: seen.distance_m,
                 view_angle_deg: seen.view_angle_deg,
                 plane: seen.plane,
@@ -141,14 +157,71 @@ impl RenderedCamera {
         out
     }
 
-    /// The camera's crop of `sign` from where the robot stands now.
-    pub fn crop_of(
+    /// The plane (odometry frame) of each detected board whose depth pixels fit one.
+    fn planes_of(
+        &mut self,
+        frame: &RenderedFrame,
+        k: &CameraIntrinsics,
+        camera: &CameraPose,
+        odometry: &Pose2,
+        boards: &[Detection],
+    ) -> Vec<(Detection, crate::perception::plane::BoardPlane)> {
+        let depth = frame.depth_image();
+        let mut out = Vec::new();
+        for (i, board) in boards.iter().enumerate() {
+            match board_plane(board.bbox, &depth, k, odometry, camera.height_m, i as u64) {
+                Ok(seen) => out.push((board.clone(), seen)),
+                Err(e) => {
+                    tracing::debug!("board {i}: plane fit failed: {e}");
+                    self.stats.plane_fits_failed += 1;
+                }
+            }
+        }
+        out
+    }
+
+    /// The track this plane belongs to (updated to it), or a new one.
+    fn track(&mut self, plane: &SignPlane) -> i64 {
+        if let Some((id, last)) = self.tracks.iter_mut().find(|(_, p)| same_board(p, plane)) {
+            *last = plane.clone();
+            return *id;
+        }
+        let id = self.tracks.len() as i64 + 1;
+        self.tracks.push((id, plane.clone()));
+        self.stats.board_tracks += 1;
+        id
+    }
+
+    /// The last plane of a track (odometry frame).
+    pub fn track_plane(&self, track_id: i64) -> Option<&SignPlane> {
+        self.tracks
+            .iter()
+            .find(|(id, _)| *id == track_id)
+            .map(|(_, p)| p)
+    }
+
+    /// Counts a read, by whether the board turned out to be a floor-plan sign.
+    pub fn count_read(&mut self, matched_sign: bool) {
+        if matched_sign {
+            self.stats.reads_of_matched_signs += 1;
+        } else {
+            self.stats.reads_of_unmatched_boards += 1;
+        }
+    }
+
+    /// The camera's crop of the tracked board `track_id` from where the robot stands now:
+    /// the detected board whose plane is that track's.
+    pub fn crop_of_track(
         &mut self,
         plan: &FloorPlan,
         k: &CameraIntrinsics,
         camera: &CameraPose,
-        sign: &SignFeature,
+        odometry: &Pose2,
+        track_id: i64,
     ) -> Result<RgbImage, String> {
+        let Some(wanted) = self.track_plane(track_id).cloned() else {
+            return Err(format!("no board is tracked as {track_id}"));
+        };
         let frame = self.renderer.render(plan, k, camera, &[]);
         self.stats.frames += 1;
         let boards = match self.detect(&frame) {
@@ -156,22 +229,25 @@ impl RenderedCamera {
             Ok(None) => return Err("the trigger saw no legible text from the viewpoint".into()),
             Err(e) => return Err(e.to_string()),
         };
-        let matched = self.match_to_signs(plan, k, camera, &boards);
-        let Some((board, _)) = matched.iter().find(|(_, s)| s.id == sign.id) else {
+        let found = self
+            .planes_of(&frame, k, camera, odometry, &boards)
+            .into_iter()
+            .find(|(_, seen)| same_board(&seen.plane, &wanted));
+        let Some((board, seen)) = found else {
             return Err(format!(
-                "sign {} was not detected from the viewpoint",
-                sign.id
+                "board {track_id} was not detected from the viewpoint"
             ));
         };
+        self.track(&seen.plane);
         let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
         let (w, h) = frame.rgb.dimensions();
         let (x2, y2) = (x2.min(w), y2.min(h));
         if x2 <= x1 + 4 || y2 <= y1 + 4 {
-            return Err(format!("sign {}: the detected box is degenerate", sign.id));
+            return Err(format!("board {track_id}: the detected box is degenerate"));
         }
         let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
         self.stats.crops += 1;
-        self.save(&frame, "read", Some((sign.id, &crop)));
+        self.save(&frame, "read", Some((track_id, &crop)));
         Ok(crop)
     }
 
@@ -189,35 +265,6 @@ impl RenderedCamera {
         Ok(Some(boards))
     }
 
-    fn match_to_signs<'p>(
-        &mut self,
-        plan: &'p FloorPlan,
-        k: &CameraIntrinsics,
-        camera: &CameraPose,
-        boards: &[Detection],
-    ) -> Vec<(Detection, &'p SignFeature)> {
-        let mut out: Vec<(Detection, &SignFeature)> = Vec::new();
-        for board in boards {
-            let best = plan
-                .signs
-                .iter()
-                .filter(|s| s.level == camera.level)
-                .filter_map(|s| {
-                    let b = SceneRenderer::board_bounds_px(s, k, camera)?;
-                    let score = iou(&b.map(|v| v as f32), &board.bbox);
-                    (score >= 0.3).then_some((score, s))
-                })
-                .max_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((_, sign)) = best {
-                if !out.iter().any(|(_, s)| s.id == sign.id) {
-                    out.push((board.clone(), sign));
-                }
-            }
-        }
-        self.stats.boards_matched_to_signs += out.len();
-        out
-    }
-
     fn save(&self, frame: &RenderedFrame, what: &str, crop: Option<(i64, &RgbImage)>) {
         let Some(dir) = &self.frames_dir else {
             return;
@@ -232,7 +279,9 @@ impl RenderedCamera {
                     .save(dir.join(format!("{what}_{n:05}_depth_mm.png")))
             })
             .and_then(|()| match crop {
-                Some((id, crop)) => crop.save(dir.join(format!("{what}_{n:05}_sign{id}_crop.png"))),
+                Some((id, crop)) => {
+                    crop.save(dir.join(format!("{what}_{n:05}_board{id}_crop.png")))
+                }
                 None => Ok(()),
             });
         if let Err(e) = result {
