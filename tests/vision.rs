@@ -417,7 +417,15 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
         rendered["crops"].as_u64().unwrap(),
         "{rendered}"
     );
-    assert_eq!(r["vlm"]["failed_requests"], 0);
+    // The crops went as pixels only: the replay server found its answers by reading
+    // them, none by a floor-plan key (a crop it cannot read is a failed request, as a
+    // VLM's unusable answer would be).
+    let by = &r["vlm"]["answered_by"];
+    assert!(by["image-content"].as_u64().unwrap_or(0) >= 2, "{by}");
+    assert!(by.get("key").is_none(), "{by}");
+    let requests = r["vlm"]["requests"].as_u64().unwrap();
+    let failed = r["vlm"]["failed_requests"].as_u64().unwrap();
+    assert!(failed < requests, "{}", r["vlm"]);
     // What the robot saw is on disk: frames, depth, and every crop it parsed.
     let names: Vec<String> = std::fs::read_dir(frames.path())
         .unwrap()

@@ -1,7 +1,7 @@
 //! `signnav vlm-replay`: serve recorded VLM answers over both wire formats on loopback.
 
 use super::{BadInput, Outcome};
-use crate::perception::vlm::replay_server::{serve, AnswerBook, ReplayState};
+use crate::perception::vlm::replay_server::{serve, AnswerBook, ContentReader, ReplayState};
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -22,6 +22,10 @@ pub struct VlmReplayArgs {
     /// so `mission --perception vlm` can run against this server.
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// With --map: answer only by key or exact image, never by reading the image's text
+    /// (by default an image with neither is OCR'd and matched to the plan's boards).
+    #[arg(long)]
+    pub no_content: bool,
 }
 
 pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -29,11 +33,26 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         Some(path) => AnswerBook::load(path).map_err(|e| BadInput(e.to_string()))?,
         None => AnswerBook::default(),
     };
+    let mut content = None;
     if let Some(path) = &args.map {
         let plan = super::load_map(Some(path))?.plan;
         book.add_floor_plan_signs(&plan);
+        if !args.no_content {
+            match crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir()) {
+                Ok(ocr) => content = Some(ContentReader::new(ocr, &plan)),
+                Err(e) if !quiet => {
+                    eprintln!("vlm-replay: answering by key and image hash only: {e}")
+                }
+                Err(_) => {}
+            }
+        }
     }
     let keys = book.len();
+    let reads = if content.is_some() {
+        ", and images without either by their text"
+    } else {
+        ""
+    };
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -46,15 +65,17 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         let address = listener.local_addr()?;
         if !quiet {
             eprintln!(
-                "vlm-replay: {keys} recorded keys on http://{address} \
+                "vlm-replay: {keys} recorded keys{reads} on http://{address} \
                  (OpenAI: /v1/chat/completions, Gemini: /v1beta/models/M:generateContent)"
             );
         }
         // The bound address on stdout, for scripts that asked for port 0.
         println!("http://{address}");
-        serve(listener, ReplayState::new(book))
-            .await
-            .context("serving")?;
+        let state = match content {
+            Some(reader) => ReplayState::with_content_reader(book, reader),
+            None => ReplayState::new(book),
+        };
+        serve(listener, state).await.context("serving")?;
         Ok(Outcome::Success)
     })
 }

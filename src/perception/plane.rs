@@ -261,6 +261,13 @@ pub const BOARD_BOX_SHRINK: f32 = 0.12;
 /// Fits the plane of a detected board (`bbox` in pixels) from its depth pixels and places
 /// it in the world frame of `robot` (the camera `camera_height_m` above the floor, level,
 /// along the heading). The sizes are scaled back up for the trimmed box edges.
+/// Whether a fitted board plane is upright. A board hangs on a wall or from a ceiling
+/// facing sideways: a plane fitted as floor or ceiling means the box took in the wrong
+/// pixels, and a robot cannot stand in front of it.
+pub fn is_upright(plane: &crate::world::SignPlane) -> bool {
+    plane.normal[2].abs() <= 0.5 && plane.normal[0].hypot(plane.normal[1]) >= 0.5
+}
+
 pub fn board_plane(
     bbox: [f32; 4],
     depth: &DepthImage,

@@ -616,9 +616,7 @@ impl RosWorld {
                                 continue;
                             }
                         };
-                        // A board hangs on a wall: a plane fitted as floor or ceiling
-                        // means the box took in the wrong pixels.
-                        if seen.plane.normal[2].abs() > 0.5 {
+                        if !crate::perception::plane::is_upright(&seen.plane) {
                             self.stats.boards_not_upright += 1;
                             continue;
                         }

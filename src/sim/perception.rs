@@ -346,6 +346,8 @@ impl PerceptionModel for VlmPerception {
         self.parse_image(sign, &crop)
     }
 
+    /// A camera crop goes as pixels only: no floor-plan key, so a replay server has to
+    /// answer from what the image shows.
     fn read_crop(
         &mut self,
         sign: &SignFeature,
@@ -353,7 +355,7 @@ impl PerceptionModel for VlmPerception {
         crop: &image::RgbImage,
         _: &mut ChaCha8Rng,
     ) -> Result<SignReading, String> {
-        self.parse_image(sign, crop)
+        self.parse_png(sign.id, &crate::sim::board::png_bytes(crop), None)
     }
 
     fn read_unmapped_crop(

@@ -29,6 +29,9 @@ pub struct RenderedStats {
     pub frames: usize,
     pub fired: usize,
     pub boards_detected: usize,
+    /// Boards whose plane came out as floor or ceiling, dropped.
+    #[serde(default)]
+    pub boards_not_upright: usize,
     /// Boards the tracker started a track for (a board seen again keeps its track).
     #[serde(default)]
     pub board_tracks: usize,
@@ -170,6 +173,9 @@ impl RenderedCamera {
         let mut out = Vec::new();
         for (i, board) in boards.iter().enumerate() {
             match board_plane(board.bbox, &depth, k, odometry, camera.height_m, i as u64) {
+                Ok(seen) if !crate::perception::plane::is_upright(&seen.plane) => {
+                    self.stats.boards_not_upright += 1;
+                }
                 Ok(seen) => out.push((board.clone(), seen)),
                 Err(e) => {
                     tracing::debug!("board {i}: plane fit failed: {e}");

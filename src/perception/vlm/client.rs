@@ -77,6 +77,9 @@ impl VlmError {
 #[derive(Clone, Debug)]
 pub struct CallOutcome {
     pub completion: Completion,
+    /// How a `vlm-replay` server found the answer (`key`, `image-hash`,
+    /// `image-content`), when it says.
+    pub answered_by: Option<String>,
     /// Wall time of the attempt that succeeded.
     pub latency: Duration,
     pub attempts: u32,
@@ -188,9 +191,10 @@ impl VlmClient {
                 self.attempt(&body, sign_key, timeout, attempt).await
             };
             let failure = match result {
-                Ok(completion) => {
+                Ok((completion, answered_by)) => {
                     return Ok(CallOutcome {
                         completion,
+                        answered_by,
                         latency: started.elapsed(),
                         attempts: attempt,
                     })
@@ -235,7 +239,7 @@ impl VlmClient {
         sign_key: Option<&str>,
         timeout: Duration,
         attempts: u32,
-    ) -> Result<Completion, Failure> {
+    ) -> Result<(Completion, Option<String>), Failure> {
         let mut request = self.http.post(&self.url).timeout(timeout).json(body);
         if let Some(key) = &self.api_key {
             request = match self.config.api {
@@ -280,6 +284,12 @@ impl VlmClient {
             .get(reqwest::header::RETRY_AFTER)
             .and_then(|v| v.to_str().ok())
             .and_then(parse_retry_after);
+        let answered_by = response
+            .headers()
+            .get(super::replay_server::ANSWERED_BY_HEADER)
+            .and_then(|v| v.to_str().ok())
+            .filter(|v| v.len() <= 32)
+            .map(str::to_string);
         let bytes = read_capped(response, crate::limits::MAX_VLM_RESPONSE_BYTES)
             .await
             .map_err(|e| match e {
@@ -336,15 +346,17 @@ impl VlmClient {
             retryable: true,
             retry_after: None,
         })?;
-        completion_from_body(self.config.api, &value).map_err(|e| Failure {
-            error: VlmError::BadResponse {
-                url: url(),
-                reason: e.to_string(),
-                attempts,
-            },
-            retryable: false,
-            retry_after: None,
-        })
+        completion_from_body(self.config.api, &value)
+            .map(|c| (c, answered_by))
+            .map_err(|e| Failure {
+                error: VlmError::BadResponse {
+                    url: url(),
+                    reason: e.to_string(),
+                    attempts,
+                },
+                retryable: false,
+                retry_after: None,
+            })
     }
 }
 

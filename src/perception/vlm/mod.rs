@@ -289,6 +289,10 @@ pub struct VlmUsage {
     pub latency_ms_median: Option<f64>,
     pub latency_ms_p95: Option<f64>,
     pub latency_ms_max: Option<f64>,
+    /// How a `vlm-replay` server found its answers (by the sign `key` the client sent, by
+    /// `image-hash`, or by reading the `image-content`), when it says.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub answered_by: std::collections::BTreeMap<String, usize>,
 }
 
 #[derive(Debug, Default)]
@@ -474,6 +478,9 @@ impl VlmReader {
                         t.usage.prompt_tokens += outcome.completion.prompt_tokens;
                         t.usage.completion_tokens += outcome.completion.completion_tokens;
                         t.latencies_ms.push(outcome.latency.as_secs_f64() * 1e3);
+                        if let Some(how) = &outcome.answered_by {
+                            *t.usage.answered_by.entry(how.clone()).or_insert(0) += 1;
+                        }
                     });
                     let answer = parse_answer(&outcome.completion.text);
                     for e in &answer.errors {

@@ -227,6 +227,109 @@ pub struct ReplayState {
     turns: Mutex<HashMap<String, usize>>,
     served: AtomicUsize,
     missed: AtomicUsize,
+    /// Reads an image it has no key or hash for, to find the board it shows.
+    by_content: Option<Mutex<ContentReader>>,
+}
+
+/// Answers an image by what is printed on it: OCR its text lines and pick the floor-plan
+/// board whose place names they match best (a stand-in VLM that looks at the pixels).
+pub struct ContentReader {
+    ocr: crate::perception::ocr::OcrEngine,
+    /// Each board's replay key and the place names printed on it.
+    boards: Vec<(String, Vec<String>)>,
+}
+
+impl std::fmt::Debug for ContentReader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ContentReader({} boards)", self.boards.len())
+    }
+}
+
+/// A board is recognised when its names are matched this well on average...
+const CONTENT_MATCH: f64 = 0.6;
+/// ...and better than the next board by this much.
+const CONTENT_MARGIN: f64 = 0.05;
+
+impl ContentReader {
+    pub fn new(ocr: crate::perception::ocr::OcrEngine, plan: &crate::floorplan::FloorPlan) -> Self {
+        let boards = plan
+            .signs
+            .iter()
+            .map(|s| {
+                let names = s
+                    .cues
+                    .iter()
+                    .filter(|c| c.label == crate::cue::Label::Text)
+                    .map(|c| c.place.clone())
+                    .collect();
+                (s.replay_key(), names)
+            })
+            .filter(|(_, names): &(String, Vec<String>)| !names.is_empty())
+            .collect();
+        ContentReader { ocr, boards }
+    }
+
+    /// The replay key of the board `image` shows, if one is clearly it.
+    fn board_in(&mut self, image: &[u8]) -> Option<String> {
+        let rgb = image::load_from_memory(image).ok()?.to_rgb8();
+        let lines: Vec<String> = self
+            .ocr
+            .read(&rgb)
+            .ok()?
+            .into_iter()
+            .map(|l| {
+                let (_, text) = crate::perception::ocr::split_arrows(&l.text);
+                // Arrows the recogniser read as other symbols ("+", "中") lead the line.
+                text.trim_matches(|c: char| !c.is_alphanumeric())
+                    .to_string()
+            })
+            .filter(|t| t.chars().filter(|c| c.is_alphanumeric()).count() >= 2)
+            .collect();
+        if lines.is_empty() {
+            return None;
+        }
+        let matches = |a: &str, b: &str| {
+            crate::cue::place_name_similarity(a, b) >= crate::cue::PLACE_MATCH_THRESHOLD
+        };
+        // F1 of lines read against names printed: a board listing only some of the lines,
+        // or many more, scores lower than the board the crop shows.
+        let mut scored: Vec<(f64, &String)> = self
+            .boards
+            .iter()
+            .map(|(key, names)| {
+                let lines_hit = lines
+                    .iter()
+                    .filter(|l| names.iter().any(|n| matches(l, n)))
+                    .count() as f64;
+                let names_hit = names
+                    .iter()
+                    .filter(|n| lines.iter().any(|l| matches(l, n)))
+                    .count() as f64;
+                let (p, r) = (
+                    lines_hit / lines.len() as f64,
+                    names_hit / names.len() as f64,
+                );
+                let f1 = if p + r > 0.0 {
+                    2.0 * p * r / (p + r)
+                } else {
+                    0.0
+                };
+                (f1, key)
+            })
+            .collect();
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+        let (best, key) = *scored.first()?;
+        // Boards that tie and print the same names are the same answer; a tie between
+        // different ones is not a reading.
+        let rival = scored[1..].iter().find(|(score, k)| {
+            best - score < CONTENT_MARGIN && self.names_of(k) != self.names_of(key)
+        });
+        (best >= CONTENT_MATCH && rival.is_none()).then(|| key.clone())
+    }
+
+    fn names_of(&self, key: &str) -> Option<&Vec<String>> {
+        self.boards.iter().find(|(k, _)| k == key).map(|(_, n)| n)
+    }
 }
 
 impl ReplayState {
@@ -235,8 +338,21 @@ impl ReplayState {
             book,
             turns: Mutex::new(HashMap::new()),
             served: AtomicUsize::new(0),
+            by_content: None,
             missed: AtomicUsize::new(0),
         })
+    }
+
+    /// A state that also answers images by their content (see [`ContentReader`]).
+    pub fn with_content_reader(book: AnswerBook, reader: ContentReader) -> Arc<Self> {
+        let state = ReplayState::new(book);
+        match Arc::try_unwrap(state) {
+            Ok(mut s) => {
+                s.by_content = Some(Mutex::new(reader));
+                Arc::new(s)
+            }
+            Err(shared) => shared,
+        }
     }
 
     pub fn served(&self) -> usize {
@@ -348,10 +464,34 @@ fn answer(
     }
     let hash = image_sha256(&image);
     keys.push(hash.clone());
-    match state.next_answer(&keys) {
-        Some(text) => {
+    // How the answer was found, told in a header so a client can report it: by the key
+    // the client sent, by the exact image, or by reading the image.
+    let mut answered = state.next_answer(&keys).map(|text| {
+        let how = if state.book.by_key.contains_key(&keys[0]) && keys.len() > 1 {
+            "key"
+        } else {
+            "image-hash"
+        };
+        (text, how)
+    });
+    if answered.is_none() {
+        if let Some(reader) = &state.by_content {
+            let key = reader.lock().ok().and_then(|mut r| r.board_in(&image));
+            answered = key
+                .and_then(|k| state.next_answer(&[k]))
+                .map(|text| (text, "image-content"));
+        }
+    }
+    match answered {
+        Some((text, how)) => {
             state.served.fetch_add(1, Ordering::Relaxed);
-            (StatusCode::OK, Json(response_body(api, &model, &text))).into_response()
+            let mut response =
+                (StatusCode::OK, Json(response_body(api, &model, &text))).into_response();
+            response.headers_mut().insert(
+                ANSWERED_BY_HEADER,
+                axum::http::HeaderValue::from_static(how),
+            );
+            response
         }
         None => {
             state.missed.fetch_add(1, Ordering::Relaxed);
@@ -366,6 +506,9 @@ fn answer(
         }
     }
 }
+
+/// Response header saying how the replay server found its answer.
+pub const ANSWERED_BY_HEADER: &str = "x-signnav-answered-by";
 
 fn error(status: StatusCode, message: &str) -> Response {
     (status, Json(error_body(status.as_u16(), message))).into_response()
