@@ -138,6 +138,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     };
     let goal_place =
         crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
+    if !quiet {
+        report_goal_resolution(&plan, &args.goal, goal_place);
+    }
     let start_node = match args.start {
         Some(id) => plan
             .node_index(id)
@@ -380,6 +383,28 @@ pub(crate) fn finish(
     } else {
         Outcome::Failed
     })
+}
+
+/// Says what a goal name resolved to when it was not an exact name, and when several
+/// places share the name (the first is taken).
+fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
+    let name = &plan.places[place].name;
+    let key = crate::cue::normalize_place_name(name);
+    if crate::cue::normalize_place_name(goal) != key {
+        let score = crate::cue::place_name_similarity(goal, name);
+        eprintln!("goal {goal:?} resolved to {name:?} (similarity {score:.2})");
+    }
+    let same = plan
+        .places
+        .iter()
+        .filter(|p| crate::cue::normalize_place_name(&p.name) == key)
+        .count();
+    if same > 1 {
+        eprintln!(
+            "warning: {same} places are named {name:?}; going to the first (node id {})",
+            plan.nodes[plan.places[place].node].id
+        );
+    }
 }
 
 pub(crate) fn print_progress(e: &crate::mission::report::MissionEvent) {
