@@ -1,10 +1,11 @@
 //! Perception on real sensor data: depth images and the sign-plane fit that feeds the servo
-//! viewpoint, and sign parsing by vision-language models. (OCR and detection are still to
-//! come.)
+//! viewpoint, corridors from a laser scan, OCR, sign detection, and sign parsing by
+//! vision-language models.
 
 pub mod detect;
 pub mod mono_depth;
 pub mod ocr;
 pub mod plane;
+pub mod scan;
 pub mod trigger;
 pub mod vlm;
