@@ -111,6 +111,19 @@ pub fn point_along(points: &[[f64; 2]], s_m: f64) -> ([f64; 2], f64) {
     (points.last().copied().unwrap_or([0.0, 0.0]), last_bearing)
 }
 
+/// Parameter t where the ray o + t d meets segment ab (t > 0), if it does.
+pub fn ray_segment(ox: f64, oy: f64, d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<f64> {
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let denom = d[0] * e[1] - d[1] * e[0];
+    if denom.abs() < 1e-12 {
+        return None;
+    }
+    let (ax, ay) = (a[0] - ox, a[1] - oy);
+    let t = (ax * e[1] - ay * e[0]) / denom;
+    let s = (ax * d[1] - ay * d[0]) / denom;
+    (t > 1e-6 && (0.0..=1.0).contains(&s)).then_some(t)
+}
+
 #[cfg(test)]
 mod tests {
 

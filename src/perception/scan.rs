@@ -372,7 +372,7 @@ pub fn ray_cast_scan(
             let (dx, dy) = (a.cos(), a.sin());
             let hit = walls
                 .iter()
-                .filter_map(|[p, q]| ray_segment(x_m, y_m, dx, dy, *p, *q))
+                .filter_map(|[p, q]| crate::geometry::ray_segment(x_m, y_m, [dx, dy], *p, *q))
                 .fold(f64::INFINITY, f64::min);
             if hit > max_range_m {
                 f32::INFINITY
@@ -381,19 +381,6 @@ pub fn ray_cast_scan(
             }
         })
         .collect()
-}
-
-/// Distance along the ray `(x, y) + t (dx, dy)` to the segment `p q`, if it hits.
-fn ray_segment(x: f64, y: f64, dx: f64, dy: f64, p: [f64; 2], q: [f64; 2]) -> Option<f64> {
-    let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
-    let denom = dx * ey - dy * ex;
-    if denom.abs() < 1e-12 {
-        return None;
-    }
-    let (wx, wy) = (p[0] - x, p[1] - y);
-    let t = (wx * ey - wy * ex) / denom;
-    let u = (wx * dy - wy * dx) / denom;
-    (t > 1e-9 && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
 /// Walls of corridors `width` wide leaving the origin at `bearings` (degrees), each

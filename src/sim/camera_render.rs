@@ -104,7 +104,7 @@ impl SceneRenderer {
             let d = [forward[0] - left[0] * xc, forward[1] - left[1] * xc];
             let wall_t = walls
                 .iter()
-                .filter_map(|s| ray_segment(camera.x_m, camera.y_m, d, s[0], s[1]))
+                .filter_map(|s| crate::geometry::ray_segment(camera.x_m, camera.y_m, d, s[0], s[1]))
                 .fold(f64::INFINITY, f64::min);
             for v in 0..h {
                 let yc = (v as f64 + 0.5 - k.cy_px) / k.fy_px;
@@ -288,19 +288,6 @@ fn to_camera_frame(camera: &CameraPose, p: [f64; 3]) -> (f64, f64, f64) {
     let forward = dx * ch + dy * sh;
     let left = -dx * sh + dy * ch;
     (-left, -dz, forward)
-}
-
-/// Parameter t where the ray o + t d meets segment ab (t > 0), if it does.
-fn ray_segment(ox: f64, oy: f64, d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<f64> {
-    let e = [b[0] - a[0], b[1] - a[1]];
-    let denom = d[0] * e[1] - d[1] * e[0];
-    if denom.abs() < 1e-12 {
-        return None;
-    }
-    let (ax, ay) = (a[0] - ox, a[1] - oy);
-    let t = (ax * e[1] - ay * e[0]) / denom;
-    let s = (ax * d[1] - ay * d[0]) / denom;
-    (t > 1e-6 && (0.0..=1.0).contains(&s)).then_some(t)
 }
 
 #[cfg(test)]
