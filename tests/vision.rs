@@ -548,3 +548,58 @@ fn detect_reports_each_failed_image_and_keeps_the_others() {
     assert!(!items.is_empty(), "the good image's detections were lost");
     assert!(items.iter().all(|d| d["image"] == "board.png"));
 }
+
+/// The replay server's stand-in VLM reads a crop by its pixels: crops the ROS mission took
+/// of board 5005 from 1.8 m and 2 m (OCR misreads letters of them: "WARD5",
+/// "CUMMUNITY HnsBTA") name that board, not board 5024, which shares three of its names.
+#[test]
+fn the_replay_server_reads_a_small_misread_crop_as_its_board() {
+    use std::process::{Command, Stdio};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let signnav = env!("CARGO_BIN_EXE_signnav");
+    let mut server = Command::new(signnav)
+        .args([
+            "vlm-replay",
+            "-q",
+            "--port",
+            "0",
+            "--map",
+            "maps/hospital.geojson",
+        ])
+        .env("SIGNNAV_MODELS", models())
+        .current_dir(&root)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut url = String::new();
+    {
+        use std::io::BufRead;
+        let stdout = server.stdout.take().unwrap();
+        std::io::BufReader::new(stdout).read_line(&mut url).unwrap();
+    }
+    let mut outcomes = Vec::new();
+    for crop in ["hospital_5005_from_2m.png", "hospital_5005_near.png"] {
+        let out = Command::new(signnav)
+            .args(["parse", "-q", "--samples", "1", "--timeout-s", "30"])
+            .arg("--endpoint")
+            .arg(format!("{}/v1", url.trim()))
+            .arg(root.join("fixtures/crops").join(crop))
+            .current_dir(&root)
+            .output()
+            .unwrap();
+        outcomes.push((crop, out));
+    }
+    let _ = server.kill();
+    let _ = server.wait();
+    for (crop, out) in outcomes {
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{crop}: {stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // Board 5005's recorded reading names Community Hospital; 5024's does not.
+        assert!(stdout.contains("COMMUNITY"), "{crop}: {stdout}");
+    }
+}

@@ -258,9 +258,22 @@ pub struct BoardPlane {
 /// often take in wall pixels around the panel.
 pub const BOARD_BOX_SHRINK: f32 = 0.12;
 
-/// Fits the plane of a detected board (`bbox` in pixels) from its depth pixels and places
-/// it in the world frame of `robot` (the camera `camera_height_m` above the floor, level,
-/// along the heading). The sizes are scaled back up for the trimmed box edges.
+/// How much larger than it looks a board cut by the frame's edge is taken to be.
+pub const CUT_BOARD_GROWTH: f64 = 2.0;
+
+/// Pixels from the frame's edge within which a box counts as cut by it.
+pub const FRAME_EDGE_PX: f32 = 2.0;
+
+/// Whether a box in a `width_px x height_px` frame is cut by its left or right edge, and
+/// by its top or bottom edge.
+pub fn cut_by_frame(bbox: [f32; 4], width_px: u32, height_px: u32) -> (bool, bool) {
+    let (w, h) = (width_px as f32, height_px as f32);
+    (
+        bbox[0] < FRAME_EDGE_PX || bbox[2] > w - FRAME_EDGE_PX,
+        bbox[1] < FRAME_EDGE_PX || bbox[3] > h - FRAME_EDGE_PX,
+    )
+}
+
 /// Whether a fitted board plane is upright. A board hangs on a wall or from a ceiling
 /// facing sideways: a plane fitted as floor or ceiling means the box took in the wrong
 /// pixels, and a robot cannot stand in front of it.
@@ -268,6 +281,14 @@ pub fn is_upright(plane: &crate::world::SignPlane) -> bool {
     plane.normal[2].abs() <= 0.5 && plane.normal[0].hypot(plane.normal[1]) >= 0.5
 }
 
+/// Fits the plane of a detected board (`bbox` in pixels) from its depth pixels and places
+/// it in the world frame of `robot` (the camera `camera_height_m` above the floor, level,
+/// along the heading). The sizes are scaled back up for the trimmed box edges.
+///
+/// A box that touches the frame's edge shows only part of the board: the board is then
+/// taken to be [`CUT_BOARD_GROWTH`] times larger in the cut direction, so that the
+/// viewpoint worked out from it stands back far enough to see all of it (a sighting from
+/// there measures the whole board).
 pub fn board_plane(
     bbox: [f32; 4],
     depth: &DepthImage,
@@ -291,6 +312,15 @@ pub fn board_plane(
     let scale = 1.0 / (1.0 - 2.0 * f64::from(f));
     plane.width_m = (plane.width_m * scale).max(plane.width_m);
     plane.height_m = (plane.height_m * scale).max(plane.height_m);
+    // The depth image is registered to the colour image: the box is in its pixels too.
+    let (w, h) = depth.size();
+    let (cut_across, cut_up_down) = cut_by_frame(bbox, w, h);
+    if cut_across {
+        plane.width_m *= CUT_BOARD_GROWTH;
+    }
+    if cut_up_down {
+        plane.height_m *= CUT_BOARD_GROWTH;
+    }
     let (dx, dy) = (
         plane.centroid_m[0] - robot.x_m,
         plane.centroid_m[1] - robot.y_m,

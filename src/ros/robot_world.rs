@@ -32,7 +32,7 @@ use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
 use crate::geometry::{wrap_rad, Pose2};
 use crate::perception::detect::{BoardGrouping, Detection};
-use crate::perception::plane::{board_plane, DepthImage};
+use crate::perception::plane::{board_plane, cut_by_frame, DepthImage};
 use crate::perception::trigger::SignTrigger;
 use crate::sim::perception::{PerceptionModel, ViewGeometry};
 use crate::world::on_plan::{OpeningHandles, PlanPosition};
@@ -1075,33 +1075,37 @@ impl RosWorld {
     }
 
     fn read_sign(&mut self, track_id: i64) -> Result<SignReading, String> {
-        // A frame taken now, from the viewpoint (the robot has stopped there).
+        // A frame taken now, from the viewpoint (the robot has stopped there). One frame
+        // is not enough: the trigger can miss the board in it, or the board can stand at
+        // the frame's edge while the last turn settles, and a crop cut by the edge reads
+        // as a different sign. So frames are taken until one shows the whole board.
         let asked = super::sim_robot::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
-        loop {
+        let mut why_not = "no camera frame came from the viewpoint".to_string();
+        let mut frames_tried = 0u32;
+        let [x1, y1, x2, y2] = loop {
+            let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
             self.process_newest_frame();
-            if self.processed.as_ref().is_some_and(|p| p.stamp_s >= asked) {
-                break;
+            if let Some(frame) = self.processed.as_ref() {
+                let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
+                if fresh {
+                    frames_tried += 1;
+                    match whole_board_box(frame, track_id) {
+                        Ok(bbox) => break bbox,
+                        Err(reason) => why_not = reason,
+                    }
+                }
             }
-            if waiting.elapsed() > Duration::from_secs(3) {
-                return Err("no camera frame came from the viewpoint within 3 s".into());
+            if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
+                return Err(format!(
+                    "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
+                ));
             }
             std::thread::sleep(Duration::from_millis(10));
-        }
+        };
         let Some(frame) = self.processed.as_ref() else {
             return Err("no camera frame".into());
         };
-        let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == track_id) else {
-            return Err(format!(
-                "board {track_id} was not detected from the viewpoint"
-            ));
-        };
-        let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
-        let (w, h) = frame.rgb.dimensions();
-        let (x2, y2) = (x2.min(w), y2.min(h));
-        if x2 <= x1 + 4 || y2 <= y1 + 4 {
-            return Err(format!("board {track_id}: the detected box is degenerate"));
-        }
         let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
         self.stats.crops += 1;
         if let Some(dir) = &self.settings.crops_dir {
@@ -1304,6 +1308,28 @@ pub fn depth_image(image: &Image) -> Option<DepthImage> {
         }
         _ => None,
     }
+}
+
+/// How long a read waits for a frame from the viewpoint that shows the whole board.
+const VIEWPOINT_WAIT_S: u64 = 3;
+
+/// The pixel box of board `track_id` in `frame`, when the board was detected there and
+/// stands clear of the frame's edges (a crop cut by an edge loses lines of the sign).
+fn whole_board_box(frame: &ProcessedFrame, track_id: i64) -> Result<[u32; 4], String> {
+    let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == track_id) else {
+        return Err(format!(
+            "board {track_id} was not detected from the viewpoint"
+        ));
+    };
+    let (w, h) = frame.rgb.dimensions();
+    if cut_by_frame(board.bbox, w, h) != (false, false) {
+        return Err(format!("board {track_id} is cut by the frame's edge"));
+    }
+    let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
+    if x2 <= x1 + 4 || y2 <= y1 + 4 {
+        return Err(format!("board {track_id}: the detected box is degenerate"));
+    }
+    Ok([x1, y1, x2, y2])
 }
 
 #[cfg(test)]

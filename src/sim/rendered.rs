@@ -245,8 +245,13 @@ impl RenderedCamera {
             ));
         };
         self.track(&seen.plane);
-        let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
         let (w, h) = frame.rgb.dimensions();
+        // A crop cut by the frame's edge has lost lines of the sign; the next look plans
+        // its viewpoint from this sighting, which takes the board to be larger than it looks.
+        if crate::perception::plane::cut_by_frame(board.bbox, w, h) != (false, false) {
+            return Err(format!("board {track_id} is cut by the frame's edge"));
+        }
+        let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
         let (x2, y2) = (x2.min(w), y2.min(h));
         if x2 <= x1 + 4 || y2 <= y1 + 4 {
             return Err(format!("board {track_id}: the detected box is degenerate"));

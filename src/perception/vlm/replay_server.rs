@@ -269,13 +269,16 @@ impl ContentReader {
         ContentReader { ocr, boards }
     }
 
-    /// The replay key of the board `image` shows, if one is clearly it.
-    fn board_in(&mut self, image: &[u8]) -> Option<String> {
-        let rgb = image::load_from_memory(image).ok()?.to_rgb8();
+    /// The replay key of the board `image` shows, if one is clearly it; otherwise what was
+    /// read and why it names no board (the miss message carries it, for whoever debugs).
+    fn board_in(&mut self, image: &[u8]) -> Result<String, String> {
+        let rgb = image::load_from_memory(image)
+            .map_err(|e| format!("not an image: {e}"))?
+            .to_rgb8();
         let lines: Vec<String> = self
             .ocr
             .read(&rgb)
-            .ok()?
+            .map_err(|e| format!("OCR failed: {e}"))?
             .into_iter()
             .map(|l| {
                 let (_, text) = crate::perception::ocr::split_arrows(&l.text);
@@ -286,29 +289,33 @@ impl ContentReader {
             .filter(|t| t.chars().filter(|c| c.is_alphanumeric()).count() >= 2)
             .collect();
         if lines.is_empty() {
-            return None;
+            return Err(format!(
+                "no text read in the {}x{} image",
+                rgb.width(),
+                rgb.height()
+            ));
         }
-        let matches = |a: &str, b: &str| {
-            crate::cue::place_name_similarity(a, b) >= crate::cue::PLACE_MATCH_THRESHOLD
+        // A soft F1 of lines read against names printed, each line and each name counting
+        // by its best similarity: a board listing only some of the lines, or many more, or
+        // names the lines only resemble, scores lower than the board the crop shows. Soft,
+        // because OCR of a small crop misreads letters ("WARD5") that still tell boards apart.
+        let best_similarity = |name: &str, among: &[String]| {
+            among
+                .iter()
+                .map(|other| crate::cue::place_name_similarity(name, other))
+                .fold(0.0, f64::max)
         };
-        // F1 of lines read against names printed: a board listing only some of the lines,
-        // or many more, scores lower than the board the crop shows.
         let mut scored: Vec<(f64, &String)> = self
             .boards
             .iter()
             .map(|(key, names)| {
-                let lines_hit = lines
+                let p = lines.iter().map(|l| best_similarity(l, names)).sum::<f64>()
+                    / lines.len() as f64;
+                let r = names
                     .iter()
-                    .filter(|l| names.iter().any(|n| matches(l, n)))
-                    .count() as f64;
-                let names_hit = names
-                    .iter()
-                    .filter(|n| lines.iter().any(|l| matches(l, n)))
-                    .count() as f64;
-                let (p, r) = (
-                    lines_hit / lines.len() as f64,
-                    names_hit / names.len() as f64,
-                );
+                    .map(|n| best_similarity(n, &lines))
+                    .sum::<f64>()
+                    / names.len() as f64;
                 let f1 = if p + r > 0.0 {
                     2.0 * p * r / (p + r)
                 } else {
@@ -318,13 +325,23 @@ impl ContentReader {
             })
             .collect();
         scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
-        let (best, key) = *scored.first()?;
+        let Some(&(best, key)) = scored.first() else {
+            return Err("the floor plan has no boards with place names".into());
+        };
         // Boards that tie and print the same names are the same answer; a tie between
         // different ones is not a reading.
         let rival = scored[1..].iter().find(|(score, k)| {
             best - score < CONTENT_MARGIN && self.names_of(k) != self.names_of(key)
         });
-        (best >= CONTENT_MATCH && rival.is_none()).then(|| key.clone())
+        match rival {
+            _ if best < CONTENT_MATCH => Err(format!(
+                "read {lines:?}; the best board, {key}, matches only {best:.2}"
+            )),
+            Some((score, other)) => Err(format!(
+                "read {lines:?}; boards {key} ({best:.2}) and {other} ({score:.2}) match alike"
+            )),
+            None => Ok(key.clone()),
+        }
     }
 
     fn names_of(&self, key: &str) -> Option<&Vec<String>> {
@@ -474,12 +491,24 @@ fn answer(
         };
         (text, how)
     });
+    let mut content_miss = None;
     if answered.is_none() {
         if let Some(reader) = &state.by_content {
-            let key = reader.lock().ok().and_then(|mut r| r.board_in(&image));
-            answered = key
-                .and_then(|k| state.next_answer(&[k]))
-                .map(|text| (text, "image-content"));
+            let key = match reader.lock() {
+                Ok(mut r) => r.board_in(&image),
+                Err(_) => Err("the content reader failed earlier".into()),
+            };
+            match key {
+                Ok(k) => {
+                    answered = state
+                        .next_answer(std::slice::from_ref(&k))
+                        .map(|text| (text, "image-content"));
+                    if answered.is_none() {
+                        content_miss = Some(format!("it shows board {k}, which has no answer"));
+                    }
+                }
+                Err(why) => content_miss = Some(why),
+            }
         }
     }
     match answered {
@@ -499,8 +528,9 @@ fn answer(
             error(
                 StatusCode::NOT_FOUND,
                 &format!(
-                    "no recorded answer for {}image sha256 {hash}",
-                    sign.unwrap_or_default()
+                    "no recorded answer for {}image sha256 {hash}{}",
+                    sign.unwrap_or_default(),
+                    content_miss.map(|m| format!(" ({m})")).unwrap_or_default()
                 ),
             )
         }
