@@ -4,7 +4,14 @@
 //! rays. A junction counts as right when every way is found within 10 degrees and no
 //! other is reported.
 //!
-//! `cargo bench --bench scan_openings` runs 2,000 junctions; under `cargo test`, 50.
+//! Then the same reader on real floor plans: at every route node, a scan ray-cast in the
+//! plan's corridors (`sim::corridors`, 2 m wide, the simulated laser's noise), its ways
+//! paired with the plan's edges as the simulator pairs them: the share of edges seen, the
+//! ways with no edge, and why edges were missed (shorter than the reader's open range,
+//! or leaving within 30 degrees of another edge).
+//!
+//! `cargo bench --bench scan_openings` runs 2,000 junctions and every map in `maps/` and
+//! the NUS campus graph; under `cargo test`, 50 junctions and the hospital.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -89,5 +96,95 @@ fn main() {
         ways_found as f64 / ways_total as f64,
         spurious as f64 / junctions as f64,
         times_us[times_us.len() / 2]
+    );
+    let mut plans = vec!["maps/hospital.geojson"];
+    if benchmarking {
+        plans.extend([
+            "maps/campus.geojson",
+            "maps/mall.geojson",
+            "fixtures/nus_navgraph.geojson",
+        ]);
+    }
+    for path in plans {
+        on_floor_plan(path, &mut rng);
+    }
+}
+
+fn on_floor_plan(path: &str, rng: &mut ChaCha8Rng) {
+    use signnav::sim::corridors::{CorridorSpace, DEFAULT_CORRIDOR_WIDTH_M};
+    use signnav::sim::sensors::{add_laser_noise, openings_from_scan, LASER_RANGE_M, LASER_RAYS};
+    let plan = match signnav::floorplan::load_floor_plan_file(std::path::Path::new(path)) {
+        Ok(p) => p,
+        Err(e) => {
+            println!("{path}: {e}");
+            return;
+        }
+    };
+    let space = CorridorSpace::from_plan(&plan, DEFAULT_CORRIDOR_WIDTH_M);
+    let (mut nodes, mut right, mut edges, mut seen, mut false_ways) = (0, 0, 0, 0, 0);
+    let (mut missed_short, mut missed_shared, mut missed_other) = (0, 0, 0);
+    for node in (0..plan.nodes.len()).filter(|&n| plan.is_route_node(n)) {
+        let n = &plan.nodes[node];
+        let truth: Vec<_> = signnav::world::on_plan::openings(&plan, node, 0.0)
+            .into_iter()
+            .filter(|(_, o)| o.level_change == 0)
+            .collect();
+        if truth.is_empty() {
+            continue;
+        }
+        let mut ranges = space.ray_cast(n.level, n.x_m, n.y_m, 0.0, LASER_RAYS, LASER_RANGE_M);
+        add_laser_noise(&mut ranges, rng);
+        let shown = openings_from_scan(&truth, &ranges, 0.0);
+        nodes += 1;
+        edges += truth.len();
+        let paired: Vec<usize> = shown.iter().filter_map(|(e, _)| *e).collect();
+        seen += paired.len();
+        false_ways += shown.iter().filter(|(e, _)| e.is_none()).count();
+        let exact = paired.len() == truth.len() && paired.len() == shown.len();
+        right += usize::from(exact);
+        if !exact && std::env::var_os("SCAN_DEBUG").is_some() {
+            let bearings = |v: Vec<Option<f64>>| {
+                v.into_iter()
+                    .map(|b| b.map_or(f64::NAN, |b| b.round()))
+                    .collect::<Vec<_>>()
+            };
+            eprintln!(
+                "node {} ({:.1}, {:.1}): edges {:?}, ways {:?}",
+                n.id,
+                n.x_m,
+                n.y_m,
+                bearings(truth.iter().map(|(_, o)| o.bearing_deg).collect()),
+                shown
+                    .iter()
+                    .map(|(e, o)| (
+                        e.is_some(),
+                        o.bearing_deg.map(|b| b.round()),
+                        (o.width_m * 10.0).round() / 10.0
+                    ))
+                    .collect::<Vec<_>>()
+            );
+        }
+        for (e, o) in &truth {
+            if paired.contains(e) {
+                continue;
+            }
+            let shared = truth.iter().any(|(f, p)| {
+                f != e
+                    && matches!((o.bearing_deg, p.bearing_deg), (Some(a), Some(b)) if bearing_difference_deg(a, b) < 30.0)
+            });
+            if plan.edges[*e].cost_m < 3.0 {
+                missed_short += 1;
+            } else if shared {
+                missed_shared += 1;
+            } else {
+                missed_other += 1;
+            }
+        }
+    }
+    println!(
+        "{}: {nodes} route nodes, {:.3} read exactly; edges seen {:.3} ({seen}/{edges}); missed: {missed_short} shorter than 3 m, {missed_shared} within 30 deg of another, {missed_other} other; {false_ways} ways with no edge",
+        plan.name,
+        right as f64 / nodes.max(1) as f64,
+        seen as f64 / edges.max(1) as f64,
     );
 }

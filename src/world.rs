@@ -344,6 +344,65 @@ pub mod on_plan {
         out
     }
 
+    /// Ways in a scan pair with the plan's edge when their bearings are this close (the
+    /// scan's bearing is the corridor mouth's middle, the edge's its first leg).
+    const SCAN_EDGE_MATCH_DEG: f64 = 30.0;
+
+    /// The ways a laser scan read (`read`, bearings from the robot's heading
+    /// `odometry_heading_deg` in the odometry frame) as openings, each paired with the
+    /// nearest true edge (`truth`, from [`openings`]) within [`SCAN_EDGE_MATCH_DEG`], so
+    /// taking it drives that corridor. A way with no edge is a false one (taking it ends
+    /// blocked); an edge with no way is missed (two edges leaving at one bearing show as
+    /// one way). Lifts and stairs are not in a 2D scan: they stay the plan's shaft
+    /// openings, as a robot sees the lift doors.
+    pub fn pair_scan_ways(
+        truth: &[(usize, Opening)],
+        read: &crate::perception::scan::ScanReading,
+        odometry_heading_deg: f64,
+    ) -> Vec<ShownOpening> {
+        let ways: Vec<Opening> = read
+            .openings
+            .iter()
+            .map(|w| Opening {
+                handle: 0,
+                bearing_deg: Some(crate::geometry::wrap_deg(
+                    w.bearing_deg + odometry_heading_deg,
+                )),
+                width_m: w.width_m,
+                level_change: 0,
+            })
+            .collect();
+        // Pair ways and edges nearest first, each at most once.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (w, way) in ways.iter().enumerate() {
+            for (t, (_, o)) in truth.iter().enumerate() {
+                if let (0, Some(a), Some(b)) = (o.level_change, way.bearing_deg, o.bearing_deg) {
+                    let d = crate::geometry::bearing_difference_deg(a, b);
+                    if d <= SCAN_EDGE_MATCH_DEG {
+                        pairs.push((d, w, t));
+                    }
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut edge_of_way: Vec<Option<usize>> = vec![None; ways.len()];
+        let mut used = vec![false; truth.len()];
+        for (_, w, t) in pairs {
+            if edge_of_way[w].is_none() && !used[t] {
+                edge_of_way[w] = Some(truth[t].0);
+                used[t] = true;
+            }
+        }
+        let mut out: Vec<ShownOpening> = edge_of_way.into_iter().zip(ways).collect();
+        out.extend(
+            truth
+                .iter()
+                .filter(|(_, o)| o.level_change != 0)
+                .map(|(e, o)| (Some(*e), o.clone())),
+        );
+        out
+    }
+
     /// Bearing order (shafts last, by level change), the order handles are given in.
     fn sort_by_bearing<T>(openings: &mut [(T, Opening)]) {
         openings.sort_by(|(_, a), (_, b)| {

@@ -34,6 +34,39 @@ fn signnav(args: &[&str]) -> std::process::Output {
         .expect("run signnav")
 }
 
+/// Openings read from a laser scan of each map's corridors (not from the plan's edges
+/// through error rates): the core still finds its goals from an unknown start, on seeds
+/// the scan reader was never tuned on.
+#[test]
+fn missions_succeed_on_every_map_with_openings_from_a_laser_scan() {
+    let tree = default_tree();
+    for path in maps() {
+        let plan = Arc::new(FloorPlan::load(&path).unwrap());
+        let episodes = sample_episodes(&plan, 30, 1_000);
+        let reports = run_episodes(
+            &plan,
+            &tree,
+            &episodes,
+            Strategy::Signs,
+            "noisy",
+            Sensors::Laser,
+            900.0,
+        )
+        .unwrap();
+        let failed: Vec<String> = reports
+            .iter()
+            .filter(|r| !r.success)
+            .map(|r| {
+                format!(
+                    "{} from node {} seed {}: {}",
+                    r.goal, r.start_node, r.seed, r.stop_reason
+                )
+            })
+            .collect();
+        assert!(failed.len() <= 1, "{}: {failed:?}", plan.name);
+    }
+}
+
 #[test]
 fn missions_succeed_on_every_map_with_oracle_and_noisy_perception() {
     let tree = default_tree();

@@ -339,3 +339,41 @@ proptest! {
         let _ = signnav::eval::calibrate::calibrate(&gt, &pred, &Default::default(), "x");
     }
 }
+
+/// Ranges as a driver may send them: any float, NaN, infinities, zeros.
+fn laser_range() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        0.0f32..30.0,
+        Just(f32::NAN),
+        Just(f32::INFINITY),
+        Just(f32::NEG_INFINITY),
+        Just(0.0f32),
+        any::<f32>(),
+    ]
+}
+
+proptest! {
+    /// A laser scan from outside (`/scan`) never panics the corridor reader, and what it
+    /// reads is finite: any ray count, increment, limits and ranges.
+    #[test]
+    fn the_scan_reader_never_panics_and_reads_finite_ways(
+        ranges in prop::collection::vec(laser_range(), 0..800),
+        angle_min in prop_oneof![-4.0f64..4.0, Just(f64::NAN)],
+        increment in prop_oneof![-0.1f64..0.1, Just(0.0), Just(f64::NAN), Just(f64::INFINITY)],
+        range_min in prop_oneof![-1.0f64..1.0, Just(f64::NAN)],
+        range_max in prop_oneof![0.0f64..40.0, Just(f64::INFINITY), Just(f64::NAN)],
+    ) {
+        use signnav::perception::scan::{read_scan, Scan, ScanSettings};
+        let scan = Scan {
+            angle_min_rad: angle_min,
+            angle_increment_rad: increment,
+            range_min_m: range_min,
+            range_max_m: range_max,
+            ranges_m: &ranges,
+        };
+        let read = read_scan(&scan, &ScanSettings::default());
+        for way in &read.openings {
+            prop_assert!(way.bearing_deg.is_finite() && way.width_m.is_finite(), "{read:?}");
+        }
+    }
+}

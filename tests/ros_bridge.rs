@@ -291,9 +291,18 @@ kill $V || true
     for key in ["success", "signs_read", "path_length_m", "ticks", "events"] {
         assert_eq!(replayed[key], report[key], "{key}");
     }
+    // The junction's corridors came from the robot's laser scan, not the floor plan.
+    assert!(robot["scans_published"].as_u64().unwrap() >= 20, "{robot}");
+    assert!(ros["scans_received"].as_u64().unwrap() >= 1, "{ros}");
+    assert!(ros["openings_from_scan"].as_u64().unwrap() >= 1, "{ros}");
+    assert_eq!(ros["openings_from_plan"], 0, "{ros}");
     if peer {
         let heard: serde_json::Value =
             serde_json::from_str(read("peer.json").lines().last().unwrap_or_default()).unwrap();
+        // A ROS 2 peer decodes the scan with its own sensor_msgs/LaserScan.
+        assert!(heard["scans"].as_u64().unwrap() >= 10, "{heard}");
+        assert_eq!(heard["scan_rays"], 720, "{heard}");
+        assert_eq!(heard["scan_frame"], "base_scan", "{heard}");
         assert!(heard["goals"].as_u64().unwrap() >= 1, "{heard}");
         assert_eq!(heard["goal_frames"], serde_json::json!(["map"]), "{heard}");
         assert_eq!(heard["goals_finite"], true);

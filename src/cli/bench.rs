@@ -26,7 +26,8 @@ pub struct BenchArgs {
     #[arg(long, default_value = "noisy")]
     pub perception: String,
     /// Simulated sensors (repeat to compare): `noisy` (the default: drifting odometry,
-    /// noisy openings, missed and misread plates, tracker id switches) or `ideal`.
+    /// noisy openings, missed and misread plates, tracker id switches), `laser` (as noisy,
+    /// with the openings read from a laser scan of the plan's corridors) or `ideal`.
     #[arg(long, value_enum)]
     pub sensors: Vec<crate::sim::Sensors>,
     #[arg(long, default_value_t = 900.0)]

@@ -31,6 +31,9 @@ pub struct RobotTopics {
     pub info_topic: String,
     #[arg(long, default_value = "/odom")]
     pub odom_topic: String,
+    /// The 2D laser scan (`sensor_msgs/LaserScan`) the corridors are read from.
+    #[arg(long, default_value = "/scan")]
+    pub scan_topic: String,
     #[arg(long, default_value = "/cmd_vel")]
     pub cmd_vel_topic: String,
 }

@@ -139,6 +139,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     settings.depth_topic = args.topics.depth_topic.clone();
     settings.info_topic = args.topics.info_topic.clone();
     settings.odom_topic = args.topics.odom_topic.clone();
+    settings.scan_topic = args.topics.scan_topic.clone();
     settings.cmd_vel_topic = args.topics.cmd_vel_topic.clone();
     settings.action = args.action.clone();
     settings.goal_frame = args.goal_frame;

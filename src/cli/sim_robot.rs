@@ -74,6 +74,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         depth_topic: args.topics.depth_topic,
         info_topic: args.topics.info_topic,
         odom_topic: args.topics.odom_topic,
+        scan_topic: args.topics.scan_topic,
         cmd_vel_topic: args.topics.cmd_vel_topic,
         wait_for_subscriber: crate::limits::seconds(
             "--wait-for-subscriber-s",

@@ -98,16 +98,26 @@ impl Scan<'_> {
     }
 }
 
-/// Reads the ways out of one scan. Scans with no rays or a bad increment give nothing.
+/// Reads the ways out of one scan. Scans with no rays, a bad increment or limits that
+/// are not finite give nothing.
 pub fn read_scan(scan: &Scan<'_>, settings: &ScanSettings) -> ScanReading {
     let n = scan.ranges_m.len();
     let step_ok = scan.angle_increment_rad.is_finite() && scan.angle_increment_rad.abs() > 1e-6;
-    if n < 3 || !step_ok || n > 100_000 {
+    let limits_ok = scan.angle_min_rad.is_finite()
+        && scan.range_max_m.is_finite()
+        && scan.range_max_m > 0.0
+        && !scan.range_min_m.is_nan();
+    if n < 3 || !step_ok || !limits_ok || n > 100_000 {
         return ScanReading {
             at_junction: false,
             openings: Vec::new(),
         };
     }
+    let filled = fill_dropouts(scan);
+    let scan = &Scan {
+        ranges_m: &filled,
+        ..*scan
+    };
     let open: Vec<bool> = (0..n)
         .map(|i| scan.range(i) >= settings.open_range_m)
         .collect();
@@ -159,6 +169,54 @@ pub fn read_scan(scan: &Scan<'_>, settings: &ScanSettings) -> ScanReading {
         at_junction,
         openings,
     }
+}
+
+/// Gaps of invalid rays up to this long are dropouts, filled from their neighbours.
+const MAX_DROPOUT_RAYS: usize = 4;
+
+/// The ranges with short gaps of invalid rays (NaN, or below `range_min_m`: dark or
+/// shiny surfaces return nothing now and then) filled with the longer of the valid rays
+/// either side, so a dropout inside a corridor's mouth does not cut the way in two.
+/// Longer gaps stay invalid (a glass wall is not a way out).
+fn fill_dropouts(scan: &Scan<'_>) -> Vec<f32> {
+    let ranges = scan.ranges_m;
+    let n = ranges.len();
+    let range_min = scan.range_min_m.max(0.0);
+    let valid =
+        |r: f32| r > 0.0 && (r.is_infinite() || (r.is_finite() && f64::from(r) >= range_min));
+    let mut out = ranges.to_vec();
+    let Some(first_valid) = ranges.iter().position(|&r| valid(r)) else {
+        return out;
+    };
+    // Walk from a valid ray, so on a full circle no gap straddles the walk's start.
+    let wraps = scan.full_circle();
+    let origin = if wraps { first_valid } else { 0 };
+    let idx = |k: usize| (origin + k) % n;
+    let mut k = 0;
+    while k < n {
+        if valid(ranges[idx(k)]) {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < n && !valid(ranges[idx(k)]) {
+            k += 1;
+        }
+        let before = (start > 0).then(|| ranges[idx(start - 1)]);
+        let after = if k < n {
+            Some(ranges[idx(k)])
+        } else {
+            wraps.then(|| ranges[idx(0)])
+        };
+        if k - start <= MAX_DROPOUT_RAYS {
+            if let (Some(a), Some(b)) = (before, after) {
+                for j in start..k {
+                    out[idx(j)] = a.max(b);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Runs of open rays as (first index, length); with a full circle a run may wrap.
@@ -526,6 +584,45 @@ mod tests {
             ..ScanSettings::default()
         };
         assert_ne!(read_scan(&scan, &strict).openings.len(), 3);
+    }
+
+    #[test]
+    fn dropouts_do_not_cut_a_way_in_two_but_a_long_silent_gap_is_no_way() {
+        let walls = junction_walls(&[0.0, 90.0, 180.0], 2.0, 10.0);
+        let mut ranges = ray_cast_scan(&walls, 0.0, 0.0, 0.0, 720, 20.0);
+        // Rays 0.5 deg apart from straight behind: 360 is straight ahead. One dropout in
+        // the mouth of the way ahead, three in the way left, one at a wall.
+        for i in [360, 540, 541, 542, 100] {
+            ranges[i] = f32::NAN;
+        }
+        let scan = |ranges: &[f32]| {
+            read_scan(
+                &Scan {
+                    angle_min_rad: -std::f64::consts::PI,
+                    angle_increment_rad: std::f64::consts::TAU / 720.0,
+                    range_min_m: 0.05,
+                    range_max_m: 20.0,
+                    ranges_m: ranges,
+                },
+                &ScanSettings::default(),
+            )
+        };
+        assert_ways(&scan(&ranges), &[0.0, 90.0, 180.0]);
+        // A wall the laser cannot see (glass) returns nothing over many rays: closed.
+        let mut glass = ray_cast_scan(
+            &junction_walls(&[0.0, 180.0], 2.0, 10.0),
+            0.0,
+            0.0,
+            0.0,
+            720,
+            20.0,
+        );
+        for r in &mut glass[480..600] {
+            *r = 0.0;
+        }
+        let read = scan(&glass);
+        assert_ways(&read, &[0.0, 180.0]);
+        assert!(!read.at_junction, "{read:?}");
     }
 
     #[test]

@@ -176,7 +176,31 @@ pub struct Sign {
     pub elements: Vec<SignElement>,
 }
 
-messages!(Image, CameraInfo, PoseStamped, Odometry, Twist, Sign);
+/// sensor_msgs/LaserScan: ranges counter-clockwise from `angle_min`, in the scanner's
+/// frame (x forward, y left); `inf` beyond `range_max`, NaN where nothing came back.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LaserScan {
+    pub header: Header,
+    pub angle_min: f32,
+    pub angle_max: f32,
+    pub angle_increment: f32,
+    pub time_increment: f32,
+    pub scan_time: f32,
+    pub range_min: f32,
+    pub range_max: f32,
+    pub ranges: Vec<f32>,
+    pub intensities: Vec<f32>,
+}
+
+messages!(
+    Image,
+    CameraInfo,
+    PoseStamped,
+    Odometry,
+    Twist,
+    Sign,
+    LaserScan
+);
 
 impl Sign {
     /// A reading as a Sign message: one element per cue, each direction with the cue's

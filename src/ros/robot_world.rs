@@ -66,6 +66,7 @@ pub struct RosWorldSettings {
     pub depth_topic: String,
     pub info_topic: String,
     pub odom_topic: String,
+    pub scan_topic: String,
     pub cmd_vel_topic: String,
     pub action: String,
     pub sign_topic: String,
@@ -97,6 +98,7 @@ impl RosWorldSettings {
             depth_topic: "/camera/depth/image_raw".into(),
             info_topic: "/camera/camera_info".into(),
             odom_topic: "/odom".into(),
+            scan_topic: "/scan".into(),
             cmd_vel_topic: "/cmd_vel".into(),
             action: "/navigate_to_pose".into(),
             sign_topic: "/signnav/sign".into(),
@@ -125,6 +127,11 @@ pub struct RosWorldStats {
     pub depth_frames_received: u64,
     pub frames_without_depth: u64,
     pub odometry_received: u64,
+    pub scans_received: u64,
+    /// Junctions whose openings were read from a laser scan taken there, and those that
+    /// had none in time (the plan's edges at the assumed node stood in).
+    pub openings_from_scan: u64,
+    pub openings_from_plan: u64,
     pub trigger_fired: u64,
     pub boards_detected: u64,
     pub plane_fits_failed: u64,
@@ -198,6 +205,7 @@ pub struct RosWorld {
     depths: Subscription<Image>,
     infos: Subscription<CameraInfo>,
     odometry_in: Subscription<Odometry>,
+    scans_in: Subscription<LaserScan>,
     twist_out: Publisher<Twist>,
     sign_out: Publisher<Sign>,
     sign_json_out: Publisher<String>,
@@ -209,6 +217,7 @@ pub struct RosWorld {
     rng: rand_chacha::ChaCha8Rng,
     intrinsics: CameraIntrinsics,
     latest_image: Option<Image>,
+    latest_scan: Option<LaserScan>,
     depth_frames: VecDeque<Image>,
     odometry_history: VecDeque<(f64, Pose2)>,
     odometry: Option<Pose2>,
@@ -288,6 +297,18 @@ impl RosWorld {
                 None,
             )
             .map_err(dds)?;
+        let scans_in = node
+            .create_subscription::<LaserScan>(
+                &topic(
+                    &node,
+                    &s.scan_topic,
+                    "sensor_msgs",
+                    "LaserScan",
+                    &sensor_qos,
+                )?,
+                None,
+            )
+            .map_err(dds)?;
         let twist_out = node
             .create_publisher::<Twist>(
                 &topic(&node, &s.cmd_vel_topic, "geometry_msgs", "Twist", &reliable)?,
@@ -332,6 +353,7 @@ impl RosWorld {
             depths,
             infos,
             odometry_in,
+            scans_in,
             twist_out,
             sign_out,
             sign_json_out,
@@ -343,6 +365,7 @@ impl RosWorld {
             rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
             intrinsics: CameraIntrinsics::default(),
             latest_image: None,
+            latest_scan: None,
             depth_frames: VecDeque::new(),
             odometry_history: VecDeque::new(),
             odometry: None,
@@ -466,6 +489,20 @@ impl RosWorld {
                     cy_px: info.k[5],
                 };
             }
+        }
+        while let Ok(Some((scan, _))) = self.scans_in.take() {
+            // A scan is bounded like every input: a driver's full circle at a tenth of a
+            // degree is 3,600 rays.
+            if scan.ranges.len() > MAX_SCAN_RAYS || !scan.angle_increment.is_finite() {
+                tracing::warn!(
+                    "laser scan with {} rays and increment {} skipped",
+                    scan.ranges.len(),
+                    scan.angle_increment
+                );
+                continue;
+            }
+            self.stats.scans_received += 1;
+            self.latest_scan = Some(scan);
         }
         while let Ok(Some((odom, _))) = self.odometry_in.take() {
             let p = &odom.pose.pose;
@@ -728,8 +765,59 @@ impl RosWorld {
             return shown;
         }
         let edges = on_plan::openings(&self.plan, node, -self.map_from_odom()[2].to_degrees());
-        self.handles
-            .show(node, edges.into_iter().map(|(e, o)| (Some(e), o)).collect())
+        let shown = match self.scan_from_here() {
+            Some((read, heading_deg)) => {
+                self.stats.openings_from_scan += 1;
+                on_plan::pair_scan_ways(&edges, &read, heading_deg)
+            }
+            None => {
+                if self.stats.openings_from_plan == 0 {
+                    tracing::warn!(
+                        "no laser scan on {} from the junction: its openings are the floor \
+                         plan's edges at the assumed node",
+                        self.settings.scan_topic
+                    );
+                }
+                self.stats.openings_from_plan += 1;
+                edges.into_iter().map(|(e, o)| (Some(e), o)).collect()
+            }
+        };
+        self.handles.show(node, shown)
+    }
+
+    /// The ways out in a laser scan taken after this call (the robot stands at the
+    /// junction), with the odometry heading it was taken at (degrees); `None` when no
+    /// scan comes within [`SCAN_WAIT`] (at once on a robot that never sent one).
+    fn scan_from_here(&mut self) -> Option<(crate::perception::scan::ScanReading, f64)> {
+        let asked = super::sim_robot::wall_stamp().as_secs_f64();
+        let waiting = Instant::now();
+        loop {
+            self.drain_inputs();
+            let fresh = self
+                .latest_scan
+                .as_ref()
+                .filter(|scan| scan.header.stamp.as_secs_f64() >= asked);
+            if let Some(scan) = fresh {
+                let stamp_s = scan.header.stamp.as_secs_f64();
+                let view = crate::perception::scan::Scan {
+                    angle_min_rad: f64::from(scan.angle_min),
+                    angle_increment_rad: f64::from(scan.angle_increment),
+                    range_min_m: f64::from(scan.range_min),
+                    range_max_m: f64::from(scan.range_max),
+                    ranges_m: &scan.ranges,
+                };
+                let read = crate::perception::scan::read_scan(&view, &Default::default());
+                let heading_rad = self
+                    .odometry_at(stamp_s)
+                    .or(self.odometry)
+                    .map(|p| p.heading_rad)?;
+                return Some((read, heading_rad.to_degrees()));
+            }
+            if self.stats.scans_received == 0 || waiting.elapsed() > SCAN_WAIT {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
     }
 
     fn place_plates(&self) -> Vec<String> {
@@ -1309,6 +1397,11 @@ pub fn depth_image(image: &Image) -> Option<DepthImage> {
         _ => None,
     }
 }
+
+/// Laser scans with more rays than this are refused.
+const MAX_SCAN_RAYS: usize = 100_000;
+/// How long a junction waits for a laser scan taken there.
+const SCAN_WAIT: Duration = Duration::from_secs(1);
 
 /// How long a read waits for a frame from the viewpoint that shows the whole board.
 const VIEWPOINT_WAIT_S: u64 = 3;

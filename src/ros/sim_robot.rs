@@ -1,7 +1,9 @@
 //! `signnav sim-robot`: the simulator as a ROS 2 robot in its own process. It publishes
 //! rendered camera frames (`sensor_msgs/Image` rgb8), camera info, depth (32FC1, metres)
-//! and odometry, and drives by `geometry_msgs/Twist` on `cmd_vel`. Stamps are wall-clock
-//! time (as a robot's drivers stamp them), so a subscriber can measure latency.
+//! odometry and a 2D laser scan (ray-cast in the floor plan's corridors, with range noise
+//! and dropouts; see `sim::corridors`), and drives by `geometry_msgs/Twist` on `cmd_vel`.
+//! Stamps are wall-clock time (as a robot's drivers stamp them), so a subscriber can
+//! measure latency.
 
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
@@ -23,6 +25,7 @@ pub struct SimRobotSettings {
     pub depth_topic: String,
     pub info_topic: String,
     pub odom_topic: String,
+    pub scan_topic: String,
     pub cmd_vel_topic: String,
     /// Before the first frame, wait up to this long for a camera subscriber (frames sent
     /// before one matches are lost to it).
@@ -35,6 +38,7 @@ pub struct SimRobotSettings {
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct SimRobotSummary {
     pub frames_published: u64,
+    pub scans_published: u64,
     pub twists_received: u64,
     pub goals_received: u64,
     pub goals_succeeded: u64,
@@ -101,6 +105,18 @@ pub fn run(
             None,
         )
         .map_err(dds)?;
+    let scan_pub = node
+        .create_publisher::<LaserScan>(
+            &topic(
+                &node,
+                &settings.scan_topic,
+                "sensor_msgs",
+                "LaserScan",
+                &qos,
+            )?,
+            None,
+        )
+        .map_err(dds)?;
     let cmd_vel = node
         .create_subscription::<Twist>(
             &topic(
@@ -137,6 +153,12 @@ pub fn run(
     }
     let k = CameraIntrinsics::default();
     let mut renderer = SceneRenderer::new();
+    let corridors = crate::sim::corridors::CorridorSpace::from_plan(
+        plan,
+        crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,
+    );
+    // Scan noise is seeded: the same run publishes the same scans.
+    let mut scan_rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
     let mut pose = settings.start;
     let mut twist = Twist::default();
     let period = Duration::from_secs_f64(1.0 / settings.rate_hz.clamp(0.1, 100.0));
@@ -232,6 +254,31 @@ pub fn run(
             ],
             ..CameraInfo::default()
         };
+        let mut ranges = corridors.ray_cast(
+            pose.level,
+            pose.x_m,
+            pose.y_m,
+            pose.heading_rad,
+            crate::sim::sensors::LASER_RAYS,
+            crate::sim::sensors::LASER_RANGE_M,
+        );
+        crate::sim::sensors::add_laser_noise(&mut ranges, &mut scan_rng);
+        let increment = std::f64::consts::TAU / ranges.len() as f64;
+        let scan = LaserScan {
+            header: Header {
+                stamp,
+                frame_id: "base_scan".into(),
+            },
+            angle_min: -std::f32::consts::PI,
+            angle_max: (std::f64::consts::PI - increment) as f32,
+            angle_increment: increment as f32,
+            time_increment: 0.0,
+            scan_time: period.as_secs_f32(),
+            range_min: 0.05,
+            range_max: crate::sim::sensors::LASER_RANGE_M as f32,
+            ranges,
+            intensities: Vec::new(),
+        };
         let [odom_x, odom_y, odom_yaw] = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
         let odom = Odometry {
             header: Header {
@@ -268,6 +315,10 @@ pub fn run(
         odom_pub
             .publish(odom)
             .map_err(|e| write(format!("{e:?}")))?;
+        scan_pub
+            .publish(scan)
+            .map_err(|e| write(format!("{e:?}")))?;
+        summary.scans_published += 1;
         summary.frames_published += 1;
         next += period;
         let now = Instant::now();

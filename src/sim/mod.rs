@@ -5,11 +5,12 @@
 
 pub mod board;
 pub mod camera_render;
+pub mod corridors;
 pub mod perception;
 pub mod rendered;
 pub mod sensors;
 
-pub use sensors::{OdometryNoise, SensorNoise, Sensors};
+pub use sensors::{OdometryNoise, OpeningSource, SensorNoise, Sensors};
 
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
@@ -38,6 +39,9 @@ pub struct SimConfig {
     pub odometry_noise: Option<OdometryNoise>,
     /// How the robot's other sensors miss and err (openings, plates, board tracker).
     pub sensors: SensorNoise,
+    /// Where the openings at a junction come from: the noise model over the plan's edges,
+    /// or a laser scan ray-cast in the plan's corridors and read by `perception::scan`.
+    pub openings_from: OpeningSource,
     /// Plates (door signs) are read from this close.
     pub plate_radius_m: f64,
     /// Depth-based plane estimates: centroid and normal noise (1 sigma).
@@ -62,6 +66,7 @@ impl Default for SimConfig {
             max_view_angle_deg: 75.0,
             odometry_noise: Some(OdometryNoise::DEFAULT),
             sensors: SensorNoise::DEFAULT,
+            openings_from: OpeningSource::Model,
             plate_radius_m: 1.0,
             plane_noise_m: 0.02,
             plane_noise_deg: 1.0,
@@ -104,6 +109,8 @@ pub struct SimWorld {
     rendered: Option<rendered::RenderedCamera>,
     /// Simulated time driven so far (the rendered camera's frame clock).
     clock_s: f64,
+    /// The plan's corridors as a laser sees them (built on the first scan).
+    corridors: Option<Arc<corridors::CorridorSpace>>,
 }
 
 fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
@@ -146,6 +153,7 @@ impl SimWorld {
         }
         SimWorld {
             rendered: None,
+            corridors: None,
             clock_s: 0.0,
             rejoin_candidates: Vec::new(),
             sign_grid,
@@ -402,8 +410,51 @@ impl SimWorld {
         }
         let rot_deg = (self.odometry.heading_rad - self.pose.heading_rad).to_degrees();
         let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg);
-        let seen = sensors::seen_openings(&truth, &self.config.sensors, &mut self.rng);
+        let seen = match self.config.openings_from {
+            OpeningSource::Model => {
+                sensors::seen_openings(&truth, &self.config.sensors, &mut self.rng)
+            }
+            OpeningSource::LaserScan => {
+                let space = Arc::clone(self.corridors.get_or_insert_with(|| {
+                    Arc::new(corridors::CorridorSpace::from_plan(
+                        &self.plan,
+                        corridors::DEFAULT_CORRIDOR_WIDTH_M,
+                    ))
+                }));
+                let mut ranges = space.ray_cast(
+                    self.pose.level,
+                    self.pose.x_m,
+                    self.pose.y_m,
+                    self.pose.heading_rad,
+                    sensors::LASER_RAYS,
+                    sensors::LASER_RANGE_M,
+                );
+                sensors::add_laser_noise(&mut ranges, &mut self.rng);
+                sensors::openings_from_scan(&truth, &ranges, self.odometry.heading_rad.to_degrees())
+            }
+        };
         self.handles.show(node, seen)
+    }
+
+    /// A laser scan from where the robot truly stands (`sim-robot` publishes these): the
+    /// plan's corridors ray-cast, with range noise and dropouts.
+    pub fn laser_scan(&mut self) -> Vec<f32> {
+        let space = Arc::clone(self.corridors.get_or_insert_with(|| {
+            Arc::new(corridors::CorridorSpace::from_plan(
+                &self.plan,
+                corridors::DEFAULT_CORRIDOR_WIDTH_M,
+            ))
+        }));
+        let mut ranges = space.ray_cast(
+            self.pose.level,
+            self.pose.x_m,
+            self.pose.y_m,
+            self.pose.heading_rad,
+            sensors::LASER_RAYS,
+            sensors::LASER_RANGE_M,
+        );
+        sensors::add_laser_noise(&mut ranges, &mut self.rng);
+        ranges
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.

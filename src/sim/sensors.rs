@@ -76,6 +76,10 @@ pub enum Sensors {
     /// Drifting odometry, noisy openings, missed and misread plates, tracker id switches.
     #[default]
     Noisy,
+    /// As `noisy`, but the openings are read from a laser scan ray-cast in the floor
+    /// plan's corridors (what `ros mission` does with `/scan`): misses and false ways
+    /// come from the geometry, not from rates.
+    Laser,
     /// Exact odometry and perfect openings, plates and tracking (today's idealised run).
     Ideal,
 }
@@ -84,6 +88,7 @@ impl Sensors {
     pub fn name(self) -> &'static str {
         match self {
             Sensors::Noisy => "noisy",
+            Sensors::Laser => "laser",
             Sensors::Ideal => "ideal",
         }
     }
@@ -91,7 +96,7 @@ impl Sensors {
     /// Sets the odometry and sensor models of `config` to this choice.
     pub fn apply(self, config: &mut SimConfig) {
         match self {
-            Sensors::Noisy => {
+            Sensors::Noisy | Sensors::Laser => {
                 config.odometry_noise = Some(OdometryNoise::DEFAULT);
                 config.sensors = SensorNoise::DEFAULT;
             }
@@ -100,7 +105,59 @@ impl Sensors {
                 config.sensors = SensorNoise::IDEAL;
             }
         }
+        config.openings_from = match self {
+            Sensors::Laser => OpeningSource::LaserScan,
+            Sensors::Noisy | Sensors::Ideal => OpeningSource::Model,
+        };
     }
+}
+
+/// Where a simulated robot's openings at a junction come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum OpeningSource {
+    /// The plan's edges through [`SensorNoise`]'s miss, spurious and bearing rates.
+    #[default]
+    Model,
+    /// A laser scan of the plan's corridors, read by `perception::scan`.
+    LaserScan,
+}
+
+/// The simulated laser: rays over the full circle, and its range (a typical 2D lidar).
+pub const LASER_RAYS: usize = 720;
+pub const LASER_RANGE_M: f64 = 12.0;
+/// Range noise (1 sigma) and the share of rays that return nothing valid.
+const LASER_RANGE_NOISE_M: f64 = 0.02;
+const LASER_DROPOUT: f64 = 0.01;
+
+/// Range noise and dropouts (NaN, as drivers report them) on a clean ray-cast scan.
+pub fn add_laser_noise(ranges: &mut [f32], rng: &mut ChaCha8Rng) {
+    for r in ranges.iter_mut() {
+        if rng.random::<f64>() < LASER_DROPOUT {
+            *r = f32::NAN;
+        } else if r.is_finite() && *r > 0.0 {
+            *r = (f64::from(*r) + gaussian(rng) * LASER_RANGE_NOISE_M).max(0.0) as f32;
+        }
+    }
+}
+
+/// The openings a laser scan (rays as [`ray_cast_scan`](crate::perception::scan::ray_cast_scan)
+/// lays them out, from the robot's heading) shows at a junction, bearings in the odometry
+/// frame (`odometry_heading_deg` is the robot's heading there), each paired with the
+/// plan's edge it leads along (see [`pair_scan_ways`](crate::world::on_plan::pair_scan_ways)).
+pub fn openings_from_scan(
+    truth: &[(usize, Opening)],
+    ranges: &[f32],
+    odometry_heading_deg: f64,
+) -> Vec<ShownOpening> {
+    let scan = crate::perception::scan::Scan {
+        angle_min_rad: -std::f64::consts::PI,
+        angle_increment_rad: std::f64::consts::TAU / ranges.len().max(1) as f64,
+        range_min_m: 0.05,
+        range_max_m: LASER_RANGE_M,
+        ranges_m: ranges,
+    };
+    let read = crate::perception::scan::read_scan(&scan, &Default::default());
+    crate::world::on_plan::pair_scan_ways(truth, &read, odometry_heading_deg)
 }
 
 /// The openings the robot's sensors show at a junction, from the true ones (each with its

@@ -25,7 +25,7 @@ import time
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import Image, LaserScan
 from std_msgs.msg import String
 
 try:
@@ -107,6 +107,9 @@ def listen(node, seconds):
         "events": [],
         "trigger": 0,
         "sign_msgs": [],
+        "scans": 0,
+        "scan_rays": None,
+        "scan_frame": None,
     }
 
     def on_goal(msg):
@@ -132,6 +135,11 @@ def listen(node, seconds):
                           "probs": list(e.probs)} for e in msg.elements],
         })
 
+    def on_scan(msg):
+        seen["scans"] += 1
+        seen["scan_rays"] = len(msg.ranges)
+        seen["scan_frame"] = msg.header.frame_id
+
     def on_trigger(msg):
         json.loads(msg.data)
         seen["trigger"] += 1
@@ -142,6 +150,8 @@ def listen(node, seconds):
     node.create_subscription(String, "/signnav/sign_json", on_sign, qos)
     node.create_subscription(String, "/signnav/events", on_event, qos)
     node.create_subscription(String, "/signnav/trigger", on_trigger, qos)
+    sensor_qos = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+    node.create_subscription(LaserScan, "/scan", on_scan, sensor_qos)
     if Sign is not None:
         node.create_subscription(Sign, "/signnav/sign", on_sign_msg, qos)
     print(json.dumps({"listening": True}), flush=True)
@@ -166,6 +176,9 @@ def listen(node, seconds):
         "sign_places": sorted({c["place"] for s in seen["signs"] for c in s.get("cues", [])}),
         "event_kinds": [e.get("kind") for e in seen["events"]],
         "trigger": seen["trigger"],
+        "scans": seen["scans"],
+        "scan_rays": seen["scan_rays"],
+        "scan_frame": seen["scan_frame"],
         "sign_type": "signloc_msgs/Sign" if Sign is not None else None,
         "sign_type_missing": None if Sign is not None else SIGN_MISSING,
         "sign_msgs": seen["sign_msgs"],
