@@ -38,10 +38,14 @@ pub fn sample_episodes(plan: &FloorPlan, count: usize, seed: u64) -> Vec<Episode
     while out.len() < count && tries < count * 50 {
         tries += 1;
         let p = goals[rng.random_range(0..goals.len())];
-        let d = plan.distances_to(&plan.places[p].access_nodes);
+        let d = plan.distances_to(&plan.namesake_access_nodes(p));
         let start = route[rng.random_range(0..route.len())];
-        // Names the goal resolves to must be this place (maps may repeat names).
-        let resolves = plan.find_place(&plan.places[p].name).map(|(q, _)| q) == Some(p);
+        // The goal's name must resolve to this place or a namesake (maps repeat names:
+        // a goal so named is whichever is nearest).
+        let resolves = plan.find_place(&plan.places[p].name).is_some_and(|(q, _)| {
+            crate::cue::normalize_place_name(&plan.places[q].name)
+                == crate::cue::normalize_place_name(&plan.places[p].name)
+        });
         if d[start].is_finite() && d[start] > 0.0 && resolves {
             out.push(Episode {
                 index: out.len(),
@@ -86,11 +90,9 @@ pub fn run_episodes(
             config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
             // Big real graphs have walks longer than the default limit allows.
-            let shortest_m = plan.distances_to(
-                &plan.places
-                    [crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?]
-                .access_nodes,
-            )[e.start_node];
+            let shortest_m = plan.distances_to(&plan.namesake_access_nodes(
+                crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,
+            ))[e.start_node];
             config.max_time_s = max_time_s.max(5.0 * shortest_m);
             let mission =
                 Mission::new(Arc::clone(plan), world, config).map_err(|err| err.to_string())?;
@@ -418,5 +420,96 @@ pub fn time_belief_updates(plan: &Arc<FloorPlan>, repeats: usize) -> BeliefTimin
         openings_ms_median: pct(&mut open, 0.5),
         sign_ms_median: pct(&mut sign, 0.5),
         sign_ms_p90: pct(&mut sign, 0.9),
+    }
+}
+
+/// Why an episode failed, in the classes the generated benchmark reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureClass {
+    /// Out of time while going round in circles: the true path came back to one spot
+    /// again and again.
+    Livelock,
+    /// Out of time otherwise (a long search).
+    TimeCap,
+    /// Gave up: the robot ran out of ways to try.
+    DeadEnd,
+    /// Declared arrival where the goal is not.
+    WrongArrival,
+    /// Anything else (errors, interruptions).
+    Other,
+}
+
+impl FailureClass {
+    pub fn name(self) -> &'static str {
+        match self {
+            FailureClass::Livelock => "livelock",
+            FailureClass::TimeCap => "time cap",
+            FailureClass::DeadEnd => "dead end",
+            FailureClass::WrongArrival => "wrong arrival",
+            FailureClass::Other => "other",
+        }
+    }
+}
+
+/// Returns to one 2 m cell of the true path that make a time-out a livelock.
+const LIVELOCK_RETURNS: usize = 6;
+
+/// The failure class of an episode; `None` when it succeeded.
+pub fn classify_failure(report: &MissionReport) -> Option<FailureClass> {
+    use crate::mission::report::{EventKind, StopReason};
+    if report.success {
+        return None;
+    }
+    let declared_arrival = report.events.iter().any(|e| e.kind == EventKind::Arrived);
+    Some(match report.stop_reason {
+        _ if declared_arrival => FailureClass::WrongArrival,
+        StopReason::Timeout | StopReason::Livelock => {
+            if most_returns_to_one_cell(&report.trajectory) >= LIVELOCK_RETURNS
+                || report.stop_reason == StopReason::Livelock
+            {
+                FailureClass::Livelock
+            } else {
+                FailureClass::TimeCap
+            }
+        }
+        StopReason::GaveUp => FailureClass::DeadEnd,
+        _ => FailureClass::Other,
+    })
+}
+
+/// How many separate times the path entered its most visited 2 m cell.
+fn most_returns_to_one_cell(trajectory: &[[f64; 3]]) -> usize {
+    let mut entries: std::collections::HashMap<(i64, i64, i64), usize> = Default::default();
+    let mut last = None;
+    for p in trajectory {
+        let cell = (
+            (p[0] / 2.0).floor() as i64,
+            (p[1] / 2.0).floor() as i64,
+            p[2] as i64,
+        );
+        if last != Some(cell) {
+            *entries.entry(cell).or_default() += 1;
+            last = Some(cell);
+        }
+    }
+    entries.values().copied().max().unwrap_or(0)
+}
+
+#[cfg(test)]
+mod failure_class_tests {
+    use super::*;
+
+    #[test]
+    fn back_and_forth_is_a_livelock_and_one_long_walk_is_not() {
+        let forth: Vec<[f64; 3]> = (0..10).map(|i| [i as f64 * 2.0, 0.0, 0.0]).collect();
+        let mut shuttle = Vec::new();
+        for _ in 0..8 {
+            shuttle.extend(forth.iter().copied());
+            shuttle.extend(forth.iter().rev().copied());
+        }
+        assert!(most_returns_to_one_cell(&shuttle) >= LIVELOCK_RETURNS);
+        let walk: Vec<[f64; 3]> = (0..200).map(|i| [i as f64, (i / 20) as f64, 0.0]).collect();
+        assert!(most_returns_to_one_cell(&walk) < LIVELOCK_RETURNS);
     }
 }

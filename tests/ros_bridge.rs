@@ -224,7 +224,7 @@ if [ {peer} = true ]; then
   "$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 150 > "$D/peer.json" &
   P=$!
 fi
-"$SIGNNAV" -q sim-robot --localhost-only --start 8 --duration-s 240 > "$D/robot.json" &
+"$SIGNNAV" -q sim-robot --localhost-only --start 8 --goal "Tower B" --duration-s 240 > "$D/robot.json" &
 R=$!
 for i in $(seq 50); do [ -s "$D/url" ] && break; sleep 0.1; done
 "$SIGNNAV" -q ros mission --localhost-only --start 8 --goal "Tower B" \
@@ -291,6 +291,9 @@ kill $V || true
     for key in ["success", "signs_read", "path_length_m", "ticks", "events"] {
         assert_eq!(replayed[key], report[key], "{key}");
     }
+    // The world, not the mission, says the robot is at the goal.
+    assert_eq!(robot["goal"]["goal"], "Tower B", "{robot}");
+    assert_eq!(robot["goal"]["at_goal"], true, "{robot}");
     // The junction's corridors came from the robot's laser scan, not the floor plan.
     assert!(robot["scans_published"].as_u64().unwrap() >= 20, "{robot}");
     assert!(ros["scans_received"].as_u64().unwrap() >= 1, "{ros}");

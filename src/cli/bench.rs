@@ -44,7 +44,18 @@ pub struct BenchArgs {
     /// these sizes (e.g. `--belief-timing 1000,10000`).
     #[arg(long, value_delimiter = ',')]
     pub belief_timing: Option<Vec<usize>>,
+    /// Instead of `--maps`, this many buildings from `map generate --mixed` with seeds
+    /// `--seed`, `--seed`+1, ...: sizes, levels, layouts and features mixed. The table
+    /// then has a row per building size and overall, and the failures by class.
+    #[arg(long)]
+    pub generated: Option<usize>,
+    /// Episodes per generated building (`--generated`).
+    #[arg(long, default_value_t = 3)]
+    pub per_building: usize,
 }
+
+/// Generated buildings at most per run.
+const MAX_GENERATED: usize = 10_000;
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     crate::limits::count(
@@ -79,6 +90,9 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
+    if let Some(count) = args.generated {
+        return run_generated(&args, count, quiet);
+    }
     if let Some(sizes) = &args.belief_timing {
         println!(
             "{:<22} {:>11} {:>10} {:>10} {:>11} {:>10} {:>9}",
@@ -110,43 +124,10 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         return Ok(Outcome::Success);
     }
-    let tree = match &args.tree {
-        Some(p) => load_tree_file(p).map_err(|e| BadInput(e.to_string()))?,
-        None => default_tree(),
-    };
-    let strategies = if args.strategy.is_empty() {
-        vec![
-            Strategy::Signs,
-            Strategy::Mapless,
-            Strategy::Explore,
-            Strategy::Oracle,
-        ]
-    } else {
-        args.strategy.clone()
-    };
-    let sensor_choices = if args.sensors.is_empty() {
-        vec![crate::sim::Sensors::Noisy]
-    } else {
-        args.sensors.clone()
-    };
+    let (tree, strategies, sensor_choices) = choices(&args)?;
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
-    println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>7}",
-        "map",
-        "strategy",
-        "sensors",
-        "episodes",
-        "success",
-        "SPL",
-        "path/short",
-        "signs",
-        "loc.after",
-        "wrong",
-        "ok<=2sig",
-        "timecap",
-        "wall s"
-    );
+    print_header();
     for file in &files {
         let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
         let episodes = sample_episodes(&plan, args.episodes, args.seed);
@@ -167,25 +148,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .map_err(BadInput)?;
             let wall = started.elapsed().as_secs_f64();
             let s = summarize(&plan.name, strategy, &args.perception, sensors, &reports);
-            let opt = |v: Option<f64>, digits: usize| {
-                v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
-            };
-            println!(
-                "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>7.2}",
-                s.map,
-                s.strategy,
-                s.sensors,
-                s.episodes,
-                s.success_rate,
-                s.mean_spl,
-                s.mean_path_over_shortest,
-                s.mean_signs_read,
-                opt(s.localized_after_signs_median, 1),
-                s.wrong_localization_rate,
-                opt(s.correct_after_two_signs_rate, 3),
-                s.time_capped_rate,
-                wall
-            );
+            print_row(&s, wall);
             if !quiet {
                 for r in reports.iter().filter(|r| !r.success).take(3) {
                     eprintln!(
@@ -208,6 +171,239 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             &serde_json::to_string_pretty(
                 &serde_json::json!({"summaries": summaries, "runs": all}),
             )?,
+        )?;
+    }
+    Ok(Outcome::Success)
+}
+
+type Choices = (
+    crate::bt::Behavior<crate::bt::Action>,
+    Vec<Strategy>,
+    Vec<crate::sim::Sensors>,
+);
+
+/// The tree, strategies and sensor models a bench run compares.
+fn choices(args: &BenchArgs) -> anyhow::Result<Choices> {
+    let tree = match &args.tree {
+        Some(p) => load_tree_file(p).map_err(|e| BadInput(e.to_string()))?,
+        None => default_tree(),
+    };
+    let strategies = if args.strategy.is_empty() {
+        vec![
+            Strategy::Signs,
+            Strategy::Mapless,
+            Strategy::Explore,
+            Strategy::Oracle,
+        ]
+    } else {
+        args.strategy.clone()
+    };
+    let sensors = if args.sensors.is_empty() {
+        vec![crate::sim::Sensors::Noisy]
+    } else {
+        args.sensors.clone()
+    };
+    Ok((tree, strategies, sensors))
+}
+
+fn print_header() {
+    println!(
+        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>7}",
+        "map",
+        "strategy",
+        "sensors",
+        "episodes",
+        "success",
+        "SPL",
+        "path/short",
+        "signs",
+        "loc.after",
+        "wrong",
+        "ok<=2sig",
+        "timecap",
+        "wall s"
+    );
+}
+
+fn print_row(s: &BenchSummary, wall_s: f64) {
+    let opt =
+        |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
+    println!(
+        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>7.2}",
+        s.map,
+        s.strategy,
+        s.sensors,
+        s.episodes,
+        s.success_rate,
+        s.mean_spl,
+        s.mean_path_over_shortest,
+        s.mean_signs_read,
+        opt(s.localized_after_signs_median, 1),
+        s.wrong_localization_rate,
+        opt(s.correct_after_two_signs_rate, 3),
+        s.time_capped_rate,
+        wall_s
+    );
+}
+
+/// The size classes the generated benchmark reports by (junctions asked for).
+fn size_class(junctions: usize) -> &'static str {
+    match junctions {
+        0..=40 => "gen 10-40 j",
+        41..=300 => "gen 41-300 j",
+        _ => "gen 301-2000 j",
+    }
+}
+
+/// One generated episode's outcome, with what reruns it.
+#[derive(serde::Serialize)]
+struct GeneratedRun {
+    building_seed: u64,
+    junctions: usize,
+    size: &'static str,
+    strategy: String,
+    sensors: String,
+    report: crate::mission::report::MissionReport,
+    failure: Option<crate::bench::FailureClass>,
+}
+
+/// `bench --generated N`: mixed generated buildings, a row per size class and overall,
+/// then failures by class with one episode of each to rerun.
+fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<Outcome> {
+    crate::limits::count("--generated", count, 1, MAX_GENERATED)
+        .map_err(|e| BadInput(e.to_string()))?;
+    crate::limits::count("--per-building", args.per_building, 1, 1_000)
+        .map_err(|e| BadInput(e.to_string()))?;
+    if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
+        return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
+    }
+    let (tree, strategies, sensor_choices) = choices(args)?;
+    let started = Instant::now();
+    let progress = (!quiet).then(|| {
+        let bar = indicatif::ProgressBar::new(count as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} buildings {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut runs: Vec<GeneratedRun> = Vec::new();
+    for i in 0..count {
+        let building_seed = args.seed.wrapping_add(i as u64);
+        let options = crate::floorplan::generate::GenerateOptions::mixed(building_seed);
+        let json = crate::floorplan::generate::generate(&options)
+            .with_context(|| format!("generating building {building_seed}"))?;
+        let plan = Arc::new(
+            crate::floorplan::parse_floor_plan(&json.to_string(), "generated")
+                .with_context(|| format!("loading generated building {building_seed}"))?,
+        );
+        let episodes = sample_episodes(&plan, args.per_building, building_seed);
+        for (&strategy, &sensors) in strategies
+            .iter()
+            .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
+        {
+            let reports = run_episodes(
+                &plan,
+                &tree,
+                &episodes,
+                strategy,
+                &args.perception,
+                sensors,
+                args.max_time_s,
+            )
+            .map_err(BadInput)?;
+            for report in reports {
+                runs.push(GeneratedRun {
+                    building_seed,
+                    junctions: options.junctions,
+                    size: size_class(options.junctions),
+                    strategy: strategy.name().to_string(),
+                    sensors: sensors.name().to_string(),
+                    failure: crate::bench::classify_failure(&report),
+                    report,
+                });
+            }
+        }
+        if let Some(bar) = &progress {
+            bar.set_message(format!("({} junctions)", options.junctions));
+            bar.inc(1);
+        }
+    }
+    if let Some(bar) = &progress {
+        bar.finish_and_clear();
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    print_header();
+    let mut summaries = Vec::new();
+    let sizes = ["gen 10-40 j", "gen 41-300 j", "gen 301-2000 j", "generated"];
+    for &strategy in &strategies {
+        for &sensors in &sensor_choices {
+            for size in sizes {
+                let reports: Vec<crate::mission::report::MissionReport> = runs
+                    .iter()
+                    .filter(|r| r.strategy == strategy.name() && r.sensors == sensors.name())
+                    .filter(|r| size == "generated" || r.size == size)
+                    .map(|r| r.report.clone())
+                    .collect();
+                if reports.is_empty() {
+                    continue;
+                }
+                let s = summarize(size, strategy, &args.perception, sensors, &reports);
+                print_row(
+                    &s,
+                    if size == "generated" {
+                        wall_s
+                    } else {
+                        f64::NAN
+                    },
+                );
+                summaries.push(s);
+            }
+        }
+    }
+    println!();
+    println!("failures by class (strategy, sensors: class count, one episode to rerun):");
+    for &strategy in &strategies {
+        for &sensors in &sensor_choices {
+            let mut by_class: std::collections::BTreeMap<
+                crate::bench::FailureClass,
+                Vec<&GeneratedRun>,
+            > = Default::default();
+            for r in runs
+                .iter()
+                .filter(|r| r.strategy == strategy.name() && r.sensors == sensors.name())
+            {
+                if let Some(class) = r.failure {
+                    by_class.entry(class).or_default().push(r);
+                }
+            }
+            if by_class.is_empty() {
+                println!("  {} {}: none", strategy.name(), sensors.name());
+            }
+            for (class, list) in by_class {
+                let r = list[0];
+                println!(
+                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {}",
+                    strategy.name(),
+                    sensors.name(),
+                    class.name(),
+                    list.len(),
+                    r.building_seed,
+                    r.report.goal,
+                    r.report.start_node,
+                    r.report.seed,
+                    strategy.name(),
+                    sensors.name(),
+                );
+            }
+        }
+    }
+    if let Some(out) = &args.out {
+        write_output(
+            out,
+            &serde_json::to_string(&serde_json::json!({"summaries": summaries, "runs": runs}))?,
         )?;
     }
     Ok(Outcome::Success)

@@ -28,6 +28,81 @@ pub enum MapCommand {
         #[arg(long, default_value_t = 2000.0)]
         max_distance_m: f64,
     },
+    /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
+    Generate(GenerateArgs),
+}
+
+/// `signnav map generate`: every feature has a flag; `--mixed` draws them all from the seed.
+#[derive(clap::Args, Debug)]
+pub struct GenerateArgs {
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Draw size, levels, layout and every feature from the seed (the flags below are
+    /// then ignored): the buildings of `bench --generated`.
+    #[arg(long)]
+    pub mixed: bool,
+    /// Corridor junctions over all levels (4 to 5,000).
+    #[arg(long, default_value_t = 40)]
+    pub junctions: usize,
+    #[arg(long, default_value_t = 1)]
+    pub levels: usize,
+    #[arg(long, value_enum, default_value_t = crate::floorplan::generate::Layout::Grid)]
+    pub layout: crate::floorplan::generate::Layout,
+    /// Open halls per level.
+    #[arg(long, default_value_t = 0)]
+    pub halls: usize,
+    /// Share of the corridors beyond a spanning tree that are built (loops).
+    #[arg(long, default_value_t = 0.3)]
+    pub loops: f64,
+    /// Share of junctions with a dead-end spur.
+    #[arg(long, default_value_t = 0.1)]
+    pub dead_ends: f64,
+    #[arg(long, default_value_t = 0.4)]
+    pub places_per_junction: f64,
+    /// Share of places whose door lies on a corridor's own line.
+    #[arg(long, default_value_t = 0.15)]
+    pub doors_on_line: f64,
+    /// Share of loop corridors that are one way.
+    #[arg(long, default_value_t = 0.0)]
+    pub one_way: f64,
+    /// Share of junctions with boards (0.34: every third junction).
+    #[arg(long, default_value_t = 1.0)]
+    pub sign_density: f64,
+    /// Give "Toilets" and "Lift Lobby" a distinct name on each floor.
+    #[arg(long)]
+    pub unique_names: bool,
+    /// No look-alike names (Tower A/B, Exit 1/11).
+    #[arg(long)]
+    pub no_near_names: bool,
+    /// No wards reachable only through their tower.
+    #[arg(long)]
+    pub no_nested_places: bool,
+}
+
+impl GenerateArgs {
+    pub fn options(&self) -> crate::floorplan::generate::GenerateOptions {
+        if self.mixed {
+            return crate::floorplan::generate::GenerateOptions::mixed(self.seed);
+        }
+        crate::floorplan::generate::GenerateOptions {
+            seed: self.seed,
+            junctions: self.junctions,
+            levels: self.levels,
+            layout: self.layout,
+            halls_per_level: self.halls,
+            loops: self.loops,
+            dead_ends: self.dead_ends,
+            places_per_junction: self.places_per_junction,
+            doors_on_line: self.doors_on_line,
+            one_way: self.one_way,
+            sign_density: self.sign_density,
+            repeated_names: !self.unique_names,
+            near_names: !self.no_near_names,
+            nested_places: !self.no_nested_places,
+        }
+    }
 }
 
 pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
@@ -75,6 +150,41 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     cues,
                     loaded.label,
                     out.display()
+                );
+            }
+            Ok(Outcome::Success)
+        }
+        MapCommand::Generate(args) => {
+            let options = args.options();
+            let started = std::time::Instant::now();
+            let json = crate::floorplan::generate::generate(&options).map_err(|e| match e {
+                crate::floorplan::generate::GenerateError::BadOption(m) => {
+                    anyhow::Error::from(BadInput(m))
+                }
+                other => anyhow::Error::from(other),
+            })?;
+            write_output(&args.out, &serde_json::to_string(&json)?)?;
+            if !quiet {
+                let count = |kind: &str| {
+                    json["features"].as_array().map_or(0, |f| {
+                        f.iter()
+                            .filter(|f| {
+                                f.pointer("/properties/metadata/kind")
+                                    .and_then(|k| k.as_str())
+                                    == Some(kind)
+                            })
+                            .count()
+                    })
+                };
+                eprintln!(
+                    "generated {} ({} junctions asked, {} levels, {} places, {} signs) in {:.2} s; wrote {}",
+                    json["name"].as_str().unwrap_or_default(),
+                    options.junctions,
+                    options.levels,
+                    count("place"),
+                    count("sign"),
+                    started.elapsed().as_secs_f64(),
+                    args.out.display()
                 );
             }
             Ok(Outcome::Success)

@@ -386,7 +386,7 @@ pub(crate) fn finish(
 }
 
 /// Says what a goal name resolved to when it was not an exact name, and when several
-/// places share the name (the first is taken).
+/// places share the name (any of them is the goal: the robot goes to the nearest).
 fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
     let name = &plan.places[place].name;
     let key = crate::cue::normalize_place_name(name);
@@ -400,10 +400,7 @@ fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
         .filter(|p| crate::cue::normalize_place_name(&p.name) == key)
         .count();
     if same > 1 {
-        eprintln!(
-            "warning: {same} places are named {name:?}; going to the first (node id {})",
-            plan.nodes[plan.places[place].node].id
-        );
+        eprintln!("note: {same} places are named {name:?}; any of them is the goal");
     }
 }
 

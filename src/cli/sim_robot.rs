@@ -37,8 +37,24 @@ pub struct SimRobotArgs {
     /// Wait up to this long for a camera subscriber before the first frame.
     #[arg(long, default_value_t = 0.0)]
     pub wait_for_subscriber_s: f64,
+    /// A place the mission is sent to: the summary then says how far from it the robot
+    /// ended and whether it is there (success judged by the world, not by the mission).
+    #[arg(long)]
+    pub goal: Option<String>,
+    /// The robot is at the goal when it ends this close to the place (metres, same level).
+    #[arg(long, default_value_t = 1.5)]
+    pub goal_radius_m: f64,
     #[command(flatten)]
     pub topics: super::ros::RobotTopics,
+}
+
+/// Where the robot ended relative to the goal it was sent to.
+#[derive(Debug, serde::Serialize)]
+struct GoalJudgement {
+    goal: String,
+    /// Metres from the final pose to the place; `null` when it ended on another level.
+    distance_m: Option<f64>,
+    at_goal: bool,
 }
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -98,7 +114,31 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             settings.image_topic
         );
     }
+    let goal = match &args.goal {
+        Some(name) => {
+            let place = crate::mission::resolve_goal(&plan, name)
+                .map_err(|e| BadInput(format!("--goal: {e}")))?;
+            if !(args.goal_radius_m.is_finite() && args.goal_radius_m > 0.0) {
+                return Err(BadInput("--goal-radius-m must be a positive number".into()).into());
+            }
+            Some(place)
+        }
+        None => None,
+    };
     let summary = run_robot(&plan, &options, &settings).context("running the simulated robot")?;
-    println!("{}", serde_json::to_string(&summary)?);
+    let mut line = serde_json::to_value(&summary)?;
+    if let (Some(place), Some(fields)) = (goal, line.as_object_mut()) {
+        let p = &plan.places[place];
+        let at = &plan.nodes[p.node];
+        let [x, y, _] = summary.final_pose_map;
+        let distance_m = (at.level == summary.final_level).then(|| (x - at.x_m).hypot(y - at.y_m));
+        let judged = GoalJudgement {
+            goal: p.name.clone(),
+            distance_m,
+            at_goal: distance_m.is_some_and(|d| d <= args.goal_radius_m),
+        };
+        fields.insert("goal".into(), serde_json::to_value(judged)?);
+    }
+    println!("{line}");
     Ok(Outcome::Success)
 }

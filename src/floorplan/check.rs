@@ -29,51 +29,80 @@ pub fn cue_world_bearing_deg(facing_deg: f64, direction: crate::cue::Direction) 
 
 /// Checks every cue of a sign against the graph.
 pub fn check_sign_cues(plan: &FloorPlan, sign: &SignFeature) -> Vec<(Cue, CueVerdict)> {
-    let anchor = plan.sign_anchor_node(sign);
-    sign.cues
-        .iter()
-        .map(|cue| {
-            let verdict = match (plan.find_place(&cue.place), anchor) {
+    check_cues(plan, std::slice::from_ref(sign))
+        .pop()
+        .unwrap_or_default()
+}
+
+/// Checks every cue of every sign, one sign's verdicts per entry. Names are resolved once
+/// each and the walking distances to a place (and its namesakes) are searched once however
+/// many cues name it, one place at a time: a 5,000-junction building with 10,000 boards
+/// is checked in seconds and in memory for one distance field.
+pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueVerdict)>> {
+    let mut resolved: std::collections::HashMap<&str, Option<usize>> = Default::default();
+    let mut verdicts: Vec<Vec<(Cue, CueVerdict)>> = Vec::with_capacity(signs.len());
+    // (sign, cue, anchor) waiting for each place's distances.
+    let mut waiting: std::collections::BTreeMap<usize, Vec<(usize, usize, usize)>> =
+        Default::default();
+    for (s, sign) in signs.iter().enumerate() {
+        let anchor = plan.sign_anchor_node(sign);
+        let mut these = Vec::with_capacity(sign.cues.len());
+        for (c, cue) in sign.cues.iter().enumerate() {
+            let place = *resolved
+                .entry(cue.place.as_str())
+                .or_insert_with(|| plan.find_place(&cue.place).map(|(p, _)| p));
+            let verdict = match (place, anchor) {
                 (None, _) => CueVerdict::UnknownPlace,
                 (Some(_), None) => CueVerdict::Unreachable,
-                (Some((place, _)), Some(anchor)) => {
-                    if cue.dir.is_locational() {
-                        CueVerdict::NotChecked
-                    } else {
-                        let dist = plan.distances_to(&plan.places[place].access_nodes);
-                        match plan.path_bearing_deg(anchor, &dist) {
-                            None if dist[anchor] == 0.0 => CueVerdict::NotChecked,
-                            None => CueVerdict::Unreachable,
-                            Some(path_bearing_deg) => {
-                                let best = cue
-                                    .dir
-                                    .iter()
-                                    .filter_map(|d| cue_world_bearing_deg(sign.facing_deg, d))
-                                    .min_by(|a, b| {
-                                        bearing_difference_deg(*a, path_bearing_deg).total_cmp(
-                                            &bearing_difference_deg(*b, path_bearing_deg),
-                                        )
-                                    });
-                                match best {
-                                    None => CueVerdict::NotChecked,
-                                    Some(b)
-                                        if bearing_difference_deg(b, path_bearing_deg) <= 45.0 =>
-                                    {
-                                        CueVerdict::Agrees
-                                    }
-                                    Some(cue_bearing_deg) => CueVerdict::Disagrees {
-                                        cue_bearing_deg,
-                                        path_bearing_deg,
-                                    },
-                                }
-                            }
-                        }
-                    }
+                (Some(_), Some(_)) if cue.dir.is_locational() => CueVerdict::NotChecked,
+                (Some(place), Some(anchor)) => {
+                    waiting.entry(place).or_default().push((s, c, anchor));
+                    CueVerdict::NotChecked
                 }
             };
-            (cue.clone(), verdict)
-        })
-        .collect()
+            these.push((cue.clone(), verdict));
+        }
+        verdicts.push(these);
+    }
+    for (place, cues) in waiting {
+        let dist = plan.distances_to(&plan.namesake_access_nodes(place));
+        for (s, c, anchor) in cues {
+            let (cue, verdict) = &mut verdicts[s][c];
+            *verdict = verdict_on_path(plan, signs[s].facing_deg, cue, anchor, &dist);
+        }
+    }
+    verdicts
+}
+
+/// How a cue at `anchor` relates to the shortest path down the distance field `dist`.
+fn verdict_on_path(
+    plan: &FloorPlan,
+    facing_deg: f64,
+    cue: &Cue,
+    anchor: usize,
+    dist: &[f64],
+) -> CueVerdict {
+    let path_bearing_deg = match plan.path_bearing_deg(anchor, dist) {
+        None if dist[anchor] == 0.0 => return CueVerdict::NotChecked,
+        None => return CueVerdict::Unreachable,
+        Some(b) => b,
+    };
+    let best = cue
+        .dir
+        .iter()
+        .filter_map(|d| cue_world_bearing_deg(facing_deg, d))
+        .min_by(|a, b| {
+            bearing_difference_deg(*a, path_bearing_deg)
+                .total_cmp(&bearing_difference_deg(*b, path_bearing_deg))
+        });
+    match best {
+        None => CueVerdict::NotChecked,
+        Some(b) if bearing_difference_deg(b, path_bearing_deg) <= 45.0 => CueVerdict::Agrees,
+        Some(cue_bearing_deg) => CueVerdict::Disagrees {
+            cue_bearing_deg,
+            path_bearing_deg,
+        },
+    }
 }
 
 /// The warnings FORMATS.md asks for, each naming the feature.
@@ -110,7 +139,7 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
             feature_id: ids.first().copied(),
             message: format!(
                 "place name {name:?} is used by {} places (ids {:?}): a goal or a cue naming it \
-                 resolves to the first",
+                 means the nearest of them",
                 ids.len(),
                 ids
             ),
@@ -133,8 +162,8 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
             });
         }
     }
-    for sign in &plan.signs {
-        for (cue, verdict) in check_sign_cues(plan, sign) {
+    for (sign, checked) in plan.signs.iter().zip(check_cues(plan, &plan.signs)) {
+        for (cue, verdict) in checked {
             if let CueVerdict::Disagrees {
                 cue_bearing_deg,
                 path_bearing_deg,
@@ -181,8 +210,8 @@ pub fn summarize(plan: &FloorPlan) -> MapSummary {
     let mut disagree = 0;
     let mut unknown = 0;
     let mut cues = 0;
-    for sign in &plan.signs {
-        for (_, verdict) in check_sign_cues(plan, sign) {
+    for checked in check_cues(plan, &plan.signs) {
+        for (_, verdict) in checked {
             cues += 1;
             match verdict {
                 CueVerdict::Agrees => agree += 1,

@@ -3,6 +3,7 @@
 //! shortest-path queries everything else is built on.
 
 pub mod check;
+pub mod generate;
 mod load;
 pub mod signage;
 
@@ -352,6 +353,24 @@ impl FloorPlan {
             }
         }
         best
+    }
+
+    /// The access nodes of `place` and of every place with the same name ("Toilets" on
+    /// each floor): a sign or a visitor naming it means whichever is nearest.
+    pub fn namesake_access_nodes(&self, place: usize) -> Vec<usize> {
+        let Some(wanted) = self.places.get(place) else {
+            return Vec::new();
+        };
+        let name = crate::cue::normalize_place_name(&wanted.name);
+        let mut nodes: Vec<usize> = self
+            .places
+            .iter()
+            .filter(|p| crate::cue::normalize_place_name(&p.name) == name)
+            .flat_map(|p| p.access_nodes.iter().copied())
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        nodes
     }
 
     /// The route node nearest a sign: where its cues are meant to be applied.

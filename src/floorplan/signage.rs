@@ -15,6 +15,10 @@ pub struct SignageOptions {
     pub max_distance_m: f64,
     /// How far past the junction the board stands, at most.
     pub offset_m: f64,
+    /// Share of the junctions that get boards (1: all), picked by a hash of the
+    /// junction's id and `salt`, so the same salt signs the same junctions.
+    pub junction_share: f64,
+    pub salt: u64,
 }
 
 impl Default for SignageOptions {
@@ -23,6 +27,8 @@ impl Default for SignageOptions {
             places_per_sign: 8,
             max_distance_m: 2000.0,
             offset_m: 1.5,
+            junction_share: 1.0,
+            salt: 0,
         }
     }
 }
@@ -51,6 +57,9 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             continue;
         }
         let j = &plan.nodes[junction];
+        if options.junction_share < 1.0 && unit_hash(j.id, options.salt) >= options.junction_share {
+            continue;
+        }
         let mut by_distance: Vec<(f64, usize)> = fields
             .iter()
             .enumerate()
@@ -136,6 +145,17 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
         }
     }
     signs
+}
+
+/// A number in [0, 1) from a junction id and a salt (splitmix64), to pick junctions
+/// without a random source.
+fn unit_hash(id: i64, salt: u64) -> f64 {
+    let mut z = (id as u64) ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 fn normalize(name: &str) -> String {

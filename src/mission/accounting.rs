@@ -17,8 +17,8 @@ impl<W: World> Mission<W> {
         let goal_name = self.plan.places[self.goal_place].name.clone();
         let truth = self.last_truth.or(self.odometry);
         let near_goal = truth.is_some_and(|p| {
-            self.plan.places[self.goal_place]
-                .access_nodes
+            self.plan
+                .namesake_access_nodes(self.goal_place)
                 .iter()
                 .any(|&n| {
                     let node = &self.plan.nodes[n];

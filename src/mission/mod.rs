@@ -357,7 +357,7 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
 
 /// The route node farthest (walking) from the goal, ties by id: a fixed, far start.
 pub fn default_start(plan: &FloorPlan, goal_place: usize) -> Option<usize> {
-    let d = plan.distances_to(&plan.places[goal_place].access_nodes);
+    let d = plan.distances_to(&plan.namesake_access_nodes(goal_place));
     plan.route_nodes()
         .filter(|&n| d[n].is_finite())
         .max_by(|&a, &b| {
@@ -383,7 +383,10 @@ impl<W: World> Mission<W> {
     ) -> Result<Mission<W>, MissionError> {
         config.validate()?;
         let goal_place = resolve_goal(&plan, &config.goal)?;
-        if plan.places[goal_place].access_nodes.is_empty() {
+        // A goal whose name several places share ("Toilets" on each floor) is whichever
+        // of them is nearest, as it is for a visitor asking for it.
+        let goal_nodes = plan.namesake_access_nodes(goal_place);
+        if goal_nodes.is_empty() {
             return Err(MissionError::UnreachableGoal {
                 goal: config.goal.clone(),
             });
@@ -391,7 +394,7 @@ impl<W: World> Mission<W> {
         if config.start_node >= plan.nodes.len() || !plan.is_route_node(config.start_node) {
             return Err(MissionError::BadStart(config.start_node));
         }
-        let goal_distances = plan.distances_to(&plan.places[goal_place].access_nodes);
+        let goal_distances = plan.distances_to(&goal_nodes);
         // A run that cannot fail or cannot succeed is refused, not scored.
         let start_id = plan.nodes[config.start_node].id;
         let to_goal = goal_distances[config.start_node];

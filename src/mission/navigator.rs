@@ -70,8 +70,18 @@ impl<W: World> Mission<W> {
                 .bearing_deg
                 .map_or(90.0, |b| bearing_difference_deg(b, bearing))
         };
-        let goal_level = self.plan.nodes[self.plan.places[self.goal_place].access_nodes[0]].level;
         let here_level = self.level_known();
+        // The goal's level: where the nearest place of its name is, this one when one is.
+        let goal_levels: Vec<i64> = self
+            .plan
+            .namesake_access_nodes(self.goal_place)
+            .iter()
+            .map(|&n| self.plan.nodes[n].level)
+            .collect();
+        let goal_level = here_level
+            .filter(|l| goal_levels.contains(l))
+            .or(goal_levels.first().copied())
+            .unwrap_or_default();
         // Vertical moves: take the lift or stairs towards the goal's level when one is here.
         if let Some(here) = here_level.filter(|&l| l != goal_level) {
             if let Some(&i) = candidates.iter().find(|&&i| {

@@ -44,8 +44,10 @@ pub struct SimRobotSummary {
     pub goals_succeeded: u64,
     pub goals_canceled: u64,
     pub goals_rejected: u64,
-    /// Where the robot ended, `[x, y, heading]` in the floor plan's frame.
+    /// Where the robot ended, `[x, y, heading]` in the floor plan's frame, and on which
+    /// level.
     pub final_pose_map: [f64; 3],
+    pub final_level: i64,
     pub wall_s: f64,
 }
 
@@ -330,6 +332,7 @@ pub fn run(
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     summary.final_pose_map = [pose.x_m, pose.y_m, pose.heading_rad];
+    summary.final_level = pose.level;
     {
         let s = super::navigate::lock(&nav);
         summary.goals_received = s.goals_received;

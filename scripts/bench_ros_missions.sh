@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Whole missions over real DDS (not a test): for each case, `signnav sim-robot` (rendered
+# camera, depth, odometry, /scan, NavigateToPose) and `signnav ros mission` run as two
+# processes; success is what the robot says (`sim-robot --goal`: it ended within 1.5 m of
+# the place), not what the mission claims. Signs are read by the oracle parser (no VLM),
+# so the run measures the bridge, the tree, the servo and the scan-read junctions.
+# Missions are paced to wall time (10 Hz ticks): a case takes as long as the robot drives.
+# Runs inside a private network namespace with only loopback up (needs root).
+#   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 300)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MAX_TIME_S=${1:-300}
+bash scripts/fetch_models.sh
+cargo build --all-features --quiet
+OUT=$(mktemp -d)
+# Its own copy of the binary: a rebuild during the run does not change it.
+cp target/debug/signnav "$OUT/signnav"
+export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT
+# map start-node goal
+cat > "$OUT/cases" <<'CASES'
+hospital 8 Tower B
+hospital 15 Emergency
+campus 2 Library
+campus 30 Bus Stop
+mall 2 Cinema
+mall 8 Taxi Stand
+CASES
+unshare -n sh -c '
+set -e
+ip link set lo up
+i=0
+while read -r map start goal; do
+  i=$((i + 1))
+  export ROS_DOMAIN_ID=$((60 + i))
+  "$SIGNNAV" -q sim-robot --localhost-only --map "maps/$map.geojson" --start "$start" \
+    --goal "$goal" --duration-s $((MAX_TIME_S + 60)) > "$OUT/robot_$i.json" &
+  R=$!
+  "$SIGNNAV" -q ros mission --localhost-only --map "maps/$map.geojson" --start "$start" \
+    --goal "$goal" --parser oracle --max-time-s "$MAX_TIME_S" --report "$OUT/report_$i.json" \
+    > /dev/null 2>&1 || true
+  kill -TERM $R
+  wait $R || true
+  echo "$map|$start|$goal|$OUT/robot_$i.json|$OUT/report_$i.json"
+done < "$OUT/cases"
+' | python3 scripts/ros_missions_table.py

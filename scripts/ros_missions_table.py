@@ -1,0 +1,26 @@
+"""Table of scripts/bench_ros_missions.sh: one line per mission from its robot summary and
+mission report (read from stdin as `map|start|goal|robot.json|report.json`)."""
+import json
+import sys
+
+print("| map | start | goal | robot at goal | mission says | SPL | sim time s | signs read | junctions from /scan |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+ok = n = 0
+for line in sys.stdin:
+    parts = line.strip().split("|")
+    if len(parts) != 5:
+        continue
+    m, start, goal, robot_path, report_path = parts
+    n += 1
+    try:
+        report = json.load(open(report_path))
+        robot = json.loads(open(robot_path).read().strip().splitlines()[-1])
+    except (OSError, ValueError, IndexError) as e:
+        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | |")
+        continue
+    at = bool(robot.get("goal", {}).get("at_goal"))
+    ok += at
+    ros = report.get("ros") or {}
+    print(f"| {m} | {start} | {goal} | {at} | {report['stop_reason']} | {report['spl']:.2f} | "
+          f"{report['sim_time_s']:.0f} | {report['signs_read']} | {ros.get('openings_from_scan')} |")
+print(f"\n{ok}/{n} missions ended at the goal, as judged by sim-robot")
