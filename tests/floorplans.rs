@@ -192,3 +192,84 @@ fn generated_signage_on_the_nus_graph_agrees_with_it() {
         s.cues
     );
 }
+
+/// `map generate --mixed` over a seed range never looked at while writing the generator:
+/// every building loads, `map check` passes it (exit 0) and warns of nothing but the
+/// names it repeats on purpose, and the same seed writes the same bytes.
+#[test]
+fn generated_buildings_pass_map_check() {
+    use std::process::Command;
+    let signnav = env!("CARGO_BIN_EXE_signnav");
+    let dir = tempfile::tempdir().unwrap();
+    for seed in 70_000..70_012u64 {
+        let out = dir.path().join(format!("b{seed}.geojson"));
+        let made = Command::new(signnav)
+            .args([
+                "-q",
+                "map",
+                "generate",
+                "--mixed",
+                "--seed",
+                &seed.to_string(),
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            made.status.success(),
+            "{}",
+            String::from_utf8_lossy(&made.stderr)
+        );
+        let checked = Command::new(signnav)
+            .args(["map", "check", "--json"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(checked.status.code(), Some(0), "seed {seed}");
+        let summary: serde_json::Value = serde_json::from_slice(&checked.stdout).unwrap();
+        let unexpected: Vec<&serde_json::Value> = summary["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|w| {
+                !w["message"]
+                    .as_str()
+                    .unwrap_or_default()
+                    .contains("is used by")
+            })
+            .collect();
+        assert!(unexpected.is_empty(), "seed {seed}: {unexpected:?}");
+        assert_eq!(
+            summary["unreachable_places"],
+            serde_json::json!([]),
+            "seed {seed}"
+        );
+        let plan = signnav::floorplan::load_floor_plan_file(&out).unwrap();
+        assert!(
+            plan.places.len() >= 2 && plan.route_nodes().count() >= 4,
+            "seed {seed}"
+        );
+    }
+    let again = dir.path().join("again.geojson");
+    let made = Command::new(signnav)
+        .args([
+            "-q", "map", "generate", "--mixed", "--seed", "70003", "--out",
+        ])
+        .arg(&again)
+        .output()
+        .unwrap();
+    assert!(made.status.success());
+    assert_eq!(
+        std::fs::read(&again).unwrap(),
+        std::fs::read(dir.path().join("b70003.geojson")).unwrap()
+    );
+    // Bad options are refused with a reason (exit 2), not clamped.
+    let bad = Command::new(signnav)
+        .args(["map", "generate", "--junctions", "99999", "--out"])
+        .arg(dir.path().join("bad.geojson"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("junctions"));
+}

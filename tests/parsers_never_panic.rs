@@ -377,3 +377,31 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// Text boxes from any frame go into reading order without panicking (a comparator
+    /// that was no total order once aborted a ROS mission on one frame), keeping every
+    /// box, rows top to bottom and each row left to right.
+    #[test]
+    fn text_lines_go_into_reading_order_whatever_the_boxes(
+        boxes in prop::collection::vec((0.0f32..640.0, 0.0f32..480.0, 1.0f32..200.0, 1.0f32..80.0), 0..60)
+    ) {
+        use signnav::perception::ocr::{sort_lines_in_reading_order, TextLine};
+        let mut lines: Vec<TextLine> = boxes
+            .iter()
+            .map(|&(x, y, w, h)| TextLine {
+                quad_px: [[x, y], [x + w, y], [x + w, y + h], [x, y + h]],
+                box_score: 1.0,
+                text: String::new(),
+                confidence: 0.0,
+            })
+            .collect();
+        sort_lines_in_reading_order(&mut lines);
+        prop_assert_eq!(lines.len(), boxes.len());
+        let tops: Vec<f32> = lines.iter().map(|l| (l.bounds_px()[1] + l.bounds_px()[3]) / 2.0).collect();
+        // Rows never go back up by more than a line height.
+        for pair in tops.windows(2) {
+            prop_assert!(pair[1] >= pair[0] - 80.0, "{:?}", tops);
+        }
+    }
+}

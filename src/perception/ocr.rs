@@ -254,16 +254,7 @@ impl OcrEngine {
             .collect();
         // Reading order: rows top to bottom (boxes whose centres are within half a line
         // height count as one row), then left to right.
-        lines.sort_by(|a, b| {
-            let (ab, bb) = (a.bounds_px(), b.bounds_px());
-            let row = ((ab[1] + ab[3]) / 2.0 - (bb[1] + bb[3]) / 2.0).abs()
-                < 0.5 * (ab[3] - ab[1]).min(bb[3] - bb[1]);
-            if row {
-                ab[0].total_cmp(&bb[0])
-            } else {
-                ab[1].total_cmp(&bb[1])
-            }
-        });
+        sort_lines_in_reading_order(&mut lines);
         self.last_timings = OcrTimings {
             det_ms: started.elapsed().as_secs_f64() * 1e3,
             rec_ms: 0.0,
@@ -559,6 +550,39 @@ fn sample_strip(image: &RgbImage, q: &[[f32; 2]; 4], w: u32, padded: u32, out: &
                 out[plane_index * plane + (v * padded + u) as usize] = value / 127.5 - 1.0;
             }
         }
+    }
+}
+
+/// Puts lines in reading order: rows top to bottom, left to right within a row. A line
+/// joins the row being built when its centre is within half a line height of the row's
+/// first line. Rows are formed first and then sorted, because "in the same row" is not
+/// transitive: used inside one comparison it is no total order, and sorting by it can
+/// panic on the frames where it matters.
+pub fn sort_lines_in_reading_order(lines: &mut Vec<TextLine>) {
+    let centre = |l: &TextLine| {
+        let b = l.bounds_px();
+        ((b[1] + b[3]) / 2.0, (b[3] - b[1]).max(0.0), b[0])
+    };
+    let mut by_height: Vec<TextLine> = std::mem::take(lines);
+    by_height.sort_by(|a, b| centre(a).0.total_cmp(&centre(b).0));
+    let mut rows: Vec<Vec<TextLine>> = Vec::new();
+    for line in by_height {
+        let (y, h, _) = centre(&line);
+        match rows.last_mut() {
+            Some(row)
+                if {
+                    let (ry, rh, _) = centre(&row[0]);
+                    (y - ry).abs() < 0.5 * h.min(rh)
+                } =>
+            {
+                row.push(line)
+            }
+            _ => rows.push(vec![line]),
+        }
+    }
+    for mut row in rows {
+        row.sort_by(|a, b| centre(a).2.total_cmp(&centre(b).2));
+        lines.extend(row);
     }
 }
 

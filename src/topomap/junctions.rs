@@ -34,6 +34,11 @@ pub struct Way {
     pub blocked: bool,
     /// The junction it leads to, once known (walked, or walked the other way).
     pub leads_to: Option<usize>,
+    /// `leads_to` is only inferred from arriving the other way (the way pointing back
+    /// along the arrival heading), not from driving it: where two ways leave at one
+    /// bearing the inference can name the wrong one, and driving the other corrects it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub inferred: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -159,6 +164,7 @@ impl JunctionMemory {
                         taken: 0,
                         blocked: false,
                         leads_to: None,
+                        inferred: false,
                     });
                     used.push(false);
                     j.ways.len() - 1
@@ -176,8 +182,20 @@ impl JunctionMemory {
                 .and_then(|j| j.ways.get_mut(way))
                 .map(|w| {
                     w.leads_to = Some(junction);
+                    w.inferred = false;
                     (w.bearing_deg, w.level_change)
                 });
+            // Driving this way showed where it leads: a sibling that was only inferred to
+            // lead here (two ways at one bearing, the back link put on the other) is
+            // unknown again, so it is tried rather than written off.
+            if let Some(j) = self.junctions.get_mut(from) {
+                for (i, w) in j.ways.iter_mut().enumerate() {
+                    if i != way && w.inferred && w.leads_to == Some(junction) {
+                        w.leads_to = None;
+                        w.inferred = false;
+                    }
+                }
+            }
             let j = &mut self.junctions[junction];
             let back_way = match came {
                 // A lift or stairs: the way back is the shaft going the other way.
@@ -200,9 +218,15 @@ impl JunctionMemory {
                 }
                 None => None,
             };
-            if let Some(w) = back_way {
+            // A way already driven to `from` is the way back: no need to guess one.
+            let known_back = j
+                .ways
+                .iter()
+                .any(|w| w.leads_to == Some(from) && !w.inferred);
+            if let Some(w) = back_way.filter(|_| !known_back) {
                 if from != junction && j.ways[w].leads_to.is_none() {
                     j.ways[w].leads_to = Some(from);
+                    j.ways[w].inferred = true;
                 }
             }
         }
@@ -430,6 +454,42 @@ mod tests {
         assert!(again.recognised);
         assert_eq!(again.junction, a.junction);
         assert_eq!(m.junctions.len(), 2);
+    }
+
+    #[test]
+    fn a_back_link_put_on_the_wrong_twin_way_is_undone_by_driving_the_other() {
+        // d (a door on the corridor's line) --> j, where two ways leave west at one
+        // bearing: back to d, and on down the corridor.
+        let mut m = JunctionMemory::default();
+        let d = m.arrive(&pose(-6.0, 0.0, 0.0), &openings(&[0.0]), None, None);
+        m.mark_taken(d.junction, d.ways[0]);
+        let j = m.arrive(
+            &pose(0.0, 0.0, 0.0),
+            &openings(&[179.0, 181.0]),
+            Some((d.junction, d.ways[0])),
+            None,
+        );
+        let ways = |m: &JunctionMemory| m.get(j.junction).unwrap().ways.clone();
+        let inferred: Vec<usize> = (0..2)
+            .filter(|&w| ways(&m)[j.ways[w]].leads_to == Some(d.junction))
+            .collect();
+        assert_eq!(inferred.len(), 1, "one way is guessed to lead back");
+        // The robot takes the other way and, the two looking alike, arrives at d anyway.
+        let other = j.ways[1 - inferred[0]];
+        m.mark_taken(j.junction, other);
+        m.arrive(
+            &pose(-6.0, 0.0, std::f64::consts::PI),
+            &openings(&[0.0]),
+            Some((j.junction, other)),
+            None,
+        );
+        // The guess is undone: the first way is unknown again, so it will be tried.
+        let after = ways(&m);
+        assert_eq!(after[other].leads_to, Some(d.junction));
+        assert!(
+            JunctionMemory::is_fresh(&after[j.ways[inferred[0]]]),
+            "{after:?}"
+        );
     }
 
     #[test]
