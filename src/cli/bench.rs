@@ -385,7 +385,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             for (class, list) in by_class {
                 let r = list[0];
                 println!(
-                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {}",
+                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
                     strategy.name(),
                     sensors.name(),
                     class.name(),
@@ -396,6 +396,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     r.report.seed,
                     strategy.name(),
                     sensors.name(),
+                    args.perception,
                 );
             }
         }
