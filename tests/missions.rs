@@ -417,3 +417,26 @@ fn render_tick_log_and_tree_show_write_what_they_say() {
     let dot = signnav(&["tree", "show"]);
     assert!(String::from_utf8_lossy(&dot.stdout).starts_with("digraph"));
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config { cases: 24, ..Default::default() })]
+    /// On random connected buildings with consistent signs (`map generate`, any seed,
+    /// small so the property runs fast), no `signs` mission runs into the time cap:
+    /// it arrives or gives up with a reason first.
+    #[test]
+    fn no_signs_mission_on_a_generated_building_hits_the_time_cap(seed in 0u64..u64::MAX / 2) {
+        use signnav::floorplan::generate::{generate, GenerateOptions};
+        let options = GenerateOptions::mixed(seed);
+        let options = GenerateOptions { junctions: options.junctions.min(60), levels: options.levels.min(2), ..options };
+        let json = generate(&options).unwrap();
+        let plan = Arc::new(signnav::floorplan::parse_floor_plan(&json.to_string(), "generated").unwrap());
+        let episodes = sample_episodes(&plan, 2, seed);
+        let reports = run_episodes(&plan, &default_tree(), &episodes, Strategy::Signs, "noisy", Sensors::Noisy, 900.0).unwrap();
+        for r in &reports {
+            proptest::prop_assert!(
+                r.stop_reason != signnav::mission::report::StopReason::Timeout,
+                "{options:?}: goal {} from node {} seed {} timed out", r.goal, r.start_node, r.seed
+            );
+        }
+    }
+}

@@ -9,7 +9,7 @@ use crate::bt::Status;
 use crate::cue::Cue;
 use crate::geometry::{bearing_difference_deg, wrap_deg};
 use crate::topomap::belief::LOCALIZED_THRESHOLD;
-use crate::topomap::junctions::{JunctionMemory, Way};
+use crate::topomap::junctions::Way;
 use crate::world::{Location, MotionCommand, Opening, World};
 
 /// A corridor within this of a wanted bearing is taken as that way.
@@ -22,6 +22,18 @@ impl<W: World> Mission<W> {
     fn way_of(&self, i: usize) -> Option<&Way> {
         let junction = self.junctions.get(self.junction?)?;
         junction.ways.get(*self.opening_ways.get(i)?)
+    }
+
+    /// Whether opening `i` is worth exploring (see [`Junction::is_open_way`]); openings
+    /// the memory has no way for are.
+    fn way_is_open(&self, i: usize) -> bool {
+        match (
+            self.junction.and_then(|j| self.junctions.get(j)),
+            self.opening_ways.get(i),
+        ) {
+            (Some(junction), Some(&w)) => junction.is_open_way(w),
+            _ => true,
+        }
     }
 
     /// Index of the opening pointing back the way the robot came (its heading + 180).
@@ -155,9 +167,7 @@ impl<W: World> Mission<W> {
         let fresh = candidates
             .iter()
             .copied()
-            .filter(|&i| {
-                self.way_of(i).is_none_or(JunctionMemory::is_fresh) && !leaves_goal_level(i)
-            })
+            .filter(|&i| self.way_is_open(i) && !leaves_goal_level(i))
             .min_by_key(|&i| {
                 (
                     Some(i) == reverse,

@@ -69,6 +69,46 @@ pub struct Arrival {
     pub recognised: bool,
 }
 
+/// Ways within this of each other's bearing look alike to the robot (a door on a
+/// corridor's line): which of them a move takes cannot be told in advance.
+const TWIN_WAY_DEG: f64 = 12.0;
+/// Moves tried along look-alike ways that all led one place before they count as
+/// explored.
+const MAX_TWIN_TRIES: u32 = 4;
+
+impl Junction {
+    /// Whether way `w` is still worth trying: fresh, or one of look-alike ways (at one
+    /// bearing) that so far all led to the same junction, tried fewer than
+    /// [`MAX_TWIN_TRIES`] times together: the robot cannot tell which of them it took,
+    /// so it tries again rather than conclude that every way there leads back.
+    pub fn is_open_way(&self, w: usize) -> bool {
+        let Some(way) = self.ways.get(w) else {
+            return false;
+        };
+        if JunctionMemory::is_fresh(way) {
+            return true;
+        }
+        if way.blocked || way.leads_to.is_none() {
+            return false;
+        }
+        let twins: Vec<&Way> = self
+            .ways
+            .iter()
+            .filter(|o| {
+                o.level_change == way.level_change
+                    && !o.blocked
+                    && match (o.bearing_deg, way.bearing_deg) {
+                        (Some(a), Some(b)) => bearing_difference_deg(a, b) <= TWIN_WAY_DEG,
+                        _ => false,
+                    }
+            })
+            .collect();
+        twins.len() > 1
+            && twins.iter().all(|o| o.leads_to == way.leads_to)
+            && twins.iter().map(|o| o.taken).sum::<u32>() < MAX_TWIN_TRIES
+    }
+}
+
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct JunctionMemory {
     pub junctions: Vec<Junction>,
@@ -349,7 +389,10 @@ impl JunctionMemory {
                 continue;
             }
             let junction = &self.junctions[j];
-            if j != from && accept(junction) && junction.ways.iter().any(Self::is_fresh) {
+            if j != from
+                && accept(junction)
+                && (0..junction.ways.len()).any(|w| junction.is_open_way(w))
+            {
                 return first[j];
             }
             for (w, way) in junction.ways.iter().enumerate() {
@@ -490,6 +533,44 @@ mod tests {
             JunctionMemory::is_fresh(&after[j.ways[inferred[0]]]),
             "{after:?}"
         );
+    }
+
+    #[test]
+    fn look_alike_ways_that_all_led_back_are_tried_again_a_few_times() {
+        let way = |bearing: f64, leads_to: Option<usize>, taken: u32| Way {
+            bearing_deg: Some(bearing),
+            level_change: 0,
+            taken,
+            blocked: false,
+            leads_to,
+            inferred: false,
+        };
+        let mut j = Junction {
+            id: 0,
+            x_m: 0.0,
+            y_m: 0.0,
+            level: 0,
+            ways: vec![
+                way(178.0, Some(1), 1),
+                way(182.0, Some(1), 1),
+                way(0.0, Some(2), 1),
+            ],
+            visits: 2,
+            odometer_m: 0.0,
+            plan_node: None,
+        };
+        // Both west ways led to junction 1: which one the robot took cannot be told, so
+        // they stay open; the east way, alone at its bearing, is explored.
+        assert!(j.is_open_way(0) && j.is_open_way(1));
+        assert!(!j.is_open_way(2));
+        // After four tries between them they count as explored.
+        j.ways[0].taken = 2;
+        j.ways[1].taken = 2;
+        assert!(!j.is_open_way(0) && !j.is_open_way(1));
+        // Twins that led to different places are resolved at once.
+        j.ways[0].taken = 1;
+        j.ways[1] = way(182.0, Some(3), 1);
+        assert!(!j.is_open_way(0) && !j.is_open_way(1));
     }
 
     #[test]
