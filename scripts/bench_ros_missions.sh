@@ -6,10 +6,10 @@
 # so the run measures the bridge, the tree, the servo and the scan-read junctions.
 # Missions are paced to wall time (10 Hz ticks): a case takes as long as the robot drives.
 # Runs inside a private network namespace with only loopback up (needs root).
-#   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 300)
+#   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-MAX_TIME_S=${1:-300}
+MAX_TIME_S=${1:-600}
 bash scripts/fetch_models.sh
 cargo build --all-features --quiet
 OUT=$(mktemp -d)
