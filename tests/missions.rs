@@ -440,3 +440,50 @@ proptest::proptest! {
         }
     }
 }
+
+/// A failure class found on generated buildings, kept as a regression mission: the start is
+/// a door on a corridor's line, so two ways leave the next junction at one bearing; the
+/// robot used to write both off as leading back and give up after 12 s ("dead end").
+#[test]
+fn a_start_at_a_door_on_the_corridor_line_is_not_a_dead_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("b1035.geojson");
+    let made = signnav(&[
+        "-q",
+        "map",
+        "generate",
+        "--mixed",
+        "--seed",
+        "1035",
+        "--out",
+        map.to_str().unwrap(),
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        map.to_str().unwrap(),
+        "--goal",
+        "Ward 18",
+        "--start",
+        "125",
+        "--seed",
+        "1035003106",
+        "--strategy",
+        "signs",
+        "--sensors",
+        "noisy",
+        "--perception",
+        "noisy",
+        "--report",
+        "-",
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["stop_reason"], "arrived", "{}", report["events"]);
+    assert_eq!(report["success"], true);
+}

@@ -401,6 +401,10 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             }
         }
     }
+    if let Some(plot) = &args.plot {
+        crate::bench::plot_spl(&summaries, plot)
+            .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
+    }
     if let Some(out) = &args.out {
         write_output(
             out,
