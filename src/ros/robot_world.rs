@@ -1401,7 +1401,7 @@ pub fn depth_image(image: &Image) -> Option<DepthImage> {
 /// Laser scans with more rays than this are refused.
 const MAX_SCAN_RAYS: usize = 100_000;
 /// How long a junction waits for a laser scan taken there.
-const SCAN_WAIT: Duration = Duration::from_secs(1);
+const SCAN_WAIT: Duration = Duration::from_secs(2);
 
 /// How long a read waits for a frame from the viewpoint that shows the whole board.
 const VIEWPOINT_WAIT_S: u64 = 3;
