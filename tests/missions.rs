@@ -343,7 +343,7 @@ fn bad_input_exits_2_with_a_reason() {
         (vec!["mission", "--map", bad_s], "duplicate id"),
         (
             vec!["mission", "--map", "no/such/file.geojson"],
-            "cannot read floor plan",
+            "no floor plan at no/such/file.geojson",
         ),
         (vec!["mission", "--goal", "Tower Z"], "unknown goal"),
         (vec!["mission", "--start", "424242"], "no route node"),
@@ -486,4 +486,44 @@ fn a_start_at_a_door_on_the_corridor_line_is_not_a_dead_end() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["stop_reason"], "arrived", "{}", report["events"]);
     assert_eq!(report["success"], true);
+}
+
+/// What a new user who mistypes sees: look-alike places and maps are suggested by
+/// spelling, and `map places` lists the goals a plan accepts.
+#[test]
+fn mistyped_goals_and_maps_get_suggestions_and_map_places_lists_the_goals() {
+    let goal = signnav(&["mission", "--goal", "Tower D"]);
+    assert_eq!(goal.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&goal.stderr);
+    assert!(
+        said.contains("closest: Tower A, Tower B, Tower C"),
+        "{said}"
+    );
+    let map = signnav(&[
+        "mission",
+        "--map",
+        "maps/hospitl.geojson",
+        "--goal",
+        "Tower B",
+    ]);
+    assert_eq!(map.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&map.stderr);
+    assert!(
+        said.contains("did you mean maps/hospital.geojson?"),
+        "{said}"
+    );
+    let places = signnav(&["map", "places", "maps/mall.geojson", "--json"]);
+    assert!(places.status.success());
+    let names: Vec<String> = String::from_utf8_lossy(&places.stdout)
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["name"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    let plan = FloorPlan::load(&root().join("maps/mall.geojson")).unwrap();
+    assert_eq!(names.len(), plan.places.len());
+    assert!(names.iter().any(|n| n == "Taxi Stand"), "{names:?}");
 }

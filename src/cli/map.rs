@@ -30,6 +30,14 @@ pub enum MapCommand {
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
     Generate(GenerateArgs),
+    /// List the places of a floor plan: name, level, category, aliases (the goals a
+    /// mission accepts).
+    Places {
+        file: PathBuf,
+        /// As JSON lines.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// `signnav map generate`: every feature has a flag; `--mixed` draws them all from the seed.
@@ -151,6 +159,36 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     loaded.label,
                     out.display()
                 );
+            }
+            Ok(Outcome::Success)
+        }
+        MapCommand::Places { file, json } => {
+            let loaded = load_map(Some(&file))?;
+            let plan = &loaded.plan;
+            for p in &plan.places {
+                let level = plan.nodes[p.node].level;
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::json!({
+                            "name": p.name,
+                            "id": plan.nodes[p.node].id,
+                            "level": level,
+                            "category": p.category,
+                            "aliases": p.aliases,
+                            "reachable": !p.access_nodes.is_empty(),
+                        })
+                    );
+                } else {
+                    let mut line = format!("{:<32} level {level}", p.name);
+                    if let Some(c) = &p.category {
+                        line.push_str(&format!("  {c}"));
+                    }
+                    if !p.aliases.is_empty() {
+                        line.push_str(&format!("  (also {})", p.aliases.join(", ")));
+                    }
+                    println!("{line}");
+                }
             }
             Ok(Outcome::Success)
         }

@@ -340,12 +340,26 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
             Ok(p)
         }
         None => {
+            // Suggestions by plain spelling ("Tower D" -> Tower A, B, C): the place-name
+            // match refuses names that differ in an identifier on purpose, which is what
+            // someone who mistyped one wants to see.
+            let key = crate::cue::normalize_place_name(goal);
             let mut scored: Vec<(f64, &str)> = plan
                 .places
                 .iter()
-                .map(|p| (place_name_similarity(goal, &p.name), p.name.as_str()))
+                .map(|p| {
+                    let spelling = strsim::normalized_levenshtein(
+                        &key,
+                        &crate::cue::normalize_place_name(&p.name),
+                    );
+                    (
+                        spelling.max(place_name_similarity(goal, &p.name)),
+                        p.name.as_str(),
+                    )
+                })
                 .collect();
             scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+            scored.dedup_by(|a, b| a.1 == b.1);
             Err(MissionError::UnknownGoal {
                 goal: goal.to_string(),
                 map: plan.name.clone(),
