@@ -54,13 +54,7 @@ fn main() {
                 *r += (rng.random::<f32>() - 0.5) * 0.04;
             }
         }
-        let scan = Scan {
-            angle_min_rad: -std::f64::consts::PI,
-            angle_increment_rad: std::f64::consts::TAU / 720.0,
-            range_min_m: 0.05,
-            range_max_m: 20.0,
-            ranges_m: &ranges,
-        };
+        let scan = Scan::all_round(&ranges, 20.0);
         let t = Instant::now();
         let reading = read_scan(&scan, &settings);
         times_us.push(t.elapsed().as_secs_f64() * 1e6);
@@ -112,7 +106,7 @@ fn main() {
 
 fn on_floor_plan(path: &str, rng: &mut ChaCha8Rng) {
     use signnav::sim::corridors::{CorridorSpace, DEFAULT_CORRIDOR_WIDTH_M};
-    use signnav::sim::sensors::{add_laser_noise, openings_from_scan, LASER_RANGE_M, LASER_RAYS};
+    use signnav::sim::sensors::{laser_scan, openings_from_scan};
     let plan = match signnav::floorplan::load_floor_plan_file(std::path::Path::new(path)) {
         Ok(p) => p,
         Err(e) => {
@@ -132,8 +126,13 @@ fn on_floor_plan(path: &str, rng: &mut ChaCha8Rng) {
         if truth.is_empty() {
             continue;
         }
-        let mut ranges = space.ray_cast(n.level, n.x_m, n.y_m, 0.0, LASER_RAYS, LASER_RANGE_M);
-        add_laser_noise(&mut ranges, rng);
+        let at = signnav::geometry::Pose2 {
+            x_m: n.x_m,
+            y_m: n.y_m,
+            heading_rad: 0.0,
+            level: n.level,
+        };
+        let ranges = laser_scan(&space, &at, rng);
         let shown = openings_from_scan(&truth, &ranges, 0.0);
         nodes += 1;
         edges += truth.len();

@@ -69,6 +69,27 @@ pub struct Scan<'a> {
     pub ranges_m: &'a [f32],
 }
 
+/// Angle of ray `i` of `rays` in a full-circle scan starting straight behind a robot
+/// heading `heading_rad`: the layout `ray_cast_scan`, the simulator's corridors and
+/// [`Scan::all_round`] share.
+pub fn full_circle_ray_rad(heading_rad: f64, i: usize, rays: usize) -> f64 {
+    heading_rad - std::f64::consts::PI + i as f64 * std::f64::consts::TAU / rays.max(1) as f64
+}
+
+impl<'a> Scan<'a> {
+    /// A scan laid out as [`full_circle_ray_rad`] lays rays (from straight behind, over
+    /// the full circle, in the robot's frame), valid from 5 cm to `range_max_m`.
+    pub fn all_round(ranges_m: &'a [f32], range_max_m: f64) -> Scan<'a> {
+        Scan {
+            angle_min_rad: -std::f64::consts::PI,
+            angle_increment_rad: std::f64::consts::TAU / ranges_m.len().max(1) as f64,
+            range_min_m: 0.05,
+            range_max_m,
+            ranges_m,
+        }
+    }
+}
+
 impl Scan<'_> {
     fn angle(&self, i: usize) -> f64 {
         self.angle_min_rad + i as f64 * self.angle_increment_rad
@@ -425,8 +446,7 @@ pub fn ray_cast_scan(
     let rays = rays.clamp(3, 100_000);
     (0..rays)
         .map(|i| {
-            let a =
-                heading_rad - std::f64::consts::PI + i as f64 * std::f64::consts::TAU / rays as f64;
+            let a = full_circle_ray_rad(heading_rad, i, rays);
             let (dx, dy) = (a.cos(), a.sin());
             let hit = walls
                 .iter()
@@ -489,14 +509,7 @@ mod tests {
 
     fn read(walls: &[[[f64; 2]; 2]]) -> ScanReading {
         let ranges = ray_cast_scan(walls, 0.0, 0.0, 0.0, 720, 20.0);
-        let scan = Scan {
-            angle_min_rad: -std::f64::consts::PI,
-            angle_increment_rad: std::f64::consts::TAU / 720.0,
-            range_min_m: 0.05,
-            range_max_m: 20.0,
-            ranges_m: &ranges,
-        };
-        read_scan(&scan, &ScanSettings::default())
+        read_scan(&Scan::all_round(&ranges, 20.0), &ScanSettings::default())
     }
 
     fn assert_ways(reading: &ScanReading, want: &[f64]) {
@@ -570,13 +583,7 @@ mod tests {
         assert_ways(&reading, &[0.0, 90.0, 180.0]);
         // Without the clutter rule the person would split the corridor in two.
         let ranges = ray_cast_scan(&walls, 0.0, 0.0, 0.0, 720, 20.0);
-        let scan = Scan {
-            angle_min_rad: -std::f64::consts::PI,
-            angle_increment_rad: std::f64::consts::TAU / 720.0,
-            range_min_m: 0.05,
-            range_max_m: 20.0,
-            ranges_m: &ranges,
-        };
+        let scan = Scan::all_round(&ranges, 20.0);
         let strict = ScanSettings {
             clutter_max_m: 0.0,
             same_way_deg: 0.0,
@@ -595,18 +602,8 @@ mod tests {
         for i in [360, 540, 541, 542, 100] {
             ranges[i] = f32::NAN;
         }
-        let scan = |ranges: &[f32]| {
-            read_scan(
-                &Scan {
-                    angle_min_rad: -std::f64::consts::PI,
-                    angle_increment_rad: std::f64::consts::TAU / 720.0,
-                    range_min_m: 0.05,
-                    range_max_m: 20.0,
-                    ranges_m: ranges,
-                },
-                &ScanSettings::default(),
-            )
-        };
+        let scan =
+            |ranges: &[f32]| read_scan(&Scan::all_round(ranges, 20.0), &ScanSettings::default());
         assert_ways(&scan(&ranges), &[0.0, 90.0, 180.0]);
         // A wall the laser cannot see (glass) returns nothing over many rays: closed.
         let mut glass = ray_cast_scan(

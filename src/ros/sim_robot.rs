@@ -256,15 +256,16 @@ pub fn run(
             ],
             ..CameraInfo::default()
         };
-        let mut ranges = corridors.ray_cast(
-            pose.level,
-            pose.x_m,
-            pose.y_m,
-            pose.heading_rad,
-            crate::sim::sensors::LASER_RAYS,
-            crate::sim::sensors::LASER_RANGE_M,
+        let ranges = crate::sim::sensors::laser_scan(
+            &corridors,
+            &crate::geometry::Pose2 {
+                x_m: pose.x_m,
+                y_m: pose.y_m,
+                heading_rad: pose.heading_rad,
+                level: pose.level,
+            },
+            &mut scan_rng,
         );
-        crate::sim::sensors::add_laser_noise(&mut ranges, &mut scan_rng);
         let increment = std::f64::consts::TAU / ranges.len() as f64;
         let scan = LaserScan {
             header: Header {

@@ -267,8 +267,7 @@ impl CorridorSpace {
         };
         (0..rays)
             .map(|i| {
-                let a = heading_rad - std::f64::consts::PI
-                    + i as f64 * std::f64::consts::TAU / rays as f64;
+                let a = crate::perception::scan::full_circle_ray_rad(heading_rad, i, rays);
                 let dir = [a.cos(), a.sin()];
                 let free = space.free_run_m([x_m, y_m], dir, max_range_m);
                 let wall = space
@@ -329,13 +328,7 @@ mod tests {
     fn a_scan_at_a_cross_shows_four_ways_and_walls_two_metres_apart() {
         let space = CorridorSpace::from_plan(&cross(), 2.0);
         let ranges = space.ray_cast(0, 0.0, 0.0, 0.0, 720, 20.0);
-        let scan = Scan {
-            angle_min_rad: -std::f64::consts::PI,
-            angle_increment_rad: std::f64::consts::TAU / 720.0,
-            range_min_m: 0.05,
-            range_max_m: 20.0,
-            ranges_m: &ranges,
-        };
+        let scan = Scan::all_round(&ranges, 20.0);
         let read = read_scan(&scan, &ScanSettings::default());
         assert!(read.at_junction);
         let bearings: Vec<f64> = read.openings.iter().map(|o| o.bearing_deg).collect();

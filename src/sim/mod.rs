@@ -415,46 +415,22 @@ impl SimWorld {
                 sensors::seen_openings(&truth, &self.config.sensors, &mut self.rng)
             }
             OpeningSource::LaserScan => {
-                let space = Arc::clone(self.corridors.get_or_insert_with(|| {
-                    Arc::new(corridors::CorridorSpace::from_plan(
-                        &self.plan,
-                        corridors::DEFAULT_CORRIDOR_WIDTH_M,
-                    ))
-                }));
-                let mut ranges = space.ray_cast(
-                    self.pose.level,
-                    self.pose.x_m,
-                    self.pose.y_m,
-                    self.pose.heading_rad,
-                    sensors::LASER_RAYS,
-                    sensors::LASER_RANGE_M,
-                );
-                sensors::add_laser_noise(&mut ranges, &mut self.rng);
+                let ranges = self.laser_scan();
                 sensors::openings_from_scan(&truth, &ranges, self.odometry.heading_rad.to_degrees())
             }
         };
         self.handles.show(node, seen)
     }
 
-    /// A laser scan from where the robot truly stands (`sim-robot` publishes these): the
-    /// plan's corridors ray-cast, with range noise and dropouts.
-    pub fn laser_scan(&mut self) -> Vec<f32> {
-        let space = Arc::clone(self.corridors.get_or_insert_with(|| {
+    /// A laser scan from where the robot truly stands (see [`sensors::laser_scan`]).
+    fn laser_scan(&mut self) -> Vec<f32> {
+        let space = self.corridors.get_or_insert_with(|| {
             Arc::new(corridors::CorridorSpace::from_plan(
                 &self.plan,
                 corridors::DEFAULT_CORRIDOR_WIDTH_M,
             ))
-        }));
-        let mut ranges = space.ray_cast(
-            self.pose.level,
-            self.pose.x_m,
-            self.pose.y_m,
-            self.pose.heading_rad,
-            sensors::LASER_RAYS,
-            sensors::LASER_RANGE_M,
-        );
-        sensors::add_laser_noise(&mut ranges, &mut self.rng);
-        ranges
+        });
+        sensors::laser_scan(space, &self.pose, &mut self.rng)
     }
 
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.

@@ -129,8 +129,27 @@ pub const LASER_RANGE_M: f64 = 12.0;
 const LASER_RANGE_NOISE_M: f64 = 0.02;
 const LASER_DROPOUT: f64 = 0.01;
 
+/// The simulated laser's scan from a true pose: the plan's corridors ray-cast
+/// ([`LASER_RAYS`] rays, [`LASER_RANGE_M`]), with range noise and dropouts drawn from `rng`.
+pub fn laser_scan(
+    corridors: &super::corridors::CorridorSpace,
+    pose: &crate::geometry::Pose2,
+    rng: &mut ChaCha8Rng,
+) -> Vec<f32> {
+    let mut ranges = corridors.ray_cast(
+        pose.level,
+        pose.x_m,
+        pose.y_m,
+        pose.heading_rad,
+        LASER_RAYS,
+        LASER_RANGE_M,
+    );
+    add_laser_noise(&mut ranges, rng);
+    ranges
+}
+
 /// Range noise and dropouts (NaN, as drivers report them) on a clean ray-cast scan.
-pub fn add_laser_noise(ranges: &mut [f32], rng: &mut ChaCha8Rng) {
+fn add_laser_noise(ranges: &mut [f32], rng: &mut ChaCha8Rng) {
     for r in ranges.iter_mut() {
         if rng.random::<f64>() < LASER_DROPOUT {
             *r = f32::NAN;
@@ -149,13 +168,7 @@ pub fn openings_from_scan(
     ranges: &[f32],
     odometry_heading_deg: f64,
 ) -> Vec<ShownOpening> {
-    let scan = crate::perception::scan::Scan {
-        angle_min_rad: -std::f64::consts::PI,
-        angle_increment_rad: std::f64::consts::TAU / ranges.len().max(1) as f64,
-        range_min_m: 0.05,
-        range_max_m: LASER_RANGE_M,
-        ranges_m: ranges,
-    };
+    let scan = crate::perception::scan::Scan::all_round(ranges, LASER_RANGE_M);
     let read = crate::perception::scan::read_scan(&scan, &Default::default());
     crate::world::on_plan::pair_scan_ways(truth, &read, odometry_heading_deg)
 }
