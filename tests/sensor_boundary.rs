@@ -183,3 +183,86 @@ fn runs_with_drifting_sensors_are_byte_identical_per_seed() {
         serde_json::to_string(&c).unwrap()
     );
 }
+
+/// Follows every corridor of `plan` by laser alone, as `ros mission` does on a robot:
+/// from each route node along each walkable edge, a robot moving 0.1 m per scan towards
+/// each goal until [`CorridorFollow`] says it is at a junction. Returns, per traversal,
+/// the distance from the stop to the edge's end node and to the nearest route node.
+fn follow_every_corridor(plan: &FloorPlan, hinted: bool, seed: u64) -> Vec<(f64, f64)> {
+    use rand::SeedableRng;
+    use signnav::perception::corridor_follow::{CorridorFollow, FollowStep};
+    use signnav::perception::scan::Scan;
+    let corridors = signnav::sim::corridors::CorridorSpace::from_plan(
+        plan,
+        signnav::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,
+    );
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for n in plan.route_nodes() {
+        for e in plan.outgoing_walkable(n) {
+            let m = plan.edge_end(e);
+            let (Some(b), a, z) = (plan.edge_bearing_deg(e), &plan.nodes[n], &plan.nodes[m])
+            else {
+                continue;
+            };
+            if a.level != z.level {
+                continue;
+            }
+            let length = (z.x_m - a.x_m).hypot(z.y_m - a.y_m);
+            let follow = CorridorFollow::new(b, [a.x_m, a.y_m], hinted.then_some(length));
+            let mut p = signnav::geometry::Pose2 {
+                x_m: a.x_m,
+                y_m: a.y_m,
+                heading_rad: b.to_radians(),
+                level: a.level,
+            };
+            for _ in 0..2000 {
+                let ranges = signnav::sim::sensors::laser_scan(&corridors, &p, &mut rng);
+                let scan = Scan::all_round(&ranges, signnav::sim::sensors::LASER_RANGE_M);
+                match follow.step(&p, &scan) {
+                    FollowStep::Arrived { .. } => break,
+                    FollowStep::Drive { goal_m, .. } => {
+                        let (dx, dy) = (goal_m[0] - p.x_m, goal_m[1] - p.y_m);
+                        let d = dx.hypot(dy);
+                        if d > 1e-9 {
+                            let step = d.min(0.1);
+                            p.heading_rad = dy.atan2(dx);
+                            p.x_m += dx / d * step;
+                            p.y_m += dy / d * step;
+                        }
+                    }
+                }
+            }
+            let nearest = plan
+                .route_nodes()
+                .filter(|&k| plan.nodes[k].level == p.level)
+                .map(|k| p.distance_to(plan.nodes[k].x_m, plan.nodes[k].y_m))
+                .fold(f64::INFINITY, f64::min);
+            out.push((p.distance_to(z.x_m, z.y_m), nearest));
+        }
+    }
+    out
+}
+
+/// Measured when written (seed 3): with the belief's expected length, 0.909 / 0.850 /
+/// 0.940 of the hospital's, campus' and mall's corridors end within 1 m of the edge's
+/// node (the misses stop ~2 m short where a diagonal corridor joins); by laser alone
+/// 0.773 / 0.700 / 0.780 (it also drives on through nodes that are no junction).
+#[test]
+fn corridor_following_by_laser_stops_at_the_floor_plans_junctions() {
+    for name in ["hospital", "campus", "mall"] {
+        let plan = plan(name);
+        for hinted in [false, true] {
+            let stops = follow_every_corridor(&plan, hinted, 3);
+            let n = stops.len() as f64;
+            let share = |m: f64| stops.iter().filter(|(e, _)| *e <= m).count() as f64 / n;
+            let (within_1, within_3) = (share(1.0), share(3.0));
+            eprintln!("{name} hinted={hinted}: {n} corridors, end node within 1 m {within_1:.3}, 3 m {within_3:.3}");
+            if hinted {
+                assert!(within_1 >= 0.84 && within_3 >= 0.95, "{name}: {within_1} {within_3}");
+            } else {
+                assert!(within_1 >= 0.65, "{name}: {within_1}");
+            }
+        }
+    }
+}

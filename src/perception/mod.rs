@@ -2,6 +2,7 @@
 //! viewpoint, corridors from a laser scan, OCR, sign detection, and sign parsing by
 //! vision-language models.
 
+pub mod corridor_follow;
 pub mod detect;
 pub mod mono_depth;
 pub mod ocr;

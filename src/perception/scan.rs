@@ -49,6 +49,9 @@ impl Default for ScanSettings {
 pub struct ScanOpening {
     pub bearing_deg: f64,
     pub width_m: f64,
+    /// The mouth's midpoint in the scan's frame, metres (where the way begins: a robot
+    /// following a corridor stops abeam of a side way's mouth).
+    pub mouth_m: [f64; 2],
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -91,12 +94,12 @@ impl<'a> Scan<'a> {
 }
 
 impl Scan<'_> {
-    fn angle(&self, i: usize) -> f64 {
+    pub(crate) fn angle(&self, i: usize) -> f64 {
         self.angle_min_rad + i as f64 * self.angle_increment_rad
     }
 
     /// Range of ray `i`: long rays as `range_max_m`, invalid ones as 0.
-    fn range(&self, i: usize) -> f64 {
+    pub(crate) fn range(&self, i: usize) -> f64 {
         let r = f64::from(self.ranges_m[i]);
         if r.is_infinite() && r > 0.0 {
             return self.range_max_m;
@@ -174,6 +177,7 @@ pub fn read_scan(scan: &Scan<'_>, settings: &ScanSettings) -> ScanReading {
             openings.push(ScanOpening {
                 bearing_deg: crate::geometry::wrap_deg(bearing_deg),
                 width_m,
+                mouth_m: mid,
             });
         }
     }
@@ -401,9 +405,14 @@ fn join_close_ways(openings: &mut Vec<ScanOpening>, settings: &ScanSettings) {
                     a.bearing_deg + crate::geometry::wrap_deg(b.bearing_deg - a.bearing_deg) / 2.0,
                 );
                 let width_m = a.width_m + b.width_m;
+                let mouth_m = [
+                    (a.mouth_m[0] + b.mouth_m[0]) / 2.0,
+                    (a.mouth_m[1] + b.mouth_m[1]) / 2.0,
+                ];
                 openings[i] = ScanOpening {
                     bearing_deg: mid,
                     width_m,
+                    mouth_m,
                 };
                 openings.remove(j);
                 changed = true;
@@ -424,9 +433,11 @@ fn spread(scan: &Scan<'_>, start: usize, len: usize, settings: &ScanSettings) ->
     (0..count)
         .map(|k| {
             let i = (start + rays_per * k + rays_per / 2) % n;
+            let (a, r) = (scan.angle(i), scan.range(i).min(settings.open_range_m));
             ScanOpening {
-                bearing_deg: crate::geometry::wrap_deg(scan.angle(i).to_degrees()),
+                bearing_deg: crate::geometry::wrap_deg(a.to_degrees()),
                 width_m: f64::INFINITY.min(scan.range_max_m),
+                mouth_m: [r * a.cos(), r * a.sin()],
             }
         })
         .collect()
