@@ -2,8 +2,10 @@
 # Whole missions over real DDS (not a test): for each case, `signnav sim-robot` (rendered
 # camera, depth, odometry, /scan, NavigateToPose) and `signnav ros mission` run as two
 # processes; success is what the robot says (`sim-robot --goal`: it ended within 1.5 m of
-# the place), not what the mission claims. Signs are read by the oracle parser (no VLM),
-# so the run measures the bridge, the tree, the servo and the scan-read junctions.
+# the place), not what the mission claims. The mission is not told where the robot
+# starts: it follows corridors by laser, reads boards from camera crops (answered by a
+# `signnav vlm-replay` server keyed by the crop's content, so no network model is
+# needed) and door plates by OCR, and localizes on the floor plan from what it read.
 # Missions are paced to wall time (10 Hz ticks): a case takes as long as the robot drives.
 # Runs inside a private network namespace with only loopback up (needs root).
 #   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600)
@@ -32,14 +34,18 @@ i=0
 while read -r map start goal; do
   i=$((i + 1))
   export ROS_DOMAIN_ID=$((60 + i))
+  "$SIGNNAV" -q vlm-replay --port 0 --map "maps/$map.geojson" > "$OUT/url_$i" &
+  V=$!
   "$SIGNNAV" -q sim-robot --localhost-only --map "maps/$map.geojson" --start "$start" \
     --goal "$goal" --duration-s $((MAX_TIME_S + 60)) > "$OUT/robot_$i.json" &
   R=$!
-  "$SIGNNAV" -q ros mission --localhost-only --map "maps/$map.geojson" --start "$start" \
-    --goal "$goal" --parser oracle --max-time-s "$MAX_TIME_S" --report "$OUT/report_$i.json" \
-    > /dev/null 2>&1 || true
+  for k in $(seq 50); do [ -s "$OUT/url_$i" ] && break; sleep 0.1; done
+  "$SIGNNAV" -q ros mission --localhost-only --map "maps/$map.geojson" --goal "$goal" \
+    --endpoint "$(head -n 1 "$OUT/url_$i")/v1" --samples 1 --max-time-s "$MAX_TIME_S" \
+    --report "$OUT/report_$i.json" > /dev/null 2>"$OUT/mission_$i.err" || true
   kill -TERM $R
   wait $R || true
+  kill $V || true
   echo "$map|$start|$goal|$OUT/robot_$i.json|$OUT/report_$i.json"
 done < "$OUT/cases"
 ' | python3 scripts/ros_missions_table.py

@@ -3,9 +3,10 @@ mission report (read from stdin as `map|start|goal|robot.json|report.json`)."""
 import json
 import sys
 
-print("| map | start | goal | robot at goal | mission says | SPL | sim time s | signs read | junctions from /scan |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| map | start | goal | robot at goal | mission says | SPL (robot truth) | time s | signs read | corridors by laser | plates seen |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 ok = n = 0
+spls = []
 for line in sys.stdin:
     parts = line.strip().split("|")
     if len(parts) != 5:
@@ -16,11 +17,15 @@ for line in sys.stdin:
         report = json.load(open(report_path))
         robot = json.loads(open(robot_path).read().strip().splitlines()[-1])
     except (OSError, ValueError, IndexError) as e:
-        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | |")
+        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | | |")
         continue
     at = bool(robot.get("goal", {}).get("at_goal"))
     ok += at
     ros = report.get("ros") or {}
-    print(f"| {m} | {start} | {goal} | {at} | {report['stop_reason']} | {report['spl']:.2f} | "
-          f"{report['sim_time_s']:.0f} | {report['signs_read']} | {ros.get('openings_from_scan')} |")
-print(f"\n{ok}/{n} missions ended at the goal, as judged by sim-robot")
+    spl = robot.get("goal", {}).get("spl", 0.0)
+    spls.append(spl)
+    print(f"| {m} | {start} | {goal} | {at} | {report['stop_reason']} | {spl:.2f} | "
+          f"{report['sim_time_s']:.0f} | {report['signs_read']} | {ros.get('corridors_followed')} | "
+          f"{ros.get('plates_seen')} |")
+mean_spl = sum(spls) / len(spls) if spls else 0.0
+print(f"\n{ok}/{n} missions ended at the goal, as judged by sim-robot; mean SPL {mean_spl:.2f}")

@@ -1,4 +1,4 @@
-//! Directions, cues and sign readings (FORMATS.md section 1), and fuzzy matching of
+//! Directions, cues and sign readings (docs/FORMATS.md section 1), and fuzzy matching of
 //! place names as signs and parsers write them.
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -24,7 +24,7 @@ pub enum Direction {
     Up,
 }
 
-/// Every direction, in the order of FORMATS.md.
+/// Every direction, in the order of docs/FORMATS.md.
 pub const ALL_DIRECTIONS: [Direction; 13] = [
     Direction::Straight,
     Direction::StraightLeft,
@@ -60,7 +60,7 @@ pub struct UnknownDirection {
 }
 
 impl Direction {
-    /// The canonical label of FORMATS.md.
+    /// The canonical label of docs/FORMATS.md.
     pub fn label(self) -> &'static str {
         match self {
             Direction::Straight => "straight",
@@ -169,7 +169,7 @@ impl Directions {
 
     /// World bearings (degrees) these arrows point to on a board whose face points along
     /// `facing_deg`: you read it looking along `facing + 180`, so each arrow points to
-    /// `facing + 180 + offset` (FORMATS.md section 1). Locational gives none.
+    /// `facing + 180 + offset` (docs/FORMATS.md section 1). Locational gives none.
     pub fn world_bearings_deg(&self, facing_deg: f64) -> Vec<f64> {
         self.iter()
             .filter_map(|d| d.navigation_offset_deg())

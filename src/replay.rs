@@ -28,6 +28,13 @@ pub struct RecordingHeader {
     pub map: String,
     pub goal: String,
     pub start_node_id: i64,
+    /// False for a run whose start nobody knew (a ROS mission): `start_node_id` is then
+    /// only a placeholder, and the replay judges the run as the mission did.
+    #[serde(
+        default = "start_known_by_default",
+        skip_serializing_if = "Clone::clone"
+    )]
+    pub start_known: bool,
     pub seed: u64,
     pub strategy: crate::mission::Strategy,
     pub perception: String,
@@ -39,6 +46,10 @@ pub struct RecordingHeader {
     #[serde(default)]
     pub start_yaw_deg: f64,
     pub tree: Behavior<Action>,
+}
+
+fn start_known_by_default() -> bool {
+    true
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -38,7 +38,17 @@ pub enum MotionCommand {
     /// Take the opening with this handle (from the last `Localized` at this junction) and
     /// follow its corridor to the next junction; also resumes that corridor when the
     /// robot was stopped in it. Where it ends is the world's business.
-    TakeOpening { opening: u64 },
+    ///
+    /// `expect_m` is how far along the core's belief expects the next junction (from the
+    /// floor plan, once localized). A world that finds junctions with its own sensors (a
+    /// robot following a corridor by laser) stops there if it has found none before: a
+    /// door on the corridor's own line shows nothing in a scan. The simulator, which
+    /// walks the plan's edges, ignores it.
+    TakeOpening {
+        opening: u64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        expect_m: Option<f64>,
+    },
     /// Leave the corridor and drive straight to a pose (the servo viewpoint), given in
     /// the odometry frame.
     DriveToPose {
@@ -175,6 +185,11 @@ pub enum WorldResponse {
 /// Something the core can drive.
 pub trait World {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse;
+
+    /// The world's clock: called once at the end of every tick of `dt_s`. A world in real
+    /// time (a robot) waits here until the tick's time has passed; simulated and replayed
+    /// worlds run as fast as they can and return at once.
+    fn end_tick(&mut self, _dt_s: f64) {}
 }
 
 /// What every world adapter that knows the floor plan (the simulator, and the ROS bridge
@@ -468,5 +483,35 @@ pub mod on_plan {
                     .then(na.id.cmp(&nb.id))
             })
             .or_else(|| plan.nearest_route_node(pose.x_m, pose.y_m, pose.level))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn take_opening_reads_with_and_without_the_expected_length() {
+        // Recordings written before `expect_m` existed still load.
+        let old: MotionCommand =
+            serde_json::from_str(r#"{"kind":"take_opening","opening":3}"#).unwrap();
+        assert_eq!(
+            old,
+            MotionCommand::TakeOpening {
+                opening: 3,
+                expect_m: None
+            }
+        );
+        let new = MotionCommand::TakeOpening {
+            opening: 3,
+            expect_m: Some(12.5),
+        };
+        let text = serde_json::to_string(&new).unwrap();
+        assert_eq!(serde_json::from_str::<MotionCommand>(&text).unwrap(), new);
+        // Without one, nothing extra is written.
+        assert_eq!(
+            serde_json::to_string(&old).unwrap(),
+            r#"{"kind":"take_opening","opening":3}"#
+        );
     }
 }

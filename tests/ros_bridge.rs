@@ -221,14 +221,14 @@ D={dir}
 "$SIGNNAV" -q vlm-replay --port 0 --map maps/hospital.geojson > "$D/url" &
 V=$!
 if [ {peer} = true ]; then
-  "$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 150 > "$D/peer.json" &
+  "$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 250 > "$D/peer.json" &
   P=$!
 fi
-"$SIGNNAV" -q sim-robot --localhost-only --start 8 --goal "Tower B" --duration-s 240 > "$D/robot.json" &
+"$SIGNNAV" -q sim-robot --localhost-only --start 8 --goal "Tower B" --duration-s 300 > "$D/robot.json" &
 R=$!
 for i in $(seq 50); do [ -s "$D/url" ] && break; sleep 0.1; done
-"$SIGNNAV" -q ros mission --localhost-only --start 8 --goal "Tower B" \
-  --endpoint "$(head -n 1 "$D/url")/v1" --samples 1 --max-time-s 180 \
+"$SIGNNAV" -q ros mission --localhost-only --goal "Tower B" \
+  --endpoint "$(head -n 1 "$D/url")/v1" --samples 1 --max-time-s 240 \
   --report "$D/report.json" --record "$D/run.jsonl" --crops "$D/crops" || echo "mission exit $?"
 if [ {peer} = true ]; then wait $P || true; fi
 kill -TERM $R
@@ -238,7 +238,7 @@ kill $V || true
         dir = dir.path().display(),
         peer = peer
     );
-    let Some(out) = in_private_network_for(&script, 300) else {
+    let Some(out) = in_private_network_for(&script, 360) else {
         return;
     };
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -248,30 +248,28 @@ kill $V || true
     let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
     let report: serde_json::Value = serde_json::from_str(&read("report.json")).unwrap();
     assert_eq!(report["success"], true, "{report}");
+    // Nobody told the mission where the robot started.
+    assert_eq!(report["start_unknown"], true, "{report}");
     assert_eq!(report["perception"], "ros+vlm");
     assert!(report["signs_read"].as_u64().unwrap() >= 1, "{report}");
     let ros = &report["ros"];
     assert!(ros["frames_processed"].as_u64().unwrap() >= 20, "{ros}");
-    assert!(ros["boards_on_floor_plan"].as_u64().unwrap() >= 1, "{ros}");
+    // Corridors followed by laser, door plates read by OCR.
+    assert!(ros["corridors_followed"].as_u64().unwrap() >= 1, "{ros}");
+    assert!(ros["plates_seen"].as_u64().unwrap() >= 1, "{ros}");
     assert!(ros["crops"].as_u64().unwrap() >= 1, "{ros}");
     assert_eq!(ros["signs_published"], ros["crops"], "{ros}");
-    assert!(ros["goals_succeeded"].as_u64().unwrap() >= 1, "{ros}");
+    // Targets are published for watchers; the robot is driven by Twist.
+    assert!(ros["goals_published"].as_u64().unwrap() >= 1, "{ros}");
     assert!(
         ros["twists_sent"].as_u64().unwrap() >= 1,
         "servo moves: {ros}"
     );
     assert_eq!(report["vlm"]["failed_requests"], 0);
-    // The robot saw the goals and every cancel the mission sent when it halted a move.
+    // The robot was driven by Twist only (no NavigateToPose goal from the mission).
     let robot: serde_json::Value = serde_json::from_str(read("robot.json").trim()).unwrap();
     assert!(robot["twists_received"].as_u64().unwrap() >= 1, "{robot}");
-    assert_eq!(
-        robot["goals_succeeded"], ros["goals_succeeded"],
-        "{robot} {ros}"
-    );
-    assert_eq!(
-        robot["goals_canceled"], ros["goals_canceled"],
-        "{robot} {ros}"
-    );
+    assert_eq!(robot["goals_received"], 0, "{robot}");
     let crops = std::fs::read_dir(dir.path().join("crops")).unwrap().count() as u64;
     assert_eq!(crops, ros["crops"].as_u64().unwrap());
     // Offline, the recording replays to the same mission.
@@ -298,7 +296,7 @@ kill $V || true
     assert!(robot["scans_published"].as_u64().unwrap() >= 20, "{robot}");
     assert!(ros["scans_received"].as_u64().unwrap() >= 1, "{ros}");
     assert!(ros["openings_from_scan"].as_u64().unwrap() >= 1, "{ros}");
-    assert_eq!(ros["openings_from_plan"], 0, "{ros}");
+    assert_eq!(ros["junctions_without_scan"], 0, "{ros}");
     if peer {
         let heard: serde_json::Value =
             serde_json::from_str(read("peer.json").lines().last().unwrap_or_default()).unwrap();
@@ -307,7 +305,7 @@ kill $V || true
         assert_eq!(heard["scan_rays"], 720, "{heard}");
         assert_eq!(heard["scan_frame"], "base_scan", "{heard}");
         assert!(heard["goals"].as_u64().unwrap() >= 1, "{heard}");
-        assert_eq!(heard["goal_frames"], serde_json::json!(["map"]), "{heard}");
+        assert_eq!(heard["goal_frames"], serde_json::json!(["odom"]), "{heard}");
         assert_eq!(heard["goals_finite"], true);
         assert!(
             heard["sign_ids"].as_array().unwrap().len() as u64 >= 1,
@@ -334,7 +332,7 @@ kill $V || true
             let json = heard["sign_json_cues"].as_array().unwrap();
             assert_eq!(msgs.len(), json.len(), "{heard}");
             for (msg, cues) in msgs.iter().zip(json) {
-                assert_eq!(msg["frame_id"], "map");
+                assert_eq!(msg["frame_id"], "odom");
                 let elements = msg["elements"].as_array().unwrap();
                 let cues = cues.as_array().unwrap();
                 assert_eq!(elements.len(), cues.len(), "{heard}");

@@ -42,11 +42,12 @@ impl<W: World> World for ScrambledHandles<W> {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse {
         let request = match request {
             WorldRequest::Drive {
-                command: MotionCommand::TakeOpening { opening },
+                command: MotionCommand::TakeOpening { opening, expect_m },
                 dt_s,
             } => WorldRequest::Drive {
                 command: MotionCommand::TakeOpening {
                     opening: self.to_inner.get(opening).copied().unwrap_or(u64::MAX),
+                    expect_m: *expect_m,
                 },
                 dt_s: *dt_s,
             },
@@ -201,8 +202,7 @@ fn follow_every_corridor(plan: &FloorPlan, hinted: bool, seed: u64) -> Vec<(f64,
     for n in plan.route_nodes() {
         for e in plan.outgoing_walkable(n) {
             let m = plan.edge_end(e);
-            let (Some(b), a, z) = (plan.edge_bearing_deg(e), &plan.nodes[n], &plan.nodes[m])
-            else {
+            let (Some(b), a, z) = (plan.edge_bearing_deg(e), &plan.nodes[n], &plan.nodes[m]) else {
                 continue;
             };
             if a.level != z.level {
@@ -259,7 +259,10 @@ fn corridor_following_by_laser_stops_at_the_floor_plans_junctions() {
             let (within_1, within_3) = (share(1.0), share(3.0));
             eprintln!("{name} hinted={hinted}: {n} corridors, end node within 1 m {within_1:.3}, 3 m {within_3:.3}");
             if hinted {
-                assert!(within_1 >= 0.84 && within_3 >= 0.95, "{name}: {within_1} {within_3}");
+                assert!(
+                    within_1 >= 0.84 && within_3 >= 0.95,
+                    "{name}: {within_1} {within_3}"
+                );
             } else {
                 assert!(within_1 >= 0.65, "{name}: {within_1}");
             }

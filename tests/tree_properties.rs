@@ -207,7 +207,7 @@ impl World for ScriptedWorld {
                         .push(format!("tick {}: servo without a sign in view", self.tick));
                 }
                 let status = match command {
-                    MotionCommand::TakeOpening { opening } => {
+                    MotionCommand::TakeOpening { opening, .. } => {
                         let edge = &(*opening as usize);
                         if self.now().edge_blocked {
                             MotionStatus::Blocked {

@@ -201,6 +201,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         map: plan.name.clone(),
         goal: args.goal.clone(),
         start_node_id: plan.nodes[start_node].id,
+        start_known: true,
         seed: args.seed,
         strategy: args.strategy,
         perception: config.perception.clone(),
@@ -364,14 +365,17 @@ pub(crate) fn finish(
             .with_context(|| format!("rendering {}", path.display()))?;
     }
     if !quiet {
+        let scored = if r.start_unknown {
+            "start unknown, so no SPL; the robot judged its own arrival".to_string()
+        } else {
+            format!("shortest {:.1} m, SPL {:.2}", r.shortest_path_m, r.spl)
+        };
         eprintln!(
-            "{}: {} after {:.1} s, path {:.1} m (shortest {:.1} m, SPL {:.2}), {} signs read",
+            "{}: {} after {:.1} s, path {:.1} m ({scored}), {} signs read",
             if r.success { "success" } else { "failure" },
             r.stop_reason,
             r.sim_time_s,
             r.path_length_m,
-            r.shortest_path_m,
-            r.spl,
             r.signs_read
         );
     }

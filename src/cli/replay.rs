@@ -98,6 +98,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
     })?;
     let mut config = MissionConfig::new(&header.goal, start);
+    config.start_known = header.start_known;
     config.seed = header.seed;
     config.strategy = header.strategy;
     config.perception = header.perception.clone();

@@ -1,12 +1,15 @@
 //! `signnav ros mission`: the behaviour tree and topo-semantic map driving a robot over
 //! ROS 2 (see `ros::robot_world`). Prints the mission report like `signnav mission`.
+//!
+//! The mission is not told where the robot starts: the floor plan reaches only the
+//! core's belief, which localizes from what the robot reads and senses.
 
 use super::{load_map, BadInput, Outcome};
 use crate::bt::{default_tree, load_tree_file};
 use crate::mission::{Mission, MissionConfig, Strategy};
 use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
 use crate::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
-use crate::ros::robot_world::{GoalFrame, RosWorld, RosWorldSettings};
+use crate::ros::robot_world::{RosWorld, RosWorldSettings};
 use crate::ros::RosOptions;
 use anyhow::Context;
 use clap::Args;
@@ -21,29 +24,23 @@ pub struct RosMissionArgs {
     /// The place to go to, as a sign would name it.
     #[arg(long, default_value = "Tower B")]
     pub goal: String,
-    /// Route node id the robot starts at; default: the first route node (as `sim-robot`).
-    #[arg(long)]
-    pub start: Option<i64>,
-    /// The robot's heading at the start, degrees counter-clockwise from the map's east.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub heading_deg: f64,
-    /// What parses the camera crops: vlm (default; needs --endpoint or a key), or
-    /// oracle/recorded/noisy, which read the floor-plan sign a tracked board matches.
+    /// What parses the camera crops: vlm (a VLM endpoint, or a `signnav vlm-replay`
+    /// server answering by the crop's content). The robot reads pixels: the parsers that
+    /// look up the floor plan's sign (oracle, recorded, noisy) are simulator-only.
     #[arg(long, default_value = "vlm")]
     pub parser: String,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     #[arg(long, value_enum, default_value_t = Strategy::Signs)]
     pub strategy: Strategy,
-    /// Frame of the NavigateToPose goals: odom (no localizer needed) or map (a Nav2 stack
-    /// localizing in a map aligned with the floor plan).
-    #[arg(long, value_enum, default_value_t = GoalFrame::Odom)]
-    pub goal_frame: GoalFrame,
     #[arg(long, default_value_t = 600.0)]
     pub max_time_s: f64,
     /// Camera height above the floor, metres (the camera looks level along base_link x).
     #[arg(long, default_value_t = 1.2)]
     pub camera_height_m: f64,
+    /// Top speed along corridors (Twist), m/s.
+    #[arg(long, default_value_t = 0.8)]
+    pub corridor_speed_mps: f64,
     /// Top speed of the servo moves (Twist), m/s.
     #[arg(long, default_value_t = 0.5)]
     pub servo_speed_mps: f64,
@@ -73,8 +70,6 @@ pub struct RosMissionArgs {
     pub reliable: bool,
     #[command(flatten)]
     pub topics: super::ros::RobotTopics,
-    #[arg(long, default_value = "/navigate_to_pose")]
-    pub action: String,
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -87,44 +82,45 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !(positive(args.max_time_s)
         && positive(args.servo_speed_mps)
+        && positive(args.corridor_speed_mps)
         && positive(args.sensor_timeout_s)
-        && args.camera_height_m.is_finite()
-        && args.heading_deg.is_finite())
+        && args.camera_height_m.is_finite())
     {
         return Err(BadInput(
-            "--max-time-s, --servo-speed-mps and --sensor-timeout-s must be positive, \
-             --camera-height-m and --heading-deg finite"
+            "--max-time-s, --servo-speed-mps, --corridor-speed-mps and --sensor-timeout-s \
+             must be positive, --camera-height-m finite"
                 .into(),
         )
         .into());
     }
-    let start_node = match args.start {
-        Some(id) => plan
-            .node_index(id)
-            .filter(|&n| plan.is_route_node(n))
-            .ok_or_else(|| {
-                BadInput(format!(
-                    "--start {id}: no route node with that id in {}",
-                    loaded.label
-                ))
-            })?,
-        None => (0..plan.nodes.len())
-            .find(|&n| plan.is_route_node(n))
-            .ok_or_else(|| BadInput("the floor plan has no route node".into()))?,
-    };
+    if args.corridor_speed_mps > 3.0 || args.servo_speed_mps > 3.0 {
+        return Err(
+            BadInput("--corridor-speed-mps and --servo-speed-mps are at most 3".into()).into(),
+        );
+    }
+    // The mission needs some route node to stand for the (unknown) start in its
+    // bookkeeping; nothing decides by it (`start_known` is false).
+    let placeholder_start = (0..plan.nodes.len())
+        .find(|&n| plan.is_route_node(n))
+        .ok_or_else(|| BadInput(format!("{} has no route node", loaded.label)))?;
     crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
-    let mut vlm_usage = None;
-    let perception: Box<dyn crate::sim::perception::PerceptionModel> = if args.parser == "vlm" {
-        let reader = args.vlm.reader()?;
-        vlm_usage = Some(reader.usage());
+    if args.parser != "vlm" {
+        return Err(BadInput(format!(
+            "--parser {}: a ROS mission reads each crop from its pixels, so the parser is \
+             vlm (a VLM endpoint, or `signnav vlm-replay` for recorded answers); oracle, \
+             recorded and noisy look up the floor plan's sign and run only in the simulator",
+            args.parser
+        ))
+        .into());
+    }
+    let reader = args.vlm.reader()?;
+    let vlm_usage = Some(reader.usage());
+    let perception: Box<dyn crate::sim::perception::PerceptionModel> =
         Box::new(crate::sim::perception::VlmPerception {
             prompt: args.vlm.prompt()?.fill(&plan.place_names()),
             reader,
             crop_width_px: 640,
-        })
-    } else {
-        crate::sim::perception::perception_by_name(&args.parser).map_err(BadInput)?
-    };
+        });
     if let Some(dir) = &args.crops {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -134,22 +130,28 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
     options.reliable_sensors = args.reliable;
-    let mut settings = RosWorldSettings::new(start_node, args.heading_deg.to_radians());
-    settings.image_topic = args.topics.image_topic.clone();
-    settings.depth_topic = args.topics.depth_topic.clone();
-    settings.info_topic = args.topics.info_topic.clone();
-    settings.odom_topic = args.topics.odom_topic.clone();
-    settings.scan_topic = args.topics.scan_topic.clone();
-    settings.cmd_vel_topic = args.topics.cmd_vel_topic.clone();
-    settings.action = args.action.clone();
-    settings.goal_frame = args.goal_frame;
-    settings.camera_height_m = args.camera_height_m;
-    settings.servo_speed_mps = args.servo_speed_mps;
-    settings.sensor_timeout =
-        crate::limits::seconds("--sensor-timeout-s", args.sensor_timeout_s, 0.0, 3600.0)
-            .map_err(|e| BadInput(e.to_string()))?;
-    settings.crops_dir = args.crops.clone();
-    let mut config = MissionConfig::new(&args.goal, start_node);
+    let settings = RosWorldSettings {
+        image_topic: args.topics.image_topic.clone(),
+        depth_topic: args.topics.depth_topic.clone(),
+        info_topic: args.topics.info_topic.clone(),
+        odom_topic: args.topics.odom_topic.clone(),
+        scan_topic: args.topics.scan_topic.clone(),
+        cmd_vel_topic: args.topics.cmd_vel_topic.clone(),
+        camera_height_m: args.camera_height_m,
+        servo_speed_mps: args.servo_speed_mps,
+        corridor_speed_mps: args.corridor_speed_mps,
+        sensor_timeout: crate::limits::seconds(
+            "--sensor-timeout-s",
+            args.sensor_timeout_s,
+            0.0,
+            3600.0,
+        )
+        .map_err(|e| BadInput(e.to_string()))?,
+        crops_dir: args.crops.clone(),
+        ..RosWorldSettings::default()
+    };
+    let mut config = MissionConfig::new(&args.goal, placeholder_start);
+    config.start_known = false;
     config.strategy = args.strategy;
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
@@ -167,15 +169,8 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             settings.image_topic
         );
     }
-    let mut world = RosWorld::connect(
-        Arc::clone(&plan),
-        &options,
-        settings,
-        trigger,
-        perception,
-        config.dt_s,
-    )
-    .context("connecting to the robot")?;
+    let mut world = RosWorld::connect(&options, settings, trigger, perception, config.dt_s)
+        .context("connecting to the robot")?;
     let events = world.event_publisher()?;
     let beliefs = world.belief_publisher()?;
     let header = RecordingHeader {
@@ -184,7 +179,8 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         source: "ros".into(),
         map: plan.name.clone(),
         goal: args.goal.clone(),
-        start_node_id: plan.nodes[start_node].id,
+        start_node_id: plan.nodes[placeholder_start].id,
+        start_known: false,
         seed: 0,
         strategy: args.strategy,
         perception: config.perception.clone(),

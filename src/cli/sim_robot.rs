@@ -17,7 +17,7 @@ pub struct SimRobotArgs {
     #[arg(long)]
     pub start: Option<i64>,
     /// Initial heading, degrees counter-clockwise from east.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub heading_deg: f64,
     /// Camera frame rate.
     #[arg(long, default_value_t = 10.0)]
@@ -44,6 +44,10 @@ pub struct SimRobotArgs {
     /// The robot is at the goal when it ends this close to the place (metres, same level).
     #[arg(long, default_value_t = 1.5)]
     pub goal_radius_m: f64,
+    /// Draw no door plates in the camera frames (a mission then cannot read that it
+    /// arrived).
+    #[arg(long)]
+    pub no_door_plates: bool,
     #[command(flatten)]
     pub topics: super::ros::RobotTopics,
 }
@@ -55,6 +59,10 @@ struct GoalJudgement {
     /// Metres from the final pose to the place; `null` when it ended on another level.
     distance_m: Option<f64>,
     at_goal: bool,
+    /// The shortest walkable path from the start to the goal, and the success weighted
+    /// by path length (the world's truth: the mission is not told the start).
+    shortest_path_m: f64,
+    spl: f64,
 }
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -99,6 +107,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             600.0,
         )
         .map_err(|e| BadInput(e.to_string()))?,
+        door_plates: !args.no_door_plates,
         stop: super::stop_on_signal(),
     };
     if !quiet {
@@ -129,13 +138,24 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut line = serde_json::to_value(&summary)?;
     if let (Some(place), Some(fields)) = (goal, line.as_object_mut()) {
         let p = &plan.places[place];
-        let at = &plan.nodes[p.node];
         let [x, y, _] = summary.final_pose_map;
-        let distance_m = (at.level == summary.final_level).then(|| (x - at.x_m).hypot(y - at.y_m));
+        // Any place of the goal's name counts ("Toilets" on every floor).
+        let distance_m = plan
+            .namesake_access_nodes(place)
+            .iter()
+            .map(|&n| &plan.nodes[n])
+            .filter(|at| at.level == summary.final_level)
+            .map(|at| (x - at.x_m).hypot(y - at.y_m))
+            .min_by(f64::total_cmp);
+        let at_goal = distance_m.is_some_and(|d| d <= args.goal_radius_m);
+        let shortest_path_m = plan.distances_to(&plan.namesake_access_nodes(place))[node];
+        let spl = crate::mission::report::spl(at_goal, shortest_path_m, summary.driven_m);
         let judged = GoalJudgement {
             goal: p.name.clone(),
             distance_m,
-            at_goal: distance_m.is_some_and(|d| d <= args.goal_radius_m),
+            at_goal,
+            shortest_path_m: (shortest_path_m * 1000.0).round() / 1000.0,
+            spl: (spl * 1000.0).round() / 1000.0,
         };
         fields.insert("goal".into(), serde_json::to_value(judged)?);
     }

@@ -1,5 +1,5 @@
 //! Consistency checks of a loaded floor plan: unreachable places and sign cues that
-//! disagree with the graph (FORMATS.md section 2), and the `map check` summary.
+//! disagree with the graph (docs/FORMATS.md section 2), and the `map check` summary.
 
 use super::*;
 use crate::geometry::{bearing_difference_deg, wrap_deg};
@@ -105,7 +105,7 @@ fn verdict_on_path(
     }
 }
 
-/// The warnings FORMATS.md asks for, each naming the feature.
+/// The warnings docs/FORMATS.md asks for, each naming the feature.
 pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
     let mut warnings = Vec::new();
     let main = plan.main_component();

@@ -1,4 +1,4 @@
-//! `signnav map generate`: seeded procedural buildings in the FORMATS.md floor-plan layout,
+//! `signnav map generate`: seeded procedural buildings in the docs/FORMATS.md floor-plan layout,
 //! for benchmarks on buildings nobody tuned for.
 //!
 //! A building is one corridor network per level over the same footprint: junctions on a

@@ -1,5 +1,5 @@
 //! Floor plans: loading and validating Nav2 Route Server GeoJSON with our metadata
-//! (FORMATS.md section 2), the walkable route graph, places, signs, walls, and the
+//! (docs/FORMATS.md section 2), the walkable route graph, places, signs, walls, and the
 //! shortest-path queries everything else is built on.
 
 pub mod check;

@@ -15,7 +15,7 @@ impl<W: World> Mission<W> {
     /// Judges the run by the world's truth and writes the report.
     pub(super) fn finish(mut self, runner: TreeRunner, stop: StopReason) -> (MissionOutcome, W) {
         let goal_name = self.plan.places[self.goal_place].name.clone();
-        let truth = self.last_truth.or(self.odometry);
+        let truth = self.last_truth;
         let near_goal = truth.is_some_and(|p| {
             self.plan
                 .namesake_access_nodes(self.goal_place)
@@ -26,8 +26,10 @@ impl<W: World> Mission<W> {
                         && p.distance_to(node.x_m, node.y_m) <= self.config.success_radius_m
                 })
         });
-        let success = self.arrived && near_goal && stop == StopReason::Arrived;
-        // An arrival the world does not confirm is no arrival.
+        // An arrival the world does not confirm is no arrival, unless the world has no
+        // truth to give (a robot): then the robot's own judgement, the plate it read.
+        let confirmed = near_goal || !self.config.start_known;
+        let success = self.arrived && confirmed && stop == StopReason::Arrived;
         let stop = if stop == StopReason::Arrived && !success {
             StopReason::GaveUp
         } else {
@@ -44,19 +46,32 @@ impl<W: World> Mission<W> {
             }
             other => self.event(EventKind::Stopped, other.as_str().to_string()),
         }
-        let shortest = self.goal_distances[self.config.start_node];
+        let shortest = if self.config.start_known {
+            self.goal_distances[self.config.start_node]
+        } else {
+            0.0
+        };
         let report = MissionReport {
             map: self.plan.name.clone(),
             goal: self.config.goal.clone(),
             seed: self.config.seed,
             strategy: self.config.strategy.name().to_string(),
             perception: self.config.perception.clone(),
-            start_node: self.plan.nodes[self.config.start_node].id,
+            start_node: if self.config.start_known {
+                self.plan.nodes[self.config.start_node].id
+            } else {
+                -1
+            },
+            start_unknown: !self.config.start_known,
             success,
             stop_reason: stop,
             path_length_m: round3(self.path_length_m),
             shortest_path_m: round3(shortest),
-            spl: round3(spl(success, shortest, self.path_length_m)),
+            spl: if self.config.start_known {
+                round3(spl(success, shortest, self.path_length_m))
+            } else {
+                0.0
+            },
             sim_time_s: round3(self.t_s),
             ticks: runner.ticks(),
             signs_seen: self.seen.len(),
@@ -102,11 +117,10 @@ impl<W: World> Mission<W> {
 
     pub(super) fn sample_truth(&mut self) {
         let (pose, travelled_m) = match self.call(WorldRequest::GroundTruth) {
-            WorldResponse::GroundTruth {
-                pose: Some(p),
-                travelled_m,
-            } => (Some(p), travelled_m.filter(|t| t.is_finite() && *t >= 0.0)),
-            _ => (self.odometry, None),
+            WorldResponse::GroundTruth { pose, travelled_m } => {
+                (pose, travelled_m.filter(|t| t.is_finite() && *t >= 0.0))
+            }
+            _ => (None, None),
         };
         match travelled_m {
             // The world counts what it drove (a lift ride at its cost).
@@ -117,7 +131,8 @@ impl<W: World> Mission<W> {
                 }
             }
         }
-        if let Some(p) = pose {
+        // Without a truth (a robot), the trajectory is the odometry's, in its own frame.
+        if let Some(p) = pose.or(self.odometry) {
             if self.tick % 10 == 0 {
                 self.trajectory
                     .push([round2(p.x_m), round2(p.y_m), p.level as f64]);

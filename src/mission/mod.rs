@@ -57,6 +57,10 @@ pub struct MissionConfig {
     /// The start, for scoring (shortest path, SPL) and for the `oracle` strategy, which is
     /// told it; the other strategies never see it.
     pub start_node: usize,
+    /// False where nobody knows the start (a robot over ROS 2): the report then has no
+    /// shortest path or SPL, and success is the robot's own declared arrival (the goal's
+    /// plate read), since its world has no floor-plan truth to confirm it.
+    pub start_known: bool,
     /// Yaw of the odometry frame in the floor plan's, degrees: told to `oracle` only.
     pub start_yaw_deg: f64,
     pub seed: u64,
@@ -85,6 +89,7 @@ impl MissionConfig {
         MissionConfig {
             goal: goal.to_string(),
             start_node,
+            start_known: true,
             start_yaw_deg: 0.0,
             seed: 0,
             strategy: Strategy::Signs,
@@ -270,6 +275,8 @@ pub struct Mission<W: World> {
     /// The goal's plate was read where the robot stands (cleared when it moves).
     goal_plate_read: bool,
     arrived: bool,
+    /// How far along the corridor being taken the belief expects the next junction.
+    expect_next_m: Option<f64>,
     // the topo-semantic map and the floor-plan belief
     topomap: TopoMap,
     belief: Option<Belief>,
@@ -453,6 +460,7 @@ impl<W: World> Mission<W> {
             last_choice_reason: String::new(),
             goal_plate_read: false,
             arrived: false,
+            expect_next_m: None,
             topomap: TopoMap::default(),
             belief: None,
             last_node_odometry: None,
@@ -552,6 +560,7 @@ impl<W: World> Mission<W> {
             self.tick += 1;
             let dt_s = self.config.dt_s;
             let status = runner.tick(&mut self, dt_s);
+            self.world.end_tick(dt_s);
             if let Some(sink) = self.tick_log_sink.as_mut() {
                 for entry in runner.take_log() {
                     sink(&entry);

@@ -58,9 +58,9 @@ impl<W: World> Mission<W> {
     }
 
     /// Picks the opening to take at the junction the robot stands at (an index into
-    /// `self.openings`), with the reason.
-    pub(super) fn choose_way(&self) -> Result<(usize, String), String> {
-        let taken = |i: usize| self.way_of(i).map_or(0, |w| w.taken);
+    /// `self.openings`), with the reason and, when the belief chose it, how far the next
+    /// junction should be.
+    pub(super) fn choose_way(&self) -> Result<(usize, String, Option<f64>), String> {
         let candidates: Vec<usize> = (0..self.openings.len())
             .filter(|&i| self.way_of(i).is_none_or(|w| !w.blocked))
             .collect();
@@ -73,6 +73,13 @@ impl<W: World> Mission<W> {
         if let Some(pick) = self.way_from_belief(&candidates) {
             return Ok(pick);
         }
+        self.choose_way_unlocalized(&candidates)
+            .map(|(i, reason)| (i, reason, None))
+    }
+
+    /// The local rules, when the belief does not say which way the goal is.
+    fn choose_way_unlocalized(&self, candidates: &[usize]) -> Result<(usize, String), String> {
+        let taken = |i: usize| self.way_of(i).map_or(0, |w| w.taken);
         // At the goal's node the plan has no first edge: the tree notices the plate on
         // its next look; meanwhile the choice falls through to the local rules.
         let reverse = self.reverse_opening();
@@ -198,7 +205,7 @@ impl<W: World> Mission<W> {
 
     /// With a confident floor-plan hypothesis: the opening along the plan's shortest path
     /// to the goal.
-    fn way_from_belief(&self, candidates: &[usize]) -> Option<(usize, String)> {
+    fn way_from_belief(&self, candidates: &[usize]) -> Option<(usize, String, Option<f64>)> {
         // The oracle knows its start and tracks it: its best hypothesis is its position,
         // however spread the filter is; the others act only on a confident one.
         let top = match self.config.strategy {
@@ -228,12 +235,16 @@ impl<W: World> Mission<W> {
                     && self.openings[i].level_change == level_change
             }),
         }?;
+        let (from, to) = (&plan.nodes[top.node], &plan.nodes[plan.edge_end(first)]);
+        let expect_m =
+            (from.level == to.level).then(|| (to.x_m - from.x_m).hypot(to.y_m - from.y_m));
         Some((
             pick,
             format!(
                 "localized at node {}: shortest path to the goal",
                 top.node_id
             ),
+            expect_m,
         ))
     }
 
@@ -287,11 +298,15 @@ impl<W: World> Mission<W> {
                 "back to the nearest junction".to_string(),
             ),
             Location::Corridor { opening, .. } => (
-                MotionCommand::TakeOpening { opening },
+                MotionCommand::TakeOpening {
+                    opening,
+                    expect_m: self.expect_next_m,
+                },
                 self.last_choice_reason.clone(),
             ),
             Location::Junction => match self.choose_way() {
-                Ok((i, reason)) => {
+                Ok((i, reason, expect_m)) => {
+                    self.expect_next_m = expect_m;
                     let junction = self.junction.unwrap_or(0);
                     let way = self.opening_ways.get(i).copied().unwrap_or(0);
                     // Counted once per choice, not per re-plan of the same one.
@@ -302,6 +317,7 @@ impl<W: World> Mission<W> {
                     (
                         MotionCommand::TakeOpening {
                             opening: self.openings[i].handle,
+                            expect_m,
                         },
                         reason,
                     )
@@ -315,7 +331,7 @@ impl<W: World> Mission<W> {
         if self.planned.as_ref() != Some(&command) {
             if reason != self.last_choice_reason {
                 let target = match &command {
-                    MotionCommand::TakeOpening { opening } => {
+                    MotionCommand::TakeOpening { opening, .. } => {
                         match self.openings.iter().find(|o| o.handle == *opening) {
                             Some(Opening {
                                 bearing_deg: Some(b),

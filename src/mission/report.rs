@@ -1,4 +1,4 @@
-//! The mission report (FORMATS.md section 3).
+//! The mission report (docs/FORMATS.md section 3).
 
 use serde::{Deserialize, Serialize};
 
@@ -9,7 +9,7 @@ pub struct MissionEvent {
     pub detail: String,
 }
 
-/// What happened (the report's `events[].kind`, FORMATS.md section 3).
+/// What happened (the report's `events[].kind`, docs/FORMATS.md section 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
@@ -125,7 +125,12 @@ pub struct MissionReport {
     pub seed: u64,
     pub strategy: String,
     pub perception: String,
+    /// The start's node id; -1 with `start_unknown`.
     pub start_node: i64,
+    /// Nobody knew the start (a ROS mission): `shortest_path_m` and `spl` are 0, and
+    /// `success` is the robot's own declared arrival (see docs/FORMATS.md).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub start_unknown: bool,
     pub success: bool,
     pub stop_reason: StopReason,
     pub path_length_m: f64,

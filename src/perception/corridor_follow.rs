@@ -144,8 +144,7 @@ impl CorridorFollow {
         let ahead_rel_deg = wrap_deg(self.bearing_deg - heading_deg);
         let free = |rel_deg: f64, half_deg: f64| free_range(scan, rel_deg, half_deg);
         let mut approach: Option<f64> = None;
-        if along_m >= s.leave_m && free(ahead_rel_deg, 2.0).is_some_and(|r| r <= s.stop_wall_m)
-        {
+        if along_m >= s.leave_m && free(ahead_rel_deg, 2.0).is_some_and(|r| r <= s.stop_wall_m) {
             return FollowStep::Arrived {
                 cue: JunctionCue::WallAhead,
                 along_m,
@@ -155,8 +154,7 @@ impl CorridorFollow {
             let reading = read_scan(scan, &s.scan);
             let (c, sn) = (pose.heading_rad.cos(), pose.heading_rad.sin());
             for way in &reading.openings {
-                let off =
-                    crate::geometry::bearing_difference_deg(way.bearing_deg, ahead_rel_deg);
+                let off = crate::geometry::bearing_difference_deg(way.bearing_deg, ahead_rel_deg);
                 if off < s.side_min_deg || off > s.side_max_deg {
                     continue;
                 }
@@ -228,8 +226,7 @@ fn free_range(scan: &Scan<'_>, rel_deg: f64, half_deg: f64) -> Option<f64> {
     }
     (0..n)
         .filter(|&i| {
-            crate::geometry::bearing_difference_deg(scan.angle(i).to_degrees(), rel_deg)
-                <= half_deg
+            crate::geometry::bearing_difference_deg(scan.angle(i).to_degrees(), rel_deg) <= half_deg
         })
         .map(|i| scan.range(i))
         .filter(|r| *r > 0.0)

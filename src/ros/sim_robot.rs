@@ -30,6 +30,8 @@ pub struct SimRobotSettings {
     /// Before the first frame, wait up to this long for a camera subscriber (frames sent
     /// before one matches are lost to it).
     pub wait_for_subscriber: Duration,
+    /// Draw door plates (see `sim::board::door_plates`) in the camera frames.
+    pub door_plates: bool,
     /// Set (by a signal handler) to stop the robot and return the summary.
     pub stop: Arc<AtomicBool>,
 }
@@ -48,6 +50,8 @@ pub struct SimRobotSummary {
     /// level.
     pub final_pose_map: [f64; 3],
     pub final_level: i64,
+    /// The true distance driven (map frame), metres.
+    pub driven_m: f64,
     pub wall_s: f64,
 }
 
@@ -155,6 +159,12 @@ pub fn run(
     }
     let k = CameraIntrinsics::default();
     let mut renderer = SceneRenderer::new();
+    // The plates beside the places' doors, which the mission reads to know it arrived.
+    let plates = if settings.door_plates {
+        crate::sim::board::door_plates(plan)
+    } else {
+        Vec::new()
+    };
     let corridors = crate::sim::corridors::CorridorSpace::from_plan(
         plan,
         crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,
@@ -204,6 +214,7 @@ pub fn run(
         pose.heading_rad += command.angular.z * dt;
         pose.x_m += command.linear.x * dt * pose.heading_rad.cos();
         pose.y_m += command.linear.x * dt * pose.heading_rad.sin();
+        summary.driven_m += (command.linear.x * dt).abs();
         {
             let mut s = super::navigate::lock(&nav);
             s.odom_pose = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
@@ -213,7 +224,7 @@ pub fn run(
                 }
             }
         }
-        let frame = renderer.render(plan, &k, &pose, &[]);
+        let frame = renderer.render(plan, &k, &pose, &plates);
         let stamp = wall_stamp();
         let camera_header = Header {
             stamp,

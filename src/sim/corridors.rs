@@ -5,7 +5,7 @@
 //! robot standing there would measure; the simulator reads its openings from it, and
 //! `sim-robot` publishes it as `/scan`.
 //!
-//! Floor plans in FORMATS.md carry a route graph, not wall outlines, so the walls here
+//! Floor plans in docs/FORMATS.md carry a route graph, not wall outlines, so the walls here
 //! are implied by the corridors. A ray leaves the union where no strip contains it any
 //! more: it is followed from strip to strip (each strip is convex, so its exit along a
 //! ray is exact), never marched in steps.

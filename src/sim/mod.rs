@@ -459,7 +459,7 @@ impl SimWorld {
     fn drive(&mut self, command: &MotionCommand, dt_s: f64) -> MotionStatus {
         let reach_m = self.config.speed_mps * dt_s.max(0.0);
         match *command {
-            MotionCommand::TakeOpening { opening } => {
+            MotionCommand::TakeOpening { opening, .. } => {
                 let edge = match self.handles.resolve(&self.on_graph, opening) {
                     Ok(edge) => edge,
                     Err(reason) => return MotionStatus::Blocked { reason },
@@ -762,7 +762,13 @@ mod tests {
         let opening = w.openings()[0].handle;
         let mut t = 0.0;
         loop {
-            match w.drive(&MotionCommand::TakeOpening { opening }, 0.1) {
+            match w.drive(
+                &MotionCommand::TakeOpening {
+                    opening,
+                    expect_m: None,
+                },
+                0.1,
+            ) {
                 MotionStatus::Running => t += 0.1,
                 MotionStatus::Done { used_s } => {
                     t += used_s;
@@ -776,7 +782,13 @@ mod tests {
         assert_eq!(w.location(), Location::Junction);
         // The handle was for the junction left behind: no longer valid.
         assert!(matches!(
-            w.drive(&MotionCommand::TakeOpening { opening }, 0.1),
+            w.drive(
+                &MotionCommand::TakeOpening {
+                    opening,
+                    expect_m: None
+                },
+                0.1
+            ),
             MotionStatus::Blocked { .. }
         ));
     }
@@ -804,7 +816,13 @@ mod tests {
             );
             let opening = w.openings()[0].handle;
             while matches!(
-                w.drive(&MotionCommand::TakeOpening { opening }, 0.5),
+                w.drive(
+                    &MotionCommand::TakeOpening {
+                        opening,
+                        expect_m: None
+                    },
+                    0.5
+                ),
                 MotionStatus::Running
             ) {}
             let error = w.odometry.distance_to(w.pose.x_m, w.pose.y_m);

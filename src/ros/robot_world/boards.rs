@@ -1,0 +1,393 @@
+//! Boards and door plates from the camera: the trigger, boards grown from its text
+//! lines, plane fits on the matching depth frame, the board tracker, crops for the
+//! parser, and door plates (small one-line boards) read by the same OCR.
+
+use super::RosWorld;
+use crate::geometry::Pose2;
+use crate::perception::detect::Detection;
+use crate::perception::plane::{board_plane, cut_by_frame};
+use crate::world::{SignPlane, SignReading, SignSighting};
+use std::time::{Duration, Instant};
+
+/// A board at most this tall (plane fit) with one line of text and no arrow in it is a
+/// door plate: it names where the robot is. This is the weak point of plate reading
+/// today: the plane fit of a 0.8 x 0.22 m plate comes out 1.2-1.5 m x 0.3-0.6 m, and a
+/// wayfinding board seen in part (cut by the frame, or one line legible) can pass as
+/// one; stricter rules (width, whole in frame, no stacked line) lost the real plates too
+/// (see the ROS bench in the README).
+pub const PLATE_MAX_HEIGHT_M: f64 = 0.35;
+/// Plates seen longer ago than this are forgotten.
+const PLATE_MEMORY: Duration = Duration::from_secs(60);
+/// Plates kept at most (the oldest go first).
+const MAX_PLATES: usize = 256;
+/// How long a read waits for a frame from the viewpoint that shows the whole board.
+const VIEWPOINT_WAIT_S: u64 = 3;
+/// Tracks kept at most: a long mission in a building full of boards stays bounded.
+const MAX_TRACKS: usize = 4096;
+
+/// A board the tracker follows, in the odometry frame.
+#[derive(Clone, Debug, PartialEq)]
+struct Track {
+    id: i64,
+    centroid_m: [f64; 3],
+    normal: [f64; 3],
+    observations: u32,
+}
+
+/// Gives boards stable ids from where they are (odometry frame) and which way they
+/// face: a plane within 1 m of a tracked board, facing within 60 degrees, is that board;
+/// anything else is a new board with the next id. Ids are the robot's own, never a
+/// floor plan's.
+#[derive(Clone, Debug, Default)]
+pub struct BoardTracker {
+    tracks: Vec<Track>,
+    next_id: i64,
+}
+
+impl BoardTracker {
+    pub fn len(&self) -> usize {
+        self.tracks.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.tracks.is_empty()
+    }
+
+    /// The id of the tracked board `plane` belongs to (a new track when none is close).
+    pub fn track(&mut self, plane: &SignPlane) -> i64 {
+        let c = plane.centroid_m;
+        let close = self.tracks.iter_mut().find(|t| {
+            let d = ((t.centroid_m[0] - c[0]).powi(2) + (t.centroid_m[1] - c[1]).powi(2)).sqrt();
+            let facing = t.normal[0] * plane.normal[0] + t.normal[1] * plane.normal[1];
+            d <= 1.0 && facing >= 0.5
+        });
+        if let Some(t) = close {
+            // A running mean: later, closer views refine the position.
+            t.observations = t.observations.saturating_add(1);
+            let w = 1.0 / f64::from(t.observations);
+            for (mean, new) in t.centroid_m.iter_mut().zip(c) {
+                *mean += w * (new - *mean);
+            }
+            return t.id;
+        }
+        self.next_id += 1;
+        if self.tracks.len() >= MAX_TRACKS {
+            self.tracks.remove(0);
+        }
+        self.tracks.push(Track {
+            id: self.next_id,
+            centroid_m: c,
+            normal: plane.normal,
+            observations: 1,
+        });
+        self.next_id
+    }
+}
+
+/// One processed camera frame: what the tracker made of it.
+pub(super) struct ProcessedFrame {
+    pub stamp_s: f64,
+    pub rgb: image::RgbImage,
+    pub boards: Vec<(Detection, i64)>,
+}
+
+/// A door plate seen: its text as read and where it hangs (odometry frame).
+#[derive(Clone, Debug)]
+pub(super) struct PlateSeen {
+    text: String,
+    at_m: [f64; 2],
+    seen: Instant,
+}
+
+impl RosWorld {
+    /// Runs the trigger, detection, plane fits and the tracker on the newest frame, if it
+    /// is newer than the last one processed.
+    pub(super) fn process_newest_frame(&mut self) {
+        self.drain_inputs();
+        let Some(image) = self.latest_image.as_ref() else {
+            return;
+        };
+        let stamp_s = image.header.stamp.as_secs_f64();
+        if self
+            .processed
+            .as_ref()
+            .is_some_and(|p| p.stamp_s >= stamp_s)
+        {
+            return;
+        }
+        let empty = |rgb| ProcessedFrame {
+            stamp_s,
+            rgb,
+            boards: Vec::new(),
+        };
+        let Some(rgb) = crate::ros::watch::to_rgb(image) else {
+            tracing::warn!(
+                "camera frame in encoding {:?} skipped (rgb8, bgr8 and mono8 are read)",
+                image.encoding
+            );
+            self.processed = Some(empty(image::RgbImage::new(1, 1)));
+            self.sightings.clear();
+            return;
+        };
+        self.stats.frames_processed += 1;
+        let age_ms = (crate::ros::sim_robot::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
+        self.frame_age_ms.push(age_ms);
+        let decision = match self.trigger.decide(&rgb) {
+            Ok(d) => d,
+            Err(e) => {
+                tracing::warn!("trigger: {e}");
+                self.processed = Some(empty(rgb));
+                self.sightings.clear();
+                return;
+            }
+        };
+        self.trigger_ms.push(decision.total_ms);
+        let mut boards = Vec::new();
+        let mut sightings = Vec::new();
+        if decision.fire {
+            self.stats.trigger_fired += 1;
+            let detected = self.grouping.boards_from_lines(&rgb, &decision.lines);
+            self.stats.boards_detected += detected.len() as u64;
+            let robot = self.odometry_at(stamp_s);
+            match (self.depth_at(stamp_s), robot) {
+                (Some(depth), Some(robot)) => {
+                    for (i, board) in detected.into_iter().enumerate() {
+                        let seen = match board_plane(
+                            board.bbox,
+                            &depth,
+                            &self.intrinsics,
+                            &robot,
+                            self.settings.camera_height_m,
+                            self.settings.seed ^ i as u64,
+                        ) {
+                            Ok(seen) => seen,
+                            Err(e) => {
+                                tracing::debug!("board plane fit failed: {e}");
+                                self.stats.plane_fits_failed += 1;
+                                continue;
+                            }
+                        };
+                        if !crate::perception::plane::is_upright(&seen.plane) {
+                            self.stats.boards_not_upright += 1;
+                            continue;
+                        }
+                        let legible: Vec<&crate::perception::ocr::TextLine> = decision
+                            .lines
+                            .iter()
+                            .filter(|l| l.confidence >= self.trigger.settings.min_confidence)
+                            .collect();
+                        let lines: Vec<&crate::perception::ocr::TextLine> = legible
+                            .iter()
+                            .copied()
+                            .filter(|l| inside(&l.bounds_px(), &board.bbox))
+                            .collect();
+                        if let [line] = lines.as_slice() {
+                            let small = seen.plane.height_m <= PLATE_MAX_HEIGHT_M;
+                            let no_arrow = !line.text.chars().any(is_arrow);
+                            if small && no_arrow {
+                                let text = line.text.clone();
+                                self.remember_plate(&text, &seen.plane);
+                                continue;
+                            }
+                            tracing::debug!(
+                                "one-line board {:?} ({:.2} x {:.2} m) is no plate: small {small}, \
+                                 no arrow {no_arrow}",
+                                line.text,
+                                seen.plane.width_m,
+                                seen.plane.height_m
+                            );
+                        }
+                        let id = self.tracker.track(&seen.plane);
+                        if sightings.iter().any(|s: &SignSighting| s.track_id == id) {
+                            continue;
+                        }
+                        boards.push((board, id));
+                        sightings.push(SignSighting {
+                            track_id: id,
+                            distance_m: seen.distance_m,
+                            view_angle_deg: seen.view_angle_deg,
+                            plane: seen.plane,
+                        });
+                    }
+                }
+                _ => self.stats.frames_without_depth += 1,
+            }
+        }
+        self.sightings = sightings;
+        self.processed = Some(ProcessedFrame {
+            stamp_s,
+            rgb,
+            boards,
+        });
+    }
+
+    fn remember_plate(&mut self, text: &str, plane: &SignPlane) {
+        self.stats.plates_seen += 1;
+        tracing::debug!(
+            "door plate {text:?}: {:.2} x {:.2} m at ({:.2}, {:.2}, {:.2}) odom",
+            plane.width_m,
+            plane.height_m,
+            plane.centroid_m[0],
+            plane.centroid_m[1],
+            plane.centroid_m[2]
+        );
+        self.plates.retain(|p| p.seen.elapsed() <= PLATE_MEMORY);
+        if self.plates.len() >= MAX_PLATES {
+            self.plates.remove(0);
+        }
+        self.plates.push(PlateSeen {
+            text: text.trim().to_string(),
+            at_m: [plane.centroid_m[0], plane.centroid_m[1]],
+            seen: Instant::now(),
+        });
+    }
+
+    /// Door plates seen within `plate_radius_m` of where the robot stands (as read,
+    /// each text once). A plate is read on the way to it: standing under it, the camera
+    /// no longer sees it.
+    pub(super) fn place_plates(&mut self) -> Vec<String> {
+        self.process_newest_frame();
+        let Some(here) = self.odometry else {
+            return Vec::new();
+        };
+        let radius = self.settings.plate_radius_m;
+        let mut names: Vec<String> = self
+            .plates
+            .iter()
+            .filter(|p| p.seen.elapsed() <= PLATE_MEMORY)
+            .filter(|p| here.distance_to(p.at_m[0], p.at_m[1]) <= radius)
+            .map(|p| p.text.clone())
+            .collect();
+        names.sort();
+        names.dedup();
+        if !names.is_empty() {
+            self.stats.plate_readings += 1;
+        }
+        names
+    }
+
+    pub(super) fn sightings_now(&mut self) -> Vec<SignSighting> {
+        self.process_newest_frame();
+        let fresh = self
+            .processed
+            .as_ref()
+            .is_some_and(|p| crate::ros::sim_robot::wall_stamp().as_secs_f64() - p.stamp_s <= 2.0);
+        if fresh {
+            self.sightings.clone()
+        } else {
+            Vec::new()
+        }
+    }
+
+    pub(super) fn read_sign(&mut self, track_id: i64) -> Result<SignReading, String> {
+        // A frame taken now, from the viewpoint (the robot has stopped there). One frame
+        // is not enough: the trigger can miss the board in it, or the board can stand at
+        // the frame's edge while the last turn settles, and a crop cut by the edge reads
+        // as a different sign. So frames are taken until one shows the whole board.
+        let asked = crate::ros::sim_robot::wall_stamp().as_secs_f64();
+        let waiting = Instant::now();
+        let mut why_not = "no camera frame came from the viewpoint".to_string();
+        let mut frames_tried = 0u32;
+        let [x1, y1, x2, y2] = loop {
+            let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
+            self.process_newest_frame();
+            if let Some(frame) = self.processed.as_ref() {
+                let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
+                if fresh {
+                    frames_tried += 1;
+                    match whole_board_box(frame, track_id) {
+                        Ok(bbox) => break bbox,
+                        Err(reason) => why_not = reason,
+                    }
+                }
+            }
+            if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
+                return Err(format!(
+                    "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let Some(frame) = self.processed.as_ref() else {
+            return Err("no camera frame".into());
+        };
+        let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
+        self.stats.crops += 1;
+        if let Some(dir) = &self.settings.crops_dir {
+            let path = dir.join(format!("crop_{:03}_sign{track_id}.png", self.stats.crops));
+            if let Err(e) = crop.save(&path) {
+                tracing::warn!("cannot save {}: {e}", path.display());
+            }
+        }
+        // The parser reads the crop's pixels: the robot has no floor-plan sign to look up.
+        let reading = self.perception.read_unmapped_crop(track_id, &crop)?;
+        self.publish_reading(&reading);
+        Ok(reading)
+    }
+
+    /// The robot's pose now, odometry frame.
+    pub(super) fn pose(&self) -> Option<Pose2> {
+        self.odometry
+    }
+}
+
+/// Arrows as OCR reads them (the Unicode arrow blocks).
+fn is_arrow(c: char) -> bool {
+    matches!(c as u32, 0x2190..=0x21FF | 0x27A0..=0x27BF | 0x2B00..=0x2BFF)
+}
+
+/// Whether box `a`'s centre lies inside box `b` (`[x1, y1, x2, y2]`).
+fn inside(a: &[f32; 4], b: &[f32; 4]) -> bool {
+    let (cx, cy) = ((a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0);
+    cx >= b[0] && cx <= b[2] && cy >= b[1] && cy <= b[3]
+}
+
+/// The pixel box of board `track_id` in `frame`, when the board was detected there and
+/// stands clear of the frame's edges (a crop cut by an edge loses lines of the sign).
+fn whole_board_box(frame: &ProcessedFrame, track_id: i64) -> Result<[u32; 4], String> {
+    let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == track_id) else {
+        return Err(format!(
+            "board {track_id} was not detected from the viewpoint"
+        ));
+    };
+    let (w, h) = frame.rgb.dimensions();
+    if cut_by_frame(board.bbox, w, h) != (false, false) {
+        return Err(format!("board {track_id} is cut by the frame's edge"));
+    }
+    let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
+    if x2 <= x1 + 4 || y2 <= y1 + 4 {
+        return Err(format!("board {track_id}: the detected box is degenerate"));
+    }
+    Ok([x1, y1, x2, y2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plane(x: f64, y: f64, facing_deg: f64) -> SignPlane {
+        let f = facing_deg.to_radians();
+        SignPlane {
+            centroid_m: [x, y, 2.2],
+            normal: [f.cos(), f.sin(), 0.0],
+            width_m: 1.2,
+            height_m: 0.6,
+        }
+    }
+
+    #[test]
+    fn the_tracker_keeps_an_id_per_board_and_tells_back_to_back_boards_apart() {
+        let mut t = BoardTracker::default();
+        let a = t.track(&plane(5.0, 0.0, 180.0));
+        // The same board seen again from nearer, with a plane fit 40 cm off.
+        assert_eq!(t.track(&plane(5.3, 0.2, 170.0)), a);
+        // A board back to back with it (facing the other way) is another board.
+        let b = t.track(&plane(5.0, 0.1, 0.0));
+        assert_ne!(a, b);
+        // One 3 m away is another board too.
+        let c = t.track(&plane(8.0, 0.0, 180.0));
+        assert!(c != a && c != b);
+        assert_eq!(t.len(), 3);
+        assert!(a >= 1, "ids are the robot's own, from 1");
+    }
+}

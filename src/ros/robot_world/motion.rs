@@ -1,0 +1,481 @@
+//! Where the robot is by its own sensors, the openings it sees, and how motion commands
+//! become robot commands: corridors followed by laser, servo detours and the way back
+//! from them, all as `geometry_msgs/Twist` on the odometry.
+//!
+//! Why Twist and not NavigateToPose: a corridor is followed by re-planning from every
+//! scan, and a detour's way back is short; as goals, short NavigateToPose goals cancelled
+//! and re-sent back to back lost their results (3 of 10 in a hospital run over DDS, each
+//! a 60 s stall). On a Nav2 robot, route `/cmd_vel` through Nav2's `collision_monitor`
+//! so that its safety zones still apply.
+
+use super::inputs::scan_view;
+use super::RosWorld;
+use crate::geometry::{wrap_deg, wrap_rad, Pose2};
+use crate::perception::corridor_follow::{CorridorFollow, FollowStep, JunctionCue};
+use crate::world::{Location, MotionCommand, MotionStatus, Opening};
+use std::time::{Duration, Instant};
+
+/// A way out seen at the junction, with its handle.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct ShownWay {
+    handle: u64,
+    bearing_deg: f64,
+    width_m: f64,
+}
+
+/// Where a servo detour goes back to.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum RejoinPoint {
+    Junction {
+        at_m: [f64; 2],
+    },
+    /// The corridor being followed, at the point of its line the detour left.
+    Corridor {
+        handle: u64,
+        follow: CorridorFollow,
+        at_m: [f64; 2],
+    },
+}
+
+/// Where the robot is, as its own motion and sensors tell it.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Whereabouts {
+    /// Stopped at a junction found by laser (or where it started); its ways are read
+    /// from a scan on the first look and keep their handles until it moves on.
+    Junction {
+        at_m: [f64; 2],
+        shown: Option<Vec<ShownWay>>,
+    },
+    Corridor {
+        handle: u64,
+        follow: CorridorFollow,
+    },
+    OffRoute {
+        back_to: RejoinPoint,
+    },
+}
+
+/// The motion command being carried out, and when it is given up.
+#[derive(Clone, Debug)]
+pub(super) struct ActiveMotion {
+    command: MotionCommand,
+    started: Instant,
+    deadline: Instant,
+}
+
+impl ActiveMotion {
+    fn new(command: &MotionCommand, limit_s: f64) -> Self {
+        let now = Instant::now();
+        ActiveMotion {
+            command: command.clone(),
+            started: now,
+            deadline: now + Duration::from_secs_f64(limit_s.clamp(5.0, 3600.0)),
+        }
+    }
+}
+
+impl RosWorld {
+    pub(super) fn location(&self) -> Location {
+        match &self.whereabouts {
+            Whereabouts::Junction { .. } => Location::Junction,
+            Whereabouts::Corridor { handle, follow } => {
+                let along_m = self
+                    .pose()
+                    .map_or(0.0, |p| follow.line_coordinates(p.x_m, p.y_m).0.max(0.0));
+                Location::Corridor {
+                    opening: *handle,
+                    along_m: (along_m * 100.0).round() / 100.0,
+                }
+            }
+            Whereabouts::OffRoute { .. } => Location::OffRoute,
+        }
+    }
+
+    /// The ways out of the junction the robot stands at, from a scan taken there (the
+    /// first look after arriving; the same handles until it moves on).
+    pub(super) fn openings(&mut self) -> Vec<Opening> {
+        let Whereabouts::Junction { shown: None, .. } = &self.whereabouts else {
+            return match &self.whereabouts {
+                Whereabouts::Junction {
+                    shown: Some(ways), ..
+                } => ways.iter().map(opening_of).collect(),
+                _ => Vec::new(),
+            };
+        };
+        let asked = crate::ros::sim_robot::wall_stamp().as_secs_f64();
+        let ways = match self.scan_since(asked, true) {
+            Some((scan, pose)) => {
+                self.stats.openings_from_scan += 1;
+                let read =
+                    crate::perception::scan::read_scan(&scan_view(&scan), &Default::default());
+                let heading_deg = pose.heading_rad.to_degrees();
+                read.openings
+                    .iter()
+                    .map(|w| {
+                        let handle = self.next_handle;
+                        self.next_handle += 1;
+                        ShownWay {
+                            handle,
+                            bearing_deg: wrap_deg(w.bearing_deg + heading_deg),
+                            width_m: if w.width_m.is_finite() {
+                                w.width_m
+                            } else {
+                                0.0
+                            },
+                        }
+                    })
+                    .collect()
+            }
+            None => {
+                if self.stats.junctions_without_scan == 0 {
+                    tracing::warn!(
+                        "no laser scan on {} at the junction: the robot sees no way out \
+                         (it finds corridors with its laser)",
+                        self.settings.scan_topic
+                    );
+                }
+                self.stats.junctions_without_scan += 1;
+                Vec::new()
+            }
+        };
+        let openings = ways.iter().map(opening_of).collect();
+        if let Whereabouts::Junction { shown, .. } = &mut self.whereabouts {
+            *shown = Some(ways);
+        }
+        openings
+    }
+
+    /// Stops the robot (zero twist); called when the mission ends too. A robot stopped in
+    /// a corridor stays in it, and `TakeOpening` resumes it.
+    pub fn stop(&mut self) {
+        self.active = None;
+        self.send_twist(0.0, 0.0);
+    }
+
+    pub(super) fn drive(&mut self, command: &MotionCommand) -> MotionStatus {
+        self.drain_inputs();
+        match *command {
+            MotionCommand::TakeOpening { opening, expect_m } => {
+                self.take_opening(command, opening, expect_m)
+            }
+            MotionCommand::RejoinNearest => self.rejoin(command),
+            MotionCommand::DriveToPose {
+                x_m,
+                y_m,
+                heading_rad,
+            } => self.servo_to(command, x_m, y_m, heading_rad),
+        }
+    }
+
+    fn take_opening(
+        &mut self,
+        command: &MotionCommand,
+        handle: u64,
+        expect_m: Option<f64>,
+    ) -> MotionStatus {
+        let follow = match &self.whereabouts {
+            Whereabouts::Junction { at_m, shown } => {
+                let Some(way) = shown
+                    .as_ref()
+                    .and_then(|ways| ways.iter().find(|w| w.handle == handle))
+                else {
+                    return MotionStatus::Blocked {
+                        reason: format!("no opening {handle} at this junction"),
+                    };
+                };
+                self.stats.corridors_followed += 1;
+                CorridorFollow::new(way.bearing_deg, *at_m, expect_m)
+            }
+            Whereabouts::Corridor { handle: h, follow } if *h == handle => follow.clone(),
+            Whereabouts::Corridor { handle: h, .. } => {
+                return MotionStatus::Blocked {
+                    reason: format!("opening {handle} is not the corridor {h} the robot is in"),
+                }
+            }
+            Whereabouts::OffRoute { .. } => {
+                return MotionStatus::Blocked {
+                    reason: "off the corridors: rejoin first".into(),
+                }
+            }
+        };
+        let new_corridor = !matches!(self.whereabouts, Whereabouts::Corridor { .. });
+        if new_corridor {
+            // Where the corridor is expected to end (or a few metres along it), for
+            // anyone watching the goal topic.
+            let ahead_m = follow.expect_m.unwrap_or(follow.settings.lookahead_m);
+            let [x, y] = follow.point(ahead_m, 0.0);
+            self.publish_goal([x, y, follow.bearing_deg.to_radians()]);
+        }
+        self.whereabouts = Whereabouts::Corridor {
+            handle,
+            follow: follow.clone(),
+        };
+        if self.active.as_ref().map(|a| &a.command) != Some(command) {
+            self.stop();
+            let length_m = follow.expect_m.unwrap_or(follow.settings.max_m);
+            let limit_s = length_m / self.settings.corridor_speed_mps.max(0.05) * 3.0 + 30.0;
+            self.active = Some(ActiveMotion::new(command, limit_s));
+        }
+        if self
+            .active
+            .as_ref()
+            .is_some_and(|a| Instant::now() >= a.deadline)
+        {
+            self.stop();
+            return MotionStatus::Blocked {
+                reason: "the corridor was not followed to a junction in time".into(),
+            };
+        }
+        let Some(pose) = self.odometry else {
+            return MotionStatus::Running;
+        };
+        // The newest scan, at most a second old.
+        let since = crate::ros::sim_robot::wall_stamp().as_secs_f64() - 1.0;
+        let Some((scan, scan_pose)) = self.scan_since(since, false) else {
+            self.send_twist(0.0, 0.0);
+            if self.stats.scans_received == 0
+                && self
+                    .active
+                    .as_ref()
+                    .is_some_and(|a| a.started.elapsed() > Duration::from_secs(2))
+            {
+                self.stop();
+                return MotionStatus::Blocked {
+                    reason: format!(
+                        "no laser scan on {}: corridors are followed by laser",
+                        self.settings.scan_topic
+                    ),
+                };
+            }
+            return MotionStatus::Running;
+        };
+        match follow.step(&scan_pose, &scan_view(&scan)) {
+            FollowStep::Arrived { cue, along_m } => {
+                self.stop();
+                match cue {
+                    JunctionCue::WallAhead => self.stats.stops_wall_ahead += 1,
+                    JunctionCue::SideWay => self.stats.stops_side_way += 1,
+                    JunctionCue::Expected => self.stats.stops_expected += 1,
+                    JunctionCue::MaxLength => self.stats.stops_max_length += 1,
+                }
+                tracing::debug!("junction after {along_m:.1} m ({cue:?})");
+                self.whereabouts = Whereabouts::Junction {
+                    at_m: [pose.x_m, pose.y_m],
+                    shown: None,
+                };
+                MotionStatus::Done { used_s: 0.0 }
+            }
+            FollowStep::Drive { goal_m, .. } => {
+                let (linear, angular, _) = servo_twist(
+                    &pose,
+                    goal_m[0],
+                    goal_m[1],
+                    follow.bearing_deg.to_radians(),
+                    self.settings.corridor_speed_mps,
+                );
+                self.send_twist(linear, angular);
+                MotionStatus::Running
+            }
+        }
+    }
+
+    /// A servo detour: off the corridors to an odometry-frame pose (the viewpoint).
+    fn servo_to(
+        &mut self,
+        command: &MotionCommand,
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+    ) -> MotionStatus {
+        if self.active.as_ref().map(|a| &a.command) != Some(command) {
+            self.stop();
+            let here = self.odometry.map_or([0.0, 0.0], |p| [p.x_m, p.y_m]);
+            let back_to = match &self.whereabouts {
+                Whereabouts::Junction { at_m, .. } => RejoinPoint::Junction { at_m: *at_m },
+                Whereabouts::Corridor { handle, follow } => {
+                    let (along, _) = follow.line_coordinates(here[0], here[1]);
+                    RejoinPoint::Corridor {
+                        handle: *handle,
+                        follow: follow.clone(),
+                        at_m: follow.point(along.max(0.0), 0.0),
+                    }
+                }
+                Whereabouts::OffRoute { back_to } => back_to.clone(),
+            };
+            self.whereabouts = Whereabouts::OffRoute { back_to };
+            let distance = self.odometry.map_or(0.0, |p| p.distance_to(x_m, y_m));
+            let limit_s = distance / self.settings.servo_speed_mps.max(0.05) * 3.0 + 20.0;
+            self.active = Some(ActiveMotion::new(command, limit_s));
+        }
+        self.twist_towards(
+            [x_m, y_m, heading_rad],
+            "the servo move did not reach its viewpoint in time",
+        )
+    }
+
+    /// Back from a detour to where it left the junction or corridor (facing along the
+    /// corridor); already there when the robot is on its corridors.
+    fn rejoin(&mut self, command: &MotionCommand) -> MotionStatus {
+        let Whereabouts::OffRoute { back_to } = &self.whereabouts else {
+            return MotionStatus::Done { used_s: 0.0 };
+        };
+        let back_to = back_to.clone();
+        let at_m = match &back_to {
+            RejoinPoint::Junction { at_m } | RejoinPoint::Corridor { at_m, .. } => *at_m,
+        };
+        let pose = self.odometry;
+        let heading = match (&back_to, pose) {
+            (RejoinPoint::Corridor { follow, .. }, _) => follow.bearing_deg.to_radians(),
+            (_, Some(p)) if p.distance_to(at_m[0], at_m[1]) > 0.05 => {
+                (at_m[1] - p.y_m).atan2(at_m[0] - p.x_m)
+            }
+            (_, Some(p)) => p.heading_rad,
+            _ => 0.0,
+        };
+        let target = [at_m[0], at_m[1], wrap_rad(heading)];
+        if self.active.as_ref().map(|a| &a.command) != Some(command) {
+            self.stop();
+            self.publish_goal(target);
+            let distance = pose.map_or(0.0, |p| p.distance_to(at_m[0], at_m[1]));
+            let limit_s = distance / self.settings.servo_speed_mps.max(0.05) * 3.0 + 20.0;
+            self.active = Some(ActiveMotion::new(command, limit_s));
+        }
+        let status =
+            self.twist_towards(target, "the robot did not get back from its detour in time");
+        if let MotionStatus::Done { .. } = status {
+            self.whereabouts = match back_to {
+                RejoinPoint::Junction { at_m } => Whereabouts::Junction { at_m, shown: None },
+                RejoinPoint::Corridor { handle, follow, .. } => {
+                    Whereabouts::Corridor { handle, follow }
+                }
+            };
+        }
+        status
+    }
+
+    /// One step of Twist towards `[x, y, heading]` (odometry frame) for the active motion.
+    fn twist_towards(&mut self, target: [f64; 3], too_late: &str) -> MotionStatus {
+        if self
+            .active
+            .as_ref()
+            .is_some_and(|a| Instant::now() >= a.deadline)
+        {
+            self.stop();
+            return MotionStatus::Blocked {
+                reason: too_late.to_string(),
+            };
+        }
+        let Some(pose) = self.odometry else {
+            return MotionStatus::Running;
+        };
+        let [x_m, y_m, heading_rad] = target;
+        let (linear, angular, done) =
+            servo_twist(&pose, x_m, y_m, heading_rad, self.settings.servo_speed_mps);
+        if done {
+            self.send_twist(0.0, 0.0);
+            self.active = None;
+            MotionStatus::Done { used_s: 0.0 }
+        } else {
+            self.send_twist(linear, angular);
+            MotionStatus::Running
+        }
+    }
+}
+
+fn opening_of(way: &ShownWay) -> Opening {
+    Opening {
+        handle: way.handle,
+        bearing_deg: Some((way.bearing_deg * 10.0).round() / 10.0),
+        width_m: (way.width_m * 100.0).round() / 100.0,
+        level_change: 0,
+    }
+}
+
+/// Linear and angular speed towards an odometry-frame pose, and whether it is reached
+/// (within 8 cm and 3 degrees). Turns on the spot while the target is well off the
+/// heading, slows down near it (the odometry lags a frame behind).
+pub fn servo_twist(
+    pose: &Pose2,
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+    max_speed_mps: f64,
+) -> (f64, f64, bool) {
+    const TURN_GAIN: f64 = 1.5;
+    const MAX_TURN_RADPS: f64 = 0.8;
+    let (dx, dy) = (x_m - pose.x_m, y_m - pose.y_m);
+    let distance = dx.hypot(dy);
+    if distance > 0.08 {
+        let error = wrap_rad(dy.atan2(dx) - pose.heading_rad);
+        let angular = (TURN_GAIN * error).clamp(-MAX_TURN_RADPS, MAX_TURN_RADPS);
+        let linear = if error.abs() > 0.35 {
+            0.0
+        } else {
+            (0.8 * distance).min(max_speed_mps)
+        };
+        return (linear, angular, false);
+    }
+    let error = wrap_rad(heading_rad - pose.heading_rad);
+    if error.abs() > 3f64.to_radians() {
+        (
+            0.0,
+            (TURN_GAIN * error).clamp(-MAX_TURN_RADPS, MAX_TURN_RADPS),
+            false,
+        )
+    } else {
+        (0.0, 0.0, true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(x: f64, y: f64, yaw_deg: f64) -> Pose2 {
+        Pose2 {
+            x_m: x,
+            y_m: y,
+            heading_rad: yaw_deg.to_radians(),
+            level: 0,
+        }
+    }
+
+    #[test]
+    fn the_servo_turns_first_then_drives_then_turns_to_the_heading() {
+        let (v, w, done) = servo_twist(&pose(0.0, 0.0, 0.0), 0.0, 2.0, 0.0, 0.5);
+        assert!(
+            !done && v == 0.0 && w > 0.0,
+            "target to the left: turn left on the spot"
+        );
+        let (v, w, done) = servo_twist(&pose(0.0, 0.0, 90.0), 0.0, 2.0, 0.0, 0.5);
+        assert!(!done && (v - 0.5).abs() < 1e-9 && w.abs() < 1e-9);
+        let (v, w, done) = servo_twist(&pose(0.0, 1.99, 90.0), 0.0, 2.0, 0.0, 0.5);
+        assert!(
+            !done && v == 0.0 && w < 0.0,
+            "there: turn right to face east"
+        );
+        let (_, _, done) = servo_twist(&pose(0.0, 1.99, 1.0), 0.0, 2.0, 0.0, 0.5);
+        assert!(done);
+    }
+
+    /// Simulates the controller against a unicycle whose odometry lags a step behind.
+    #[test]
+    fn the_servo_converges_with_lagging_odometry() {
+        let mut truth = pose(0.0, 0.0, 0.0);
+        let mut seen = truth;
+        let mut steps = 0;
+        loop {
+            let (v, w, done) = servo_twist(&seen, 2.0, -1.0, 120f64.to_radians(), 0.5);
+            if done {
+                break;
+            }
+            seen = truth;
+            truth.heading_rad = wrap_rad(truth.heading_rad + w * 0.1);
+            truth.x_m += v * 0.1 * truth.heading_rad.cos();
+            truth.y_m += v * 0.1 * truth.heading_rad.sin();
+            steps += 1;
+            assert!(steps < 600, "no convergence: {truth:?}");
+        }
+        assert!(truth.distance_to(2.0, -1.0) < 0.15, "{truth:?}");
+    }
+}
