@@ -192,8 +192,8 @@ pub trait World {
     fn end_tick(&mut self, _dt_s: f64) {}
 }
 
-/// What every world adapter that knows the floor plan (the simulator, and the ROS bridge
-/// for now) works out the same way from it. The core never calls these.
+/// What a world adapter that knows the floor plan (the simulator) works out from it. The
+/// core never calls these, and the ROS bridge, which knows no plan, does not either.
 pub mod on_plan {
     use super::{Location, Opening};
     use crate::floorplan::FloorPlan;

@@ -9,12 +9,13 @@ use crate::perception::plane::{board_plane, cut_by_frame};
 use crate::world::{SignPlane, SignReading, SignSighting};
 use std::time::{Duration, Instant};
 
-/// A board at most this tall (plane fit) with one line of text and no arrow in it is a
-/// door plate: it names where the robot is. This is the weak point of plate reading
-/// today: the plane fit of a 0.8 x 0.22 m plate comes out 1.2-1.5 m x 0.3-0.6 m, and a
-/// wayfinding board seen in part (cut by the frame, or one line legible) can pass as
-/// one; stricter rules (width, whole in frame, no stacked line) lost the real plates too
-/// (see the ROS bench in the README).
+/// A board at most this tall (plane fit), whole in the frame, with one line of text, no
+/// arrow in it and no other legible line stacked on it, is a door plate: it names where
+/// the robot is. (A wayfinding board cut by the frame's edge can show one line of its
+/// panel, so cut boards are never plates.) This is the weak point of plate reading
+/// today: the plane fit of a 0.8 x 0.22 m plate comes out 1.2-1.5 m x 0.3-0.6 m, as
+/// large as a small board, so a width rule loses the real plates, and a board of which
+/// one line is legible can still pass as a plate.
 pub const PLATE_MAX_HEIGHT_M: f64 = 0.35;
 /// Plates seen longer ago than this are forgotten.
 const PLATE_MEMORY: Duration = Duration::from_secs(60);
@@ -182,16 +183,19 @@ impl RosWorld {
                             .filter(|l| inside(&l.bounds_px(), &board.bbox))
                             .collect();
                         if let [line] = lines.as_slice() {
+                            let (w, h) = rgb.dimensions();
                             let small = seen.plane.height_m <= PLATE_MAX_HEIGHT_M;
                             let no_arrow = !line.text.chars().any(is_arrow);
-                            if small && no_arrow {
+                            let whole = cut_by_frame(board.bbox, w, h) == (false, false);
+                            let alone = stands_alone(line, &legible);
+                            if small && no_arrow && whole && alone {
                                 let text = line.text.clone();
                                 self.remember_plate(&text, &seen.plane);
                                 continue;
                             }
                             tracing::debug!(
                                 "one-line board {:?} ({:.2} x {:.2} m) is no plate: small {small}, \
-                                 no arrow {no_arrow}",
+                                 no arrow {no_arrow}, whole {whole}, alone {alone}",
                                 line.text,
                                 seen.plane.width_m,
                                 seen.plane.height_m
@@ -331,6 +335,32 @@ impl RosWorld {
     }
 }
 
+/// Whether `line` has no other legible line stacked just above or below it (within
+/// 1.5 line heights, overlapping it across): a door plate carries one line, while a line
+/// of a sign board that the grouping cut out of its board has its neighbours there.
+fn stands_alone(
+    line: &crate::perception::ocr::TextLine,
+    legible: &[&crate::perception::ocr::TextLine],
+) -> bool {
+    let [x1, y1, x2, y2] = line.bounds_px();
+    let h = (y2 - y1).max(1.0);
+    !legible.iter().any(|other| {
+        let [a1, b1, a2, b2] = other.bounds_px();
+        if [a1, b1, a2, b2] == [x1, y1, x2, y2] {
+            return false;
+        }
+        let overlaps_across = a1 < x2 && a2 > x1;
+        let gap = if b1 >= y2 {
+            b1 - y2
+        } else if y1 >= b2 {
+            y1 - b2
+        } else {
+            0.0
+        };
+        overlaps_across && gap < 1.5 * h
+    })
+}
+
 /// Arrows as OCR reads them (the Unicode arrow blocks).
 fn is_arrow(c: char) -> bool {
     matches!(c as u32, 0x2190..=0x21FF | 0x27A0..=0x27BF | 0x2B00..=0x2BFF)
@@ -389,5 +419,27 @@ mod tests {
         assert!(c != a && c != b);
         assert_eq!(t.len(), 3);
         assert!(a >= 1, "ids are the robot's own, from 1");
+    }
+
+    fn line(x1: f32, y1: f32, x2: f32, y2: f32, text: &str) -> crate::perception::ocr::TextLine {
+        crate::perception::ocr::TextLine {
+            quad_px: [[x1, y1], [x2, y1], [x2, y2], [x1, y2]],
+            box_score: 0.9,
+            text: text.into(),
+            confidence: 0.95,
+        }
+    }
+
+    #[test]
+    fn a_plate_line_stands_alone_and_a_board_line_has_neighbours_or_an_arrow() {
+        let plate = line(100.0, 50.0, 220.0, 70.0, "Tower B");
+        // A board further down the corridor, off to the side: not stacked on the plate.
+        let far_board = line(400.0, 90.0, 470.0, 100.0, "CAFE");
+        assert!(stands_alone(&plate, &[&plate, &far_board]));
+        // The next line of the same board, just below.
+        let below = line(110.0, 78.0, 230.0, 98.0, "EMERGENCY");
+        assert!(!stands_alone(&plate, &[&plate, &below]));
+        assert!("\u{2192} CAFE".chars().any(is_arrow));
+        assert!(!"Tower B".chars().any(is_arrow));
     }
 }
