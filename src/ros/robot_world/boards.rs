@@ -3,7 +3,6 @@
 //! parser, and door plates (small one-line boards) read by the same OCR.
 
 use super::RosWorld;
-use crate::geometry::Pose2;
 use crate::perception::detect::Detection;
 use crate::perception::plane::{board_plane, cut_by_frame};
 use crate::world::{SignPlane, SignReading, SignSighting};
@@ -327,11 +326,6 @@ impl RosWorld {
         let reading = self.perception.read_unmapped_crop(track_id, &crop)?;
         self.publish_reading(&reading);
         Ok(reading)
-    }
-
-    /// The robot's pose now, odometry frame.
-    pub(super) fn pose(&self) -> Option<Pose2> {
-        self.odometry
     }
 }
 

@@ -80,7 +80,7 @@ impl RosWorld {
             Whereabouts::Junction { .. } => Location::Junction,
             Whereabouts::Corridor { handle, follow } => {
                 let along_m = self
-                    .pose()
+                    .odometry
                     .map_or(0.0, |p| follow.line_coordinates(p.x_m, p.y_m).0.max(0.0));
                 Location::Corridor {
                     opening: *handle,
@@ -216,15 +216,10 @@ impl RosWorld {
             let limit_s = length_m / self.settings.corridor_speed_mps.max(0.05) * 3.0 + 30.0;
             self.active = Some(ActiveMotion::new(command, limit_s));
         }
-        if self
-            .active
-            .as_ref()
-            .is_some_and(|a| Instant::now() >= a.deadline)
+        if let Some(late) =
+            self.past_deadline("the corridor was not followed to a junction in time")
         {
-            self.stop();
-            return MotionStatus::Blocked {
-                reason: "the corridor was not followed to a junction in time".into(),
-            };
+            return late;
         }
         let Some(pose) = self.odometry else {
             return MotionStatus::Running;
@@ -353,17 +348,25 @@ impl RosWorld {
         status
     }
 
-    /// One step of Twist towards `[x, y, heading]` (odometry frame) for the active motion.
-    fn twist_towards(&mut self, target: [f64; 3], too_late: &str) -> MotionStatus {
-        if self
+    /// When the active motion has run past its deadline: stops the robot and says why.
+    fn past_deadline(&mut self, too_late: &str) -> Option<MotionStatus> {
+        let late = self
             .active
             .as_ref()
-            .is_some_and(|a| Instant::now() >= a.deadline)
-        {
-            self.stop();
-            return MotionStatus::Blocked {
-                reason: too_late.to_string(),
-            };
+            .is_some_and(|a| Instant::now() >= a.deadline);
+        if !late {
+            return None;
+        }
+        self.stop();
+        Some(MotionStatus::Blocked {
+            reason: too_late.to_string(),
+        })
+    }
+
+    /// One step of Twist towards `[x, y, heading]` (odometry frame) for the active motion.
+    fn twist_towards(&mut self, target: [f64; 3], too_late: &str) -> MotionStatus {
+        if let Some(late) = self.past_deadline(too_late) {
+            return late;
         }
         let Some(pose) = self.odometry else {
             return MotionStatus::Running;
