@@ -68,6 +68,44 @@ pub fn run_episodes(
     sensors: Sensors,
     max_time_s: f64,
 ) -> Result<Vec<MissionReport>, String> {
+    run_episodes_reporting(
+        plan,
+        tree,
+        &EpisodeSetup {
+            episodes,
+            strategy,
+            perception,
+            sensors,
+            max_time_s,
+        },
+        &|| {},
+    )
+}
+
+/// What a batch of episodes runs with.
+pub struct EpisodeSetup<'a> {
+    pub episodes: &'a [Episode],
+    pub strategy: Strategy,
+    pub perception: &'a str,
+    pub sensors: Sensors,
+    pub max_time_s: f64,
+}
+
+/// [`run_episodes`], calling `episode_done` as each episode ends (from the worker threads),
+/// for a progress bar.
+pub fn run_episodes_reporting(
+    plan: &Arc<FloorPlan>,
+    tree: &Behavior<Action>,
+    setup: &EpisodeSetup<'_>,
+    episode_done: &(dyn Fn() + Sync),
+) -> Result<Vec<MissionReport>, String> {
+    let EpisodeSetup {
+        episodes,
+        strategy,
+        perception,
+        sensors,
+        max_time_s,
+    } = *setup;
     perception_by_name(perception)?;
     episodes
         .par_iter()
@@ -90,7 +128,7 @@ pub fn run_episodes(
             config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
             // Big real graphs have walks longer than the default limit allows.
-            let shortest_m = plan.distances_to(&plan.namesake_access_nodes(
+            let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(
                 crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,
             ))[e.start_node];
             config.max_time_s = max_time_s.max(5.0 * shortest_m);
@@ -100,6 +138,7 @@ pub fn run_episodes(
             // Keep benchmark output small.
             report.trajectory.clear();
             report.events.clear();
+            episode_done();
             Ok(report)
         })
         .collect()
@@ -214,114 +253,6 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     } else {
         (v[m - 1] + v[m]) / 2.0
     })
-}
-
-/// A bar chart of mean SPL per map and strategy (.svg with labels, or .png without).
-pub fn plot_spl(summaries: &[BenchSummary], path: &std::path::Path) -> Result<(), String> {
-    use plotters::prelude::*;
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    match ext.as_str() {
-        "svg" => draw_spl(
-            SVGBackend::new(path, (900, 500)).into_drawing_area(),
-            summaries,
-            true,
-        ),
-        "png" => draw_spl(
-            BitMapBackend::new(path, (900, 500)).into_drawing_area(),
-            summaries,
-            false,
-        ),
-        other => Err(format!(
-            "unsupported plot format {other:?} (use .svg or .png)"
-        )),
-    }
-}
-
-fn draw_spl<DB: plotters::prelude::DrawingBackend>(
-    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    summaries: &[BenchSummary],
-    labels: bool,
-) -> Result<(), String> {
-    use plotters::prelude::*;
-    let mut maps: Vec<String> = summaries.iter().map(|s| s.map.clone()).collect();
-    maps.dedup();
-    let mut strategies: Vec<String> = summaries.iter().map(|s| s.strategy.clone()).collect();
-    strategies.sort();
-    strategies.dedup();
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-    ];
-    let e = |x: String| x;
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
-    let groups = maps.len().max(1) as f64;
-    let mut builder = ChartBuilder::on(&root);
-    builder.margin(20);
-    if labels {
-        builder
-            .caption("mean SPL per map and strategy", ("sans-serif", 20))
-            .x_label_area_size(40)
-            .y_label_area_size(50);
-    }
-    let mut chart = builder
-        .build_cartesian_2d(0.0..groups, 0.0..1.05)
-        .map_err(|x| e(x.to_string()))?;
-    if labels {
-        let names = maps.clone();
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(maps.len() * 2 + 1)
-            .x_label_formatter(&|x: &f64| {
-                let i = x.floor() as usize;
-                if (x - x.floor() - 0.5).abs() < 0.26 {
-                    names.get(i).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
-            .y_desc("SPL")
-            .draw()
-            .map_err(|x| e(x.to_string()))?;
-    }
-    let width = 0.8 / strategies.len().max(1) as f64;
-    for (si, strategy) in strategies.iter().enumerate() {
-        let colour = colours[si % colours.len()];
-        let bars: Vec<Rectangle<(f64, f64)>> = summaries
-            .iter()
-            .filter(|s| &s.strategy == strategy)
-            .filter_map(|s| {
-                let mi = maps.iter().position(|m| m == &s.map)? as f64;
-                let x0 = mi + 0.1 + si as f64 * width;
-                Some(Rectangle::new(
-                    [(x0, 0.0), (x0 + width * 0.9, s.mean_spl)],
-                    colour.filled(),
-                ))
-            })
-            .collect();
-        let series = chart.draw_series(bars).map_err(|x| e(x.to_string()))?;
-        if labels {
-            series.label(strategy.clone()).legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 10, y + 5)], colour.filled())
-            });
-        }
-    }
-    if labels {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|x| e(x.to_string()))?;
-    }
-    root.present().map_err(|x| e(x.to_string()))
 }
 
 /// A square grid floor plan of about `nodes` junctions 10 m apart, with a named place

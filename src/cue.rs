@@ -273,6 +273,16 @@ pub fn place_name_similarity(read: &str, known: &str) -> f64 {
             return 0.0;
         }
     }
+    // A partial reading of a longer name whose missing words hold an identifier ("TOWER"
+    // for "Tower A", "VISITOR" for "Visitor Lift Lobby A") could be any of its siblings:
+    // no match, however alike the spelling.
+    if tokens_a.len() < tokens_b.len() && b.starts_with(a.as_str()) {
+        let missing = &tokens_b[tokens_a.len()..];
+        let identifier = |t: &String| t.len() <= 2 || t.chars().any(|c| c.is_ascii_digit());
+        if missing.iter().any(identifier) {
+            return 0.0;
+        }
+    }
     let (short, long) = if a.len() <= b.len() {
         (&a, &b)
     } else {
@@ -293,6 +303,21 @@ pub const PLACE_MATCH_THRESHOLD: f64 = 0.75;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_partial_name_missing_an_identifier_matches_none_of_its_siblings() {
+        assert_eq!(place_name_similarity("TOWER", "Tower A"), 0.0);
+        assert_eq!(
+            place_name_similarity("VISITOR", "Visitor Lift Lobby A"),
+            0.0
+        );
+        assert_eq!(place_name_similarity("EXIT", "Exit 11"), 0.0);
+        // Decorated or whole names still match, and a partial name with no identifier
+        // missing still does.
+        assert!(place_name_similarity("TOWER A(CLINICS)", "Tower A") >= 0.85);
+        assert!(place_name_similarity("VISITOR LIFT LOBBY A", "Visitor Lift Lobby A") >= 0.99);
+        assert!(place_name_similarity("EMERGENCY", "Emergency Department") >= 0.75);
+    }
 
     #[test]
     fn direction_labels_parse_loosely() {

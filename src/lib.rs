@@ -9,6 +9,7 @@ pub mod cli;
 pub mod cue;
 pub mod eval;
 pub mod floorplan;
+pub mod font;
 pub mod geometry;
 pub mod limits;
 pub mod mission;

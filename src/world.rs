@@ -146,6 +146,48 @@ pub enum WorldRequest {
     GroundTruth,
 }
 
+impl WorldRequest {
+    /// The request in words, for messages (a replay's divergence).
+    pub fn describe(&self) -> String {
+        match self {
+            WorldRequest::Localize => "where am I, and which corridors leave here".into(),
+            WorldRequest::Sightings => "which signs are in view".into(),
+            WorldRequest::PlacePlates => "read the door plates here".into(),
+            WorldRequest::Drive { command, dt_s } => {
+                format!("{} for {dt_s} s", command.describe())
+            }
+            WorldRequest::Stop => "stop all motion".into(),
+            WorldRequest::ReadSign { track_id } => format!("read board {track_id}"),
+            WorldRequest::GroundTruth => "the true pose (scoring)".into(),
+        }
+    }
+}
+
+impl MotionCommand {
+    /// The command in words.
+    pub fn describe(&self) -> String {
+        match self {
+            MotionCommand::TakeOpening {
+                opening,
+                expect_m: None,
+            } => format!("take opening {opening}"),
+            MotionCommand::TakeOpening {
+                opening,
+                expect_m: Some(m),
+            } => format!("take opening {opening} (next junction expected {m:.1} m on)"),
+            MotionCommand::DriveToPose {
+                x_m,
+                y_m,
+                heading_rad,
+            } => format!(
+                "drive to ({x_m:.2}, {y_m:.2}) m heading {:.0} deg (odometry frame)",
+                heading_rad.to_degrees()
+            ),
+            MotionCommand::RejoinNearest => "drive back to the nearest junction".into(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "response", rename_all = "snake_case")]
 pub enum WorldResponse {

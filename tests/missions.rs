@@ -347,10 +347,7 @@ fn bad_input_exits_2_with_a_reason() {
         ),
         (vec!["mission", "--goal", "Tower Z"], "unknown goal"),
         (vec!["mission", "--start", "424242"], "no route node"),
-        (
-            vec!["mission", "--perception", "psychic"],
-            "unknown perception",
-        ),
+        (vec!["mission", "--perception", "psychic"], "rendered)"),
         (vec!["mission", "--max-time-s=-5"], "max-time-s"),
         (vec!["mission", "--strategy", "teleport"], "invalid value"),
         (
@@ -411,11 +408,24 @@ fn render_tick_log_and_tree_show_write_what_they_say() {
             .unwrap(),
     )
     .unwrap();
-    for key in ["tick", "action", "status", "halted"] {
+    for key in ["tick", "t_s", "action", "status", "halted"] {
         assert!(first.get(key).is_some(), "tick log lacks {key}");
     }
     let dot = signnav(&["tree", "show"]);
-    assert!(String::from_utf8_lossy(&dot.stdout).starts_with("digraph"));
+    let dot = String::from_utf8_lossy(&dot.stdout).to_string();
+    assert!(dot.starts_with("digraph"));
+    // The tick log's node numbers are the `#n` labels of `tree show`.
+    let log_text = std::fs::read_to_string(&log).unwrap();
+    let mut last_t = 0.0;
+    for line in log_text.lines() {
+        let e: serde_json::Value = serde_json::from_str(line).unwrap();
+        let label = format!("#{} {}", e["node"], e["action"].as_str().unwrap());
+        assert!(dot.contains(&label), "tree show has no node {label:?}");
+        let t = e["t_s"].as_f64().unwrap();
+        assert!(t >= last_t, "tick log time goes back: {t} after {last_t}");
+        last_t = t;
+    }
+    assert!(last_t > 10.0, "the tick log spans {last_t} s");
 }
 
 proptest::proptest! {
@@ -512,6 +522,29 @@ fn mistyped_goals_and_maps_get_suggestions_and_map_places_lists_the_goals() {
         said.contains("did you mean maps/hospital.geojson?"),
         "{said}"
     );
+    // What a goal resolved to is said; a name that begins one place only is that place,
+    // one that begins several is refused with them named.
+    let typo = signnav(&["mission", "--goal", "Towr B", "--max-time-s", "1"]);
+    let said = String::from_utf8_lossy(&typo.stderr);
+    assert!(
+        said.contains(r#"goal "Towr B" resolved to "Tower B" (similarity"#),
+        "{said}"
+    );
+    let prefix = signnav(&["mission", "--goal", "Visitor", "--max-time-s", "1"]);
+    let said = String::from_utf8_lossy(&prefix.stderr);
+    assert!(
+        said.contains(r#"resolved to "Visitor Lift Lobby A""#),
+        "{said}"
+    );
+    let ambiguous = signnav(&["mission", "--goal", "Tower"]);
+    assert_eq!(ambiguous.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&ambiguous.stderr);
+    assert!(
+        said.contains("ambiguous") && said.contains("Tower A, Tower B, Tower C"),
+        "{said}"
+    );
+    let nonsense = signnav(&["mission", "--goal", "Qqqq"]);
+    assert_eq!(nonsense.status.code(), Some(2));
     let places = signnav(&["map", "places", "maps/mall.geojson", "--json"]);
     assert!(places.status.success());
     let names: Vec<String> = String::from_utf8_lossy(&places.stdout)

@@ -603,3 +603,53 @@ fn the_replay_server_reads_a_small_misread_crop_as_its_board() {
         assert!(stdout.contains("COMMUNITY"), "{crop}: {stdout}");
     }
 }
+
+/// A word of a place name on its own ("TOWER", "VISITOR", as OCR reads a board cut by the
+/// frame or a banner) names none of the places it begins: "Tower A", "Tower B", "Tower C"
+/// and "Visitor Lift Lobby A" differ in an identifier the frame did not show. The whole
+/// name still matches.
+#[test]
+fn the_trigger_does_not_take_a_partial_name_for_a_place_with_an_identifier() {
+    let plan = hospital();
+    let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
+    let mut trigger = SignTrigger::new(OcrEngine::load(&models()).unwrap(), places);
+    let partial = on_wall(
+        &render_board(&board(&["TOWER", "VISITOR"], [1.6, 0.6]), 900),
+        90,
+    );
+    let decision = trigger.decide(&partial).unwrap();
+    let read: Vec<&str> = decision.lines.iter().map(|l| l.text.as_str()).collect();
+    assert!(
+        read.iter().any(|t| t.contains("TOWER")) && read.iter().any(|t| t.contains("VISITOR")),
+        "OCR read {read:?}"
+    );
+    assert!(
+        decision.places_seen.is_empty(),
+        "partial names matched {:?}",
+        decision
+            .places_seen
+            .iter()
+            .map(|p| (&p.place, &p.text, p.score))
+            .collect::<Vec<_>>()
+    );
+    trigger.reset();
+    let whole = on_wall(
+        &render_board(
+            &board(&["TOWER B", "VISITOR LIFT LOBBY A"], [1.6, 0.6]),
+            900,
+        ),
+        90,
+    );
+    let decision = trigger.decide(&whole).unwrap();
+    let seen: Vec<&str> = decision
+        .places_seen
+        .iter()
+        .map(|p| p.place.as_str())
+        .collect();
+    assert!(
+        seen.contains(&"Tower B")
+            && seen.contains(&"Visitor Lift Lobby A")
+            && !seen.contains(&"Tower A"),
+        "{seen:?}"
+    );
+}

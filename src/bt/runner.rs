@@ -28,7 +28,10 @@ pub trait ActionExecutor {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TickLogEntry {
     pub tick: u64,
-    /// Preorder number of the action node in the tree.
+    /// Simulated (or robot) time when the tick began, seconds.
+    pub t_s: f64,
+    /// Number of the action node, counting actions in preorder: `tree show` labels each
+    /// action `#n` with it.
     pub node: u32,
     pub action: Action,
     /// `success`, `failure`, `running`, or for halts the status it had (`running`).
@@ -48,6 +51,8 @@ pub struct TreeRunner {
     node_actions: Vec<Action>,
     running: BTreeMap<u32, Action>,
     tick: u64,
+    /// Time ticked so far (the sum of `dt_s`), seconds.
+    elapsed_s: f64,
     log: Option<Vec<TickLogEntry>>,
     livelocked: bool,
     finished: Option<Status>,
@@ -63,6 +68,7 @@ impl TreeRunner {
             node_actions,
             running: BTreeMap::new(),
             tick: 0,
+            elapsed_s: 0.0,
             log: keep_log.then(Vec::new),
             livelocked: false,
             finished: None,
@@ -76,6 +82,8 @@ impl TreeRunner {
         }
         self.tick += 1;
         let tick = self.tick;
+        let started_s = (self.elapsed_s * 1000.0).round() / 1000.0;
+        self.elapsed_s += dt_s.max(0.0);
         let mut ticked: BTreeMap<u32, Status> = BTreeMap::new();
         let mut calls = 0usize;
         let mut livelocked = false;
@@ -96,6 +104,7 @@ impl TreeRunner {
                 if let Some(log) = log.as_mut() {
                     log.push(TickLogEntry {
                         tick,
+                        t_s: started_s,
                         node,
                         action,
                         status,
@@ -140,6 +149,7 @@ impl TreeRunner {
         if let Some(log) = self.log.as_mut() {
             log.push(TickLogEntry {
                 tick: self.tick,
+                t_s: (self.elapsed_s * 1000.0).round() / 1000.0,
                 node,
                 action,
                 status: Status::Running,

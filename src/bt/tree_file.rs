@@ -130,24 +130,36 @@ fn composite(children: &[Behavior<Action>], path: &str, problems: &mut Vec<Strin
 pub fn to_dot(tree: &Behavior<Action>) -> String {
     let mut out =
         String::from("digraph behavior_tree {\n  rankdir=TB;\n  node [fontname=\"Helvetica\"];\n");
-    let mut next_id = 0usize;
-    dot_node(tree, None, "", &mut next_id, &mut out);
+    let mut ids = DotIds::default();
+    dot_node(tree, None, "", &mut ids, &mut out);
     out.push_str("}\n");
     out
+}
+
+/// Node ids of the DOT graph, and the action numbers the tick log uses (actions counted
+/// in the same preorder as `TreeRunner` numbers them).
+#[derive(Default)]
+struct DotIds {
+    next_node: usize,
+    next_action: u32,
 }
 
 fn dot_node(
     b: &Behavior<Action>,
     parent: Option<usize>,
     edge_label: &str,
-    next_id: &mut usize,
+    ids: &mut DotIds,
     out: &mut String,
 ) {
-    let id = *next_id;
-    *next_id += 1;
+    let id = ids.next_node;
+    ids.next_node += 1;
     let (label, shape, children): (String, &str, Vec<(&Behavior<Action>, &str)>) = match b {
         Behavior::Action(a) => (
-            a.name().to_string(),
+            {
+                let n = ids.next_action;
+                ids.next_action += 1;
+                format!("#{n} {}", a.name())
+            },
             if a.is_motion() {
                 "ellipse\", style=\"bold"
             } else {
@@ -217,7 +229,7 @@ fn dot_node(
         }
     }
     for (c, l) in children {
-        dot_node(c, Some(id), l, next_id, out);
+        dot_node(c, Some(id), l, ids, out);
     }
 }
 

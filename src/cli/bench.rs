@@ -1,7 +1,9 @@
 //! `signnav bench`: navigation benchmark over maps and strategies.
 
 use super::{write_output, BadInput, Outcome};
-use crate::bench::{run_episodes, sample_episodes, summarize, BenchSummary};
+use crate::bench::{
+    run_episodes, run_episodes_reporting, sample_episodes, summarize, BenchSummary, EpisodeSetup,
+};
 use crate::bt::{default_tree, load_tree_file};
 use crate::floorplan::FloorPlan;
 use crate::mission::Strategy;
@@ -16,13 +18,16 @@ pub struct BenchArgs {
     /// A floor plan file or a folder of `*.geojson` files.
     #[arg(long, default_value = "maps")]
     pub maps: PathBuf,
+    /// Random start/goal episodes per map, strategy and sensor model (1 to 100,000).
     #[arg(long, default_value_t = 50)]
     pub episodes: usize,
+    /// Seed of the episodes' starts, goals and noise: the same seed gives the same table.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Strategies to compare (repeat the flag); default: signs, explore and oracle.
+    /// Strategies to compare (repeat the flag); default: signs, mapless, explore and oracle.
     #[arg(long, value_enum)]
     pub strategy: Vec<Strategy>,
+    /// Simulated perception: oracle, recorded, noisy (default) or noisy-uncalibrated.
     #[arg(long, default_value = "noisy")]
     pub perception: String,
     /// Simulated sensors (repeat to compare): `noisy` (the default: drifting odometry,
@@ -30,8 +35,10 @@ pub struct BenchArgs {
     /// with the openings read from a laser scan of the plan's corridors) or `ideal`.
     #[arg(long, value_enum)]
     pub sensors: Vec<crate::sim::Sensors>,
+    /// Simulated time limit per episode, seconds.
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
+    /// Behaviour tree (JSON) every episode runs; default: trees/default.json (embedded).
     #[arg(long)]
     pub tree: Option<PathBuf>,
     /// Write all summaries and per-episode reports as JSON.
@@ -58,6 +65,7 @@ pub struct BenchArgs {
 const MAX_GENERATED: usize = 10_000;
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    super::mission::check_output_paths(&[("--out", &args.out), ("--plot", &args.plot)])?;
     crate::limits::count(
         "--episodes",
         args.episodes,
@@ -128,6 +136,8 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     print_header();
+    let runs = files.len() * strategies.len() * sensor_choices.len();
+    let mut run_index = 0;
     for file in &files {
         let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
         let episodes = sample_episodes(&plan, args.episodes, args.seed);
@@ -135,34 +145,58 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
+            run_index += 1;
+            let label = format!(
+                "{} / {} / {} sensors",
+                plan.name,
+                strategy.name(),
+                sensors.name()
+            );
+            // A bar on a terminal; indicatif draws nothing when stderr is not one.
+            let bar = (!quiet).then(|| {
+                let bar = indicatif::ProgressBar::new(episodes.len() as u64);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{prefix} [{bar:30}] {pos}/{len} episodes {elapsed}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                bar.set_prefix(format!("[{run_index}/{runs}] {label}"));
+                bar
+            });
             let started = Instant::now();
-            let reports = run_episodes(
+            let reports = run_episodes_reporting(
                 &plan,
                 &tree,
-                &episodes,
-                strategy,
-                &args.perception,
-                sensors,
-                args.max_time_s,
+                &EpisodeSetup {
+                    episodes: &episodes,
+                    strategy,
+                    perception: &args.perception,
+                    sensors,
+                    max_time_s: args.max_time_s,
+                },
+                &|| {
+                    if let Some(bar) = &bar {
+                        bar.inc(1);
+                    }
+                },
             )
             .map_err(BadInput)?;
+            if let Some(bar) = bar {
+                bar.finish_and_clear();
+            }
             let wall = started.elapsed().as_secs_f64();
             let s = summarize(&plan.name, strategy, &args.perception, sensors, &reports);
             print_row(&s, wall);
             if !quiet {
-                for r in reports.iter().filter(|r| !r.success).take(3) {
-                    eprintln!(
-                        "  failed: goal {:?} from node {} seed {}: {}",
-                        r.goal, r.start_node, r.seed, r.stop_reason
-                    );
-                }
+                report_failures(file, &label, &reports, strategy, sensors, &args.perception);
             }
             all.push(serde_json::json!({"summary": s, "episodes": reports}));
             summaries.push(s);
         }
     }
     if let Some(plot) = &args.plot {
-        crate::bench::plot_spl(&summaries, plot)
+        crate::render::bench_plot::plot_bench(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {
@@ -204,6 +238,39 @@ fn choices(args: &BenchArgs) -> anyhow::Result<Choices> {
         args.sensors.clone()
     };
     Ok((tree, strategies, sensors))
+}
+
+/// The first failures of a run, each with the command that reruns it, and how many more.
+fn report_failures(
+    map: &std::path::Path,
+    label: &str,
+    reports: &[crate::mission::report::MissionReport],
+    strategy: Strategy,
+    sensors: crate::sim::Sensors,
+    perception: &str,
+) {
+    const SHOWN: usize = 3;
+    let failed: Vec<_> = reports.iter().filter(|r| !r.success).collect();
+    for r in failed.iter().take(SHOWN) {
+        eprintln!(
+            "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: signnav mission \
+             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
+            r.goal,
+            r.start_node,
+            r.seed,
+            r.stop_reason,
+            map.display(),
+            r.goal,
+            r.start_node,
+            r.seed,
+            strategy.name(),
+            sensors.name(),
+            perception
+        );
+    }
+    if failed.len() > SHOWN {
+        eprintln!("  ... and {} more failed ({label})", failed.len() - SHOWN);
+    }
 }
 
 fn print_header() {
@@ -402,7 +469,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         }
     }
     if let Some(plot) = &args.plot {
-        crate::bench::plot_spl(&summaries, plot)
+        crate::render::bench_plot::plot_bench(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {

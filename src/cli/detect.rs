@@ -28,6 +28,7 @@ pub struct DetectArgs {
     /// Images to detect signs in.
     #[arg(required = true)]
     pub images: Vec<PathBuf>,
+    /// builtin (classical board detector), onnx (a model named by --onnx-config) or vlm (asks the endpoint for boxes).
     #[arg(long, value_enum, default_value_t = DetectorKind::Builtin)]
     pub detector: DetectorKind,
     /// TOML with the ONNX detector's settings (model, image_input, input_width,

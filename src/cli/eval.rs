@@ -23,13 +23,16 @@ pub enum SymbolSimilarity {
 pub enum EvalCommand {
     /// Cue precision, recall and per-sign success on sign crops.
     Recognition {
+        /// Ground truth: the released annotations (e.g. `fixtures/sign-understanding/gt_annotation.json`).
         #[arg(long)]
         gt: PathBuf,
+        /// Predictions: one parser answer per crop, in the released predictions' format.
         #[arg(long)]
         pred: PathBuf,
         /// Crops to leave out, one `<key>.jpg` per line.
         #[arg(long)]
         exclude: Option<PathBuf>,
+        /// How symbol names are compared: MiniLM embeddings where the model is fetched (auto), or char-set Jaccard.
         #[arg(long, value_enum, default_value_t = SymbolSimilarity::Auto)]
         symbol_sim: SymbolSimilarity,
         /// The corrected rules instead of the original ones.
@@ -38,11 +41,13 @@ pub enum EvalCommand {
         /// Both the original and the corrected rules.
         #[arg(long, conflicts_with = "strict")]
         both: bool,
+        /// Print the scores as JSON.
         #[arg(long)]
         json: bool,
     },
     /// COCO-style AP and AR of sign detections (as pycocotools computes them).
     Detection {
+        /// Ground-truth boxes (the released detection annotations).
         #[arg(long)]
         gt: PathBuf,
         /// Detections: `[{"image": "<file name>", "bbox": [...], "score": s}]`.
@@ -54,15 +59,19 @@ pub enum EvalCommand {
         /// Box layout of the ground truth (the released file uses cxcywh).
         #[arg(long, value_enum, default_value = "cxcywh")]
         gt_box_format: crate::eval::detection::BoxFormat,
+        /// Print the scores as JSON.
         #[arg(long)]
         json: bool,
     },
     /// Estimate the simulator's noisy perception model from a parser's answers.
     Calibrate {
+        /// Ground truth: the released annotations.
         #[arg(long)]
         gt: PathBuf,
+        /// The parser's answers to calibrate on, in the released predictions' format.
         #[arg(long)]
         pred: PathBuf,
+        /// Crops to leave out, one `<key>.jpg` per line.
         #[arg(long)]
         exclude: Option<PathBuf>,
         /// Write the model (the format `noisy` perception reads).
@@ -74,21 +83,26 @@ pub enum EvalCommand {
     },
     /// Per-sign precision and recall of detection + parsing, from matched detections.
     FullPipeline {
+        /// Ground truth: the released annotations.
         #[arg(long)]
         gt: PathBuf,
+        /// Detections matched to ground-truth boxes, with the parser's answer for each (the released full-pipeline format).
         #[arg(long)]
         matched: PathBuf,
         /// Whole images to leave out, one file name per line.
         #[arg(long)]
         exclude: Option<PathBuf>,
+        /// Smallest IoU at which a detection counts as the ground-truth board.
         #[arg(long, default_value_t = 0.5)]
         min_iou: f64,
+        /// The corrected rules instead of the original ones.
         #[arg(long)]
         strict: bool,
         /// Symbol name similarity: MiniLM embeddings where the model is fetched (auto),
         /// or char-set Jaccard.
         #[arg(long, value_enum, default_value_t = SymbolSimilarity::Auto)]
         symbol_sim: SymbolSimilarity,
+        /// Print the scores as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -182,6 +196,13 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             let gt_json = read_json(&gt)?;
             let pred_json = read_json(&pred)?;
             let excluded = read_list(&exclude)?;
+            if exclude.is_none() {
+                eprintln!(
+                    "note: no --exclude, so every annotated crop is scored; the paper leaves \
+                     some out (162 signs of the released set): add --exclude \
+                     fixtures/sign-understanding/recognition-exclude-imgs.txt"
+                );
+            }
             let modes: Vec<bool> = if both {
                 vec![false, true]
             } else {

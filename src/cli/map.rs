@@ -11,6 +11,7 @@ use std::path::PathBuf;
 pub enum MapCommand {
     /// Validate a floor plan and summarise it; exit 2 with the reasons when it is bad.
     Check {
+        /// The floor plan (GeoJSON, docs/FORMATS.md section 2).
         file: PathBuf,
         /// Print the summary as JSON.
         #[arg(long)]
@@ -18,7 +19,9 @@ pub enum MapCommand {
     },
     /// Place signs at the junctions of a graph that has none.
     Signage {
+        /// The floor plan to place boards on (GeoJSON).
         file: PathBuf,
+        /// Where to write the floor plan with its boards.
         #[arg(long)]
         out: PathBuf,
         /// Places listed per board, nearest first.
@@ -33,6 +36,7 @@ pub enum MapCommand {
     /// List the places of a floor plan: name, level, category, aliases (the goals a
     /// mission accepts).
     Places {
+        /// The floor plan (GeoJSON).
         file: PathBuf,
         /// As JSON lines.
         #[arg(long)]
@@ -43,8 +47,10 @@ pub enum MapCommand {
 /// `signnav map generate`: every feature has a flag; `--mixed` draws them all from the seed.
 #[derive(clap::Args, Debug)]
 pub struct GenerateArgs {
+    /// Where to write the floor plan (GeoJSON).
     #[arg(long)]
     pub out: PathBuf,
+    /// Seed of the building: the same seed and flags give the same file.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Draw size, levels, layout and every feature from the seed (the flags below are
@@ -54,8 +60,10 @@ pub struct GenerateArgs {
     /// Corridor junctions over all levels (4 to 5,000).
     #[arg(long, default_value_t = 40)]
     pub junctions: usize,
+    /// Levels (floors), joined by lifts and stairs.
     #[arg(long, default_value_t = 1)]
     pub levels: usize,
+    /// Corridor layout: grid or irregular.
     #[arg(long, value_enum, default_value_t = crate::floorplan::generate::Layout::Grid)]
     pub layout: crate::floorplan::generate::Layout,
     /// Open halls per level.
@@ -67,6 +75,7 @@ pub struct GenerateArgs {
     /// Share of junctions with a dead-end spur.
     #[arg(long, default_value_t = 0.1)]
     pub dead_ends: f64,
+    /// Places (doors of shops, wards...) per junction, on average.
     #[arg(long, default_value_t = 0.4)]
     pub places_per_junction: f64,
     /// Share of places whose door lies on a corridor's own line.

@@ -31,6 +31,7 @@ pub struct MissionArgs {
     /// node's first walkable edge.
     #[arg(long)]
     pub heading_deg: Option<f64>,
+    /// Seed of every random draw (sensor noise, perception errors): the same seed gives the same mission.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// oracle, recorded, noisy, noisy-uncalibrated, vlm (needs --endpoint or a key), or
@@ -48,8 +49,10 @@ pub struct MissionArgs {
     pub frames: Option<PathBuf>,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
+    /// How the robot finds its way: signs (localize on the floor plan from what it senses), mapless (follow cues, no plan), explore (read no signs) or oracle (told its start).
     #[arg(long, value_enum, default_value_t = Strategy::Signs)]
     pub strategy: Strategy,
+    /// Stop after this much simulated time, seconds; the report says `timeout`.
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
     /// Stop after this much wall-clock time, seconds (a slow VLM or camera cannot hold
@@ -65,6 +68,10 @@ pub struct MissionArgs {
     /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
     #[arg(long)]
     pub render: Option<PathBuf>,
+    /// Draw how the belief narrowed, one panel per update, and the robot's own map
+    /// (.svg or .png).
+    #[arg(long)]
+    pub render_belief: Option<PathBuf>,
     /// Write a JSON-lines tick log (tick, action, status, halted).
     #[arg(long)]
     pub tick_log: Option<PathBuf>,
@@ -82,17 +89,14 @@ pub struct MissionArgs {
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    for (flag, path) in [
+    check_output_paths(&[
         ("--report", &args.report),
         ("--render", &args.render),
+        ("--render-belief", &args.render_belief),
         ("--tick-log", &args.tick_log),
         ("--record", &args.record),
         ("--map-out", &args.map_out),
-    ] {
-        if let Some(path) = path {
-            check_output_path(flag, path)?;
-        }
-    }
+    ])?;
     let loaded = load_map(args.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -103,6 +107,22 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         return Err(BadInput(format!(
             "--max-time-s must be a positive number of seconds, got {}",
             args.max_time_s
+        ))
+        .into());
+    }
+    const PERCEPTIONS: [&str; 6] = [
+        "oracle",
+        "recorded",
+        "noisy",
+        "noisy-uncalibrated",
+        "vlm",
+        "rendered",
+    ];
+    if !PERCEPTIONS.contains(&args.perception.as_str()) {
+        return Err(BadInput(format!(
+            "unknown --perception {:?} (expected {})",
+            args.perception,
+            PERCEPTIONS.join(", ")
         ))
         .into());
     }
@@ -164,6 +184,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         None => crate::mission::default_heading_rad(&plan, start_node),
     };
     let mut config = MissionConfig::new(&args.goal, start_node);
+    config.keep_belief_snapshots = args.render_belief.is_some();
     config.seed = args.seed;
     config.strategy = args.strategy;
     config.perception = if rendered {
@@ -176,6 +197,13 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.start_yaw_deg = heading_rad.to_degrees();
     let mut sim_config = SimConfig::default();
     args.sensors.apply(&mut sim_config);
+    warn_when_the_time_limit_cannot_be_met(
+        &plan,
+        goal_place,
+        start_node,
+        sim_config.speed_mps,
+        args.max_time_s,
+    );
     let mut world = SimWorld::new(
         Arc::clone(&plan),
         sim_config,
@@ -238,10 +266,35 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         &plan,
         outcome,
         &args.report,
-        &args.render,
+        Pictures {
+            mission: &args.render,
+            belief: &args.render_belief,
+        },
         &stream_errors,
         quiet,
     )
+}
+
+/// The output paths of a run, checked before it starts: pictures (`--render`, `--plot`) must
+/// be `.svg` or `.png`, every path must be writable.
+pub(crate) fn check_output_paths(paths: &[(&str, &Option<PathBuf>)]) -> Result<(), BadInput> {
+    for (flag, path) in paths {
+        let Some(path) = path else { continue };
+        if matches!(*flag, "--render" | "--render-belief" | "--plot") {
+            let ext = path
+                .extension()
+                .map(|e| e.to_string_lossy().to_ascii_lowercase())
+                .unwrap_or_default();
+            if ext != "svg" && ext != "png" {
+                return Err(BadInput(format!(
+                    "{flag} {}: pictures are .svg or .png",
+                    path.display()
+                )));
+            }
+        }
+        check_output_path(flag, path)?;
+    }
+    Ok(())
 }
 
 /// An output path given by a flag, checked before the run: a run must not be lost to a
@@ -348,11 +401,17 @@ pub(crate) fn stream_outputs<W: crate::world::World>(
 
 /// Writes what a finished mission produced (the report, the picture; recording and tick
 /// log were streamed); shared by `mission`, `replay` and `ros mission`.
+/// The pictures a run was asked for (`--render`, `--render-belief`).
+pub(crate) struct Pictures<'a> {
+    pub mission: &'a Option<PathBuf>,
+    pub belief: &'a Option<PathBuf>,
+}
+
 pub(crate) fn finish(
     plan: &FloorPlan,
     outcome: MissionOutcome,
     report: &Option<PathBuf>,
-    render: &Option<PathBuf>,
+    pictures: Pictures<'_>,
     stream_errors: &StreamErrors,
     quiet: bool,
 ) -> anyhow::Result<Outcome> {
@@ -360,9 +419,19 @@ pub(crate) fn finish(
     if let Some(path) = report {
         write_output(path, &serde_json::to_string_pretty(r)?)?;
     }
-    if let Some(path) = render {
+    if let Some(path) = pictures.mission {
         crate::render::render_mission(plan, r, &outcome.observations, path)
             .with_context(|| format!("rendering {}", path.display()))?;
+    }
+    if let Some(path) = pictures.belief {
+        crate::render::belief::render_belief(
+            plan,
+            r,
+            &outcome.belief_snapshots,
+            &outcome.topomap,
+            path,
+        )
+        .with_context(|| format!("rendering {}", path.display()))?;
     }
     if !quiet {
         let scored = if r.start_unknown {
@@ -389,6 +458,27 @@ pub(crate) fn finish(
     })
 }
 
+/// Warns before the run when even the shortest way at top speed takes longer than the
+/// time limit: the mission would only time out.
+fn warn_when_the_time_limit_cannot_be_met(
+    plan: &FloorPlan,
+    goal_place: usize,
+    start_node: usize,
+    speed_mps: f64,
+    max_time_s: f64,
+) {
+    let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(goal_place))[start_node];
+    let least_s = shortest_m / speed_mps.max(1e-9);
+    if least_s.is_finite() && least_s > max_time_s {
+        eprintln!(
+            "warning: the shortest way to {:?} is {shortest_m:.0} m, at least {least_s:.0} s at \
+             {speed_mps} m/s: --max-time-s {max_time_s} cannot be met (give --max-time-s {})",
+            plan.places[goal_place].name,
+            (least_s * 3.0 / 100.0).ceil() * 100.0
+        );
+    }
+}
+
 /// Says what a goal name resolved to when it was not an exact name, and when several
 /// places share the name (any of them is the goal: the robot goes to the nearest).
 fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
@@ -396,7 +486,11 @@ fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
     let key = crate::cue::normalize_place_name(name);
     if crate::cue::normalize_place_name(goal) != key {
         let score = crate::cue::place_name_similarity(goal, name);
-        eprintln!("goal {goal:?} resolved to {name:?} (similarity {score:.2})");
+        if score >= crate::cue::PLACE_MATCH_THRESHOLD {
+            eprintln!("goal {goal:?} resolved to {name:?} (similarity {score:.2})");
+        } else {
+            eprintln!("goal {goal:?} resolved to {name:?} (the only place whose name begins so)");
+        }
     }
     let same = plan
         .places

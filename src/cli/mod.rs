@@ -72,6 +72,34 @@ enum Command {
     Ros(ros::RosCommand),
     /// Serve recorded VLM answers over the OpenAI and Gemini wire formats.
     VlmReplay(vlm_replay::VlmReplayArgs),
+    /// (Not in this build: needs the `ros` feature.)
+    #[cfg(not(feature = "ros"))]
+    #[command(hide = true, disable_help_flag = true)]
+    SimRobot(WithoutRos),
+    /// (Not in this build: needs the `ros` feature.)
+    #[cfg(not(feature = "ros"))]
+    #[command(hide = true, disable_help_flag = true)]
+    Ros(WithoutRos),
+}
+
+/// The arguments of a ROS subcommand in a build without ROS: taken as they come, so the
+/// user hears how to build it rather than "unrecognized subcommand".
+#[cfg(not(feature = "ros"))]
+#[derive(clap::Args)]
+struct WithoutRos {
+    /// Whatever was given.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    rest: Vec<String>,
+}
+
+#[cfg(not(feature = "ros"))]
+fn without_ros() -> anyhow::Result<Outcome> {
+    Err(BadInput(
+        "this signnav was built without ROS 2: build it with `cargo build --release --features ros` \
+         (or `cargo install --path . --features ros`)"
+            .into(),
+    )
+    .into())
 }
 
 /// Bad input from the user: exit status 2 with the reason.
@@ -117,6 +145,8 @@ pub fn main() -> ExitCode {
         Command::SimRobot(args) => sim_robot::run(args, cli.quiet),
         #[cfg(feature = "ros")]
         Command::Ros(cmd) => ros::run(cmd, cli.quiet),
+        #[cfg(not(feature = "ros"))]
+        Command::SimRobot(_) | Command::Ros(_) => without_ros(),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
@@ -255,4 +285,42 @@ pub(crate) fn stop_on_signal() -> std::sync::Arc<std::sync::atomic::AtomicBool> 
         tracing::warn!("no signal handler ({e}): Ctrl-C will end the run without a summary");
     }
     stop
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every flag and positional of every subcommand says what it is for.
+    #[test]
+    fn every_argument_of_every_subcommand_has_help() {
+        fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id == "help" || id == "version" {
+                    continue;
+                }
+                let said = arg
+                    .get_help()
+                    .or(arg.get_long_help())
+                    .is_some_and(|h| !h.to_string().trim().is_empty());
+                if !said {
+                    missing.push(format!("{path} --{id}"));
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                if sub.get_name() == "help" {
+                    continue;
+                }
+                if sub.get_about().is_none() {
+                    missing.push(format!("{path} {} (no about)", sub.get_name()));
+                }
+                walk(sub, &format!("{path} {}", sub.get_name()), missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "signnav", &mut missing);
+        assert!(missing.is_empty(), "no help for:\n{}", missing.join("\n"));
+    }
 }

@@ -20,11 +20,13 @@ pub struct VlmArgs {
     /// Base URL, e.g. http://127.0.0.1:8000/v1 for a local vLLM or `signnav vlm-replay`.
     #[arg(long)]
     pub endpoint: Option<String>,
+    /// Model name as the endpoint knows it (e.g. gemini-2.0-flash, gpt-4o).
     #[arg(long)]
     pub model: Option<String>,
     /// Answers sampled and voted per sign (default 5).
     #[arg(long)]
     pub samples: Option<usize>,
+    /// Sampling temperature of each answer (default 0.4: the votes need varied samples).
     #[arg(long)]
     pub temperature: Option<f64>,
     /// Per-request timeout in seconds.

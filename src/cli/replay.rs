@@ -1,6 +1,6 @@
 //! `signnav replay`: re-run the tree and map offline on a recording.
 
-use super::mission::{check_output_path, finish, print_progress, stream_outputs, StreamErrors};
+use super::mission::{check_output_paths, finish, print_progress, stream_outputs, StreamErrors};
 use super::{load_map, BadInput, Outcome};
 use crate::bt::load_tree_file;
 use crate::mission::{Mission, MissionConfig};
@@ -21,24 +21,27 @@ pub struct ReplayArgs {
     /// Tree to replay instead of the recorded one.
     #[arg(long)]
     pub tree: Option<PathBuf>,
+    /// Write the replayed report (JSON) to FILE, or `-` for stdout.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Draw the replayed mission (.svg or .png).
     #[arg(long)]
     pub render: Option<PathBuf>,
+    /// Draw how the replayed belief narrowed, and the robot's own map (.svg or .png).
+    #[arg(long)]
+    pub render_belief: Option<PathBuf>,
+    /// Write a JSON-lines tick log of the replay (tick, simulated time, action, status).
     #[arg(long)]
     pub tick_log: Option<PathBuf>,
 }
 
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    for (flag, path) in [
+    check_output_paths(&[
         ("--report", &args.report),
         ("--render", &args.render),
+        ("--render-belief", &args.render_belief),
         ("--tick-log", &args.tick_log),
-    ] {
-        if let Some(path) = path {
-            check_output_path(flag, path)?;
-        }
-    }
+    ])?;
     let file = std::fs::File::open(&args.file)
         .map_err(|e| BadInput(format!("cannot open {}: {e}", args.file.display())))?;
     let recording = Recording::read_from(std::io::BufReader::new(file))
@@ -98,6 +101,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
     })?;
     let mut config = MissionConfig::new(&header.goal, start);
+    config.keep_belief_snapshots = args.render_belief.is_some();
     config.start_known = header.start_known;
     config.seed = header.seed;
     config.strategy = header.strategy;
@@ -118,13 +122,18 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let (outcome, world) = mission.run_returning_world(&tree);
     if !quiet {
         match world.divergences.first() {
-            None => eprintln!("replay: every request matched the recording ({} calls)", recording.calls.len()),
+            None => eprintln!(
+                "replay: every request matched the recording ({} calls)",
+                recording.calls.len()
+            ),
             Some(d) => eprintln!(
-                "replay: diverged from the recording at call {} (recorded tick {}): recorded {:?}, replay asked {:?}; {} divergences in all",
+                "replay: diverged from the recording at call {} (tick {}, {:.1} s): the recording \
+                 asked \"{}\", this replay asked \"{}\"; {} divergences in all",
                 d.call_index,
                 d.recorded_tick,
-                d.expected,
-                d.asked,
+                d.recorded_tick as f64 * header.dt_s,
+                d.expected.describe(),
+                d.asked.describe(),
                 world.divergences.len()
             ),
         }
@@ -134,7 +143,10 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         &plan,
         outcome,
         &args.report,
-        &args.render,
+        super::mission::Pictures {
+            mission: &args.render,
+            belief: &args.render_belief,
+        },
         &stream_errors,
         quiet,
     )

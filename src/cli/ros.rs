@@ -23,46 +23,60 @@ pub enum RosCommand {
 /// The robot's topics, as a driver stack names them by default.
 #[derive(Args, Debug)]
 pub struct RobotTopics {
+    /// Colour camera frames (`sensor_msgs/Image`, rgb8 or bgr8).
     #[arg(long, default_value = "/camera/image_raw")]
     pub image_topic: String,
+    /// Depth frames aligned with the camera (`sensor_msgs/Image`, 16UC1 mm or 32FC1 m).
     #[arg(long, default_value = "/camera/depth/image_raw")]
     pub depth_topic: String,
+    /// The camera's intrinsics (`sensor_msgs/CameraInfo`).
     #[arg(long, default_value = "/camera/camera_info")]
     pub info_topic: String,
+    /// Wheel or visual odometry (`nav_msgs/Odometry`), the robot's own frame.
     #[arg(long, default_value = "/odom")]
     pub odom_topic: String,
     /// The 2D laser scan (`sensor_msgs/LaserScan`) the corridors are read from.
     #[arg(long, default_value = "/scan")]
     pub scan_topic: String,
+    /// Velocity commands out (`geometry_msgs/Twist`).
     #[arg(long, default_value = "/cmd_vel")]
     pub cmd_vel_topic: String,
 }
 
 #[derive(Args, Debug)]
 pub struct GotoArgs {
+    /// Goal x in the goal frame, metres.
     #[arg(long, allow_hyphen_values = true)]
     pub x: f64,
+    /// Goal y in the goal frame, metres.
     #[arg(long, allow_hyphen_values = true)]
     pub y: f64,
+    /// Goal heading, degrees counter-clockwise from the frame's x axis.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw_deg: f64,
     /// Frame of the goal pose: odom, or map (for a robot localized in the map).
     #[arg(long, default_value = "odom")]
     pub frame: String,
+    /// The NavigateToPose action's name.
     #[arg(long, default_value = "/navigate_to_pose")]
     pub action: String,
+    /// Cancel the goal after this many seconds (to try cancellation).
     #[arg(long)]
     pub cancel_after_s: Option<f64>,
+    /// Give up waiting for the result after this many seconds.
     #[arg(long, default_value_t = 60.0)]
     pub timeout_s: f64,
+    /// Only 127.0.0.1: nothing leaves the machine.
     #[arg(long)]
     pub localhost_only: bool,
 }
 
 #[derive(Args, Debug)]
 pub struct WatchArgs {
+    /// Camera frames to watch.
     #[arg(long, default_value = "/camera/image_raw")]
     pub image_topic: String,
+    /// Where each trigger decision is published (with --trigger).
     #[arg(long, default_value = "/signnav/trigger")]
     pub decision_topic: String,
     /// Stop after N frames.
@@ -80,8 +94,10 @@ pub struct WatchArgs {
     /// Floor plan whose place names the trigger looks for.
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Only 127.0.0.1: nothing leaves the machine.
     #[arg(long)]
     pub localhost_only: bool,
+    /// Reliable QoS for the camera topic (default: best-effort sensor data).
     #[arg(long)]
     pub reliable: bool,
 }

@@ -31,8 +31,11 @@ pub struct RosMissionArgs {
     pub parser: String,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
+    /// How the robot finds its way: signs (localize on the floor plan from what it
+    /// senses), mapless (follow cues, no plan) or explore (read no signs).
     #[arg(long, value_enum, default_value_t = Strategy::Signs)]
     pub strategy: Strategy,
+    /// Stop after this many seconds of the robot's time; the report says `timeout`.
     #[arg(long, default_value_t = 600.0)]
     pub max_time_s: f64,
     /// Camera height above the floor, metres (the camera looks level along base_link x).
@@ -56,6 +59,9 @@ pub struct RosMissionArgs {
     /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
     #[arg(long)]
     pub render: Option<PathBuf>,
+    /// Draw how the belief narrowed, and the robot's own map (.svg or .png).
+    #[arg(long)]
+    pub render_belief: Option<PathBuf>,
     /// Record what the robot perceived and did, for `signnav replay` offline.
     #[arg(long)]
     pub record: Option<PathBuf>,
@@ -73,6 +79,12 @@ pub struct RosMissionArgs {
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    super::mission::check_output_paths(&[
+        ("--report", &args.report),
+        ("--render", &args.render),
+        ("--render-belief", &args.render_belief),
+        ("--record", &args.record),
+    ])?;
     let loaded = load_map(args.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -104,6 +116,14 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .find(|&n| plan.is_route_node(n))
         .ok_or_else(|| BadInput(format!("{} has no route node", loaded.label)))?;
     crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
+    if args.strategy == Strategy::Oracle {
+        return Err(BadInput(
+            "--strategy oracle is told where the robot starts, and a ROS mission is not: \
+             use signs, mapless or explore"
+                .into(),
+        )
+        .into());
+    }
     if args.parser != "vlm" {
         return Err(BadInput(format!(
             "--parser {}: a ROS mission reads each crop from its pixels, so the parser is \
@@ -151,6 +171,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ..RosWorldSettings::default()
     };
     let mut config = MissionConfig::new(&args.goal, placeholder_start);
+    config.keep_belief_snapshots = args.render_belief.is_some();
     config.start_known = false;
     config.strategy = args.strategy;
     config.perception = format!("ros+{}", args.parser);
@@ -236,7 +257,10 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         &plan,
         outcome,
         &args.report,
-        &args.render,
+        super::mission::Pictures {
+            mission: &args.render,
+            belief: &args.render_belief,
+        },
         &stream_errors,
         quiet,
     )

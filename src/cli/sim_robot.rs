@@ -148,7 +148,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .map(|at| (x - at.x_m).hypot(y - at.y_m))
             .min_by(f64::total_cmp);
         let at_goal = distance_m.is_some_and(|d| d <= args.goal_radius_m);
-        let shortest_path_m = plan.distances_to(&plan.namesake_access_nodes(place))[node];
+        let shortest_path_m = plan.travel_distances_to(&plan.namesake_access_nodes(place))[node];
         let spl = crate::mission::report::spl(at_goal, shortest_path_m, summary.driven_m);
         let judged = GoalJudgement {
             goal: p.name.clone(),

@@ -12,10 +12,12 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct TriggerArgs {
+    /// Camera frame to test (PNG or JPEG).
     pub image: PathBuf,
     /// Floor plan whose place names the trigger looks for.
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Print the decision and the lines read as JSON.
     #[arg(long)]
     pub json: bool,
 }

@@ -185,6 +185,7 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
                         start_id,
                         end_id,
                         cost_m: cost.unwrap_or(f64::NAN),
+                        length_m: 0.0,
                         walkable,
                         edge_type,
                         points,
@@ -231,8 +232,9 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
         if edge.points.last().is_none_or(|p| !near(p, &b)) {
             edge.points.push(b);
         }
+        edge.length_m = crate::geometry::polyline_length(&edge.points);
         if edge.cost_m.is_nan() {
-            edge.cost_m = crate::geometry::polyline_length(&edge.points);
+            edge.cost_m = edge.length_m;
         }
         edges.push(edge);
     }

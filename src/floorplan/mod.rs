@@ -41,7 +41,11 @@ pub struct FloorEdge {
     pub id: i64,
     pub start_id: i64,
     pub end_id: i64,
+    /// The route cost (Nav2's `cost`; the geometric length where absent): what planning
+    /// minimises.
     pub cost_m: f64,
+    /// Length of the geometry, metres.
+    pub length_m: f64,
     pub walkable: bool,
     pub edge_type: Option<String>,
     /// The geometry as one polyline, from the start node to the end node.
@@ -277,7 +281,26 @@ impl FloorPlan {
 
     /// Cost of the cheapest walkable path from every node to any of `targets`
     /// (multi-source Dijkstra on the reversed graph). `f64::INFINITY` where unreachable.
+    /// What taking the edge costs a robot in distance travelled: its length, or its cost
+    /// where that is more (a lift or stairs, whose geometry is a point). The simulator
+    /// charges this, and SPL's shortest path is measured in it, so both sides of SPL are
+    /// one length.
+    pub fn travel_m(edge: &FloorEdge) -> f64 {
+        edge.cost_m.max(edge.length_m)
+    }
+
+    /// Shortest travel (`travel_m`) from every node to the nearest of `targets`: the
+    /// shortest path of SPL.
+    pub fn travel_distances_to(&self, targets: &[usize]) -> Vec<f64> {
+        self.distances_by(targets, Self::travel_m)
+    }
+
+    /// Shortest route cost from every node to the nearest of `targets` (planning).
     pub fn distances_to(&self, targets: &[usize]) -> Vec<f64> {
+        self.distances_by(targets, |e| e.cost_m)
+    }
+
+    fn distances_by(&self, targets: &[usize], weight: impl Fn(&FloorEdge) -> f64) -> Vec<f64> {
         let mut dist = vec![f64::INFINITY; self.nodes.len()];
         let mut heap = BinaryHeap::new();
         for &t in targets {
@@ -295,7 +318,7 @@ impl FloorPlan {
                 .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
             {
                 let from = e.source().index();
-                let next = cost + self.edges[*e.weight()].cost_m;
+                let next = cost + weight(&self.edges[*e.weight()]);
                 if next < dist[from] {
                     dist[from] = next;
                     heap.push(HeapEntry {

@@ -5,7 +5,7 @@
 use super::report::{
     round3, spl, BeliefSample, EventKind, MissionEvent, MissionReport, StopReason,
 };
-use super::{round2, Mission, MissionOutcome};
+use super::{round2, BeliefSnapshot, Mission, MissionOutcome};
 use crate::bt::TreeRunner;
 use crate::geometry::bearing_difference_deg;
 use crate::topomap::belief::{Belief, Hypothesis, LOCALIZED_THRESHOLD};
@@ -47,7 +47,7 @@ impl<W: World> Mission<W> {
             other => self.event(EventKind::Stopped, other.as_str().to_string()),
         }
         let shortest = if self.config.start_known {
-            self.goal_distances[self.config.start_node]
+            self.shortest_travel_m
         } else {
             0.0
         };
@@ -99,6 +99,7 @@ impl<W: World> Mission<W> {
             tick_log,
             observations: self.observations,
             topomap: self.topomap.with_junctions(self.junctions),
+            belief_snapshots: self.belief_snapshots,
         };
         (outcome, self.world)
     }
@@ -147,7 +148,18 @@ impl<W: World> Mission<W> {
             return;
         };
         let key = (top.node_id, (top.yaw_deg / 10.0).round() as i64);
+        self.truth_at_sample = None;
         let correct = self.hypothesis_correct(&top);
+        if self.config.keep_belief_snapshots {
+            if let Some(belief) = self.belief.as_ref() {
+                self.belief_snapshots.push(BeliefSnapshot {
+                    t_s: round3(self.t_s),
+                    signs_read: self.read.len(),
+                    node_mass: belief.node_mass(0.001),
+                    true_pose: self.truth_at_sample,
+                });
+            }
+        }
         if self.last_top != Some(key) {
             self.last_top = Some(key);
             self.event(
@@ -192,6 +204,7 @@ impl<W: World> Mission<W> {
             WorldResponse::GroundTruth { pose: Some(p), .. } => p,
             _ => return None,
         };
+        self.truth_at_sample = Some(truth);
         let odometry = self.odometry?;
         let n = &self.plan.nodes[top.node];
         let true_yaw_deg = (truth.heading_rad - odometry.heading_rad).to_degrees();

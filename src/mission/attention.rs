@@ -186,12 +186,9 @@ impl<W: World> Mission<W> {
                 (c.clone(), b)
             })
             .collect();
-        let viewpoint = self.odometry.unwrap_or(Pose2 {
-            x_m: 0.0,
-            y_m: 0.0,
-            heading_rad: 0.0,
-            level,
-        });
+        // Where the robot read it from: the servo viewpoint it drove to (odometry frame).
+        // The odometry pose is only refreshed at junctions, so it is the last junction's.
+        let viewpoint = self.read_from(level);
         let plan_for_names = (self.config.strategy != Strategy::Mapless).then_some(&*self.plan);
         self.topomap.add_sign(
             plan_for_names,
@@ -231,12 +228,7 @@ impl<W: World> Mission<W> {
         self.observations.push(SignObservation {
             t_s: round3(self.t_s),
             track_id: sighting.track_id,
-            pose: self.odometry.unwrap_or(Pose2 {
-                x_m: 0.0,
-                y_m: 0.0,
-                heading_rad: 0.0,
-                level,
-            }),
+            pose: viewpoint,
             true_pose: self.last_truth,
             plane: sighting.plane.clone(),
             reading,
@@ -244,5 +236,25 @@ impl<W: World> Mission<W> {
         self.target = None;
         self.viewpoint = None;
         (Status::Success, dt_s)
+    }
+
+    /// The pose a sign was read from: the servo viewpoint when the robot drove to one, else
+    /// its last odometry pose (odometry frame).
+    fn read_from(&self, level: i64) -> Pose2 {
+        match (self.viewpoint, self.odometry) {
+            (Some(vp), _) => Pose2 {
+                x_m: vp.x_m,
+                y_m: vp.y_m,
+                heading_rad: vp.heading_rad,
+                level,
+            },
+            (None, Some(odometry)) => odometry,
+            (None, None) => Pose2 {
+                x_m: 0.0,
+                y_m: 0.0,
+                heading_rad: 0.0,
+                level,
+            },
+        }
     }
 }

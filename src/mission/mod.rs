@@ -82,6 +82,10 @@ pub struct MissionConfig {
     /// Stop after this much wall-clock time, seconds (`None`: no limit). Simulated time
     /// is bounded by `max_time_s`; this bounds what a slow parser or world can cost.
     pub max_wall_s: Option<f64>,
+    /// Keep the belief over the floor plan after every update, for a picture of how it
+    /// narrowed (`mission --render-belief`); off by default (it costs a pass over the
+    /// belief per junction).
+    pub keep_belief_snapshots: bool,
 }
 
 impl MissionConfig {
@@ -105,6 +109,7 @@ impl MissionConfig {
             record: false,
             tick_log: false,
             max_wall_s: None,
+            keep_belief_snapshots: false,
         }
     }
 }
@@ -239,6 +244,9 @@ pub struct Mission<W: World> {
     config: MissionConfig,
     goal_place: usize,
     goal_distances: Vec<f64>,
+    /// The shortest travel from the start to the goal (`FloorPlan::travel_m`), the SPL
+    /// reference: the same length the world counts as driven.
+    shortest_travel_m: f64,
     tick: u64,
     t_s: f64,
     // perception
@@ -287,6 +295,9 @@ pub struct Mission<W: World> {
     localized_after_signs: Option<usize>,
     localized_correctly: Option<bool>,
     belief_samples: Vec<report::BeliefSample>,
+    belief_snapshots: Vec<BeliefSnapshot>,
+    /// The world's truth taken for the last belief sample (scoring and pictures only).
+    truth_at_sample: Option<Pose2>,
     last_top: Option<(i64, i64)>,
     // accounting
     parser_calls: usize,
@@ -312,6 +323,20 @@ pub struct MissionOutcome {
     pub tick_log: Vec<TickLogEntry>,
     pub observations: Vec<SignObservation>,
     pub topomap: TopoMap,
+    /// The belief after every update, when `keep_belief_snapshots` asked for it.
+    pub belief_snapshots: Vec<BeliefSnapshot>,
+}
+
+/// The belief over the floor plan at one moment: the mass on each node (summed over the
+/// odometry frame's yaw), for pictures of how localization narrowed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BeliefSnapshot {
+    pub t_s: f64,
+    pub signs_read: usize,
+    /// (node index, probability), most probable first; nodes under 0.001 left out.
+    pub node_mass: Vec<(usize, f64)>,
+    /// Where the robot truly was, where the world knows it (simulation).
+    pub true_pose: Option<Pose2>,
 }
 
 /// Resolves a goal name against the floor plan's places.
@@ -347,10 +372,39 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
             Ok(p)
         }
         None => {
+            // A goal that starts the name of exactly one place is that place ("Visitor"
+            // for "Visitor Lift Lobby A"); of several, it is ambiguous ("Tower").
+            let key = crate::cue::normalize_place_name(goal);
+            if key.chars().count() >= 4 {
+                let mut starting: Vec<(usize, String)> = plan
+                    .places
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| {
+                        std::iter::once(&q.name)
+                            .chain(&q.aliases)
+                            .any(|n| crate::cue::normalize_place_name(n).starts_with(&key))
+                    })
+                    .map(|(i, q)| (i, q.name.clone()))
+                    .collect();
+                starting.sort_by(|a, b| a.1.cmp(&b.1));
+                starting.dedup_by(|a, b| {
+                    crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+                });
+                match starting.len() {
+                    0 => {}
+                    1 => return Ok(starting[0].0),
+                    _ => {
+                        return Err(MissionError::AmbiguousGoal {
+                            goal: goal.to_string(),
+                            candidates: starting.into_iter().map(|(_, n)| n).collect(),
+                        })
+                    }
+                }
+            }
             // Suggestions by plain spelling ("Tower D" -> Tower A, B, C): the place-name
             // match refuses names that differ in an identifier on purpose, which is what
             // someone who mistyped one wants to see.
-            let key = crate::cue::normalize_place_name(goal);
             let mut scored: Vec<(f64, &str)> = plan
                 .places
                 .iter()
@@ -431,9 +485,11 @@ impl<W: World> Mission<W> {
                 start_id,
             });
         }
+        let shortest_travel_m = plan.travel_distances_to(&goal_nodes)[config.start_node];
         Ok(Mission {
             goal_place,
             goal_distances,
+            shortest_travel_m,
             world,
             tick: 0,
             t_s: 0.0,
@@ -468,6 +524,8 @@ impl<W: World> Mission<W> {
             localized_after_signs: None,
             localized_correctly: None,
             belief_samples: Vec::new(),
+            belief_snapshots: Vec::new(),
+            truth_at_sample: None,
             last_top: None,
             parser_calls: 0,
             halted: 0,

@@ -14,8 +14,7 @@ use imageproc::point::Point;
 use imageproc::rect::Rect;
 use std::sync::OnceLock;
 
-/// The bundled font (DejaVu Sans Bold, Bitstream Vera licence: assets/fonts/).
-pub const FONT_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf");
+pub use crate::font::BUNDLED_FONT_TTF as FONT_TTF;
 
 pub const PANEL_RGB: Rgb<u8> = Rgb([16, 46, 92]);
 pub const INK_RGB: Rgb<u8> = Rgb([250, 250, 250]);

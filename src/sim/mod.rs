@@ -479,8 +479,10 @@ impl SimWorld {
                     PlanPosition::Edge { along_m, .. } => along_m,
                     _ => 0.0,
                 };
-                // Time runs on the edge's cost, so a lift with a cost but no length takes time.
-                let length = e.cost_m.max(1e-6);
+                // Time and distance run on the edge's travel (its cost where that is more
+                // than its length), so a lift with a cost but no length takes time, and
+                // SPL compares the same lengths (`FloorPlan::travel_m`).
+                let length = FloorPlan::travel_m(e).max(1e-6);
                 let geometric = polyline_length(&e.points);
                 let new_along = (along + reach_m).min(length);
                 let (p, bearing) = point_along(&e.points, new_along / length * geometric);
@@ -496,8 +498,10 @@ impl SimWorld {
                     self.pose.level
                 };
                 self.move_to(p[0], p[1], heading, level);
+                // Travel beyond the geometry (a lift's cost) is counted as it is spent, so a
+                // mission ending part-way along an edge counts the part it drove.
+                self.travelled_m += (new_along - along) * (1.0 - geometric / length).max(0.0);
                 if new_along >= length {
-                    self.travelled_m += (e.cost_m - geometric).max(0.0);
                     self.on_graph = PlanPosition::Node(end);
                     self.handles.moved_on();
                     MotionStatus::Done {

@@ -355,6 +355,20 @@ impl Belief {
         self.prob[r * YAW_BINS + b]
     }
 
+    /// The mass on each route node (summed over yaw), at least `min_probability`, most
+    /// probable first.
+    pub fn node_mass(&self, min_probability: f64) -> Vec<(usize, f64)> {
+        let mut mass: Vec<(usize, f64)> = self
+            .route
+            .iter()
+            .enumerate()
+            .map(|(r, &n)| (n, self.prob[r * YAW_BINS..(r + 1) * YAW_BINS].iter().sum()))
+            .filter(|&(_, p)| p >= min_probability)
+            .collect();
+        mass.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        mass
+    }
+
     /// The most probable level and its mass (the robot is not told its level).
     pub fn level_estimate(&self) -> Option<(i64, f64)> {
         let mut by_level: BTreeMap<i64, f64> = BTreeMap::new();

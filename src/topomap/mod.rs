@@ -51,6 +51,18 @@ pub enum TopoEdge {
     },
 }
 
+/// A pose to the millimetre and the milliradian: the map file holds what odometry can
+/// tell, not float noise.
+fn rounded(p: Pose2) -> Pose2 {
+    let mm = |v: f64| (v * 1000.0).round() / 1000.0;
+    Pose2 {
+        x_m: mm(p.x_m),
+        y_m: mm(p.y_m),
+        heading_rad: mm(p.heading_rad),
+        level: p.level,
+    }
+}
+
 #[derive(Default)]
 pub struct TopoMap {
     pub graph: DiGraph<TopoNode, TopoEdge>,
@@ -88,6 +100,7 @@ impl TopoMap {
     }
 
     pub fn add_keyframe(&mut self, t_s: f64, odometry: Pose2) {
+        let odometry = rounded(odometry);
         let k = self.graph.add_node(TopoNode::Keyframe { t_s, odometry });
         if let Some(prev) = self.last_keyframe {
             if let TopoNode::Keyframe { odometry: p, .. } = &self.graph[prev] {
@@ -109,6 +122,7 @@ impl TopoMap {
         facing_deg: f64,
         cues: &[(Cue, Vec<f64>)],
     ) {
+        let viewpoint = rounded(viewpoint);
         let s = self.graph.add_node(TopoNode::Sign {
             t_s,
             track_id,

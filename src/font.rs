@@ -1,0 +1,22 @@
+//! The bundled font (DejaVu Sans Bold, Bitstream Vera licence: `assets/fonts/`). Boards in
+//! the simulator are printed with it, and pictures' text is drawn with it, so no output
+//! depends on the fonts a machine happens to have.
+
+pub const BUNDLED_FONT_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-Bold.ttf");
+
+/// Registers the bundled font as plotters' `sans-serif`, once per process. Plotters looks
+/// fonts up by name for every text it lays out (SVG included), and without a registered
+/// font a PNG has no text at all.
+pub fn register_for_plots() -> Result<(), String> {
+    static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font(
+                "sans-serif",
+                plotters::style::FontStyle::Normal,
+                BUNDLED_FONT_TTF,
+            )
+            .map_err(|_| "the bundled font is not a valid TrueType font".to_string())
+        })
+        .clone()
+}

@@ -1,0 +1,206 @@
+//! Pictures as a user sees them: PNGs carry text (the bundled font), a geo-referenced
+//! campus fills its panels, belief pictures and bench plots are drawn, and a picture path
+//! that cannot work is refused before the run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn signnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run signnav")
+}
+
+fn luma(path: &Path) -> image::GrayImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_luma8()
+}
+
+/// Dark pixels in rows `rows` of the picture: text is dark on white, and nothing but
+/// text is drawn in a title band.
+fn dark_pixels(img: &image::GrayImage, rows: std::ops::Range<u32>) -> usize {
+    rows.flat_map(|y| (0..img.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| y < img.height() && img.get_pixel(x, y).0[0] < 110)
+        .count()
+}
+
+#[test]
+fn png_pictures_carry_their_titles_and_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let mission_png = dir.path().join("mission.png");
+    let belief_png = dir.path().join("belief.png");
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--render",
+        mission_png.to_str().unwrap(),
+        "--render-belief",
+        belief_png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mission = luma(&mission_png);
+    // The caption ("hospital level 0 | goal ...") sits in the top 30 rows.
+    let title = dark_pixels(&mission, 0..30);
+    assert!(
+        title > 300,
+        "mission PNG title band has {title} dark pixels: no text?"
+    );
+    let belief = luma(&belief_png);
+    let title = dark_pixels(&belief, 0..36);
+    assert!(
+        title > 300,
+        "belief PNG title band has {title} dark pixels: no text?"
+    );
+
+    let plot = dir.path().join("bench.png");
+    let out = signnav(&[
+        "-q",
+        "bench",
+        "--maps",
+        "maps/hospital.geojson",
+        "--episodes",
+        "4",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plot = luma(&plot);
+    let title = dark_pixels(&plot, 0..40);
+    assert!(
+        title > 200,
+        "bench PNG title band has {title} dark pixels: no text?"
+    );
+}
+
+#[test]
+fn svg_pictures_name_what_the_robot_read_and_explain_themselves() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("m.svg");
+    let belief = dir.path().join("b.svg");
+    let report = dir.path().join("r.json");
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--render",
+        svg.to_str().unwrap(),
+        "--render-belief",
+        belief.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for legend in ["start", "goal", "sign read", "sign not read", "path driven"] {
+        assert!(text.contains(legend), "legend lacks {legend:?}");
+    }
+    assert!(
+        text.contains(" m</text>") || text.contains(" m\n</text>"),
+        "no scale bar"
+    );
+    let belief = std::fs::read_to_string(&belief).unwrap();
+    assert!(belief.contains("the robot&apos;s own map") || belief.contains("the robot's own map"));
+    assert!(belief.contains("top p"));
+    assert!(belief.contains("top hypothesis"));
+}
+
+/// The NUS graph is in UTM metres with a stray "world" node at (0, 0) on a level of its
+/// own: the drawing follows the route graph, so the campus fills the panel and no level
+/// panel is empty.
+#[test]
+fn a_geo_referenced_campus_fills_its_panels() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("nus.png");
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        "fixtures/nus_navgraph.geojson",
+        "--goal",
+        "LT 19",
+        "--max-time-s",
+        "5",
+        "--render",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = luma(&png);
+    // Rows below the caption holding corridor grey or darker: the campus spans most of
+    // the height, not a strip.
+    let drawn_rows = (40..img.height())
+        .filter(|&y| (0..img.width()).any(|x| img.get_pixel(x, y).0[0] < 200))
+        .count();
+    let share = drawn_rows as f64 / (img.height() - 40) as f64;
+    assert!(share > 0.6, "the campus covers {share:.2} of the rows");
+    // One panel per level of the route graph: the NUS graph's route is on levels 1 and up.
+    let levels = signnav::floorplan::FloorPlan::load(&root().join("fixtures/nus_navgraph.geojson"))
+        .unwrap()
+        .route_nodes()
+        .count();
+    assert!(levels > 0);
+    let panels = img.width() / 900;
+    assert!(panels >= 1);
+    for p in 0..panels {
+        let column: usize = (p * 900..(p + 1) * 900)
+            .flat_map(|x| (60..img.height()).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 200)
+            .count();
+        assert!(
+            column > 2000,
+            "panel {p} is (nearly) empty: {column} drawn pixels"
+        );
+    }
+}
+
+#[test]
+fn picture_paths_that_cannot_work_are_refused_before_the_run() {
+    for (args, reason) in [
+        (
+            vec!["mission", "--render", "x.jpg"],
+            "pictures are .svg or .png",
+        ),
+        (
+            vec!["mission", "--render-belief", "no/such/folder/b.svg"],
+            "does not exist",
+        ),
+        (
+            vec!["bench", "--plot", "x.gif"],
+            "pictures are .svg or .png",
+        ),
+        (
+            vec!["replay", "fixtures/golden/none.jsonl", "--render", "x.bmp"],
+            "pictures are .svg or .png",
+        ),
+    ] {
+        let started = std::time::Instant::now();
+        let out = signnav(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(reason), "{args:?}: {stderr}");
+        // Refused at once, not after a 900 s mission.
+        assert!(started.elapsed().as_secs() < 30, "{args:?} ran first");
+    }
+}
