@@ -381,7 +381,7 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
         ])
         .arg("--endpoint")
         .arg(format!("{}/v1", url.trim()))
-        .arg("--frames")
+        .arg("--frames-dir")
         .arg(frames.path())
         .arg("--report")
         .arg(report.path())
@@ -652,4 +652,54 @@ fn the_trigger_does_not_take_a_partial_name_for_a_place_with_an_identifier() {
             && !seen.contains(&"Tower A"),
         "{seen:?}"
     );
+}
+
+/// A tall board read head-on: the detected box (what the crop is cut from) reaches its top
+/// and bottom lines, so no line of the sign is lost to the crop.
+#[test]
+fn the_crop_of_a_tall_board_keeps_its_top_and_bottom_lines() {
+    use signnav::perception::detect::{BoardDetector, SignDetector};
+    let plan = hospital();
+    let mut detector = BoardDetector::new(OcrEngine::load(&models()).unwrap());
+    let k = CameraIntrinsics::default();
+    let mut renderer = SceneRenderer::new();
+    let mut tall: Vec<&SignFeature> = plan.signs.iter().filter(|s| s.cues.len() >= 6).collect();
+    tall.sort_by_key(|s| std::cmp::Reverse(s.cues.len()));
+    assert!(tall.len() >= 3);
+    for sign in tall {
+        let f = sign.facing_deg.to_radians();
+        // Where the servo takes the robot to read it: the board as large as fits the frame.
+        let plane = signnav::world::SignPlane {
+            centroid_m: [sign.x_m, sign.y_m, sign.height_m],
+            normal: [f.cos(), f.sin(), 0.0],
+            width_m: sign.size_m[0],
+            height_m: sign.size_m[1],
+        };
+        let options = signnav::servo::ServoOptions::default();
+        let vp = signnav::servo::canonical_viewpoint(&plane, &k, &options).unwrap();
+        let camera = CameraPose {
+            x_m: vp.x_m,
+            y_m: vp.y_m,
+            level: sign.level,
+            heading_rad: vp.heading_rad,
+            height_m: options.camera_height_m,
+        };
+        let frame = renderer.render(&plan, &k, &camera, &[]);
+        let truth = SceneRenderer::board_bounds_px(sign, &k, &camera).unwrap();
+        let detections = detector.detect(&frame.rgb).unwrap();
+        let best = detections
+            .iter()
+            .max_by(|a, b| iou(truth, a.bbox).total_cmp(&iou(truth, b.bbox)))
+            .unwrap_or_else(|| panic!("sign {}: nothing detected", sign.id));
+        let row_px = (truth[3] - truth[1]) / sign.cues.len() as f64;
+        let [_, top, _, bottom] = best.bbox.map(f64::from);
+        assert!(
+            top <= truth[1] + 0.5 * row_px && bottom >= truth[3] - 0.5 * row_px,
+            "sign {} ({} lines): detected rows {top:.0}..{bottom:.0}, board {:.0}..{:.0} (a line is {row_px:.0} px)",
+            sign.id,
+            sign.cues.len(),
+            truth[1],
+            truth[3]
+        );
+    }
 }

@@ -43,9 +43,10 @@ pub struct MissionArgs {
     /// which ignore the pixels). Default vlm.
     #[arg(long)]
     pub parser: Option<String>,
-    /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm) and
-    /// each crop sent to the parser in DIR.
-    #[arg(long)]
+    /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm, a
+    /// false-colour depth preview) and each crop sent to the parser in DIR (the folder
+    /// flag is `--frames-dir` everywhere; `--frames` is the old name).
+    #[arg(long = "frames-dir", alias = "frames")]
     pub frames: Option<PathBuf>,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
@@ -128,7 +129,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let rendered = args.perception == "rendered";
     if !rendered && (args.parser.is_some() || args.frames.is_some()) {
-        return Err(BadInput("--parser and --frames go with --perception rendered".into()).into());
+        return Err(
+            BadInput("--parser and --frames-dir go with --perception rendered".into()).into(),
+        );
     }
     let parser = if rendered {
         args.parser.clone().unwrap_or_else(|| "vlm".to_string())

@@ -46,6 +46,33 @@ impl RenderedFrame {
             }])
         })
     }
+
+    /// The depth as a picture people can read (16-bit millimetres look black in most
+    /// viewers): near red through yellow and green to far blue over 0 to `far_m`, no depth
+    /// black.
+    pub fn depth_preview(&self, far_m: f64) -> image::RgbImage {
+        let (w, h) = self.rgb.dimensions();
+        let far_m = far_m.max(0.1);
+        image::RgbImage::from_fn(w, h, |x, y| {
+            let d = self.depth_m[(y * w + x) as usize];
+            if !(d.is_finite() && d > 0.0) {
+                return image::Rgb([0, 0, 0]);
+            }
+            let t = (f64::from(d) / far_m).clamp(0.0, 1.0);
+            // Four stops: red (0), yellow (1/3), green (2/3), blue (1).
+            let stops = [
+                [220.0, 30.0, 30.0],
+                [240.0, 220.0, 40.0],
+                [40.0, 180.0, 70.0],
+                [40.0, 70.0, 200.0],
+            ];
+            let s = t * 3.0;
+            let i = (s.floor() as usize).min(2);
+            let f = s - i as f64;
+            let mix = |k: usize| (stops[i][k] * (1.0 - f) + stops[i + 1][k] * f).round() as u8;
+            image::Rgb([mix(0), mix(1), mix(2)])
+        })
+    }
 }
 
 /// Where the camera is: map-frame position, heading (counter-clockwise from east), height.

@@ -289,6 +289,11 @@ impl RenderedCamera {
                     .depth_png_mm()
                     .save(dir.join(format!("{what}_{n:05}_depth_mm.png")))
             })
+            .and_then(|()| {
+                frame
+                    .depth_preview(DEPTH_PREVIEW_FAR_M)
+                    .save(dir.join(format!("{what}_{n:05}_depth_preview.png")))
+            })
             .and_then(|()| match crop {
                 Some((id, crop)) => {
                     crop.save(dir.join(format!("{what}_{n:05}_board{id}_crop.png")))
@@ -300,3 +305,6 @@ impl RenderedCamera {
         }
     }
 }
+
+/// The depth previews saved with `--frames` colour 0 to this many metres (red near, blue far).
+const DEPTH_PREVIEW_FAR_M: f64 = 12.0;
