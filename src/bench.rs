@@ -77,6 +77,7 @@ pub fn run_episodes(
             perception,
             sensors,
             max_time_s,
+            fault: None,
         },
         &|| {},
     )
@@ -89,6 +90,14 @@ pub struct EpisodeSetup<'a> {
     pub perception: &'a str,
     pub sensors: Sensors,
     pub max_time_s: f64,
+    /// A robot fault in every episode, striking at 30% of the shortest way's driving time
+    /// (at least 5 s in), so it meets the robot under way.
+    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+}
+
+/// When a bench episode's fault strikes: 30% of the way, at the simulator's speed.
+pub fn fault_time_s(shortest_m: f64, speed_mps: f64) -> f64 {
+    ((0.3 * shortest_m / speed_mps.max(1e-9)).max(5.0) * 10.0).round() / 10.0
 }
 
 /// [`run_episodes`], calling `episode_done` as each episode ends (from the worker threads),
@@ -105,6 +114,7 @@ pub fn run_episodes_reporting(
         perception,
         sensors,
         max_time_s,
+        fault,
     } = *setup;
     perception_by_name(perception)?;
     episodes
@@ -114,6 +124,14 @@ pub fn run_episodes_reporting(
             let heading = default_heading_rad(plan, e.start_node);
             let mut sim_config = SimConfig::default();
             sensors.apply(&mut sim_config);
+            // Big real graphs have walks longer than the default limit allows.
+            let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(
+                crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,
+            ))[e.start_node];
+            sim_config.fault = fault.map(|kind| crate::sim::faults::RobotFault {
+                kind,
+                at_s: fault_time_s(shortest_m, sim_config.speed_mps),
+            });
             let world = SimWorld::new(
                 Arc::clone(plan),
                 sim_config,
@@ -127,10 +145,6 @@ pub fn run_episodes_reporting(
             config.strategy = strategy;
             config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
-            // Big real graphs have walks longer than the default limit allows.
-            let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(
-                crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,
-            ))[e.start_node];
             config.max_time_s = max_time_s.max(5.0 * shortest_m);
             let mission =
                 Mission::new(Arc::clone(plan), world, config).map_err(|err| err.to_string())?;
@@ -164,6 +178,8 @@ pub struct BenchSummary {
     pub wrong_localization_rate: f64,
     /// Episodes that ran out of time.
     pub time_capped_rate: f64,
+    /// Episodes that declared arrival where the world's truth says the goal is not.
+    pub false_arrivals: usize,
     /// Episodes whose top hypothesis was right (3 m, 45 deg) once at most two signs had
     /// been read, among episodes with a belief.
     pub correct_after_two_signs_rate: Option<f64>,
@@ -213,6 +229,10 @@ pub fn summarize(
             .filter(|r| r.stop_reason == crate::mission::report::StopReason::Timeout)
             .count() as f64
             / n,
+        false_arrivals: reports
+            .iter()
+            .filter(|r| r.stop_reason == crate::mission::report::StopReason::WrongArrival)
+            .count(),
         correct_after_two_signs_rate: {
             let judged: Vec<bool> = reports.iter().filter_map(correct_after_two_signs).collect();
             (!judged.is_empty())
@@ -394,6 +414,7 @@ pub fn classify_failure(report: &MissionReport) -> Option<FailureClass> {
     }
     let declared_arrival = report.events.iter().any(|e| e.kind == EventKind::Arrived);
     Some(match report.stop_reason {
+        StopReason::WrongArrival => FailureClass::WrongArrival,
         _ if declared_arrival => FailureClass::WrongArrival,
         StopReason::Timeout | StopReason::Livelock => {
             if most_returns_to_one_cell(&report.trajectory) >= LIVELOCK_RETURNS

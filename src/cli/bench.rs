@@ -2,7 +2,7 @@
 
 use super::{write_output, BadInput, Outcome};
 use crate::bench::{
-    run_episodes, run_episodes_reporting, sample_episodes, summarize, BenchSummary, EpisodeSetup,
+    run_episodes_reporting, sample_episodes, summarize, BenchSummary, EpisodeSetup,
 };
 use crate::bt::{default_tree, load_tree_file};
 use crate::floorplan::FloorPlan;
@@ -59,6 +59,47 @@ pub struct BenchArgs {
     /// Episodes per generated building (`--generated`).
     #[arg(long, default_value_t = 3)]
     pub per_building: usize,
+    /// Signage faults applied to every map first (`map perturb`, seeded by `--seed`).
+    #[command(flatten)]
+    pub faults: super::map::SignageFaultArgs,
+    /// A robot fault in every episode, striking 30% of the way in (`sim::faults`).
+    #[arg(long, value_enum)]
+    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+}
+
+/// A floor plan from its GeoJSON with the run's signage faults applied (none: as it is).
+fn plan_with_faults(
+    json: serde_json::Value,
+    name: &str,
+    faults: &crate::floorplan::perturb::SignageFaults,
+    seed: u64,
+) -> anyhow::Result<FloorPlan> {
+    let json = if faults.is_none() {
+        json
+    } else {
+        crate::floorplan::perturb::perturb_geojson(&json, faults, seed).0
+    };
+    crate::floorplan::parse_floor_plan(&json.to_string(), name)
+        .map_err(|e| BadInput(format!("{name}: {e}")).into())
+}
+
+fn load_with_faults(
+    file: &std::path::Path,
+    faults: &crate::floorplan::perturb::SignageFaults,
+    seed: u64,
+) -> anyhow::Result<FloorPlan> {
+    if faults.is_none() {
+        return Ok(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
+    }
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| BadInput(format!("{}: {e}", file.display())))?;
+    let name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "map".into());
+    plan_with_faults(json, &name, faults, seed)
 }
 
 /// Generated buildings at most per run.
@@ -133,13 +174,17 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         return Ok(Outcome::Success);
     }
     let (tree, strategies, sensor_choices) = choices(&args)?;
+    let faults = args.faults.faults()?;
+    if !faults.is_none() && !quiet {
+        eprintln!("signage faults on every map: {}", faults.label());
+    }
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     print_header();
     let runs = files.len() * strategies.len() * sensor_choices.len();
     let mut run_index = 0;
     for file in &files {
-        let plan = Arc::new(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
+        let plan = Arc::new(load_with_faults(file, &faults, args.seed)?);
         let episodes = sample_episodes(&plan, args.episodes, args.seed);
         for (&strategy, &sensors) in strategies
             .iter()
@@ -174,6 +219,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     perception: &args.perception,
                     sensors,
                     max_time_s: args.max_time_s,
+                    fault: args.fault,
                 },
                 &|| {
                     if let Some(bar) = &bar {
@@ -189,7 +235,15 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             let s = summarize(&plan.name, strategy, &args.perception, sensors, &reports);
             print_row(&s, wall);
             if !quiet {
-                report_failures(file, &label, &reports, strategy, sensors, &args.perception);
+                report_failures(
+                    file,
+                    &label,
+                    &reports,
+                    strategy,
+                    sensors,
+                    &args.perception,
+                    args.fault,
+                );
             }
             all.push(serde_json::json!({"summary": s, "episodes": reports}));
             summaries.push(s);
@@ -248,13 +302,24 @@ fn report_failures(
     strategy: Strategy,
     sensors: crate::sim::Sensors,
     perception: &str,
+    fault: Option<crate::sim::faults::RobotFaultKind>,
 ) {
     const SHOWN: usize = 3;
     let failed: Vec<_> = reports.iter().filter(|r| !r.success).collect();
     for r in failed.iter().take(SHOWN) {
+        let fault = fault.map_or(String::new(), |f| {
+            format!(
+                " --fault {} --fault-at-s {}",
+                f.name(),
+                crate::bench::fault_time_s(
+                    r.shortest_path_m,
+                    crate::sim::SimConfig::default().speed_mps
+                )
+            )
+        });
         eprintln!(
             "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: signnav mission \
-             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
+             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{fault}",
             r.goal,
             r.start_node,
             r.seed,
@@ -275,7 +340,7 @@ fn report_failures(
 
 fn print_header() {
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>7}",
+        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7}",
         "map",
         "strategy",
         "sensors",
@@ -288,6 +353,7 @@ fn print_header() {
         "wrong",
         "ok<=2sig",
         "timecap",
+        "false",
         "wall s"
     );
 }
@@ -296,7 +362,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>7.2}",
+        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2}",
         s.map,
         s.strategy,
         s.sensors,
@@ -309,6 +375,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
         s.wrong_localization_rate,
         opt(s.correct_after_two_signs_rate, 3),
         s.time_capped_rate,
+        s.false_arrivals,
         wall_s
     );
 }
@@ -345,6 +412,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
     }
     let (tree, strategies, sensor_choices) = choices(args)?;
+    let faults = args.faults.faults()?;
     let started = Instant::now();
     let progress = (!quiet).then(|| {
         let bar = indicatif::ProgressBar::new(count as u64);
@@ -363,7 +431,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         let json = crate::floorplan::generate::generate(&options)
             .with_context(|| format!("generating building {building_seed}"))?;
         let plan = Arc::new(
-            crate::floorplan::parse_floor_plan(&json.to_string(), "generated")
+            plan_with_faults(json, "generated", &faults, building_seed)
                 .with_context(|| format!("loading generated building {building_seed}"))?,
         );
         let episodes = sample_episodes(&plan, args.per_building, building_seed);
@@ -371,14 +439,18 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
-            let reports = run_episodes(
+            let reports = run_episodes_reporting(
                 &plan,
                 &tree,
-                &episodes,
-                strategy,
-                &args.perception,
-                sensors,
-                args.max_time_s,
+                &EpisodeSetup {
+                    episodes: &episodes,
+                    strategy,
+                    perception: &args.perception,
+                    sensors,
+                    max_time_s: args.max_time_s,
+                    fault: args.fault,
+                },
+                &|| {},
             )
             .map_err(BadInput)?;
             for report in reports {

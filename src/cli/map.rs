@@ -33,6 +33,21 @@ pub enum MapCommand {
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
     Generate(GenerateArgs),
+    /// Write a copy whose boards lie: missing, wrong arrows, stale names, swapped,
+    /// phantom places, contradicting neighbours (seeded; each changed board says how in
+    /// `metadata.fault`).
+    Perturb {
+        /// The floor plan (GeoJSON).
+        file: PathBuf,
+        /// Where to write the perturbed floor plan.
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed of the choice of boards and cues: the same seed gives the same file.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[command(flatten)]
+        faults: SignageFaultArgs,
+    },
     /// List the places of a floor plan: name, level, category, aliases (the goals a
     /// mission accepts).
     Places {
@@ -42,6 +57,44 @@ pub enum MapCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Signage faults by share (0 to 1), for `map perturb` and `bench`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct SignageFaultArgs {
+    /// Share of boards taken down.
+    #[arg(long, default_value_t = 0.0)]
+    pub remove_signs: f64,
+    /// Share of cues whose arrow points another way (90 to 180 degrees off).
+    #[arg(long, default_value_t = 0.0)]
+    pub wrong_cues: f64,
+    /// Share of cues printed with a place's old name ("Tower B" as "Block B").
+    #[arg(long, default_value_t = 0.0)]
+    pub stale_names: f64,
+    /// Share of boards whose cues are swapped with another board's.
+    #[arg(long, default_value_t = 0.0)]
+    pub swap_cues: f64,
+    /// Share of boards given a cue naming a place the plan does not have.
+    #[arg(long, default_value_t = 0.0)]
+    pub phantom_places: f64,
+    /// Share of boards with a second board beside them disagreeing on every arrow.
+    #[arg(long, default_value_t = 0.0)]
+    pub contradictory: f64,
+}
+
+impl SignageFaultArgs {
+    pub fn faults(&self) -> Result<crate::floorplan::perturb::SignageFaults, BadInput> {
+        let faults = crate::floorplan::perturb::SignageFaults {
+            remove_signs: self.remove_signs,
+            wrong_cues: self.wrong_cues,
+            stale_names: self.stale_names,
+            swap_cues: self.swap_cues,
+            phantom_places: self.phantom_places,
+            contradictory: self.contradictory,
+        };
+        faults.validate().map_err(BadInput)?;
+        Ok(faults)
+    }
 }
 
 /// `signnav map generate`: every feature has a flag; `--mixed` draws them all from the seed.
@@ -198,6 +251,39 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     }
                     println!("{line}");
                 }
+            }
+            Ok(Outcome::Success)
+        }
+        MapCommand::Perturb {
+            file,
+            out,
+            seed,
+            faults,
+        } => {
+            let faults = faults.faults()?;
+            super::mission::check_output_paths(&[("--out", &Some(out.clone()))])?;
+            let loaded = load_map(Some(&file))?;
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            let original: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| BadInput(e.to_string()))?;
+            let (perturbed, summary) =
+                crate::floorplan::perturb::perturb_geojson(&original, &faults, seed);
+            write_output(&out, &serde_json::to_string(&perturbed)?)?;
+            if !quiet {
+                eprintln!(
+                    "{}: of {} boards, {} removed, {} swapped; {} arrows turned, {} names made \
+                     stale, {} phantom places added, {} contradicting boards added; wrote {}",
+                    loaded.label,
+                    summary.signs_before,
+                    summary.removed,
+                    summary.swapped,
+                    summary.wrong_cues,
+                    summary.stale_names,
+                    summary.phantom_cues,
+                    summary.contradicting_signs_added,
+                    out.display()
+                );
             }
             Ok(Outcome::Success)
         }

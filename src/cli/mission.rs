@@ -87,6 +87,13 @@ pub struct MissionArgs {
     /// comparison).
     #[arg(long, value_enum, default_value_t = crate::sim::Sensors::Noisy)]
     pub sensors: crate::sim::Sensors,
+    /// A robot fault to meet (`sim::faults`): a corridor closed, a stalled drive, the
+    /// sign reader or the camera out, an odometry slip.
+    #[arg(long, value_enum)]
+    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    /// When the fault strikes, seconds of simulated time.
+    #[arg(long, default_value_t = 30.0, requires = "fault")]
+    pub fault_at_s: f64,
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -200,6 +207,17 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.start_yaw_deg = heading_rad.to_degrees();
     let mut sim_config = SimConfig::default();
     args.sensors.apply(&mut sim_config);
+    if !(args.fault_at_s.is_finite() && args.fault_at_s >= 0.0) {
+        return Err(BadInput(format!(
+            "--fault-at-s must be a time from 0 s, got {}",
+            args.fault_at_s
+        ))
+        .into());
+    }
+    sim_config.fault = args.fault.map(|kind| crate::sim::faults::RobotFault {
+        kind,
+        at_s: args.fault_at_s,
+    });
     warn_when_the_time_limit_cannot_be_met(
         &plan,
         goal_place,

@@ -5,6 +5,7 @@
 pub mod check;
 pub mod generate;
 mod load;
+pub mod perturb;
 pub mod signage;
 
 use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
@@ -292,15 +293,34 @@ impl FloorPlan {
     /// Shortest travel (`travel_m`) from every node to the nearest of `targets`: the
     /// shortest path of SPL.
     pub fn travel_distances_to(&self, targets: &[usize]) -> Vec<f64> {
-        self.distances_by(targets, Self::travel_m)
+        self.distances_by(targets, |_, e| Self::travel_m(e))
     }
 
     /// Shortest route cost from every node to the nearest of `targets` (planning).
     pub fn distances_to(&self, targets: &[usize]) -> Vec<f64> {
-        self.distances_by(targets, |e| e.cost_m)
+        self.distances_by(targets, |_, e| e.cost_m)
     }
 
-    fn distances_by(&self, targets: &[usize], weight: impl Fn(&FloorEdge) -> f64) -> Vec<f64> {
+    /// [`FloorPlan::distances_to`] with some edges (indices) closed.
+    pub fn distances_avoiding(
+        &self,
+        targets: &[usize],
+        closed: &std::collections::BTreeSet<usize>,
+    ) -> Vec<f64> {
+        self.distances_by(targets, |i, e| {
+            if closed.contains(&i) {
+                f64::INFINITY
+            } else {
+                e.cost_m
+            }
+        })
+    }
+
+    fn distances_by(
+        &self,
+        targets: &[usize],
+        weight: impl Fn(usize, &FloorEdge) -> f64,
+    ) -> Vec<f64> {
         let mut dist = vec![f64::INFINITY; self.nodes.len()];
         let mut heap = BinaryHeap::new();
         for &t in targets {
@@ -318,7 +338,7 @@ impl FloorPlan {
                 .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
             {
                 let from = e.source().index();
-                let next = cost + weight(&self.edges[*e.weight()]);
+                let next = cost + weight(*e.weight(), &self.edges[*e.weight()]);
                 if next < dist[from] {
                     dist[from] = next;
                     heap.push(HeapEntry {
@@ -335,13 +355,28 @@ impl FloorPlan {
     /// [`FloorPlan::distances_to`], ties broken by edge id. `None` at a target or when
     /// nothing is reachable.
     pub fn first_edge_towards(&self, from: usize, distances: &[f64]) -> Option<usize> {
+        self.first_edge_avoiding(from, distances, &std::collections::BTreeSet::new())
+    }
+
+    /// [`FloorPlan::first_edge_towards`] over the edges not in `closed`.
+    pub fn first_edge_avoiding(
+        &self,
+        from: usize,
+        distances: &[f64],
+        closed: &std::collections::BTreeSet<usize>,
+    ) -> Option<usize> {
         if distances
             .get(from)
             .is_none_or(|d| *d == 0.0 || !d.is_finite())
         {
             return None;
         }
-        self.outgoing_walkable(from).into_iter().min_by(|&a, &b| {
+        let open: Vec<usize> = self
+            .outgoing_walkable(from)
+            .into_iter()
+            .filter(|e| !closed.contains(e))
+            .collect();
+        open.into_iter().min_by(|&a, &b| {
             let ca = self.edges[a].cost_m + distances[self.edge_end(a)];
             let cb = self.edges[b].cost_m + distances[self.edge_end(b)];
             ca.total_cmp(&cb)

@@ -30,11 +30,41 @@ impl<W: World> Mission<W> {
         // truth to give (a robot): then the robot's own judgement, the plate it read.
         let confirmed = near_goal || !self.config.start_known;
         let success = self.arrived && confirmed && stop == StopReason::Arrived;
-        let stop = if stop == StopReason::Arrived && !success {
-            StopReason::GaveUp
-        } else {
-            stop
+        let stop = match stop {
+            StopReason::Arrived if self.arrived && !confirmed => StopReason::WrongArrival,
+            StopReason::Arrived if !success => StopReason::GaveUp,
+            other => other,
         };
+        if stop == StopReason::WrongArrival {
+            let off_m = truth
+                .map(|p| {
+                    self.plan
+                        .namesake_access_nodes(self.goal_place)
+                        .iter()
+                        .map(|&n| {
+                            let node = &self.plan.nodes[n];
+                            if node.level == p.level {
+                                p.distance_to(node.x_m, node.y_m)
+                            } else {
+                                f64::INFINITY
+                            }
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .unwrap_or(f64::INFINITY);
+            let where_ = if off_m.is_finite() {
+                format!("{off_m:.1} m from it")
+            } else {
+                "on another level".to_string()
+            };
+            self.event(
+                EventKind::Stopped,
+                format!(
+                    "wrong_arrival: the robot declared arrival at {goal_name:?}; the world's \
+                     truth puts it {where_}"
+                ),
+            );
+        }
         match stop {
             StopReason::Arrived => self.event(EventKind::Arrived, format!("at {goal_name:?}")),
             StopReason::GaveUp => {
@@ -44,6 +74,8 @@ impl<W: World> Mission<W> {
                     .unwrap_or_else(|| "the tree finished without arriving".into());
                 self.event(EventKind::GaveUp, why)
             }
+            // Said above, with how far off it was.
+            StopReason::WrongArrival => {}
             other => self.event(EventKind::Stopped, other.as_str().to_string()),
         }
         let shortest = if self.config.start_known {
@@ -81,6 +113,7 @@ impl<W: World> Mission<W> {
             localized_correctly: self.localized_correctly,
             belief: self.belief_samples,
             halted_actions: self.halted,
+            outage_wait_s: round3(self.outage_wait_s),
             events: self.events,
             trajectory: self.trajectory,
             vlm: None,

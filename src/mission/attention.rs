@@ -18,7 +18,23 @@ impl<W: World> Mission<W> {
             }
         }
         let signs = match self.call(WorldRequest::Sightings) {
-            WorldResponse::Sightings { signs } => signs,
+            WorldResponse::Sightings { signs } => {
+                if self.camera_out_since.take().is_some() {
+                    self.event(EventKind::Outage, "the camera answers again".into());
+                }
+                signs
+            }
+            WorldResponse::Unavailable { reason } => {
+                // Nothing to see: navigation goes on by the belief and the junctions.
+                if self.camera_out_since.is_none() {
+                    self.camera_out_since = Some(self.t_s);
+                    self.event(
+                        EventKind::Outage,
+                        format!("camera: {reason}; going on without sightings"),
+                    );
+                }
+                Vec::new()
+            }
             _ => Vec::new(),
         };
         self.sightings_cache = Some((self.tick, signs.clone()));
@@ -130,10 +146,30 @@ impl<W: World> Mission<W> {
         let Some(target) = self.target.clone() else {
             return (Status::Failure, dt_s);
         };
+        // Waiting out an outage: ask again only when the back-off is over.
+        if let Some(o) = self.outage {
+            if self.t_s < o.next_try_s {
+                self.outage_wait_s += dt_s;
+                return (Status::Running, 0.0);
+            }
+        }
         self.parser_calls += 1;
-        match self.call(WorldRequest::ReadSign {
+        let answer = self.call(WorldRequest::ReadSign {
             track_id: target.track_id,
-        }) {
+        });
+        if let WorldResponse::Unavailable { reason } = &answer {
+            return self.wait_out_outage(target.track_id, reason.clone(), dt_s);
+        }
+        if let Some(o) = self.outage.take() {
+            self.event(
+                EventKind::Outage,
+                format!(
+                    "the sign reader answers again after {:.0} s",
+                    self.t_s - o.since_s
+                ),
+            );
+        }
+        match answer {
             WorldResponse::Reading {
                 result: Ok(reading),
             } => {
@@ -256,5 +292,47 @@ impl<W: World> Mission<W> {
                 level,
             },
         }
+    }
+
+    /// The sign reader did not answer: wait with a doubling back-off, saying so, and
+    /// give the sign up once the outage has lasted `OUTAGE_GIVE_UP_S`.
+    fn wait_out_outage(&mut self, track_id: i64, reason: String, dt_s: f64) -> (Status, f64) {
+        use super::{Outage, OUTAGE_FIRST_WAIT_S, OUTAGE_GIVE_UP_S, OUTAGE_MAX_WAIT_S};
+        let o = match self.outage {
+            None => Outage {
+                since_s: self.t_s,
+                next_try_s: self.t_s + OUTAGE_FIRST_WAIT_S,
+                backoff_s: OUTAGE_FIRST_WAIT_S,
+            },
+            Some(o) => {
+                let backoff_s = (o.backoff_s * 2.0).min(OUTAGE_MAX_WAIT_S);
+                Outage {
+                    next_try_s: self.t_s + backoff_s,
+                    backoff_s,
+                    ..o
+                }
+            }
+        };
+        if self.t_s - o.since_s >= OUTAGE_GIVE_UP_S {
+            self.outage = None;
+            self.give_up_attempt(
+                track_id,
+                format!(
+                    "the sign reader has not answered for {:.0} s ({reason})",
+                    self.t_s - o.since_s
+                ),
+            );
+            return (Status::Failure, dt_s);
+        }
+        self.event(
+            EventKind::Outage,
+            format!(
+                "sign reader: {reason}; asking again in {:.0} s",
+                o.backoff_s
+            ),
+        );
+        self.outage = Some(o);
+        self.outage_wait_s += dt_s;
+        (Status::Running, 0.0)
     }
 }

@@ -244,6 +244,9 @@ pub struct Mission<W: World> {
     config: MissionConfig,
     goal_place: usize,
     goal_distances: Vec<f64>,
+    /// Floor-plan edges (indices) the robot found closed while localized: planning goes
+    /// around them (`goal_distances` is recomputed without them).
+    closed_plan_edges: std::collections::BTreeSet<usize>,
     /// The shortest travel from the start to the goal (`FloorPlan::travel_m`), the SPL
     /// reference: the same length the world counts as driven.
     shortest_travel_m: f64,
@@ -251,6 +254,8 @@ pub struct Mission<W: World> {
     t_s: f64,
     // perception
     sightings_cache: Option<(u64, Vec<SignSighting>)>,
+    /// Since when the camera has not answered, while it does not.
+    camera_out_since: Option<f64>,
     seen: BTreeSet<i64>,
     read: BTreeSet<i64>,
     attempts: BTreeMap<i64, u32>,
@@ -298,6 +303,9 @@ pub struct Mission<W: World> {
     belief_snapshots: Vec<BeliefSnapshot>,
     /// The world's truth taken for the last belief sample (scoring and pictures only).
     truth_at_sample: Option<Pose2>,
+    /// The sign reader or camera did not answer: when it started, when to ask again.
+    outage: Option<Outage>,
+    outage_wait_s: f64,
     last_top: Option<(i64, i64)>,
     // accounting
     parser_calls: usize,
@@ -326,6 +334,20 @@ pub struct MissionOutcome {
     /// The belief after every update, when `keep_belief_snapshots` asked for it.
     pub belief_snapshots: Vec<BeliefSnapshot>,
 }
+
+/// An outage being waited out: since when, when to ask again, and the current back-off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Outage {
+    since_s: f64,
+    next_try_s: f64,
+    backoff_s: f64,
+}
+
+/// First wait after an outage is met, seconds; doubled on each refusal up to the cap.
+const OUTAGE_FIRST_WAIT_S: f64 = 5.0;
+const OUTAGE_MAX_WAIT_S: f64 = 30.0;
+/// An outage longer than this is given up on (the sign is skipped).
+const OUTAGE_GIVE_UP_S: f64 = 180.0;
 
 /// The belief over the floor plan at one moment: the mass on each node (summed over the
 /// odometry frame's yaw), for pictures of how localization narrowed.
@@ -489,11 +511,13 @@ impl<W: World> Mission<W> {
         Ok(Mission {
             goal_place,
             goal_distances,
+            closed_plan_edges: std::collections::BTreeSet::new(),
             shortest_travel_m,
             world,
             tick: 0,
             t_s: 0.0,
             sightings_cache: None,
+            camera_out_since: None,
             seen: BTreeSet::new(),
             read: BTreeSet::new(),
             attempts: BTreeMap::new(),
@@ -526,6 +550,8 @@ impl<W: World> Mission<W> {
             belief_samples: Vec::new(),
             belief_snapshots: Vec::new(),
             truth_at_sample: None,
+            outage: None,
+            outage_wait_s: 0.0,
             last_top: None,
             parser_calls: 0,
             halted: 0,
@@ -737,10 +763,11 @@ impl<W: World> Mission<W> {
                 status: MotionStatus::Blocked { reason },
             } => {
                 self.active_motion = None;
-                if let MotionCommand::TakeOpening { .. } = command {
+                if let MotionCommand::TakeOpening { opening, .. } = command {
                     if let Some((junction, way)) = self.leaving.take() {
                         self.junctions.mark_blocked(junction, way);
                     }
+                    self.close_plan_edge_of(opening);
                 }
                 self.planned = None;
                 self.event(EventKind::Blocked, reason);

@@ -203,6 +203,61 @@ impl<W: World> Mission<W> {
         }
     }
 
+    /// A way found blocked while localized: the floor-plan edge it stands for (the edge
+    /// out of the believed node nearest its bearing) and its reverse are closed, and the
+    /// distances to the goal recomputed without them, so the plan goes around.
+    pub(super) fn close_plan_edge_of(&mut self, opening_handle: u64) {
+        let Some(top) = self.localized() else {
+            return;
+        };
+        let Some(opening) = self
+            .openings
+            .iter()
+            .find(|o| o.handle == opening_handle)
+            .cloned()
+        else {
+            return;
+        };
+        let plan = std::sync::Arc::clone(&self.plan);
+        let out = plan.outgoing_walkable(top.node).into_iter();
+        let here = plan.nodes[top.node].level;
+        let edge = match opening.bearing_deg {
+            Some(bearing) => {
+                let want = wrap_deg(bearing + top.yaw_deg);
+                out.filter_map(|e| {
+                    plan.edge_bearing_deg(e)
+                        .map(|b| (e, bearing_difference_deg(b, want)))
+                })
+                .filter(|(_, d)| *d <= TAKE_WITHIN_DEG)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(e, _)| e)
+            }
+            // A lift or stairs: the shaft edge with the same level change.
+            None => out
+                .filter(|&e| plan.edge_bearing_deg(e).is_none())
+                .find(|&e| plan.nodes[plan.edge_end(e)].level - here == opening.level_change),
+        };
+        let Some(edge) = edge else {
+            return;
+        };
+        let (start, end) = (plan.edges[edge].start_id, plan.edges[edge].end_id);
+        let reverse = plan
+            .edges
+            .iter()
+            .position(|r| r.start_id == end && r.end_id == start);
+        self.closed_plan_edges.insert(edge);
+        self.closed_plan_edges.extend(reverse);
+        let goal_nodes = plan.namesake_access_nodes(self.goal_place);
+        self.goal_distances = plan.distances_avoiding(&goal_nodes, &self.closed_plan_edges);
+        self.event(
+            EventKind::Blocked,
+            format!(
+                "floor-plan edge {} (node {start} to {end}) closed: planning around it",
+                plan.edges[edge].id
+            ),
+        );
+    }
+
     /// With a confident floor-plan hypothesis: the opening along the plan's shortest path
     /// to the goal.
     fn way_from_belief(&self, candidates: &[usize]) -> Option<(usize, String, Option<f64>)> {
@@ -213,7 +268,8 @@ impl<W: World> Mission<W> {
             _ => self.localized()?,
         };
         let plan = &self.plan;
-        let first = plan.first_edge_towards(top.node, &self.goal_distances)?;
+        let first =
+            plan.first_edge_avoiding(top.node, &self.goal_distances, &self.closed_plan_edges)?;
         let level_change = plan.nodes[plan.edge_end(first)].level - plan.nodes[top.node].level;
         let pick = match plan.edge_bearing_deg(first) {
             Some(b) => {

@@ -26,6 +26,8 @@ pub enum EventKind {
     Arrived,
     GaveUp,
     Stopped,
+    /// A sensor or the sign reader did not answer; the mission waits it out.
+    Outage,
 }
 
 impl EventKind {
@@ -44,6 +46,7 @@ impl EventKind {
             EventKind::Arrived => "arrived",
             EventKind::GaveUp => "gave_up",
             EventKind::Stopped => "stopped",
+            EventKind::Outage => "outage",
         }
     }
 }
@@ -69,6 +72,9 @@ pub enum StopReason {
     Interrupted,
     /// The wall-clock limit (`--max-wall-s`) was reached.
     WallTimeLimit,
+    /// The robot declared arrival, and the world's truth puts it elsewhere: a false
+    /// arrival, counted apart so that it can never hide among the failures.
+    WrongArrival,
 }
 
 impl StopReason {
@@ -80,6 +86,7 @@ impl StopReason {
             StopReason::Livelock => "error: the tree looped without consuming time (livelock)",
             StopReason::Interrupted => "interrupted",
             StopReason::WallTimeLimit => "wall_time_limit",
+            StopReason::WrongArrival => "wrong_arrival",
         }
     }
 
@@ -91,6 +98,7 @@ impl StopReason {
             StopReason::Livelock,
             StopReason::Interrupted,
             StopReason::WallTimeLimit,
+            StopReason::WrongArrival,
         ]
         .into_iter()
         .find(|r| r.as_str() == s)
@@ -148,6 +156,9 @@ pub struct MissionReport {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub belief: Vec<BeliefSample>,
     pub halted_actions: usize,
+    /// Seconds spent waiting out outages (the sign reader or the camera not answering).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub outage_wait_s: f64,
     pub events: Vec<MissionEvent>,
     /// Ground-truth trajectory `[x, y, level]`, one point per second, for rendering.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -164,6 +175,10 @@ pub struct MissionReport {
     /// bridge is an optional feature the core does not link.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ros: Option<serde_json::Value>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The floor-plan belief at one moment.

@@ -6,6 +6,7 @@
 pub mod board;
 pub mod camera_render;
 pub mod corridors;
+pub mod faults;
 pub mod perception;
 pub mod rendered;
 pub mod sensors;
@@ -54,6 +55,8 @@ pub struct SimConfig {
     /// sightings and openings are reported in that frame, so a robot with an unknown
     /// start cannot read its map pose off them.
     pub map_from_odom: Option<[f64; 3]>,
+    /// A robot fault and when it strikes (`sim::faults`); `None`: nothing breaks.
+    pub fault: Option<faults::RobotFault>,
 }
 
 impl Default for SimConfig {
@@ -72,6 +75,7 @@ impl Default for SimConfig {
             plane_noise_deg: 1.0,
             blocked_edges: Vec::new(),
             map_from_odom: None,
+            fault: None,
         }
     }
 }
@@ -111,6 +115,10 @@ pub struct SimWorld {
     clock_s: f64,
     /// The plan's corridors as a laser sees them (built on the first scan).
     corridors: Option<Arc<corridors::CorridorSpace>>,
+    /// What the configured fault did so far.
+    fault_log: faults::FaultLog,
+    /// Mission time (every tick, driving or not): when faults strike and end.
+    world_time_s: f64,
 }
 
 fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
@@ -152,6 +160,8 @@ impl SimWorld {
             sign_grid.entry((s.level, cx, cy)).or_default().push(i);
         }
         SimWorld {
+            fault_log: faults::FaultLog::default(),
+            world_time_s: 0.0,
             rendered: None,
             corridors: None,
             clock_s: 0.0,
@@ -183,6 +193,67 @@ impl SimWorld {
     pub fn with_rendered_camera(mut self, camera: rendered::RenderedCamera) -> SimWorld {
         self.rendered = Some(camera);
         self
+    }
+
+    /// What the configured fault did (for tests and benchmarks).
+    pub fn fault_log(&self) -> &faults::FaultLog {
+        &self.fault_log
+    }
+
+    fn fault_active(&self, kind: faults::RobotFaultKind) -> bool {
+        self.config
+            .fault
+            .is_some_and(|f| f.active(kind, self.world_time_s))
+    }
+
+    fn fault_due(&self, kind: faults::RobotFaultKind) -> bool {
+        self.config
+            .fault
+            .is_some_and(|f| f.kind == kind && self.world_time_s >= f.at_s)
+    }
+
+    /// One-off faults whose time has come: the odometry slip.
+    fn apply_due_faults(&mut self) {
+        if self.fault_due(faults::RobotFaultKind::OdometrySlip) && !self.fault_log.slipped {
+            self.fault_log.slipped = true;
+            let h = self.odometry.heading_rad;
+            self.odometry.x_m -= h.sin();
+            self.odometry.y_m += h.cos();
+            self.odometry.heading_rad = wrap_rad(h + 20f64.to_radians());
+        }
+    }
+
+    /// `blocked-corridor`: the first corridor set off along once the fault is due is
+    /// closed for good, both ways (a fire door shut).
+    fn close_corridor_if_due(&mut self, edge: usize) -> bool {
+        if !self.fault_due(faults::RobotFaultKind::BlockedCorridor)
+            || !self.fault_log.closed_edges.is_empty()
+            || !matches!(self.on_graph, PlanPosition::Node(_))
+            // Fire doors are in corridors, not in lift shafts.
+            || self.plan.edge_bearing_deg(edge).is_none()
+        {
+            return false;
+        }
+        let e = &self.plan.edges[edge];
+        let reverse = self
+            .plan
+            .edges
+            .iter()
+            .position(|r| r.start_id == e.end_id && r.end_id == e.start_id);
+        // Only a corridor with a way around it: a fire door on the one way through would
+        // cut the building in two, a test of nothing but giving up.
+        let closed: std::collections::BTreeSet<usize> =
+            std::iter::once(edge).chain(reverse).collect();
+        let start = self.plan.edge_start(edge);
+        let end = self.plan.edge_end(edge);
+        if !self.plan.distances_avoiding(&[end], &closed)[start].is_finite() {
+            return false;
+        }
+        for closed in closed {
+            self.config.blocked_edges.push(closed);
+            self.fault_log.closed_edges.push(closed);
+        }
+        true
     }
 
     pub fn rendered_stats(&self) -> Option<rendered::RenderedStats> {
@@ -470,6 +541,13 @@ impl SimWorld {
                         reason: format!("opening {opening} is not walkable"),
                     };
                 };
+                if self.close_corridor_if_due(edge) {
+                    return MotionStatus::Blocked {
+                        reason: format!(
+                            "the corridor through opening {opening} is closed (a fire door)"
+                        ),
+                    };
+                }
                 if self.config.blocked_edges.contains(&edge) {
                     return MotionStatus::Blocked {
                         reason: format!("the corridor through opening {opening} is blocked"),
@@ -594,7 +672,39 @@ impl SimWorld {
 }
 
 impl World for SimWorld {
+    fn end_tick(&mut self, dt_s: f64) {
+        self.world_time_s += dt_s.max(0.0);
+    }
+
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse {
+        use faults::RobotFaultKind as Fault;
+        self.apply_due_faults();
+        let refuse = match request {
+            WorldRequest::Sightings | WorldRequest::ReadSign { .. }
+                if self.fault_active(Fault::CameraOutage) =>
+            {
+                Some("the camera has published no frame for a while")
+            }
+            WorldRequest::ReadSign { .. } if self.fault_active(Fault::ParserOutage) => {
+                Some("the sign reader's endpoint does not answer")
+            }
+            _ => None,
+        };
+        if let Some(reason) = refuse {
+            self.fault_log.refused_requests += 1;
+            return WorldResponse::Unavailable {
+                reason: reason.into(),
+            };
+        }
+        if let WorldRequest::Drive { .. } = request {
+            if self.fault_active(Fault::Stall) {
+                // The drive takes the command and does nothing: time passes, no motion.
+                self.fault_log.stalled_steps += 1;
+                return WorldResponse::Motion {
+                    status: MotionStatus::Running,
+                };
+            }
+        }
         match request {
             WorldRequest::Localize => WorldResponse::Localized {
                 odometry: self.odometry,
