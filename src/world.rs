@@ -533,6 +533,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn requests_are_described_in_words() {
+        let drive = WorldRequest::Drive {
+            command: MotionCommand::TakeOpening {
+                opening: 3,
+                expect_m: Some(12.04),
+            },
+            dt_s: 0.1,
+        };
+        assert_eq!(
+            drive.describe(),
+            "take opening 3 (next junction expected 12.0 m on) for 0.1 s"
+        );
+        assert_eq!(
+            WorldRequest::ReadSign { track_id: 7 }.describe(),
+            "read board 7"
+        );
+        for r in [
+            WorldRequest::Localize,
+            WorldRequest::Sightings,
+            WorldRequest::PlacePlates,
+            WorldRequest::Stop,
+            WorldRequest::GroundTruth,
+        ] {
+            let words = r.describe();
+            assert!(!words.contains('{') && !words.is_empty(), "{words}");
+        }
+    }
+
+    #[test]
     fn take_opening_reads_with_and_without_the_expected_length() {
         // Recordings written before `expect_m` existed still load.
         let old: MotionCommand =

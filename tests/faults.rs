@@ -55,7 +55,11 @@ fn said(report: &MissionReport, kind: EventKind, needle: &str) -> bool {
 fn a_sign_reader_outage_is_waited_out_with_back_off_and_the_mission_arrives() {
     // The first board is read at about 29 s: the outage starts just before.
     let (report, world) = mission_with(RobotFaultKind::ParserOutage, 25.0, 0);
-    assert!(world.fault_log().refused_requests >= 2, "{:?}", world.fault_log());
+    assert!(
+        world.fault_log().refused_requests >= 2,
+        "{:?}",
+        world.fault_log()
+    );
     assert!(report.success, "{}", report.stop_reason);
     assert!(said(&report, EventKind::Outage, "asking again in 5 s"));
     assert!(said(&report, EventKind::Outage, "asking again in 10 s"));
@@ -91,10 +95,17 @@ fn a_closed_corridor_is_planned_around() {
 #[test]
 fn a_stalled_drive_and_an_odometry_slip_are_survived() {
     let (report, world) = mission_with(RobotFaultKind::Stall, 10.0, 0);
-    assert!(world.fault_log().stalled_steps >= 150, "{:?}", world.fault_log());
+    assert!(
+        world.fault_log().stalled_steps >= 150,
+        "{:?}",
+        world.fault_log()
+    );
     assert!(report.success, "{}", report.stop_reason);
     let (unstalled, _) = mission_with(RobotFaultKind::Stall, 1e9, 0);
-    assert!(report.sim_time_s >= unstalled.sim_time_s + 15.0, "the stall cost no time");
+    assert!(
+        report.sim_time_s >= unstalled.sim_time_s + 15.0,
+        "the stall cost no time"
+    );
     let (report, world) = mission_with(RobotFaultKind::OdometrySlip, 40.0, 0);
     assert!(world.fault_log().slipped);
     assert!(report.success, "{}", report.stop_reason);

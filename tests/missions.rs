@@ -329,6 +329,12 @@ fn a_recorded_mission_replays_to_the_same_report() {
     ]);
     let stderr = String::from_utf8_lossy(&other.stderr);
     assert!(stderr.contains("diverged from the recording"), "{stderr}");
+    // Said in words, not as Rust debug text.
+    assert!(stderr.contains("the recording asked \""), "{stderr}");
+    assert!(
+        !stderr.contains("Drive {") && !stderr.contains("Sightings,"),
+        "{stderr}"
+    );
     assert_ne!(other.stdout, original.stdout);
 }
 
