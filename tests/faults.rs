@@ -163,3 +163,49 @@ proptest::proptest! {
         }
     }
 }
+
+/// Boards with most arrows turned: once the robot is sure where it is, the floor plan
+/// contradicts them, and they are reported as suspect and left out; the mission still
+/// arrives, and a clean building flags (almost) none.
+#[test]
+fn boards_the_plan_contradicts_are_reported_as_suspect() {
+    let original: serde_json::Value = serde_json::from_str(DEFAULT_MAP_GEOJSON).unwrap();
+    let faults = SignageFaults {
+        wrong_cues: 0.7,
+        ..Default::default()
+    };
+    let (lying, _) = perturb_geojson(&original, &faults, 3);
+    let count_suspects = |json: &serde_json::Value| -> (usize, usize, usize) {
+        let plan = Arc::new(parse_floor_plan(&json.to_string(), "hospital").unwrap());
+        let episodes = sample_episodes(&plan, 30, 11);
+        let reports = run_episodes_reporting(
+            &plan,
+            &default_tree(),
+            &EpisodeSetup {
+                episodes: &episodes,
+                strategy: signnav::mission::Strategy::Signs,
+                perception: "oracle",
+                sensors: signnav::sim::Sensors::Noisy,
+                max_time_s: 900.0,
+                fault: None,
+            },
+            &|| {},
+        )
+        .unwrap();
+        let suspects = reports.iter().map(|r| r.suspect_signs.len()).sum();
+        let reads = reports.iter().map(|r| r.signs_read).sum();
+        let successes = reports.iter().filter(|r| r.success).count();
+        (suspects, reads, successes)
+    };
+    let (suspects, reads, successes) = count_suspects(&lying);
+    assert!(
+        suspects * 10 >= reads,
+        "{suspects} suspects of {reads} reads"
+    );
+    assert!(successes >= 28, "{successes}/30 arrived");
+    let (clean_suspects, clean_reads, _) = count_suspects(&original);
+    assert!(
+        clean_suspects * 50 <= clean_reads,
+        "{clean_suspects} suspects of {clean_reads} reads on true boards"
+    );
+}

@@ -114,6 +114,7 @@ impl<W: World> Mission<W> {
             belief: self.belief_samples,
             halted_actions: self.halted,
             outage_wait_s: round3(self.outage_wait_s),
+            suspect_signs: self.suspect_signs.clone(),
             events: self.events,
             trajectory: self.trajectory,
             vlm: None,

@@ -234,7 +234,7 @@ impl<W: World> Mission<W> {
             round3(facing_deg),
             &with_bearings,
         );
-        self.pending_sign = Some(with_bearings);
+        self.pending_sign = Some((sighting.track_id, with_bearings));
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {

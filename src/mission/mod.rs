@@ -296,7 +296,7 @@ pub struct Mission<W: World> {
     /// Odometry at the last junction, for motion updates.
     last_node_odometry: Option<Pose2>,
     /// A read sign's cues (odometry-frame bearings), applied when back on the graph.
-    pending_sign: Option<Vec<(Cue, Vec<f64>)>>,
+    pending_sign: Option<PendingSign>,
     localized_after_signs: Option<usize>,
     localized_correctly: Option<bool>,
     belief_samples: Vec<report::BeliefSample>,
@@ -306,6 +306,8 @@ pub struct Mission<W: World> {
     /// The sign reader or camera did not answer: when it started, when to ask again.
     outage: Option<Outage>,
     outage_wait_s: f64,
+    /// Boards the belief found the plan disagreeing with (tracker ids): left out.
+    suspect_signs: Vec<i64>,
     last_top: Option<(i64, i64)>,
     // accounting
     parser_calls: usize,
@@ -334,6 +336,10 @@ pub struct MissionOutcome {
     /// The belief after every update, when `keep_belief_snapshots` asked for it.
     pub belief_snapshots: Vec<BeliefSnapshot>,
 }
+
+/// A read board (tracker id) and its cues with odometry-frame bearings, waiting for the
+/// belief update at the next junction.
+type PendingSign = (i64, Vec<(Cue, Vec<f64>)>);
 
 /// An outage being waited out: since when, when to ask again, and the current back-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -552,6 +558,7 @@ impl<W: World> Mission<W> {
             truth_at_sample: None,
             outage: None,
             outage_wait_s: 0.0,
+            suspect_signs: Vec::new(),
             last_top: None,
             parser_calls: 0,
             halted: 0,
@@ -872,8 +879,24 @@ impl<W: World> Mission<W> {
             })
             .collect();
         belief.openings_update(&seen);
-        if let Some(cues) = self.pending_sign.take() {
-            belief.sign_update(&cues);
+        let mut suspect = None;
+        if let Some((track_id, cues)) = self.pending_sign.take() {
+            if let crate::topomap::belief::SignVerdict::Suspect { agreement } =
+                belief.sign_update(&cues)
+            {
+                suspect = Some((track_id, agreement));
+            }
+        }
+        if let Some((track_id, agreement)) = suspect {
+            self.suspect_signs.push(track_id);
+            self.event(
+                EventKind::SuspectSign,
+                format!(
+                    "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
+                     robot surely is; left out of the belief",
+                    agreement * 100.0
+                ),
+            );
         }
         if self.config.strategy == Strategy::Signs {
             if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {

@@ -28,6 +28,8 @@ pub enum EventKind {
     Stopped,
     /// A sensor or the sign reader did not answer; the mission waits it out.
     Outage,
+    /// A board the floor plan disagrees with where the robot surely is: left out.
+    SuspectSign,
 }
 
 impl EventKind {
@@ -47,6 +49,7 @@ impl EventKind {
             EventKind::GaveUp => "gave_up",
             EventKind::Stopped => "stopped",
             EventKind::Outage => "outage",
+            EventKind::SuspectSign => "suspect_sign",
         }
     }
 }
@@ -159,6 +162,10 @@ pub struct MissionReport {
     /// Seconds spent waiting out outages (the sign reader or the camera not answering).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub outage_wait_s: f64,
+    /// Boards (tracker ids) whose reading the floor plan disagreed with where the belief
+    /// was sure of the pose: left out of the belief.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub suspect_signs: Vec<i64>,
     pub events: Vec<MissionEvent>,
     /// Ground-truth trajectory `[x, y, level]`, one point per second, for rendering.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

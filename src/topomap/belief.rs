@@ -33,6 +33,24 @@ const READING_JUNK: f64 = 0.02;
 const RECOVERY: f64 = 1e-4;
 /// Mass on one (node, yaw +- 1 bin) needed to call the robot localized.
 pub const LOCALIZED_THRESHOLD: f64 = 0.7;
+/// A reading is weighed against the plan once the belief is this sure of the pose.
+pub const SUSPECT_CONFIDENCE: f64 = 0.9;
+/// Below this share of a reading's cues agreeing with the plan (over the belief's mass),
+/// with at least two cues naming places of the plan, the board is suspect.
+pub const SUSPECT_AGREEMENT: f64 = 0.34;
+
+/// What a sign reading did to the belief.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SignVerdict {
+    /// No cue named a place of the plan: nothing to weigh.
+    NothingKnown,
+    /// Weighed in; `agreement` is the share of cues the plan agreed with, averaged over
+    /// the belief before the update.
+    Applied { agreement: f64 },
+    /// The belief was sure of the pose and the cues disagree with the plan there: the
+    /// board lies (moved, renovated, misprinted) or was misread, and is left out.
+    Suspect { agreement: f64 },
+}
 
 /// The belief's best guess.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -224,7 +242,7 @@ impl Belief {
     }
 
     /// A sign read at the current junction: cues with bearings in the odometry frame.
-    pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) {
+    pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) -> SignVerdict {
         let mut known: Vec<(usize, bool, &Vec<f64>)> = Vec::new();
         for (cue, bearings) in cues {
             if let Some((p, _)) = self.plan.find_place(&cue.place) {
@@ -239,11 +257,14 @@ impl Belief {
             }
         }
         if known.is_empty() {
-            return;
+            return SignVerdict::NothingKnown;
         }
         for &(p, _, _) in &known {
             self.ensure_place(p);
         }
+        let confident = self.top().probability >= SUSPECT_CONFIDENCE;
+        let before = self.prob.clone();
+        let (mut agreeing_mass, mut mass) = (0.0, 0.0);
         for r in 0..self.route.len() {
             let node = self.route[r];
             let node_bearings: Vec<(f64, Option<f64>)> = known
@@ -257,6 +278,7 @@ impl Belief {
                 }
                 let yaw = Self::yaw_deg(b);
                 let mut l = 1.0;
+                let mut agreeing = 0usize;
                 for (k, &(_, locational, bearings)) in known.iter().enumerate() {
                     let (distance, path_bearing) = node_bearings[k];
                     let agrees = if locational {
@@ -269,16 +291,29 @@ impl Belief {
                             None => false,
                         }
                     };
+                    agreeing += usize::from(agrees);
                     l *= if agrees {
                         1.0 - CUE_MISREAD
                     } else {
                         CUE_MISREAD
                     };
                 }
+                agreeing_mass += before[i] * agreeing as f64 / known.len() as f64;
+                mass += before[i];
                 self.prob[i] *= READING_JUNK + (1.0 - READING_JUNK) * l;
             }
         }
+        let agreement = if mass > 0.0 {
+            agreeing_mass / mass
+        } else {
+            1.0
+        };
+        if confident && known.len() >= 2 && agreement < SUSPECT_AGREEMENT {
+            self.prob = before;
+            return SignVerdict::Suspect { agreement };
+        }
         self.finish_update();
+        SignVerdict::Applied { agreement }
     }
 
     /// Door plates read at the current node.
@@ -467,6 +502,42 @@ mod tests {
         assert!(bearing_difference_deg(top.yaw_deg, yaw) <= 10.0, "{top:?}");
         assert!(top.probability > LOCALIZED_THRESHOLD, "{top:?}");
         assert!((belief.total() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_sign_the_plan_contradicts_where_the_robot_surely_is_is_suspect_and_left_out() {
+        let plan = hospital();
+        // Sign 0 stands at node 2: the robot is sure it is there, odometry turned 30 deg.
+        let n2 = plan.node_index(2).unwrap();
+        let yaw = 30.0;
+        let mut belief = Belief::known(Arc::clone(&plan), n2, yaw);
+        let truthful = belief.sign_update(&observed(&plan, 0, yaw));
+        assert!(
+            matches!(truthful, SignVerdict::Applied { agreement } if agreement > 0.6),
+            "{truthful:?}"
+        );
+        let before = belief.probability_of(n2, yaw);
+        // The same board after a renovation: every arrow turned round.
+        let lying: Vec<(Cue, Vec<f64>)> = observed(&plan, 0, yaw)
+            .into_iter()
+            .map(|(c, b)| (c, b.iter().map(|x| wrap_deg(x + 180.0)).collect()))
+            .collect();
+        let verdict = belief.sign_update(&lying);
+        assert!(
+            matches!(verdict, SignVerdict::Suspect { agreement } if agreement < SUSPECT_AGREEMENT),
+            "{verdict:?}"
+        );
+        assert_eq!(
+            belief.probability_of(n2, yaw),
+            before,
+            "a suspect board moved the belief"
+        );
+        // Not sure of the pose: the same reading is weighed in, not judged.
+        let mut unsure = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        assert!(matches!(
+            unsure.sign_update(&lying),
+            SignVerdict::Applied { .. }
+        ));
     }
 
     #[test]
