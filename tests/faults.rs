@@ -209,3 +209,102 @@ fn boards_the_plan_contradicts_are_reported_as_suspect() {
         "{clean_suspects} suspects of {clean_reads} reads on true boards"
     );
 }
+
+/// One run per signage fault at half the boards or cues: the boards carry the fault's
+/// mark, the robot still arrives, and never falsely.
+#[test]
+fn every_signage_fault_is_survived_without_a_false_arrival() {
+    let original: serde_json::Value = serde_json::from_str(DEFAULT_MAP_GEOJSON).unwrap();
+    let half = 0.5;
+    for (name, faults, mark) in [
+        (
+            "remove",
+            SignageFaults {
+                remove_signs: half,
+                ..Default::default()
+            },
+            None,
+        ),
+        (
+            "wrong",
+            SignageFaults {
+                wrong_cues: half,
+                ..Default::default()
+            },
+            Some("wrong_cue"),
+        ),
+        (
+            "stale",
+            SignageFaults {
+                stale_names: half,
+                ..Default::default()
+            },
+            Some("stale_name"),
+        ),
+        (
+            "swap",
+            SignageFaults {
+                swap_cues: half,
+                ..Default::default()
+            },
+            Some("swapped_cues"),
+        ),
+        (
+            "phantom",
+            SignageFaults {
+                phantom_places: half,
+                ..Default::default()
+            },
+            Some("phantom_place"),
+        ),
+        (
+            "contradictory",
+            SignageFaults {
+                contradictory: half,
+                ..Default::default()
+            },
+            Some("contradicts_neighbour"),
+        ),
+    ] {
+        let (json, summary) = perturb_geojson(&original, &faults, 5);
+        if let Some(mark) = mark {
+            let marked = json["features"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|f| {
+                    f.pointer("/properties/metadata/fault")
+                        .and_then(|v| v.as_array())
+                        .is_some_and(|a| a.iter().any(|m| m == mark))
+                })
+                .count();
+            assert!(marked > 0, "{name}: no board marked {mark} ({summary:?})");
+        } else {
+            assert!(summary.removed > 0, "{name}: {summary:?}");
+        }
+        let plan = Arc::new(parse_floor_plan(&json.to_string(), "hospital").unwrap());
+        let episodes = sample_episodes(&plan, 10, 21);
+        let reports = run_episodes_reporting(
+            &plan,
+            &default_tree(),
+            &EpisodeSetup {
+                episodes: &episodes,
+                strategy: signnav::mission::Strategy::Signs,
+                perception: "noisy",
+                sensors: signnav::sim::Sensors::Noisy,
+                max_time_s: 900.0,
+                fault: None,
+            },
+            &|| {},
+        )
+        .unwrap();
+        let arrived = reports.iter().filter(|r| r.success).count();
+        assert!(arrived >= 9, "{name}: {arrived}/10 arrived");
+        assert!(
+            reports
+                .iter()
+                .all(|r| r.stop_reason != StopReason::WrongArrival),
+            "{name}: a false arrival"
+        );
+    }
+}
