@@ -124,6 +124,7 @@ proptest::proptest! {
         swap in 0.0f64..0.6,
         phantom in 0.0f64..0.6,
         contradictory in 0.0f64..0.6,
+        occluded in 0.0f64..0.6,
     ) {
         use signnav::floorplan::generate::{generate, GenerateOptions};
         let options = GenerateOptions::mixed(seed);
@@ -136,6 +137,7 @@ proptest::proptest! {
             swap_cues: swap,
             phantom_places: phantom,
             contradictory,
+            occluded,
         };
         let (json, _) = perturb_geojson(&json, &faults, seed);
         let plan = Arc::new(parse_floor_plan(&json.to_string(), "perturbed").unwrap());

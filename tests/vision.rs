@@ -43,6 +43,7 @@ fn board(places: &[&str], size_m: [f64; 2]) -> SignFeature {
         height_m: 2.0,
         reading: None,
         source: None,
+        occlusion: 0.0,
     }
 }
 

@@ -80,6 +80,10 @@ pub struct SignageFaultArgs {
     /// Share of boards with a second board beside them disagreeing on every arrow.
     #[arg(long, default_value_t = 0.0)]
     pub contradictory: f64,
+    /// Share of boards partly hidden from below (30-60% of their height; drawn in
+    /// `--perception rendered`).
+    #[arg(long, default_value_t = 0.0)]
+    pub occluded: f64,
 }
 
 impl SignageFaultArgs {
@@ -91,6 +95,7 @@ impl SignageFaultArgs {
             swap_cues: self.swap_cues,
             phantom_places: self.phantom_places,
             contradictory: self.contradictory,
+            occluded: self.occluded,
         };
         faults.validate().map_err(BadInput)?;
         Ok(faults)
@@ -273,7 +278,8 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             if !quiet {
                 eprintln!(
                     "{}: of {} boards, {} removed, {} swapped; {} arrows turned, {} names made \
-                     stale, {} phantom places added, {} contradicting boards added; wrote {}",
+                     stale, {} phantom places added, {} contradicting boards added, {} \
+                     occluded; wrote {}",
                     loaded.label,
                     summary.signs_before,
                     summary.removed,
@@ -282,6 +288,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     summary.stale_names,
                     summary.phantom_cues,
                     summary.contradicting_signs_added,
+                    summary.occluded,
                     out.display()
                 );
             }

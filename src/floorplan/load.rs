@@ -383,6 +383,13 @@ fn read_sign(id: i64, point: [f64; 2], level: i64, meta: &Value) -> Result<SignF
             .filter(|h| h.is_finite())
             .ok_or_else(|| format!("`height_m` must be a finite number, found {v}"))?,
     };
+    let occlusion = match meta.get("occlusion") {
+        None | Some(Value::Null) => 0.0,
+        Some(v) => v
+            .as_f64()
+            .filter(|o| o.is_finite() && (0.0..=0.9).contains(o))
+            .ok_or_else(|| format!("`occlusion` must be a share from 0 to 0.9, found {v}"))?,
+    };
     Ok(SignFeature {
         id,
         x_m: point[0],
@@ -394,6 +401,7 @@ fn read_sign(id: i64, point: [f64; 2], level: i64, meta: &Value) -> Result<SignF
         height_m,
         reading,
         source: meta.get("source").cloned(),
+        occlusion,
     })
 }
 

@@ -66,6 +66,9 @@ pub struct SignFeature {
     pub height_m: f64,
     pub reading: Option<Vec<Cue>>,
     pub source: Option<serde_json::Value>,
+    /// Share of the board's height hidden from below by something in front of it (a
+    /// person, a trolley, a pillar), 0 to 0.9; drawn by the rendered camera.
+    pub occlusion: f64,
 }
 
 impl FloorPlan {

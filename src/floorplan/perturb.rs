@@ -29,6 +29,9 @@ pub struct SignageFaults {
     pub phantom_places: f64,
     /// Boards with a second board beside them that disagrees on every arrow.
     pub contradictory: f64,
+    /// Boards partly hidden from below by something in front (30 to 60% of their
+    /// height; rendered mode draws it, the simulated parsers read through it).
+    pub occluded: f64,
 }
 
 impl SignageFaults {
@@ -46,7 +49,7 @@ impl SignageFaults {
         self.shares().iter().all(|(_, v)| *v == 0.0)
     }
 
-    fn shares(&self) -> [(&'static str, f64); 6] {
+    fn shares(&self) -> [(&'static str, f64); 7] {
         [
             ("remove-signs", self.remove_signs),
             ("wrong-cues", self.wrong_cues),
@@ -54,6 +57,7 @@ impl SignageFaults {
             ("swap-cues", self.swap_cues),
             ("phantom-places", self.phantom_places),
             ("contradictory", self.contradictory),
+            ("occluded", self.occluded),
         ]
     }
 
@@ -83,6 +87,7 @@ pub struct PerturbSummary {
     pub swapped: usize,
     pub phantom_cues: usize,
     pub contradicting_signs_added: usize,
+    pub occluded: usize,
 }
 
 /// Words that replace a place's main word on a stale board, as renovations rename things.
@@ -312,6 +317,20 @@ pub fn perturb_geojson(
     }
     summary.contradicting_signs_added = added.len();
     features.extend(added);
+
+    let signs = sign_positions(features);
+    for k in pick(&mut rng, signs.len(), faults.occluded) {
+        let i = signs[k];
+        let share = (rng.random_range(0.3..0.6f64) * 100.0).round() / 100.0;
+        if let Some(meta) = features[i]
+            .pointer_mut("/properties/metadata")
+            .and_then(Value::as_object_mut)
+        {
+            meta.insert("occlusion".into(), json!(share));
+            summary.occluded += 1;
+        }
+        mark(&mut features[i], "occluded");
+    }
     (out, summary)
 }
 
@@ -398,6 +417,18 @@ mod tests {
                 },
                 Box::new(move |s: &PerturbSummary, v: &Value| {
                     assert_eq!(signs(v).len(), n + s.contradicting_signs_added);
+                }),
+            ),
+            (
+                SignageFaults {
+                    occluded: 0.5,
+                    ..Default::default()
+                },
+                Box::new(move |s: &PerturbSummary, v: &Value| {
+                    assert_eq!(s.occluded, (n as f64 * 0.5).round() as usize);
+                    let plan = crate::floorplan::parse_floor_plan(&v.to_string(), "p").unwrap();
+                    let hidden = plan.signs.iter().filter(|s| s.occlusion >= 0.3).count();
+                    assert_eq!(hidden, s.occluded);
                 }),
             ),
             (

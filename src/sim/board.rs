@@ -68,8 +68,20 @@ pub fn render_board(sign: &SignFeature, width_px: u32) -> RgbImage {
             }
         }
     }
+    if sign.occlusion > 0.0 {
+        // Something in front hides the board's lower part: a flat dark shape, as a
+        // person's shoulders or a trolley look against a lit board.
+        let hidden = (height_px as f64 * sign.occlusion.clamp(0.0, 0.9)).round() as u32;
+        if hidden > 0 {
+            let occluder = Rect::at(0, (height_px - hidden) as i32).of_size(width_px, hidden);
+            draw_filled_rect_mut(&mut image, occluder, OCCLUDER_RGB);
+        }
+    }
     image
 }
+
+/// The colour of what stands in front of an occluded board.
+pub const OCCLUDER_RGB: Rgb<u8> = Rgb([58, 54, 50]);
 
 /// PNG bytes of an image (what the VLM client sends).
 pub fn png_bytes(image: &RgbImage) -> Vec<u8> {
@@ -378,6 +390,7 @@ pub fn door_plates(plan: &crate::floorplan::FloorPlan) -> Vec<SignFeature> {
                     height_m: DOOR_PLATE_HEIGHT_M,
                     reading: None,
                     source: None,
+                    occlusion: 0.0,
                 });
             }
         }
@@ -402,6 +415,34 @@ mod tests {
             height_m: 2.0,
             reading: None,
             source: None,
+            occlusion: 0.0,
+        }
+    }
+
+    #[test]
+    fn an_occluded_board_hides_its_lower_lines() {
+        let mut sign = board(vec![
+            Cue::text("TOWER A", Direction::Left),
+            Cue::text("TOWER B", Direction::Right),
+            Cue::text("CLINICS", Direction::Straight),
+            Cue::text("WARDS", Direction::Back),
+        ]);
+        let clear = render_board(&sign, 400);
+        sign.occlusion = 0.5;
+        let hidden = render_board(&sign, 400);
+        let h = hidden.height();
+        let occluded_rows = (0..h)
+            .filter(|&y| (0..hidden.width()).all(|x| *hidden.get_pixel(x, y) == OCCLUDER_RGB))
+            .count() as u32;
+        assert!(
+            (h / 2 - 2..=h / 2 + 2).contains(&occluded_rows),
+            "{occluded_rows} of {h}"
+        );
+        // The top half is untouched.
+        for y in 0..h / 2 - 2 {
+            for x in 0..hidden.width() {
+                assert_eq!(hidden.get_pixel(x, y), clear.get_pixel(x, y));
+            }
         }
     }
 

@@ -440,6 +440,7 @@ mod tests {
             height_m: 2.2,
             reading: None,
             source: None,
+            occlusion: 0.0,
         }
     }
 
