@@ -15,17 +15,23 @@ impl<W: World> Mission<W> {
     /// Judges the run by the world's truth and writes the report.
     pub(super) fn finish(mut self, runner: TreeRunner, stop: StopReason) -> (MissionOutcome, W) {
         let goal_name = self.plan.places[self.goal_place].name.clone();
-        let truth = self.last_truth;
-        let near_goal = truth.is_some_and(|p| {
+        // How far the world's truth puts the robot from the goal (infinite on another
+        // level, or where the world has no truth).
+        let off_goal_m = self.last_truth.map_or(f64::INFINITY, |p| {
             self.plan
                 .namesake_access_nodes(self.goal_place)
                 .iter()
-                .any(|&n| {
+                .map(|&n| {
                     let node = &self.plan.nodes[n];
-                    node.level == p.level
-                        && p.distance_to(node.x_m, node.y_m) <= self.config.success_radius_m
+                    if node.level == p.level {
+                        p.distance_to(node.x_m, node.y_m)
+                    } else {
+                        f64::INFINITY
+                    }
                 })
+                .fold(f64::INFINITY, f64::min)
         });
+        let near_goal = off_goal_m <= self.config.success_radius_m;
         // An arrival the world does not confirm is no arrival, unless the world has no
         // truth to give (a robot): then the robot's own judgement, the plate it read.
         let confirmed = near_goal || !self.config.start_known;
@@ -36,24 +42,8 @@ impl<W: World> Mission<W> {
             other => other,
         };
         if stop == StopReason::WrongArrival {
-            let off_m = truth
-                .map(|p| {
-                    self.plan
-                        .namesake_access_nodes(self.goal_place)
-                        .iter()
-                        .map(|&n| {
-                            let node = &self.plan.nodes[n];
-                            if node.level == p.level {
-                                p.distance_to(node.x_m, node.y_m)
-                            } else {
-                                f64::INFINITY
-                            }
-                        })
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .unwrap_or(f64::INFINITY);
-            let where_ = if off_m.is_finite() {
-                format!("{off_m:.1} m from it")
+            let where_ = if off_goal_m.is_finite() {
+                format!("{off_goal_m:.1} m from it")
             } else {
                 "on another level".to_string()
             };

@@ -241,10 +241,7 @@ impl<W: World> Mission<W> {
             return;
         };
         let (start, end) = (plan.edges[edge].start_id, plan.edges[edge].end_id);
-        let reverse = plan
-            .edges
-            .iter()
-            .position(|r| r.start_id == end && r.end_id == start);
+        let reverse = plan.reverse_edge(edge);
         self.closed_plan_edges.insert(edge);
         self.closed_plan_edges.extend(reverse);
         let goal_nodes = plan.namesake_access_nodes(self.goal_place);

@@ -152,14 +152,7 @@ fn draw_belief_panel<DB: DrawingBackend>(
         .map_err(err)?;
     let plot = chart.plotting_area();
     plot.fill(&RGBColor(250, 250, 250)).map_err(err)?;
-    for e in plan.edges.iter().filter(|e| e.walkable) {
-        let (Some(a), Some(b)) = (plan.node_index(e.start_id), plan.node_index(e.end_id)) else {
-            continue;
-        };
-        if plan.nodes[a].level != level && plan.nodes[b].level != level {
-            continue;
-        }
-        let pts: Vec<(f64, f64)> = e.points.iter().map(|p| (p[0], p[1])).collect();
+    for pts in super::layout::corridors_on_level(plan, level) {
         plot.draw(&PathElement::new(pts, CORRIDOR_RGB.stroke_width(2)))
             .map_err(err)?;
     }

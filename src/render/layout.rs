@@ -238,6 +238,23 @@ pub(crate) fn route_bounds(plan: &FloorPlan) -> (f64, f64, f64, f64) {
     (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
 }
 
+/// The polylines of the walkable corridors touching `level` (a lift or stairs edge shows
+/// on both of its levels).
+pub(crate) fn corridors_on_level(
+    plan: &FloorPlan,
+    level: i64,
+) -> impl Iterator<Item = Vec<(f64, f64)>> + '_ {
+    plan.edges
+        .iter()
+        .filter(|e| e.walkable)
+        .filter_map(move |e| {
+            let a = plan.node_index(e.start_id)?;
+            let b = plan.node_index(e.end_id)?;
+            (plan.nodes[a].level == level || plan.nodes[b].level == level)
+                .then(|| e.points.iter().map(|p| (p[0], p[1])).collect())
+        })
+}
+
 /// The levels the route graph is on, in order (a level holding only stray points gets no
 /// panel).
 pub(crate) fn route_levels(plan: &FloorPlan) -> Vec<i64> {

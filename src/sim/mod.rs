@@ -234,12 +234,7 @@ impl SimWorld {
         {
             return false;
         }
-        let e = &self.plan.edges[edge];
-        let reverse = self
-            .plan
-            .edges
-            .iter()
-            .position(|r| r.start_id == e.end_id && r.end_id == e.start_id);
+        let reverse = self.plan.reverse_edge(edge);
         // Only a corridor with a way around it: a fire door on the one way through would
         // cut the building in two, a test of nothing but giving up.
         let closed: std::collections::BTreeSet<usize> =
