@@ -7,11 +7,13 @@ mod map;
 mod mission;
 mod ocr;
 mod parse;
+mod read;
 mod replay;
 #[cfg(feature = "ros")]
 mod ros;
 #[cfg(feature = "ros")]
 mod ros_mission;
+mod signs;
 #[cfg(feature = "ros")]
 mod sim_robot;
 mod tree;
@@ -63,6 +65,11 @@ enum Command {
     TriggerBench(trigger_bench::TriggerBenchArgs),
     /// Read one sign image with a VLM and print the voted reading (JSON).
     Parse(parse::ParseArgs),
+    /// Read sign crops offline (OCR + arrow and pictogram shapes + layout), no network.
+    Read(read::ReadArgs),
+    /// Generated sign sets for benchmarking sign readers.
+    #[command(subcommand)]
+    Signs(signs::SignsCommand),
     /// The simulator as a ROS 2 robot: camera, depth, odometry over DDS (feature `ros`).
     #[cfg(feature = "ros")]
     SimRobot(sim_robot::SimRobotArgs),
@@ -136,6 +143,8 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(args, cli.quiet),
         Command::Eval(cmd) => eval::run(cmd),
         Command::Parse(args) => parse::run(args),
+        Command::Read(args) => read::run(args, cli.quiet),
+        Command::Signs(cmd) => signs::run(cmd, cli.quiet),
         Command::Ocr(args) => ocr::run(args),
         Command::Detect(args) => detect::run(args),
         Command::Trigger(args) => trigger::run(args),
@@ -160,6 +169,22 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// A progress bar on stderr for `len` items (hidden when `quiet`; indicatif draws nothing
+/// when stderr is no terminal).
+pub(crate) fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "[{{bar:30}}] {{pos}}/{{len}} {unit} {{elapsed}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// Writes text to a file, or to stdout for `-`.

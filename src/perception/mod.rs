@@ -8,5 +8,6 @@ pub mod mono_depth;
 pub mod ocr;
 pub mod plane;
 pub mod scan;
+pub mod sign_reader;
 pub mod trigger;
 pub mod vlm;

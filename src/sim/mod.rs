@@ -10,6 +10,7 @@ pub mod faults;
 pub mod perception;
 pub mod rendered;
 pub mod sensors;
+pub mod sign_set;
 
 pub use sensors::{OdometryNoise, OpeningSource, SensorNoise, Sensors};
 

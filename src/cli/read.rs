@@ -1,0 +1,128 @@
+//! `signnav read IMAGE|DIR...`: sign crops to cues with the offline reader (no network):
+//! text by OCR, arrows and pictograms by shape, paired by the layout rules. `--json`
+//! writes `{"<image stem>": [cue, ...]}`, the readings format `eval recognition` scores.
+
+use super::{BadInput, Outcome};
+use crate::onnx_runtime::models_dir;
+use crate::perception::ocr::OcrEngine;
+use crate::perception::sign_reader::{OfflineSignReader, SignReadout};
+use anyhow::Context;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// The most images one call reads.
+pub const MAX_IMAGES: usize = 100_000;
+
+#[derive(Args, Debug)]
+pub struct ReadArgs {
+    /// Sign crops (PNG, JPEG), or folders of them.
+    #[arg(required = true)]
+    pub images: Vec<PathBuf>,
+    /// Print (or write) JSON: readings keyed by image stem, with boxes and confidences.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the JSON here instead of stdout (implies --json).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Snap readings to the places of this floor plan (as a robot that knows its building).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+}
+
+fn image_paths(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .with_context(|| format!("listing {}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                        matches!(e.to_ascii_lowercase().as_str(), "png" | "jpg" | "jpeg")
+                    })
+                })
+                .collect();
+            found.sort();
+            out.extend(found);
+        } else if p.is_file() {
+            out.push(p.clone());
+        } else {
+            return Err(BadInput(format!("no such image or folder: {}", p.display())).into());
+        }
+        if out.len() > MAX_IMAGES {
+            return Err(BadInput(format!("more than {MAX_IMAGES} images")).into());
+        }
+    }
+    if out.is_empty() {
+        return Err(BadInput("no PNG or JPEG images found".into()).into());
+    }
+    Ok(out)
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    let paths = image_paths(&args.images)?;
+    let known = super::map_place_names(args.map.as_deref())?;
+    let ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;
+    let mut reader = OfflineSignReader::new(ocr, known);
+    let json = args.json || args.out.is_some();
+    let bar = super::progress_bar(paths.len() as u64, "images", quiet || paths.len() < 5);
+    let mut readings = serde_json::Map::new();
+    let mut read_ms = Vec::new();
+    for path in &paths {
+        let image = super::ocr::load_rgb(path)?;
+        let started = std::time::Instant::now();
+        let readout: SignReadout = reader
+            .read(&image)
+            .with_context(|| format!("reading {}", path.display()))?;
+        read_ms.push(started.elapsed().as_secs_f64() * 1e3);
+        bar.inc(1);
+        if json {
+            readings.insert(stem(path), serde_json::to_value(&readout.cues)?);
+        } else {
+            bar.suspend(|| print_readout(path, &readout));
+        }
+    }
+    bar.finish_and_clear();
+    if json {
+        let text = serde_json::to_string_pretty(&serde_json::Value::Object(readings))?;
+        super::write_output(args.out.as_deref().unwrap_or(Path::new("-")), &text)?;
+    }
+    if !quiet {
+        read_ms.sort_by(f64::total_cmp);
+        eprintln!(
+            "{} images; read time median {:.0} ms, 90th percentile {:.0} ms",
+            paths.len(),
+            crate::bench::percentile(&read_ms, 0.5).unwrap_or(0.0),
+            crate::bench::percentile(&read_ms, 0.9).unwrap_or(0.0)
+        );
+    }
+    Ok(Outcome::Success)
+}
+
+fn print_readout(path: &Path, r: &SignReadout) {
+    println!("{}", path.display());
+    if r.cues.is_empty() {
+        println!("  (no cue read)");
+    }
+    for c in &r.cues {
+        let dirs: Vec<&str> = c.cue.dir.iter().map(|d| d.label()).collect();
+        let [x1, y1, x2, y2] = c.box_px;
+        println!(
+            "  {:<32} {:<24} {:<6} {:.2}  [{x1:.0},{y1:.0} {x2:.0},{y2:.0}]",
+            c.cue.place,
+            dirs.join("+"),
+            format!("{:?}", c.cue.label).to_lowercase(),
+            c.confidence
+        );
+    }
+    for t in &r.translations {
+        println!("  (translation: {t})");
+    }
+}

@@ -1,0 +1,847 @@
+//! Varied sign boards: the layouts, colour schemes, typefaces and arrow forms real
+//! wayfinding signs use, chosen per sign from a seed, so that readers are tested on more
+//! than one look. The classic look ([`BoardStyle::classic`]) is the board of
+//! [`super::render_board`].
+//!
+//! What varies (docs/FORMATS.md "Sign boards as pictures" lists it for users):
+//! - layout: an arrow before each line, an arrow after each line, one arrow heading each
+//!   group of lines, columns headed by an arrow, panels split by dividers with one big
+//!   arrow per panel;
+//! - colours: white on blue, green, black, maroon or grey, black on yellow, dark on white;
+//! - typeface: DejaVu Sans Bold (also condensed), Sans, Serif Bold, Sans Mono Bold;
+//! - arrows: solid (thick or thin shaft, wide or narrow head), open chevron, in a disc, in
+//!   a rounded square, the font's own arrow characters, and U-turns for "back";
+//! - a second, smaller line under each name in another language (Malay), which names the
+//!   same place and is no extra cue;
+//! - places the sign stands at ("You are here" cues) as a header panel in inverted colours.
+
+use super::{draw_pictogram, font, Pictogram};
+use crate::cue::{Cue, Direction, Label};
+use crate::floorplan::SignFeature;
+use ab_glyph::{Font, FontRef, PxScale};
+use image::{Rgb, RgbImage};
+use imageproc::drawing::{
+    draw_filled_circle_mut, draw_filled_rect_mut, draw_polygon_mut, draw_text_mut, text_size,
+};
+use imageproc::point::Point;
+use imageproc::rect::Rect;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::OnceLock;
+
+/// How lines and arrows are arranged on the board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoardLayout {
+    /// Each line starts with its arrow(s): `<- TOWER B`.
+    ArrowBeforeText,
+    /// Each line ends with its arrow(s): `TOWER B ->`.
+    ArrowAfterText,
+    /// Lines with the same direction are grouped under one arrow on its own row.
+    ArrowHeadsGroup,
+    /// Groups side by side, each column headed by its arrow (two or three groups).
+    ArrowColumns,
+    /// Groups in panels split by divider lines; one big arrow left of each panel's lines.
+    SplitPanels,
+}
+
+pub const LAYOUTS: [BoardLayout; 5] = [
+    BoardLayout::ArrowBeforeText,
+    BoardLayout::ArrowAfterText,
+    BoardLayout::ArrowHeadsGroup,
+    BoardLayout::ArrowColumns,
+    BoardLayout::SplitPanels,
+];
+
+/// A panel colour and the ink printed on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColourScheme {
+    pub name: &'static str,
+    pub panel: Rgb<u8>,
+    pub ink: Rgb<u8>,
+}
+
+pub const SCHEMES: [ColourScheme; 7] = [
+    ColourScheme {
+        name: "white on blue",
+        panel: super::PANEL_RGB,
+        ink: super::INK_RGB,
+    },
+    ColourScheme {
+        name: "white on green",
+        panel: Rgb([0, 112, 60]),
+        ink: Rgb([248, 248, 248]),
+    },
+    ColourScheme {
+        name: "black on yellow",
+        panel: Rgb([250, 204, 20]),
+        ink: Rgb([22, 22, 22]),
+    },
+    ColourScheme {
+        name: "white on black",
+        panel: Rgb([26, 26, 30]),
+        ink: Rgb([238, 238, 238]),
+    },
+    ColourScheme {
+        name: "dark on white",
+        panel: Rgb([244, 244, 238]),
+        ink: Rgb([28, 40, 64]),
+    },
+    ColourScheme {
+        name: "white on maroon",
+        panel: Rgb([112, 24, 40]),
+        ink: Rgb([250, 250, 250]),
+    },
+    ColourScheme {
+        name: "white on grey",
+        panel: Rgb([84, 90, 98]),
+        ink: Rgb([250, 250, 250]),
+    },
+];
+
+/// The typeface of the board's text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoardFont {
+    SansBold,
+    /// Sans Bold drawn 80% as wide.
+    SansBoldCondensed,
+    Sans,
+    SerifBold,
+    MonoBold,
+}
+
+pub const FONTS: [BoardFont; 5] = [
+    BoardFont::SansBold,
+    BoardFont::SansBoldCondensed,
+    BoardFont::Sans,
+    BoardFont::SerifBold,
+    BoardFont::MonoBold,
+];
+
+impl BoardFont {
+    fn face(self) -> &'static FontRef<'static> {
+        fn parse(
+            cell: &'static OnceLock<FontRef<'static>>,
+            ttf: &'static [u8],
+        ) -> &'static FontRef<'static> {
+            cell.get_or_init(|| match FontRef::try_from_slice(ttf) {
+                Ok(f) => f,
+                // Compiled-in bytes, checked by a unit test: a build defect, not input.
+                Err(e) => unreachable!("a bundled font does not parse: {e}"),
+            })
+        }
+        static SANS: OnceLock<FontRef<'static>> = OnceLock::new();
+        static SERIF: OnceLock<FontRef<'static>> = OnceLock::new();
+        static MONO: OnceLock<FontRef<'static>> = OnceLock::new();
+        match self {
+            BoardFont::SansBold | BoardFont::SansBoldCondensed => font(),
+            BoardFont::Sans => parse(&SANS, crate::font::SANS_TTF),
+            BoardFont::SerifBold => parse(&SERIF, crate::font::SERIF_BOLD_TTF),
+            BoardFont::MonoBold => parse(&MONO, crate::font::MONO_BOLD_TTF),
+        }
+    }
+
+    fn width_factor(self) -> f32 {
+        match self {
+            BoardFont::SansBoldCondensed => 0.8,
+            _ => 1.0,
+        }
+    }
+}
+
+/// How an arrow is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ArrowStyle {
+    /// A filled arrow: shaft half-width and head half-width as fractions of the glyph's
+    /// half size.
+    Solid { shaft: f32, head: f32 },
+    /// A thin shaft with an open chevron head.
+    Chevron,
+    /// A solid arrow cut out of an ink disc.
+    InDisc,
+    /// A solid arrow cut out of an ink rounded square.
+    InRoundedSquare,
+    /// The typeface's own arrow characters (← ↑ → ↓ ↖ ↗ ↘ ↙).
+    Character,
+}
+
+/// Everything that decides how one board looks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoardStyle {
+    pub layout: BoardLayout,
+    pub scheme: ColourScheme,
+    pub font: BoardFont,
+    pub arrow: ArrowStyle,
+    /// A smaller Malay line under each text line.
+    pub bilingual: bool,
+    /// "Back" drawn as a U-turn arrow instead of an arrow pointing down.
+    pub u_turn_for_back: bool,
+}
+
+impl BoardStyle {
+    /// The simulator's original board: white arrows left of white text on dark blue.
+    pub fn classic() -> BoardStyle {
+        BoardStyle {
+            layout: BoardLayout::ArrowBeforeText,
+            scheme: SCHEMES[0],
+            font: BoardFont::SansBold,
+            arrow: ArrowStyle::Solid {
+                shaft: 0.18,
+                head: 0.5,
+            },
+            bilingual: false,
+            u_turn_for_back: false,
+        }
+    }
+
+    /// A style drawn from `seed`: each choice uniform over its options.
+    pub fn seeded(seed: u64) -> BoardStyle {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5349_474e_5354_594c);
+        let layout = LAYOUTS[rng.random_range(0..LAYOUTS.len())];
+        let scheme = SCHEMES[rng.random_range(0..SCHEMES.len())];
+        let font = FONTS[rng.random_range(0..FONTS.len())];
+        let arrow = match rng.random_range(0..6) {
+            0 => ArrowStyle::Solid {
+                shaft: 0.18,
+                head: 0.5,
+            },
+            1 => ArrowStyle::Solid {
+                shaft: rng.random_range(0.08..0.14),
+                head: rng.random_range(0.36..0.46),
+            },
+            2 => ArrowStyle::Chevron,
+            3 => ArrowStyle::InDisc,
+            4 => ArrowStyle::InRoundedSquare,
+            _ => ArrowStyle::Character,
+        };
+        BoardStyle {
+            layout,
+            scheme,
+            font,
+            arrow,
+            bilingual: rng.random_bool(0.3),
+            u_turn_for_back: rng.random_bool(0.5),
+        }
+    }
+
+    /// The style of one sign of a floor plan: seeded by its id, so a sign looks the same
+    /// from every viewpoint and in every run.
+    pub fn for_sign(sign: &SignFeature) -> BoardStyle {
+        BoardStyle::seeded(sign.id as u64)
+    }
+}
+
+/// A translation of a place name into Malay, word by word, for bilingual boards; `None`
+/// when no word of the name has one (the line would repeat the name).
+pub fn translation(place: &str) -> Option<String> {
+    const WORDS: [(&str, &str); 24] = [
+        ("TOILETS", "TANDAS"),
+        ("TOILET", "TANDAS"),
+        ("LIFTS", "LIF"),
+        ("LIFT", "LIF"),
+        ("LOBBY", "LOBI"),
+        ("TOWER", "MENARA"),
+        ("EXIT", "KELUAR"),
+        ("EMERGENCY", "KECEMASAN"),
+        ("PHARMACY", "FARMASI"),
+        ("CLINICS", "KLINIK"),
+        ("CLINIC", "KLINIK"),
+        ("WARDS", "WAD"),
+        ("WARD", "WAD"),
+        ("STAIRS", "TANGGA"),
+        ("PARKING", "LETAK KERETA"),
+        ("TAXI", "TEKSI"),
+        ("STAND", "PERHENTIAN"),
+        ("LIBRARY", "PERPUSTAKAAN"),
+        ("CANTEEN", "KANTIN"),
+        ("ENTRANCE", "PINTU MASUK"),
+        ("VISITOR", "PELAWAT"),
+        ("PASSENGER", "PENUMPANG"),
+        ("INFORMATION", "MAKLUMAT"),
+        ("HALL", "DEWAN"),
+    ];
+    let mut any = false;
+    let words: Vec<String> = place
+        .split_whitespace()
+        .map(|w| {
+            let up = w.to_uppercase();
+            match WORDS.iter().find(|(en, _)| *en == up) {
+                Some((_, ms)) => {
+                    any = true;
+                    ms.to_string()
+                }
+                None => up,
+            }
+        })
+        .collect();
+    any.then(|| words.join(" "))
+}
+
+/// One printed line of a group: a text cue or a symbol cue.
+struct Line<'a> {
+    cue: &'a Cue,
+}
+
+/// Cues with the same directions, in the order they first appear.
+struct Group<'a> {
+    directions: Vec<Direction>,
+    lines: Vec<Line<'a>>,
+}
+
+fn is_locational(cue: &Cue) -> bool {
+    cue.dir.0.is_empty() || cue.dir.iter().all(|d| d == Direction::Locational)
+}
+
+fn groups_of(sign: &SignFeature) -> (Vec<&Cue>, Vec<Group<'_>>) {
+    let mut header = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
+    for cue in &sign.cues {
+        if is_locational(cue) {
+            header.push(cue);
+            continue;
+        }
+        let dirs: Vec<Direction> = cue
+            .dir
+            .iter()
+            .filter(|d| *d != Direction::Locational)
+            .collect();
+        match groups.iter_mut().find(|g| g.directions == dirs) {
+            Some(g) => g.lines.push(Line { cue }),
+            None => groups.push(Group {
+                directions: dirs,
+                lines: vec![Line { cue }],
+            }),
+        }
+    }
+    (header, groups)
+}
+
+/// Height of a text line and of its translation, in row units.
+const TRANSLATION_ROWS: f32 = 0.6;
+const HEADER_ROWS: f32 = 1.35;
+const DIVIDER_ROWS: f32 = 0.3;
+
+/// Renders `sign` `width_px` wide in `style`.
+pub fn render_board_styled(sign: &SignFeature, width_px: u32, style: &BoardStyle) -> RgbImage {
+    let width_px = width_px.clamp(64, 4096);
+    let (header, groups) = groups_of(sign);
+    let layout = match style.layout {
+        BoardLayout::ArrowColumns if !(2..=3).contains(&groups.len()) => {
+            BoardLayout::ArrowHeadsGroup
+        }
+        other => other,
+    };
+    let line_rows = |g: &Group| -> f32 {
+        g.lines
+            .iter()
+            .map(|l| 1.0 + translation_rows(style, l.cue))
+            .sum::<f32>()
+    };
+    let header_rows: f32 = header
+        .iter()
+        .map(|c| HEADER_ROWS + translation_rows(style, c))
+        .sum();
+    let body_rows: f32 = match layout {
+        BoardLayout::ArrowBeforeText | BoardLayout::ArrowAfterText => {
+            groups.iter().map(line_rows).sum()
+        }
+        BoardLayout::ArrowHeadsGroup => groups.iter().map(|g| 1.0 + line_rows(g)).sum(),
+        BoardLayout::ArrowColumns => groups
+            .iter()
+            .map(|g| 1.0 + line_rows(g))
+            .fold(0.0, f32::max),
+        BoardLayout::SplitPanels => {
+            groups.iter().map(|g| line_rows(g).max(1.6)).sum::<f32>()
+                + DIVIDER_ROWS * groups.len().saturating_sub(1) as f32
+        }
+    };
+    let rows = (header_rows + body_rows).max(1.0);
+    let [w_m, h_m] = sign.size_m;
+    let aspect = if w_m > 0.0 && h_m > 0.0 {
+        h_m / w_m
+    } else {
+        0.5
+    };
+    let min_row_px = (width_px / 10).max(24) as f32;
+    let height_px = ((width_px as f64 * aspect).round() as f32)
+        .max(rows * min_row_px)
+        .min(4096.0) as u32;
+    let scheme = style.scheme;
+    let mut image = RgbImage::from_pixel(width_px, height_px, scheme.panel);
+    let margin = (min_row_px / 5.0).max(3.0);
+    let row_px = (height_px as f32 - 2.0 * margin) / rows;
+    let mut pen = Pen {
+        image: &mut image,
+        style,
+        row_px,
+        margin,
+    };
+    let mut y = margin;
+    // "You are here": an inverted header panel across the top.
+    if !header.is_empty() {
+        let panel_h = header_rows * row_px;
+        let rect = Rect::at(0, 0).of_size(width_px, (y + panel_h).round().max(1.0) as u32);
+        draw_filled_rect_mut(pen.image, rect, scheme.ink);
+        for cue in &header {
+            let h = HEADER_ROWS * row_px;
+            pen.cue_line(
+                cue,
+                margin * 2.0,
+                y,
+                h,
+                width_px as f32 - margin * 4.0,
+                [scheme.panel, scheme.ink],
+            );
+            y += h + translation_rows(style, cue) * row_px;
+        }
+        y += margin;
+    }
+    let full_width = width_px as f32 - 2.0 * margin;
+    let glyph = row_px * 0.72;
+    match layout {
+        BoardLayout::ArrowBeforeText | BoardLayout::ArrowAfterText => {
+            for g in &groups {
+                for line in &g.lines {
+                    let arrows_w = arrows_width(g.directions.len(), glyph);
+                    let cy = y + row_px / 2.0;
+                    if layout == BoardLayout::ArrowBeforeText {
+                        pen.arrows(&g.directions, margin * 2.0, cy, glyph);
+                        let x = margin * 2.0 + arrows_w + glyph / 2.0;
+                        pen.line_with_translation(line.cue, x, y, full_width - x);
+                    } else {
+                        let text_w = full_width - arrows_w - glyph;
+                        pen.line_with_translation(line.cue, margin * 2.0, y, text_w);
+                        pen.arrows(
+                            &g.directions,
+                            width_px as f32 - margin * 2.0 - arrows_w,
+                            cy,
+                            glyph,
+                        );
+                    }
+                    y += row_px * (1.0 + translation_rows(style, line.cue));
+                }
+            }
+        }
+        BoardLayout::ArrowHeadsGroup => {
+            for g in &groups {
+                pen.arrows(&g.directions, margin * 2.0, y + row_px / 2.0, glyph);
+                y += row_px;
+                for line in &g.lines {
+                    let x = margin * 2.0 + glyph * 0.4;
+                    pen.line_with_translation(line.cue, x, y, full_width - x);
+                    y += row_px * (1.0 + translation_rows(style, line.cue));
+                }
+            }
+        }
+        BoardLayout::ArrowColumns => {
+            let column_w = full_width / groups.len() as f32;
+            for (i, g) in groups.iter().enumerate() {
+                let left = margin + i as f32 * column_w + margin;
+                let mut cy = y;
+                pen.arrows(&g.directions, left, cy + row_px / 2.0, glyph);
+                cy += row_px;
+                for line in &g.lines {
+                    // A gap between columns wider than a word space, as column signs leave.
+                    pen.line_with_translation(
+                        line.cue,
+                        left,
+                        cy,
+                        column_w - 2.0 * margin - row_px * 0.6,
+                    );
+                    cy += row_px * (1.0 + translation_rows(style, line.cue));
+                }
+            }
+        }
+        BoardLayout::SplitPanels => {
+            for (i, g) in groups.iter().enumerate() {
+                if i > 0 {
+                    let t = (row_px * 0.08).max(2.0);
+                    let mid = y + DIVIDER_ROWS * row_px / 2.0 - t / 2.0;
+                    let rect = Rect::at(0, mid.round() as i32).of_size(width_px, t.round() as u32);
+                    draw_filled_rect_mut(pen.image, rect, scheme.ink);
+                    y += DIVIDER_ROWS * row_px;
+                }
+                let panel_h = line_rows(g).max(1.6) * row_px;
+                let big = (panel_h * 0.8).min(row_px * 1.5);
+                let arrows_w = arrows_width(g.directions.len(), big);
+                pen.arrows(&g.directions, margin * 2.0, y + panel_h / 2.0, big);
+                let x = margin * 2.0 + arrows_w + glyph / 2.0;
+                let mut ly = y + (panel_h - line_rows(g) * row_px) / 2.0;
+                for line in &g.lines {
+                    pen.line_with_translation(line.cue, x, ly, full_width - x);
+                    ly += row_px * (1.0 + translation_rows(style, line.cue));
+                }
+                y += panel_h;
+            }
+        }
+    }
+    if sign.occlusion > 0.0 {
+        let hidden = (height_px as f64 * sign.occlusion.clamp(0.0, 0.9)).round() as u32;
+        if hidden > 0 {
+            let occluder = Rect::at(0, (height_px - hidden) as i32).of_size(width_px, hidden);
+            draw_filled_rect_mut(&mut image, occluder, super::OCCLUDER_RGB);
+        }
+    }
+    image
+}
+
+fn translation_rows(style: &BoardStyle, cue: &Cue) -> f32 {
+    if style.bilingual && cue.label == Label::Text && translation(&cue.place).is_some() {
+        TRANSLATION_ROWS
+    } else {
+        0.0
+    }
+}
+
+fn arrows_width(n: usize, glyph: f32) -> f32 {
+    n as f32 * glyph + n.saturating_sub(1) as f32 * glyph / 4.0
+}
+
+/// Draws onto one board in one style.
+struct Pen<'a> {
+    image: &'a mut RgbImage,
+    style: &'a BoardStyle,
+    row_px: f32,
+    margin: f32,
+}
+
+impl Pen<'_> {
+    /// A cue's line at (x, top), `available` px wide, and its translation below it.
+    fn line_with_translation(&mut self, cue: &Cue, x: f32, top: f32, available: f32) {
+        let colours = [self.style.scheme.ink, self.style.scheme.panel];
+        self.cue_line(cue, x, top, self.row_px, available, colours);
+    }
+
+    fn cue_line(
+        &mut self,
+        cue: &Cue,
+        x: f32,
+        top: f32,
+        height: f32,
+        available: f32,
+        [ink, panel]: [Rgb<u8>; 2],
+    ) {
+        match cue.label {
+            Label::Text => {
+                self.text(&cue.place, x, top, height, available, ink);
+                if self.style.bilingual {
+                    if let Some(t) = translation(&cue.place) {
+                        self.text(
+                            &t,
+                            x,
+                            top + height * 0.92,
+                            self.row_px * TRANSLATION_ROWS,
+                            available,
+                            ink,
+                        );
+                    }
+                }
+            }
+            Label::Symbol => {
+                let size = (height * 0.8).round() as i32;
+                draw_pictogram(
+                    self.image,
+                    Pictogram::for_place(&cue.place),
+                    x.round() as i32,
+                    (top + height / 2.0).round() as i32,
+                    size,
+                    [ink, panel],
+                    matches!(self.style.arrow, ArrowStyle::InDisc),
+                );
+            }
+        }
+        let _ = self.margin;
+    }
+
+    fn text(&mut self, text: &str, x: f32, top: f32, height: f32, available: f32, ink: Rgb<u8>) {
+        let face = self.style.font.face();
+        let size = height * 0.62;
+        let widen = self.style.font.width_factor();
+        let mut scale = PxScale {
+            x: size * widen,
+            y: size,
+        };
+        let (w, _) = text_size(scale, face, text);
+        if available > 8.0 && w as f32 > available {
+            let k = available / w as f32;
+            scale = PxScale {
+                x: scale.x * k,
+                y: scale.y * k,
+            };
+        }
+        let y = top + (height - scale.y) / 2.0;
+        draw_text_mut(
+            self.image,
+            ink,
+            x.round() as i32,
+            y.round() as i32,
+            scale,
+            face,
+            text,
+        );
+    }
+
+    /// Arrows for `directions`, the first centred `glyph / 2` right of `left`.
+    fn arrows(&mut self, directions: &[Direction], left: f32, cy: f32, glyph: f32) {
+        let mut x = left + glyph / 2.0;
+        for &d in directions {
+            draw_arrow(self.image, d, x, cy, glyph, self.style);
+            x += glyph + glyph / 4.0;
+        }
+    }
+}
+
+/// The angle an arrow for `direction` is drawn at: degrees counter-clockwise from "up" in
+/// the image. Floor and ceiling arrows are drawn as their planar arrow with a bar.
+pub fn drawn_angle_deg(direction: Direction) -> Option<f32> {
+    Some(match direction {
+        Direction::Locational => return None,
+        Direction::Down => 180.0,
+        Direction::DownLeft => 135.0,
+        Direction::DownRight => -135.0,
+        Direction::Up => 0.0,
+        planar => planar.navigation_offset_deg().unwrap_or(0.0) as f32,
+    })
+}
+
+/// Draws one arrow centred at (cx, cy), `size` px across.
+pub fn draw_arrow(
+    image: &mut RgbImage,
+    direction: Direction,
+    cx: f32,
+    cy: f32,
+    size: f32,
+    style: &BoardStyle,
+) {
+    let Some(angle_deg) = drawn_angle_deg(direction) else {
+        draw_filled_circle_mut(
+            image,
+            (cx as i32, cy as i32),
+            (size / 4.0) as i32,
+            style.scheme.ink,
+        );
+        return;
+    };
+    let [ink, panel] = [style.scheme.ink, style.scheme.panel];
+    let floor_bar = matches!(
+        direction,
+        Direction::Down | Direction::DownLeft | Direction::DownRight | Direction::Up
+    );
+    let u_turn = direction == Direction::Back && style.u_turn_for_back;
+    match style.arrow {
+        _ if u_turn => draw_u_turn(image, cx, cy, size, ink),
+        ArrowStyle::Solid { shaft, head } => {
+            solid_arrow(image, angle_deg, cx, cy, size, shaft, head, ink)
+        }
+        ArrowStyle::Chevron => chevron_arrow(image, angle_deg, cx, cy, size, ink),
+        ArrowStyle::InDisc => {
+            draw_filled_circle_mut(
+                image,
+                (cx.round() as i32, cy.round() as i32),
+                (size / 2.0) as i32,
+                ink,
+            );
+            solid_arrow(image, angle_deg, cx, cy, size * 0.66, 0.2, 0.55, panel);
+        }
+        ArrowStyle::InRoundedSquare => {
+            rounded_square(image, cx, cy, size, ink);
+            solid_arrow(image, angle_deg, cx, cy, size * 0.66, 0.2, 0.55, panel);
+        }
+        ArrowStyle::Character => {
+            if !character_arrow(image, angle_deg, cx, cy, size, style) {
+                solid_arrow(image, angle_deg, cx, cy, size, 0.18, 0.5, ink);
+            }
+        }
+    }
+    if floor_bar {
+        let top = if direction == Direction::Up {
+            cy - size / 2.0 - 4.0
+        } else {
+            cy + size / 2.0 + 1.0
+        };
+        let bar = Rect::at((cx - size / 2.0).round() as i32, top.round() as i32)
+            .of_size(size.max(1.0) as u32, 3);
+        draw_filled_rect_mut(image, bar, ink);
+    }
+}
+
+/// Points in (along, across) arrow units of half the size, turned to `angle_deg`.
+fn turned(points: &[(f32, f32)], angle_deg: f32, cx: f32, cy: f32, half: f32) -> Vec<Point<i32>> {
+    let theta = angle_deg.to_radians();
+    let (ux, uy) = (-theta.sin(), -theta.cos());
+    let (px, py) = (-uy, ux);
+    let mut out: Vec<Point<i32>> = points
+        .iter()
+        .map(|(a, c)| {
+            Point::new(
+                (cx + half * (a * ux + c * px)).round() as i32,
+                (cy + half * (a * uy + c * py)).round() as i32,
+            )
+        })
+        .collect();
+    out.dedup();
+    // imageproc refuses a polygon whose first and last points coincide.
+    if out.len() > 1 && out.first() == out.last() {
+        out.pop();
+    }
+    out
+}
+
+fn polygon(image: &mut RgbImage, points: &[Point<i32>], ink: Rgb<u8>) {
+    if points.len() >= 3 {
+        draw_polygon_mut(image, points, ink);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solid_arrow(
+    image: &mut RgbImage,
+    angle_deg: f32,
+    cx: f32,
+    cy: f32,
+    size: f32,
+    shaft: f32,
+    head: f32,
+    ink: Rgb<u8>,
+) {
+    let outline = [
+        (-0.9, -shaft),
+        (0.1, -shaft),
+        (0.1, -head),
+        (0.9, 0.0),
+        (0.1, head),
+        (0.1, shaft),
+        (-0.9, shaft),
+    ];
+    polygon(image, &turned(&outline, angle_deg, cx, cy, size / 2.0), ink);
+}
+
+fn chevron_arrow(image: &mut RgbImage, angle_deg: f32, cx: f32, cy: f32, size: f32, ink: Rgb<u8>) {
+    let t = 0.09;
+    let half = size / 2.0;
+    let shaft = [(-0.9, -t), (0.8, -t), (0.8, t), (-0.9, t)];
+    polygon(image, &turned(&shaft, angle_deg, cx, cy, half), ink);
+    // Each arm of the open head as a quad from the tip back to its outer end.
+    for side in [-1.0f32, 1.0] {
+        let arm = [
+            (0.92, 0.0),
+            (0.3, side * 0.55),
+            (0.16, side * 0.45),
+            (0.7, 0.0),
+        ];
+        polygon(image, &turned(&arm, angle_deg, cx, cy, half), ink);
+    }
+}
+
+fn rounded_square(image: &mut RgbImage, cx: f32, cy: f32, size: f32, ink: Rgb<u8>) {
+    let half = size / 2.0;
+    let r = size * 0.18;
+    let (x0, y0) = ((cx - half).round() as i32, (cy - half).round() as i32);
+    let s = size.round() as u32;
+    let ri = r.round() as i32;
+    draw_filled_rect_mut(
+        image,
+        Rect::at(x0 + ri, y0).of_size(s.saturating_sub(2 * ri as u32).max(1), s.max(1)),
+        ink,
+    );
+    draw_filled_rect_mut(
+        image,
+        Rect::at(x0, y0 + ri).of_size(s.max(1), s.saturating_sub(2 * ri as u32).max(1)),
+        ink,
+    );
+    for (dx, dy) in [
+        (ri, ri),
+        (s as i32 - ri - 1, ri),
+        (ri, s as i32 - ri - 1),
+        (s as i32 - ri - 1, s as i32 - ri - 1),
+    ] {
+        draw_filled_circle_mut(image, (x0 + dx, y0 + dy), ri, ink);
+    }
+}
+
+/// A U-turn: a shaft up the right, a half ring over the top, and a head pointing down on
+/// the left.
+pub fn draw_u_turn(image: &mut RgbImage, cx: f32, cy: f32, size: f32, ink: Rgb<u8>) {
+    let s = size / 2.0;
+    let (outer, inner) = (0.5 * s, 0.22 * s);
+    let ring_cy = cy - 0.25 * s;
+    let mid = (outer + inner) / 2.0;
+    // Half ring from the right (angle 0) over the top to the left (angle pi).
+    let mut ring: Vec<Point<i32>> = Vec::new();
+    let steps = 16;
+    for i in 0..=steps {
+        let a = std::f32::consts::PI * i as f32 / steps as f32;
+        ring.push(Point::new(
+            (cx + outer * a.cos()).round() as i32,
+            (ring_cy - outer * a.sin()).round() as i32,
+        ));
+    }
+    for i in (0..=steps).rev() {
+        let a = std::f32::consts::PI * i as f32 / steps as f32;
+        ring.push(Point::new(
+            (cx + inner * a.cos()).round() as i32,
+            (ring_cy - inner * a.sin()).round() as i32,
+        ));
+    }
+    ring.dedup();
+    if ring.first() == ring.last() {
+        ring.pop();
+    }
+    polygon(image, &ring, ink);
+    // The right leg, down to the bottom.
+    let leg = Rect::at((cx + inner).round() as i32, ring_cy.round() as i32).of_size(
+        (outer - inner).round().max(1.0) as u32,
+        (0.95 * s).round().max(1.0) as u32,
+    );
+    draw_filled_rect_mut(image, leg, ink);
+    // The head on the left, pointing down.
+    let head = [
+        Point::new((cx - mid - 0.42 * s).round() as i32, ring_cy.round() as i32),
+        Point::new((cx - mid + 0.42 * s).round() as i32, ring_cy.round() as i32),
+        Point::new(
+            (cx - mid).round() as i32,
+            (ring_cy + 0.75 * s).round() as i32,
+        ),
+    ];
+    polygon(image, &head, ink);
+}
+
+/// The font's arrow character nearest `angle_deg` (it has eight); false when the font
+/// has no such glyph.
+fn character_arrow(
+    image: &mut RgbImage,
+    angle_deg: f32,
+    cx: f32,
+    cy: f32,
+    size: f32,
+    style: &BoardStyle,
+) -> bool {
+    use ab_glyph::ScaleFont;
+    let sector = ((angle_deg.rem_euclid(360.0) + 22.5) / 45.0) as usize % 8;
+    // Counter-clockwise from up.
+    let c = ['↑', '↖', '←', '↙', '↓', '↘', '→', '↗'][sector];
+    let face = style.font.face();
+    let id = face.glyph_id(c);
+    if id.0 == 0 {
+        return false;
+    }
+    let scale = PxScale::from(size * 1.2);
+    // draw_text_mut puts the glyph's origin at (x, y + ascent): centre its ink box.
+    let ascent = face.as_scaled(scale).ascent();
+    let Some(outline) =
+        face.outline_glyph(id.with_scale_and_position(scale, ab_glyph::point(0.0, ascent)))
+    else {
+        return false;
+    };
+    let b = outline.px_bounds();
+    let (dx, dy) = (b.min.x + b.width() / 2.0, b.min.y + b.height() / 2.0);
+    draw_text_mut(
+        image,
+        style.scheme.ink,
+        (cx - dx).round() as i32,
+        (cy - dy).round() as i32,
+        scale,
+        face,
+        &c.to_string(),
+    );
+    true
+}
