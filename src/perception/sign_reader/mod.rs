@@ -57,6 +57,10 @@ pub struct OfflineSignReader {
     known_places: Vec<String>,
 }
 
+/// A figure matching a pictogram this well is that pictogram, even when it is as
+/// symmetric as an arrow (stairs, a car).
+const STRONG_PICTOGRAM_IOU: f32 = 0.72;
+
 /// A reading this close to a known place (cue::place_name_similarity) is taken as it.
 pub const SNAP_SIMILARITY: f64 = 0.8;
 
@@ -212,8 +216,10 @@ fn read_layout_with(
     let mut char_only_arrows: Vec<([f32; 4], Vec<Direction>)> = Vec::new();
     for line in lines {
         let (char_arrows, text) = clean_text(&line.text);
-        let meaningful = text.chars().filter(|c| c.is_alphanumeric()).count();
-        if meaningful < 2 || line.confidence < 0.5 {
+        // Shapes read as text come out as one or two odd characters ("1日" for a U-turn
+        // and a pictogram): a line needs two Latin letters or digits and some confidence.
+        let meaningful = text.chars().filter(|c| c.is_ascii_alphanumeric()).count();
+        if meaningful < 2 || line.confidence < 0.6 {
             if !char_arrows.is_empty() {
                 char_only_arrows.push((line.bounds_px(), char_arrows));
             }
@@ -277,6 +283,20 @@ fn read_layout_with(
             m.area_px,
             shape.arrow_scores()
         );
+        // A U-turn (no axis of symmetry, but arrow-like ends) first, on shapes with no
+        // holes; then arrows.
+        if map.holes(m).is_empty() {
+            if let Some(score) = arrows::u_turn(&shape) {
+                arrow_items.push(ArrowItem {
+                    direction: Direction::Back,
+                    confidence: score,
+                    bbox,
+                    panel,
+                    on_a_row: false,
+                });
+                continue;
+            }
+        }
         if let Some(fit) = shape.arrow() {
             arrow_items.push(ArrowItem {
                 direction: arrows::direction_of(fit.angle_deg, false, false),
@@ -314,7 +334,7 @@ fn read_layout_with(
             let pictogram = classify_tile(map, m, &holes).filter(|(_, iou)| *iou >= 0.6);
             let clean = fit.is_some_and(|f| f.symmetry >= 0.88);
             match (fit, pictogram) {
-                (Some(_), Some((p, iou))) | (None, Some((p, iou))) if !clean => {
+                (_, Some((p, iou))) if !clean || iou >= STRONG_PICTOGRAM_IOU => {
                     used_holes.extend(holes.iter().map(|h| h.id));
                     symbols.push(Item {
                         figure: Figure::Symbol(p, iou),
@@ -355,19 +375,6 @@ fn read_layout_with(
                     figure: Figure::Symbol(p, iou),
                     bbox,
                     panel,
-                });
-                continue;
-            }
-        }
-        // A U-turn has no axis of symmetry; it is tried last, on shapes with no holes.
-        if holes.is_empty() {
-            if let Some(score) = arrows::u_turn(&shape) {
-                arrow_items.push(ArrowItem {
-                    direction: Direction::Back,
-                    confidence: score,
-                    bbox,
-                    panel,
-                    on_a_row: false,
                 });
                 continue;
             }
@@ -414,16 +421,23 @@ fn read_layout_with(
             .iter()
             .any(|s| inside(&s.bbox, centre_x(&t.bbox), centre_y(&t.bbox), 2.0))
     });
-    // Rule 4: translations.
+    for t in &texts {
+        tracing::debug!("text {:?} {:?} {:.2}", t.text, t.bbox, t.confidence);
+    }
+    // Rule 4: translations. Sizes are compared by the letters' heights: the text
+    // boxes carry a margin that hides how much smaller a translation is.
+    let letter_h: Vec<f32> = texts.iter().map(|t| letter_height(map, &t.bbox)).collect();
     let mut translations = Vec::new();
     let mut is_translation = vec![false; texts.len()];
     for (i, t) in texts.iter().enumerate() {
-        for a in &texts {
+        for (j, a) in texts.iter().enumerate() {
             let gap = t.bbox[1] - a.bbox[3];
             let (ah, th) = (height(&a.bbox), height(&t.bbox));
-            if gap > -0.3 * th
+            let smaller = letter_h[i] < 0.8 * letter_h[j];
+            if i != j
+                && gap > -0.4 * th
                 && gap < 0.8 * ah
-                && th < 0.82 * ah
+                && smaller
                 && (t.bbox[0] - a.bbox[0]).abs() < 0.9 * ah
             {
                 is_translation[i] = true;
@@ -460,6 +474,12 @@ fn read_layout_with(
         }
     }
     items.sort_by(|a, b| centre_y(&a.bbox).total_cmp(&centre_y(&b.bbox)));
+    for it in &items {
+        tracing::debug!("item {:?} panel {}", it.bbox, it.panel);
+    }
+    for a in &arrow_items {
+        tracing::debug!("arrow {:?} {:?} panel {}", a.direction, a.bbox, a.panel);
+    }
 
     // Rule 1: arrows on a line's row.
     let mut governed: Vec<Vec<usize>> = vec![Vec::new(); items.len()];
@@ -467,9 +487,15 @@ fn read_layout_with(
         let b = item.bbox;
         let h = height(&b);
         let on_row = |a: &ArrowItem| {
+            let size = (a.bbox[2] - a.bbox[0]).max(height(&a.bbox));
+            // A big arrow beside a block of lines governs the lines within about its
+            // size above and below it (a panel's one arrow).
+            let big_reach =
+                size >= 1.3 * h && (centre_y(&b) - centre_y(&a.bbox)).abs() <= 0.85 * size;
             a.panel == item.panel
                 && ((centre_y(&a.bbox) >= b[1] - 0.25 * h && centre_y(&a.bbox) <= b[3] + 0.25 * h)
-                    || (centre_y(&b) >= a.bbox[1] && centre_y(&b) <= a.bbox[3]))
+                    || (centre_y(&b) >= a.bbox[1] && centre_y(&b) <= a.bbox[3])
+                    || big_reach)
         };
         let between_clear = |a: &ArrowItem| {
             let (lo, hi) = if a.bbox[2] <= b[0] + 0.3 * h {
@@ -489,23 +515,13 @@ fn read_layout_with(
         let left: Vec<usize> = arrow_items
             .iter()
             .enumerate()
-            .filter(|(_, a)| {
-                on_row(a)
-                    && a.bbox[2] <= b[0] + 0.3 * h
-                    && b[0] - a.bbox[2] < 4.0 * h
-                    && between_clear(a)
-            })
+            .filter(|(_, a)| on_row(a) && a.bbox[2] <= b[0] + 0.3 * h && between_clear(a))
             .map(|(k, _)| k)
             .collect();
         let right: Vec<usize> = arrow_items
             .iter()
             .enumerate()
-            .filter(|(_, a)| {
-                on_row(a)
-                    && a.bbox[0] >= b[2] - 0.3 * h
-                    && a.bbox[0] - b[2] < 4.0 * h
-                    && between_clear(a)
-            })
+            .filter(|(_, a)| on_row(a) && a.bbox[0] >= b[2] - 0.3 * h && between_clear(a))
             .map(|(k, _)| k)
             .collect();
         let gap_left = left
@@ -616,6 +632,21 @@ fn read_layout_with(
         ocr_ms: 0.0,
         layout_ms: started.elapsed().as_secs_f64() * 1e3,
     }
+}
+
+/// The median height of the marks in a text box: its letters' height.
+fn letter_height(map: &MarkMap, b: &[f32; 4]) -> f32 {
+    let mut hs: Vec<u32> = map
+        .marks
+        .iter()
+        .filter(|m| !m.panel && m.area_px >= 4 && inside(b, m.centroid[0], m.centroid[1], 0.0))
+        .map(|m| m.height())
+        .collect();
+    if hs.is_empty() {
+        return height(b);
+    }
+    hs.sort_unstable();
+    hs[hs.len() / 2] as f32
 }
 
 /// The pictogram a tile shows: its holes as the figure, over the tile's box.

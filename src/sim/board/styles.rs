@@ -522,17 +522,12 @@ impl Pen<'_> {
     ) {
         match cue.label {
             Label::Text => {
-                self.text(&cue.place, x, top, height, available, ink);
+                let (bottom, size) = self.text(&cue.place, x, top, height, available, ink);
                 if self.style.bilingual {
                     if let Some(t) = translation(&cue.place) {
-                        self.text(
-                            &t,
-                            x,
-                            top + height * 0.92,
-                            self.row_px * TRANSLATION_ROWS,
-                            available,
-                            ink,
-                        );
+                        // Right under the name, smaller, as bilingual boards print it.
+                        let small = (size * 0.62).min(self.row_px * TRANSLATION_ROWS * 0.62);
+                        self.text_sized(&t, x, bottom + 0.12 * size, small, available, ink);
                     }
                 }
             }
@@ -552,28 +547,62 @@ impl Pen<'_> {
         let _ = self.margin;
     }
 
-    fn text(&mut self, text: &str, x: f32, top: f32, height: f32, available: f32, ink: Rgb<u8>) {
+    /// Text centred in a band `height` tall at `top`, shrunk to fit `available`: the
+    /// bottom of its line box and its size.
+    fn text(
+        &mut self,
+        text: &str,
+        x: f32,
+        top: f32,
+        height: f32,
+        available: f32,
+        ink: Rgb<u8>,
+    ) -> (f32, f32) {
+        let size = self.fitted_size(text, height * 0.62, available);
+        let y = top + (height - size) / 2.0;
+        self.text_sized(text, x, y, size, available, ink);
+        (y + size, size)
+    }
+
+    fn fitted_size(&self, text: &str, size: f32, available: f32) -> f32 {
         let face = self.style.font.face();
-        let size = height * 0.62;
         let widen = self.style.font.width_factor();
-        let mut scale = PxScale {
-            x: size * widen,
+        let (w, _) = text_size(
+            PxScale {
+                x: size * widen,
+                y: size,
+            },
+            face,
+            text,
+        );
+        if available > 8.0 && w as f32 > available {
+            size * available / w as f32
+        } else {
+            size
+        }
+    }
+
+    /// Text of font size `size` (shrunk to fit `available`) with its line box at `top`.
+    fn text_sized(
+        &mut self,
+        text: &str,
+        x: f32,
+        top: f32,
+        size: f32,
+        available: f32,
+        ink: Rgb<u8>,
+    ) {
+        let size = self.fitted_size(text, size, available);
+        let face = self.style.font.face();
+        let scale = PxScale {
+            x: size * self.style.font.width_factor(),
             y: size,
         };
-        let (w, _) = text_size(scale, face, text);
-        if available > 8.0 && w as f32 > available {
-            let k = available / w as f32;
-            scale = PxScale {
-                x: scale.x * k,
-                y: scale.y * k,
-            };
-        }
-        let y = top + (height - scale.y) / 2.0;
         draw_text_mut(
             self.image,
             ink,
             x.round() as i32,
-            y.round() as i32,
+            top.round() as i32,
             scale,
             face,
             text,
