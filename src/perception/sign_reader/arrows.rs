@@ -131,34 +131,30 @@ impl Shape<'_> {
 
     /// The arrow this shape is, if it is one.
     pub fn arrow(&self) -> Option<ArrowFit> {
+        self.arrow_with(MIN_SYMMETRY, MIN_HEAD_RATIO)
+    }
+
+    /// [`Shape::arrow`] with other limits: a figure cut out of a disc or a rounded square
+    /// is an arrow more often than not, and small ones lose their head to blur.
+    pub fn arrow_with(&self, min_symmetry: f32, min_head_ratio: f32) -> Option<ArrowFit> {
         if self.width < 5 || self.height < 5 {
             return None;
         }
         let c = self.centroid()?;
-        let s = std::f32::consts::FRAC_1_SQRT_2;
-        // Axis directions in image coordinates (y down), angle of "up" = 0 first.
-        let axes = [
-            (0.0, (0.0, -1.0)),
-            (45.0, (-s, -s)),
-            (90.0, (-1.0, 0.0)),
-            (135.0, (-s, s)),
-        ];
-        let (angle, u, symmetry) = axes
-            .iter()
-            .map(|&(a, u)| (a, u, self.mirror_symmetry(c, u)))
-            .max_by(|a, b| a.2.total_cmp(&b.2))?;
+        let (angle, u, symmetry) = self.best_axis(c);
         let (plus, minus) = self.end_widths(c, u);
         let (angle, ratio) = if plus >= minus {
             (angle, plus / minus.max(0.5))
         } else {
             (angle + 180.0, minus / plus.max(0.5))
         };
-        if symmetry < MIN_SYMMETRY || ratio < MIN_HEAD_RATIO {
+        if symmetry < min_symmetry || ratio < min_head_ratio {
             return None;
         }
         let angle_deg = if angle > 180.0 { angle - 360.0 } else { angle };
-        let confidence = ((symmetry - MIN_SYMMETRY) / (1.0 - MIN_SYMMETRY)).clamp(0.0, 1.0) * 0.5
-            + ((ratio - MIN_HEAD_RATIO) / 1.5).clamp(0.0, 1.0) * 0.5;
+        let confidence =
+            ((symmetry - min_symmetry) / (1.0 - min_symmetry).max(0.05)).clamp(0.0, 1.0) * 0.5
+                + ((ratio - min_head_ratio) / 1.5).clamp(0.0, 1.0) * 0.5;
         Some(ArrowFit {
             angle_deg,
             symmetry,

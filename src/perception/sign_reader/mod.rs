@@ -328,7 +328,7 @@ fn read_layout_with(
                 height: hole.height(),
                 mask: &hole_mask,
             };
-            let fit = hole_shape.arrow();
+            let fit = hole_shape.arrow_with(0.8, 1.15);
             // A one-piece pictogram (stairs, a cross) can be as symmetric as an arrow:
             // a clean arrow wins, then a clear pictogram, then a rough arrow.
             let pictogram = classify_tile(map, m, &holes).filter(|(_, iou)| *iou >= 0.6);
@@ -462,6 +462,14 @@ fn read_layout_with(
         .collect();
     items.extend(symbols);
     for (bbox, dirs) in char_only_arrows {
+        // The recogniser often reads a drawn arrow as an arrow character: the shape is
+        // the surer of the two.
+        if arrow_items
+            .iter()
+            .any(|a| crate::perception::trigger::iou(&a.bbox, &bbox) > 0.3)
+        {
+            continue;
+        }
         let panel = panel_of_box(map, &bbox);
         for d in dirs {
             arrow_items.push(ArrowItem {

@@ -9,7 +9,7 @@ use image::{Rgb, RgbImage};
 
 const GRID: u32 = 24;
 /// The least overlap with a template, and the least lead over the second best.
-const MIN_IOU: f32 = 0.45;
+const MIN_IOU: f32 = 0.4;
 const MIN_LEAD: f32 = 0.06;
 
 struct Template {
