@@ -116,11 +116,18 @@ pub fn run_episodes_reporting(
         max_time_s,
         fault,
     } = *setup;
-    perception_by_name(perception)?;
+    // `rendered+PARSER`: camera frames rendered and the real chain run on them, the crops
+    // read by PARSER (offline: no network).
+    let (rendered, parser) = match perception.strip_prefix("rendered+") {
+        Some(parser) => (true, parser),
+        None => (false, perception),
+    };
+    perception_by_name(parser)?;
     episodes
         .par_iter()
         .map(|e| {
-            let perception_model = perception_by_name(perception)?;
+            let mut perception_model = perception_by_name(parser)?;
+            perception_model.know_places(&plan.place_names());
             let heading = default_heading_rad(plan, e.start_node);
             let mut sim_config = SimConfig::default();
             sensors.apply(&mut sim_config);
@@ -132,7 +139,7 @@ pub fn run_episodes_reporting(
                 kind,
                 at_s: fault_time_s(shortest_m, sim_config.speed_mps),
             });
-            let world = SimWorld::new(
+            let mut world = SimWorld::new(
                 Arc::clone(plan),
                 sim_config,
                 e.start_node,
@@ -140,6 +147,15 @@ pub fn run_episodes_reporting(
                 e.seed,
                 perception_model,
             );
+            if rendered {
+                let camera = crate::sim::rendered::RenderedCamera::new(
+                    &crate::onnx_runtime::models_dir(),
+                    plan.place_names(),
+                    None,
+                )
+                .map_err(|err| format!("setting up the rendered camera: {err}"))?;
+                world = world.with_rendered_camera(camera);
+            }
             let mut config = MissionConfig::new(&e.goal, e.start_node);
             config.seed = e.seed;
             config.strategy = strategy;

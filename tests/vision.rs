@@ -142,7 +142,8 @@ fn the_trigger_rejects_bare_walls_and_fires_on_boards_naming_known_places() {
     let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
     let mut trigger = SignTrigger::new(OcrEngine::load(&models()).unwrap(), places);
     let k = CameraIntrinsics::default();
-    let mut renderer = SceneRenderer::new();
+    // The classic boards: this checks the trigger's rules, not its reach on every style.
+    let mut renderer = SceneRenderer::classic();
     let sign = &plan.signs[0];
     let f = sign.facing_deg.to_radians();
     // 2.5 m in front of the board, facing it; then the same spot facing away.
@@ -190,7 +191,7 @@ fn the_builtin_detector_finds_rendered_boards_and_ignores_blank_panels() {
     let plan = hospital();
     let mut detector = BoardDetector::new(OcrEngine::load(&models()).unwrap());
     let k = CameraIntrinsics::default();
-    let mut renderer = SceneRenderer::new();
+    let mut renderer = SceneRenderer::classic();
     let mut checked = 0;
     for (i, sign) in plan.signs.iter().enumerate().step_by(5).take(5) {
         let f = sign.facing_deg.to_radians();
@@ -435,14 +436,18 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
     let crops = names.iter().filter(|n| n.ends_with("_crop.png")).count();
     assert_eq!(crops as u64, rendered["crops"].as_u64().unwrap());
     assert!(names.iter().any(|n| n.ends_with("_depth_mm.png")));
-    // Each crop is a board: mostly panel colour.
+    // Each crop is a board: mostly one colour, its panel's (boards differ in colour).
     let crop_name = names.iter().find(|n| n.ends_with("_crop.png")).unwrap();
     let crop = image::open(frames.path().join(crop_name))
         .unwrap()
         .to_rgb8();
-    let panel = crop.pixels().filter(|p| **p == PANEL_RGB).count();
+    let mut counts = std::collections::HashMap::new();
+    for p in crop.pixels() {
+        *counts.entry(p.0).or_insert(0usize) += 1;
+    }
+    let panel = counts.values().copied().max().unwrap_or(0);
     assert!(
-        panel * 2 > (crop.width() * crop.height()) as usize,
+        panel * 5 > (crop.width() * crop.height()) as usize * 2,
         "{crop_name}"
     );
 
@@ -663,7 +668,7 @@ fn the_crop_of_a_tall_board_keeps_its_top_and_bottom_lines() {
     let plan = hospital();
     let mut detector = BoardDetector::new(OcrEngine::load(&models()).unwrap());
     let k = CameraIntrinsics::default();
-    let mut renderer = SceneRenderer::new();
+    let mut renderer = SceneRenderer::classic();
     let mut tall: Vec<&SignFeature> = plan.signs.iter().filter(|s| s.cues.len() >= 6).collect();
     tall.sort_by_key(|s| std::cmp::Reverse(s.cues.len()));
     assert!(tall.len() >= 3);

@@ -27,7 +27,10 @@ pub struct BenchArgs {
     /// Strategies to compare (repeat the flag); default: signs, mapless, explore and oracle.
     #[arg(long, value_enum)]
     pub strategy: Vec<Strategy>,
-    /// Simulated perception: oracle, recorded, noisy (default) or noisy-uncalibrated.
+    /// Simulated perception: oracle, recorded, noisy (default), noisy-uncalibrated, offline
+    /// (the offline reader on each board drawn as the camera would crop it), or
+    /// rendered+PARSER (camera frames rendered, the real chain run on them, crops read by
+    /// PARSER: offline, oracle, recorded, noisy). offline needs the OCR models.
     #[arg(long, default_value = "noisy")]
     pub perception: String,
     /// Simulated sensors (repeat to compare): `noisy` (the default: drifting odometry,

@@ -34,13 +34,15 @@ pub struct MissionArgs {
     /// Seed of every random draw (sensor noise, perception errors): the same seed gives the same mission.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// oracle, recorded, noisy, noisy-uncalibrated, vlm (needs --endpoint or a key), or
+    /// oracle, recorded, noisy, noisy-uncalibrated, offline (the offline reader on the board
+    /// as the camera would crop it; no network), vlm (needs --endpoint or a key), or
     /// rendered: camera frames are rendered and the real chain runs on them (OCR trigger,
     /// board detection, depth plane fit, crop), the crop parsed by --parser.
     #[arg(long, default_value = "noisy")]
     pub perception: String,
-    /// With --perception rendered: what parses the crops (vlm, or oracle/recorded/noisy,
-    /// which ignore the pixels). Default vlm.
+    /// With --perception rendered: what parses the crops: vlm, offline (OCR, arrow and
+    /// pictogram shapes, layout rules; no network), or oracle/recorded/noisy, which ignore
+    /// the pixels. Default vlm.
     #[arg(long)]
     pub parser: Option<String>,
     /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm, a
@@ -48,6 +50,10 @@ pub struct MissionArgs {
     /// flag is `--frames-dir` everywhere; `--frames` is the old name).
     #[arg(long = "frames-dir", alias = "frames")]
     pub frames: Option<PathBuf>,
+    /// With --perception rendered: how the boards look: varied (each in its own style,
+    /// seeded by its id) or classic (all white on dark blue, arrow before each line).
+    #[arg(long, value_enum, default_value_t = crate::sim::camera_render::BoardLook::Varied)]
+    pub boards: crate::sim::camera_render::BoardLook,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     /// How the robot finds its way: signs (localize on the floor plan from what it senses), mapless (follow cues, no plan), explore (read no signs) or oracle (told its start).
@@ -118,11 +124,12 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    const PERCEPTIONS: [&str; 6] = [
+    const PERCEPTIONS: [&str; 7] = [
         "oracle",
         "recorded",
         "noisy",
         "noisy-uncalibrated",
+        "offline",
         "vlm",
         "rendered",
     ];
@@ -148,7 +155,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if rendered && parser == "vlm" && args.vlm.endpoint.is_none() && args.vlm.vlm_config.is_none() {
         return Err(BadInput(
             "--perception rendered parses crops with a VLM: give --endpoint (a local server, \
-             e.g. `signnav vlm-replay --map MAP`) or --parser oracle|recorded|noisy"
+             e.g. `signnav vlm-replay --map MAP`) or --parser offline|oracle|recorded|noisy"
                 .into(),
         )
         .into());
@@ -164,7 +171,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             crop_width_px: 640,
         })
     } else {
-        perception_by_name(&parser).map_err(BadInput)?
+        let mut model = perception_by_name(&parser).map_err(BadInput)?;
+        model.know_places(&plan.place_names());
+        model
     };
     let goal_place =
         crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
@@ -240,7 +249,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             places,
             args.frames.clone(),
         )
-        .context("setting up the rendered camera")?;
+        .context("setting up the rendered camera")?
+        .with_board_look(args.boards);
         world = world.with_rendered_camera(camera);
     }
     let header = RecordingHeader {

@@ -24,9 +24,11 @@ pub struct RosMissionArgs {
     /// The place to go to, as a sign would name it.
     #[arg(long, default_value = "Tower B")]
     pub goal: String,
-    /// What parses the camera crops: vlm (a VLM endpoint, or a `signnav vlm-replay`
-    /// server answering by the crop's content). The robot reads pixels: the parsers that
-    /// look up the floor plan's sign (oracle, recorded, noisy) are simulator-only.
+    /// What parses the camera crops: offline (OCR, arrow and pictogram shapes, layout
+    /// rules, on this machine with no network) or vlm (a VLM endpoint, or a `signnav
+    /// vlm-replay` server answering by the crop's content). The robot reads pixels: the
+    /// parsers that look up the floor plan's sign (oracle, recorded, noisy) are
+    /// simulator-only.
     #[arg(long, default_value = "vlm")]
     pub parser: String,
     #[command(flatten)]
@@ -124,23 +126,31 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         )
         .into());
     }
-    if args.parser != "vlm" {
+    if args.parser != "vlm" && args.parser != "offline" {
         return Err(BadInput(format!(
             "--parser {}: a ROS mission reads each crop from its pixels, so the parser is \
-             vlm (a VLM endpoint, or `signnav vlm-replay` for recorded answers); oracle, \
-             recorded and noisy look up the floor plan's sign and run only in the simulator",
+             offline (on this machine, no network) or vlm (a VLM endpoint, or `signnav \
+             vlm-replay` for recorded answers); oracle, recorded and noisy look up the floor \
+             plan's sign and run only in the simulator",
             args.parser
         ))
         .into());
     }
-    let reader = args.vlm.reader()?;
-    let vlm_usage = Some(reader.usage());
-    let perception: Box<dyn crate::sim::perception::PerceptionModel> =
-        Box::new(crate::sim::perception::VlmPerception {
-            prompt: args.vlm.prompt()?.fill(&plan.place_names()),
-            reader,
-            crop_width_px: 640,
-        });
+    let (perception, vlm_usage): (Box<dyn crate::sim::perception::PerceptionModel>, _) =
+        if args.parser == "offline" {
+            let model = crate::sim::perception::OfflinePerception::load(plan.place_names())
+                .map_err(|e| anyhow::anyhow!(e))?;
+            (Box::new(model), None)
+        } else {
+            let reader = args.vlm.reader()?;
+            let usage = Some(reader.usage());
+            let model = crate::sim::perception::VlmPerception {
+                prompt: args.vlm.prompt()?.fill(&plan.place_names()),
+                reader,
+                crop_width_px: 640,
+            };
+            (Box::new(model), usage)
+        };
     if let Some(dir) = &args.crops {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }

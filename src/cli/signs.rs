@@ -13,6 +13,10 @@ pub enum SignsCommand {
     /// Write N generated sign crops (`DIR/crops/*.png`), their ground truth
     /// (`DIR/gt_annotation.json`) and how each was drawn (`DIR/styles.jsonl`).
     Generate(GenerateArgs),
+    /// Per-style breakdown of a reader's predictions on a generated set: signs fully right
+    /// by layout, arrow form, typeface, colours and camera effects, and the direction
+    /// accuracy on places read right.
+    Report(ReportArgs),
 }
 
 #[derive(Args, Debug)]
@@ -31,6 +35,7 @@ pub struct GenerateArgs {
 pub fn run(cmd: SignsCommand, quiet: bool) -> anyhow::Result<Outcome> {
     match cmd {
         SignsCommand::Generate(args) => generate(args, quiet),
+        SignsCommand::Report(args) => report(args),
     }
 }
 
@@ -77,6 +82,130 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
             crops.display(),
             gt_path.display()
         );
+    }
+    Ok(Outcome::Success)
+}
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// The folder `signs generate` wrote.
+    pub dir: PathBuf,
+    /// A reader's predictions on its crops (`signnav read DIR/crops --out PRED.json`).
+    #[arg(long)]
+    pub pred: PathBuf,
+    /// Write the report as Markdown here (it is printed either way).
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
+}
+
+/// Success counts of one group of signs.
+#[derive(Default)]
+struct Tally {
+    signs: u32,
+    fully_right: u32,
+}
+
+fn normalized(place: &str) -> String {
+    place
+        .to_uppercase()
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect()
+}
+
+fn direction_set(cue: &crate::cue::Cue) -> Vec<&'static str> {
+    let mut d: Vec<&'static str> = cue.dir.iter().map(|d| d.label()).collect();
+    d.sort_unstable();
+    d
+}
+
+fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
+    use std::collections::BTreeMap;
+    let styles_path = args.dir.join("styles.jsonl");
+    let styles = std::fs::read_to_string(&styles_path)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", styles_path.display())))?;
+    let pred_text = std::fs::read_to_string(&args.pred)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", args.pred.display())))?;
+    let pred: BTreeMap<String, Vec<crate::cue::Cue>> = serde_json::from_str(&pred_text)
+        .map_err(|e| BadInput(format!("{}: not a readings file: {e}", args.pred.display())))?;
+    let mut groups: BTreeMap<(String, String), Tally> = BTreeMap::new();
+    let (mut places_read, mut directions_right, mut total) = (0u32, 0u32, Tally::default());
+    for (i, line) in styles.lines().enumerate() {
+        let record: serde_json::Value = serde_json::from_str(line)
+            .map_err(|e| BadInput(format!("{} line {}: {e}", styles_path.display(), i + 1)))?;
+        let key = record["key"].as_str().unwrap_or_default().to_string();
+        let truth: Vec<crate::cue::Cue> = serde_json::from_value(record["cues"].clone())
+            .map_err(|e| BadInput(format!("{} line {}: {e}", styles_path.display(), i + 1)))?;
+        let read = pred.get(&key).map(Vec::as_slice).unwrap_or(&[]);
+        let mut all_right = true;
+        for cue in &truth {
+            let found = read
+                .iter()
+                .find(|r| normalized(&r.place) == normalized(&cue.place));
+            match found {
+                Some(r) => {
+                    places_read += 1;
+                    if direction_set(r) == direction_set(cue) {
+                        directions_right += 1;
+                    } else {
+                        all_right = false;
+                    }
+                }
+                None => all_right = false,
+            }
+        }
+        total.signs += 1;
+        total.fully_right += u32::from(all_right);
+        let text = |k: &str| match &record[k] {
+            serde_json::Value::String(s) => s.split(' ').next().unwrap_or(s).to_string(),
+            other => other.to_string(),
+        };
+        let occluded = record["side_occlusion"].as_f64().unwrap_or(0.0) > 0.0;
+        let turned = record["yaw_deg"].as_f64().unwrap_or(0.0).abs() > 15.0;
+        for (group, value) in [
+            ("layout", text("layout")),
+            ("arrow", text("arrow")),
+            ("font", text("font")),
+            (
+                "colours",
+                record["scheme"].as_str().unwrap_or("?").to_string(),
+            ),
+            ("bilingual", text("bilingual")),
+            ("glare", text("glare")),
+            ("occluded side", occluded.to_string()),
+            ("turned > 15 deg", turned.to_string()),
+        ] {
+            let t = groups.entry((group.to_string(), value)).or_default();
+            t.signs += 1;
+            t.fully_right += u32::from(all_right);
+        }
+    }
+    if total.signs == 0 {
+        return Err(BadInput(format!("{} lists no signs", styles_path.display())).into());
+    }
+    let share = |a: u32, b: u32| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+    let mut md = String::new();
+    md.push_str(&format!(
+        "Signs fully right (every cue's place and directions): {}/{} ({:.1}%)\n\n\
+         Direction accuracy on places read right: {}/{} ({:.1}%)\n\n\
+         | group | value | signs | fully right |\n|---|---|---:|---:|\n",
+        total.fully_right,
+        total.signs,
+        100.0 * share(total.fully_right, total.signs),
+        directions_right,
+        places_read,
+        100.0 * share(directions_right, places_read)
+    ));
+    for ((group, value), t) in &groups {
+        md.push_str(&format!(
+            "| {group} | {value} | {} | {:.2} |\n",
+            t.signs,
+            share(t.fully_right, t.signs)
+        ));
+    }
+    print!("{md}");
+    if let Some(path) = &args.markdown {
+        std::fs::write(path, &md).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(Outcome::Success)
 }

@@ -5,7 +5,7 @@
 //! arrows are real pixels for OCR and detection. Depth is along the optical axis (z), as
 //! depth cameras report it. Plain shading, no lighting: enough for the perception chain.
 
-use super::board::render_board;
+use super::board::{render_board, render_board_styled, BoardStyle};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::{FloorPlan, SignFeature};
 use image::{Rgb, RgbImage};
@@ -85,10 +85,22 @@ pub struct CameraPose {
     pub height_m: f64,
 }
 
+/// How the boards of a scene look.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum BoardLook {
+    /// Each board in its own style, seeded by its id (layouts, colours, typefaces, arrow
+    /// forms: [`crate::sim::board::styles`]), as a real building's signs differ.
+    #[default]
+    Varied,
+    /// Every board white on dark blue with an arrow before each line.
+    Classic,
+}
+
 /// Caches each board's texture (drawing text is the slow part).
 #[derive(Default)]
 pub struct SceneRenderer {
     textures: HashMap<i64, RgbImage>,
+    pub board_look: BoardLook,
 }
 
 const WALL: [f32; 3] = [196.0, 190.0, 178.0];
@@ -98,6 +110,14 @@ const CEILING: [f32; 3] = [232.0, 232.0, 228.0];
 impl SceneRenderer {
     pub fn new() -> Self {
         SceneRenderer::default()
+    }
+
+    /// A renderer whose boards all have the classic look.
+    pub fn classic() -> Self {
+        SceneRenderer {
+            board_look: BoardLook::Classic,
+            ..SceneRenderer::default()
+        }
     }
 
     /// Renders the view; `extra_boards` are drawn too (distractor panels in tests).
@@ -231,10 +251,16 @@ impl SceneRenderer {
         if x1 < 0.0 || y1 < 0.0 || (x0 as f64) > x1 || (y0 as f64) > y1 {
             return;
         }
+        let look = self.board_look;
         let texture = self
             .textures
             .entry(sign.id)
-            .or_insert_with(|| render_board(sign, 512));
+            // Each board in its own look (seeded by its id), as a real building's signs
+            // differ; door plates too.
+            .or_insert_with(|| match look {
+                BoardLook::Varied => render_board_styled(sign, 512, &BoardStyle::for_sign(sign)),
+                BoardLook::Classic => render_board(sign, 512),
+            });
         let (tw, th) = texture.dimensions();
         let n = facing(sign);
         let right = [-n[1], n[0]];

@@ -38,6 +38,10 @@ pub trait PerceptionModel: Send {
         self.read(sign, view, rng)
     }
 
+    /// The places of the building, for readers that snap what they read to known names
+    /// (the VLM gets them in its prompt). Others ignore them.
+    fn know_places(&mut self, _places: &[String]) {}
+
     /// Reads a board that is on no floor plan (a robot's tracker found it) from its crop.
     /// Only models that look at pixels can; the others say so.
     fn read_unmapped_crop(
@@ -401,6 +405,83 @@ impl VlmPerception {
     }
 }
 
+/// Sign reading with no network: the offline reader ([`crate::perception::sign_reader`])
+/// on the crop. In geometric missions, where no camera renders frames, the board is drawn
+/// in its own style ([`crate::sim::board::BoardStyle::for_sign`]) as the camera would crop
+/// it from the viewpoint (foreshortened by the view angle, blurred with distance).
+pub struct OfflinePerception {
+    pub reader: crate::perception::sign_reader::OfflineSignReader,
+}
+
+impl OfflinePerception {
+    /// The reader with the OCR models of [`crate::onnx_runtime::models_dir`].
+    pub fn load(known_places: Vec<String>) -> Result<OfflinePerception, String> {
+        let ocr = crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
+            .map_err(|e| format!("the offline parser needs the OCR models: {e}"))?;
+        Ok(OfflinePerception {
+            reader: crate::perception::sign_reader::OfflineSignReader::new(ocr, known_places),
+        })
+    }
+
+    fn parse(&mut self, track_id: i64, crop: &image::RgbImage) -> Result<SignReading, String> {
+        let readout = self
+            .reader
+            .read(crop)
+            .map_err(|e| format!("offline reader: {e}"))?;
+        if readout.cues.is_empty() {
+            return Err("offline reader: no cue read".to_string());
+        }
+        Ok(SignReading {
+            track_id,
+            cues: readout.cues.into_iter().map(|c| c.cue).collect(),
+            errors: Vec::new(),
+        })
+    }
+}
+
+impl PerceptionModel for OfflinePerception {
+    fn name(&self) -> &'static str {
+        "offline"
+    }
+    fn know_places(&mut self, places: &[String]) {
+        self.reader.set_known_places(places.to_vec());
+    }
+    fn read(
+        &mut self,
+        sign: &SignFeature,
+        view: ViewGeometry,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        use crate::sim::board::{effects::CropEffects, render_board_styled, BoardStyle};
+        let board = render_board_styled(sign, 640, &BoardStyle::for_sign(sign));
+        let mut effects = CropEffects::none();
+        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        effects.yaw_deg = (side * view.view_angle_deg).clamp(-60.0, 60.0) as f32;
+        effects.blur_sigma_px = (0.15 * view.distance_m).clamp(0.0, 1.5) as f32;
+        effects.noise_sigma = 3.0;
+        let crop = effects.apply(&board, rng);
+        self.parse(sign.id, &crop)
+    }
+
+    fn read_crop(
+        &mut self,
+        sign: &SignFeature,
+        _: ViewGeometry,
+        crop: &image::RgbImage,
+        _: &mut ChaCha8Rng,
+    ) -> Result<SignReading, String> {
+        self.parse(sign.id, crop)
+    }
+
+    fn read_unmapped_crop(
+        &mut self,
+        track_id: i64,
+        crop: &image::RgbImage,
+    ) -> Result<SignReading, String> {
+        self.parse(track_id, crop)
+    }
+}
+
 /// The perception model named on the command line.
 pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
     match name {
@@ -412,11 +493,12 @@ pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String
         "noisy-uncalibrated" => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::uncalibrated(),
         })),
+        "offline" => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
         "vlm" => Err("vlm perception needs a VLM endpoint: build it with VlmPerception \
                       (the CLI does so from --vlm-endpoint/--vlm-config)"
             .to_string()),
         other => Err(format!(
-            "unknown perception {other:?} (expected oracle, recorded, noisy, noisy-uncalibrated or vlm)"
+            "unknown perception {other:?} (expected oracle, recorded, noisy, noisy-uncalibrated, offline or vlm)"
         )),
     }
 }

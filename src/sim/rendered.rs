@@ -75,6 +75,12 @@ fn same_board(a: &SignPlane, b: &SignPlane) -> bool {
 }
 
 impl RenderedCamera {
+    /// The camera with boards of `look` (varied by default).
+    pub fn with_board_look(mut self, look: crate::sim::camera_render::BoardLook) -> Self {
+        self.renderer.board_look = look;
+        self
+    }
+
     pub fn new(
         models_dir: &std::path::Path,
         known_places: Vec<String>,

@@ -69,6 +69,10 @@ impl OfflineSignReader {
         OfflineSignReader { ocr, known_places }
     }
 
+    pub fn set_known_places(&mut self, known_places: Vec<String>) {
+        self.known_places = known_places;
+    }
+
     pub fn read(&mut self, crop: &RgbImage) -> Result<SignReadout, crate::onnx_runtime::OnnxError> {
         let started = std::time::Instant::now();
         let map = MarkMap::of(crop);
@@ -257,7 +261,7 @@ fn read_layout_with(
         .filter(|m| m.area_px >= 30 && !m.panel)
         .filter(|m| {
             let size = m.width().max(m.height()) as f32;
-            size >= 0.45 * line_h && size <= 4.0 * line_h
+            size >= 0.45 * line_h && size <= 6.0 * line_h
         })
         .collect();
     // Largest first, so that a tile or a disc claims the figure cut out of it before the
@@ -566,7 +570,7 @@ fn read_layout_with(
                 !a.on_a_row
                     && a.panel == item.panel
                     && a.bbox[3] <= b[1] + 0.3 * h
-                    && a.bbox[2] >= b[0] - 1.5 * h
+                    && a.bbox[2] >= b[0] - 1.5 * h.min(line_h)
                     && a.bbox[0] <= b[2]
             })
             .map(|(k, a)| (k, b[1] - a.bbox[3]))
