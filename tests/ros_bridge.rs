@@ -431,3 +431,43 @@ rm -f "$OUT" "$PEER"
     let heard = lines.iter().find(|v| v.get("trigger").is_some()).unwrap();
     assert_eq!(heard["trigger"], 30, "{heard}");
 }
+
+/// The same robot with no network at all past DDS: `ros mission --parser offline` reads
+/// every crop on this machine (OCR, arrow and pictogram shapes, layout rules), with no
+/// VLM server running.
+#[test]
+fn a_mission_over_dds_reads_its_signs_offline() {
+    assert!(
+        root().join(".cache/models/ppocrv6-tiny/det.onnx").is_file(),
+        "run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let script = format!(
+        r#"
+export ROS_DOMAIN_ID=45
+D={dir}
+"$SIGNNAV" -q sim-robot --localhost-only --start 8 --goal "Tower B" --duration-s 300 > "$D/robot.json" &
+R=$!
+"$SIGNNAV" -q ros mission --localhost-only --goal "Tower B" --parser offline --max-time-s 240 \
+  --report "$D/report.json" || echo "mission exit $?"
+kill -TERM $R
+wait $R || true
+"#,
+        dir = dir.path().display(),
+    );
+    let Some(out) = in_private_network_for(&script, 360) else {
+        return;
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(!stdout.contains("mission exit"), "{stdout}\n{stderr}");
+    let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
+    let report: serde_json::Value = serde_json::from_str(&read("report.json")).unwrap();
+    assert_eq!(report["perception"], "ros+offline");
+    assert_eq!(report["success"], true, "{report}");
+    assert!(report["signs_read"].as_u64().unwrap() >= 1, "{report}");
+    assert!(report["vlm"].is_null(), "{report}");
+    let robot: serde_json::Value = serde_json::from_str(read("robot.json").trim()).unwrap();
+    assert_eq!(robot["goal"]["at_goal"], true, "{robot}");
+}
