@@ -190,6 +190,7 @@ fn read_json_is_scored_by_eval_recognition() {
     let dir = tempfile::tempdir().unwrap();
     let set = dir.path().join("set");
     let pred = dir.path().join("pred.json");
+    let sheet = dir.path().join("sheet.png");
     let out = signnav(&[
         "-q",
         "signs",
@@ -200,12 +201,17 @@ fn read_json_is_scored_by_eval_recognition() {
         "31",
         "--out",
         set.to_str().unwrap(),
+        "--sheet",
+        sheet.to_str().unwrap(),
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Six crops, four to a row, in 300 px cells.
+    let picture = image::open(&sheet).unwrap();
+    assert_eq!(picture.width(), 4 * 300 + 5 * 8);
     let crops = set.join("crops");
     let out = signnav(&[
         "read",

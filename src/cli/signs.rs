@@ -30,6 +30,41 @@ pub struct GenerateArgs {
     /// Output folder (created).
     #[arg(long)]
     pub out: PathBuf,
+    /// Also draw the first 12 crops as one picture (PNG), to see what the set looks like.
+    #[arg(long)]
+    pub sheet: Option<PathBuf>,
+}
+
+/// Crops side by side, 4 to a row, each scaled to 300 px wide.
+fn contact_sheet(crops: &[image::RgbImage]) -> image::RgbImage {
+    const CELL_W: u32 = 300;
+    const GAP: u32 = 8;
+    let scaled: Vec<image::RgbImage> = crops
+        .iter()
+        .map(|c| {
+            let h = (c.height() as f64 * CELL_W as f64 / c.width().max(1) as f64)
+                .round()
+                .max(1.0) as u32;
+            image::imageops::resize(c, CELL_W, h, image::imageops::FilterType::Triangle)
+        })
+        .collect();
+    let rows: Vec<&[image::RgbImage]> = scaled.chunks(4).collect();
+    let row_h: Vec<u32> = rows
+        .iter()
+        .map(|r| r.iter().map(|c| c.height()).max().unwrap_or(0))
+        .collect();
+    let width = 4 * CELL_W + 5 * GAP;
+    let height = row_h.iter().sum::<u32>() + (rows.len() as u32 + 1) * GAP;
+    let mut sheet = image::RgbImage::from_pixel(width, height.max(1), image::Rgb([255, 255, 255]));
+    let mut y = GAP;
+    for (row, h) in rows.iter().zip(&row_h) {
+        for (i, crop) in row.iter().enumerate() {
+            let x = GAP + i as u32 * (CELL_W + GAP);
+            image::imageops::overlay(&mut sheet, crop, x as i64, y as i64);
+        }
+        y += h + GAP;
+    }
+    sheet
 }
 
 pub fn run(cmd: SignsCommand, quiet: bool) -> anyhow::Result<Outcome> {
@@ -50,8 +85,17 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
         std::fs::File::create(&styles_path)
             .with_context(|| format!("creating {}", styles_path.display()))?,
     );
+    if let Some(sheet) = &args.sheet {
+        if !sheet
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            return Err(BadInput(format!("--sheet {}: a .png file", sheet.display())).into());
+        }
+    }
     let bar = super::progress_bar(args.count, "signs", quiet);
     let mut signs = Vec::new();
+    let mut first_crops = Vec::new();
     for i in 0..args.count {
         let g = generate_sign(args.seed, i);
         let path = crops.join(format!("{}.png", g.key));
@@ -59,6 +103,9 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .save(&path)
             .with_context(|| format!("writing {}", path.display()))?;
         writeln!(styles, "{}", style_record(&g))?;
+        if args.sheet.is_some() && first_crops.len() < 12 {
+            first_crops.push(g.crop.clone());
+        }
         // The ground truth needs only the cues; drop the pixels as we go.
         signs.push(crate::sim::sign_set::GeneratedSign {
             crop: image::RgbImage::new(g.crop.width(), g.crop.height()),
@@ -68,6 +115,11 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     bar.finish_and_clear();
     styles.flush()?;
+    if let Some(sheet) = &args.sheet {
+        contact_sheet(&first_crops)
+            .save(sheet)
+            .with_context(|| format!("writing {}", sheet.display()))?;
+    }
     let gt_path = args.out.join("gt_annotation.json");
     std::fs::write(&gt_path, serde_json::to_string(&ground_truth_json(&signs))?)
         .with_context(|| format!("writing {}", gt_path.display()))?;
