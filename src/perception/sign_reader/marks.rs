@@ -98,20 +98,21 @@ impl MarkMap {
             }
         }
         let image_area = (w * h).max(1) as f32;
+        // Labels are 1..=n with no gaps in each polarity, so mark i has id i + 1.
         let marks = (0..n)
-            .filter(|&i| area[i] > 0)
             .map(|i| {
                 let b = bbox[i];
-                let (bw, bh) = ((b[2] - b[0]) as f32, (b[3] - b[1]) as f32);
+                let (bw, bh) = (
+                    b[2].saturating_sub(b[0]) as f32,
+                    b[3].saturating_sub(b[1]) as f32,
+                );
+                let a = area[i].max(1) as f64;
                 Mark {
                     id: i as u32 + 1,
                     light: (i as u32) < n_light,
                     area_px: area[i],
-                    bbox: b,
-                    centroid: [
-                        (sum[i][0] / area[i] as f64) as f32,
-                        (sum[i][1] / area[i] as f64) as f32,
-                    ],
+                    bbox: if area[i] == 0 { [0, 0, 0, 0] } else { b },
+                    centroid: [(sum[i][0] / a) as f32, (sum[i][1] / a) as f32],
                     // Panels: large, and wide or at the crop's edge (a board, a header
                     // band, the wall); a large tile inside a board is a mark.
                     panel: (area[i] as f32 > 0.06 * image_area
@@ -123,31 +124,12 @@ impl MarkMap {
                         || (bw > 0.7 * w as f32 && bh > 0.5 * h as f32),
                 }
             })
-            .collect::<Vec<_>>();
-        // Index marks by id for direct lookup.
-        let mut by_id = vec![None; n];
-        for (k, m) in marks.iter().enumerate() {
-            by_id[m.id as usize - 1] = Some(k);
-        }
-        let mut dense = Vec::with_capacity(n);
-        for (i, slot) in by_id.iter().enumerate() {
-            match slot {
-                Some(k) => dense.push(marks[*k].clone()),
-                None => dense.push(Mark {
-                    id: i as u32 + 1,
-                    light: false,
-                    area_px: 0,
-                    bbox: [0, 0, 0, 0],
-                    centroid: [0.0, 0.0],
-                    panel: false,
-                }),
-            }
-        }
+            .collect();
         MarkMap {
             width: w,
             height: h,
             ids,
-            marks: dense,
+            marks,
         }
     }
 

@@ -14,6 +14,7 @@ use imageproc::point::Point;
 use imageproc::rect::Rect;
 use std::sync::OnceLock;
 
+mod arrow_glyphs;
 pub mod effects;
 mod pictogram;
 pub mod styles;
