@@ -70,6 +70,12 @@ enum Command {
     /// Generated sign sets for benchmarking sign readers.
     #[command(subcommand)]
     Signs(signs::SignsCommand),
+    /// Print a shell completion script: `signnav completions bash > ~/.local/share/bash-completion/completions/signnav`.
+    Completions {
+        /// bash, zsh, fish, elvish or powershell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
     /// The simulator as a ROS 2 robot: camera, depth, odometry over DDS (feature `ros`).
     #[cfg(feature = "ros")]
     SimRobot(sim_robot::SimRobotArgs),
@@ -145,6 +151,16 @@ pub fn main() -> ExitCode {
         Command::Parse(args) => parse::run(args),
         Command::Read(args) => read::run(args, cli.quiet),
         Command::Signs(cmd) => signs::run(cmd, cli.quiet),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "signnav",
+                &mut std::io::stdout(),
+            );
+            Ok(Outcome::Success)
+        }
         Command::Ocr(args) => ocr::run(args),
         Command::Detect(args) => detect::run(args),
         Command::Trigger(args) => trigger::run(args),
