@@ -376,6 +376,25 @@ fn bad_input_exits_2_with_a_reason() {
 }
 
 #[test]
+fn a_negative_heading_is_a_number_not_a_flag() {
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--goal",
+        "Tower B",
+        "--perception",
+        "oracle",
+        "--heading-deg",
+        "-90",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
 fn a_failed_mission_exits_1() {
     let out = signnav(&["-q", "mission", "--max-time-s", "5"]);
     assert_eq!(out.status.code(), Some(1));

@@ -29,7 +29,7 @@ pub struct MissionArgs {
     pub start: Option<i64>,
     /// Initial heading, degrees counter-clockwise from east; default: along the start
     /// node's first walkable edge.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub heading_deg: Option<f64>,
     /// Seed of every random draw (sensor noise, perception errors): the same seed gives the same mission.
     #[arg(long, default_value_t = 0)]
