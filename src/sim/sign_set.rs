@@ -86,21 +86,6 @@ const PLACES: [&str; 64] = [
     "EYE CENTRE",
 ];
 
-/// Pictogram classes a generated sign may carry (every one the renderer draws, less the
-/// generic person).
-const SYMBOLS: [Pictogram; 10] = [
-    Pictogram::Toilet,
-    Pictogram::Lift,
-    Pictogram::Stairs,
-    Pictogram::Wheelchair,
-    Pictogram::Exit,
-    Pictogram::Parking,
-    Pictogram::Taxi,
-    Pictogram::Train,
-    Pictogram::Medical,
-    Pictogram::Information,
-];
-
 /// One generated sign: what is printed, how it is drawn, and the crop a reader gets.
 pub struct GeneratedSign {
     /// The crop's key (`gen<seed>-<index>_0`): the image stem the ground truth names,
@@ -154,7 +139,12 @@ pub fn generate_sign(seed: u64, index: u64) -> GeneratedSign {
     while cues.len() < n_cues {
         let dir = Directions(direction(&mut rng));
         if rng.random_bool(0.2) {
-            let p = SYMBOLS[rng.random_range(0..SYMBOLS.len())];
+            // Every class the renderer draws but the generic person.
+            let symbols: Vec<Pictogram> = Pictogram::ALL
+                .into_iter()
+                .filter(|p| *p != Pictogram::Person)
+                .collect();
+            let p = symbols[rng.random_range(0..symbols.len())];
             if symbols_used.contains(&p) {
                 continue;
             }

@@ -121,14 +121,6 @@ impl Shape<'_> {
         best
     }
 
-    /// (axis, best symmetry, head ratio) whether or not they make an arrow (debugging).
-    pub fn arrow_scores(&self) -> Option<(f32, f32, f32)> {
-        let c = self.centroid()?;
-        let (angle, u, symmetry) = self.best_axis(c);
-        let (plus, minus) = self.end_widths(c, u);
-        Some((angle, symmetry, plus.max(minus) / plus.min(minus).max(0.5)))
-    }
-
     /// The arrow this shape is, if it is one.
     pub fn arrow(&self) -> Option<ArrowFit> {
         self.arrow_with(MIN_SYMMETRY, MIN_HEAD_RATIO)

@@ -61,6 +61,9 @@ pub struct OfflineSignReader {
 /// symmetric as an arrow (stairs, a car).
 const STRONG_PICTOGRAM_IOU: f32 = 0.72;
 
+/// The longest crop side the reader works on (larger crops are scaled down first).
+pub const MAX_CROP_SIDE_PX: u32 = 1600;
+
 /// A reading this close to a known place (cue::place_name_similarity) is taken as it.
 pub const SNAP_SIMILARITY: f64 = 0.8;
 
@@ -74,6 +77,25 @@ impl OfflineSignReader {
     }
 
     pub fn read(&mut self, crop: &RgbImage) -> Result<SignReadout, crate::onnx_runtime::OnnxError> {
+        // The marks take 4 bytes a pixel: a photo of any size is read at most
+        // MAX_CROP_SIDE_PX on its long side, and the boxes given back in its pixels.
+        let long_side = crop.width().max(crop.height());
+        if long_side > MAX_CROP_SIDE_PX {
+            let k = MAX_CROP_SIDE_PX as f32 / long_side as f32;
+            let (w, h) = (
+                ((crop.width() as f32 * k).round() as u32).max(1),
+                ((crop.height() as f32 * k).round() as u32).max(1),
+            );
+            let small = image::imageops::resize(crop, w, h, image::imageops::FilterType::Triangle);
+            let mut out = self.read(&small)?;
+            for c in &mut out.cues {
+                c.box_px = c.box_px.map(|v| v / k);
+                for b in &mut c.arrow_boxes_px {
+                    *b = b.map(|v| v / k);
+                }
+            }
+            return Ok(out);
+        }
         let started = std::time::Instant::now();
         let map = MarkMap::of(crop);
         // Text boxes first, split where the marks in them leave a gap wider than any word
@@ -125,6 +147,23 @@ struct ArrowItem {
     bbox: [f32; 4],
     panel: u32,
     on_a_row: bool,
+}
+
+impl ArrowItem {
+    fn new(direction: Direction, confidence: f32, bbox: [f32; 4], panel: u32) -> ArrowItem {
+        ArrowItem {
+            direction,
+            confidence,
+            bbox,
+            panel,
+            on_a_row: false,
+        }
+    }
+
+    fn from_fit(fit: &arrows::ArrowFit, bbox: [f32; 4], panel: u32) -> ArrowItem {
+        let direction = arrows::direction_of(fit.angle_deg, false, false);
+        ArrowItem::new(direction, fit.confidence, bbox, panel)
+    }
 }
 
 fn height(b: &[f32; 4]) -> f32 {
@@ -278,40 +317,28 @@ fn read_layout_with(
             mask: &mask,
         };
         let bbox = m.bbox_f32();
-        let panel = panel_of(map, m);
+        let panel = panel_of_box(map, &bbox);
+        let holes = map.holes(m);
         tracing::debug!(
-            "mark {} {:?} light {} area {} panel {panel}: arrow {:?}",
+            "mark {} {:?} light {} area {} panel {panel}, {} holes",
             m.id,
             m.bbox,
             m.light,
             m.area_px,
-            shape.arrow_scores()
+            holes.len()
         );
         // A U-turn (no axis of symmetry, but arrow-like ends) first, on shapes with no
         // holes; then arrows.
-        if map.holes(m).is_empty() {
+        if holes.is_empty() {
             if let Some(score) = arrows::u_turn(&shape) {
-                arrow_items.push(ArrowItem {
-                    direction: Direction::Back,
-                    confidence: score,
-                    bbox,
-                    panel,
-                    on_a_row: false,
-                });
+                arrow_items.push(ArrowItem::new(Direction::Back, score, bbox, panel));
                 continue;
             }
         }
         if let Some(fit) = shape.arrow() {
-            arrow_items.push(ArrowItem {
-                direction: arrows::direction_of(fit.angle_deg, false, false),
-                confidence: fit.confidence,
-                bbox,
-                panel,
-                on_a_row: false,
-            });
+            arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
             continue;
         }
-        let holes = map.holes(m);
         let box_area = (m.width() * m.height()).max(1) as f32;
         let big: Vec<&&Mark> = holes
             .iter()
@@ -349,13 +376,7 @@ fn read_layout_with(
                 }
                 (Some(fit), _) => {
                     used_holes.insert(hole.id);
-                    arrow_items.push(ArrowItem {
-                        direction: arrows::direction_of(fit.angle_deg, false, false),
-                        confidence: fit.confidence,
-                        bbox,
-                        panel,
-                        on_a_row: false,
-                    });
+                    arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
                     continue;
                 }
                 _ => {}
@@ -476,13 +497,7 @@ fn read_layout_with(
         }
         let panel = panel_of_box(map, &bbox);
         for d in dirs {
-            arrow_items.push(ArrowItem {
-                direction: d,
-                confidence: 0.8,
-                bbox,
-                panel,
-                on_a_row: false,
-            });
+            arrow_items.push(ArrowItem::new(d, 0.8, bbox, panel));
         }
     }
     items.sort_by(|a, b| centre_y(&a.bbox).total_cmp(&centre_y(&b.bbox)));
@@ -678,12 +693,8 @@ fn classify_tile(map: &MarkMap, tile: &Mark, holes: &[&Mark]) -> Option<(Pictogr
     })
 }
 
-/// The panel a mark lies on: the panel region most of the pixels just outside its box
-/// belong to (0 when none does, e.g. a mark at the crop's edge).
-fn panel_of(map: &MarkMap, m: &Mark) -> u32 {
-    panel_of_box(map, &m.bbox_f32())
-}
-
+/// The panel a box lies on: the panel region most of the pixels just outside it belong
+/// to (0 when none does, e.g. a mark at the crop's edge).
 fn panel_of_box(map: &MarkMap, b: &[f32; 4]) -> u32 {
     let mut votes: std::collections::BTreeMap<u32, u32> = Default::default();
     let (w, h) = (map.width as i64, map.height as i64);
