@@ -78,6 +78,7 @@ pub fn run_episodes(
             sensors,
             max_time_s,
             fault: None,
+            read_every_board: false,
         },
         &|| {},
     )
@@ -93,6 +94,9 @@ pub struct EpisodeSetup<'a> {
     /// A robot fault in every episode, striking at 30% of the shortest way's driving time
     /// (at least 5 s in), so it meets the robot under way.
     pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    /// `signs` reads every board, also once it is sure where it is
+    /// ([`crate::mission::MissionConfig::skip_boards_when_sure`]).
+    pub read_every_board: bool,
 }
 
 /// When a bench episode's fault strikes: 30% of the way, at the simulator's speed.
@@ -108,6 +112,34 @@ pub fn run_episodes_reporting(
     setup: &EpisodeSetup<'_>,
     episode_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<MissionReport>, String> {
+    Ok(run_episodes_costed(plan, tree, setup, episode_done)?
+        .into_iter()
+        .map(|run| run.report)
+        .collect())
+}
+
+/// What one episode cost in wall-clock time: the whole mission, and its belief updates.
+/// Kept beside the report, not in it (reports are the same on every run of a seed).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct EpisodeCost {
+    pub wall_s: f64,
+    pub belief_updates: usize,
+    pub belief_update_s: f64,
+}
+
+/// One episode's report and cost.
+pub struct EpisodeRun {
+    pub report: MissionReport,
+    pub cost: EpisodeCost,
+}
+
+/// [`run_episodes_reporting`], with each episode's wall-clock cost.
+pub fn run_episodes_costed(
+    plan: &Arc<FloorPlan>,
+    tree: &Behavior<Action>,
+    setup: &EpisodeSetup<'_>,
+    episode_done: &(dyn Fn() + Sync),
+) -> Result<Vec<EpisodeRun>, String> {
     let EpisodeSetup {
         episodes,
         strategy,
@@ -115,6 +147,7 @@ pub fn run_episodes_reporting(
         sensors,
         max_time_s,
         fault,
+        read_every_board,
     } = *setup;
     // `rendered+PARSER`: camera frames rendered and the real chain run on them, the crops
     // read by PARSER (offline: no network).
@@ -162,14 +195,24 @@ pub fn run_episodes_reporting(
             config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
             config.max_time_s = max_time_s.max(5.0 * shortest_m);
+            if read_every_board {
+                config.skip_boards_when_sure = 2.0;
+            }
+            let started = std::time::Instant::now();
             let mission =
                 Mission::new(Arc::clone(plan), world, config).map_err(|err| err.to_string())?;
-            let mut report = mission.run(tree).report;
+            let outcome = mission.run(tree);
+            let cost = EpisodeCost {
+                wall_s: started.elapsed().as_secs_f64(),
+                belief_updates: outcome.belief_cost.updates,
+                belief_update_s: outcome.belief_cost.total_s,
+            };
+            let mut report = outcome.report;
             // Keep benchmark output small.
             report.trajectory.clear();
             report.events.clear();
             episode_done();
-            Ok(report)
+            Ok(EpisodeRun { report, cost })
         })
         .collect()
 }
@@ -199,6 +242,31 @@ pub struct BenchSummary {
     /// Episodes whose top hypothesis was right (3 m, 45 deg) once at most two signs had
     /// been read, among episodes with a belief.
     pub correct_after_two_signs_rate: Option<f64>,
+    /// Wall-clock cost, where the episodes were timed ([`with_costs`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<CostSummary>,
+}
+
+/// Wall-clock cost of a row's episodes on this machine (noisy; quote medians).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct CostSummary {
+    /// Median wall-clock time of one episode, milliseconds.
+    pub median_episode_ms: f64,
+    /// Mean wall-clock time of one junction update of the belief, milliseconds (`None`:
+    /// no episode kept a belief).
+    pub mean_belief_update_ms: Option<f64>,
+}
+
+/// Adds the episodes' cost to their summary.
+pub fn with_costs(mut summary: BenchSummary, costs: &[EpisodeCost]) -> BenchSummary {
+    let updates: usize = costs.iter().map(|c| c.belief_updates).sum();
+    let update_s: f64 = costs.iter().map(|c| c.belief_update_s).sum();
+    summary.cost =
+        median(costs.iter().map(|c| c.wall_s * 1000.0).collect()).map(|ms| CostSummary {
+            median_episode_ms: ms,
+            mean_belief_update_ms: (updates > 0).then(|| update_s * 1000.0 / updates as f64),
+        });
+    summary
 }
 
 pub fn summarize(
@@ -254,6 +322,7 @@ pub fn summarize(
             (!judged.is_empty())
                 .then(|| judged.iter().filter(|c| **c).count() as f64 / judged.len() as f64)
         },
+        cost: None,
     }
 }
 

@@ -45,7 +45,19 @@ pub struct RecordingHeader {
     /// `oracle` strategy only).
     #[serde(default)]
     pub start_yaw_deg: f64,
+    /// The mission's `skip_boards_when_sure`. Recordings made before it existed have
+    /// none: their robot read every board, and so does their replay.
+    #[serde(
+        default = "read_every_board_before_the_field",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub skip_boards_when_sure: Option<f64>,
     pub tree: Behavior<Action>,
+}
+
+/// `skip_boards_when_sure` of a recording that predates it: above 1, every board read.
+fn read_every_board_before_the_field() -> Option<f64> {
+    Some(2.0)
 }
 
 fn start_known_by_default() -> bool {

@@ -85,7 +85,14 @@ pub enum MotionStatus {
     Done {
         used_s: f64,
     },
+    /// The way is closed (a shut door, no such opening): taking it again will not help.
     Blocked {
+        reason: String,
+    },
+    /// The motion stopped without a way being known closed (a navigation goal aborted,
+    /// the drive in an error state): it may work when tried again. The robot did not
+    /// move for it.
+    Aborted {
         reason: String,
     },
 }

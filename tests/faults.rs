@@ -44,6 +44,11 @@ fn mission_with(fault: RobotFaultKind, at_s: f64, seed: u64) -> (MissionReport, 
     (outcome.report, world)
 }
 
+/// Seconds of the mission not spent driving (at the simulator's speed).
+fn idle_s(report: &MissionReport) -> f64 {
+    report.sim_time_s - report.path_length_m / SimConfig::default().speed_mps
+}
+
 fn said(report: &MissionReport, kind: EventKind, needle: &str) -> bool {
     report
         .events
@@ -102,13 +107,44 @@ fn a_stalled_drive_and_an_odometry_slip_are_survived() {
     );
     assert!(report.success, "{}", report.stop_reason);
     let (unstalled, _) = mission_with(RobotFaultKind::Stall, 1e9, 0);
+    // Time spent not driving: the routes differ (the stall shifts what is seen when).
     assert!(
-        report.sim_time_s >= unstalled.sim_time_s + 15.0,
-        "the stall cost no time"
+        idle_s(&report) >= idle_s(&unstalled) + 15.0,
+        "the stall cost no time: idle {} s, without it {} s",
+        idle_s(&report),
+        idle_s(&unstalled)
     );
     let (report, world) = mission_with(RobotFaultKind::OdometrySlip, 40.0, 0);
     assert!(world.fault_log().slipped);
     assert!(report.success, "{}", report.stop_reason);
+}
+
+#[test]
+fn aborted_motions_are_retried_with_a_doubling_wait_and_the_mission_arrives() {
+    let (report, world) = mission_with(RobotFaultKind::MotionAbort, 10.0, 0);
+    // 20 s of aborts, tried after 2, 4, 8 s: three or four aborts, not one per tick.
+    let aborted = world.fault_log().aborted_motions;
+    assert!((2..=5).contains(&aborted), "{:?}", world.fault_log());
+    assert!(said(
+        &report,
+        EventKind::MotionRetry,
+        "trying again in 2 s (retry 1 of 4)"
+    ));
+    assert!(said(
+        &report,
+        EventKind::MotionRetry,
+        "trying again in 4 s (retry 2 of 4)"
+    ));
+    assert!(report.success, "{}", report.stop_reason);
+    // The way was not given up on: nothing was marked blocked for an abort.
+    assert!(!said(&report, EventKind::Blocked, "giving this way up"));
+    let (unfaulted, _) = mission_with(RobotFaultKind::MotionAbort, 1e9, 0);
+    assert!(
+        idle_s(&report) >= idle_s(&unfaulted) + 10.0,
+        "the aborts cost no time: idle {} s, without them {} s",
+        idle_s(&report),
+        idle_s(&unfaulted)
+    );
 }
 
 proptest::proptest! {
@@ -152,6 +188,7 @@ proptest::proptest! {
                 sensors: signnav::sim::Sensors::Noisy,
                 max_time_s: 900.0,
                 fault: None,
+                read_every_board: false,
             },
             &|| {},
         )
@@ -190,6 +227,7 @@ fn boards_the_plan_contradicts_are_reported_as_suspect() {
                 sensors: signnav::sim::Sensors::Noisy,
                 max_time_s: 900.0,
                 fault: None,
+                read_every_board: false,
             },
             &|| {},
         )
@@ -296,6 +334,7 @@ fn every_signage_fault_is_survived_without_a_false_arrival() {
                 sensors: signnav::sim::Sensors::Noisy,
                 max_time_s: 900.0,
                 fault: None,
+                read_every_board: false,
             },
             &|| {},
         )

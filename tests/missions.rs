@@ -198,7 +198,7 @@ fn default_mission_reaches_tower_b_and_reports_per_formats() {
     assert_eq!(report["goal"], "Tower B");
     assert_eq!(report["success"], true);
     assert_eq!(report["stop_reason"], "arrived");
-    assert!(report["signs_read"].as_u64().unwrap() >= 2);
+    assert!(report["signs_read"].as_u64().unwrap() >= 1);
     let kinds: Vec<&str> = report["events"]
         .as_array()
         .unwrap()
@@ -521,6 +521,36 @@ fn a_start_at_a_door_on_the_corridor_line_is_not_a_dead_end() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["stop_reason"], "arrived", "{}", report["events"]);
     assert_eq!(report["success"], true);
+}
+
+/// Once sure where it is, `signs` passes boards by (each read is a servo detour);
+/// `--read-every-board` reads them all, on the same episode.
+#[test]
+fn a_robot_sure_of_its_pose_passes_boards_by_unless_told_to_read_every_board() {
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["-q", "mission", "--seed", "3", "--report", "-"];
+        args.extend_from_slice(extra);
+        let out = signnav(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let passing = run(&[]);
+    let reading = run(&["--read-every-board"]);
+    assert_eq!(passing["success"], true);
+    assert_eq!(reading["success"], true);
+    let read = |r: &serde_json::Value| r["signs_read"].as_u64().unwrap();
+    assert!(
+        read(&passing) < read(&reading),
+        "passing read {}, reading every board read {}",
+        read(&passing),
+        read(&reading)
+    );
+    // Boards were in view that the sure robot did not read.
+    assert!(passing["signs_seen"].as_u64().unwrap() > read(&passing));
 }
 
 /// What a new user who mistypes sees: look-alike places and maps are suggested by

@@ -380,6 +380,8 @@ fn a_mission_runs_the_real_chain_on_rendered_frames() {
             "rendered",
             "--samples",
             "1",
+            // Several boards through the chain, not only the first one.
+            "--read-every-board",
         ])
         .arg("--endpoint")
         .arg(format!("{}/v1", url.trim()))

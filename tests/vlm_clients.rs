@@ -537,6 +537,9 @@ fn the_mission_goes_on_when_the_vlm_is_down() {
         &dead,
         "--timeout-s",
         "0.5",
+        // Every board tried, so the breaker opens and later boards are skipped (a robot
+        // sure of its pose would pass them by before the breaker mattered).
+        "--read-every-board",
     ]);
     assert_eq!(report["success"], true, "{report}");
     assert_eq!(report["signs_read"], 0);

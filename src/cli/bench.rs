@@ -2,10 +2,12 @@
 
 use super::{write_output, BadInput, Outcome};
 use crate::bench::{
-    run_episodes_reporting, sample_episodes, summarize, BenchSummary, EpisodeSetup,
+    run_episodes_costed, sample_episodes, summarize, with_costs, BenchSummary, EpisodeCost,
+    EpisodeSetup,
 };
 use crate::bt::{default_tree, load_tree_file};
 use crate::floorplan::FloorPlan;
+use crate::mission::report::MissionReport;
 use crate::mission::Strategy;
 use anyhow::Context;
 use clap::Args;
@@ -62,6 +64,10 @@ pub struct BenchArgs {
     /// Episodes per generated building (`--generated`).
     #[arg(long, default_value_t = 3)]
     pub per_building: usize,
+    /// `signs` reads every board it meets, also once it is sure where it is (by default
+    /// it passes boards by when its belief holds one pose with probability >= 0.8).
+    #[arg(long)]
+    pub read_every_board: bool,
     /// Signage faults applied to every map first (`map perturb`, seeded by `--seed`).
     #[command(flatten)]
     pub faults: super::map::SignageFaultArgs,
@@ -213,7 +219,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 bar
             });
             let started = Instant::now();
-            let reports = run_episodes_reporting(
+            let runs = run_episodes_costed(
                 &plan,
                 &tree,
                 &EpisodeSetup {
@@ -223,6 +229,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
+                    read_every_board: args.read_every_board,
                 },
                 &|| {
                     if let Some(bar) = &bar {
@@ -235,7 +242,12 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 bar.finish_and_clear();
             }
             let wall = started.elapsed().as_secs_f64();
-            let s = summarize(&plan.name, strategy, &args.perception, sensors, &reports);
+            let costs: Vec<EpisodeCost> = runs.iter().map(|r| r.cost).collect();
+            let reports: Vec<MissionReport> = runs.into_iter().map(|r| r.report).collect();
+            let s = with_costs(
+                summarize(&plan.name, strategy, &args.perception, sensors, &reports),
+                &costs,
+            );
             print_row(&s, wall);
             if !quiet {
                 report_failures(
@@ -343,7 +355,7 @@ fn report_failures(
 
 fn print_header() {
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7}",
+        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
         "map",
         "strategy",
         "sensors",
@@ -357,7 +369,9 @@ fn print_header() {
         "ok<=2sig",
         "timecap",
         "false",
-        "wall s"
+        "wall s",
+        "ep ms",
+        "belief ms"
     );
 }
 
@@ -365,7 +379,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2}",
+        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
         s.map,
         s.strategy,
         s.sensors,
@@ -379,7 +393,9 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
         opt(s.correct_after_two_signs_rate, 3),
         s.time_capped_rate,
         s.false_arrivals,
-        wall_s
+        wall_s,
+        opt(s.cost.map(|c| c.median_episode_ms), 0),
+        opt(s.cost.and_then(|c| c.mean_belief_update_ms), 2),
     );
 }
 
@@ -392,15 +408,43 @@ fn size_class(junctions: usize) -> &'static str {
     }
 }
 
+/// The sign-density classes it reports by (share of junctions with a board).
+fn density_class(sign_density: f64) -> &'static str {
+    if sign_density < 0.4 {
+        "gen boards 1/3"
+    } else if sign_density < 0.6 {
+        "gen boards 1/2"
+    } else if sign_density < 0.9 {
+        "gen boards 3/4"
+    } else {
+        "gen boards all"
+    }
+}
+
+/// Row labels of the generated benchmark, in print order: by size, by density, overall.
+const GENERATED_ROWS: [&str; 8] = [
+    "gen 10-40 j",
+    "gen 41-300 j",
+    "gen 301-2000 j",
+    "gen boards 1/3",
+    "gen boards 1/2",
+    "gen boards 3/4",
+    "gen boards all",
+    "generated",
+];
+
 /// One generated episode's outcome, with what reruns it.
 #[derive(serde::Serialize)]
 struct GeneratedRun {
     building_seed: u64,
     junctions: usize,
     size: &'static str,
+    sign_density: f64,
+    density: &'static str,
     strategy: String,
     sensors: String,
-    report: crate::mission::report::MissionReport,
+    report: MissionReport,
+    cost: EpisodeCost,
     failure: Option<crate::bench::FailureClass>,
 }
 
@@ -442,7 +486,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
-            let reports = run_episodes_reporting(
+            let episode_runs = run_episodes_costed(
                 &plan,
                 &tree,
                 &EpisodeSetup {
@@ -452,19 +496,23 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
+                    read_every_board: args.read_every_board,
                 },
                 &|| {},
             )
             .map_err(BadInput)?;
-            for report in reports {
+            for run in episode_runs {
                 runs.push(GeneratedRun {
                     building_seed,
                     junctions: options.junctions,
                     size: size_class(options.junctions),
+                    sign_density: options.sign_density,
+                    density: density_class(options.sign_density),
                     strategy: strategy.name().to_string(),
                     sensors: sensors.name().to_string(),
-                    failure: crate::bench::classify_failure(&report),
-                    report,
+                    failure: crate::bench::classify_failure(&run.report),
+                    report: run.report,
+                    cost: run.cost,
                 });
             }
         }
@@ -479,28 +527,25 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     let wall_s = started.elapsed().as_secs_f64();
     print_header();
     let mut summaries = Vec::new();
-    let sizes = ["gen 10-40 j", "gen 41-300 j", "gen 301-2000 j", "generated"];
     for &strategy in &strategies {
         for &sensors in &sensor_choices {
-            for size in sizes {
-                let reports: Vec<crate::mission::report::MissionReport> = runs
+            for row in GENERATED_ROWS {
+                let members: Vec<&GeneratedRun> = runs
                     .iter()
                     .filter(|r| r.strategy == strategy.name() && r.sensors == sensors.name())
-                    .filter(|r| size == "generated" || r.size == size)
-                    .map(|r| r.report.clone())
+                    .filter(|r| row == "generated" || r.size == row || r.density == row)
                     .collect();
-                if reports.is_empty() {
+                if members.is_empty() {
                     continue;
                 }
-                let s = summarize(size, strategy, &args.perception, sensors, &reports);
-                print_row(
-                    &s,
-                    if size == "generated" {
-                        wall_s
-                    } else {
-                        f64::NAN
-                    },
+                let reports: Vec<MissionReport> =
+                    members.iter().map(|r| r.report.clone()).collect();
+                let costs: Vec<EpisodeCost> = members.iter().map(|r| r.cost).collect();
+                let s = with_costs(
+                    summarize(row, strategy, &args.perception, sensors, &reports),
+                    &costs,
                 );
+                print_row(&s, if row == "generated" { wall_s } else { f64::NAN });
                 summaries.push(s);
             }
         }
@@ -544,7 +589,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         }
     }
     if let Some(plot) = &args.plot {
-        crate::render::bench_plot::plot_bench(&summaries, plot)
+        crate::render::bench_plot::plot_generated(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {

@@ -62,6 +62,10 @@ pub struct MissionArgs {
     /// Stop after this much simulated time, seconds; the report says `timeout`.
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
+    /// `signs` reads every board it meets, also once it is sure where it is (by default
+    /// it passes boards by when its belief holds one pose with probability >= 0.8).
+    #[arg(long)]
+    pub read_every_board: bool,
     /// Stop after this much wall-clock time, seconds (a slow VLM or camera cannot hold
     /// the run longer); the report says `wall_time_limit`.
     #[arg(long, default_value_t = 3600.0)]
@@ -212,6 +216,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         args.perception.clone()
     };
     config.max_time_s = args.max_time_s;
+    if args.read_every_board {
+        config.skip_boards_when_sure = 2.0;
+    }
     config.max_wall_s = Some(args.max_wall_s);
     config.start_yaw_deg = heading_rad.to_degrees();
     let mut sim_config = SimConfig::default();
@@ -268,6 +275,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         dt_s: config.dt_s,
         success_radius_m: config.success_radius_m,
         start_yaw_deg: config.start_yaw_deg,
+        skip_boards_when_sure: Some(config.skip_boards_when_sure),
         tree: tree.clone(),
     };
     let mut mission =

@@ -110,6 +110,9 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.dt_s = header.dt_s;
     config.success_radius_m = header.success_radius_m;
     config.start_yaw_deg = header.start_yaw_deg;
+    if let Some(p) = header.skip_boards_when_sure {
+        config.skip_boards_when_sure = p;
+    }
     let world = ReplayWorld::new(recording.calls.clone());
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;

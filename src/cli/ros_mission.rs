@@ -40,6 +40,10 @@ pub struct RosMissionArgs {
     /// Stop after this many seconds of the robot's time; the report says `timeout`.
     #[arg(long, default_value_t = 600.0)]
     pub max_time_s: f64,
+    /// `signs` reads every board it meets, also once it is sure where it is (by default
+    /// it passes boards by when its belief holds one pose with probability >= 0.8).
+    #[arg(long)]
+    pub read_every_board: bool,
     /// Camera height above the floor, metres (the camera looks level along base_link x).
     #[arg(long, default_value_t = 1.2)]
     pub camera_height_m: f64,
@@ -186,6 +190,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.strategy = args.strategy;
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
+    if args.read_every_board {
+        config.skip_boards_when_sure = 2.0;
+    }
     config.record = args.record.is_some();
     if !quiet {
         eprintln!(
@@ -219,6 +226,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         dt_s: config.dt_s,
         success_radius_m: config.success_radius_m,
         start_yaw_deg: config.start_yaw_deg,
+        skip_boards_when_sure: Some(config.skip_boards_when_sure),
         tree: tree.clone(),
     };
     let mut mission =

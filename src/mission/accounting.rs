@@ -124,6 +124,7 @@ impl<W: World> Mission<W> {
             observations: self.observations,
             topomap: self.topomap.with_junctions(self.junctions),
             belief_snapshots: self.belief_snapshots,
+            belief_cost: self.belief_cost,
         };
         (outcome, self.world)
     }

@@ -53,7 +53,7 @@ impl<W: World> Mission<W> {
         // Only boards close by: a servo detour stays local, and a board seen down a
         // corridor is read when the robot gets near it.
         let range_m = self.config.trigger_range_m;
-        sightings
+        let candidate = sightings
             .into_iter()
             .filter(|s| s.distance_m <= range_m)
             .filter(|s| !self.read.contains(&s.track_id))
@@ -65,7 +65,19 @@ impl<W: World> Mission<W> {
                 a.distance_m
                     .total_cmp(&b.distance_m)
                     .then(a.track_id.cmp(&b.track_id))
-            })
+            });
+        // Asked only when there is a board to read: `top` is a pass over the belief.
+        candidate.filter(|_| !self.sure_of_pose())
+    }
+
+    /// Whether the belief is sure enough of the pose to pass boards by (see
+    /// [`super::MissionConfig::skip_boards_when_sure`]).
+    fn sure_of_pose(&self) -> bool {
+        self.config.strategy == Strategy::Signs
+            && self
+                .belief
+                .as_ref()
+                .is_some_and(|b| b.top().probability >= self.config.skip_boards_when_sure)
     }
 
     pub(super) fn give_up_attempt(&mut self, track_id: i64, why: String) {

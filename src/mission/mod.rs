@@ -77,6 +77,12 @@ pub struct MissionConfig {
     pub max_edge_visits: u32,
     /// The trigger fires on boards at most this far away.
     pub trigger_range_m: f64,
+    /// `signs` passes boards by once its belief holds one pose with at least this
+    /// probability: a robot that knows where it is on the floor plan gains little from a
+    /// servo detour to read another board (the plan already leads), and each detour costs
+    /// path length. Below it, and whenever the belief loses confidence again (a plate or
+    /// the openings disagree), every board is read. Above 1: read every board.
+    pub skip_boards_when_sure: f64,
     pub record: bool,
     pub tick_log: bool,
     /// Stop after this much wall-clock time, seconds (`None`: no limit). Simulated time
@@ -106,6 +112,7 @@ impl MissionConfig {
             max_parse_attempts: 2,
             max_edge_visits: 4,
             trigger_range_m: 12.0,
+            skip_boards_when_sure: DEFAULT_SKIP_BOARDS_WHEN_SURE,
             record: false,
             tick_log: false,
             max_wall_s: None,
@@ -138,6 +145,9 @@ pub enum MissionError {
     #[error("{0}")]
     BadConfig(String),
 }
+
+/// See [`MissionConfig::skip_boards_when_sure`].
+pub const DEFAULT_SKIP_BOARDS_WHEN_SURE: f64 = 0.8;
 
 /// At most this many ticks in one mission (at 10 Hz, about 115 days).
 pub const MAX_TICKS: f64 = 1e8;
@@ -180,6 +190,13 @@ impl MissionConfig {
                 "the trigger range",
                 self.trigger_range_m,
                 "a positive number of metres",
+            );
+        }
+        if !(self.skip_boards_when_sure.is_finite() && self.skip_boards_when_sure > 0.0) {
+            return bad(
+                "the confidence to pass boards by",
+                self.skip_boards_when_sure,
+                "a positive number (above 1: read every board)",
             );
         }
         if let Some(w) = self.max_wall_s {
@@ -305,9 +322,11 @@ pub struct Mission<W: World> {
     truth_at_sample: Option<Pose2>,
     /// The sign reader or camera did not answer: when it started, when to ask again.
     outage: Option<Outage>,
+    motion_retry: Option<MotionRetry>,
     outage_wait_s: f64,
     /// Boards the belief found the plan disagreeing with (tracker ids): left out.
     suspect_signs: Vec<i64>,
+    belief_cost: BeliefCost,
     last_top: Option<(i64, i64)>,
     // accounting
     parser_calls: usize,
@@ -335,11 +354,36 @@ pub struct MissionOutcome {
     pub topomap: TopoMap,
     /// The belief after every update, when `keep_belief_snapshots` asked for it.
     pub belief_snapshots: Vec<BeliefSnapshot>,
+    /// Wall-clock cost of the belief updates (kept out of the report, which is the same
+    /// on every run of a seed).
+    pub belief_cost: BeliefCost,
+}
+
+/// How many junction updates of the belief (motion, openings, sign, plates) a mission
+/// made and the wall-clock seconds they took together.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BeliefCost {
+    pub updates: usize,
+    pub total_s: f64,
 }
 
 /// A read board (tracker id) and its cues with odometry-frame bearings, waiting for the
 /// belief update at the next junction.
 type PendingSign = (i64, Vec<(Cue, Vec<f64>)>);
+
+/// An aborted motion waiting to be tried again: the command, how many times it was
+/// aborted, and when to try next.
+#[derive(Clone, Debug, PartialEq)]
+struct MotionRetry {
+    command: MotionCommand,
+    aborts: u32,
+    next_try_s: f64,
+}
+
+/// An aborted motion is tried again this many times (after 2, 4, 8, 16 s) before its way
+/// counts as blocked.
+const MAX_MOTION_RETRIES: u32 = 4;
+const MOTION_RETRY_FIRST_WAIT_S: f64 = 2.0;
 
 /// An outage being waited out: since when, when to ask again, and the current back-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -557,8 +601,10 @@ impl<W: World> Mission<W> {
             belief_snapshots: Vec::new(),
             truth_at_sample: None,
             outage: None,
+            motion_retry: None,
             outage_wait_s: 0.0,
             suspect_signs: Vec::new(),
+            belief_cost: BeliefCost::default(),
             last_top: None,
             parser_calls: 0,
             halted: 0,
@@ -752,10 +798,42 @@ impl<W: World> Mission<W> {
         self.active_motion = Some((action, command.clone()));
         // Driving moves the robot away from any plate it read.
         self.goal_plate_read = false;
-        match self.call(WorldRequest::Drive {
+        // An aborted motion is tried again only when its wait is over.
+        if self
+            .motion_retry
+            .as_ref()
+            .is_some_and(|r| r.command != command)
+        {
+            self.motion_retry = None;
+        }
+        if self
+            .motion_retry
+            .as_ref()
+            .is_some_and(|r| self.t_s < r.next_try_s)
+        {
+            return (Status::Running, 0.0);
+        }
+        let status = match self.call(WorldRequest::Drive {
             command: command.clone(),
             dt_s,
         }) {
+            WorldResponse::Motion {
+                status: MotionStatus::Aborted { reason },
+            } => match self.motion_aborted(&command, reason) {
+                Some(blocked) => WorldResponse::Motion {
+                    status: MotionStatus::Blocked { reason: blocked },
+                },
+                None => return (Status::Running, 0.0),
+            },
+            other => other,
+        };
+        if let WorldResponse::Motion {
+            status: MotionStatus::Running | MotionStatus::Done { .. },
+        } = status
+        {
+            self.motion_retry = None;
+        }
+        match status {
             WorldResponse::Motion {
                 status: MotionStatus::Running,
             } => (Status::Running, 0.0),
@@ -769,6 +847,7 @@ impl<W: World> Mission<W> {
             WorldResponse::Motion {
                 status: MotionStatus::Blocked { reason },
             } => {
+                self.motion_retry = None;
                 self.active_motion = None;
                 if let MotionCommand::TakeOpening { opening, .. } = command {
                     if let Some((junction, way)) = self.leaving.take() {
@@ -789,11 +868,38 @@ impl<W: World> Mission<W> {
         }
     }
 
+    /// An aborted motion: schedules another try after a doubling wait, or, once it was
+    /// aborted more than [`MAX_MOTION_RETRIES`] times, gives the reason to treat it as
+    /// blocked.
+    fn motion_aborted(&mut self, command: &MotionCommand, reason: String) -> Option<String> {
+        let aborts = self.motion_retry.as_ref().map_or(0, |r| r.aborts) + 1;
+        if aborts > MAX_MOTION_RETRIES {
+            self.motion_retry = None;
+            return Some(format!(
+                "{reason}; aborted {aborts} times, giving this way up"
+            ));
+        }
+        let wait_s = MOTION_RETRY_FIRST_WAIT_S * f64::from(1u32 << (aborts - 1));
+        self.event(
+            EventKind::MotionRetry,
+            format!(
+                "{reason}; trying again in {wait_s:.0} s (retry {aborts} of {MAX_MOTION_RETRIES})"
+            ),
+        );
+        self.motion_retry = Some(MotionRetry {
+            command: command.clone(),
+            aborts,
+            next_try_s: self.t_s + wait_s,
+        });
+        None
+    }
+
     fn motion_done(&mut self, command: &MotionCommand) {
         match *command {
             MotionCommand::TakeOpening { .. } => {
                 let left = self.leaving.take();
-                if let Some((junction, _)) = left {
+                if let Some((junction, way)) = left {
+                    self.junctions.mark_unblocked(junction, way);
                     if self
                         .guidance
                         .as_ref()
@@ -848,6 +954,13 @@ impl<W: World> Mission<W> {
     /// Belief updates at a junction: motion since the last one, openings, a pending sign,
     /// door plates (signs only).
     fn update_belief(&mut self, moved: bool, odometry: Pose2) {
+        let started = std::time::Instant::now();
+        self.update_belief_untimed(moved, odometry);
+        self.belief_cost.updates += 1;
+        self.belief_cost.total_s += started.elapsed().as_secs_f64();
+    }
+
+    fn update_belief_untimed(&mut self, moved: bool, odometry: Pose2) {
         let plan = Arc::clone(&self.plan);
         let belief = match self.config.strategy {
             // Told the start: all mass on it, then tracked by the same updates.
@@ -881,22 +994,25 @@ impl<W: World> Mission<W> {
         belief.openings_update(&seen);
         let mut suspect = None;
         if let Some((track_id, cues)) = self.pending_sign.take() {
-            if let crate::topomap::belief::SignVerdict::Suspect { agreement } =
-                belief.sign_update(&cues)
-            {
-                suspect = Some((track_id, agreement));
-            }
-        }
-        if let Some((track_id, agreement)) = suspect {
-            self.suspect_signs.push(track_id);
-            self.event(
-                EventKind::SuspectSign,
-                format!(
+            use crate::topomap::belief::SignVerdict;
+            suspect = match belief.sign_update(&cues) {
+                SignVerdict::Suspect { agreement } => Some(format!(
                     "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
                      robot surely is; left out of the belief",
                     agreement * 100.0
-                ),
-            );
+                )),
+                SignVerdict::Discounted { best_agreement } => Some(format!(
+                    "sign {track_id}: at best {:.0}% of its cues agree with the floor plan at \
+                     any pose the earlier evidence leaves plausible; weighed in weakly",
+                    best_agreement * 100.0
+                )),
+                SignVerdict::Applied { .. } | SignVerdict::NothingKnown => None,
+            }
+            .map(|why| (track_id, why));
+        }
+        if let Some((track_id, why)) = suspect {
+            self.suspect_signs.push(track_id);
+            self.event(EventKind::SuspectSign, why);
         }
         if self.config.strategy == Strategy::Signs {
             if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {

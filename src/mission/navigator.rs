@@ -14,6 +14,10 @@ use crate::world::{Location, MotionCommand, Opening, World};
 
 /// A corridor within this of a wanted bearing is taken as that way.
 const TAKE_WITHIN_DEG: f64 = 45.0;
+/// An opening is taken for the plan's edge unless another edge of the node is nearer its
+/// bearing by more than this (edges closer than this are look-alikes: a door on the
+/// corridor's line, told apart by the distance to the next junction).
+const OTHER_EDGE_MARGIN_DEG: f64 = 10.0;
 /// A cue's bearing matches a corridor within this.
 const CUE_CORRIDOR_DEG: f64 = 60.0;
 
@@ -70,7 +74,19 @@ impl<W: World> Mission<W> {
                 self.junction.unwrap_or(0)
             ));
         }
-        if let Some(pick) = self.way_from_belief(&candidates) {
+        // A plan the robot is sure of may try a way it found blocked once more, on a
+        // later visit: the block may have been a recess at the way's bearing.
+        let mut plan_candidates = candidates.clone();
+        if let Some(j) = self.junction {
+            plan_candidates.extend((0..self.openings.len()).filter(|&i| {
+                !candidates.contains(&i)
+                    && self
+                        .opening_ways
+                        .get(i)
+                        .is_some_and(|&w| self.junctions.may_retry_blocked(j, w))
+            }));
+        }
+        if let Some(pick) = self.way_from_belief(&plan_candidates) {
             return Ok(pick);
         }
         self.choose_way_unlocalized(&candidates)
@@ -199,7 +215,34 @@ impl<W: World> Mission<W> {
             Some(i) if candidates.contains(&i) => {
                 Ok((i, "heading back to ways not taken yet".into()))
             }
-            _ => Err("explored every reachable way without finding the goal".into()),
+            _ => {
+                // Nothing left untried in the robot's memory. The memory is only as good
+                // as its looks: an opening missed on every pass, or two junctions taken
+                // for one, hides the way on. Walk known ways again, least walked first,
+                // each at most `max_edge_visits` times, so the search ends.
+                candidates
+                    .iter()
+                    .copied()
+                    .filter(|&i| taken(i) < self.config.max_edge_visits && !leaves_goal_level(i))
+                    .min_by_key(|&i| {
+                        (
+                            taken(i),
+                            Some(i) == reverse,
+                            (heading.map_or(0.0, |h| diff(i, h)) * 10.0) as i64,
+                            i,
+                        )
+                    })
+                    .map(|i| {
+                        (
+                            i,
+                            "no way left untried: walking known ways again (a missed opening may show)"
+                                .to_string(),
+                        )
+                    })
+                    .ok_or_else(|| {
+                        "explored every reachable way without finding the goal".into()
+                    })
+            }
         }
     }
 
@@ -242,10 +285,28 @@ impl<W: World> Mission<W> {
         };
         let (start, end) = (plan.edges[edge].start_id, plan.edges[edge].end_id);
         let reverse = plan.reverse_edge(edge);
-        self.closed_plan_edges.insert(edge);
-        self.closed_plan_edges.extend(reverse);
+        let mut closed = self.closed_plan_edges.clone();
+        closed.insert(edge);
+        closed.extend(reverse);
         let goal_nodes = plan.namesake_access_nodes(self.goal_place);
-        self.goal_distances = plan.distances_avoiding(&goal_nodes, &self.closed_plan_edges);
+        let distances = plan.distances_avoiding(&goal_nodes, &closed);
+        if !distances.get(top.node).is_some_and(|d| d.is_finite()) {
+            // The plan has no other way to the goal: the blocked opening was more likely
+            // a recess or a misread corridor taken for that edge than the edge itself.
+            // Keep the edge; the opening stays blocked in the robot's memory, so the
+            // plan is tried again by another opening or on the next visit.
+            self.event(
+                EventKind::Blocked,
+                format!(
+                    "floor-plan edge {} (node {start} to {end}) kept open: closing it would \
+                     cut the goal off, so the blocked opening was likely not that edge",
+                    plan.edges[edge].id
+                ),
+            );
+            return;
+        }
+        self.closed_plan_edges = closed;
+        self.goal_distances = distances;
         self.event(
             EventKind::Blocked,
             format!(
@@ -271,17 +332,32 @@ impl<W: World> Mission<W> {
         let pick = match plan.edge_bearing_deg(first) {
             Some(b) => {
                 let want = wrap_deg(b - top.yaw_deg);
+                // The other corridors the plan has here, in the odometry frame: an opening
+                // nearer one of them than the wanted edge is that corridor, not this edge
+                // (a door 45 deg off a corridor, the door missed on this look).
+                let others: Vec<f64> = plan
+                    .outgoing_walkable(top.node)
+                    .into_iter()
+                    .filter(|&e| e != first)
+                    .filter_map(|e| plan.edge_bearing_deg(e))
+                    .map(|ob| wrap_deg(ob - top.yaw_deg))
+                    .collect();
                 candidates
                     .iter()
                     .copied()
                     .filter_map(|i| {
                         self.openings[i]
                             .bearing_deg
-                            .map(|ob| (i, bearing_difference_deg(ob, want)))
+                            .map(|ob| (i, ob, bearing_difference_deg(ob, want)))
                     })
-                    .filter(|(_, d)| *d <= TAKE_WITHIN_DEG)
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(i, _)| i)
+                    .filter(|(_, _, d)| *d <= TAKE_WITHIN_DEG)
+                    .filter(|(_, ob, d)| {
+                        others
+                            .iter()
+                            .all(|&o| bearing_difference_deg(*ob, o) + OTHER_EDGE_MARGIN_DEG >= *d)
+                    })
+                    .min_by(|a, b| a.2.total_cmp(&b.2))
+                    .map(|(i, _, _)| i)
             }
             None => candidates.iter().copied().find(|&i| {
                 self.openings[i].bearing_deg.is_none()

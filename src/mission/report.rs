@@ -30,6 +30,8 @@ pub enum EventKind {
     Outage,
     /// A board the floor plan disagrees with where the robot surely is: left out.
     SuspectSign,
+    /// A motion was aborted by the robot; it is tried again after a wait.
+    MotionRetry,
 }
 
 impl EventKind {
@@ -50,6 +52,7 @@ impl EventKind {
             EventKind::Stopped => "stopped",
             EventKind::Outage => "outage",
             EventKind::SuspectSign => "suspect_sign",
+            EventKind::MotionRetry => "motion_retry",
         }
     }
 }

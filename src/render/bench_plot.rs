@@ -38,6 +38,44 @@ pub fn plot_bench(summaries: &[BenchSummary], path: &Path) -> Result<(), RenderE
     )
 }
 
+/// `bench --generated N --plot`: success and SPL by building size (top row) and by sign
+/// density (bottom row), one bar per strategy.
+pub fn plot_generated(summaries: &[BenchSummary], path: &Path) -> Result<(), RenderError> {
+    let present = |labels: &[&str]| -> Vec<String> {
+        labels
+            .iter()
+            .filter(|l| summaries.iter().any(|s| s.map == **l))
+            .map(|l| l.to_string())
+            .collect()
+    };
+    let sizes = present(&["gen 10-40 j", "gen 41-300 j", "gen 301-2000 j"]);
+    let densities = present(&[
+        "gen boards 1/3",
+        "gen boards 1/2",
+        "gen boards 3/4",
+        "gen boards all",
+    ]);
+    with_canvas(
+        path,
+        (1000, 900),
+        |root| draw_generated(root, summaries, &sizes, &densities),
+        |root| draw_generated(root, summaries, &sizes, &densities),
+    )
+}
+
+fn draw_generated<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    summaries: &[BenchSummary],
+    sizes: &[String],
+    densities: &[String],
+) -> Result<(), String> {
+    let (charts, legend) = start(root)?;
+    let (top, bottom) = charts.split_vertically(charts.dim_in_pixel().1 / 2);
+    draw_panels(&top, summaries, sizes, "by building size")?;
+    draw_panels(&bottom, summaries, densities, "by sign density")?;
+    draw_legend(&legend, summaries)
+}
+
 /// The bar a summary belongs to: its strategy, and its sensors when several were run.
 fn series_name(s: &BenchSummary, several_sensors: bool) -> String {
     if several_sensors {
@@ -52,8 +90,22 @@ fn draw<DB: DrawingBackend>(
     summaries: &[BenchSummary],
     maps: &[String],
 ) -> Result<(), String> {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
+    let (charts, legend) = start(root)?;
+    draw_panels(&charts, summaries, maps, "per map")?;
+    draw_legend(&legend, summaries)
+}
+
+/// Clears the canvas and splits it into the charts and a legend row under them.
+type ChartsAndLegend<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
+fn start<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> Result<ChartsAndLegend<DB>, String> {
+    root.fill(&WHITE)
+        .map_err(|e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string())?;
+    Ok(root.split_vertically(root.dim_in_pixel().1.saturating_sub(50)))
+}
+
+/// The series (bars) of the summaries: strategies, and sensors when several were run.
+fn series_of(summaries: &[BenchSummary]) -> (Vec<String>, bool) {
     let mut sensors: Vec<&str> = summaries.iter().map(|s| s.sensors.as_str()).collect();
     sensors.sort_unstable();
     sensors.dedup();
@@ -65,8 +117,20 @@ fn draw<DB: DrawingBackend>(
             series.push(name);
         }
     }
-    let (charts, legend) = root.split_vertically(root.dim_in_pixel().1.saturating_sub(50));
-    let panels = charts.split_evenly((1, 2));
+    (series, several_sensors)
+}
+
+/// Two panels side by side (success rate, mean SPL), a group of bars per label of
+/// `groups` (the summaries' `map`), a bar per series.
+fn draw_panels<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    summaries: &[BenchSummary],
+    maps: &[String],
+    title: &str,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (series, several_sensors) = series_of(summaries);
+    let panels = area.split_evenly((1, 2));
     let metrics: [(&str, Metric); 2] = [
         ("success rate", |s| s.success_rate),
         ("mean SPL", |s| s.mean_spl),
@@ -76,12 +140,15 @@ fn draw<DB: DrawingBackend>(
     for (panel, (metric, value)) in panels.iter().zip(metrics) {
         let mut chart = ChartBuilder::on(panel)
             .margin(15)
-            .caption(format!("{metric} per map"), ("sans-serif", 18))
+            .caption(format!("{metric} {title}"), ("sans-serif", 18))
             .x_label_area_size(35)
             .y_label_area_size(45)
             .build_cartesian_2d(0.0..groups, 0.0..1.05)
             .map_err(err)?;
-        let names = maps.to_vec();
+        let names: Vec<String> = maps
+            .iter()
+            .map(|m| m.strip_prefix("gen ").unwrap_or(m).to_string())
+            .collect();
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -114,7 +181,16 @@ fn draw<DB: DrawingBackend>(
             chart.draw_series(bars).map_err(err)?;
         }
     }
-    // The legend in a row of its own, under both panels.
+    Ok(())
+}
+
+/// The legend in a row of its own, under the panels.
+fn draw_legend<DB: DrawingBackend>(
+    legend: &DrawingArea<DB, Shift>,
+    summaries: &[BenchSummary],
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (series, _) = series_of(summaries);
     let mut x = 60;
     for (si, name) in series.iter().enumerate() {
         let colour = COLOURS[si % COLOURS.len()];

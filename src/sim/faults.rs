@@ -15,6 +15,9 @@ pub enum RobotFaultKind {
     BlockedCorridor,
     /// The drive does nothing for 20 s: motion commands run and the robot stays put.
     Stall,
+    /// For 20 s every motion command is aborted at once (a navigation stack rejecting
+    /// goals, a motor controller in its error state); the robot stays put.
+    MotionAbort,
     /// The sign reader (a VLM endpoint) answers nothing for 60 s.
     ParserOutage,
     /// The camera publishes nothing for 10 s: no sightings, no reads.
@@ -28,6 +31,7 @@ impl RobotFaultKind {
         match self {
             RobotFaultKind::BlockedCorridor => "blocked-corridor",
             RobotFaultKind::Stall => "stall",
+            RobotFaultKind::MotionAbort => "motion-abort",
             RobotFaultKind::ParserOutage => "parser-outage",
             RobotFaultKind::CameraOutage => "camera-outage",
             RobotFaultKind::OdometrySlip => "odometry-slip",
@@ -37,7 +41,7 @@ impl RobotFaultKind {
     /// How long the fault lasts, seconds (0: it happens once).
     pub fn duration_s(self) -> f64 {
         match self {
-            RobotFaultKind::Stall => 20.0,
+            RobotFaultKind::Stall | RobotFaultKind::MotionAbort => 20.0,
             RobotFaultKind::ParserOutage => 60.0,
             RobotFaultKind::CameraOutage => 10.0,
             RobotFaultKind::BlockedCorridor | RobotFaultKind::OdometrySlip => 0.0,
@@ -66,6 +70,8 @@ pub struct FaultLog {
     pub closed_edges: Vec<usize>,
     /// Motion steps swallowed by `stall`.
     pub stalled_steps: usize,
+    /// Motion commands aborted by `motion-abort`.
+    pub aborted_motions: usize,
     /// Requests refused by an outage.
     pub refused_requests: usize,
     /// Whether the odometry slip happened.

@@ -700,6 +700,14 @@ impl World for SimWorld {
                     status: MotionStatus::Running,
                 };
             }
+            if self.fault_active(Fault::MotionAbort) {
+                self.fault_log.aborted_motions += 1;
+                return WorldResponse::Motion {
+                    status: MotionStatus::Aborted {
+                        reason: "the drive aborted the motion (controller fault)".into(),
+                    },
+                };
+            }
         }
         match request {
             WorldRequest::Localize => WorldResponse::Localized {
@@ -884,7 +892,9 @@ mod tests {
                     t += used_s;
                     break;
                 }
-                MotionStatus::Blocked { reason } => panic!("{reason}"),
+                MotionStatus::Blocked { reason } | MotionStatus::Aborted { reason } => {
+                    panic!("{reason}")
+                }
             }
         }
         assert!((t - 40.0).abs() < 1e-6, "40 m at 1 m/s took {t} s");

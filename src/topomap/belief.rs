@@ -39,6 +39,12 @@ pub const SUSPECT_CONFIDENCE: f64 = 0.9;
 /// with at least two cues naming places of the plan, the board is suspect.
 pub const SUSPECT_AGREEMENT: f64 = 0.34;
 
+/// A pose is plausible for the suspect check while it holds at least this share of the
+/// most probable pose's mass.
+pub const PLAUSIBLE_SHARE: f64 = 0.1;
+/// A discounted reading's likelihood is raised to this power (1: weighed in fully).
+pub const DISCOUNTED_WEIGHT: f64 = 0.25;
+
 /// What a sign reading did to the belief.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SignVerdict {
@@ -50,6 +56,11 @@ pub enum SignVerdict {
     /// The belief was sure of the pose and the cues disagree with the plan there: the
     /// board lies (moved, renovated, misprinted) or was misread, and is left out.
     Suspect { agreement: f64 },
+    /// The belief was not sure of the pose yet, and no pose it still holds plausible
+    /// agrees with even a third of the cues (`best_agreement`): the board disagrees with
+    /// the evidence before it. Weighed in weakly ([`DISCOUNTED_WEIGHT`]), not left out:
+    /// the earlier evidence may be the wrong one.
+    Discounted { best_agreement: f64 },
 }
 
 /// The belief's best guess.
@@ -264,6 +275,9 @@ impl Belief {
         }
         let confident = self.top().probability >= SUSPECT_CONFIDENCE;
         let before = self.prob.clone();
+        let plausible_mass = PLAUSIBLE_SHARE * before.iter().copied().fold(0.0, f64::max);
+        let mut best_plausible: f64 = 0.0;
+        let mut likelihoods = vec![1.0; self.prob.len()];
         let (mut agreeing_mass, mut mass) = (0.0, 0.0);
         for r in 0..self.route.len() {
             let node = self.route[r];
@@ -298,9 +312,13 @@ impl Belief {
                         CUE_MISREAD
                     };
                 }
-                agreeing_mass += before[i] * agreeing as f64 / known.len() as f64;
+                let share = agreeing as f64 / known.len() as f64;
+                agreeing_mass += before[i] * share;
                 mass += before[i];
-                self.prob[i] *= READING_JUNK + (1.0 - READING_JUNK) * l;
+                if before[i] >= plausible_mass {
+                    best_plausible = best_plausible.max(share);
+                }
+                likelihoods[i] = READING_JUNK + (1.0 - READING_JUNK) * l;
             }
         }
         let agreement = if mass > 0.0 {
@@ -309,10 +327,22 @@ impl Belief {
             1.0
         };
         if confident && known.len() >= 2 && agreement < SUSPECT_AGREEMENT {
-            self.prob = before;
             return SignVerdict::Suspect { agreement };
         }
+        let discounted = !confident && known.len() >= 2 && best_plausible < SUSPECT_AGREEMENT;
+        for (p, l) in self.prob.iter_mut().zip(&likelihoods) {
+            *p *= if discounted {
+                l.powf(DISCOUNTED_WEIGHT)
+            } else {
+                *l
+            };
+        }
         self.finish_update();
+        if discounted {
+            return SignVerdict::Discounted {
+                best_agreement: best_plausible,
+            };
+        }
         SignVerdict::Applied { agreement }
     }
 
@@ -536,6 +566,42 @@ mod tests {
         let mut unsure = Belief::uniform_on_level(Arc::clone(&plan), 0);
         assert!(matches!(
             unsure.sign_update(&lying),
+            SignVerdict::Applied { .. }
+        ));
+    }
+
+    #[test]
+    fn a_board_that_disagrees_with_every_pose_the_evidence_left_is_discounted() {
+        let plan = hospital();
+        let n2 = plan.node_index(2).unwrap();
+        let mut belief = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        // A first board narrows the pose without making the robot sure of it.
+        let first = belief.sign_update(&observed(&plan, 0, 0.0));
+        assert!(matches!(first, SignVerdict::Applied { .. }), "{first:?}");
+        assert!(belief.top().probability < SUSPECT_CONFIDENCE);
+        let true_mass = belief.probability_of(n2, 0.0);
+        let top_before = belief.top();
+        // A board with every arrow turned round: no pose still plausible agrees with it.
+        let lying: Vec<(Cue, Vec<f64>)> = observed(&plan, 0, 0.0)
+            .into_iter()
+            .map(|(c, b)| (c, b.iter().map(|x| wrap_deg(x + 180.0)).collect()))
+            .collect();
+        let verdict = belief.sign_update(&lying);
+        assert!(
+            matches!(verdict, SignVerdict::Discounted { best_agreement } if best_agreement < SUSPECT_AGREEMENT),
+            "{verdict:?}"
+        );
+        // Weighed in weakly: the true pose keeps most of its mass.
+        let after = belief.probability_of(n2, 0.0);
+        assert!(
+            after > true_mass * 0.5,
+            "{top_before:?} {true_mass} -> {:?} {after}",
+            belief.top()
+        );
+        // From a uniform belief every pose is plausible, the true one agrees: applied.
+        let mut fresh = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        assert!(matches!(
+            fresh.sign_update(&lying),
             SignVerdict::Applied { .. }
         ));
     }

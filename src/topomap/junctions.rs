@@ -32,6 +32,10 @@ pub struct Way {
     pub taken: u32,
     /// Taking it ended blocked.
     pub blocked: bool,
+    /// The junction's `visits` when it was found blocked: a blocked way may be tried once
+    /// more on a later visit ([`Junctions::may_retry_blocked`]).
+    #[serde(skip)]
+    pub blocked_on_visit: u32,
     /// The junction it leads to, once known (walked, or walked the other way).
     pub leads_to: Option<usize>,
     /// `leads_to` is only inferred from arriving the other way (the way pointing back
@@ -203,6 +207,7 @@ impl JunctionMemory {
                         level_change: o.level_change,
                         taken: 0,
                         blocked: false,
+                        blocked_on_visit: 0,
                         leads_to: None,
                         inferred: false,
                     });
@@ -342,13 +347,37 @@ impl JunctionMemory {
     }
 
     pub fn mark_blocked(&mut self, junction: usize, way: usize) {
+        if let Some(j) = self.junctions.get_mut(junction) {
+            let visits = j.visits;
+            if let Some(w) = j.ways.get_mut(way) {
+                w.blocked = true;
+                w.blocked_on_visit = visits;
+            }
+        }
+    }
+
+    /// A blocked way walked to its end after all (it was a look that went wrong, or a
+    /// door opened again).
+    pub fn mark_unblocked(&mut self, junction: usize, way: usize) {
         if let Some(w) = self
             .junctions
             .get_mut(junction)
             .and_then(|j| j.ways.get_mut(way))
         {
-            w.blocked = true;
+            w.blocked = false;
         }
+    }
+
+    /// Whether a blocked way may be tried once more: on a later visit than the one that
+    /// found it blocked (a new look at the junction), and only if it was set off along
+    /// once. Meant for a plan the robot is sure of that wants that way: a recess or a
+    /// misread opening at the way's bearing blocks it in memory, not in the building.
+    pub fn may_retry_blocked(&self, junction: usize, way: usize) -> bool {
+        self.junctions.get(junction).is_some_and(|j| {
+            j.ways
+                .get(way)
+                .is_some_and(|w| w.blocked && w.taken < 2 && j.visits > w.blocked_on_visit)
+        })
     }
 
     /// Whether a way is still unexplored: never taken, not blocked, not known to lead
@@ -542,6 +571,7 @@ mod tests {
             level_change: 0,
             taken,
             blocked: false,
+            blocked_on_visit: 0,
             leads_to,
             inferred: false,
         };
