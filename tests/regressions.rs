@@ -1,7 +1,7 @@
 //! Regression missions: one episode of each failure class the generated benchmark found
 //! (`bench --generated`), kept in `fixtures/regressions/generated.json` with the class it
 //! failed by and what changed. Each building is regenerated from its seed (generation is
-//! deterministic), and the episode must now arrive.
+//! deterministic), and the episode must now arrive (and, for a detour, reach its SPL).
 
 use signnav::bench::{run_episodes, Episode};
 use signnav::bt::default_tree;
@@ -24,6 +24,9 @@ struct Regression {
     failed_as: String,
     /// What was wrong, in words.
     why: String,
+    /// Where the failure was a detour rather than a failed mission: the SPL it must reach.
+    #[serde(default)]
+    min_spl: Option<f64>,
 }
 
 fn regressions() -> Vec<Regression> {
@@ -65,16 +68,18 @@ fn every_failure_class_the_generated_benchmark_found_now_arrives() {
         )
         .unwrap();
         let report = &reports[0];
-        if !report.success {
+        let detour = case.min_spl.is_some_and(|min| report.spl < min);
+        if !report.success || detour {
             failed.push(format!(
-                "building {} goal {:?} from node {} seed {} (once {}: {}): {:?}",
+                "building {} goal {:?} from node {} seed {} (once {}: {}): {:?}, SPL {:.3}",
                 case.building_seed,
                 case.goal,
                 case.start_node_id,
                 case.seed,
                 case.failed_as,
                 case.why,
-                report.stop_reason
+                report.stop_reason,
+                report.spl
             ));
         }
     }

@@ -335,16 +335,21 @@ impl<W: World> Mission<W> {
                 // The other corridors the plan has here, in the odometry frame: an opening
                 // nearer one of them than the wanted edge is that corridor, not this edge
                 // (a door 45 deg off a corridor, the door missed on this look).
+                // Stairs have a bearing and a level change: the flight up and the flight
+                // down often leave at one bearing, told apart only by the level change.
+                let here = plan.nodes[top.node].level;
                 let others: Vec<f64> = plan
                     .outgoing_walkable(top.node)
                     .into_iter()
                     .filter(|&e| e != first)
+                    .filter(|&e| plan.nodes[plan.edge_end(e)].level - here == level_change)
                     .filter_map(|e| plan.edge_bearing_deg(e))
                     .map(|ob| wrap_deg(ob - top.yaw_deg))
                     .collect();
                 candidates
                     .iter()
                     .copied()
+                    .filter(|&i| self.openings[i].level_change == level_change)
                     .filter_map(|i| {
                         self.openings[i]
                             .bearing_deg
