@@ -274,6 +274,42 @@ fn golden_reports_are_byte_identical() {
     }
 }
 
+/// A recording from before the robot passed boards by has no `skip_boards_when_sure`
+/// in its header: its replay reads every board, as the recorded robot did.
+#[test]
+fn a_recording_without_the_pass_boards_field_replays_reading_every_board() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("old.jsonl");
+    let original = signnav(&[
+        "-q",
+        "mission",
+        "--read-every-board",
+        "--seed",
+        "5",
+        "--record",
+        rec.to_str().unwrap(),
+        "--report",
+        "-",
+    ]);
+    assert!(original.status.success());
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let (first, rest) = text.split_once('\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_str(first).unwrap();
+    assert_eq!(header["skip_boards_when_sure"], 2.0);
+    header
+        .as_object_mut()
+        .unwrap()
+        .remove("skip_boards_when_sure");
+    std::fs::write(&rec, format!("{header}\n{rest}")).unwrap();
+    let replayed = signnav(&["-q", "replay", rec.to_str().unwrap(), "--report", "-"]);
+    assert!(
+        replayed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replayed.stderr)
+    );
+    assert_eq!(original.stdout, replayed.stdout, "replay report differs");
+}
+
 #[test]
 fn a_recorded_mission_replays_to_the_same_report() {
     let dir = tempfile::tempdir().unwrap();

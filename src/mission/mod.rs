@@ -146,6 +146,13 @@ pub enum MissionError {
     BadConfig(String),
 }
 
+/// A goal plate read where the belief is sure the robot is farther than this from the
+/// goal (in a straight line, on the same level) is taken for a misread.
+const PLATE_VETO_M: f64 = 15.0;
+
+/// Looks reading the goal's plate (since the last junction) that arrival takes.
+const GOAL_PLATE_LOOKS: u32 = 2;
+
 /// See [`MissionConfig::skip_boards_when_sure`].
 pub const DEFAULT_SKIP_BOARDS_WHEN_SURE: f64 = 0.8;
 
@@ -304,6 +311,9 @@ pub struct Mission<W: World> {
     last_choice_reason: String,
     /// The goal's plate was read where the robot stands (cleared when it moves).
     goal_plate_read: bool,
+    /// Looks that read the goal's plate since the last junction: arrival takes two (a
+    /// single misread look, "Room 14I" for "Room 141", is not enough).
+    goal_plate_looks: u32,
     arrived: bool,
     /// How far along the corridor being taken the belief expects the next junction.
     expect_next_m: Option<f64>,
@@ -323,6 +333,8 @@ pub struct Mission<W: World> {
     /// The sign reader or camera did not answer: when it started, when to ask again.
     outage: Option<Outage>,
     motion_retry: Option<MotionRetry>,
+    /// The junction where a goal plate was last distrusted (one event per junction).
+    plate_vetoed_at: Option<usize>,
     outage_wait_s: f64,
     /// Boards the belief found the plan disagreeing with (tracker ids): left out.
     suspect_signs: Vec<i64>,
@@ -589,6 +601,7 @@ impl<W: World> Mission<W> {
             junctions: JunctionMemory::default(),
             last_choice_reason: String::new(),
             goal_plate_read: false,
+            goal_plate_looks: 0,
             arrived: false,
             expect_next_m: None,
             topomap: TopoMap::default(),
@@ -602,6 +615,7 @@ impl<W: World> Mission<W> {
             truth_at_sample: None,
             outage: None,
             motion_retry: None,
+            plate_vetoed_at: None,
             outage_wait_s: 0.0,
             suspect_signs: Vec::new(),
             belief_cost: BeliefCost::default(),
@@ -746,12 +760,57 @@ impl<W: World> Mission<W> {
             _ => return false,
         };
         let goal = &self.plan.places[self.goal_place];
-        self.goal_plate_read = names.iter().any(|n| {
+        let Some(plate) = names.iter().find(|n| {
             std::iter::once(&goal.name)
                 .chain(&goal.aliases)
                 .any(|g| place_name_similarity(n, g) >= PLACE_MATCH_THRESHOLD)
                 && self.plan.find_place(n).map(|(p, _)| p) == Some(self.goal_place)
-        });
+        }) else {
+            return false;
+        };
+        // A plate can be misread ("Room 1401" as "Room 140"): where the belief is sure
+        // the robot stands far from every place of the goal's name, the reading is not
+        // enough to declare arrival on.
+        if let Some(top) = self.localized() {
+            // Straight-line distance: a plate is read across a few metres, and the way
+            // round to a door seen from here may be long.
+            let at = &self.plan.nodes[top.node];
+            let away_m = self
+                .plan
+                .namesake_access_nodes(self.goal_place)
+                .into_iter()
+                .chain(std::iter::once(self.plan.places[self.goal_place].node))
+                .map(|n| &self.plan.nodes[n])
+                .filter(|n| n.level == at.level)
+                .map(|n| (n.x_m - at.x_m).hypot(n.y_m - at.y_m))
+                .fold(f64::INFINITY, f64::min);
+            // The belief is of the last junction; on the way to the next one the robot
+            // may be as far on as the plan's expected corridor length (unknown: no veto).
+            let slack_m = match &self.active_motion {
+                None => 0.0,
+                Some((_, MotionCommand::TakeOpening { expect_m, .. })) => {
+                    expect_m.unwrap_or(f64::INFINITY)
+                }
+                Some(_) => f64::INFINITY,
+            };
+            if away_m > PLATE_VETO_M + slack_m {
+                if self.plate_vetoed_at != self.junction {
+                    self.plate_vetoed_at = self.junction;
+                    self.event(
+                        EventKind::SuspectSign,
+                        format!(
+                            "plate {plate:?} read, but the belief puts the robot at node {} \
+                             ({away_m:.0} m from the goal in a straight line, p {:.2}): not \
+                             arriving on it",
+                            top.node_id, top.probability
+                        ),
+                    );
+                }
+                return false;
+            }
+        }
+        self.goal_plate_looks += 1;
+        self.goal_plate_read = self.goal_plate_looks >= GOAL_PLATE_LOOKS;
         self.goal_plate_read
     }
 
@@ -930,6 +989,7 @@ impl<W: World> Mission<W> {
     /// corridors seen here, and a sign read on the way. `came_by`: the (junction, way) of
     /// the corridor it walked here, if it did.
     fn arrive_at_junction(&mut self, moved: bool, came_by: Option<(usize, usize)>) {
+        self.goal_plate_looks = 0;
         self.localize();
         let Some(odometry) = self.odometry else {
             return;
