@@ -45,7 +45,7 @@ for fault in remove-signs wrong-cues stale-names swap-cues phantom-places contra
     run_row "$fault $share" "--$fault" "$share" >> "$OUT.tmp"
   done
 done
-for fault in blocked-corridor stall parser-outage camera-outage odometry-slip; do
+for fault in blocked-corridor stall motion-abort parser-outage camera-outage odometry-slip; do
   run_row "$fault" --fault "$fault" >> "$OUT.tmp"
 done
 mv "$OUT.tmp" "$OUT"
