@@ -196,7 +196,7 @@ pub fn run_episodes_costed(
             config.perception = perception.to_string();
             config.max_time_s = max_time_s.max(5.0 * shortest_m);
             if read_every_board {
-                config.skip_boards_when_sure = 2.0;
+                config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
             }
             let started = std::time::Instant::now();
             let mission =

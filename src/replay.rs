@@ -57,7 +57,7 @@ pub struct RecordingHeader {
 
 /// `skip_boards_when_sure` of a recording that predates it: above 1, every board read.
 fn read_every_board_before_the_field() -> Option<f64> {
-    Some(2.0)
+    Some(crate::mission::READ_EVERY_BOARD)
 }
 
 fn start_known_by_default() -> bool {

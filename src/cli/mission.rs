@@ -217,7 +217,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     };
     config.max_time_s = args.max_time_s;
     if args.read_every_board {
-        config.skip_boards_when_sure = 2.0;
+        config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
     }
     config.max_wall_s = Some(args.max_wall_s);
     config.start_yaw_deg = heading_rad.to_degrees();

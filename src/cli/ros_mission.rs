@@ -191,7 +191,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
     if args.read_every_board {
-        config.skip_boards_when_sure = 2.0;
+        config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
     }
     config.record = args.record.is_some();
     if !quiet {

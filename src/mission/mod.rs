@@ -156,6 +156,9 @@ const GOAL_PLATE_LOOKS: u32 = 2;
 
 /// See [`MissionConfig::skip_boards_when_sure`].
 pub const DEFAULT_SKIP_BOARDS_WHEN_SURE: f64 = 0.8;
+/// A `skip_boards_when_sure` no probability reaches: every board is read
+/// (`--read-every-board`, and recordings made before boards were passed by).
+pub const READ_EVERY_BOARD: f64 = 2.0;
 
 /// At most this many ticks in one mission (at 10 Hz, about 115 days).
 pub const MAX_TICKS: f64 = 1e8;
