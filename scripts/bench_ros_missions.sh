@@ -1,23 +1,27 @@
 #!/usr/bin/env bash
 # Whole missions over real DDS (not a test): for each case, `signnav sim-robot` (rendered
-# camera, depth, odometry, /scan, NavigateToPose) and `signnav ros mission` run as two
+# camera, depth, odometry, /scan, the level interface) and `signnav ros mission` run as two
 # processes; success is what the robot says (`sim-robot --goal`: it ended within 1.5 m of
 # the place), not what the mission claims. The mission is not told where the robot
-# starts: it follows corridors by laser, reads boards from camera crops (answered by a
-# `signnav vlm-replay` server keyed by the crop's content, so no network model is
-# needed) and door plates by OCR, and localizes on the floor plan from what it read.
-# Missions are paced to wall time (10 Hz ticks): a case takes as long as the robot drives.
+# starts: it follows corridors by laser, reads boards from camera crops (by default with
+# the offline reader on its own CPU; PARSER=vlm asks a `signnav vlm-replay` server keyed
+# by the crop's content), reads door plates by OCR, rides lifts through the level
+# interface, and localizes on the floor plan from what it read.
+# Missions run in wall time (10 Hz ticks): a case takes as long as the robot drives, so
+# the release build is used (a debug build falls behind the camera on 2 cores).
 # Runs inside a private network namespace with only loopback up (needs root).
-#   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600)
+#   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600; PARSER=offline|vlm)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MAX_TIME_S=${1:-600}
+PARSER=${PARSER:-offline}
+case "$PARSER" in offline|vlm) ;; *) echo "PARSER must be offline or vlm" >&2; exit 2 ;; esac
 bash scripts/fetch_models.sh
-cargo build --all-features --quiet
+cargo build --release --features ros --quiet
 OUT=$(mktemp -d)
 # Its own copy of the binary: a rebuild during the run does not change it.
-cp target/debug/signnav "$OUT/signnav"
-export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT
+cp target/release/signnav "$OUT/signnav"
+export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT PARSER
 # map start-node goal
 cat > "$OUT/cases" <<'CASES'
 hospital 8 Tower B
@@ -26,6 +30,7 @@ campus 2 Library
 campus 30 Bus Stop
 mall 2 Cinema
 mall 8 Taxi Stand
+campus 9 Robotics Lab
 CASES
 unshare -n sh -c '
 set -e
@@ -34,18 +39,25 @@ i=0
 while read -r map start goal; do
   i=$((i + 1))
   export ROS_DOMAIN_ID=$((60 + i))
-  "$SIGNNAV" -q vlm-replay --port 0 --map "maps/$map.geojson" > "$OUT/url_$i" &
-  V=$!
+  if [ "$PARSER" = vlm ]; then
+    "$SIGNNAV" -q vlm-replay --port 0 --map "maps/$map.geojson" > "$OUT/url_$i" &
+    V=$!
+    for k in $(seq 50); do [ -s "$OUT/url_$i" ] && break; sleep 0.1; done
+    READ="--parser vlm --endpoint $(head -n 1 "$OUT/url_$i")/v1 --samples 1"
+  else
+    V=
+    READ="--parser offline"
+  fi
   "$SIGNNAV" -q sim-robot --localhost-only --map "maps/$map.geojson" --start "$start" \
-    --goal "$goal" --duration-s $((MAX_TIME_S + 60)) > "$OUT/robot_$i.json" &
+    --goal "$goal" --duration-s $((MAX_TIME_S + 600)) > "$OUT/robot_$i.json" &
   R=$!
-  for k in $(seq 50); do [ -s "$OUT/url_$i" ] && break; sleep 0.1; done
+  # shellcheck disable=SC2086
   "$SIGNNAV" -q ros mission --localhost-only --map "maps/$map.geojson" --goal "$goal" \
-    --endpoint "$(head -n 1 "$OUT/url_$i")/v1" --samples 1 --max-time-s "$MAX_TIME_S" \
+    $READ --max-time-s "$MAX_TIME_S" \
     --report "$OUT/report_$i.json" > /dev/null 2>"$OUT/mission_$i.err" || true
   kill -TERM $R
   wait $R || true
-  kill $V || true
+  [ -n "$V" ] && kill $V || true
   echo "$map|$start|$goal|$OUT/robot_$i.json|$OUT/report_$i.json"
 done < "$OUT/cases"
 ' | python3 scripts/ros_missions_table.py

@@ -3,8 +3,8 @@ mission report (read from stdin as `map|start|goal|robot.json|report.json`)."""
 import json
 import sys
 
-print("| map | start | goal | robot at goal | mission says | SPL (robot truth) | time s | signs read | corridors by laser | plates seen |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| map | start | goal | robot at goal | mission says | SPL (robot truth) | wall s | signs read | corridors by laser | lift rides | plates seen |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 ok = n = 0
 spls = []
 for line in sys.stdin:
@@ -17,15 +17,16 @@ for line in sys.stdin:
         report = json.load(open(report_path))
         robot = json.loads(open(robot_path).read().strip().splitlines()[-1])
     except (OSError, ValueError, IndexError) as e:
-        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | | |")
+        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | | | |")
         continue
     at = bool(robot.get("goal", {}).get("at_goal"))
     ok += at
     ros = report.get("ros") or {}
     spl = robot.get("goal", {}).get("spl", 0.0)
     spls.append(spl)
+    wall_s = ros.get("wall_s") or report["sim_time_s"]
     print(f"| {m} | {start} | {goal} | {at} | {report['stop_reason']} | {spl:.2f} | "
-          f"{report['sim_time_s']:.0f} | {report['signs_read']} | {ros.get('corridors_followed')} | "
-          f"{ros.get('plates_seen')} |")
+          f"{wall_s:.0f} | {report['signs_read']} | {ros.get('corridors_followed')} | "
+          f"{ros.get('level_rides_made', 0)} | {ros.get('plates_seen')} |")
 mean_spl = sum(spls) / len(spls) if spls else 0.0
 print(f"\n{ok}/{n} missions ended at the goal, as judged by sim-robot; mean SPL {mean_spl:.2f}")

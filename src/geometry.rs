@@ -40,6 +40,19 @@ pub fn to_child_frame(parent_from_child: &Transform2, parent: [f64; 3]) -> [f64;
     [c * dx + s * dy, -s * dx + c * dy, wrap_rad(parent[2] - yaw)]
 }
 
+/// The `parent_from_child` transform under which `child` (a pose in the child frame)
+/// is `parent` (the same pose in the parent frame): how to re-anchor a frame that jumped,
+/// such as an odometry frame restarted at zero.
+pub fn frame_placing(parent: [f64; 3], child: [f64; 3]) -> Transform2 {
+    let yaw = wrap_rad(parent[2] - child[2]);
+    let (c, s) = (yaw.cos(), yaw.sin());
+    [
+        parent[0] - (c * child[0] - s * child[1]),
+        parent[1] - (s * child[0] + c * child[1]),
+        yaw,
+    ]
+}
+
 /// Wraps an angle to (-180, 180] degrees.
 pub fn wrap_deg(angle_deg: f64) -> f64 {
     let mut a = angle_deg % 360.0;

@@ -471,3 +471,131 @@ wait $R || true
     let robot: serde_json::Value = serde_json::from_str(read("robot.json").trim()).unwrap();
     assert_eq!(robot["goal"]["at_goal"], true, "{robot}");
 }
+
+/// What one offline-reading mission over DDS left: the mission's report, the robot's
+/// summary (its own judgement of the arrival), and both processes' output.
+struct DdsMission {
+    report: serde_json::Value,
+    robot: serde_json::Value,
+    log: String,
+}
+
+/// `sim-robot` on `map` at `start` (which the mission is not told) and `ros mission
+/// --parser offline` to `goal`, in a private network namespace on domain `domain`.
+/// `robot_args` go to sim-robot; `middle` runs in the shell while the mission does
+/// (with `$R` the robot's pid and `$D` the folder), e.g. to restart the robot.
+fn dds_mission(
+    map: &str,
+    start: i64,
+    goal: &str,
+    domain: u32,
+    robot_args: &str,
+    middle: &str,
+    max_time_s: u32,
+) -> Option<DdsMission> {
+    assert!(
+        root().join(".cache/models/ppocrv6-tiny/det.onnx").is_file(),
+        "run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let script = format!(
+        r#"
+export ROS_DOMAIN_ID={domain}
+D={dir}
+"$SIGNNAV" -q sim-robot --localhost-only --map maps/{map}.geojson --start {start} --goal "{goal}" \
+  --duration-s {robot_s} --state-file "$D/state.json" {robot_args} > "$D/robot.json" 2> "$D/robot.err" &
+echo $! > "$D/robot.pid"
+"$SIGNNAV" -q ros mission --localhost-only --map maps/{map}.geojson --goal "{goal}" --parser offline \
+  --max-time-s {max_time_s} --report "$D/report.json" 2> "$D/mission.err" &
+M=$!
+{middle}
+wait $M || echo "mission exit $?"
+kill -TERM $(cat "$D/robot.pid")
+wait $(cat "$D/robot.pid") 2>/dev/null || true
+sleep 0.5
+"#,
+        dir = dir.path().display(),
+        robot_s = max_time_s + 120,
+    );
+    let out = in_private_network_for(&script, max_time_s + 180)?;
+    let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap_or_default();
+    let log = format!(
+        "{}\n{}\nmission:\n{}\nrobot:\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+        read("mission.err"),
+        read("robot.err")
+    );
+    assert!(out.status.success(), "{log}");
+    assert!(!log.contains("mission exit"), "{log}");
+    let report: serde_json::Value =
+        serde_json::from_str(&read("report.json")).unwrap_or_else(|e| panic!("{e}\n{log}"));
+    let robot: serde_json::Value =
+        serde_json::from_str(read("robot.json").trim()).unwrap_or_else(|e| panic!("{e}\n{log}"));
+    Some(DdsMission { report, robot, log })
+}
+
+fn assert_arrived_by_the_robots_truth(m: &DdsMission) {
+    assert_eq!(m.report["start_unknown"], true, "{}", m.report);
+    assert_eq!(m.report["success"], true, "{}\n{}", m.report, m.log);
+    assert_eq!(m.robot["goal"]["at_goal"], true, "{}\n{}", m.robot, m.log);
+}
+
+/// A campus level-1 room from a level-0 start the mission is not told: the robot asks
+/// `sim-robot` for the lift over `/signnav/level_request` and rides it.
+#[test]
+fn an_unknown_start_mission_over_dds_rides_the_lift_to_another_floor() {
+    let Some(m) = dds_mission("campus", 9, "Robotics Lab", 46, "", "", 300) else {
+        return;
+    };
+    assert_arrived_by_the_robots_truth(&m);
+    assert_eq!(m.robot["final_level"], 1, "{}", m.robot);
+    assert!(m.robot["level_rides"].as_u64().unwrap() >= 1, "{}", m.robot);
+    let ros = &m.report["ros"];
+    assert!(ros["level_rides_made"].as_u64().unwrap() >= 1, "{ros}");
+}
+
+/// The robot's drive stalls for 20 s (twists ignored) and then its driver is killed and
+/// restarted mid-mission (`--resume`: the robot where it was, odometry from zero): the
+/// mission retries the stalled motion, waits out the silence, re-anchors the odometry,
+/// and still arrives.
+#[test]
+fn a_mission_over_dds_survives_a_stalled_drive_and_a_restarted_robot() {
+    let restart = r#"
+sleep 35
+kill -TERM $(cat "$D/robot.pid"); wait $(cat "$D/robot.pid") 2>/dev/null || true
+sleep 2
+"$SIGNNAV" -q sim-robot --localhost-only --map maps/hospital.geojson --goal "Tower B" \
+  --duration-s 400 --resume "$D/state.json" --state-file "$D/state.json" > "$D/robot.json" 2>> "$D/robot.err" &
+echo $! > "$D/robot.pid"
+"#;
+    let Some(m) = dds_mission(
+        "hospital",
+        8,
+        "Tower B",
+        47,
+        "--fault stall --fault-at-s 3",
+        restart,
+        300,
+    ) else {
+        return;
+    };
+    assert_arrived_by_the_robots_truth(&m);
+    let ros = &m.report["ros"];
+    assert!(
+        ros["motions_stalled"].as_u64().unwrap() >= 1,
+        "{ros}\n{}",
+        m.log
+    );
+    assert!(
+        ros["odometry_resets"].as_u64().unwrap() >= 1,
+        "{ros}\n{}",
+        m.log
+    );
+    let events = m.report["events"].as_array().unwrap();
+    assert!(
+        events.iter().any(|e| e["kind"] == "motion_retry"),
+        "{}",
+        m.report["events"]
+    );
+}

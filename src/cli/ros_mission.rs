@@ -190,6 +190,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.strategy = args.strategy;
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
+    // On a robot the limit is wall time too: a tick that waits for a frame, a scan or the
+    // reader lasts longer than its `dt_s`, so the tick count runs behind the clock.
+    config.max_wall_s = Some(args.max_time_s);
     if args.read_every_board {
         config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
     }

@@ -13,12 +13,14 @@ pub struct SimRobotArgs {
     /// Floor plan; default: the embedded hospital.
     #[arg(long)]
     pub map: Option<PathBuf>,
-    /// Start route node id; default: the first route node.
+    /// Start route node id; default, as for `mission`: the route node farthest from
+    /// `--goal` (the first route node without one).
     #[arg(long)]
     pub start: Option<i64>,
-    /// Initial heading, degrees counter-clockwise from east.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub heading_deg: f64,
+    /// Initial heading, degrees counter-clockwise from east; default, as for `mission`:
+    /// along the start's first walkable edge.
+    #[arg(long, allow_hyphen_values = true)]
+    pub heading_deg: Option<f64>,
     /// Camera frame rate.
     #[arg(long, default_value_t = 10.0)]
     pub rate_hz: f64,
@@ -48,6 +50,20 @@ pub struct SimRobotArgs {
     /// arrived).
     #[arg(long)]
     pub no_door_plates: bool,
+    /// A robot fault to play: stall (twists ignored for 20 s), camera-outage (no frames
+    /// for 10 s), odometry-slip (the odometry jumps 1 m and 20 degrees once).
+    #[arg(long, value_enum)]
+    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    /// When the fault strikes, seconds after the mission's first motion command.
+    #[arg(long, default_value_t = 20.0)]
+    pub fault_at_s: f64,
+    /// Write where the robot truly is to FILE about once a second, for `--resume`.
+    #[arg(long, value_name = "FILE")]
+    pub state_file: Option<PathBuf>,
+    /// Carry on from the state a stopped run wrote (`--state-file`): a driver restarted
+    /// mid-mission, the robot where it was, the odometry starting afresh.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
     #[command(flatten)]
     pub topics: super::ros::RobotTopics,
 }
@@ -67,17 +83,88 @@ struct GoalJudgement {
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let plan = super::load_map(args.map.as_deref())?.plan;
-    let node = match args.start {
-        Some(id) => plan
+    let goal = match &args.goal {
+        Some(name) => {
+            let place = crate::mission::resolve_goal(&plan, name)
+                .map_err(|e| BadInput(format!("--goal: {e}")))?;
+            if !(args.goal_radius_m.is_finite() && args.goal_radius_m > 0.0) {
+                return Err(BadInput("--goal-radius-m must be a positive number".into()).into());
+            }
+            Some(place)
+        }
+        None => None,
+    };
+    let node = match (args.start, goal) {
+        (Some(id), _) => plan
             .node_index(id)
             .ok_or_else(|| BadInput(format!("--start {id}: no node with that id")))?,
-        None => (0..plan.nodes.len())
+        (None, Some(place)) => crate::mission::default_start(&plan, place)
+            .ok_or_else(|| BadInput("no route node reaches the goal".into()))?,
+        (None, None) => (0..plan.nodes.len())
             .find(|&n| plan.is_route_node(n))
             .ok_or_else(|| BadInput("the floor plan has no route node".into()))?,
+    };
+    let heading_rad = match args.heading_deg {
+        Some(deg) if deg.is_finite() => deg.to_radians(),
+        Some(_) => return Err(BadInput("--heading-deg must be a number".into()).into()),
+        None => crate::mission::default_heading_rad(&plan, node),
     };
     if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.duration_s > 0.0) {
         return Err(BadInput("--rate-hz and --duration-s must be positive".into()).into());
     }
+    let resumed = match &args.resume {
+        Some(path) => {
+            let size = std::fs::metadata(path)
+                .with_context(|| format!("--resume {}", path.display()))?
+                .len();
+            if size > 1 << 20 {
+                return Err(BadInput(format!(
+                    "--resume {}: {size} bytes is no robot state (at most 1 MiB)",
+                    path.display()
+                ))
+                .into());
+            }
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--resume {}", path.display()))?;
+            let state: crate::ros::sim_robot::SimRobotState = serde_json::from_str(&text)
+                .map_err(|e| BadInput(format!("--resume {}: {e}", path.display())))?;
+            let finite = state.pose_map.iter().all(|v| v.is_finite()) && state.driven_m >= 0.0;
+            if !finite || plan.node_index(state.start_node_id).is_none() {
+                return Err(BadInput(format!(
+                    "--resume {}: not a state of a robot on this floor plan",
+                    path.display()
+                ))
+                .into());
+            }
+            Some(state)
+        }
+        None => None,
+    };
+    // The judge's shortest path starts where the robot first started.
+    let node = match &resumed {
+        Some(state) => plan.node_index(state.start_node_id).unwrap_or(node),
+        None => node,
+    };
+    let fault = match args.fault {
+        Some(kind) if !crate::ros::sim_robot::SIM_ROBOT_FAULTS.contains(&kind) => {
+            return Err(BadInput(format!(
+                "--fault {}: sim-robot plays stall, camera-outage and odometry-slip; \
+                 the others are the simulator's (signnav mission --fault)",
+                kind.name()
+            ))
+            .into())
+        }
+        Some(kind) => {
+            if !(args.fault_at_s.is_finite() && args.fault_at_s >= 0.0) {
+                return Err(BadInput("--fault-at-s must be a number >= 0".into()).into());
+            }
+            Some(crate::sim::faults::RobotFault {
+                kind,
+                at_s: args.fault_at_s,
+            })
+        }
+        None => None,
+    };
     let n = &plan.nodes[node];
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
@@ -91,7 +178,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             x_m: n.x_m,
             y_m: n.y_m,
             level: n.level,
-            heading_rad: args.heading_deg.to_radians(),
+            heading_rad,
             height_m: 1.2,
         },
         image_topic: args.topics.image_topic,
@@ -109,6 +196,10 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .map_err(|e| BadInput(e.to_string()))?,
         door_plates: !args.no_door_plates,
         stop: super::stop_on_signal(),
+        fault,
+        start_node_id: plan.nodes[node].id,
+        state_file: args.state_file.clone(),
+        resumed,
     };
     if !quiet {
         eprintln!(
@@ -123,17 +214,6 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             settings.image_topic
         );
     }
-    let goal = match &args.goal {
-        Some(name) => {
-            let place = crate::mission::resolve_goal(&plan, name)
-                .map_err(|e| BadInput(format!("--goal: {e}")))?;
-            if !(args.goal_radius_m.is_finite() && args.goal_radius_m > 0.0) {
-                return Err(BadInput("--goal-radius-m must be a positive number".into()).into());
-            }
-            Some(place)
-        }
-        None => None,
-    };
     let summary = run_robot(&plan, &options, &settings).context("running the simulated robot")?;
     let mut line = serde_json::to_value(&summary)?;
     if let (Some(place), Some(fields)) = (goal, line.as_object_mut()) {

@@ -21,6 +21,14 @@ use super::scan::{read_scan, Scan, ScanSettings};
 use crate::geometry::{wrap_deg, Pose2};
 use serde::{Deserialize, Serialize};
 
+/// The robot has come as far as expected when within this of the point: more than a
+/// controller's goal tolerance (signnav's servo stops within 8 cm), or a robot parked
+/// short of its last goal would wait there forever.
+pub const EXPECTED_SLACK_M: f64 = 0.3;
+/// With an expected length, side ways count from this far before it (odometry drifts a
+/// few per cent over a corridor).
+pub const SIDE_WAYS_BEFORE_EXPECTED_M: f64 = 0.75;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct CorridorFollowSettings {
     /// Nothing counts as the next junction before this far along.
@@ -125,11 +133,14 @@ impl CorridorFollow {
         ]
     }
 
-    /// Side ways count from here on: with an expected length, side ways well before it
-    /// are taken for doors and recesses the floor plan does not draw.
+    /// Side ways count from here on: with an expected length, only near it. Side ways
+    /// before it are doors and recesses the floor plan does not draw, or the mouth of a
+    /// way that leaves the junction at a shallow angle: that mouth opens a metre or two
+    /// before the junction's centre, and a robot stopped there reads every way's bearing
+    /// askew (from 2 m short of a crossing it took the north way for the west one).
     fn side_ways_from_m(&self) -> f64 {
         match self.expect_m {
-            Some(e) => (e - (0.15 * e).max(2.0)).max(self.settings.leave_m),
+            Some(e) => (e - SIDE_WAYS_BEFORE_EXPECTED_M).max(self.settings.leave_m),
             None => self.settings.leave_m,
         }
     }
@@ -184,7 +195,7 @@ impl CorridorFollow {
             Some(e) => e,
             None => s.max_m,
         };
-        if along_m >= stop_after - 0.05 {
+        if along_m >= stop_after - EXPECTED_SLACK_M {
             return FollowStep::Arrived {
                 cue: if self.expect_m.is_some() {
                     JunctionCue::Expected
@@ -247,8 +258,9 @@ mod tests {
         }
     }
 
-    /// Drives a robot from `(0, 0)` along +x through `walls`, moving 0.1 m per scan
-    /// towards each goal, until it arrives; returns where it stopped and why.
+    /// Drives a robot from `(0, 0)` along +x through `walls`, moving 0.13 m per scan
+    /// towards each goal and parking within 8 cm of it (as the servo does), until it
+    /// arrives; returns where it stopped and why.
     fn drive(walls: &[[[f64; 2]; 2]], expect_m: Option<f64>) -> (f64, f64, JunctionCue) {
         let follow = CorridorFollow::new(0.0, [0.0, 0.0], expect_m);
         let mut p = pose(0.0, 0.0, 0.0);
@@ -260,8 +272,8 @@ mod tests {
                 FollowStep::Drive { goal_m, .. } => {
                     let (dx, dy) = (goal_m[0] - p.x_m, goal_m[1] - p.y_m);
                     let d = dx.hypot(dy);
-                    if d > 1e-9 {
-                        let step = d.min(0.1);
+                    if d > 0.08 {
+                        let step = d.min(0.13);
                         p.x_m += dx / d * step;
                         p.y_m += dy / d * step;
                     }
@@ -312,13 +324,34 @@ mod tests {
     #[test]
     fn a_straight_corridor_stops_where_the_core_expects_the_next_junction() {
         let walls = corridor_to(30.0, &[180.0, 90.0, -90.0]);
-        let (x, _, cue) = drive(&walls, Some(9.0));
+        // 9.04 m: the robot's 0.13 m steps park it 7 cm short of the last goal, inside
+        // the servo's tolerance; it must still count as there (it waited forever).
+        let (x, _, cue) = drive(&walls, Some(9.04));
         assert_eq!(cue, JunctionCue::Expected);
-        assert!((x - 9.0).abs() <= 0.15, "{x}");
+        assert!((x - 9.04).abs() <= EXPECTED_SLACK_M + 0.01, "{x}");
         // Without the expectation it goes on to the real junction.
         let (x, _, cue) = drive(&walls, None);
         assert_eq!(cue, JunctionCue::SideWay);
         assert!((x - 30.0).abs() <= 0.45, "{x}");
+    }
+
+    #[test]
+    fn a_crossing_met_on_the_diagonal_is_reached_not_stopped_short_of() {
+        // A diagonal corridor into a crossing (the campus stairs to its lift lobby): the
+        // crossing's ways leave at 45 and 135 degrees either side, and their mouths open
+        // along the arriving corridor's walls before the crossing's centre.
+        let mut walls = junction_walls(&[180.0, 45.0, -45.0, 135.0, -135.0], 2.0, 30.0);
+        for w in walls.iter_mut() {
+            for p in w.iter_mut() {
+                p[0] += 21.2;
+            }
+        }
+        walls.push([[-3.0, -1.0], [-3.0, 1.0]]);
+        let (x, y, _) = drive(&walls, Some(21.2));
+        assert!(
+            (x - 21.2).hypot(y) <= SIDE_WAYS_BEFORE_EXPECTED_M,
+            "stopped at ({x:.2}, {y:.2}), the crossing is at (21.2, 0)"
+        );
     }
 
     #[test]

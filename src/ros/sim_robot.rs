@@ -34,6 +34,45 @@ pub struct SimRobotSettings {
     pub door_plates: bool,
     /// Set (by a signal handler) to stop the robot and return the summary.
     pub stop: Arc<AtomicBool>,
+    /// A robot fault, `at_s` seconds after the first `/cmd_vel` message (the mission's
+    /// start): `stall`, `camera-outage` or `odometry-slip` (see `sim::faults`).
+    pub fault: Option<crate::sim::faults::RobotFault>,
+    /// The route node id the robot first started at (kept in the state file).
+    pub start_node_id: i64,
+    /// Written about once a second (whole, by rename): where the robot truly is, so a
+    /// restarted `sim-robot --resume FILE` carries on from there.
+    pub state_file: Option<std::path::PathBuf>,
+    /// Carried over from the state of a run that was stopped (`--resume`).
+    pub resumed: Option<SimRobotState>,
+}
+
+/// The kinds of fault `sim-robot` plays; the others are the simulator's (`mission
+/// --fault`): a closed corridor needs the plan's edges, a reader outage the reader.
+pub const SIM_ROBOT_FAULTS: [crate::sim::faults::RobotFaultKind; 3] = [
+    crate::sim::faults::RobotFaultKind::Stall,
+    crate::sim::faults::RobotFaultKind::CameraOutage,
+    crate::sim::faults::RobotFaultKind::OdometrySlip,
+];
+
+/// What a restarted robot needs of the run before it: where it truly is (map frame) and
+/// how far it had driven (the judge's SPL covers the whole mission).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimRobotState {
+    pub pose_map: [f64; 3],
+    pub level: i64,
+    pub driven_m: f64,
+    /// The first start's route node id (the judge's shortest path starts there).
+    pub start_node_id: i64,
+}
+
+/// Writes `state` to `path` whole (a temporary file renamed over it), so a reader never
+/// sees half of one.
+fn write_state(path: &std::path::Path, state: &SimRobotState) -> std::io::Result<()> {
+    let text = serde_json::to_string(state).map_err(std::io::Error::other)?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path)
 }
 
 /// What the robot did.
@@ -50,8 +89,16 @@ pub struct SimRobotSummary {
     /// level.
     pub final_pose_map: [f64; 3],
     pub final_level: i64,
-    /// The true distance driven (map frame), metres.
+    /// The true distance driven (map frame), metres; a lift or stairs ride counts its
+    /// travel cost, as the simulator and `shortest_path_m` do.
     pub driven_m: f64,
+    /// Lift and stairs rides made on request.
+    pub level_rides: u64,
+    /// What the fault did: twist messages ignored by a stall, frames not sent during a
+    /// camera outage, whether the odometry slipped.
+    pub stalled_twists: u64,
+    pub frames_withheld: u64,
+    pub odometry_slipped: bool,
     pub wall_s: f64,
 }
 
@@ -135,6 +182,26 @@ pub fn run(
             None,
         )
         .map_err(dds)?;
+    let level_state_topic = topic(
+        &node,
+        super::levels::LEVEL_STATE_TOPIC,
+        "std_msgs",
+        "String",
+        &reliable,
+    )?;
+    let level_request_topic = topic(
+        &node,
+        super::levels::LEVEL_REQUEST_TOPIC,
+        "std_msgs",
+        "String",
+        &reliable,
+    )?;
+    let level_state_pub = node
+        .create_publisher::<String>(&level_state_topic, None)
+        .map_err(dds)?;
+    let level_requests = node
+        .create_subscription::<String>(&level_request_topic, None)
+        .map_err(dds)?;
     let nav = std::sync::Arc::new(std::sync::Mutex::new(super::navigate::NavState {
         map_from_odom: Some([
             settings.start.x_m,
@@ -172,20 +239,74 @@ pub fn run(
     // Scan noise is seeded: the same run publishes the same scans.
     let mut scan_rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
     let mut pose = settings.start;
+    if let Some(resumed) = &settings.resumed {
+        [pose.x_m, pose.y_m, pose.heading_rad] = resumed.pose_map;
+        pose.level = resumed.level;
+    }
     let mut twist = Twist::default();
     let period = Duration::from_secs_f64(1.0 / settings.rate_hz.clamp(0.1, 100.0));
     let started = Instant::now();
-    let mut summary = SimRobotSummary::default();
-    // The odom frame: origin and heading zero at the start (REP 105).
-    let map_from_odom = [pose.x_m, pose.y_m, pose.heading_rad];
+    let mut summary = SimRobotSummary {
+        driven_m: settings.resumed.as_ref().map_or(0.0, |r| r.driven_m),
+        ..SimRobotSummary::default()
+    };
+    // The odom frame: origin and heading zero at the start (REP 105); a restarted
+    // driver starts it afresh where the robot stands.
+    let mut map_from_odom = [pose.x_m, pose.y_m, pose.heading_rad];
+    super::navigate::lock(&nav).map_from_odom = Some(map_from_odom);
+    let fault = settings.fault;
+    // The fault's clock starts with the mission's first command.
+    let mut mission_started: Option<Instant> = None;
+    let mut last_state_write = Instant::now();
     let mut next = Instant::now();
+    let mut levels = LevelRides::default();
+    let mut tick: u64 = 0;
     while started.elapsed() < settings.duration
         && settings.frames.is_none_or(|n| summary.frames_published < n)
         && !settings.stop.load(Ordering::Relaxed)
     {
+        let fault_t_s = mission_started.map(|t| t.elapsed().as_secs_f64());
+        let fault_on = |kind| {
+            fault
+                .zip(fault_t_s)
+                .is_some_and(|(f, t): (crate::sim::faults::RobotFault, f64)| f.active(kind, t))
+        };
+        let stalled = fault_on(crate::sim::faults::RobotFaultKind::Stall);
         while let Ok(Some((t, _))) = cmd_vel.take() {
-            twist = t;
+            mission_started.get_or_insert_with(Instant::now);
             summary.twists_received += 1;
+            if stalled {
+                summary.stalled_twists += 1;
+                twist = Twist::default();
+            } else {
+                twist = t;
+            }
+        }
+        if stalled {
+            twist = Twist::default();
+        }
+        if let (Some(f), Some(t)) = (fault, fault_t_s) {
+            if f.kind == crate::sim::faults::RobotFaultKind::OdometrySlip
+                && t >= f.at_s
+                && !summary.odometry_slipped
+            {
+                // The wheels slipped: the odometry jumps 1 m to the left and 20 degrees
+                // while the robot stays where it is.
+                let odom = crate::geometry::to_child_frame(
+                    &map_from_odom,
+                    [pose.x_m, pose.y_m, pose.heading_rad],
+                );
+                let slipped = crate::geometry::to_parent_frame(
+                    &[odom[0], odom[1], odom[2]],
+                    [0.0, 1.0, 20f64.to_radians()],
+                );
+                // The odom frame moves so that the true pose reads as `slipped`.
+                map_from_odom =
+                    crate::geometry::frame_placing([pose.x_m, pose.y_m, pose.heading_rad], slipped);
+                summary.odometry_slipped = true;
+                let mut s = super::navigate::lock(&nav);
+                s.map_from_odom = Some(map_from_odom);
+            }
         }
         let dt = period.as_secs_f64();
         let to_odom =
@@ -195,7 +316,24 @@ pub fn run(
             s.target
         };
         let mut command = twist;
-        if let Some([tx, ty, _]) = target {
+        let mut level_changed = false;
+        while let Ok(Some((text, _))) = level_requests.take() {
+            levels.hear(plan, &pose, &text);
+            level_changed = true;
+        }
+        if let Some(arrived) = levels.ride_over(plan) {
+            pose.x_m = arrived.x_m;
+            pose.y_m = arrived.y_m;
+            pose.level = arrived.level;
+            summary.driven_m += arrived.travel_m;
+            summary.level_rides += 1;
+            level_changed = true;
+        }
+        if levels.riding() {
+            // In the lift (or on the stairs): the drive does not move the robot.
+            twist = Twist::default();
+            command = Twist::default();
+        } else if let Some([tx, ty, _]) = target {
             // Drive a NavigateToPose goal: turn towards it, then go at up to 1 m/s.
             let here = to_odom(pose.x_m, pose.y_m, pose.heading_rad);
             let (ex, ey) = (tx - here[0], ty - here[1]);
@@ -317,15 +455,19 @@ pub fn run(
             },
         };
         let write = |e: String| RosError::Dds(e);
-        image_pub
-            .publish(image)
-            .map_err(|e| write(format!("{e:?}")))?;
-        depth_pub
-            .publish(depth)
-            .map_err(|e| write(format!("{e:?}")))?;
-        info_pub
-            .publish(info)
-            .map_err(|e| write(format!("{e:?}")))?;
+        if fault_on(crate::sim::faults::RobotFaultKind::CameraOutage) {
+            summary.frames_withheld += 1;
+        } else {
+            image_pub
+                .publish(image)
+                .map_err(|e| write(format!("{e:?}")))?;
+            depth_pub
+                .publish(depth)
+                .map_err(|e| write(format!("{e:?}")))?;
+            info_pub
+                .publish(info)
+                .map_err(|e| write(format!("{e:?}")))?;
+        }
         odom_pub
             .publish(odom)
             .map_err(|e| write(format!("{e:?}")))?;
@@ -334,6 +476,30 @@ pub fn run(
             .map_err(|e| write(format!("{e:?}")))?;
         summary.scans_published += 1;
         summary.frames_published += 1;
+        // The level state at 2 Hz, and at once when a ride starts or ends.
+        if level_changed || tick % 5 == 0 {
+            let state = levels.state(plan, &pose, map_from_odom[2]);
+            if let Ok(text) = serde_json::to_string(&state) {
+                level_state_pub
+                    .publish(text)
+                    .map_err(|e| write(format!("{e:?}")))?;
+            }
+        }
+        tick += 1;
+        if let Some(path) = &settings.state_file {
+            if last_state_write.elapsed() >= Duration::from_secs(1) {
+                last_state_write = Instant::now();
+                let state = SimRobotState {
+                    pose_map: [pose.x_m, pose.y_m, pose.heading_rad],
+                    level: pose.level,
+                    driven_m: summary.driven_m,
+                    start_node_id: settings.start_node_id,
+                };
+                if let Err(e) = write_state(path, &state) {
+                    tracing::warn!("cannot write the robot's state to {}: {e}", path.display());
+                }
+            }
+        }
         next += period;
         let now = Instant::now();
         if next > now {
@@ -353,4 +519,115 @@ pub fn run(
         summary.goals_rejected = s.goals_rejected;
     }
     Ok(summary)
+}
+
+/// Where a ride ends.
+struct RideEnd {
+    x_m: f64,
+    y_m: f64,
+    level: i64,
+    travel_m: f64,
+}
+
+/// The robot's side of the level interface (`ros::levels`): rides requested and made.
+#[derive(Default)]
+struct LevelRides {
+    /// The ride under way: its request, the lift or stairs edge, when it ends.
+    riding: Option<(u64, usize, Instant)>,
+    last: Option<(u64, super::levels::RidePhase, Option<String>)>,
+}
+
+/// Ride speed: a lift or stairs edge's travel cost (metres) at 1 m/s, 2 to 60 s.
+const RIDE_MPS: f64 = 1.0;
+
+impl LevelRides {
+    fn riding(&self) -> bool {
+        self.riding.is_some()
+    }
+
+    fn hear(&mut self, plan: &FloorPlan, pose: &CameraPose, text: &str) {
+        use super::levels::RidePhase;
+        let request = match super::levels::parse_request(text) {
+            Ok(r) => r,
+            Err(e) => {
+                tracing::warn!("level request refused: {e}");
+                return;
+            }
+        };
+        let refuse = |why: String| (request.request_id, RidePhase::Refused, Some(why));
+        if self.riding.is_some() {
+            self.last = Some(refuse("a ride is under way".into()));
+            return;
+        }
+        let ways = super::levels::plan_level_ways(plan, pose.x_m, pose.y_m, pose.level);
+        match ways
+            .iter()
+            .find(|(_, w)| w.level_change == request.level_change)
+        {
+            Some(&(edge, _)) => {
+                let ride_s = (FloorPlan::travel_m(&plan.edges[edge]) / RIDE_MPS).clamp(2.0, 60.0);
+                self.riding = Some((
+                    request.request_id,
+                    edge,
+                    Instant::now() + Duration::from_secs_f64(ride_s),
+                ));
+                self.last = Some((request.request_id, RidePhase::Moving, None));
+            }
+            None => {
+                self.last = Some(refuse(format!(
+                    "no lift or stairs going {:+} levels where the robot stands",
+                    request.level_change
+                )))
+            }
+        }
+    }
+
+    /// The end of the ride under way, once it is over.
+    fn ride_over(&mut self, plan: &FloorPlan) -> Option<RideEnd> {
+        let (id, edge, ends) = self.riding?;
+        if Instant::now() < ends {
+            return None;
+        }
+        self.riding = None;
+        self.last = Some((id, super::levels::RidePhase::Arrived, None));
+        let end = &plan.nodes[plan.edge_end(edge)];
+        Some(RideEnd {
+            x_m: end.x_m,
+            y_m: end.y_m,
+            level: end.level,
+            travel_m: FloorPlan::travel_m(&plan.edges[edge]),
+        })
+    }
+
+    fn state(
+        &self,
+        plan: &FloorPlan,
+        pose: &CameraPose,
+        odom_from_map_rad: f64,
+    ) -> super::levels::LevelState {
+        let ways_here = if self.riding.is_some() {
+            Vec::new()
+        } else {
+            super::levels::plan_level_ways(plan, pose.x_m, pose.y_m, pose.level)
+                .into_iter()
+                .map(|(_, mut w)| {
+                    w.bearing_deg = w
+                        .bearing_deg
+                        .map(|b| crate::geometry::wrap_deg(b - odom_from_map_rad.to_degrees()));
+                    w
+                })
+                .collect()
+        };
+        let (request_id, phase, reason) = match &self.last {
+            Some((id, phase, reason)) => (Some(*id), Some(*phase), reason.clone()),
+            None => (None, None, None),
+        };
+        super::levels::LevelState {
+            level: pose.level,
+            ways_here,
+            request_id,
+            phase,
+            reason,
+        }
+    }
 }

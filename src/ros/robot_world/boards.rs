@@ -25,6 +25,15 @@ const VIEWPOINT_WAIT_S: u64 = 3;
 /// Tracks kept at most: a long mission in a building full of boards stays bounded.
 const MAX_TRACKS: usize = 4096;
 
+/// A one-line board whose plane lies this close (odometry frame, across the floor) to a
+/// door plate already seen is that plate, seen cut by the frame's edge or from too far:
+/// it is not tracked as a board, so the core never turns aside to read a plate.
+const SAME_PLATE_M: f64 = 1.0;
+/// At the reading viewpoint, a board detected this close to the wanted board's tracked
+/// position is the wanted board (its plane fit from the viewpoint, head-on and near,
+/// can land over a metre from the running mean of oblique views from afar).
+const REACQUIRE_M: f64 = 1.5;
+
 /// A board the tracker follows, in the odometry frame.
 #[derive(Clone, Debug, PartialEq)]
 struct Track {
@@ -32,6 +41,8 @@ struct Track {
     centroid_m: [f64; 3],
     normal: [f64; 3],
     observations: u32,
+    /// The most legible text lines it was seen with (a door plate has one).
+    most_lines: usize,
 }
 
 /// Gives boards stable ids from where they are (odometry frame) and which way they
@@ -51,6 +62,29 @@ impl BoardTracker {
 
     pub fn is_empty(&self) -> bool {
         self.tracks.is_empty()
+    }
+
+    /// Notes that board `id` was seen with `lines` legible text lines.
+    pub fn saw_lines(&mut self, id: i64, lines: usize) {
+        if let Some(t) = self.tracks.iter_mut().find(|t| t.id == id) {
+            t.most_lines = t.most_lines.max(lines);
+        }
+    }
+
+    /// The most legible lines board `id` was ever seen with.
+    pub fn most_lines(&self, id: i64) -> usize {
+        self.tracks
+            .iter()
+            .find(|t| t.id == id)
+            .map_or(0, |t| t.most_lines)
+    }
+
+    /// Where board `id` is (running mean of its planes, odometry frame).
+    pub fn centroid(&self, id: i64) -> Option<[f64; 3]> {
+        self.tracks
+            .iter()
+            .find(|t| t.id == id)
+            .map(|t| t.centroid_m)
     }
 
     /// The id of the tracked board `plane` belongs to (a new track when none is close).
@@ -79,6 +113,7 @@ impl BoardTracker {
             centroid_m: c,
             normal: plane.normal,
             observations: 1,
+            most_lines: 0,
         });
         self.next_id
     }
@@ -182,6 +217,10 @@ impl RosWorld {
                             .filter(|l| inside(&l.bounds_px(), &board.bbox))
                             .collect();
                         if let [line] = lines.as_slice() {
+                            if self.near_a_plate(&seen.plane.centroid_m) {
+                                self.stats.plates_seen_again += 1;
+                                continue;
+                            }
                             let (w, h) = rgb.dimensions();
                             let small = seen.plane.height_m <= PLATE_MAX_HEIGHT_M;
                             let no_arrow = !line.text.chars().any(is_arrow);
@@ -204,6 +243,19 @@ impl RosWorld {
                         if sightings.iter().any(|s: &SignSighting| s.track_id == id) {
                             continue;
                         }
+                        // A board tracked where a door plate hangs, never seen with more
+                        // than one legible line, is that plate (first seen from afar, or
+                        // cut by the frame): never a sighting.
+                        self.tracker.saw_lines(id, lines.len());
+                        if self.tracker.most_lines(id) <= 1
+                            && self
+                                .tracker
+                                .centroid(id)
+                                .is_some_and(|c| self.near_a_plate(&c))
+                        {
+                            self.stats.plates_seen_again += 1;
+                            continue;
+                        }
                         boards.push((board, id));
                         sightings.push(SignSighting {
                             track_id: id,
@@ -222,6 +274,13 @@ impl RosWorld {
             rgb,
             boards,
         });
+    }
+
+    /// Whether a door plate was seen within [`SAME_PLATE_M`] of `centroid_m`.
+    fn near_a_plate(&self, centroid_m: &[f64; 3]) -> bool {
+        self.plates
+            .iter()
+            .any(|p| (p.at_m[0] - centroid_m[0]).hypot(p.at_m[1] - centroid_m[1]) <= SAME_PLATE_M)
     }
 
     fn remember_plate(&mut self, text: &str, plane: &SignPlane) {
@@ -287,6 +346,14 @@ impl RosWorld {
         // is not enough: the trigger can miss the board in it, or the board can stand at
         // the frame's edge while the last turn settles, and a crop cut by the edge reads
         // as a different sign. So frames are taken until one shows the whole board.
+        let wanted_at = self.tracker.centroid(track_id);
+        if self.tracker.most_lines(track_id) <= 1
+            && wanted_at.is_some_and(|c| self.near_a_plate(&c))
+        {
+            return Err(format!(
+                "board {track_id} is a door plate (a plate was seen where it hangs)"
+            ));
+        }
         let asked = crate::ros::sim_robot::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
         let mut why_not = "no camera frame came from the viewpoint".to_string();
@@ -298,7 +365,7 @@ impl RosWorld {
                 let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
                 if fresh {
                     frames_tried += 1;
-                    match whole_board_box(frame, track_id) {
+                    match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
                         Ok(bbox) => break bbox,
                         Err(reason) => why_not = reason,
                     }
@@ -368,8 +435,38 @@ fn inside(a: &[f32; 4], b: &[f32; 4]) -> bool {
 
 /// The pixel box of board `track_id` in `frame`, when the board was detected there and
 /// stands clear of the frame's edges (a crop cut by an edge loses lines of the sign).
-fn whole_board_box(frame: &ProcessedFrame, track_id: i64) -> Result<[u32; 4], String> {
-    let Some((board, _)) = frame.boards.iter().find(|(_, id)| *id == track_id) else {
+/// When the board is not among the frame's tracks by id, the detected board nearest its
+/// tracked position `wanted_at` (within [`REACQUIRE_M`]) is taken for it.
+fn whole_board_box(
+    frame: &ProcessedFrame,
+    track_id: i64,
+    wanted_at: Option<[f64; 3]>,
+    tracker: &BoardTracker,
+) -> Result<[u32; 4], String> {
+    let by_id = frame.boards.iter().find(|(_, id)| *id == track_id);
+    let nearest = || {
+        let at = wanted_at?;
+        frame
+            .boards
+            .iter()
+            .filter_map(|b| {
+                let c = tracker.centroid(b.1)?;
+                let d = (c[0] - at[0]).hypot(c[1] - at[1]);
+                (d <= REACQUIRE_M).then_some((d, b))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, b)| b)
+    };
+    let Some((board, _)) = by_id.or_else(nearest) else {
+        tracing::debug!(
+            "board {track_id} (tracked at {wanted_at:?}) not in a frame from the viewpoint; \
+             the frame shows {:?}",
+            frame
+                .boards
+                .iter()
+                .map(|(_, id)| (*id, tracker.centroid(*id)))
+                .collect::<Vec<_>>()
+        );
         return Err(format!(
             "board {track_id} was not detected from the viewpoint"
         ));

@@ -16,6 +16,10 @@ pub(super) const SCAN_WAIT: Duration = Duration::from_secs(2);
 /// Depth frames and odometry messages kept to match camera stamps.
 const DEPTH_FRAMES_KEPT: usize = 8;
 const ODOMETRY_KEPT: usize = 64;
+/// An odometry jump longer than this, after this long without odometry or to near the
+/// origin, is a driver that restarted (its odometry begins again at zero).
+const ODOMETRY_RESET_M: f64 = 2.0;
+const ODOMETRY_RESET_SILENCE: Duration = Duration::from_secs(1);
 /// An odometry jump longer than this between two messages is not counted as driven.
 const ODOMETER_MAX_STEP_M: f64 = 2.0;
 
@@ -26,6 +30,7 @@ impl RosWorld {
                 Ok(Some((image, _))) => {
                     self.stats.frames_received += 1;
                     self.latest_image = Some(image);
+                    self.last_frame_at = Some(Instant::now());
                 }
                 Ok(None) => break,
                 Err(e) => {
@@ -65,17 +70,51 @@ impl RosWorld {
             self.stats.scans_received += 1;
             self.latest_scan = Some(scan);
         }
+        while let Ok(Some((text, _))) = self.level_state_in.take() {
+            match crate::ros::levels::parse_state(&text) {
+                Ok(state) => {
+                    self.stats.level_states += 1;
+                    self.level_state = Some((state, Instant::now()));
+                }
+                Err(e) => tracing::warn!("level state skipped: {e}"),
+            }
+        }
         while let Ok(Some((odom, _))) = self.odometry_in.take() {
             let p = &odom.pose.pose;
-            let pose = Pose2 {
-                x_m: p.position.x,
-                y_m: p.position.y,
-                heading_rad: p.orientation.yaw_rad(),
-                level: 0,
-            };
-            if !(pose.x_m.is_finite() && pose.y_m.is_finite() && pose.heading_rad.is_finite()) {
+            let raw = [p.position.x, p.position.y, p.orientation.yaw_rad()];
+            if !raw.iter().all(|v| v.is_finite()) {
                 continue;
             }
+            let now = Instant::now();
+            if let (Some((last_raw, heard)), Some(last)) = (self.last_odometry_raw, self.odometry) {
+                let jump_m = (raw[0] - last_raw[0]).hypot(raw[1] - last_raw[1]);
+                let silent = now.duration_since(heard) >= ODOMETRY_RESET_SILENCE;
+                // A fresh odometry frame: the pose at its origin, heading zero.
+                let fresh = raw[0].hypot(raw[1]) < 0.05 && raw[2].abs() < 0.01;
+                let far_jump = jump_m > ODOMETRY_RESET_M && (silent || raw[0].hypot(raw[1]) < 0.5);
+                if far_jump || (silent && fresh && jump_m > 0.3) {
+                    // The driver restarted and its odometry began again at zero: the
+                    // robot stands where it last was, so the frame is re-anchored there
+                    // and everything kept in it (junctions, boards, plates) stays true.
+                    self.odometry_correction =
+                        crate::geometry::frame_placing([last.x_m, last.y_m, last.heading_rad], raw);
+                    self.stats.odometry_resets += 1;
+                    tracing::warn!(
+                        "the odometry jumped {jump_m:.1} m after {:.1} s of silence: taken for \
+                         a restarted driver, re-anchored where the robot last was",
+                        now.duration_since(heard).as_secs_f64()
+                    );
+                }
+            }
+            self.last_odometry_raw = Some((raw, now));
+            let [x_m, y_m, heading_rad] =
+                crate::geometry::to_parent_frame(&self.odometry_correction, raw);
+            let pose = Pose2 {
+                x_m,
+                y_m,
+                heading_rad,
+                level: 0,
+            };
             self.stats.odometry_received += 1;
             if let Some(last) = self.odometry {
                 let step = last.distance_to(pose.x_m, pose.y_m);

@@ -121,6 +121,12 @@ pub struct RosWorldStats {
     pub stops_side_way: u64,
     pub stops_expected: u64,
     pub stops_max_length: u64,
+    /// Corridors ended where the robot parked on the follower's last goal.
+    #[serde(default)]
+    pub stops_at_goal: u64,
+    /// Motions stopped because the robot did not move while driven (answered `Aborted`).
+    #[serde(default)]
+    pub motions_stalled: u64,
     pub trigger_fired: u64,
     pub boards_detected: u64,
     pub plane_fits_failed: u64,
@@ -130,6 +136,24 @@ pub struct RosWorldStats {
     /// Door plates seen (small one-line boards), and plate readings answered with a name.
     pub plates_seen: u64,
     pub plate_readings: u64,
+    /// One-line boards taken for a plate already seen there (not tracked as boards).
+    #[serde(default)]
+    pub plates_seen_again: u64,
+    /// Sightings and reads answered "unavailable" while the camera was silent.
+    #[serde(default)]
+    pub camera_silences: u64,
+    /// Odometry restarts (a driver restarted mid-mission), re-anchored.
+    #[serde(default)]
+    pub odometry_resets: u64,
+    /// Level states heard from the robot, lift and stairs rides asked for, made, refused.
+    #[serde(default)]
+    pub level_states: u64,
+    #[serde(default)]
+    pub level_rides_asked: u64,
+    #[serde(default)]
+    pub level_rides_made: u64,
+    #[serde(default)]
+    pub level_rides_refused: u64,
     pub crops: u64,
     pub signs_published: u64,
     /// Targets published on the goal topic (corridor starts and ways back).
@@ -137,10 +161,16 @@ pub struct RosWorldStats {
     pub twists_sent: u64,
     /// Distance driven by the odometry.
     pub odometer_m: f64,
+    /// Wall time since the bridge connected (the mission's ticks can run behind it).
+    #[serde(default)]
+    pub wall_s: f64,
     pub trigger_ms_median: Option<f64>,
     /// Stamp to processing start, for frames the trigger ran on.
     pub frame_age_ms_median: Option<f64>,
 }
+
+/// A camera that sent nothing for this long is silent (at 10 Hz, 20 frames missed).
+const CAMERA_SILENT: Duration = Duration::from_secs(2);
 
 pub struct RosWorld {
     settings: RosWorldSettings,
@@ -153,15 +183,29 @@ pub struct RosWorld {
     sign_out: Publisher<Sign>,
     sign_json_out: Publisher<String>,
     goal_out: Publisher<PoseStamped>,
+    level_state_in: Subscription<String>,
+    level_request_out: Publisher<String>,
+    /// The robot's newest level state (lifts and stairs where it stands), and when it
+    /// came.
+    level_state: Option<(crate::ros::levels::LevelState, Instant)>,
+    /// Level changes made since the start (the odometry's `level`).
+    levels_changed: i64,
+    next_level_request: u64,
     trigger: SignTrigger,
     grouping: BoardGrouping,
     perception: Box<dyn PerceptionModel>,
     intrinsics: CameraIntrinsics,
     latest_image: Option<Image>,
+    /// When the last camera frame came.
+    last_frame_at: Option<Instant>,
     latest_scan: Option<LaserScan>,
     depth_frames: VecDeque<Image>,
     odometry_history: VecDeque<(f64, Pose2)>,
     odometry: Option<Pose2>,
+    /// The last odometry message as sent, and when it came; the correction that
+    /// re-anchors an odometry restarted at zero (identity until one is).
+    last_odometry_raw: Option<([f64; 3], Instant)>,
+    odometry_correction: crate::geometry::Transform2,
     /// Where the robot is as its own sensors tell it (never a floor-plan position).
     whereabouts: motion::Whereabouts,
     next_handle: u64,
@@ -171,6 +215,7 @@ pub struct RosWorld {
     sightings: Vec<crate::world::SignSighting>,
     active: Option<motion::ActiveMotion>,
     last_tick: Option<Instant>,
+    connected_at: Instant,
     dt_s: f64,
     stats: RosWorldStats,
     trigger_ms: Vec<f64>,
@@ -269,8 +314,33 @@ impl RosWorld {
                 None,
             )
             .map_err(dds)?;
+        let level_state_topic = topic(
+            &node,
+            crate::ros::levels::LEVEL_STATE_TOPIC,
+            "std_msgs",
+            "String",
+            &reliable,
+        )?;
+        let level_request_topic = topic(
+            &node,
+            crate::ros::levels::LEVEL_REQUEST_TOPIC,
+            "std_msgs",
+            "String",
+            &reliable,
+        )?;
+        let level_state_in = node
+            .create_subscription::<String>(&level_state_topic, None)
+            .map_err(dds)?;
+        let level_request_out = node
+            .create_publisher::<String>(&level_request_topic, None)
+            .map_err(dds)?;
         super::spawn_spinner(&mut node)?;
         let mut world = RosWorld {
+            level_state_in,
+            level_request_out,
+            level_state: None,
+            levels_changed: 0,
+            next_level_request: 1,
             settings,
             node,
             images,
@@ -287,10 +357,13 @@ impl RosWorld {
             perception,
             intrinsics: CameraIntrinsics::default(),
             latest_image: None,
+            last_frame_at: None,
             latest_scan: None,
             depth_frames: VecDeque::new(),
             odometry_history: VecDeque::new(),
             odometry: None,
+            last_odometry_raw: None,
+            odometry_correction: [0.0, 0.0, 0.0],
             whereabouts: motion::Whereabouts::Junction {
                 at_m: [0.0, 0.0],
                 shown: None,
@@ -302,6 +375,7 @@ impl RosWorld {
             sightings: Vec::new(),
             active: None,
             last_tick: None,
+            connected_at: Instant::now(),
             dt_s: dt_s.clamp(0.01, 1.0),
             stats: RosWorldStats::default(),
             trigger_ms: Vec::new(),
@@ -352,10 +426,20 @@ impl RosWorld {
         s.frame_age_ms_median = median(&self.frame_age_ms);
         s.boards_tracked = self.tracker.len() as u64;
         s.odometer_m = (s.odometer_m * 1000.0).round() / 1000.0;
+        s.wall_s = (self.connected_at.elapsed().as_secs_f64() * 10.0).round() / 10.0;
         s
     }
 
     /// Sleeps until `dt_s` has passed since the last tick.
+    /// How long the camera has been silent, when longer than [`CAMERA_SILENT`] (a driver
+    /// down or restarting): the core then waits it out with a bounded back-off instead of
+    /// taking the silence for a building without boards.
+    fn camera_silent_s(&mut self) -> Option<f64> {
+        self.drain_inputs();
+        let silent = self.last_frame_at?.elapsed();
+        (silent >= CAMERA_SILENT).then_some(silent.as_secs_f64())
+    }
+
     fn pace(&mut self) {
         let period = Duration::from_secs_f64(self.dt_s);
         if let Some(last) = self.last_tick {
@@ -375,10 +459,10 @@ impl World for RosWorld {
             WorldRequest::Localize => {
                 self.drain_inputs();
                 match self.odometry {
-                    // Lifts and stairs are not driven over ROS: the level stays 0.
+                    // The level counts the rides the robot made (`ros::levels`).
                     Some(odometry) => WorldResponse::Localized {
                         odometry: Pose2 {
-                            level: 0,
+                            level: self.levels_changed,
                             ..odometry
                         },
                         location: self.location(),
@@ -387,6 +471,18 @@ impl World for RosWorld {
                     None => WorldResponse::Unavailable {
                         reason: "no odometry".into(),
                     },
+                }
+            }
+            WorldRequest::Sightings | WorldRequest::ReadSign { .. }
+                if self.camera_silent_s().is_some() =>
+            {
+                let silent_s = self.camera_silent_s().unwrap_or_default();
+                self.stats.camera_silences += 1;
+                WorldResponse::Unavailable {
+                    reason: format!(
+                        "no camera frame on {} for {silent_s:.0} s",
+                        self.settings.image_topic
+                    ),
                 }
             }
             WorldRequest::Sightings => WorldResponse::Sightings {

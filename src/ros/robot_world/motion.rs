@@ -19,9 +19,18 @@ use std::time::{Duration, Instant};
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct ShownWay {
     handle: u64,
-    bearing_deg: f64,
+    /// Odometry frame; `None` for a lift the robot stands at.
+    bearing_deg: Option<f64>,
     width_m: f64,
+    /// Non-zero for a lift or stairs (from the robot's level state).
+    level_change: i64,
 }
+
+/// A level state is taken as where the robot stands when it came after the robot stopped
+/// there; a junction waits this long for one (at once when the robot never sent any).
+const LEVEL_STATE_WAIT: Duration = Duration::from_millis(1500);
+/// A ride (lift or stairs) that has not ended after this long is given up.
+const RIDE_LIMIT_S: f64 = 180.0;
 
 /// Where a servo detour goes back to.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,12 +64,28 @@ pub(super) enum Whereabouts {
     },
 }
 
+/// A motion that has commanded the robot to move for this long without the odometry
+/// showing it moved (`STALL_MOVE_M` or `STALL_TURN_DEG`) is stalled: a blocked drive, a
+/// robot held by its safety zones, a driver that stopped listening. The motion is
+/// stopped and answered `Aborted` (the core retries it a bounded number of times),
+/// rather than running on to its deadline.
+pub const STALL_S: f64 = 8.0;
+const STALL_MOVE_M: f64 = 0.05;
+const STALL_TURN_DEG: f64 = 3.0;
+
 /// The motion command being carried out, and when it is given up.
 #[derive(Clone, Debug)]
 pub(super) struct ActiveMotion {
     command: MotionCommand,
     started: Instant,
     deadline: Instant,
+    /// Where the robot last showed progress, and when: the stall watch.
+    progress_pose: Option<Pose2>,
+    progress_at: Instant,
+    /// Whether a non-zero twist has been sent since the last progress.
+    commanded: bool,
+    /// The level request a ride waits on.
+    ride_request: Option<u64>,
 }
 
 impl ActiveMotion {
@@ -70,7 +95,32 @@ impl ActiveMotion {
             command: command.clone(),
             started: now,
             deadline: now + Duration::from_secs_f64(limit_s.clamp(5.0, 3600.0)),
+            progress_pose: None,
+            progress_at: now,
+            commanded: false,
+            ride_request: None,
         }
+    }
+
+    /// Updates the stall watch with the newest odometry; whether the motion is stalled.
+    fn stalled(&mut self, pose: Option<Pose2>, now: Instant) -> bool {
+        let Some(pose) = pose else {
+            return false;
+        };
+        let moved = self.progress_pose.is_none_or(|p| {
+            p.distance_to(pose.x_m, pose.y_m) >= STALL_MOVE_M
+                || wrap_rad(p.heading_rad - pose.heading_rad)
+                    .abs()
+                    .to_degrees()
+                    >= STALL_TURN_DEG
+        });
+        if moved {
+            self.progress_pose = Some(pose);
+            self.progress_at = now;
+            self.commanded = false;
+            return false;
+        }
+        self.commanded && now.duration_since(self.progress_at).as_secs_f64() >= STALL_S
     }
 }
 
@@ -116,15 +166,16 @@ impl RosWorld {
                         self.next_handle += 1;
                         ShownWay {
                             handle,
-                            bearing_deg: wrap_deg(w.bearing_deg + heading_deg),
+                            bearing_deg: Some(wrap_deg(w.bearing_deg + heading_deg)),
                             width_m: if w.width_m.is_finite() {
                                 w.width_m
                             } else {
                                 0.0
                             },
+                            level_change: 0,
                         }
                     })
-                    .collect()
+                    .collect::<Vec<_>>()
             }
             None => {
                 if self.stats.junctions_without_scan == 0 {
@@ -138,11 +189,106 @@ impl RosWorld {
                 Vec::new()
             }
         };
+        let mut ways = ways;
+        for way in self.level_ways_here() {
+            let handle = self.next_handle;
+            self.next_handle += 1;
+            ways.push(ShownWay {
+                handle,
+                bearing_deg: way.bearing_deg.map(wrap_deg),
+                width_m: 0.0,
+                level_change: way.level_change,
+            });
+        }
         let openings = ways.iter().map(opening_of).collect();
         if let Whereabouts::Junction { shown, .. } = &mut self.whereabouts {
             *shown = Some(ways);
         }
         openings
+    }
+
+    /// The lifts and stairs the robot says it can take from where it stands: from a level
+    /// state that came after it stopped here (waiting up to [`LEVEL_STATE_WAIT`] when the
+    /// robot speaks the level interface at all).
+    fn level_ways_here(&mut self) -> Vec<crate::ros::levels::LevelWay> {
+        if self.level_state.is_none() {
+            return Vec::new();
+        }
+        let asked = Instant::now();
+        loop {
+            self.drain_inputs();
+            if let Some((state, heard)) = &self.level_state {
+                if *heard >= asked {
+                    return state.ways_here.clone();
+                }
+            }
+            if asked.elapsed() > LEVEL_STATE_WAIT {
+                return Vec::new();
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// A lift or stairs ride: asks the robot once, then waits for it to say it arrived.
+    fn ride(&mut self, command: &MotionCommand, level_change: i64) -> MotionStatus {
+        use crate::ros::levels::{LevelRequest, RidePhase};
+        if self.active.as_ref().map(|a| &a.command) != Some(command) {
+            self.stop();
+            let request_id = self.next_level_request;
+            self.next_level_request += 1;
+            let request = LevelRequest {
+                request_id,
+                level_change,
+            };
+            let Ok(text) = serde_json::to_string(&request) else {
+                return MotionStatus::Blocked {
+                    reason: "the level request could not be written".into(),
+                };
+            };
+            if let Err(e) = self.level_request_out.publish(text) {
+                return MotionStatus::Aborted {
+                    reason: format!("the level request was not sent: {e:?}"),
+                };
+            }
+            self.stats.level_rides_asked += 1;
+            tracing::debug!("asked the robot to change level by {level_change:+} ({request_id})");
+            let mut active = ActiveMotion::new(command, RIDE_LIMIT_S);
+            active.ride_request = Some(request_id);
+            self.active = Some(active);
+        }
+        let Some(request_id) = self.active.as_ref().and_then(|a| a.ride_request) else {
+            return MotionStatus::Blocked {
+                reason: "no level request under way".into(),
+            };
+        };
+        let answer = self
+            .level_state
+            .as_ref()
+            .filter(|(state, _)| state.request_id == Some(request_id))
+            .map(|(state, _)| (state.phase, state.reason.clone()));
+        match answer {
+            Some((Some(RidePhase::Arrived), _)) => {
+                self.active = None;
+                self.levels_changed += level_change;
+                self.stats.level_rides_made += 1;
+                let at_m = self.odometry.map_or([0.0, 0.0], |p| [p.x_m, p.y_m]);
+                self.whereabouts = Whereabouts::Junction { at_m, shown: None };
+                MotionStatus::Done { used_s: 0.0 }
+            }
+            Some((Some(RidePhase::Refused), reason)) => {
+                self.active = None;
+                self.stats.level_rides_refused += 1;
+                MotionStatus::Blocked {
+                    reason: format!(
+                        "the robot refused the level change: {}",
+                        reason.unwrap_or_else(|| "no reason given".into())
+                    ),
+                }
+            }
+            _ => self
+                .past_deadline("the lift or stairs ride did not end in time")
+                .unwrap_or(MotionStatus::Running),
+        }
     }
 
     /// Stops the robot (zero twist); called when the mission ends too. A robot stopped in
@@ -183,8 +329,17 @@ impl RosWorld {
                         reason: format!("no opening {handle} at this junction"),
                     };
                 };
+                if way.level_change != 0 {
+                    let change = way.level_change;
+                    return self.ride(command, change);
+                }
+                let Some(bearing_deg) = way.bearing_deg else {
+                    return MotionStatus::Blocked {
+                        reason: format!("opening {handle} has no bearing"),
+                    };
+                };
                 self.stats.corridors_followed += 1;
-                CorridorFollow::new(way.bearing_deg, *at_m, expect_m)
+                CorridorFollow::new(bearing_deg, *at_m, expect_m)
             }
             Whereabouts::Corridor { handle: h, follow } if *h == handle => follow.clone(),
             Whereabouts::Corridor { handle: h, .. } => {
@@ -260,15 +415,38 @@ impl RosWorld {
                 };
                 MotionStatus::Done { used_s: 0.0 }
             }
-            FollowStep::Drive { goal_m, .. } => {
-                let (linear, angular, _) = servo_twist(
+            FollowStep::Drive {
+                goal_m,
+                approaching,
+            } => {
+                tracing::trace!(
+                    "corridor {handle}: at ({:.2}, {:.2}) heading {:.0} deg, goal ({:.2}, {:.2}), \
+                     approaching a side way: {approaching}",
+                    scan_pose.x_m,
+                    scan_pose.y_m,
+                    scan_pose.heading_rad.to_degrees(),
+                    goal_m[0],
+                    goal_m[1]
+                );
+                let (linear, angular, reached) = servo_twist(
                     &pose,
                     goal_m[0],
                     goal_m[1],
                     follow.bearing_deg.to_radians(),
                     self.settings.corridor_speed_mps,
                 );
-                self.send_twist(linear, angular);
+                if reached {
+                    // Parked on the follower's goal and it still says drive on: the
+                    // goal is the end of the corridor as far as the robot can tell.
+                    self.stop();
+                    self.stats.stops_at_goal += 1;
+                    self.whereabouts = Whereabouts::Junction {
+                        at_m: [pose.x_m, pose.y_m],
+                        shown: None,
+                    };
+                    return MotionStatus::Done { used_s: 0.0 };
+                }
+                self.drive_twist(linear, angular);
                 MotionStatus::Running
             }
         }
@@ -348,19 +526,37 @@ impl RosWorld {
         status
     }
 
-    /// When the active motion has run past its deadline: stops the robot and says why.
+    /// When the active motion has stalled or run past its deadline: stops the robot and
+    /// says why. A stall is `Aborted` (it may work when tried again: the core retries); a
+    /// motion that kept moving yet never got there is `Blocked`.
     fn past_deadline(&mut self, too_late: &str) -> Option<MotionStatus> {
-        let late = self
-            .active
-            .as_ref()
-            .is_some_and(|a| Instant::now() >= a.deadline);
-        if !late {
+        let now = Instant::now();
+        let odometry = self.odometry;
+        let active = self.active.as_mut()?;
+        if active.stalled(odometry, now) {
+            self.stats.motions_stalled += 1;
+            self.stop();
+            return Some(MotionStatus::Aborted {
+                reason: format!("the robot did not move for {STALL_S:.0} s while driven"),
+            });
+        }
+        if now < active.deadline {
             return None;
         }
         self.stop();
         Some(MotionStatus::Blocked {
             reason: too_late.to_string(),
         })
+    }
+
+    /// Sends a twist for the active motion (a non-zero one arms the stall watch).
+    fn drive_twist(&mut self, linear_mps: f64, angular_radps: f64) {
+        if let Some(active) = self.active.as_mut() {
+            if linear_mps.abs() > 1e-3 || angular_radps.abs() > 1e-3 {
+                active.commanded = true;
+            }
+        }
+        self.send_twist(linear_mps, angular_radps);
     }
 
     /// One step of Twist towards `[x, y, heading]` (odometry frame) for the active motion.
@@ -379,7 +575,7 @@ impl RosWorld {
             self.active = None;
             MotionStatus::Done { used_s: 0.0 }
         } else {
-            self.send_twist(linear, angular);
+            self.drive_twist(linear, angular);
             MotionStatus::Running
         }
     }
@@ -388,9 +584,9 @@ impl RosWorld {
 fn opening_of(way: &ShownWay) -> Opening {
     Opening {
         handle: way.handle,
-        bearing_deg: Some((way.bearing_deg * 10.0).round() / 10.0),
+        bearing_deg: way.bearing_deg.map(|b| (b * 10.0).round() / 10.0),
         width_m: (way.width_m * 100.0).round() / 100.0,
-        level_change: 0,
+        level_change: way.level_change,
     }
 }
 
