@@ -12,6 +12,11 @@
       as std_msgs/String, and /signnav/sign as signloc_msgs/Sign where that package is
       importable: build_signloc_msgs.py builds it) until S seconds pass or a
       mission-ending event arrives; prints counts and what it decoded as JSON.
+  peer.py ride --level-change K [--seconds S]
+      the mission's side of signnav's level interface (docs/FORMATS.md section 6): waits
+      for a /signnav/level_state offering a ride of K levels, publishes a request on
+      /signnav/level_request, and waits for the robot to answer it arrived or refused;
+      prints the states it saw as JSON.
 
 Every wait is bounded. Run it inside a private network namespace (the tests do).
 """
@@ -189,6 +194,39 @@ def listen(node, seconds):
     return 0
 
 
+def ride(node, level_change, seconds):
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     history=HistoryPolicy.KEEP_LAST)
+    states = []
+    node.create_subscription(String, "/signnav/level_state",
+                             lambda msg: states.append(json.loads(msg.data)), qos)
+    pub = node.create_publisher(String, "/signnav/level_request", qos)
+    deadline = time.monotonic() + seconds
+    offered = None
+    while time.monotonic() < deadline and offered is None:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        offered = next((s for s in states
+                        if any(w.get("level_change") == level_change
+                               for w in s.get("ways_here", []))), None)
+    result = {"offered": offered, "sent": False, "answer": None}
+    if offered is not None:
+        # The robot's subscriber may match a moment after its publisher did.
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        request_id = 7
+        pub.publish(String(data=json.dumps({"request_id": request_id,
+                                            "level_change": level_change})))
+        result["sent"] = True
+        while time.monotonic() < deadline and result["answer"] is None:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            result["answer"] = next((s for s in states if s.get("request_id") == request_id
+                                     and s.get("phase") in ("arrived", "refused")), None)
+        result["phases"] = sorted({s.get("phase") for s in states
+                                   if s.get("request_id") == request_id})
+    print(json.dumps(result))
+    return 0
+
+
 def main():
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="mode", required=True)
@@ -201,6 +239,9 @@ def main():
     rec.add_argument("--seconds", type=float, default=60.0)
     lis = sub.add_parser("listen")
     lis.add_argument("--seconds", type=float, default=60.0)
+    rid = sub.add_parser("ride")
+    rid.add_argument("--level-change", type=int, default=1)
+    rid.add_argument("--seconds", type=float, default=60.0)
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("signnav_peer")
@@ -209,6 +250,8 @@ def main():
             return publish_images(node, args.count, args.rate_hz, args.encoding)
         if args.mode == "receive":
             return receive_images(node, args.count, min(args.seconds, 600.0))
+        if args.mode == "ride":
+            return ride(node, args.level_change, min(args.seconds, 600.0))
         return listen(node, min(args.seconds, 600.0))
     finally:
         node.destroy_node()

@@ -79,6 +79,18 @@ impl BoardTracker {
             .map_or(0, |t| t.most_lines)
     }
 
+    /// Whether a board seen with two or more legible lines is tracked within
+    /// [`SAME_PLATE_M`] of `plane`, facing its way: a one-line board there is one of that
+    /// board's lines (the others were not legible in this frame), not a door plate.
+    pub fn multiline_board_near(&self, plane: &SignPlane) -> bool {
+        let c = plane.centroid_m;
+        self.tracks.iter().any(|t| {
+            let d = (t.centroid_m[0] - c[0]).hypot(t.centroid_m[1] - c[1]);
+            let facing = t.normal[0] * plane.normal[0] + t.normal[1] * plane.normal[1];
+            t.most_lines >= 2 && d <= SAME_PLATE_M && facing >= 0.5
+        })
+    }
+
     /// Where board `id` is (running mean of its planes, odometry frame).
     pub fn centroid(&self, id: i64) -> Option<[f64; 3]> {
         self.tracks
@@ -225,7 +237,8 @@ impl RosWorld {
                             let small = seen.plane.height_m <= PLATE_MAX_HEIGHT_M;
                             let no_arrow = !line.text.chars().any(is_arrow);
                             let whole = cut_by_frame(board.bbox, w, h) == (false, false);
-                            let alone = stands_alone(line, &legible);
+                            let alone = stands_alone(line, &legible)
+                                && !self.tracker.multiline_board_near(&seen.plane);
                             if small && no_arrow && whole && alone {
                                 let text = line.text.clone();
                                 self.remember_plate(&text, &seen.plane);
@@ -247,6 +260,13 @@ impl RosWorld {
                         // than one legible line, is that plate (first seen from afar, or
                         // cut by the frame): never a sighting.
                         self.tracker.saw_lines(id, lines.len());
+                        if lines.len() >= 2 {
+                            // Plates remembered where this board hangs were its lines.
+                            let c = seen.plane.centroid_m;
+                            self.plates.retain(|p| {
+                                (p.at_m[0] - c[0]).hypot(p.at_m[1] - c[1]) > SAME_PLATE_M
+                            });
+                        }
                         if self.tracker.most_lines(id) <= 1
                             && self
                                 .tracker
@@ -494,6 +514,21 @@ mod tests {
             width_m: 1.2,
             height_m: 0.6,
         }
+    }
+
+    #[test]
+    fn a_one_line_board_where_a_many_line_board_hangs_is_a_line_of_it() {
+        let mut t = BoardTracker::default();
+        let a = t.track(&plane(5.0, 0.0, 180.0));
+        // Seen only with one legible line so far: it could still be a plate.
+        t.saw_lines(a, 1);
+        assert!(!t.multiline_board_near(&plane(5.2, 0.1, 180.0)));
+        t.saw_lines(a, 3);
+        assert_eq!(t.most_lines(a), 3);
+        assert!(t.multiline_board_near(&plane(5.2, 0.1, 180.0)));
+        // Facing the other way, or 2 m off: another thing.
+        assert!(!t.multiline_board_near(&plane(5.2, 0.1, 0.0)));
+        assert!(!t.multiline_board_near(&plane(7.0, 0.0, 180.0)));
     }
 
     #[test]

@@ -89,10 +89,16 @@ impl RosWorld {
             if let (Some((last_raw, heard)), Some(last)) = (self.last_odometry_raw, self.odometry) {
                 let jump_m = (raw[0] - last_raw[0]).hypot(raw[1] - last_raw[1]);
                 let silent = now.duration_since(heard) >= ODOMETRY_RESET_SILENCE;
-                // A fresh odometry frame: the pose at its origin, heading zero.
-                let fresh = raw[0].hypot(raw[1]) < 0.05 && raw[2].abs() < 0.01;
-                let far_jump = jump_m > ODOMETRY_RESET_M && (silent || raw[0].hypot(raw[1]) < 0.5);
-                if far_jump || (silent && fresh && jump_m > 0.3) {
+                // A restarted odometry begins near its origin with its heading near zero,
+                // however far (or little) the robot had come: after a silence, a jump to
+                // there in place or in heading is a restart, not motion.
+                let turn_deg = crate::geometry::wrap_rad(raw[2] - last_raw[2])
+                    .abs()
+                    .to_degrees();
+                let near_origin = raw[0].hypot(raw[1]) < 0.5 && raw[2].abs() < 0.2;
+                let far_jump = jump_m > ODOMETRY_RESET_M && (silent || near_origin);
+                let restart = silent && near_origin && (jump_m > 0.3 || turn_deg > 10.0);
+                if far_jump || restart {
                     // The driver restarted and its odometry began again at zero: the
                     // robot stands where it last was, so the frame is re-anchored there
                     // and everything kept in it (junctions, boards, plates) stays true.
