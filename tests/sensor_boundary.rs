@@ -244,10 +244,11 @@ fn follow_every_corridor(plan: &FloorPlan, hinted: bool, seed: u64) -> Vec<(f64,
     out
 }
 
-/// Measured when written (seed 3): with the belief's expected length, 0.909 / 0.850 /
-/// 0.940 of the hospital's, campus' and mall's corridors end within 1 m of the edge's
-/// node (the misses stop ~2 m short where a diagonal corridor joins); by laser alone
-/// 0.773 / 0.700 / 0.780 (it also drives on through nodes that are no junction).
+/// Measured (seed 3): with the belief's expected length, 0.955 / 1.000 / 1.000 of the
+/// hospital's, campus' and mall's corridors end within 1 m of the edge's node (0.909 /
+/// 0.850 / 0.940 before side ways counted only near the expected junction: the misses
+/// stopped ~2 m short where a diagonal corridor joins); by laser alone 0.773 / 0.700 /
+/// 0.780 (it also drives on through nodes that are no junction).
 #[test]
 fn corridor_following_by_laser_stops_at_the_floor_plans_junctions() {
     for name in ["hospital", "campus", "mall"] {
@@ -260,7 +261,7 @@ fn corridor_following_by_laser_stops_at_the_floor_plans_junctions() {
             eprintln!("{name} hinted={hinted}: {n} corridors, end node within 1 m {within_1:.3}, 3 m {within_3:.3}");
             if hinted {
                 assert!(
-                    within_1 >= 0.84 && within_3 >= 0.95,
+                    within_1 >= 0.93 && within_3 >= 0.95,
                     "{name}: {within_1} {within_3}"
                 );
             } else {
