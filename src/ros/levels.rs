@@ -20,6 +20,22 @@ use serde::{Deserialize, Serialize};
 
 pub const LEVEL_STATE_TOPIC: &str = "/signnav/level_state";
 pub const LEVEL_REQUEST_TOPIC: &str = "/signnav/level_request";
+/// The two level topics (state, request), reliable `std_msgs/String`, as both sides
+/// of the interface declare them.
+pub fn level_topics(
+    node: &ros2_client::Node,
+) -> Result<
+    (
+        ros2_client::dds::rustdds::Topic,
+        ros2_client::dds::rustdds::Topic,
+    ),
+    super::RosError,
+> {
+    let reliable = ros2_client::QosProfile::publisher_default();
+    let strings = |name| super::topic(node, name, "std_msgs", "String", &reliable);
+    Ok((strings(LEVEL_STATE_TOPIC)?, strings(LEVEL_REQUEST_TOPIC)?))
+}
+
 /// Messages longer than this are refused (a state lists a handful of ways).
 pub const MAX_LEVEL_MESSAGE_BYTES: usize = 64 * 1024;
 /// Level ways listed at most in one state.

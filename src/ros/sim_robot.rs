@@ -182,20 +182,7 @@ pub fn run(
             None,
         )
         .map_err(dds)?;
-    let level_state_topic = topic(
-        &node,
-        super::levels::LEVEL_STATE_TOPIC,
-        "std_msgs",
-        "String",
-        &reliable,
-    )?;
-    let level_request_topic = topic(
-        &node,
-        super::levels::LEVEL_REQUEST_TOPIC,
-        "std_msgs",
-        "String",
-        &reliable,
-    )?;
+    let (level_state_topic, level_request_topic) = super::levels::level_topics(&node)?;
     let level_state_pub = node
         .create_publisher::<String>(&level_state_topic, None)
         .map_err(dds)?;

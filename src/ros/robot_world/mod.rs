@@ -314,20 +314,7 @@ impl RosWorld {
                 None,
             )
             .map_err(dds)?;
-        let level_state_topic = topic(
-            &node,
-            crate::ros::levels::LEVEL_STATE_TOPIC,
-            "std_msgs",
-            "String",
-            &reliable,
-        )?;
-        let level_request_topic = topic(
-            &node,
-            crate::ros::levels::LEVEL_REQUEST_TOPIC,
-            "std_msgs",
-            "String",
-            &reliable,
-        )?;
+        let (level_state_topic, level_request_topic) = crate::ros::levels::level_topics(&node)?;
         let level_state_in = node
             .create_subscription::<String>(&level_state_topic, None)
             .map_err(dds)?;
