@@ -119,7 +119,7 @@ fn on_floor_plan(path: &str, rng: &mut ChaCha8Rng) {
     let (mut missed_short, mut missed_shared, mut missed_other) = (0, 0, 0);
     for node in (0..plan.nodes.len()).filter(|&n| plan.is_route_node(n)) {
         let n = &plan.nodes[node];
-        let truth: Vec<_> = signnav::world::on_plan::openings(&plan, node, 0.0)
+        let truth: Vec<_> = signnav::sim::on_plan::openings(&plan, node, 0.0)
             .into_iter()
             .filter(|(_, o)| o.level_change == 0)
             .collect();

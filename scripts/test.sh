@@ -12,8 +12,8 @@ bash scripts/fetch_ros_peer.sh
 if ! command -v ip >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
   (apt-get update -qq && apt-get install -y -qq iproute2) >&2 || echo "warning: could not install iproute2" >&2
 fi
-cargo fmt --check
-cargo clippy --all-targets --all-features -- -D warnings
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --all-features -- -D warnings
 # --all-features builds the ROS 2 bridge too; its DDS tests run in private network
 # namespaces with only loopback up (see tests/ros_bridge.rs).
-cargo test --all-targets --all-features
+cargo test --workspace --all-targets --all-features

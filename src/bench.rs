@@ -337,15 +337,7 @@ pub fn correct_after_two_signs(report: &MissionReport) -> Option<bool> {
         .and_then(|b| b.correct)
 }
 
-/// The nearest-rank percentile (`q` in 0..=1) of values sorted ascending; `None` when
-/// there are none. Latency summaries across the crate use it.
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = (q * (sorted.len() - 1) as f64).round() as usize;
-    sorted.get(rank.min(sorted.len() - 1)).copied()
-}
+pub use crate::stats::percentile;
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {

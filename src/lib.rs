@@ -1,25 +1,23 @@
 //! signnav: robot navigation by reading navigational signs.
 //!
 //! See ARCHITECTURE.md for the bird's-eye view and the codemap.
+//!
+//! The core lives in the `signnav-core` crate (no network, ONNX or ROS crate can reach
+//! it); its modules are re-exported here under their own names, so `crate::mission` in
+//! this crate and `signnav::mission` for users are the core's modules.
+
+pub use signnav_core::{
+    bt, camera, cue, floorplan, geometry, limits, mission, servo, stats, topomap, world,
+};
 
 pub mod bench;
-pub mod bt;
-pub mod camera;
 pub mod cli;
-pub mod cue;
 pub mod eval;
-pub mod floorplan;
 pub mod font;
-pub mod geometry;
-pub mod limits;
-pub mod mission;
 pub mod onnx_runtime;
 pub mod perception;
 pub mod render;
 pub mod replay;
 #[cfg(feature = "ros")]
 pub mod ros;
-pub mod servo;
 pub mod sim;
-pub mod topomap;
-pub mod world;

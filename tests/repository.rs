@@ -1,5 +1,7 @@
-//! The repository keeps its promises to users: every document the code cites is in it, and
-//! the shell completions the binary prints are valid scripts naming its subcommands.
+//! The repository keeps its promises to users: every document the code cites is in it, the
+//! shell completions the binary prints are valid scripts naming its subcommands, and the
+//! dependency rules of ARCHITECTURE.md hold (the core crate reaches no network, ONNX, image
+//! or ROS crate; only the command line reaches the ROS bridge and the pictures).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -54,6 +56,7 @@ fn every_document_the_code_cites_is_in_the_repository() {
     let mut files = Vec::new();
     rust_files(&root().join("src"), &mut files);
     rust_files(&root().join("tests"), &mut files);
+    rust_files(&root().join("crates"), &mut files);
     let mut cited = 0;
     for file in files {
         // This file names the patterns it looks for.
@@ -105,4 +108,122 @@ fn shell_completions_are_valid_and_name_the_subcommands() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
+}
+
+/// Crates the core must never depend on, directly or not: networking and servers, the ONNX
+/// runtime and tokenizers, images and plotting, async runtimes, DDS and ROS 2.
+const NOT_IN_THE_CORE: &[&str] = &[
+    "reqwest",
+    "hyper",
+    "axum",
+    "h2",
+    "rustls",
+    "tokio",
+    "mio",
+    "ort",
+    "ort-sys",
+    "tokenizers",
+    "image",
+    "imageproc",
+    "plotters",
+    "ab_glyph",
+    "ros2-client",
+    "rustdds",
+    "rayon",
+];
+
+#[test]
+fn the_core_crate_depends_on_no_network_onnx_image_or_ros_crate() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .current_dir(root())
+        .args([
+            "tree",
+            "--offline",
+            "--package",
+            "signnav-core",
+            "--all-features",
+            "--edges",
+            "normal,build",
+            "--prefix",
+            "none",
+            "--format",
+            "{p}",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "cargo tree failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tree = String::from_utf8(out.stdout).unwrap();
+    let crates: std::collections::BTreeSet<&str> = tree
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    // The listing is real: the core's own crates are in it.
+    for needed in ["signnav-core", "bonsai-bt", "petgraph", "nalgebra"] {
+        assert!(crates.contains(needed), "{needed} missing from {crates:?}");
+    }
+    let forbidden: Vec<&&str> = NOT_IN_THE_CORE
+        .iter()
+        .filter(|c| crates.contains(**c))
+        .collect();
+    assert!(
+        forbidden.is_empty(),
+        "signnav-core depends on {forbidden:?}; move that code out of the core (ARCHITECTURE.md)"
+    );
+}
+
+/// The `crate::MODULE` paths a file names.
+fn modules_named(text: &str) -> std::collections::BTreeSet<String> {
+    let mut out = std::collections::BTreeSet::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("crate::") {
+        let tail = &rest[at + "crate::".len()..];
+        let name: String = tail
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || *c == '_')
+            .collect();
+        if !name.is_empty() {
+            out.insert(name);
+        }
+        rest = tail;
+    }
+    out
+}
+
+#[test]
+fn only_the_command_line_reaches_the_ros_bridge_and_the_pictures() {
+    // (module, the modules that may name it besides itself and `cli`)
+    let rules: [(&str, &[&str]); 3] = [("cli", &[]), ("ros", &[]), ("render", &[])];
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    let mut checked = 0;
+    for file in &files {
+        let relative = file.strip_prefix(root().join("src")).unwrap();
+        let owner = relative
+            .components()
+            .next()
+            .and_then(|c| c.as_os_str().to_str())
+            .map(|s| s.trim_end_matches(".rs").to_string())
+            .unwrap();
+        if owner == "cli" || owner == "main" || owner == "lib" {
+            continue;
+        }
+        let named = modules_named(&std::fs::read_to_string(file).unwrap());
+        for (module, allowed) in rules {
+            if owner == module || allowed.contains(&owner.as_str()) {
+                continue;
+            }
+            checked += 1;
+            assert!(
+                !named.contains(module),
+                "src/{} names crate::{module}; only the command line may (ARCHITECTURE.md)",
+                relative.display()
+            );
+        }
+    }
+    assert!(checked > 50, "only {checked} file/rule pairs checked");
 }

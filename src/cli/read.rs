@@ -99,8 +99,8 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
         eprintln!(
             "{} images; read time median {:.0} ms, 90th percentile {:.0} ms",
             paths.len(),
-            crate::bench::percentile(&read_ms, 0.5).unwrap_or(0.0),
-            crate::bench::percentile(&read_ms, 0.9).unwrap_or(0.0)
+            crate::stats::percentile(&read_ms, 0.5).unwrap_or(0.0),
+            crate::stats::percentile(&read_ms, 0.9).unwrap_or(0.0)
         );
     }
     Ok(Outcome::Success)

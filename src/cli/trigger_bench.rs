@@ -157,7 +157,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
 
 fn percentiles(values: &mut [f64]) -> serde_json::Value {
     values.sort_by(f64::total_cmp);
-    let at = |q: f64| crate::bench::percentile(values, q);
+    let at = |q: f64| crate::stats::percentile(values, q);
     serde_json::json!({"p50": at(0.5), "p90": at(0.9), "p99": at(0.99), "max": values.last()})
 }
 

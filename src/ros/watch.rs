@@ -114,7 +114,7 @@ pub fn run(
     }
     let median = |v: &mut Vec<f64>, q: f64| {
         v.sort_by(f64::total_cmp);
-        crate::bench::percentile(v, q)
+        crate::stats::percentile(v, q)
     };
     summary.latency_ms_median = median(&mut latencies, 0.5);
     summary.latency_ms_p95 = median(&mut latencies, 0.95);

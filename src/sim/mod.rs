@@ -7,6 +7,7 @@ pub mod board;
 pub mod camera_render;
 pub mod corridors;
 pub mod faults;
+pub mod on_plan;
 pub mod perception;
 pub mod rendered;
 pub mod sensors;
@@ -19,7 +20,7 @@ use crate::floorplan::FloorPlan;
 use crate::geometry::{
     bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
 };
-use crate::world::on_plan::{OpeningHandles, PlanPosition};
+use crate::sim::on_plan::{OpeningHandles, PlanPosition};
 use crate::world::{
     Location, MotionCommand, MotionStatus, Opening, SignPlane, SignSighting, World, WorldRequest,
     WorldResponse,
@@ -457,7 +458,7 @@ impl SimWorld {
     /// Door plates as read: each legible plate may be missed or misread on this look.
     fn place_plates(&mut self) -> Vec<String> {
         let legible =
-            crate::world::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m);
+            crate::sim::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m);
         sensors::read_plates(legible, &self.config.sensors, &mut self.rng)
     }
 
@@ -476,7 +477,7 @@ impl SimWorld {
             return shown;
         }
         let rot_deg = (self.odometry.heading_rad - self.pose.heading_rad).to_degrees();
-        let truth = crate::world::on_plan::openings(&self.plan, node, rot_deg);
+        let truth = crate::sim::on_plan::openings(&self.plan, node, rot_deg);
         let seen = match self.config.openings_from {
             OpeningSource::Model => {
                 sensors::seen_openings(&truth, &self.config.sensors, &mut self.rng)
@@ -606,7 +607,7 @@ impl SimWorld {
                 let (target_x, target_y) = self.map_from_odometry_xy(x_m, y_m);
                 if let Some(around) = self.on_graph.around(&self.plan) {
                     self.rejoin_candidates =
-                        crate::world::on_plan::rejoin_candidates(&self.plan, &around);
+                        crate::sim::on_plan::rejoin_candidates(&self.plan, &around);
                 }
                 self.on_graph = PlanPosition::OffGraph;
                 self.handles.moved_on();
@@ -616,7 +617,7 @@ impl SimWorld {
                 if let PlanPosition::Node(_) = self.on_graph {
                     return MotionStatus::Done { used_s: 0.0 };
                 }
-                let nearest = crate::world::on_plan::nearest_rejoin_node(
+                let nearest = crate::sim::on_plan::nearest_rejoin_node(
                     &self.plan,
                     &self.rejoin_candidates,
                     &self.pose,

@@ -20,33 +20,10 @@ use crate::perception::plane::board_plane;
 use crate::perception::trigger::SignTrigger;
 use crate::world::{SignPlane, SignSighting};
 use image::RgbImage;
-use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// Counts over a run, for the report and for people wondering what the camera did.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RenderedStats {
-    pub frames: usize,
-    pub fired: usize,
-    pub boards_detected: usize,
-    /// Boards whose plane came out as floor or ceiling, dropped.
-    #[serde(default)]
-    pub boards_not_upright: usize,
-    /// Boards the tracker started a track for (a board seen again keeps its track).
-    #[serde(default)]
-    pub board_tracks: usize,
-    /// Reads of a board that is a floor-plan sign: the parser was handed that sign (a
-    /// `vlm` parser then sends its replay key with the crop).
-    #[serde(default)]
-    pub reads_of_matched_signs: usize,
-    /// Reads of a board that matches no floor-plan sign (a false detection, or a sign the
-    /// plan lacks): only the pixels go to the parser.
-    #[serde(default)]
-    pub reads_of_unmatched_boards: usize,
-    pub plane_fits_failed: usize,
-    pub crops: usize,
-    pub trigger_ms_median: Option<f64>,
-}
+/// Counted here, declared with the mission report it goes into (the core crate).
+pub use crate::mission::report::RenderedStats;
 
 pub struct RenderedCamera {
     renderer: SceneRenderer,
@@ -111,7 +88,7 @@ impl RenderedCamera {
         let mut s = self.stats.clone();
         let mut t = self.trigger_ms.clone();
         t.sort_by(f64::total_cmp);
-        s.trigger_ms_median = crate::bench::percentile(&t, 0.5);
+        s.trigger_ms_median = crate::stats::percentile(&t, 0.5);
         s
     }
 

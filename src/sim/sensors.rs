@@ -4,7 +4,7 @@
 
 use super::{gaussian, SimConfig};
 use crate::geometry::bearing_difference_deg;
-use crate::world::on_plan::ShownOpening;
+use crate::sim::on_plan::ShownOpening;
 use crate::world::Opening;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -162,7 +162,7 @@ fn add_laser_noise(ranges: &mut [f32], rng: &mut ChaCha8Rng) {
 /// The openings a laser scan (rays as [`ray_cast_scan`](crate::perception::scan::ray_cast_scan)
 /// lays them out, from the robot's heading) shows at a junction, bearings in the odometry
 /// frame (`odometry_heading_deg` is the robot's heading there), each paired with the
-/// plan's edge it leads along (see [`pair_scan_ways`](crate::world::on_plan::pair_scan_ways)).
+/// plan's edge it leads along (see [`pair_scan_ways`](crate::sim::on_plan::pair_scan_ways)).
 pub fn openings_from_scan(
     truth: &[(usize, Opening)],
     ranges: &[f32],
@@ -170,7 +170,7 @@ pub fn openings_from_scan(
 ) -> Vec<ShownOpening> {
     let scan = crate::perception::scan::Scan::all_round(ranges, LASER_RANGE_M);
     let read = crate::perception::scan::read_scan(&scan, &Default::default());
-    crate::world::on_plan::pair_scan_ways(truth, &read, odometry_heading_deg)
+    crate::sim::on_plan::pair_scan_ways(truth, &read, odometry_heading_deg)
 }
 
 /// The openings the robot's sensors show at a junction, from the true ones (each with its

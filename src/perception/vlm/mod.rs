@@ -19,7 +19,9 @@ pub use client::{VlmClient, VlmError, SIGN_KEY_HEADER};
 pub use vote::{vote, VotedCue};
 pub use wire::Api;
 
-use crate::bench::percentile;
+/// Counted here, declared with the mission report it goes into (the core crate).
+pub use crate::mission::report::VlmUsage;
+use crate::stats::percentile;
 use breaker::CircuitBreaker;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -268,31 +270,6 @@ pub struct VotedReading {
     /// Per-sample problems: failed requests, unreadable answers, bad cues.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<String>,
-}
-
-/// What the VLM cost over a run, for mission reports.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct VlmUsage {
-    pub api: String,
-    pub model: String,
-    /// Signs asked for, and how many of those the cache answered.
-    pub signs: usize,
-    pub cache_hits: usize,
-    /// Requests (samples) sent, HTTP attempts including retries, requests that failed.
-    pub requests: usize,
-    pub attempts: usize,
-    pub failed_requests: usize,
-    /// Signs refused at once because the circuit breaker was open.
-    pub circuit_open_skips: usize,
-    pub prompt_tokens: u64,
-    pub completion_tokens: u64,
-    pub latency_ms_median: Option<f64>,
-    pub latency_ms_p95: Option<f64>,
-    pub latency_ms_max: Option<f64>,
-    /// How a `vlm-replay` server found its answers (by the sign `key` the client sent, by
-    /// `image-hash`, or by reading the `image-content`), when it says.
-    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
-    pub answered_by: std::collections::BTreeMap<String, usize>,
 }
 
 #[derive(Debug, Default)]

@@ -407,7 +407,7 @@ impl RosWorld {
         let median = |v: &[f64]| {
             let mut v = v.to_vec();
             v.sort_by(f64::total_cmp);
-            crate::bench::percentile(&v, 0.5)
+            crate::stats::percentile(&v, 0.5)
         };
         s.trigger_ms_median = median(&self.trigger_ms);
         s.frame_age_ms_median = median(&self.frame_age_ms);

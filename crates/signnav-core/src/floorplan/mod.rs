@@ -20,7 +20,7 @@ use std::path::Path;
 pub use load::{load_floor_plan_file, parse_floor_plan};
 
 /// The hospital fixture, embedded so the default mission needs no files.
-pub const DEFAULT_MAP_GEOJSON: &str = include_str!("../../maps/hospital.geojson");
+pub const DEFAULT_MAP_GEOJSON: &str = include_str!("../../../../maps/hospital.geojson");
 
 /// A node feature (a route node or a place).
 #[derive(Clone, Debug, Serialize)]

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The default mission tree, embedded so `signnav mission` needs no files.
-pub const DEFAULT_TREE_JSON: &str = include_str!("../../trees/default.json");
+pub const DEFAULT_TREE_JSON: &str = include_str!("../../../../trees/default.json");
 
 #[derive(Debug, thiserror::Error)]
 pub enum TreeError {

@@ -175,11 +175,11 @@ pub struct MissionReport {
     pub trajectory: Vec<[f64; 3]>,
     /// Calls, tokens and latency of the VLM parser (perception `vlm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub vlm: Option<crate::perception::vlm::VlmUsage>,
+    pub vlm: Option<VlmUsage>,
     /// What the rendered camera did (perception `rendered`): frames, trigger firings,
     /// boards detected, plane fits, crops.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rendered: Option<crate::sim::rendered::RenderedStats>,
+    pub rendered: Option<RenderedStats>,
     /// What the ROS 2 bridge did (`signnav ros mission`): frames, boards tracked, goals
     /// sent, succeeded and cancelled, twists, signs published. Free-form JSON because the
     /// bridge is an optional feature the core does not link.
@@ -217,4 +217,55 @@ pub fn spl(success: bool, shortest_m: f64, path_m: f64) -> f64 {
 /// Rounds for reports: stable text, no float noise in golden files.
 pub fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
+}
+
+/// What the VLM cost over a run, for mission reports (counted by `perception::vlm`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VlmUsage {
+    pub api: String,
+    pub model: String,
+    /// Signs asked for, and how many of those the cache answered.
+    pub signs: usize,
+    pub cache_hits: usize,
+    /// Requests (samples) sent, HTTP attempts including retries, requests that failed.
+    pub requests: usize,
+    pub attempts: usize,
+    pub failed_requests: usize,
+    /// Signs refused at once because the circuit breaker was open.
+    pub circuit_open_skips: usize,
+    pub prompt_tokens: u64,
+    pub completion_tokens: u64,
+    pub latency_ms_median: Option<f64>,
+    pub latency_ms_p95: Option<f64>,
+    pub latency_ms_max: Option<f64>,
+    /// How a `vlm-replay` server found its answers (by the sign `key` the client sent, by
+    /// `image-hash`, or by reading the `image-content`), when it says.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub answered_by: std::collections::BTreeMap<String, usize>,
+}
+
+/// What the rendered camera did over a run (counted by `sim::rendered`), for the report and
+/// for people wondering what the camera did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RenderedStats {
+    pub frames: usize,
+    pub fired: usize,
+    pub boards_detected: usize,
+    /// Boards whose plane came out as floor or ceiling, dropped.
+    #[serde(default)]
+    pub boards_not_upright: usize,
+    /// Boards the tracker started a track for (a board seen again keeps its track).
+    #[serde(default)]
+    pub board_tracks: usize,
+    /// Reads of a board that is a floor-plan sign: the parser was handed that sign (a
+    /// `vlm` parser then sends its replay key with the crop).
+    #[serde(default)]
+    pub reads_of_matched_signs: usize,
+    /// Reads of a board that matches no floor-plan sign (a false detection, or a sign the
+    /// plan lacks): only the pixels go to the parser.
+    #[serde(default)]
+    pub reads_of_unmatched_boards: usize,
+    pub plane_fits_failed: usize,
+    pub crops: usize,
+    pub trigger_ms_median: Option<f64>,
 }

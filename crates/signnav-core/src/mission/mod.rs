@@ -28,7 +28,8 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 /// How the robot decides where to go.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Strategy {
     /// Read signs and follow the cues that name the goal; explore where none does.

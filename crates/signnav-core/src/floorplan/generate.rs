@@ -20,7 +20,8 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
 /// How the corridors of a level are laid out.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Layout {
     /// Straight corridors on a grid with uneven spacing.
