@@ -389,7 +389,10 @@ fn bad_input_exits_2_with_a_reason() {
         ),
         (vec!["mission", "--goal", "Tower Z"], "unknown goal"),
         (vec!["mission", "--start", "424242"], "no route node"),
-        (vec!["mission", "--perception", "psychic"], "rendered)"),
+        (
+            vec!["mission", "--perception", "psychic"],
+            "possible values: oracle",
+        ),
         (vec!["mission", "--max-time-s=-5"], "max-time-s"),
         (vec!["mission", "--strategy", "teleport"], "invalid value"),
         (
@@ -401,6 +404,18 @@ fn bad_input_exits_2_with_a_reason() {
             "not a valid behaviour tree",
         ),
         (vec!["replay", bad_s], "recording"),
+        (
+            vec!["mission", "--perception", "rendered", "--parser", "rendered"],
+            "rendered is the camera",
+        ),
+        (
+            vec!["mission", "--parser", "offline"],
+            "go with --perception rendered",
+        ),
+        (
+            vec!["bench", "--perception", "rendered+psychic"],
+            "possible values: oracle, recorded, noisy, noisy-uncalibrated, offline, rendered+offline",
+        ),
     ];
     for (args, reason) in cases {
         let out = signnav(&args);
@@ -408,6 +423,22 @@ fn bad_input_exits_2_with_a_reason() {
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(reason), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
+
+/// A ROS mission reads pixels: the parsers that look up the floor plan's sign are refused
+/// before any DDS participant is made.
+#[cfg(feature = "ros")]
+#[test]
+fn a_ros_mission_refuses_a_parser_that_does_not_read_pixels() {
+    for parser in ["oracle", "recorded", "noisy"] {
+        let out = signnav(&["ros", "mission", "--parser", parser]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{parser}: {stderr}");
+        assert!(
+            stderr.contains("run only in the simulator"),
+            "{parser}: {stderr}"
+        );
     }
 }
 

@@ -15,6 +15,42 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Simulated perception in a benchmark: a parser on its own, or `rendered+PARSER` (camera
+/// frames rendered and the real chain run on them, the crops read by PARSER).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchPerception {
+    Oracle,
+    Recorded,
+    Noisy,
+    NoisyUncalibrated,
+    Offline,
+    #[value(name = "rendered+offline")]
+    RenderedOffline,
+    #[value(name = "rendered+oracle")]
+    RenderedOracle,
+    #[value(name = "rendered+recorded")]
+    RenderedRecorded,
+    #[value(name = "rendered+noisy")]
+    RenderedNoisy,
+}
+
+impl BenchPerception {
+    /// The name on the command line, in the summaries and in the reports' `perception`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchPerception::Oracle => "oracle",
+            BenchPerception::Recorded => "recorded",
+            BenchPerception::Noisy => "noisy",
+            BenchPerception::NoisyUncalibrated => "noisy-uncalibrated",
+            BenchPerception::Offline => "offline",
+            BenchPerception::RenderedOffline => "rendered+offline",
+            BenchPerception::RenderedOracle => "rendered+oracle",
+            BenchPerception::RenderedRecorded => "rendered+recorded",
+            BenchPerception::RenderedNoisy => "rendered+noisy",
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// A floor plan file or a folder of `*.geojson` files.
@@ -33,8 +69,8 @@ pub struct BenchArgs {
     /// (the offline reader on each board drawn as the camera would crop it), or
     /// rendered+PARSER (camera frames rendered, the real chain run on them, crops read by
     /// PARSER: offline, oracle, recorded, noisy). offline needs the OCR models.
-    #[arg(long, default_value = "noisy")]
-    pub perception: String,
+    #[arg(long, value_enum, default_value_t = BenchPerception::Noisy)]
+    pub perception: BenchPerception,
     /// Simulated sensors (repeat to compare): `noisy` (the default: drifting odometry,
     /// noisy openings, missed and misread plates, tracker id switches), `laser` (as noisy,
     /// with the openings read from a laser scan of the plan's corridors) or `ideal`.
@@ -225,7 +261,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 &EpisodeSetup {
                     episodes: &episodes,
                     strategy,
-                    perception: &args.perception,
+                    perception: args.perception.name(),
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
@@ -245,7 +281,13 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             let costs: Vec<EpisodeCost> = runs.iter().map(|r| r.cost).collect();
             let reports: Vec<MissionReport> = runs.into_iter().map(|r| r.report).collect();
             let s = with_costs(
-                summarize(&plan.name, strategy, &args.perception, sensors, &reports),
+                summarize(
+                    &plan.name,
+                    strategy,
+                    args.perception.name(),
+                    sensors,
+                    &reports,
+                ),
                 &costs,
             );
             print_row(&s, wall);
@@ -256,7 +298,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     &reports,
                     strategy,
                     sensors,
-                    &args.perception,
+                    args.perception.name(),
                     args.fault,
                 );
             }
@@ -492,7 +534,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                 &EpisodeSetup {
                     episodes: &episodes,
                     strategy,
-                    perception: &args.perception,
+                    perception: args.perception.name(),
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
@@ -542,7 +584,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     members.iter().map(|r| r.report.clone()).collect();
                 let costs: Vec<EpisodeCost> = members.iter().map(|r| r.cost).collect();
                 let s = with_costs(
-                    summarize(row, strategy, &args.perception, sensors, &reports),
+                    summarize(row, strategy, args.perception.name(), sensors, &reports),
                     &costs,
                 );
                 print_row(&s, if row == "generated" { wall_s } else { f64::NAN });
@@ -583,7 +625,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     r.report.seed,
                     strategy.name(),
                     sensors.name(),
-                    args.perception,
+                    args.perception.name(),
                 );
             }
         }

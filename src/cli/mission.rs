@@ -3,27 +3,27 @@
 use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
-use signnav_core::*;
+use imports::*;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-mod signnav_core {
+mod imports {
     pub use crate::bt::{default_tree, load_tree_file};
     pub use crate::floorplan::FloorPlan;
-    pub use crate::mission::{Mission, MissionConfig, MissionOutcome, Strategy};
+    pub use crate::mission::{Mission, MissionConfig, MissionOutcome};
     pub use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
-    pub use crate::sim::perception::perception_by_name;
+    pub use crate::sim::perception::{perception_model, PerceptionKind};
     pub use crate::sim::{SimConfig, SimWorld};
 }
 
 #[derive(Args, Debug)]
 pub struct MissionArgs {
-    /// Floor plan (GeoJSON); default: the embedded hospital.
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// The place to go to, as a sign would name it.
-    #[arg(long, default_value = "Tower B")]
-    pub goal: String,
+    #[command(flatten)]
+    pub place: super::shared_args::MapGoalArgs,
+    #[command(flatten)]
+    pub way: super::shared_args::WayFindingArgs,
+    #[command(flatten)]
+    pub outputs: super::shared_args::ReportArgs,
     /// Start route node id; default: the route node farthest from the goal.
     #[arg(long)]
     pub start: Option<i64>,
@@ -34,17 +34,18 @@ pub struct MissionArgs {
     /// Seed of every random draw (sensor noise, perception errors): the same seed gives the same mission.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// oracle, recorded, noisy, noisy-uncalibrated, offline (the offline reader on the board
-    /// as the camera would crop it; no network), vlm (needs --endpoint or a key), or
-    /// rendered: camera frames are rendered and the real chain runs on them (OCR trigger,
-    /// board detection, depth plane fit, crop), the crop parsed by --parser.
-    #[arg(long, default_value = "noisy")]
-    pub perception: String,
+    /// How signs are read: oracle, recorded, noisy, noisy-uncalibrated, offline (the
+    /// offline reader on the board as the camera would crop it; no network), vlm (needs
+    /// --endpoint or a key), or rendered: camera frames are rendered and the real chain
+    /// runs on them (OCR trigger, board detection, depth plane fit, crop), the crop parsed
+    /// by --parser.
+    #[arg(long, value_enum, default_value_t = PerceptionKind::Noisy)]
+    pub perception: PerceptionKind,
     /// With --perception rendered: what parses the crops: vlm, offline (OCR, arrow and
     /// pictogram shapes, layout rules; no network), or oracle/recorded/noisy, which ignore
     /// the pixels. Default vlm.
-    #[arg(long)]
-    pub parser: Option<String>,
+    #[arg(long, value_enum)]
+    pub parser: Option<PerceptionKind>,
     /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm, a
     /// false-colour depth preview) and each crop sent to the parser in DIR (the folder
     /// flag is `--frames-dir` everywhere; `--frames` is the old name).
@@ -56,16 +57,9 @@ pub struct MissionArgs {
     pub boards: crate::sim::camera_render::BoardLook,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
-    /// How the robot finds its way: signs (localize on the floor plan from what it senses), mapless (follow cues, no plan), explore (read no signs) or oracle (told its start).
-    #[arg(long, value_enum, default_value_t = Strategy::Signs)]
-    pub strategy: Strategy,
     /// Stop after this much simulated time, seconds; the report says `timeout`.
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
-    /// `signs` reads every board it meets, also once it is sure where it is (by default
-    /// it passes boards by when its belief holds one pose with probability >= 0.8).
-    #[arg(long)]
-    pub read_every_board: bool,
     /// Stop after this much wall-clock time, seconds (a slow VLM or camera cannot hold
     /// the run longer); the report says `wall_time_limit`.
     #[arg(long, default_value_t = 3600.0)]
@@ -73,16 +67,6 @@ pub struct MissionArgs {
     /// Behaviour tree (JSON); default: trees/default.json (embedded).
     #[arg(long)]
     pub tree: Option<PathBuf>,
-    /// Write the report (JSON) to FILE, or `-` for stdout.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
-    #[arg(long)]
-    pub render: Option<PathBuf>,
-    /// Draw how the belief narrowed, one panel per update, and the robot's own map
-    /// (.svg or .png).
-    #[arg(long)]
-    pub render_belief: Option<PathBuf>,
     /// Write a JSON-lines tick log (tick, action, status, halted).
     #[arg(long)]
     pub tick_log: Option<PathBuf>,
@@ -108,14 +92,14 @@ pub struct MissionArgs {
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     check_output_paths(&[
-        ("--report", &args.report),
-        ("--render", &args.render),
-        ("--render-belief", &args.render_belief),
+        ("--report", &args.outputs.report),
+        ("--render", &args.outputs.render),
+        ("--render-belief", &args.outputs.render_belief),
         ("--tick-log", &args.tick_log),
         ("--record", &args.record),
         ("--map-out", &args.map_out),
     ])?;
-    let loaded = load_map(args.map.as_deref())?;
+    let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
         Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
@@ -128,35 +112,30 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    const PERCEPTIONS: [&str; 7] = [
-        "oracle",
-        "recorded",
-        "noisy",
-        "noisy-uncalibrated",
-        "offline",
-        "vlm",
-        "rendered",
-    ];
-    if !PERCEPTIONS.contains(&args.perception.as_str()) {
-        return Err(BadInput(format!(
-            "unknown --perception {:?} (expected {})",
-            args.perception,
-            PERCEPTIONS.join(", ")
-        ))
-        .into());
-    }
-    let rendered = args.perception == "rendered";
+    let rendered = args.perception == PerceptionKind::Rendered;
     if !rendered && (args.parser.is_some() || args.frames.is_some()) {
         return Err(
             BadInput("--parser and --frames-dir go with --perception rendered".into()).into(),
         );
     }
     let parser = if rendered {
-        args.parser.clone().unwrap_or_else(|| "vlm".to_string())
+        args.parser.unwrap_or(PerceptionKind::Vlm)
     } else {
-        args.perception.clone()
+        args.perception
     };
-    if rendered && parser == "vlm" && args.vlm.endpoint.is_none() && args.vlm.vlm_config.is_none() {
+    if parser == PerceptionKind::Rendered {
+        return Err(BadInput(
+            "--parser rendered: rendered is the camera; the parser is vlm, offline, oracle, \
+             recorded, noisy or noisy-uncalibrated"
+                .into(),
+        )
+        .into());
+    }
+    if rendered
+        && parser == PerceptionKind::Vlm
+        && args.vlm.endpoint.is_none()
+        && args.vlm.vlm_config.is_none()
+    {
         return Err(BadInput(
             "--perception rendered parses crops with a VLM: give --endpoint (a local server, \
              e.g. `signnav vlm-replay --map MAP`) or --parser offline|oracle|recorded|noisy"
@@ -165,24 +144,25 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     let mut vlm_usage = None;
-    let perception: Box<dyn crate::sim::perception::PerceptionModel> = if parser == "vlm" {
-        let reader = args.vlm.reader()?;
-        vlm_usage = Some(reader.usage());
-        let places = plan.place_names();
-        Box::new(crate::sim::perception::VlmPerception {
-            prompt: args.vlm.prompt()?.fill(&places),
-            reader,
-            crop_width_px: 640,
-        })
-    } else {
-        let mut model = perception_by_name(&parser).map_err(BadInput)?;
-        model.know_places(&plan.place_names());
-        model
-    };
-    let goal_place =
-        crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
+    let perception: Box<dyn crate::sim::perception::PerceptionModel> =
+        if parser == PerceptionKind::Vlm {
+            let reader = args.vlm.reader()?;
+            vlm_usage = Some(reader.usage());
+            let places = plan.place_names();
+            Box::new(crate::sim::perception::VlmPerception {
+                prompt: args.vlm.prompt()?.fill(&places),
+                reader,
+                crop_width_px: 640,
+            })
+        } else {
+            let mut model = perception_model(parser).map_err(BadInput)?;
+            model.know_places(&plan.place_names());
+            model
+        };
+    let goal_place = crate::mission::resolve_goal(&plan, &args.place.goal)
+        .map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
-        report_goal_resolution(&plan, &args.goal, goal_place);
+        report_goal_resolution(&plan, &args.place.goal, goal_place);
     }
     let start_node = match args.start {
         Some(id) => plan
@@ -197,7 +177,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         None => crate::mission::default_start(&plan, goal_place).ok_or_else(|| {
             BadInput(format!(
                 "goal {:?} cannot be reached from any node",
-                args.goal
+                args.place.goal
             ))
         })?,
     };
@@ -206,17 +186,17 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         Some(h) => return Err(BadInput(format!("--heading-deg must be finite, got {h}")).into()),
         None => crate::mission::default_heading_rad(&plan, start_node),
     };
-    let mut config = MissionConfig::new(&args.goal, start_node);
-    config.keep_belief_snapshots = args.render_belief.is_some();
+    let mut config = MissionConfig::new(&args.place.goal, start_node);
+    config.keep_belief_snapshots = args.outputs.render_belief.is_some();
     config.seed = args.seed;
-    config.strategy = args.strategy;
+    config.strategy = args.way.strategy;
     config.perception = if rendered {
         format!("rendered+{parser}")
     } else {
-        args.perception.clone()
+        args.perception.to_string()
     };
     config.max_time_s = args.max_time_s;
-    if args.read_every_board {
+    if args.way.read_every_board {
         config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
     }
     config.max_wall_s = Some(args.max_wall_s);
@@ -265,11 +245,11 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         version: RECORDING_VERSION,
         source: "sim".into(),
         map: plan.name.clone(),
-        goal: args.goal.clone(),
+        goal: args.place.goal.clone(),
         start_node_id: plan.nodes[start_node].id,
         start_known: true,
         seed: args.seed,
-        strategy: args.strategy,
+        strategy: args.way.strategy,
         perception: config.perception.clone(),
         max_time_s: config.max_time_s,
         dt_s: config.dt_s,
@@ -304,10 +284,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     finish(
         &plan,
         outcome,
-        &args.report,
+        &args.outputs.report,
         Pictures {
-            mission: &args.render,
-            belief: &args.render_belief,
+            mission: &args.outputs.render,
+            belief: &args.outputs.render_belief,
         },
         &stream_errors,
         quiet,

@@ -13,6 +13,7 @@ mod replay;
 mod ros;
 #[cfg(feature = "ros")]
 mod ros_mission;
+mod shared_args;
 mod signs;
 #[cfg(feature = "ros")]
 mod sim_robot;
@@ -332,6 +333,13 @@ pub(crate) fn stop_on_signal() -> std::sync::Arc<std::sync::atomic::AtomicBool> 
 mod tests {
     use super::Cli;
     use clap::CommandFactory;
+
+    /// clap's own consistency checks on every subcommand (conflicting short flags, defaults
+    /// that are not possible values, flattened groups naming one flag twice...).
+    #[test]
+    fn verify_cli() {
+        Cli::command().debug_assert();
+    }
 
     /// Every flag and positional of every subcommand says what it is for.
     #[test]

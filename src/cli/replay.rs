@@ -12,6 +12,8 @@ use std::sync::Arc;
 
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
+    #[command(flatten)]
+    pub outputs: super::shared_args::ReportArgs,
     /// A recording written by `signnav mission --record`.
     pub file: PathBuf,
     /// Floor plan; default: `maps/<name>.geojson` for the map named in the recording, or the
@@ -21,15 +23,6 @@ pub struct ReplayArgs {
     /// Tree to replay instead of the recorded one.
     #[arg(long)]
     pub tree: Option<PathBuf>,
-    /// Write the replayed report (JSON) to FILE, or `-` for stdout.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// Draw the replayed mission (.svg or .png).
-    #[arg(long)]
-    pub render: Option<PathBuf>,
-    /// Draw how the replayed belief narrowed, and the robot's own map (.svg or .png).
-    #[arg(long)]
-    pub render_belief: Option<PathBuf>,
     /// Write a JSON-lines tick log of the replay (tick, simulated time, action, status).
     #[arg(long)]
     pub tick_log: Option<PathBuf>,
@@ -37,9 +30,9 @@ pub struct ReplayArgs {
 
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     check_output_paths(&[
-        ("--report", &args.report),
-        ("--render", &args.render),
-        ("--render-belief", &args.render_belief),
+        ("--report", &args.outputs.report),
+        ("--render", &args.outputs.render),
+        ("--render-belief", &args.outputs.render_belief),
         ("--tick-log", &args.tick_log),
     ])?;
     let file = std::fs::File::open(&args.file)
@@ -101,7 +94,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
     })?;
     let mut config = MissionConfig::new(&header.goal, start);
-    config.keep_belief_snapshots = args.render_belief.is_some();
+    config.keep_belief_snapshots = args.outputs.render_belief.is_some();
     config.start_known = header.start_known;
     config.seed = header.seed;
     config.strategy = header.strategy;
@@ -145,10 +138,10 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let outcome = finish(
         &plan,
         outcome,
-        &args.report,
+        &args.outputs.report,
         super::mission::Pictures {
-            mission: &args.render,
-            belief: &args.render_belief,
+            mission: &args.outputs.render,
+            belief: &args.outputs.render_belief,
         },
         &stream_errors,
         quiet,

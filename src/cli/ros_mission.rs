@@ -11,6 +11,7 @@ use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
 use crate::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
 use crate::ros::robot_world::{RosWorld, RosWorldSettings};
 use crate::ros::RosOptions;
+use crate::sim::perception::PerceptionKind;
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -18,32 +19,24 @@ use std::sync::Arc;
 
 #[derive(Args, Debug)]
 pub struct RosMissionArgs {
-    /// Floor plan (GeoJSON); default: the embedded hospital.
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// The place to go to, as a sign would name it.
-    #[arg(long, default_value = "Tower B")]
-    pub goal: String,
+    #[command(flatten)]
+    pub place: super::shared_args::MapGoalArgs,
+    #[command(flatten)]
+    pub way: super::shared_args::WayFindingArgs,
+    #[command(flatten)]
+    pub outputs: super::shared_args::ReportArgs,
     /// What parses the camera crops: offline (OCR, arrow and pictogram shapes, layout
     /// rules, on this machine with no network) or vlm (a VLM endpoint, or a `signnav
     /// vlm-replay` server answering by the crop's content). The robot reads pixels: the
     /// parsers that look up the floor plan's sign (oracle, recorded, noisy) are
     /// simulator-only.
-    #[arg(long, default_value = "vlm")]
-    pub parser: String,
+    #[arg(long, value_enum, default_value_t = PerceptionKind::Vlm)]
+    pub parser: PerceptionKind,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
-    /// How the robot finds its way: signs (localize on the floor plan from what it
-    /// senses), mapless (follow cues, no plan) or explore (read no signs).
-    #[arg(long, value_enum, default_value_t = Strategy::Signs)]
-    pub strategy: Strategy,
     /// Stop after this many seconds of the robot's time; the report says `timeout`.
     #[arg(long, default_value_t = 600.0)]
     pub max_time_s: f64,
-    /// `signs` reads every board it meets, also once it is sure where it is (by default
-    /// it passes boards by when its belief holds one pose with probability >= 0.8).
-    #[arg(long)]
-    pub read_every_board: bool,
     /// Camera height above the floor, metres (the camera looks level along base_link x).
     #[arg(long, default_value_t = 1.2)]
     pub camera_height_m: f64,
@@ -59,15 +52,6 @@ pub struct RosMissionArgs {
     /// Behaviour tree (JSON); default: trees/default.json (embedded).
     #[arg(long)]
     pub tree: Option<PathBuf>,
-    /// Write the report (JSON) to FILE, or `-` for stdout.
-    #[arg(long)]
-    pub report: Option<PathBuf>,
-    /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
-    #[arg(long)]
-    pub render: Option<PathBuf>,
-    /// Draw how the belief narrowed, and the robot's own map (.svg or .png).
-    #[arg(long)]
-    pub render_belief: Option<PathBuf>,
     /// Record what the robot perceived and did, for `signnav replay` offline.
     #[arg(long)]
     pub record: Option<PathBuf>,
@@ -86,12 +70,12 @@ pub struct RosMissionArgs {
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     super::mission::check_output_paths(&[
-        ("--report", &args.report),
-        ("--render", &args.render),
-        ("--render-belief", &args.render_belief),
+        ("--report", &args.outputs.report),
+        ("--render", &args.outputs.render),
+        ("--render-belief", &args.outputs.render_belief),
         ("--record", &args.record),
     ])?;
-    let loaded = load_map(args.map.as_deref())?;
+    let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
         Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
@@ -121,8 +105,8 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let placeholder_start = (0..plan.nodes.len())
         .find(|&n| plan.is_route_node(n))
         .ok_or_else(|| BadInput(format!("{} has no route node", loaded.label)))?;
-    crate::mission::resolve_goal(&plan, &args.goal).map_err(|e| BadInput(e.to_string()))?;
-    if args.strategy == Strategy::Oracle {
+    crate::mission::resolve_goal(&plan, &args.place.goal).map_err(|e| BadInput(e.to_string()))?;
+    if args.way.strategy == Strategy::Oracle {
         return Err(BadInput(
             "--strategy oracle is told where the robot starts, and a ROS mission is not: \
              use signs, mapless or explore"
@@ -130,7 +114,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         )
         .into());
     }
-    if args.parser != "vlm" && args.parser != "offline" {
+    if !args.parser.reads_pixels() {
         return Err(BadInput(format!(
             "--parser {}: a ROS mission reads each crop from its pixels, so the parser is \
              offline (on this machine, no network) or vlm (a VLM endpoint, or `signnav \
@@ -141,7 +125,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     let (perception, vlm_usage): (Box<dyn crate::sim::perception::PerceptionModel>, _) =
-        if args.parser == "offline" {
+        if args.parser == PerceptionKind::Offline {
             let model = crate::sim::perception::OfflinePerception::load(plan.place_names())
                 .map_err(|e| anyhow::anyhow!(e))?;
             (Box::new(model), None)
@@ -184,16 +168,16 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         crops_dir: args.crops.clone(),
         ..RosWorldSettings::default()
     };
-    let mut config = MissionConfig::new(&args.goal, placeholder_start);
-    config.keep_belief_snapshots = args.render_belief.is_some();
+    let mut config = MissionConfig::new(&args.place.goal, placeholder_start);
+    config.keep_belief_snapshots = args.outputs.render_belief.is_some();
     config.start_known = false;
-    config.strategy = args.strategy;
+    config.strategy = args.way.strategy;
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
     // On a robot the limit is wall time too: a tick that waits for a frame, a scan or the
     // reader lasts longer than its `dt_s`, so the tick count runs behind the clock.
     config.max_wall_s = Some(args.max_time_s);
-    if args.read_every_board {
+    if args.way.read_every_board {
         config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
     }
     config.record = args.record.is_some();
@@ -219,11 +203,11 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         version: RECORDING_VERSION,
         source: "ros".into(),
         map: plan.name.clone(),
-        goal: args.goal.clone(),
+        goal: args.place.goal.clone(),
         start_node_id: plan.nodes[placeholder_start].id,
         start_known: false,
         seed: 0,
-        strategy: args.strategy,
+        strategy: args.way.strategy,
         perception: config.perception.clone(),
         max_time_s: config.max_time_s,
         dt_s: config.dt_s,
@@ -277,10 +261,10 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     super::mission::finish(
         &plan,
         outcome,
-        &args.report,
+        &args.outputs.report,
         super::mission::Pictures {
-            mission: &args.render,
-            belief: &args.render_belief,
+            mission: &args.outputs.render,
+            belief: &args.outputs.render_belief,
         },
         &stream_errors,
         quiet,

@@ -482,23 +482,96 @@ impl PerceptionModel for OfflinePerception {
     }
 }
 
-/// The perception model named on the command line.
-pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
-    match name {
-        "oracle" => Ok(Box::new(OraclePerception)),
-        "recorded" => Ok(Box::new(RecordedPerception)),
-        "noisy" => Ok(Box::new(NoisyPerception {
+/// The perception models by the names the command line, reports and recordings use
+/// (`noisy-uncalibrated` for `NoisyUncalibrated`). `Rendered` is a camera, not a parser:
+/// frames are rendered and the real chain runs on them, the crops read by another kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum PerceptionKind {
+    /// Reads exactly the cues printed on the sign.
+    Oracle,
+    /// The sign's recorded reading (what a real parser read); fails on signs without one.
+    Recorded,
+    /// Errors drawn at the rates calibrated from Gemini-2.0-Flash's released answers.
+    Noisy,
+    /// Errors drawn at hand-set rates (for comparison with the calibrated ones).
+    NoisyUncalibrated,
+    /// The offline sign reader on the board as the camera would crop it (no network).
+    Offline,
+    /// A VLM endpoint (`--endpoint` or `--vlm-config`).
+    Vlm,
+    /// Rendered camera frames through the real chain; the crops read by `--parser`.
+    Rendered,
+}
+
+impl PerceptionKind {
+    pub const ALL: [PerceptionKind; 7] = [
+        PerceptionKind::Oracle,
+        PerceptionKind::Recorded,
+        PerceptionKind::Noisy,
+        PerceptionKind::NoisyUncalibrated,
+        PerceptionKind::Offline,
+        PerceptionKind::Vlm,
+        PerceptionKind::Rendered,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PerceptionKind::Oracle => "oracle",
+            PerceptionKind::Recorded => "recorded",
+            PerceptionKind::Noisy => "noisy",
+            PerceptionKind::NoisyUncalibrated => "noisy-uncalibrated",
+            PerceptionKind::Offline => "offline",
+            PerceptionKind::Vlm => "vlm",
+            PerceptionKind::Rendered => "rendered",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<PerceptionKind> {
+        PerceptionKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Whether the kind reads a crop's pixels (and so runs on a robot's camera).
+    pub fn reads_pixels(self) -> bool {
+        matches!(self, PerceptionKind::Offline | PerceptionKind::Vlm)
+    }
+}
+
+impl std::fmt::Display for PerceptionKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The simulated perception model of a kind. `vlm` needs an endpoint and `rendered` is a
+/// camera: both are built by the command line, and asking here for them is an error.
+pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>, String> {
+    match kind {
+        PerceptionKind::Oracle => Ok(Box::new(OraclePerception)),
+        PerceptionKind::Recorded => Ok(Box::new(RecordedPerception)),
+        PerceptionKind::Noisy => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::default(),
         })),
-        "noisy-uncalibrated" => Ok(Box::new(NoisyPerception {
+        PerceptionKind::NoisyUncalibrated => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::uncalibrated(),
         })),
-        "offline" => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
-        "vlm" => Err("vlm perception needs a VLM endpoint: build it with VlmPerception \
-                      (the CLI does so from --vlm-endpoint/--vlm-config)"
+        PerceptionKind::Offline => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
+        PerceptionKind::Vlm => Err("vlm perception needs a VLM endpoint: build it with \
+                                    VlmPerception (the CLI does so from --endpoint/--vlm-config)"
             .to_string()),
-        other => Err(format!(
-            "unknown perception {other:?} (expected oracle, recorded, noisy, noisy-uncalibrated, offline or vlm)"
+        PerceptionKind::Rendered => Err("rendered is a camera, not a parser: its crops are \
+                                         read by --parser"
+            .to_string()),
+    }
+}
+
+/// The perception model of a name (a recording's header, a report): as
+/// [`perception_model`], with an error naming every kind for a name that is none.
+pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
+    match PerceptionKind::from_name(name) {
+        Some(kind) => perception_model(kind),
+        None => Err(format!(
+            "unknown perception {name:?} (expected one of {})",
+            PerceptionKind::ALL.map(PerceptionKind::name).join(", ")
         )),
     }
 }

@@ -1,0 +1,118 @@
+//! Where a mission goes and, in the simulator, where it starts: the goal name resolved
+//! against the plan's places (suggestions for a misspelling, a refusal for a tie), the
+//! default start (the route node farthest from the goal) and heading.
+
+use super::MissionError;
+use crate::cue::{place_name_similarity, PLACE_MATCH_THRESHOLD};
+use crate::floorplan::FloorPlan;
+
+/// Resolves a goal name against the floor plan's places.
+pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError> {
+    match plan.find_place(goal) {
+        Some((p, score)) => {
+            // "Tower" matches "Tower A" and "Tower B" alike: refuse rather than pick one.
+            let mut rivals: Vec<String> = plan
+                .places
+                .iter()
+                .filter(|q| {
+                    crate::cue::normalize_place_name(&q.name)
+                        != crate::cue::normalize_place_name(&plan.places[p].name)
+                })
+                .filter(|q| {
+                    let s = std::iter::once(&q.name)
+                        .chain(&q.aliases)
+                        .map(|n| place_name_similarity(goal, n))
+                        .fold(0.0, f64::max);
+                    s >= PLACE_MATCH_THRESHOLD && s >= score - 0.02
+                })
+                .map(|q| q.name.clone())
+                .collect();
+            if score < 0.999 && !rivals.is_empty() {
+                rivals.insert(0, plan.places[p].name.clone());
+                rivals.sort();
+                rivals.dedup();
+                return Err(MissionError::AmbiguousGoal {
+                    goal: goal.to_string(),
+                    candidates: rivals,
+                });
+            }
+            Ok(p)
+        }
+        None => {
+            // A goal that starts the name of exactly one place is that place ("Visitor"
+            // for "Visitor Lift Lobby A"); of several, it is ambiguous ("Tower").
+            let key = crate::cue::normalize_place_name(goal);
+            if key.chars().count() >= 4 {
+                let mut starting: Vec<(usize, String)> = plan
+                    .places
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| {
+                        std::iter::once(&q.name)
+                            .chain(&q.aliases)
+                            .any(|n| crate::cue::normalize_place_name(n).starts_with(&key))
+                    })
+                    .map(|(i, q)| (i, q.name.clone()))
+                    .collect();
+                starting.sort_by(|a, b| a.1.cmp(&b.1));
+                starting.dedup_by(|a, b| {
+                    crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+                });
+                match starting.len() {
+                    0 => {}
+                    1 => return Ok(starting[0].0),
+                    _ => {
+                        return Err(MissionError::AmbiguousGoal {
+                            goal: goal.to_string(),
+                            candidates: starting.into_iter().map(|(_, n)| n).collect(),
+                        })
+                    }
+                }
+            }
+            // Suggestions by plain spelling ("Tower D" -> Tower A, B, C): the place-name
+            // match refuses names that differ in an identifier on purpose, which is what
+            // someone who mistyped one wants to see.
+            let mut scored: Vec<(f64, &str)> = plan
+                .places
+                .iter()
+                .map(|p| {
+                    let spelling = strsim::normalized_levenshtein(
+                        &key,
+                        &crate::cue::normalize_place_name(&p.name),
+                    );
+                    (
+                        spelling.max(place_name_similarity(goal, &p.name)),
+                        p.name.as_str(),
+                    )
+                })
+                .collect();
+            scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(b.1)));
+            scored.dedup_by(|a, b| a.1 == b.1);
+            Err(MissionError::UnknownGoal {
+                goal: goal.to_string(),
+                map: plan.name.clone(),
+                suggestions: scored.iter().take(3).map(|(_, n)| n.to_string()).collect(),
+            })
+        }
+    }
+}
+
+/// The route node farthest (walking) from the goal, ties by id: a fixed, far start.
+pub fn default_start(plan: &FloorPlan, goal_place: usize) -> Option<usize> {
+    let d = plan.distances_to(&plan.namesake_access_nodes(goal_place));
+    plan.route_nodes()
+        .filter(|&n| d[n].is_finite())
+        .max_by(|&a, &b| {
+            d[a].total_cmp(&d[b])
+                .then(plan.nodes[b].id.cmp(&plan.nodes[a].id))
+        })
+}
+
+/// Along the start node's first walkable edge (by id).
+pub fn default_heading_rad(plan: &FloorPlan, node: usize) -> f64 {
+    plan.outgoing_walkable(node)
+        .first()
+        .and_then(|&e| plan.edge_bearing_deg(e))
+        .unwrap_or(0.0)
+        .to_radians()
+}

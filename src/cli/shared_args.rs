@@ -1,0 +1,46 @@
+//! Argument groups several subcommands share (`#[command(flatten)]`), so a flag is spelled,
+//! defaulted and documented once: `mission` and `ros mission` take the same map, goal and
+//! way-finding flags, and those two and `replay` write the same report and pictures.
+
+use crate::mission::Strategy;
+use clap::Args;
+use std::path::PathBuf;
+
+/// The floor plan and the goal on it.
+#[derive(Args, Debug)]
+pub struct MapGoalArgs {
+    /// Floor plan (GeoJSON); default: the embedded hospital.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// The place to go to, as a sign would name it.
+    #[arg(long, default_value = "Tower B")]
+    pub goal: String,
+}
+
+/// How the robot finds its way.
+#[derive(Args, Debug)]
+pub struct WayFindingArgs {
+    /// signs (localize on the floor plan from what it senses), mapless (follow cues, no
+    /// plan), explore (read no signs) or oracle (told its start: the simulator only).
+    #[arg(long, value_enum, default_value_t = Strategy::Signs)]
+    pub strategy: Strategy,
+    /// `signs` reads every board it meets, also once it is sure where it is (by default
+    /// it passes boards by when its belief holds one pose with probability >= 0.8).
+    #[arg(long)]
+    pub read_every_board: bool,
+}
+
+/// The report and the pictures a mission (run, replayed or on a robot) writes at its end.
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Write the report (JSON) to FILE, or `-` for stdout.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Draw the floor plan, signs, trajectory and readings (.svg or .png).
+    #[arg(long)]
+    pub render: Option<PathBuf>,
+    /// Draw how the belief narrowed, one panel per update, and the robot's own map
+    /// (.svg or .png).
+    #[arg(long)]
+    pub render_belief: Option<PathBuf>,
+}

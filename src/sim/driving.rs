@@ -1,0 +1,174 @@
+//! How the simulated robot moves: along the plan's edges (taking an opening, time by
+//! each edge's travel), straight servo detours and the way back, with the odometry
+//! drifting by the sensor model as the true pose moves. Faults that stop or block a drive
+//! (`sim::faults`) are met here.
+
+use super::*;
+
+impl SimWorld {
+    /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
+    pub(super) fn move_to(&mut self, x_m: f64, y_m: f64, heading_rad: f64, level: i64) {
+        let step = self.pose.distance_to(x_m, y_m);
+        self.travelled_m += step;
+        let turn = wrap_rad(heading_rad - self.pose.heading_rad);
+        let (mut odo_step, mut odo_turn) = (step * self.odometry_scale, turn);
+        if let Some(noise) = self.config.odometry_noise {
+            odo_step += gaussian(&mut self.rng) * noise.distance_fraction * step;
+            odo_turn += gaussian(&mut self.rng) * noise.heading_deg_per_m.to_radians() * step;
+        }
+        self.odometry.heading_rad = wrap_rad(self.odometry.heading_rad + odo_turn);
+        self.odometry.x_m += odo_step * self.odometry.heading_rad.cos();
+        self.odometry.y_m += odo_step * self.odometry.heading_rad.sin();
+        // The robot knows the level changes it made (it rode the lift), not the level.
+        self.odometry.level = level - self.start_level;
+        self.pose = Pose2 {
+            x_m,
+            y_m,
+            heading_rad,
+            level,
+        };
+    }
+
+    pub(super) fn drive(&mut self, command: &MotionCommand, dt_s: f64) -> MotionStatus {
+        let reach_m = self.config.speed_mps * dt_s.max(0.0);
+        match *command {
+            MotionCommand::TakeOpening { opening, .. } => {
+                let edge = match self.handles.resolve(&self.on_graph, opening) {
+                    Ok(edge) => edge,
+                    Err(reason) => return MotionStatus::Blocked { reason },
+                };
+                let plan = Arc::clone(&self.plan);
+                let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {
+                    return MotionStatus::Blocked {
+                        reason: format!("opening {opening} is not walkable"),
+                    };
+                };
+                if self.close_corridor_if_due(edge) {
+                    return MotionStatus::Blocked {
+                        reason: format!(
+                            "the corridor through opening {opening} is closed (a fire door)"
+                        ),
+                    };
+                }
+                if self.config.blocked_edges.contains(&edge) {
+                    return MotionStatus::Blocked {
+                        reason: format!("the corridor through opening {opening} is blocked"),
+                    };
+                }
+                let along = match self.on_graph {
+                    PlanPosition::Edge { along_m, .. } => along_m,
+                    _ => 0.0,
+                };
+                // Time and distance run on the edge's travel (its cost where that is more
+                // than its length), so a lift with a cost but no length takes time, and
+                // SPL compares the same lengths (`FloorPlan::travel_m`).
+                let length = FloorPlan::travel_m(e).max(1e-6);
+                let geometric = polyline_length(&e.points);
+                let new_along = (along + reach_m).min(length);
+                let (p, bearing) = point_along(&e.points, new_along / length * geometric);
+                let end = self.plan.edge_end(edge);
+                let heading = if geometric > 0.05 {
+                    bearing
+                } else {
+                    self.pose.heading_rad
+                };
+                let level = if new_along >= length {
+                    self.plan.nodes[end].level
+                } else {
+                    self.pose.level
+                };
+                self.move_to(p[0], p[1], heading, level);
+                // Travel beyond the geometry (a lift's cost) is counted as it is spent, so a
+                // mission ending part-way along an edge counts the part it drove.
+                self.travelled_m += (new_along - along) * (1.0 - geometric / length).max(0.0);
+                if new_along >= length {
+                    self.on_graph = PlanPosition::Node(end);
+                    self.handles.moved_on();
+                    MotionStatus::Done {
+                        used_s: (length - along) / self.config.speed_mps,
+                    }
+                } else {
+                    self.on_graph = PlanPosition::Edge {
+                        edge,
+                        along_m: new_along,
+                    };
+                    self.handles.walk(opening, edge);
+                    MotionStatus::Running
+                }
+            }
+            MotionCommand::DriveToPose {
+                x_m,
+                y_m,
+                heading_rad,
+            } => {
+                if !(x_m.is_finite() && y_m.is_finite() && heading_rad.is_finite()) {
+                    return MotionStatus::Blocked {
+                        reason: "the target pose is not finite".into(),
+                    };
+                }
+                // The target is in the odometry frame: place it relative to where the robot
+                // believes it is, as a real controller driving on odometry would.
+                let rot = self.odometry.heading_rad - self.pose.heading_rad;
+                let (target_x, target_y) = self.map_from_odometry_xy(x_m, y_m);
+                if let Some(around) = self.on_graph.around(&self.plan) {
+                    self.rejoin_candidates =
+                        crate::sim::on_plan::rejoin_candidates(&self.plan, &around);
+                }
+                self.on_graph = PlanPosition::OffGraph;
+                self.handles.moved_on();
+                self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
+            }
+            MotionCommand::RejoinNearest => {
+                if let PlanPosition::Node(_) = self.on_graph {
+                    return MotionStatus::Done { used_s: 0.0 };
+                }
+                let nearest = crate::sim::on_plan::nearest_rejoin_node(
+                    &self.plan,
+                    &self.rejoin_candidates,
+                    &self.pose,
+                );
+                let Some(node) = nearest else {
+                    return MotionStatus::Blocked {
+                        reason: "no junction on this level to return to".into(),
+                    };
+                };
+                let n = self.plan.nodes[node].clone();
+                self.handles.moved_on();
+                let status = self.straight_line(n.x_m, n.y_m, None, reach_m);
+                if matches!(status, MotionStatus::Done { .. }) {
+                    self.on_graph = PlanPosition::Node(node);
+                } else {
+                    self.on_graph = PlanPosition::OffGraph;
+                }
+                status
+            }
+        }
+    }
+
+    fn straight_line(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        final_heading: Option<f64>,
+        reach_m: f64,
+    ) -> MotionStatus {
+        let remaining = self.pose.distance_to(x_m, y_m);
+        let heading = if remaining > 1e-6 {
+            (y_m - self.pose.y_m).atan2(x_m - self.pose.x_m)
+        } else {
+            self.pose.heading_rad
+        };
+        if remaining <= reach_m {
+            self.move_to(x_m, y_m, final_heading.unwrap_or(heading), self.pose.level);
+            MotionStatus::Done {
+                used_s: remaining / self.config.speed_mps,
+            }
+        } else {
+            let t = reach_m / remaining;
+            let nx = self.pose.x_m + t * (x_m - self.pose.x_m);
+            let ny = self.pose.y_m + t * (y_m - self.pose.y_m);
+            self.move_to(nx, ny, heading, self.pose.level);
+            MotionStatus::Running
+        }
+    }
+}
