@@ -5,6 +5,7 @@
 
 use super::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
 use super::RosError;
+use crate::geometry::{self, Map, Odom, Transform};
 use ros2_client::action::{
     ActionClientQosPolicies, ActionServerQosPolicies, AsyncActionServer, GoalEndStatus,
 };
@@ -75,9 +76,9 @@ fn action_type() -> ActionTypeName {
 pub struct NavState {
     /// The goal being driven to, `[x, y, yaw]` in the odom frame.
     pub target: Option<[f64; 3]>,
-    /// Where the odom frame sits in the map frame (`[x, y, yaw]`), when the robot knows
-    /// (the simulated robot does): goals in `map` are accepted then.
-    pub map_from_odom: Option<[f64; 3]>,
+    /// Where the odom frame sits in the map frame, when the robot knows (the simulated
+    /// robot does): goals in `map` are accepted then.
+    pub map_from_odom: Option<Transform<Map, Odom>>,
     pub goals_rejected: u64,
     /// The robot's pose in the odom frame, `[x, y, yaw]`.
     pub odom_pose: [f64; 3],
@@ -157,7 +158,9 @@ async fn serve(
         let target = match (goal.pose.header.frame_id.as_str(), map_from_odom) {
             ("odom" | "", _) => Some(given),
             ("map", Some(map_from_odom)) => {
-                Some(crate::geometry::to_child_frame(&map_from_odom, given))
+                let p = map_from_odom.inverse()
+                    * geometry::Pose::<Map>::new(given[0], given[1], given[2]);
+                Some([p.x_m(), p.y_m(), p.heading_rad()])
             }
             _ => None,
         };

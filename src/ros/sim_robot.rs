@@ -9,6 +9,7 @@ use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
+use crate::geometry::{self, Map, Odom, Robot, Transform};
 use crate::sim::camera_render::{CameraPose, SceneRenderer};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -190,11 +191,14 @@ pub fn run(
         .create_subscription::<String>(&level_request_topic, None)
         .map_err(dds)?;
     let nav = std::sync::Arc::new(std::sync::Mutex::new(super::navigate::NavState {
-        map_from_odom: Some([
-            settings.start.x_m,
-            settings.start.y_m,
-            settings.start.heading_rad,
-        ]),
+        map_from_odom: Some(
+            geometry::Pose::<Map>::new(
+                settings.start.x_m,
+                settings.start.y_m,
+                settings.start.heading_rad,
+            )
+            .as_origin_of(),
+        ),
         ..super::navigate::NavState::default()
     }));
     super::navigate::spawn_server(&mut node, "/navigate_to_pose", std::sync::Arc::clone(&nav))?;
@@ -239,7 +243,8 @@ pub fn run(
     };
     // The odom frame: origin and heading zero at the start (REP 105); a restarted
     // driver starts it afresh where the robot stands.
-    let mut map_from_odom = [pose.x_m, pose.y_m, pose.heading_rad];
+    let mut map_from_odom: Transform<Map, Odom> =
+        geometry::Pose::<Map>::new(pose.x_m, pose.y_m, pose.heading_rad).as_origin_of();
     super::navigate::lock(&nav).map_from_odom = Some(map_from_odom);
     let fault = settings.fault;
     // The fault's clock starts with the mission's first command.
@@ -279,25 +284,27 @@ pub fn run(
             {
                 // The wheels slipped: the odometry jumps 1 m to the left and 20 degrees
                 // while the robot stays where it is.
-                let odom = crate::geometry::to_child_frame(
-                    &map_from_odom,
-                    [pose.x_m, pose.y_m, pose.heading_rad],
-                );
-                let slipped = crate::geometry::to_parent_frame(
-                    &[odom[0], odom[1], odom[2]],
-                    [0.0, 1.0, 20f64.to_radians()],
-                );
+                let odom_from_robot: Transform<Odom, Robot> = (map_from_odom.inverse()
+                    * geometry::Pose::new(pose.x_m, pose.y_m, pose.heading_rad))
+                .as_origin_of();
+                let slipped =
+                    odom_from_robot * geometry::Pose::<Robot>::new(0.0, 1.0, 20f64.to_radians());
                 // The odom frame moves so that the true pose reads as `slipped`.
-                map_from_odom =
-                    crate::geometry::frame_placing([pose.x_m, pose.y_m, pose.heading_rad], slipped);
+                map_from_odom = Transform::placing(
+                    geometry::Pose::new(pose.x_m, pose.y_m, pose.heading_rad),
+                    slipped,
+                );
                 summary.odometry_slipped = true;
                 let mut s = super::navigate::lock(&nav);
                 s.map_from_odom = Some(map_from_odom);
             }
         }
         let dt = period.as_secs_f64();
-        let to_odom =
-            |x: f64, y: f64, yaw: f64| crate::geometry::to_child_frame(&map_from_odom, [x, y, yaw]);
+        let odom_from_map = map_from_odom.inverse();
+        let to_odom = |x: f64, y: f64, yaw: f64| {
+            let p = odom_from_map * geometry::Pose::<Map>::new(x, y, yaw);
+            [p.x_m(), p.y_m(), p.heading_rad()]
+        };
         let target = {
             let s = super::navigate::lock(&nav);
             s.target
@@ -465,7 +472,7 @@ pub fn run(
         summary.frames_published += 1;
         // The level state at 2 Hz, and at once when a ride starts or ends.
         if level_changed || tick % 5 == 0 {
-            let state = levels.state(plan, &pose, map_from_odom[2]);
+            let state = levels.state(plan, &pose, map_from_odom.yaw_rad());
             if let Ok(text) = serde_json::to_string(&state) {
                 level_state_pub
                     .publish(text)

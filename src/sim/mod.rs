@@ -19,7 +19,8 @@ pub use sensors::{OdometryNoise, OpeningSource, SensorNoise, Sensors};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
 use crate::geometry::{
-    bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Pose2,
+    bearing_difference_deg, point_along, polyline_length, segments_cross, wrap_rad, Map, Odom,
+    Pose, Pose2, Transform,
 };
 use crate::sim::on_plan::{OpeningHandles, PlanPosition};
 use crate::world::{
@@ -53,11 +54,10 @@ pub struct SimConfig {
     pub plane_noise_deg: f64,
     /// Edges (indices) that are physically blocked.
     pub blocked_edges: Vec<usize>,
-    /// Where the odometry frame sits in the map: `[x_m, y_m, yaw_rad]` of the odometry
-    /// origin; `None`: the start pose, as robots' odometry starts at zero. Odometry,
-    /// sightings and openings are reported in that frame, so a robot with an unknown
-    /// start cannot read its map pose off them.
-    pub map_from_odom: Option<[f64; 3]>,
+    /// Where the odometry frame sits in the map at the start; `None`: at the start pose,
+    /// as robots' odometry starts at zero. Odometry, sightings and openings are reported
+    /// in that frame, so a robot with an unknown start cannot read its map pose off them.
+    pub map_from_odom: Option<Transform<Map, Odom>>,
     /// A robot fault and when it strikes (`sim::faults`); `None`: nothing breaks.
     pub fault: Option<faults::RobotFault>,
 }
@@ -147,9 +147,8 @@ impl SimWorld {
         };
         let map_from_odom = config
             .map_from_odom
-            .unwrap_or([pose.x_m, pose.y_m, pose.heading_rad]);
-        let mut odometry = odom_from_map_pose(&map_from_odom, &pose);
-        odometry.level = 0;
+            .unwrap_or_else(|| Pose::<Map>::of(&pose).as_origin_of());
+        let odometry = (map_from_odom.inverse() * Pose::of(&pose)).on_level(0);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let odometry_scale = match config.odometry_noise {
             Some(noise) if noise.scale_bias > 0.0 => 1.0 + gaussian(&mut rng) * noise.scale_bias,
@@ -385,15 +384,15 @@ impl SimWorld {
         })
     }
 
+    /// Where the (drifting) odometry frame sits in the map now, by where the robot truly
+    /// is and where its odometry says it is.
+    fn map_from_odometry(&self) -> Transform<Map, Odom> {
+        Transform::placing(Pose::of(&self.pose), Pose::of(&self.odometry))
+    }
+
     /// A point of the odometry frame in the map frame, by where the robot truly is.
     fn map_from_odometry_xy(&self, x_m: f64, y_m: f64) -> (f64, f64) {
-        let rot = self.odometry.heading_rad - self.pose.heading_rad;
-        let (dx, dy) = (x_m - self.odometry.x_m, y_m - self.odometry.y_m);
-        let (c, s) = (rot.cos(), rot.sin());
-        (
-            self.pose.x_m + c * dx + s * dy,
-            self.pose.y_m - s * dx + c * dy,
-        )
+        self.map_from_odometry().point(x_m, y_m)
     }
 
     /// Boards in view, identified by their floor-plan sign id (the tracker renames them).
@@ -432,15 +431,15 @@ impl SimWorld {
             ];
             // The plane is measured from the robot: relative to the true pose, placed at the
             // same offset from the odometry pose.
-            let (dx, dy) = (map_c[0] - self.pose.x_m, map_c[1] - self.pose.y_m);
-            let rot = self.odometry.heading_rad - self.pose.heading_rad;
+            let odom_from_map = self.map_from_odometry().inverse();
+            let (cx, cy) = odom_from_map.point(map_c[0], map_c[1]);
             let c = [
-                self.odometry.x_m + dx * rot.cos() - dy * rot.sin(),
-                self.odometry.y_m + dx * rot.sin() + dy * rot.cos(),
+                cx,
+                cy,
                 sign.height_m + gaussian(&mut self.rng) * self.config.plane_noise_m,
             ];
             // Facing in the odometry frame: the map facing turned as odometry is turned.
-            let facing = sign.facing_deg.to_radians() + normal_error + rot;
+            let facing = sign.facing_deg.to_radians() + normal_error + odom_from_map.yaw_rad();
             out.push(SignSighting {
                 track_id: sign.id,
                 distance_m: view.distance_m,
@@ -591,18 +590,6 @@ impl World for SimWorld {
                 travelled_m: Some(self.travelled_m),
             },
         }
-    }
-}
-
-/// The odometry-frame pose of a map-frame pose.
-fn odom_from_map_pose(map_from_odom: &[f64; 3], p: &Pose2) -> Pose2 {
-    let [x_m, y_m, heading_rad] =
-        crate::geometry::to_child_frame(map_from_odom, [p.x_m, p.y_m, p.heading_rad]);
-    Pose2 {
-        x_m,
-        y_m,
-        heading_rad,
-        level: p.level,
     }
 }
 

@@ -1,8 +1,12 @@
-//! Planar geometry in the map frame: x east, y north, angles counter-clockwise from +x.
+//! Planar geometry: poses and transforms typed by their frame (`Pose<Map>`, `Pose<Odom>`,
+//! `Transform<Map, Odom>` is `map_from_odom`), angles, segments and polylines. The map frame
+//! has x east, y north, angles counter-clockwise from +x.
 
 use serde::{Deserialize, Serialize};
 
-/// A robot pose in the map frame (`map_from_robot`), with its floor level.
+/// A robot pose with its floor level, in the frame its name says (`pose` of the world
+/// truth is in the map frame, `odometry` in the odometry frame, its level counting the
+/// level changes made). For arithmetic between frames use [`Pose`] and [`Transform`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Pose2 {
     pub x_m: f64,
@@ -17,40 +21,166 @@ impl Pose2 {
     }
 }
 
-/// A planar rigid transform `[x_m, y_m, yaw_rad]`: where a child frame's origin and x
-/// axis sit in its parent (`map_from_odom`, for example).
-pub type Transform2 = [f64; 3];
+/// The frames a planar pose or transform is in, as types: a `Pose<Map>` cannot be handed
+/// where a `Pose<Odom>` is wanted, and `map_from_odom * pose_in_odom` is a `Pose<Map>`.
+pub trait Frame: Copy + Clone + std::fmt::Debug + PartialEq {}
 
-/// `[x, y, yaw]` in the child frame -> the same pose in the parent frame.
-pub fn to_parent_frame(parent_from_child: &Transform2, child: [f64; 3]) -> [f64; 3] {
-    let [tx, ty, yaw] = *parent_from_child;
-    let (c, s) = (yaw.cos(), yaw.sin());
-    [
-        tx + c * child[0] - s * child[1],
-        ty + s * child[0] + c * child[1],
-        wrap_rad(child[2] + yaw),
-    ]
+/// The floor plan's frame: metres, x east, y north, angles counter-clockwise from +x.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Map;
+impl Frame for Map {}
+
+/// The odometry frame the core works in: where the robot started (or where its odometry
+/// was re-anchored), drifting with the wheels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Odom;
+impl Frame for Odom {}
+
+/// The robot's own frame (`base_link`): x ahead, y to its left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robot;
+impl Frame for Robot {}
+
+/// A planar pose (position and heading) in frame `F`, on `nalgebra::Isometry2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose<F: Frame> {
+    isometry: nalgebra::Isometry2<f64>,
+    frame: std::marker::PhantomData<F>,
 }
 
-/// `[x, y, yaw]` in the parent frame -> the same pose in the child frame.
-pub fn to_child_frame(parent_from_child: &Transform2, parent: [f64; 3]) -> [f64; 3] {
-    let [tx, ty, yaw] = *parent_from_child;
-    let (dx, dy) = (parent[0] - tx, parent[1] - ty);
-    let (c, s) = (yaw.cos(), yaw.sin());
-    [c * dx + s * dy, -s * dx + c * dy, wrap_rad(parent[2] - yaw)]
+impl<F: Frame> Pose<F> {
+    pub fn new(x_m: f64, y_m: f64, heading_rad: f64) -> Pose<F> {
+        Pose {
+            isometry: nalgebra::Isometry2::new(nalgebra::Vector2::new(x_m, y_m), heading_rad),
+            frame: std::marker::PhantomData,
+        }
+    }
+
+    /// A [`Pose2`]'s position and heading (its level is not part of a planar frame),
+    /// declared to be in `F`.
+    pub fn of(pose: &Pose2) -> Pose<F> {
+        Pose::new(pose.x_m, pose.y_m, pose.heading_rad)
+    }
+
+    pub fn x_m(&self) -> f64 {
+        self.isometry.translation.x
+    }
+
+    pub fn y_m(&self) -> f64 {
+        self.isometry.translation.y
+    }
+
+    /// In (-pi, pi].
+    pub fn heading_rad(&self) -> f64 {
+        self.isometry.rotation.angle()
+    }
+
+    /// The transform from the frame `G` whose origin and x axis are this pose
+    /// (`odom_from_robot` of the robot's pose in odom).
+    pub fn as_origin_of<G: Frame>(&self) -> Transform<F, G> {
+        Transform {
+            isometry: self.isometry,
+            frames: std::marker::PhantomData,
+        }
+    }
+
+    /// As a [`Pose2`] on `level`.
+    pub fn on_level(&self, level: i64) -> Pose2 {
+        Pose2 {
+            x_m: self.x_m(),
+            y_m: self.y_m(),
+            heading_rad: self.heading_rad(),
+            level,
+        }
+    }
 }
 
-/// The `parent_from_child` transform under which `child` (a pose in the child frame)
-/// is `parent` (the same pose in the parent frame): how to re-anchor a frame that jumped,
-/// such as an odometry frame restarted at zero.
-pub fn frame_placing(parent: [f64; 3], child: [f64; 3]) -> Transform2 {
-    let yaw = wrap_rad(parent[2] - child[2]);
-    let (c, s) = (yaw.cos(), yaw.sin());
-    [
-        parent[0] - (c * child[0] - s * child[1]),
-        parent[1] - (s * child[0] + c * child[1]),
-        yaw,
-    ]
+/// A planar rigid transform `To <- From` (`Transform<Map, Odom>` is `map_from_odom`):
+/// where `From`'s origin and x axis sit in `To`. Applied to a pose or a point in `From`
+/// with `*`, composed with `*` (`map_from_odom * odom_from_driver`), inverted to the other
+/// way round.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform<To: Frame, From: Frame> {
+    isometry: nalgebra::Isometry2<f64>,
+    frames: std::marker::PhantomData<(To, From)>,
+}
+
+impl<To: Frame, From: Frame> Transform<To, From> {
+    /// `From`'s origin at `(x_m, y_m)` of `To`, its x axis turned `yaw_rad` from `To`'s.
+    pub fn new(x_m: f64, y_m: f64, yaw_rad: f64) -> Transform<To, From> {
+        Transform {
+            isometry: nalgebra::Isometry2::new(nalgebra::Vector2::new(x_m, y_m), yaw_rad),
+            frames: std::marker::PhantomData,
+        }
+    }
+
+    pub fn identity() -> Transform<To, From> {
+        Transform::new(0.0, 0.0, 0.0)
+    }
+
+    /// The transform under which `from` (a pose in `From`) is `to` (the same pose in
+    /// `To`): how to re-anchor a frame that jumped, such as an odometry restarted at zero,
+    /// or where a drifting odometry frame sits by the robot's true pose.
+    pub fn placing(to: Pose<To>, from: Pose<From>) -> Transform<To, From> {
+        Transform {
+            isometry: to.isometry * from.isometry.inverse(),
+            frames: std::marker::PhantomData,
+        }
+    }
+
+    pub fn inverse(&self) -> Transform<From, To> {
+        Transform {
+            isometry: self.isometry.inverse(),
+            frames: std::marker::PhantomData,
+        }
+    }
+
+    pub fn x_m(&self) -> f64 {
+        self.isometry.translation.x
+    }
+
+    pub fn y_m(&self) -> f64 {
+        self.isometry.translation.y
+    }
+
+    /// In (-pi, pi].
+    pub fn yaw_rad(&self) -> f64 {
+        self.isometry.rotation.angle()
+    }
+
+    /// A point of `From` in `To`.
+    pub fn point(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        let p = self.isometry * nalgebra::Point2::new(x_m, y_m);
+        (p.x, p.y)
+    }
+
+    /// A direction of `From` (a vector, not turned by the translation) in `To`.
+    pub fn direction(&self, x: f64, y: f64) -> (f64, f64) {
+        let v = self.isometry.rotation * nalgebra::Vector2::new(x, y);
+        (v.x, v.y)
+    }
+}
+
+impl<To: Frame, From: Frame> std::ops::Mul<Pose<From>> for Transform<To, From> {
+    type Output = Pose<To>;
+    fn mul(self, pose: Pose<From>) -> Pose<To> {
+        Pose {
+            isometry: self.isometry * pose.isometry,
+            frame: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<To: Frame, Via: Frame, From: Frame> std::ops::Mul<Transform<Via, From>>
+    for Transform<To, Via>
+{
+    type Output = Transform<To, From>;
+    fn mul(self, inner: Transform<Via, From>) -> Transform<To, From> {
+        Transform {
+            isometry: self.isometry * inner.isometry,
+            frames: std::marker::PhantomData,
+        }
+    }
 }
 
 /// Wraps an angle to (-180, 180] degrees.
@@ -140,22 +270,39 @@ pub fn ray_segment(ox: f64, oy: f64, d: [f64; 2], a: [f64; 2], b: [f64; 2]) -> O
 #[cfg(test)]
 mod tests {
 
+    use super::*;
+
     #[test]
-    fn frame_transforms_invert_each_other() {
-        let map_from_odom = [55.0, 60.0, 1.2];
-        let odom = [2.0, -1.0, 0.4];
-        let map = to_parent_frame(&map_from_odom, odom);
-        let back = to_child_frame(&map_from_odom, map);
-        for (a, b) in odom.iter().zip(back) {
-            assert!((a - b).abs() < 1e-12, "{odom:?} {back:?}");
-        }
+    fn frame_transforms_invert_and_compose() {
+        let map_from_odom = Transform::<Map, Odom>::new(55.0, 60.0, 1.2);
+        let odom = Pose::<Odom>::new(2.0, -1.0, 0.4);
+        let map: Pose<Map> = map_from_odom * odom;
+        let back: Pose<Odom> = map_from_odom.inverse() * map;
+        assert!((back.x_m() - 2.0).abs() < 1e-12 && (back.y_m() + 1.0).abs() < 1e-12);
+        assert!((back.heading_rad() - 0.4).abs() < 1e-12);
         // The odom origin is the transform's position; its x axis points along its yaw.
-        assert_eq!(to_parent_frame(&map_from_odom, [0.0; 3])[..2], [55.0, 60.0]);
-        let ahead = to_parent_frame(&map_from_odom, [1.0, 0.0, 0.0]);
-        assert!((ahead[0] - (55.0 + 1.2f64.cos())).abs() < 1e-12);
+        let origin = map_from_odom * Pose::<Odom>::new(0.0, 0.0, 0.0);
+        assert!((origin.x_m() - 55.0).abs() < 1e-12 && (origin.y_m() - 60.0).abs() < 1e-12);
+        let (ax, ay) = map_from_odom.point(1.0, 0.0);
+        assert!((ax - (55.0 + 1.2f64.cos())).abs() < 1e-12);
+        assert!((ay - (60.0 + 1.2f64.sin())).abs() < 1e-12);
+        // Headings wrap into (-pi, pi].
+        let turned = Transform::<Map, Odom>::new(0.0, 0.0, 3.0) * Pose::<Odom>::new(0.0, 0.0, 3.0);
+        assert!((turned.heading_rad() - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
+        // Composing with the inverse is the identity.
+        let id: Transform<Map, Map> = map_from_odom * map_from_odom.inverse();
+        assert!(id.x_m().abs() < 1e-12 && id.y_m().abs() < 1e-12 && id.yaw_rad().abs() < 1e-12);
     }
 
-    use super::*;
+    #[test]
+    fn placing_puts_the_pose_where_it_is_seen() {
+        let seen_in_map = Pose::<Map>::new(10.0, 4.0, -0.5);
+        let odometry = Pose::<Odom>::new(3.0, 1.0, 0.25);
+        let map_from_odom = Transform::placing(seen_in_map, odometry);
+        let placed = map_from_odom * odometry;
+        assert!((placed.x_m() - 10.0).abs() < 1e-12 && (placed.y_m() - 4.0).abs() < 1e-12);
+        assert!((placed.heading_rad() + 0.5).abs() < 1e-12);
+    }
 
     #[test]
     fn wrapping() {

@@ -3,7 +3,7 @@
 
 use super::RosWorld;
 use crate::camera::CameraIntrinsics;
-use crate::geometry::Pose2;
+use crate::geometry::{Pose, Pose2, Transform};
 use crate::perception::plane::DepthImage;
 use crate::ros::msgs::{Image, LaserScan};
 use std::time::{Duration, Instant};
@@ -103,7 +103,7 @@ impl RosWorld {
                     // robot stands where it last was, so the frame is re-anchored there
                     // and everything kept in it (junctions, boards, plates) stays true.
                     self.odometry_correction =
-                        crate::geometry::frame_placing([last.x_m, last.y_m, last.heading_rad], raw);
+                        Transform::placing(Pose::of(&last), Pose::new(raw[0], raw[1], raw[2]));
                     self.stats.odometry_resets += 1;
                     tracing::warn!(
                         "the odometry jumped {jump_m:.1} m after {:.1} s of silence: taken for \
@@ -113,14 +113,7 @@ impl RosWorld {
                 }
             }
             self.last_odometry_raw = Some((raw, now));
-            let [x_m, y_m, heading_rad] =
-                crate::geometry::to_parent_frame(&self.odometry_correction, raw);
-            let pose = Pose2 {
-                x_m,
-                y_m,
-                heading_rad,
-                level: 0,
-            };
+            let pose = (self.odometry_correction * Pose::new(raw[0], raw[1], raw[2])).on_level(0);
             self.stats.odometry_received += 1;
             if let Some(last) = self.odometry {
                 let step = last.distance_to(pose.x_m, pose.y_m);

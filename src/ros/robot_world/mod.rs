@@ -39,7 +39,7 @@ pub use motion::servo_twist;
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
 use crate::camera::CameraIntrinsics;
-use crate::geometry::Pose2;
+use crate::geometry::{Odom, Pose2, Transform};
 use crate::perception::detect::BoardGrouping;
 use crate::perception::trigger::SignTrigger;
 use crate::sim::perception::PerceptionModel;
@@ -48,6 +48,13 @@ use ros2_client::{Node, Publisher, QosProfile, Subscription};
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+
+/// The frame of the odometry as the robot's driver sends it: the odometry frame until the
+/// driver restarts and begins again at zero, after which `odometry_correction` maps it
+/// back to where the robot was.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriverOdom;
+impl crate::geometry::Frame for DriverOdom {}
 
 #[derive(Clone, Debug)]
 pub struct RosWorldSettings {
@@ -205,7 +212,7 @@ pub struct RosWorld {
     /// The last odometry message as sent, and when it came; the correction that
     /// re-anchors an odometry restarted at zero (identity until one is).
     last_odometry_raw: Option<([f64; 3], Instant)>,
-    odometry_correction: crate::geometry::Transform2,
+    odometry_correction: Transform<Odom, DriverOdom>,
     /// Where the robot is as its own sensors tell it (never a floor-plan position).
     whereabouts: motion::Whereabouts,
     next_handle: u64,
@@ -350,7 +357,7 @@ impl RosWorld {
             odometry_history: VecDeque::new(),
             odometry: None,
             last_odometry_raw: None,
-            odometry_correction: [0.0, 0.0, 0.0],
+            odometry_correction: Transform::identity(),
             whereabouts: motion::Whereabouts::Junction {
                 at_m: [0.0, 0.0],
                 shown: None,

@@ -18,7 +18,7 @@
 
 use crate::cue::{Cue, Direction};
 use crate::floorplan::FloorPlan;
-use crate::geometry::{bearing_difference_deg, wrap_deg};
+use crate::geometry::{bearing_difference_deg, wrap_deg, Map, Odom, Transform};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -201,12 +201,11 @@ impl Belief {
                 if p < 1e-12 {
                     continue;
                 }
-                let yaw = Self::yaw_deg(b).to_radians();
-                let (c, s) = (yaw.cos(), yaw.sin());
-                let u = [
-                    c * odom_delta[0] - s * odom_delta[1],
-                    s * odom_delta[0] + c * odom_delta[1],
-                ];
+                // The hypothesis's map_from_odom turns the odometry's motion into the map.
+                let map_from_odom =
+                    Transform::<Map, Odom>::new(0.0, 0.0, Self::yaw_deg(b).to_radians());
+                let (ux, uy) = map_from_odom.direction(odom_delta[0], odom_delta[1]);
+                let u = [ux, uy];
                 for &q in &self.near[r] {
                     let m = &self.plan.nodes[self.route[q]];
                     if m.level - n.level != level_change {
