@@ -9,7 +9,8 @@ arrows are true, or lists chosen place names whose directions this script comput
 shortest walkable paths. `signnav map check` verifies every cue against the graph.
 
 Run from the repository root: python3 scripts/build_maps.py
-Needs ../shared/datasets/sign-understanding for the real boards.
+The real boards come from fixtures/sign-understanding (the dataset's annotations and
+released readings, copied into the repository); SIGN_UNDERSTANDING_DIR points elsewhere.
 """
 import ast
 import heapq
@@ -18,7 +19,7 @@ import math
 import os
 import sys
 
-DATA = os.path.join("..", "shared", "datasets", "sign-understanding")
+DATA = os.environ.get("SIGN_UNDERSTANDING_DIR", os.path.join("fixtures", "sign-understanding"))
 
 SECTORS = ["straight", "straight-left", "left", "back-left", "back", "back-right", "right", "straight-right"]
 

@@ -155,11 +155,11 @@ pub fn run_episodes_costed(
         Some(parser) => (true, parser),
         None => (false, perception),
     };
-    perception_by_name(parser)?;
+    perception_by_name(parser).map_err(|e| e.to_string())?;
     episodes
         .par_iter()
         .map(|e| {
-            let mut perception_model = perception_by_name(parser)?;
+            let mut perception_model = perception_by_name(parser).map_err(|e| e.to_string())?;
             perception_model.know_places(&plan.place_names());
             let heading = default_heading_rad(plan, e.start_node);
             let mut sim_config = SimConfig::default();

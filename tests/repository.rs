@@ -227,3 +227,34 @@ fn only_the_command_line_reaches_the_ros_bridge_and_the_pictures() {
     }
     assert!(checked > 50, "only {checked} file/rule pairs checked");
 }
+
+/// A source file over 600 lines says in its header why it is long (ARCHITECTURE.md):
+/// long files are split along what they own, or keep a reason that a reader can judge.
+#[test]
+fn every_long_source_file_says_why_in_its_header() {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    rust_files(&root().join("crates"), &mut files);
+    let mut long = 0;
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        if text.lines().count() <= 600 {
+            continue;
+        }
+        long += 1;
+        let header: String = text
+            .lines()
+            .take_while(|l| l.starts_with("//!"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(
+            header.contains("Long because"),
+            "{} has {} lines and its header does not say why (\"Long because ...\")",
+            file.strip_prefix(root()).unwrap_or(file).display(),
+            text.lines().count()
+        );
+    }
+    assert!(files.len() > 50, "only {} files found", files.len());
+    // There are such files today, so the check is exercised.
+    assert!(long > 0);
+}

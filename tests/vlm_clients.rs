@@ -724,6 +724,10 @@ fn settings_that_cannot_be_durations_are_refused_by_name() {
         ),
     ] {
         let err = config.validate().unwrap_err();
-        assert!(err.contains(name), "{name}: {err}");
+        assert!(
+            matches!(err, signnav::perception::vlm::VlmConfigError::Invalid(_)),
+            "{name}: {err:?}"
+        );
+        assert!(err.to_string().contains(name), "{name}: {err}");
     }
 }

@@ -1,4 +1,7 @@
 //! `signnav bench`: navigation benchmark over maps and strategies.
+//!
+//! Long because the benchmark's flags, its two modes (maps, generated buildings) and the
+//! table and picture outputs share one set of arguments; the episode logic is in `bench`.
 
 use super::{write_output, BadInput, Outcome};
 use crate::bench::{

@@ -43,7 +43,7 @@ pub struct DetectArgs {
     pub out: PathBuf,
 }
 
-pub fn run(args: DetectArgs) -> anyhow::Result<Outcome> {
+pub fn run(args: DetectArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut detector: Box<dyn SignDetector> = match args.detector {
         DetectorKind::Builtin => Box::new(BoardDetector::new(
             OcrEngine::load(&models_dir()).context("loading the OCR models")?,
@@ -68,7 +68,14 @@ pub fn run(args: DetectArgs) -> anyhow::Result<Outcome> {
     // its reason, and the command exits 1 if any image failed.
     let mut out = Vec::new();
     let mut failed = 0usize;
+    // A VLM or ONNX batch can take minutes: show how far it is (not for one or two images).
+    let bar = super::progress_bar(
+        args.images.len() as u64,
+        "images",
+        quiet || args.images.len() < 3,
+    );
     for path in &args.images {
+        bar.inc(1);
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -86,10 +93,11 @@ pub fn run(args: DetectArgs) -> anyhow::Result<Outcome> {
             }
             Err(e) => {
                 failed += 1;
-                eprintln!("error: {}: {e:#}", path.display());
+                bar.suspend(|| eprintln!("error: {}: {e:#}", path.display()));
             }
         }
     }
+    bar.finish_and_clear();
     super::write_output(&args.out, &serde_json::to_string_pretty(&out)?)?;
     if failed > 0 {
         eprintln!(

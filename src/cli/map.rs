@@ -97,7 +97,7 @@ impl SignageFaultArgs {
             contradictory: self.contradictory,
             occluded: self.occluded,
         };
-        faults.validate().map_err(BadInput)?;
+        faults.validate().map_err(|e| BadInput(e.to_string()))?;
         Ok(faults)
     }
 }

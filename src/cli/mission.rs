@@ -155,7 +155,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 crop_width_px: 640,
             })
         } else {
-            let mut model = perception_model(parser).map_err(BadInput)?;
+            let mut model = perception_model(parser).map_err(|e| BadInput(e.to_string()))?;
             model.know_places(&plan.place_names());
             model
         };

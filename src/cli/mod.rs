@@ -163,7 +163,7 @@ pub fn main() -> ExitCode {
             Ok(Outcome::Success)
         }
         Command::Ocr(args) => ocr::run(args),
-        Command::Detect(args) => detect::run(args),
+        Command::Detect(args) => detect::run(args, cli.quiet),
         Command::Trigger(args) => trigger::run(args),
         Command::TriggerBench(args) => trigger_bench::run(args, cli.quiet),
         Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),

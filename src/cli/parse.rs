@@ -43,7 +43,7 @@ pub struct VlmArgs {
 impl VlmArgs {
     pub fn config(&self) -> Result<VlmConfig, BadInput> {
         let mut config = match &self.vlm_config {
-            Some(path) => VlmConfig::load(path).map_err(BadInput)?,
+            Some(path) => VlmConfig::load(path).map_err(|e| BadInput(e.to_string()))?,
             None => VlmConfig::default(),
         };
         if let Some(api) = self.vlm {
@@ -67,13 +67,13 @@ impl VlmArgs {
         if let Some(t) = self.timeout_s {
             config.timeout_s = t;
         }
-        config.validate().map_err(BadInput)?;
+        config.validate().map_err(|e| BadInput(e.to_string()))?;
         Ok(config)
     }
 
     pub fn prompt(&self) -> Result<PromptTemplate, BadInput> {
         match &self.prompt {
-            Some(path) => PromptTemplate::load(path).map_err(BadInput),
+            Some(path) => PromptTemplate::load(path).map_err(|e| BadInput(e.to_string())),
             None => Ok(PromptTemplate::builtin()),
         }
     }

@@ -44,6 +44,8 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     // with a little sway; every fourth approach looks away at the wall instead.
     let mut frames = Vec::with_capacity(args.frames);
     let mut board = 0usize;
+    // Three passes over the frames (render, trigger, plain OCR), each with its bar.
+    let bar = super::progress_bar(args.frames as u64, "frames rendered", quiet);
     while frames.len() < args.frames && !plan.signs.is_empty() {
         let sign = &plan.signs[board % plan.signs.len()];
         let f = sign.facing_deg.to_radians();
@@ -66,6 +68,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 height_m: 1.2,
             };
             frames.push(renderer.render(&plan, &k, &camera, &[]).rgb);
+            bar.inc(1);
         }
         board += 1;
     }
@@ -92,8 +95,11 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut latencies = Vec::with_capacity(frames.len());
     let (mut det_ms, mut rec_ms) = (Vec::new(), Vec::new());
     let (mut fired, mut recognized, mut reused) = (0, 0, 0);
+    bar.finish_and_clear();
+    let bar = super::progress_bar(frames.len() as u64, "frames through the trigger", quiet);
     let wall = Instant::now();
     for frame in &frames {
+        bar.inc(1);
         let d = trigger.decide(frame)?;
         latencies.push(d.total_ms);
         det_ms.push(d.det_ms);
@@ -105,13 +111,17 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let trigger_s = wall.elapsed().as_secs_f64();
     let mut ocr = OcrEngine::load(&dir)?;
     let mut baseline = Vec::with_capacity(frames.len());
+    bar.finish_and_clear();
+    let bar = super::progress_bar(frames.len() as u64, "frames through plain OCR", quiet);
     let wall = Instant::now();
     for frame in &frames {
+        bar.inc(1);
         let started = Instant::now();
         ocr.read(frame)?;
         baseline.push(started.elapsed().as_secs_f64() * 1e3);
     }
     let baseline_s = wall.elapsed().as_secs_f64();
+    bar.finish_and_clear();
     let summary = serde_json::json!({
         "frames": frames.len(),
         "width": k.width_px,

@@ -9,7 +9,10 @@
 //! width are batched and padded, and the per-step arg-max is collapsed (class 0 blank,
 //! the last class a space).
 //!
-//! Model facts: `../shared/DESIGN.md`; files from `scripts/fetch_models.sh`.
+//! The model files (names, sources, sha256) come from `scripts/fetch_models.sh`.
+//!
+//! Long because detection, strip batching, CTC decoding and the arrow characters are one
+//! engine whose tests need all of it.
 
 use crate::onnx_runtime::{load_session, required_file, OnnxError};
 use image::RgbImage;

@@ -9,6 +9,9 @@
 //! a plain corridor: not exactly two ways, or two that are not roughly opposite. A very
 //! wide run (an atrium, an open hall) is reported as ways every `open_area_step_deg`
 //! across it, since a robot can leave an open area in any of those directions.
+//!
+//! Long because of its unit tests (T, X, L junctions, dead ends, atriums, doors, clutter);
+//! the scan reading itself is about 500 lines.
 
 use serde::Serialize;
 

@@ -4,6 +4,10 @@
 //! and dropouts; see `sim::corridors`), and drives by `geometry_msgs/Twist` on `cmd_vel`.
 //! Stamps are wall-clock time (as a robot's drivers stamp them), so a subscriber can
 //! measure latency.
+//!
+//! Long because the robot's one real-time loop (drive, faults, sensors, level rides, state
+//! file) reads best unbroken; the level interface and navigation server live in
+//! `ros::levels` and `ros::navigate`.
 
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};

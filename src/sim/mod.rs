@@ -2,6 +2,9 @@
 //! edges (and leaves them for servo detours), a pinhole camera sees signs, and a
 //! perception model reads them. Everything random draws from one seeded RNG, in the
 //! order the core asks, so a seed fixes the whole run.
+//!
+//! Long because of its unit tests; the simulated world's sensing is about 600 lines, its
+//! driving is `sim::driving`.
 
 pub mod board;
 pub mod camera_render;
@@ -378,10 +381,12 @@ impl SimWorld {
             Some((sign, view)) => self.perception.read_crop(sign, view, &crop, &mut self.rng),
             None => self.perception.read_unmapped_crop(track_id, &crop),
         };
-        result.map(|mut r| {
-            r.track_id = track_id;
-            r
-        })
+        result
+            .map(|mut r| {
+                r.track_id = track_id;
+                r
+            })
+            .map_err(|e| e.to_string())
     }
 
     /// Where the (drifting) odometry frame sits in the map now, by where the robot truly
@@ -575,7 +580,10 @@ impl World for SimWorld {
                     None => Err(format!("no board is tracked as {track_id}")),
                     Some(sign) => match self.view_of(sign) {
                         None => Err(format!("sign {track_id} is not in view")),
-                        Some(view) => self.perception.read(sign, view, &mut self.rng),
+                        Some(view) => self
+                            .perception
+                            .read(sign, view, &mut self.rng)
+                            .map_err(|e| e.to_string()),
                     },
                 };
                 // The reader names the board the robot asked about, by its tracker id.

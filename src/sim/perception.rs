@@ -1,4 +1,7 @@
 //! Perception models of the simulator: how a parser reads a sign from a viewpoint.
+//!
+//! Long because every simulated parser (oracle, recorded, noisy, offline, vlm) implements
+//! the one trait here, with its tests; each is short.
 
 use crate::cue::{Cue, Direction, Directions, Label, PLANAR_DIRECTIONS};
 use crate::floorplan::SignFeature;
@@ -16,6 +19,43 @@ pub struct ViewGeometry {
     pub view_angle_deg: f64,
 }
 
+/// Why a parser gave no reading. The world answers the core with its message (a
+/// `SignRead` whose result is the text, as recordings keep it).
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("sign {sign_id} has no recorded reading")]
+    NoRecordedReading { sign_id: i64 },
+    #[error(
+        "board {track_id} matches no sign of the floor plan, and the {parser} parser reads only \
+         floor-plan signs (use a VLM)"
+    )]
+    NotAPlanSign { track_id: i64, parser: &'static str },
+    #[error("VLM: {0}")]
+    Vlm(#[from] crate::perception::vlm::VlmError),
+    #[error("VLM: no place agreed on by half the answers ({})", errors.join("; "))]
+    NoAgreement { errors: Vec<String> },
+    #[error("offline reader: {0}")]
+    Offline(#[from] crate::onnx_runtime::OnnxError),
+    #[error("offline reader: no cue read")]
+    NothingRead,
+}
+
+/// Why a perception model could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("the offline parser needs the OCR models: {0}")]
+    OcrModels(#[source] crate::onnx_runtime::OnnxError),
+    #[error(
+        "vlm perception needs a VLM endpoint: build it with VlmPerception (the CLI does so from \
+         --endpoint/--vlm-config)"
+    )]
+    NeedsEndpoint,
+    #[error("rendered is a camera, not a parser: its crops are read by --parser")]
+    CameraNotParser,
+    #[error("unknown perception {name:?} (expected one of {})", PerceptionKind::ALL.map(PerceptionKind::name).join(", "))]
+    UnknownKind { name: String },
+}
+
 /// A sign reader. Implementations must be deterministic given the RNG.
 pub trait PerceptionModel: Send {
     fn name(&self) -> &'static str;
@@ -24,7 +64,7 @@ pub trait PerceptionModel: Send {
         sign: &SignFeature,
         view: ViewGeometry,
         rng: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String>;
+    ) -> Result<SignReading, ReadError>;
 
     /// Reads the sign from a camera crop (`rendered` camera). Models that do not look at
     /// pixels read the sign as [`PerceptionModel::read`] does.
@@ -34,7 +74,7 @@ pub trait PerceptionModel: Send {
         view: ViewGeometry,
         _crop: &image::RgbImage,
         rng: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         self.read(sign, view, rng)
     }
 
@@ -48,12 +88,11 @@ pub trait PerceptionModel: Send {
         &mut self,
         track_id: i64,
         _crop: &image::RgbImage,
-    ) -> Result<SignReading, String> {
-        Err(format!(
-            "board {track_id} matches no sign of the floor plan, and the {} parser reads only \
-             floor-plan signs (use a VLM)",
-            self.name()
-        ))
+    ) -> Result<SignReading, ReadError> {
+        Err(ReadError::NotAPlanSign {
+            track_id,
+            parser: self.name(),
+        })
     }
 }
 
@@ -69,7 +108,7 @@ impl PerceptionModel for OraclePerception {
         sign: &SignFeature,
         _: ViewGeometry,
         _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         Ok(SignReading {
             track_id: sign.id,
             cues: sign.cues.clone(),
@@ -91,14 +130,14 @@ impl PerceptionModel for RecordedPerception {
         sign: &SignFeature,
         _: ViewGeometry,
         _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         match &sign.reading {
             Some(cues) => Ok(SignReading {
                 track_id: sign.id,
                 cues: cues.clone(),
                 errors: Vec::new(),
             }),
-            None => Err(format!("sign {} has no recorded reading", sign.id)),
+            None => Err(ReadError::NoRecordedReading { sign_id: sign.id }),
         }
     }
 }
@@ -200,7 +239,7 @@ impl PerceptionModel for NoisyPerception {
         sign: &SignFeature,
         view: ViewGeometry,
         rng: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         let r = &self.rates;
         let angle = (view.view_angle_deg / 75.0).clamp(0.0, 2.0);
         let dist = (view.distance_m / 30.0).clamp(0.0, 2.0);
@@ -345,7 +384,7 @@ impl PerceptionModel for VlmPerception {
         sign: &SignFeature,
         _: ViewGeometry,
         _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         let crop = crate::sim::board::render_board(sign, self.crop_width_px);
         self.parse_image(sign, &crop)
     }
@@ -358,7 +397,7 @@ impl PerceptionModel for VlmPerception {
         _: ViewGeometry,
         crop: &image::RgbImage,
         _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         self.parse_png(sign.id, &crate::sim::board::png_bytes(crop), None)
     }
 
@@ -366,7 +405,7 @@ impl PerceptionModel for VlmPerception {
         &mut self,
         track_id: i64,
         crop: &image::RgbImage,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         self.parse_png(track_id, &crate::sim::board::png_bytes(crop), None)
     }
 }
@@ -376,7 +415,7 @@ impl VlmPerception {
         &mut self,
         sign: &SignFeature,
         crop: &image::RgbImage,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         let png = crate::sim::board::png_bytes(crop);
         self.parse_png(sign.id, &png, Some(&sign.replay_key()))
     }
@@ -386,16 +425,15 @@ impl VlmPerception {
         track_id: i64,
         png: &[u8],
         key: Option<&str>,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         let voted = self
             .reader
             .read(&self.prompt, png, "image/png", key)
-            .map_err(|e| format!("VLM: {e}"))?;
+            .map_err(ReadError::Vlm)?;
         if voted.cues.is_empty() {
-            return Err(format!(
-                "VLM: no place agreed on by half the answers ({})",
-                voted.errors.join("; ")
-            ));
+            return Err(ReadError::NoAgreement {
+                errors: voted.errors,
+            });
         }
         Ok(SignReading {
             track_id,
@@ -415,21 +453,18 @@ pub struct OfflinePerception {
 
 impl OfflinePerception {
     /// The reader with the OCR models of [`crate::onnx_runtime::models_dir`].
-    pub fn load(known_places: Vec<String>) -> Result<OfflinePerception, String> {
+    pub fn load(known_places: Vec<String>) -> Result<OfflinePerception, ModelError> {
         let ocr = crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
-            .map_err(|e| format!("the offline parser needs the OCR models: {e}"))?;
+            .map_err(ModelError::OcrModels)?;
         Ok(OfflinePerception {
             reader: crate::perception::sign_reader::OfflineSignReader::new(ocr, known_places),
         })
     }
 
-    fn parse(&mut self, track_id: i64, crop: &image::RgbImage) -> Result<SignReading, String> {
-        let readout = self
-            .reader
-            .read(crop)
-            .map_err(|e| format!("offline reader: {e}"))?;
+    fn parse(&mut self, track_id: i64, crop: &image::RgbImage) -> Result<SignReading, ReadError> {
+        let readout = self.reader.read(crop).map_err(ReadError::Offline)?;
         if readout.cues.is_empty() {
-            return Err("offline reader: no cue read".to_string());
+            return Err(ReadError::NothingRead);
         }
         Ok(SignReading {
             track_id,
@@ -451,7 +486,7 @@ impl PerceptionModel for OfflinePerception {
         sign: &SignFeature,
         view: ViewGeometry,
         rng: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         use crate::sim::board::{effects::CropEffects, render_board_styled, BoardStyle};
         let board = render_board_styled(sign, 640, &BoardStyle::for_sign(sign));
         let mut effects = CropEffects::none();
@@ -469,7 +504,7 @@ impl PerceptionModel for OfflinePerception {
         _: ViewGeometry,
         crop: &image::RgbImage,
         _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         self.parse(sign.id, crop)
     }
 
@@ -477,7 +512,7 @@ impl PerceptionModel for OfflinePerception {
         &mut self,
         track_id: i64,
         crop: &image::RgbImage,
-    ) -> Result<SignReading, String> {
+    ) -> Result<SignReading, ReadError> {
         self.parse(track_id, crop)
     }
 }
@@ -544,7 +579,7 @@ impl std::fmt::Display for PerceptionKind {
 
 /// The simulated perception model of a kind. `vlm` needs an endpoint and `rendered` is a
 /// camera: both are built by the command line, and asking here for them is an error.
-pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>, String> {
+pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>, ModelError> {
     match kind {
         PerceptionKind::Oracle => Ok(Box::new(OraclePerception)),
         PerceptionKind::Recorded => Ok(Box::new(RecordedPerception)),
@@ -555,24 +590,19 @@ pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>
             rates: NoiseRates::uncalibrated(),
         })),
         PerceptionKind::Offline => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
-        PerceptionKind::Vlm => Err("vlm perception needs a VLM endpoint: build it with \
-                                    VlmPerception (the CLI does so from --endpoint/--vlm-config)"
-            .to_string()),
-        PerceptionKind::Rendered => Err("rendered is a camera, not a parser: its crops are \
-                                         read by --parser"
-            .to_string()),
+        PerceptionKind::Vlm => Err(ModelError::NeedsEndpoint),
+        PerceptionKind::Rendered => Err(ModelError::CameraNotParser),
     }
 }
 
 /// The perception model of a name (a recording's header, a report): as
 /// [`perception_model`], with an error naming every kind for a name that is none.
-pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, String> {
+pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, ModelError> {
     match PerceptionKind::from_name(name) {
         Some(kind) => perception_model(kind),
-        None => Err(format!(
-            "unknown perception {name:?} (expected one of {})",
-            PerceptionKind::ALL.map(PerceptionKind::name).join(", ")
-        )),
+        None => Err(ModelError::UnknownKind {
+            name: name.to_string(),
+        }),
     }
 }
 

@@ -14,6 +14,9 @@
 //!    the same place in another language, and no cue of its own.
 //! 5. **Places at the sign**: a line that no arrow governs is where the sign stands
 //!    (`locational`), as a header "TOWER B" is.
+//!
+//! Long because the layout rules are documented beside the code that applies them; marks,
+//! arrows and symbols are submodules.
 
 pub mod arrows;
 pub mod marks;

@@ -6,6 +6,9 @@
 //! runtime, runs the samples of one sign concurrently (bounded), caches voted readings by
 //! image + prompt + model, and keeps a circuit breaker so a dead endpoint makes the parse
 //! fail fast (the tree goes on exploring) instead of costing a timeout per sign.
+//!
+//! Long because the reader's configuration, prompt template and usage accounting are one
+//! face of the VLM; the wire formats, client, breaker, answers and votes are submodules.
 
 pub mod answer;
 pub mod breaker;
@@ -86,11 +89,39 @@ impl Default for VlmConfig {
     }
 }
 
+/// Why a VLM configuration or prompt was refused. A key that may have been typed into a
+/// config file is never part of a message.
+#[derive(Debug, thiserror::Error)]
+pub enum VlmConfigError {
+    #[error("cannot read {what} {}: {source}", path.display())]
+    Read {
+        what: &'static str,
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("VLM config {}{}: {message}{key_hint}", path.display(), line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Toml {
+        path: PathBuf,
+        line: Option<usize>,
+        message: String,
+        key_hint: &'static str,
+    },
+    /// A setting out of its range (the message names it and says what it must be).
+    #[error("VLM {0}")]
+    Invalid(String),
+    #[error("prompt {}: {problem}", path.display())]
+    Prompt { path: PathBuf, problem: String },
+}
+
 impl VlmConfig {
     /// Reads a TOML config file.
-    pub fn load(path: &Path) -> Result<VlmConfig, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read VLM config {}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<VlmConfig, VlmConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| VlmConfigError::Read {
+            what: "VLM config",
+            path: path.to_path_buf(),
+            source,
+        })?;
         // toml's own message quotes the offending line, which may hold a key someone
         // typed in: say where and what, never the text.
         let config: VlmConfig = toml::from_str(&text).map_err(|e| {
@@ -103,24 +134,27 @@ impl VlmConfig {
                 } else {
                     ""
                 };
-            match line {
-                Some(l) => format!(
-                    "VLM config {} line {l}: {}{key_hint}",
-                    path.display(),
-                    e.message()
-                ),
-                None => format!("VLM config {}: {}{key_hint}", path.display(), e.message()),
+            VlmConfigError::Toml {
+                path: path.to_path_buf(),
+                line,
+                message: e.message().to_string(),
+                key_hint,
             }
         })?;
         config.validate().map(|()| config)
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), VlmConfigError> {
+        self.check_settings().map_err(VlmConfigError::Invalid)
+    }
+
+    /// The first setting out of its range, said without the "VLM " prefix.
+    fn check_settings(&self) -> Result<(), String> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("VLM {name} must be a positive number, got {v}"))
+                Err(format!("{name} must be a positive number, got {v}"))
             }
         };
         positive("timeout_s", self.timeout_s)?;
@@ -128,7 +162,7 @@ impl VlmConfig {
         positive("breaker_cooldown_s", self.breaker_cooldown_s)?;
         // Each becomes a Duration: bounded, so none can overflow one.
         let bounded = |name: &str, v: f64, min: f64, max: f64| {
-            crate::limits::seconds(&format!("VLM {name}"), v, min, max)
+            crate::limits::seconds(name, v, min, max)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         };
@@ -148,10 +182,10 @@ impl VlmConfig {
             ));
         }
         if self.samples == 0 || self.samples > 64 {
-            return Err(format!("VLM samples must be 1..=64, got {}", self.samples));
+            return Err(format!("samples must be 1..=64, got {}", self.samples));
         }
         if self.max_concurrent == 0 {
-            return Err("VLM max_concurrent must be at least 1".to_string());
+            return Err("max_concurrent must be at least 1".to_string());
         }
         if let Some(name) = &self.api_key_env {
             let is_name = !name.is_empty()
@@ -161,14 +195,14 @@ impl VlmConfig {
             if !is_name {
                 // It may be a key pasted in the wrong place: never echo it.
                 return Err(
-                    "VLM api_key_env must name an environment variable (letters, digits \
+                    "api_key_env must name an environment variable (letters, digits \
                             and _), not hold a key; the value is not shown"
                         .to_string(),
                 );
             }
         }
         if self.model.trim().is_empty() {
-            return Err("VLM model must not be empty".to_string());
+            return Err("model must not be empty".to_string());
         }
         if let Some(endpoint) = &self.endpoint {
             if !(endpoint.starts_with("http://") || endpoint.starts_with("https://")) {
@@ -200,13 +234,17 @@ impl PromptTemplate {
     }
 
     /// Loads a template, rejecting placeholders it would leave unfilled.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read prompt {}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, VlmConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| VlmConfigError::Read {
+            what: "prompt",
+            path: path.to_path_buf(),
+            source,
+        })?;
         let template = PromptTemplate { text };
-        template
-            .check()
-            .map_err(|e| format!("prompt {}: {e}", path.display()))?;
+        template.check().map_err(|problem| VlmConfigError::Prompt {
+            path: path.to_path_buf(),
+            problem,
+        })?;
         Ok(template)
     }
 
@@ -320,7 +358,9 @@ pub struct VlmReader {
 
 impl VlmReader {
     pub fn new(config: VlmConfig) -> Result<Self, VlmError> {
-        config.validate().map_err(VlmError::Client)?;
+        config
+            .validate()
+            .map_err(|e| VlmError::Client(e.to_string()))?;
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()

@@ -410,7 +410,10 @@ impl RosWorld {
             }
         }
         // The parser reads the crop's pixels: the robot has no floor-plan sign to look up.
-        let reading = self.perception.read_unmapped_crop(track_id, &crop)?;
+        let reading = self
+            .perception
+            .read_unmapped_crop(track_id, &crop)
+            .map_err(|e| e.to_string())?;
         self.publish_reading(&reading);
         Ok(reading)
     }

@@ -7,6 +7,9 @@
 //! and re-sent back to back lost their results (3 of 10 in a hospital run over DDS, each
 //! a 60 s stall). On a Nav2 robot, route `/cmd_vel` through Nav2's `collision_monitor`
 //! so that its safety zones still apply.
+//!
+//! Long because corridor following, servo detours, rides and stall detection share the one
+//! motion state a robot can be in; its tests sit beside it.
 
 use super::inputs::scan_view;
 use super::RosWorld;

@@ -14,6 +14,9 @@
 //! - a second, smaller line under each name in another language (Malay), which names the
 //!   same place and is no extra cue;
 //! - places the sign stands at ("You are here" cues) as a header panel in inverted colours.
+//!
+//! Long because the style tables (layouts, colour schemes, typefaces, arrow forms) are data
+//! that reads best in one place.
 
 pub use super::arrow_glyphs::{draw_arrow, draw_u_turn, drawn_angle_deg};
 use super::{draw_pictogram, font, Pictogram};

@@ -34,12 +34,21 @@ pub struct SignageFaults {
     pub occluded: f64,
 }
 
+/// A fault share that is not a share.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("--{fault} must be a share from 0 to 1, got {share}")]
+pub struct FaultShareError {
+    /// The fault's flag name (`wrong-cues`).
+    pub fault: &'static str,
+    pub share: f64,
+}
+
 impl SignageFaults {
     /// Checks every share: finite, 0 to 1.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in self.shares() {
-            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-                return Err(format!("--{name} must be a share from 0 to 1, got {v}"));
+    pub fn validate(&self) -> Result<(), FaultShareError> {
+        for (fault, share) in self.shares() {
+            if !(share.is_finite() && (0.0..=1.0).contains(&share)) {
+                return Err(FaultShareError { fault, share });
             }
         }
         Ok(())

@@ -1,6 +1,10 @@
 //! A mission: the tree's actions acting on a [`World`], the sign-following navigation
 //! they use, and the report. The mission sees the world only through `WorldRequest`s,
 //! which is why the same mission runs in simulation, in replay and on a robot.
+//!
+//! Long because the executor's run loop, world calls and action dispatch share the
+//! mission's state; configuration, goals, motion, attention, navigation, accounting and the
+//! report are submodules.
 
 mod accounting;
 mod attention;

@@ -15,6 +15,9 @@
 //!
 //! After every update a little uniform mass is mixed back in, so the filter can recover
 //! from a run of bad evidence.
+//!
+//! Long because of its unit tests (each update checked against a hand-worked case); the
+//! filter itself is under 500 lines.
 
 use crate::cue::{Cue, Direction};
 use crate::floorplan::FloorPlan;

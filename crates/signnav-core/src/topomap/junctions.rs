@@ -7,6 +7,9 @@
 //! sees). When the floor-plan belief is confident, the junction is linked to the plan's
 //! node, and a later visit with the same confident node closes the loop even where
 //! odometry has drifted beyond the tolerance.
+//!
+//! Long because of its unit tests (recognition under drift, loop closure, frontier search);
+//! the memory itself is under 500 lines.
 
 use crate::geometry::{bearing_difference_deg, Pose2};
 use crate::world::Opening;
