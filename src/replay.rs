@@ -52,6 +52,10 @@ pub struct RecordingHeader {
         skip_serializing_if = "Option::is_none"
     )]
     pub skip_boards_when_sure: Option<f64>,
+    /// The servo's options (viewpoint margin, camera height), written where they differ
+    /// from the simulator's defaults (a robot's): the replay must stand where it stood.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo: Option<crate::servo::ServoOptions>,
     pub tree: Behavior<Action>,
 }
 

@@ -426,6 +426,60 @@ fn bad_input_exits_2_with_a_reason() {
     }
 }
 
+/// The servo's options travel in a recording's header (a ROS mission frames boards with a
+/// wider margin than the simulator): the same options replay the same report, and other
+/// ones put the robot elsewhere at a viewpoint, which the replay notices.
+#[test]
+fn a_recordings_servo_options_are_the_ones_its_replay_uses() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.jsonl");
+    let original = signnav(&[
+        "-q",
+        "mission",
+        "--goal",
+        "Tower B",
+        "--seed",
+        "5",
+        "--record",
+        rec.to_str().unwrap(),
+        "--report",
+        "-",
+    ]);
+    assert!(original.status.success());
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let (first, rest) = text.split_once('\n').unwrap();
+    let mut header: serde_json::Value = serde_json::from_str(first).unwrap();
+    // The simulator's defaults are not written.
+    assert!(header.get("servo").is_none(), "{header}");
+    let mut with_servo = |margin: f64| {
+        header["servo"] = serde_json::json!({
+            "margin_fraction": margin, "camera_height_m": 1.2, "min_standoff_m": 0.5
+        });
+        let path = dir.path().join(format!("servo_{margin}.jsonl"));
+        std::fs::write(&path, format!("{header}\n{rest}")).unwrap();
+        signnav(&["replay", path.to_str().unwrap(), "--report", "-"])
+    };
+    let same = with_servo(0.05);
+    assert!(
+        same.status.success(),
+        "{}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    assert_eq!(same.stdout, original.stdout);
+    let other = with_servo(0.3);
+    assert_eq!(
+        other.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&other.stderr).contains("diverged from the recording"),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
+}
+
 /// A ROS mission reads pixels: the parsers that look up the floor plan's sign are refused
 /// before any DDS participant is made.
 #[cfg(feature = "ros")]

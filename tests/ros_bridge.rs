@@ -717,3 +717,52 @@ echo $! > "$D/robot.pid"
     );
     assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
 }
+
+/// `sim-robot` stops its camera for 10 s, and later its wheels slip (the odometry jumps
+/// 1 m and 20 degrees): the mission answers itself "unavailable" while no frame comes,
+/// takes frames again when they do, and does not take the slip for a restarted driver
+/// (no re-anchoring: the robot did not restart), driving on. (Arrival is the bench's
+/// question, as for the stall.)
+#[test]
+fn a_mission_over_dds_waits_out_a_silent_camera_and_drives_on_after_an_odometry_slip() {
+    let _one = one_at_a_time();
+    let Some(m) = dds_mission(
+        "hospital",
+        8,
+        "Tower B",
+        "offline",
+        48,
+        "--fault camera-outage --fault-at-s 3 --fault odometry-slip --fault-at-s 25",
+        "",
+        70,
+    ) else {
+        return;
+    };
+    let ros = &m.report["ros"];
+    let robot = &m.robot;
+    // The robot withheld about 10 s of frames at 10 Hz, and the mission noticed.
+    assert!(
+        robot["frames_withheld"].as_u64().unwrap() >= 50,
+        "{robot}\n{}",
+        m.log
+    );
+    assert!(
+        ros["camera_silences"].as_u64().unwrap() >= 1,
+        "{ros}\n{}",
+        m.log
+    );
+    // Frames came back: far more arrived than the 3 s before the outage hold.
+    assert!(
+        ros["frames_received"].as_u64().unwrap() >= 200,
+        "{ros}\n{}",
+        m.log
+    );
+    assert_eq!(robot["odometry_slipped"], true, "{robot}");
+    assert_eq!(ros["odometry_resets"], 0, "a slip is no restart: {ros}");
+    assert!(
+        robot["driven_m"].as_f64().unwrap() > 5.0,
+        "{robot}\n{}",
+        m.log
+    );
+    assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
+}

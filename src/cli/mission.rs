@@ -256,6 +256,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         success_radius_m: config.success_radius_m,
         start_yaw_deg: config.start_yaw_deg,
         skip_boards_when_sure: Some(config.skip_boards_when_sure),
+        servo: (config.servo != crate::servo::ServoOptions::default()).then_some(config.servo),
         tree: tree.clone(),
     };
     let mut mission =

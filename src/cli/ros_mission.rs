@@ -17,6 +17,10 @@ use clap::Args;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+/// Share of the image kept clear around a board at the servo's viewpoint on a robot (the
+/// simulator's is 0.05): the board fills about 70% of the frame's width.
+const ROBOT_SERVO_MARGIN: f64 = 0.15;
+
 #[derive(Args, Debug)]
 pub struct RosMissionArgs {
     #[command(flatten)]
@@ -174,6 +178,12 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.strategy = args.way.strategy;
     config.perception = format!("ros+{}", args.parser);
     config.max_time_s = args.max_time_s;
+    // The viewpoint is worked out for the robot's own camera height, and with a wider
+    // margin than in simulation: a robot parks a few centimetres and degrees off its goal,
+    // and a board framed edge to edge is then cut by the frame (and read as another
+    // sign) or not detected at all.
+    config.servo.camera_height_m = args.camera_height_m;
+    config.servo.margin_fraction = ROBOT_SERVO_MARGIN;
     // On a robot the limit is wall time too: a tick that waits for a frame, a scan or the
     // reader lasts longer than its `dt_s`, so the tick count runs behind the clock.
     config.max_wall_s = Some(args.max_time_s);
@@ -214,6 +224,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         success_radius_m: config.success_radius_m,
         start_yaw_deg: config.start_yaw_deg,
         skip_boards_when_sure: Some(config.skip_boards_when_sure),
+        servo: Some(config.servo),
         tree: tree.clone(),
     };
     let mut mission =

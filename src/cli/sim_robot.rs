@@ -51,12 +51,14 @@ pub struct SimRobotArgs {
     #[arg(long)]
     pub no_door_plates: bool,
     /// A robot fault to play: stall (twists ignored for 20 s), camera-outage (no frames
-    /// for 10 s), odometry-slip (the odometry jumps 1 m and 20 degrees once).
+    /// for 10 s), odometry-slip (the odometry jumps 1 m and 20 degrees once). Repeat for
+    /// several, each with its own --fault-at-s.
     #[arg(long, value_enum)]
-    pub fault: Option<crate::sim::faults::RobotFaultKind>,
-    /// When the fault strikes, seconds after the mission's first motion command.
-    #[arg(long, default_value_t = 20.0)]
-    pub fault_at_s: f64,
+    pub fault: Vec<crate::sim::faults::RobotFaultKind>,
+    /// When the fault strikes, seconds after the mission's first motion command (default
+    /// 20); one for every --fault in the same order, or one for all of them.
+    #[arg(long)]
+    pub fault_at_s: Vec<f64>,
     /// Write where the robot truly is to FILE about once a second, for `--resume`.
     #[arg(long, value_name = "FILE")]
     pub state_file: Option<PathBuf>,
@@ -145,26 +147,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         Some(state) => plan.node_index(state.start_node_id).unwrap_or(node),
         None => node,
     };
-    let fault = match args.fault {
-        Some(kind) if !crate::ros::sim_robot::SIM_ROBOT_FAULTS.contains(&kind) => {
-            return Err(BadInput(format!(
-                "--fault {}: sim-robot plays stall, camera-outage and odometry-slip; \
-                 the others are the simulator's (signnav mission --fault)",
-                kind.name()
-            ))
-            .into())
-        }
-        Some(kind) => {
-            if !(args.fault_at_s.is_finite() && args.fault_at_s >= 0.0) {
-                return Err(BadInput("--fault-at-s must be a number >= 0".into()).into());
-            }
-            Some(crate::sim::faults::RobotFault {
-                kind,
-                at_s: args.fault_at_s,
-            })
-        }
-        None => None,
-    };
+    let faults = robot_faults(&args.fault, &args.fault_at_s)?;
     let n = &plan.nodes[node];
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
@@ -196,7 +179,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .map_err(|e| BadInput(e.to_string()))?,
         door_plates: !args.no_door_plates,
         stop: super::stop_on_signal(),
-        fault,
+        faults,
         start_node_id: plan.nodes[node].id,
         state_file: args.state_file.clone(),
         resumed,
@@ -241,4 +224,42 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     println!("{line}");
     Ok(Outcome::Success)
+}
+
+/// Each `--fault` with its `--fault-at-s` (the same order, or one time for all, or 20 s).
+fn robot_faults(
+    kinds: &[crate::sim::faults::RobotFaultKind],
+    at_s: &[f64],
+) -> Result<Vec<crate::sim::faults::RobotFault>, BadInput> {
+    if !at_s.is_empty() && kinds.is_empty() {
+        return Err(BadInput("--fault-at-s goes with --fault".into()));
+    }
+    if at_s.len() > 1 && at_s.len() != kinds.len() {
+        return Err(BadInput(format!(
+            "{} --fault and {} --fault-at-s: give one time for each fault, or one for all",
+            kinds.len(),
+            at_s.len()
+        )));
+    }
+    if kinds.len() > 8 {
+        return Err(BadInput(format!("{} faults: at most 8", kinds.len())));
+    }
+    let mut out = Vec::with_capacity(kinds.len());
+    for (i, &kind) in kinds.iter().enumerate() {
+        if !crate::ros::sim_robot::SIM_ROBOT_FAULTS.contains(&kind) {
+            return Err(BadInput(format!(
+                "--fault {}: sim-robot plays stall, camera-outage and odometry-slip; \
+                 the others are the simulator's (signnav mission --fault)",
+                kind.name()
+            )));
+        }
+        let t = at_s.get(i).or(at_s.first()).copied().unwrap_or(20.0);
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(BadInput(format!(
+                "--fault-at-s must be a number >= 0, got {t}"
+            )));
+        }
+        out.push(crate::sim::faults::RobotFault { kind, at_s: t });
+    }
+    Ok(out)
 }

@@ -39,9 +39,9 @@ pub struct SimRobotSettings {
     pub door_plates: bool,
     /// Set (by a signal handler) to stop the robot and return the summary.
     pub stop: Arc<AtomicBool>,
-    /// A robot fault, `at_s` seconds after the first `/cmd_vel` message (the mission's
+    /// Robot faults, each `at_s` seconds after the first `/cmd_vel` message (the mission's
     /// start): `stall`, `camera-outage` or `odometry-slip` (see `sim::faults`).
-    pub fault: Option<crate::sim::faults::RobotFault>,
+    pub faults: Vec<crate::sim::faults::RobotFault>,
     /// The route node id the robot first started at (kept in the state file).
     pub start_node_id: i64,
     /// Written about once a second (whole, by rename): where the robot truly is, so a
@@ -250,7 +250,7 @@ pub fn run(
     let mut map_from_odom: Transform<Map, Odom> =
         geometry::Pose::<Map>::new(pose.x_m, pose.y_m, pose.heading_rad).as_origin_of();
     super::navigate::lock(&nav).map_from_odom = Some(map_from_odom);
-    let fault = settings.fault;
+    let faults = settings.faults.clone();
     // The fault's clock starts with the mission's first command.
     let mut mission_started: Option<Instant> = None;
     let mut last_state_write = Instant::now();
@@ -262,11 +262,7 @@ pub fn run(
         && !settings.stop.load(Ordering::Relaxed)
     {
         let fault_t_s = mission_started.map(|t| t.elapsed().as_secs_f64());
-        let fault_on = |kind| {
-            fault
-                .zip(fault_t_s)
-                .is_some_and(|(f, t): (crate::sim::faults::RobotFault, f64)| f.active(kind, t))
-        };
+        let fault_on = |kind| fault_t_s.is_some_and(|t| faults.iter().any(|f| f.active(kind, t)));
         let stalled = fault_on(crate::sim::faults::RobotFaultKind::Stall);
         while let Ok(Some((t, _))) = cmd_vel.take() {
             mission_started.get_or_insert_with(Instant::now);
@@ -281,11 +277,13 @@ pub fn run(
         if stalled {
             twist = Twist::default();
         }
-        if let (Some(f), Some(t)) = (fault, fault_t_s) {
-            if f.kind == crate::sim::faults::RobotFaultKind::OdometrySlip
-                && t >= f.at_s
-                && !summary.odometry_slipped
-            {
+        let slip_due = fault_t_s.is_some_and(|t| {
+            faults
+                .iter()
+                .any(|f| f.kind == crate::sim::faults::RobotFaultKind::OdometrySlip && t >= f.at_s)
+        });
+        {
+            if slip_due && !summary.odometry_slipped {
                 // The wheels slipped: the odometry jumps 1 m to the left and 20 degrees
                 // while the robot stays where it is.
                 let odom_from_robot: Transform<Odom, Robot> = (map_from_odom.inverse()
