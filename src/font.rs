@@ -5,7 +5,7 @@
 pub const BUNDLED_FONT_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-Bold.ttf");
 
 /// More DejaVu faces (same licence file), so that varied sign boards
-/// ([`crate::sim::board::styles`]) are not all printed in one typeface.
+/// ([`crate::board_drawing::styles`]) are not all printed in one typeface.
 pub const SANS_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 pub const SERIF_BOLD_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSerif-Bold.ttf");
 pub const MONO_BOLD_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSansMono-Bold.ttf");

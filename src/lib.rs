@@ -11,11 +11,13 @@ pub use signnav_core::{
 };
 
 pub mod bench;
+pub mod board_drawing;
 pub mod cli;
 pub mod eval;
 pub mod font;
 pub mod onnx_runtime;
 pub mod perception;
+pub mod pyliteral;
 pub mod render;
 pub mod replay;
 #[cfg(feature = "ros")]

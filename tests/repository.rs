@@ -228,6 +228,36 @@ fn only_the_command_line_reaches_the_ros_bridge_and_the_pictures() {
     assert!(checked > 50, "only {checked} file/rule pairs checked");
 }
 
+#[test]
+fn perception_names_neither_the_simulator_nor_the_benchmarks() {
+    // (module, the modules it may not name): real perception is what the simulator runs,
+    // never the other way round, and neither depends on how it is scored.
+    let rules: [(&str, &[&str]); 2] = [
+        ("perception", &["sim", "eval", "bench", "replay"]),
+        ("sim", &["eval", "bench", "replay"]),
+    ];
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    let mut checked = 0;
+    for (module, forbidden) in rules {
+        for file in files.iter().filter(|f| {
+            f.strip_prefix(root().join("src").join(module)).is_ok()
+                || f.ends_with(format!("src/{module}.rs"))
+        }) {
+            checked += 1;
+            let named = modules_named(&std::fs::read_to_string(file).unwrap());
+            for f in forbidden {
+                assert!(
+                    !named.contains(*f),
+                    "{} names crate::{f} (ARCHITECTURE.md: {module} may not)",
+                    file.strip_prefix(root()).unwrap_or(file).display()
+                );
+            }
+        }
+    }
+    assert!(checked > 20, "only {checked} files checked");
+}
+
 /// A source file over 600 lines says in its header why it is long (ARCHITECTURE.md):
 /// long files are split along what they own, or keep a reason that a reader can judge.
 #[test]

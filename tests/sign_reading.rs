@@ -4,12 +4,12 @@
 //! come from `scripts/fetch_models.sh` (the test command runs it).
 
 use proptest::prelude::*;
+use signnav::board_drawing::render_board_styled;
+use signnav::board_drawing::styles::{ArrowStyle, BoardFont, BoardLayout, BoardStyle, SCHEMES};
 use signnav::cue::{Cue, Direction, Directions, Label};
 use signnav::floorplan::SignFeature;
 use signnav::perception::ocr::{OcrEngine, TextLine};
 use signnav::perception::sign_reader::{read_layout, OfflineSignReader};
-use signnav::sim::board::render_board_styled;
-use signnav::sim::board::styles::{ArrowStyle, BoardFont, BoardLayout, BoardStyle, SCHEMES};
 use signnav::sim::sign_set::generate_sign;
 use std::path::{Path, PathBuf};
 use std::process::Command;

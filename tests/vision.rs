@@ -2,12 +2,12 @@
 //! `scripts/fetch_models.sh`, which the test command runs).
 
 use image::{Rgb, RgbImage};
+use signnav::board_drawing::{render_board, PANEL_RGB};
 use signnav::camera::CameraIntrinsics;
 use signnav::cue::{Cue, Direction};
 use signnav::floorplan::{FloorPlan, SignFeature};
 use signnav::perception::ocr::OcrEngine;
 use signnav::perception::trigger::SignTrigger;
-use signnav::sim::board::{render_board, PANEL_RGB};
 use signnav::sim::camera_render::{CameraPose, SceneRenderer};
 use std::path::{Path, PathBuf};
 

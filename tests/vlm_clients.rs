@@ -563,7 +563,7 @@ fn parse_prints_the_voted_reading_of_an_image_file() {
     let sign = &plan.signs[0];
     let dir = tempfile::tempdir().unwrap();
     let image_path = dir.path().join("board.png");
-    signnav::sim::board::render_board(sign, 640)
+    signnav::board_drawing::render_board(sign, 640)
         .save(&image_path)
         .unwrap();
     let hash = signnav::perception::vlm::image_sha256(&std::fs::read(&image_path).unwrap());
@@ -617,7 +617,7 @@ fn parse_prints_the_voted_reading_of_an_image_file() {
 fn vlm_detection_reads_boxes_from_the_model_answer() {
     use signnav::perception::detect::{SignDetector, VlmDetector, VLM_DETECTION_PROMPT};
     let image = image::RgbImage::from_pixel(640, 480, image::Rgb([200, 200, 200]));
-    let png = signnav::sim::board::png_bytes(&image);
+    let png = signnav::board_drawing::png_bytes(&image);
     let hash = signnav::perception::vlm::image_sha256(&png);
     let (address, state) = replay_with(vec![(
         hash.as_str(),

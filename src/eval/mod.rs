@@ -4,5 +4,4 @@
 pub mod calibrate;
 pub mod detection;
 pub mod embedding;
-pub mod pyliteral;
 pub mod recognition;

@@ -529,7 +529,7 @@ impl SignDetector for VlmDetector {
         "vlm"
     }
     fn detect(&mut self, image: &RgbImage) -> Result<Vec<Detection>, DetectError> {
-        let png = crate::sim::board::png_bytes(image);
+        let png = crate::board_drawing::png_bytes(image);
         let answer = self
             .reader
             .ask(&self.prompt, &png, "image/png", None)

@@ -35,7 +35,7 @@ pub struct SimRobotSettings {
     /// Before the first frame, wait up to this long for a camera subscriber (frames sent
     /// before one matches are lost to it).
     pub wait_for_subscriber: Duration,
-    /// Draw door plates (see `sim::board::door_plates`) in the camera frames.
+    /// Draw door plates (see `board_drawing::door_plates`) in the camera frames.
     pub door_plates: bool,
     /// Set (by a signal handler) to stop the robot and return the summary.
     pub stop: Arc<AtomicBool>,
@@ -223,7 +223,7 @@ pub fn run(
     let mut renderer = SceneRenderer::new();
     // The plates beside the places' doors, which the mission reads to know it arrived.
     let plates = if settings.door_plates {
-        crate::sim::board::door_plates(plan)
+        crate::board_drawing::door_plates(plan)
     } else {
         Vec::new()
     };

@@ -1,11 +1,11 @@
 //! Rendering what the robot's camera sees: RGB and depth frames by ray casting. Per image
 //! column a horizontal ray finds the nearest wall (walls are vertical, floor-to-ceiling);
 //! per pixel the floor and ceiling planes; sign boards are textured rectangles (drawn by
-//! [`super::board`]) intersected per pixel inside their projected bounds, so text and
+//! [`crate::board_drawing`]) intersected per pixel inside their projected bounds, so text and
 //! arrows are real pixels for OCR and detection. Depth is along the optical axis (z), as
 //! depth cameras report it. Plain shading, no lighting: enough for the perception chain.
 
-use super::board::{render_board, render_board_styled, BoardStyle};
+use crate::board_drawing::{render_board, render_board_styled, BoardStyle};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::{FloorPlan, SignFeature};
 use image::{Rgb, RgbImage};
@@ -89,7 +89,7 @@ pub struct CameraPose {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum BoardLook {
     /// Each board in its own style, seeded by its id (layouts, colours, typefaces, arrow
-    /// forms: [`crate::sim::board::styles`]), as a real building's signs differ.
+    /// forms: [`crate::board_drawing::styles`]), as a real building's signs differ.
     #[default]
     Varied,
     /// Every board white on dark blue with an arrow before each line.
@@ -382,7 +382,7 @@ mod tests {
         assert!((centre - 4.0).abs() < 1e-3, "{centre}");
         assert_eq!(
             *frame.rgb.get_pixel(285, 240),
-            super::super::board::PANEL_RGB
+            crate::board_drawing::PANEL_RGB
         );
         // Seen from behind, a board is not drawn.
         let behind = plan_with_board(0.0);

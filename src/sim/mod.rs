@@ -6,7 +6,6 @@
 //! Long because of its unit tests; the simulated world's sensing is about 600 lines, its
 //! driving is `sim::driving`.
 
-pub mod board;
 pub mod camera_render;
 pub mod corridors;
 mod driving;

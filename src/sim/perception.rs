@@ -366,7 +366,7 @@ fn corrupt_name(name: &str, rng: &mut ChaCha8Rng) -> String {
 }
 
 /// Sign parsing by a vision-language model: the board is drawn as the camera crop
-/// ([`crate::sim::board`]) and sent with the structured prompt; the voted answer is the
+/// ([`crate::board_drawing`]) and sent with the structured prompt; the voted answer is the
 /// reading. A failed or unreadable parse is an error on the read, and the mission goes on.
 pub struct VlmPerception {
     pub reader: crate::perception::vlm::VlmReader,
@@ -385,7 +385,7 @@ impl PerceptionModel for VlmPerception {
         _: ViewGeometry,
         _: &mut ChaCha8Rng,
     ) -> Result<SignReading, ReadError> {
-        let crop = crate::sim::board::render_board(sign, self.crop_width_px);
+        let crop = crate::board_drawing::render_board(sign, self.crop_width_px);
         self.parse_image(sign, &crop)
     }
 
@@ -398,7 +398,7 @@ impl PerceptionModel for VlmPerception {
         crop: &image::RgbImage,
         _: &mut ChaCha8Rng,
     ) -> Result<SignReading, ReadError> {
-        self.parse_png(sign.id, &crate::sim::board::png_bytes(crop), None)
+        self.parse_png(sign.id, &crate::board_drawing::png_bytes(crop), None)
     }
 
     fn read_unmapped_crop(
@@ -406,7 +406,7 @@ impl PerceptionModel for VlmPerception {
         track_id: i64,
         crop: &image::RgbImage,
     ) -> Result<SignReading, ReadError> {
-        self.parse_png(track_id, &crate::sim::board::png_bytes(crop), None)
+        self.parse_png(track_id, &crate::board_drawing::png_bytes(crop), None)
     }
 }
 
@@ -416,7 +416,7 @@ impl VlmPerception {
         sign: &SignFeature,
         crop: &image::RgbImage,
     ) -> Result<SignReading, ReadError> {
-        let png = crate::sim::board::png_bytes(crop);
+        let png = crate::board_drawing::png_bytes(crop);
         self.parse_png(sign.id, &png, Some(&sign.replay_key()))
     }
 
@@ -445,7 +445,7 @@ impl VlmPerception {
 
 /// Sign reading with no network: the offline reader ([`crate::perception::sign_reader`])
 /// on the crop. In geometric missions, where no camera renders frames, the board is drawn
-/// in its own style ([`crate::sim::board::BoardStyle::for_sign`]) as the camera would crop
+/// in its own style ([`crate::board_drawing::BoardStyle::for_sign`]) as the camera would crop
 /// it from the viewpoint (foreshortened by the view angle, blurred with distance).
 pub struct OfflinePerception {
     pub reader: crate::perception::sign_reader::OfflineSignReader,
@@ -487,7 +487,7 @@ impl PerceptionModel for OfflinePerception {
         view: ViewGeometry,
         rng: &mut ChaCha8Rng,
     ) -> Result<SignReading, ReadError> {
-        use crate::sim::board::{effects::CropEffects, render_board_styled, BoardStyle};
+        use crate::board_drawing::{effects::CropEffects, render_board_styled, BoardStyle};
         let board = render_board_styled(sign, 640, &BoardStyle::for_sign(sign));
         let mut effects = CropEffects::none();
         let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };

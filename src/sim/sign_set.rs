@@ -4,10 +4,10 @@
 //! the paper's annotation format so that `signnav eval recognition` scores any reader on
 //! it. Sign `i` of seed `s` is the same on every machine.
 
+use crate::board_drawing::effects::CropEffects;
+use crate::board_drawing::{render_board_styled, BoardStyle, Pictogram};
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::floorplan::SignFeature;
-use crate::sim::board::effects::CropEffects;
-use crate::sim::board::{render_board_styled, BoardStyle, Pictogram};
 use image::RgbImage;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};

@@ -3,7 +3,7 @@
 //! module above, every problem with an item reported rather than skipped.
 
 use super::{CueMap, NormDirection};
-use crate::eval::pyliteral::parse_python_literal;
+use crate::pyliteral::parse_python_literal;
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;

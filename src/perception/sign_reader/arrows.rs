@@ -190,7 +190,7 @@ fn u_turn_templates() -> &'static [Vec<bool>; 2] {
     static T: std::sync::OnceLock<[Vec<bool>; 2]> = std::sync::OnceLock::new();
     T.get_or_init(|| {
         let mut image = image::RgbImage::new(96, 96);
-        crate::sim::board::styles::draw_u_turn(
+        crate::board_drawing::styles::draw_u_turn(
             &mut image,
             48.0,
             48.0,
@@ -274,7 +274,7 @@ pub fn direction_of(angle_deg: f32, bar_below: bool, bar_above: bool) -> Directi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::board::styles::{draw_arrow, ArrowStyle, BoardStyle};
+    use crate::board_drawing::styles::{draw_arrow, ArrowStyle, BoardStyle};
 
     fn shape_of(direction: Direction, arrow: ArrowStyle) -> (Vec<bool>, u32, u32) {
         let mut style = BoardStyle::classic();

@@ -22,9 +22,9 @@ pub mod arrows;
 pub mod marks;
 pub mod symbols;
 
+use crate::board_drawing::Pictogram;
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::perception::ocr::{split_arrows, OcrEngine, TextLine};
-use crate::sim::board::Pictogram;
 use arrows::Shape;
 use image::RgbImage;
 use marks::{Mark, MarkMap};

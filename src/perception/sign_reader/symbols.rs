@@ -1,10 +1,10 @@
 //! Pictograms by template: a tile (square or disc) with a figure cut out of it is compared,
 //! on a 24 x 24 grid over the tile, with the figure of every pictogram class the simulator
-//! draws. This covers the classes of [`crate::sim::board::Pictogram`] as drawn here; real
+//! draws. This covers the classes of [`crate::board_drawing::Pictogram`] as drawn here; real
 //! signs draw the same classes in many other ways, which this does not claim to read.
 
 use super::arrows::{mask_iou, Shape};
-use crate::sim::board::{draw_pictogram, Pictogram};
+use crate::board_drawing::{draw_pictogram, Pictogram};
 use image::{Rgb, RgbImage};
 
 const GRID: u32 = 24;

@@ -4,7 +4,7 @@
 //! that cannot be read becomes an error on the reading; nothing here panics.
 
 use crate::cue::{Cue, Direction, Directions, Label};
-use crate::eval::pyliteral::parse_python_literal;
+use crate::pyliteral::parse_python_literal;
 use serde_json::Value;
 
 /// The cues read from one answer, with what was wrong with it.
