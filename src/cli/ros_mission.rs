@@ -244,7 +244,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         };
         let _ = beliefs.publish(PoseStamped {
             header: Header {
-                stamp: crate::ros::sim_robot::wall_stamp(),
+                stamp: crate::ros::msgs::wall_stamp(),
                 frame_id: "map".into(),
             },
             pose: Pose {

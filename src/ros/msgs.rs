@@ -16,6 +16,18 @@ pub struct Time {
     pub nanosec: u32,
 }
 
+/// Now, as a robot's drivers stamp their messages (wall-clock time since the Unix epoch):
+/// both sides of the bridge stamp and age messages with it.
+pub fn wall_stamp() -> Time {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::SystemTime::UNIX_EPOCH)
+        .unwrap_or_default();
+    Time {
+        sec: t.as_secs() as i32,
+        nanosec: t.subsec_nanos(),
+    }
+}
+
 impl Time {
     pub fn from_secs_f64(t: f64) -> Time {
         let sec = t.floor();

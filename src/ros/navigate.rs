@@ -200,7 +200,7 @@ async fn serve(
                     let remaining = (target[0] - pose[0]).hypot(target[1] - pose[1]);
                     let feedback = NavigateToPoseFeedback {
                         current_pose: PoseStamped {
-                            header: Header { stamp: super::sim_robot::wall_stamp(), frame_id: "odom".into() },
+                            header: Header { stamp: super::msgs::wall_stamp(), frame_id: "odom".into() },
                             pose: Pose {
                                 position: Vector3 { x: pose[0], y: pose[1], z: 0.0 },
                                 orientation: Quaternion::from_yaw(pose[2]),
@@ -275,7 +275,7 @@ pub fn goal_message(target: [f64; 3], frame_id: &str) -> NavigateToPoseGoal {
     NavigateToPoseGoal {
         pose: PoseStamped {
             header: Header {
-                stamp: super::sim_robot::wall_stamp(),
+                stamp: super::msgs::wall_stamp(),
                 frame_id: frame_id.into(),
             },
             pose: Pose {

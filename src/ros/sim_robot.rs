@@ -17,7 +17,7 @@ use crate::geometry::{self, Map, Odom, Robot, Transform};
 use crate::sim::camera_render::{CameraPose, SceneRenderer};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant, SystemTime};
+use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug)]
 pub struct SimRobotSettings {
@@ -105,16 +105,6 @@ pub struct SimRobotSummary {
     pub frames_withheld: u64,
     pub odometry_slipped: bool,
     pub wall_s: f64,
-}
-
-pub fn wall_stamp() -> Time {
-    let t = SystemTime::now()
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .unwrap_or_default();
-    Time {
-        sec: t.as_secs() as i32,
-        nanosec: t.subsec_nanos(),
-    }
 }
 
 pub fn run(

@@ -75,7 +75,7 @@ pub fn run(
         match images.take() {
             Ok(Some((image, _))) => {
                 let arrived = Instant::now();
-                let now = super::sim_robot::wall_stamp().as_secs_f64();
+                let now = super::msgs::wall_stamp().as_secs_f64();
                 latencies.push((now - image.header.stamp.as_secs_f64()) * 1e3);
                 first.get_or_insert(arrived);
                 last_frame = arrived;

@@ -177,7 +177,7 @@ impl RosWorld {
             return;
         };
         self.stats.frames_processed += 1;
-        let age_ms = (crate::ros::sim_robot::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
+        let age_ms = (crate::ros::msgs::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
         self.frame_age_ms.push(age_ms);
         let decision = match self.trigger.decide(&rgb) {
             Ok(d) => d,
@@ -353,7 +353,7 @@ impl RosWorld {
         let fresh = self
             .processed
             .as_ref()
-            .is_some_and(|p| crate::ros::sim_robot::wall_stamp().as_secs_f64() - p.stamp_s <= 2.0);
+            .is_some_and(|p| crate::ros::msgs::wall_stamp().as_secs_f64() - p.stamp_s <= 2.0);
         if fresh {
             self.sightings.clone()
         } else {
@@ -374,7 +374,7 @@ impl RosWorld {
                 "board {track_id} is a door plate (a plate was seen where it hangs)"
             ));
         }
-        let asked = crate::ros::sim_robot::wall_stamp().as_secs_f64();
+        let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
         let mut why_not = "no camera frame came from the viewpoint".to_string();
         let mut frames_tried = 0u32;

@@ -155,7 +155,7 @@ impl RosWorld {
                 _ => Vec::new(),
             };
         };
-        let asked = crate::ros::sim_robot::wall_stamp().as_secs_f64();
+        let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
         let ways = match self.scan_since(asked, true) {
             Some((scan, pose)) => {
                 self.stats.openings_from_scan += 1;
@@ -383,7 +383,7 @@ impl RosWorld {
             return MotionStatus::Running;
         };
         // The newest scan, at most a second old.
-        let since = crate::ros::sim_robot::wall_stamp().as_secs_f64() - 1.0;
+        let since = crate::ros::msgs::wall_stamp().as_secs_f64() - 1.0;
         let Some((scan, scan_pose)) = self.scan_since(since, false) else {
             self.send_twist(0.0, 0.0);
             if self.stats.scans_received == 0

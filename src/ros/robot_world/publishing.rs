@@ -50,7 +50,7 @@ impl RosWorld {
         self.stats.goals_published += 1;
         let _ = self.goal_out.publish(PoseStamped {
             header: Header {
-                stamp: crate::ros::sim_robot::wall_stamp(),
+                stamp: crate::ros::msgs::wall_stamp(),
                 frame_id: "odom".into(),
             },
             pose: Pose {
@@ -66,7 +66,7 @@ impl RosWorld {
 
     pub(super) fn publish_reading(&mut self, reading: &SignReading) {
         let header = Header {
-            stamp: crate::ros::sim_robot::wall_stamp(),
+            stamp: crate::ros::msgs::wall_stamp(),
             frame_id: "odom".into(),
         };
         let plane = self
