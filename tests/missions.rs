@@ -274,32 +274,40 @@ fn golden_reports_are_byte_identical() {
     }
 }
 
+/// A hospital mission (seed 5) recorded in `dir`, with `extra` flags: its output, the
+/// recording's header and the lines after it.
+fn recorded_mission(
+    dir: &std::path::Path,
+    extra: &[&str],
+) -> (std::process::Output, serde_json::Value, String) {
+    let rec = dir.join("recorded.jsonl");
+    let mut args = vec!["-q", "mission", "--seed", "5", "--report", "-"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--record", rec.to_str().unwrap()]);
+    let out = signnav(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let (first, rest) = text.split_once('\n').unwrap();
+    let header = serde_json::from_str(first).unwrap();
+    (out, header, rest.to_string())
+}
+
 /// A recording from before the robot passed boards by has no `skip_boards_when_sure`
 /// in its header: its replay reads every board, as the recorded robot did.
 #[test]
 fn a_recording_without_the_pass_boards_field_replays_reading_every_board() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("old.jsonl");
-    let original = signnav(&[
-        "-q",
-        "mission",
-        "--read-every-board",
-        "--seed",
-        "5",
-        "--record",
-        rec.to_str().unwrap(),
-        "--report",
-        "-",
-    ]);
-    assert!(original.status.success());
-    let text = std::fs::read_to_string(&rec).unwrap();
-    let (first, rest) = text.split_once('\n').unwrap();
-    let mut header: serde_json::Value = serde_json::from_str(first).unwrap();
+    let (original, mut header, rest) = recorded_mission(dir.path(), &["--read-every-board"]);
     assert_eq!(header["skip_boards_when_sure"], 2.0);
     header
         .as_object_mut()
         .unwrap()
         .remove("skip_boards_when_sure");
+    let rec = dir.path().join("old.jsonl");
     std::fs::write(&rec, format!("{header}\n{rest}")).unwrap();
     let replayed = signnav(&["-q", "replay", rec.to_str().unwrap(), "--report", "-"]);
     assert!(
@@ -432,23 +440,7 @@ fn bad_input_exits_2_with_a_reason() {
 #[test]
 fn a_recordings_servo_options_are_the_ones_its_replay_uses() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("run.jsonl");
-    let original = signnav(&[
-        "-q",
-        "mission",
-        "--goal",
-        "Tower B",
-        "--seed",
-        "5",
-        "--record",
-        rec.to_str().unwrap(),
-        "--report",
-        "-",
-    ]);
-    assert!(original.status.success());
-    let text = std::fs::read_to_string(&rec).unwrap();
-    let (first, rest) = text.split_once('\n').unwrap();
-    let mut header: serde_json::Value = serde_json::from_str(first).unwrap();
+    let (original, mut header, rest) = recorded_mission(dir.path(), &[]);
     // The simulator's defaults are not written.
     assert!(header.get("servo").is_none(), "{header}");
     let mut with_servo = |margin: f64| {

@@ -22,6 +22,90 @@ const PLATE_MEMORY: Duration = Duration::from_secs(60);
 const MAX_PLATES: usize = 256;
 /// How long a read waits for a frame from the viewpoint that shows the whole board.
 const VIEWPOINT_WAIT_S: u64 = 3;
+
+/// Boards whose best view is kept (the most recently improved ones): a few crops of at
+/// most a frame each, so the memory stays bounded on a long mission.
+pub(super) const MAX_BEST_VIEWS: usize = 24;
+/// A best view narrower than this is no better than the viewpoint's failure.
+const MIN_BEST_VIEW_PX: f32 = 120.0;
+/// A best view older than this may no longer show the board as it is to be read (the
+/// tracker may have merged or renamed it since): not used.
+const BEST_VIEW_MAX_AGE: Duration = Duration::from_secs(90);
+
+/// The best whole view of a board on the way to it: the crop, how good it is (its
+/// width in pixels foreshortened by the view angle) and when it was taken.
+pub(super) struct BestView {
+    crop: image::RgbImage,
+    score: f64,
+    at: Instant,
+}
+
+/// Per board, its best whole view so far, for the most recently improved
+/// [`MAX_BEST_VIEWS`] boards.
+#[derive(Default)]
+pub(super) struct BestViews {
+    views: std::collections::BTreeMap<i64, BestView>,
+}
+
+impl BestViews {
+    /// Keeps the crop of board `id` in `rgb` if it is whole, wide enough and better than
+    /// the one kept (wider once foreshortened by the view angle).
+    pub(super) fn offer(
+        &mut self,
+        id: i64,
+        rgb: &image::RgbImage,
+        bbox: [f32; 4],
+        view_deg: f64,
+        now: Instant,
+    ) {
+        let (w, h) = rgb.dimensions();
+        let width_px = bbox[2] - bbox[0];
+        if cut_by_frame(bbox, w, h) != (false, false) || width_px < MIN_BEST_VIEW_PX {
+            return;
+        }
+        let score = f64::from(width_px) * view_deg.to_radians().cos().max(0.0);
+        if self.views.get(&id).is_some_and(|v| v.score >= score) {
+            return;
+        }
+        let [x1, y1, x2, y2] = bbox.map(|v| v.max(0.0) as u32);
+        let (x2, y2) = (x2.min(w), y2.min(h));
+        if x2 <= x1 + 4 || y2 <= y1 + 4 {
+            return;
+        }
+        let crop = image::imageops::crop_imm(rgb, x1, y1, x2 - x1, y2 - y1).to_image();
+        self.views.insert(
+            id,
+            BestView {
+                crop,
+                score,
+                at: now,
+            },
+        );
+        while self.views.len() > MAX_BEST_VIEWS {
+            let Some(oldest) = self
+                .views
+                .iter()
+                .min_by_key(|(_, v)| v.at)
+                .map(|(id, _)| *id)
+            else {
+                break;
+            };
+            self.views.remove(&oldest);
+        }
+    }
+
+    /// Board `id`'s best view and its age, unless it is older than [`BEST_VIEW_MAX_AGE`].
+    pub(super) fn get(&self, id: i64, now: Instant) -> Option<(&image::RgbImage, Duration)> {
+        let view = self.views.get(&id)?;
+        let age = now.saturating_duration_since(view.at);
+        (age <= BEST_VIEW_MAX_AGE).then_some((&view.crop, age))
+    }
+
+    #[cfg(test)]
+    fn len(&self) -> usize {
+        self.views.len()
+    }
+}
 /// Tracks kept at most: a long mission in a building full of boards stays bounded.
 const MAX_TRACKS: usize = 4096;
 
@@ -276,6 +360,13 @@ impl RosWorld {
                             self.stats.plates_seen_again += 1;
                             continue;
                         }
+                        self.best_views.offer(
+                            id,
+                            &rgb,
+                            board.bbox,
+                            seen.view_angle_deg,
+                            Instant::now(),
+                        );
                         boards.push((board, id));
                         sightings.push(SignSighting {
                             track_id: id,
@@ -378,7 +469,7 @@ impl RosWorld {
         let waiting = Instant::now();
         let mut why_not = "no camera frame came from the viewpoint".to_string();
         let mut frames_tried = 0u32;
-        let [x1, y1, x2, y2] = loop {
+        let crop = loop {
             let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
             self.process_newest_frame();
             if let Some(frame) = self.processed.as_ref() {
@@ -386,22 +477,35 @@ impl RosWorld {
                 if fresh {
                     frames_tried += 1;
                     match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
-                        Ok(bbox) => break bbox,
+                        Ok([x1, y1, x2, y2]) => {
+                            break image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1)
+                                .to_image()
+                        }
                         Err(reason) => why_not = reason,
                     }
                 }
             }
             if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
+                // The robot stands where it should see the board and does not (a plane
+                // estimated from afar put the viewpoint off, the board is out of the
+                // frame): the best whole view of it on the way there is read instead.
+                if let Some((crop, age)) = self.best_views.get(track_id, Instant::now()) {
+                    tracing::info!(
+                        "board {track_id}: {why_not}; reading its best view on the way there \
+                         ({} px wide, {:.0} s old)",
+                        crop.width(),
+                        age.as_secs_f64()
+                    );
+                    let crop = crop.clone();
+                    self.stats.reads_from_best_view += 1;
+                    break crop;
+                }
                 return Err(format!(
                     "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
                 ));
             }
             std::thread::sleep(Duration::from_millis(10));
         };
-        let Some(frame) = self.processed.as_ref() else {
-            return Err("no camera frame".into());
-        };
-        let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
         self.stats.crops += 1;
         if let Some(dir) = &self.settings.crops_dir {
             let path = dir.join(format!("crop_{:03}_sign{track_id}.png", self.stats.crops));
@@ -508,6 +612,35 @@ fn whole_board_box(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn best_views_keep_the_widest_whole_head_on_view_and_stay_bounded() {
+        let frame = image::RgbImage::new(640, 480);
+        let t0 = Instant::now();
+        let mut views = BestViews::default();
+        // Too narrow, then cut by the frame's edge: not kept.
+        views.offer(1, &frame, [100.0, 100.0, 180.0, 150.0], 0.0, t0);
+        views.offer(1, &frame, [0.0, 100.0, 300.0, 200.0], 0.0, t0);
+        assert!(views.get(1, t0).is_none());
+        // A whole view, then a wider but very oblique one (worse), then a wider head-on.
+        views.offer(1, &frame, [100.0, 100.0, 300.0, 200.0], 10.0, t0);
+        assert_eq!(views.get(1, t0).map(|(c, _)| c.width()), Some(200));
+        views.offer(1, &frame, [50.0, 100.0, 400.0, 200.0], 70.0, t0);
+        assert_eq!(views.get(1, t0).map(|(c, _)| c.width()), Some(200));
+        views.offer(1, &frame, [50.0, 100.0, 400.0, 200.0], 5.0, t0);
+        assert_eq!(views.get(1, t0).map(|(c, _)| c.width()), Some(350));
+        // Too old to trust.
+        assert!(views
+            .get(1, t0 + BEST_VIEW_MAX_AGE + Duration::from_secs(1))
+            .is_none());
+        // Bounded: the oldest boards make room for newer ones.
+        for id in 2..(2 + MAX_BEST_VIEWS as i64 + 5) {
+            let at = t0 + Duration::from_millis(id as u64);
+            views.offer(id, &frame, [100.0, 100.0, 300.0, 200.0], 0.0, at);
+        }
+        assert_eq!(views.len(), MAX_BEST_VIEWS);
+        assert!(views.get(1, t0).is_none(), "the oldest view was dropped");
+    }
 
     fn plane(x: f64, y: f64, facing_deg: f64) -> SignPlane {
         let f = facing_deg.to_radians();

@@ -149,6 +149,10 @@ pub struct RosWorldStats {
     /// Sightings and reads answered "unavailable" while the camera was silent.
     #[serde(default)]
     pub camera_silences: u64,
+    /// Reads of a board the viewpoint did not show whole, made from the best whole view
+    /// of it on the way there.
+    #[serde(default)]
+    pub reads_from_best_view: u64,
     /// Odometry restarts (a driver restarted mid-mission), re-anchored.
     #[serde(default)]
     pub odometry_resets: u64,
@@ -217,6 +221,9 @@ pub struct RosWorld {
     whereabouts: motion::Whereabouts,
     next_handle: u64,
     tracker: BoardTracker,
+    /// Per board, the best whole view of it seen so far (for a read when the viewpoint
+    /// shows it no more); bounded by `boards::MAX_BEST_VIEWS`.
+    best_views: boards::BestViews,
     plates: Vec<boards::PlateSeen>,
     processed: Option<boards::ProcessedFrame>,
     sightings: Vec<crate::world::SignSighting>,
@@ -364,6 +371,7 @@ impl RosWorld {
             },
             next_handle: 1,
             tracker: BoardTracker::default(),
+            best_views: boards::BestViews::default(),
             plates: Vec::new(),
             processed: None,
             sightings: Vec::new(),
