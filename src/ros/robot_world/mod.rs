@@ -27,6 +27,7 @@
 //! [`perception::scan`]: crate::perception::scan
 //! [`perception::corridor_follow`]: crate::perception::corridor_follow
 
+mod best_views;
 mod boards;
 mod inputs;
 mod motion;
@@ -222,8 +223,8 @@ pub struct RosWorld {
     next_handle: u64,
     tracker: BoardTracker,
     /// Per board, the best whole view of it seen so far (for a read when the viewpoint
-    /// shows it no more); bounded by `boards::MAX_BEST_VIEWS`.
-    best_views: boards::BestViews,
+    /// shows it no more); bounded by `best_views::MAX_BEST_VIEWS`.
+    best_views: best_views::BestViews,
     plates: Vec<boards::PlateSeen>,
     processed: Option<boards::ProcessedFrame>,
     sightings: Vec<crate::world::SignSighting>,
@@ -371,7 +372,7 @@ impl RosWorld {
             },
             next_handle: 1,
             tracker: BoardTracker::default(),
-            best_views: boards::BestViews::default(),
+            best_views: best_views::BestViews::default(),
             plates: Vec::new(),
             processed: None,
             sightings: Vec::new(),
