@@ -581,6 +581,16 @@ sleep 0.5
     })
 }
 
+/// `summary[key]` (a count in a report's `ros` block or sim-robot's summary) is at least
+/// `least`, or the assertion says the summary and the mission's log.
+fn assert_count_at_least(summary: &serde_json::Value, key: &str, least: u64, log: &str) {
+    let n = summary[key].as_u64();
+    assert!(
+        n.is_some_and(|n| n >= least),
+        "{key} = {n:?}, want >= {least}: {summary}\n{log}"
+    );
+}
+
 fn assert_arrived_by_the_robots_truth(m: &DdsMission) {
     assert_eq!(m.report["start_unknown"], true, "{}", m.report);
     assert_eq!(m.report["success"], true, "{}\n{}", m.report, m.log);
@@ -686,16 +696,8 @@ echo $! > "$D/robot.pid"
         return;
     };
     let ros = &m.report["ros"];
-    assert!(
-        ros["motions_stalled"].as_u64().unwrap() >= 1,
-        "{ros}\n{}",
-        m.log
-    );
-    assert!(
-        ros["odometry_resets"].as_u64().unwrap() >= 1,
-        "{ros}\n{}",
-        m.log
-    );
+    assert_count_at_least(ros, "motions_stalled", 1, &m.log);
+    assert_count_at_least(ros, "odometry_resets", 1, &m.log);
     let events = m.report["events"].as_array().unwrap();
     assert!(
         events.iter().any(|e| e["kind"] == "motion_retry"),
@@ -741,22 +743,10 @@ fn a_mission_over_dds_waits_out_a_silent_camera_and_drives_on_after_an_odometry_
     let ros = &m.report["ros"];
     let robot = &m.robot;
     // The robot withheld about 10 s of frames at 10 Hz, and the mission noticed.
-    assert!(
-        robot["frames_withheld"].as_u64().unwrap() >= 50,
-        "{robot}\n{}",
-        m.log
-    );
-    assert!(
-        ros["camera_silences"].as_u64().unwrap() >= 1,
-        "{ros}\n{}",
-        m.log
-    );
+    assert_count_at_least(robot, "frames_withheld", 50, &m.log);
+    assert_count_at_least(ros, "camera_silences", 1, &m.log);
     // Frames came back: far more arrived than the 3 s before the outage hold.
-    assert!(
-        ros["frames_received"].as_u64().unwrap() >= 200,
-        "{ros}\n{}",
-        m.log
-    );
+    assert_count_at_least(ros, "frames_received", 200, &m.log);
     assert_eq!(robot["odometry_slipped"], true, "{robot}");
     assert_eq!(ros["odometry_resets"], 0, "a slip is no restart: {ros}");
     assert!(
