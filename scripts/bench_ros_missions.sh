@@ -11,18 +11,29 @@
 # the release build is used (a debug build falls behind the camera on 2 cores).
 # Runs inside a private network namespace with only loopback up (needs root).
 #   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600; PARSER=offline|vlm)
+# With PARSER=vlm, VLM_OUTAGE_S=60 makes the vlm-replay server answer 503 for 60 s from
+# 30 s after its first request (an endpoint that goes down mid-mission and comes back);
+# CASES="hospital 8 Tower B" runs those cases only (one per line).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MAX_TIME_S=${1:-600}
 PARSER=${PARSER:-offline}
 case "$PARSER" in offline|vlm) ;; *) echo "PARSER must be offline or vlm" >&2; exit 2 ;; esac
+VLM_OUTAGE_S=${VLM_OUTAGE_S:-}
+if [ -n "$VLM_OUTAGE_S" ] && [ "$PARSER" != vlm ]; then
+  echo "VLM_OUTAGE_S needs PARSER=vlm" >&2
+  exit 2
+fi
 bash scripts/fetch_models.sh
 cargo build --release --features ros --quiet
 OUT=$(mktemp -d)
 # Its own copy of the binary: a rebuild during the run does not change it.
 cp target/release/signnav "$OUT/signnav"
-export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT PARSER
+export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT PARSER VLM_OUTAGE_S
 # map start-node goal
+if [ -n "${CASES:-}" ]; then
+  printf '%s\n' "$CASES" > "$OUT/cases"
+else
 cat > "$OUT/cases" <<'CASES'
 hospital 8 Tower B
 hospital 15 Emergency
@@ -32,6 +43,7 @@ mall 2 Cinema
 mall 8 Taxi Stand
 campus 9 Robotics Lab
 CASES
+fi
 unshare -n sh -c '
 set -e
 ip link set lo up
@@ -40,7 +52,10 @@ while read -r map start goal; do
   i=$((i + 1))
   export ROS_DOMAIN_ID=$((60 + i))
   if [ "$PARSER" = vlm ]; then
-    "$SIGNNAV" -q vlm-replay --port 0 --map "maps/$map.geojson" > "$OUT/url_$i" &
+    OUTAGE=
+    [ -n "$VLM_OUTAGE_S" ] && OUTAGE="--outage-after-s 30 --outage-for-s $VLM_OUTAGE_S"
+    # shellcheck disable=SC2086
+    "$SIGNNAV" -q vlm-replay --port 0 --map "maps/$map.geojson" $OUTAGE > "$OUT/url_$i" &
     V=$!
     for k in $(seq 50); do [ -s "$OUT/url_$i" ] && break; sleep 0.1; done
     READ="--parser vlm --endpoint $(head -n 1 "$OUT/url_$i")/v1 --samples 1"

@@ -548,13 +548,30 @@ fn the_mission_goes_on_when_the_vlm_is_down() {
         "{}",
         report["vlm"]
     );
-    let failures = report["events"]
-        .as_array()
-        .unwrap()
+    let events = report["events"].as_array().unwrap();
+    let failures: Vec<&str> = events
         .iter()
         .filter(|e| e["kind"] == "parse_failed")
-        .count();
-    assert!(failures >= 2);
+        .filter_map(|e| e["detail"].as_str())
+        .collect();
+    assert!(failures.len() >= 2, "{failures:?}");
+    // A dead endpoint is an outage: the first board waits it out with back-off (180 s of
+    // mission time, then given up), later boards try once each and do not wait again.
+    assert!(
+        failures[0].contains("the sign reader has not answered for 18"),
+        "{failures:?}"
+    );
+    assert!(
+        failures[1..]
+            .iter()
+            .all(|f| f.contains("not waiting again")),
+        "{failures:?}"
+    );
+    let waited_s = report["outage_wait_s"].as_f64().unwrap();
+    assert!((175.0..=200.0).contains(&waited_s), "waited {waited_s} s");
+    assert!(events
+        .iter()
+        .any(|e| e["kind"] == "outage" && e["detail"].as_str().unwrap().contains("asking again")));
 }
 
 #[test]
@@ -730,4 +747,48 @@ fn settings_that_cannot_be_durations_are_refused_by_name() {
         );
         assert!(err.to_string().contains(name), "{name}: {err}");
     }
+}
+
+#[test]
+fn an_endpoint_outage_is_unavailable_to_the_core_and_ends_when_the_server_is_back() {
+    use signnav::perception::vlm::replay_server::{router, PlannedOutage};
+    use signnav::sim::perception::{reading_response, ReadError};
+    use signnav::world::WorldResponse;
+    let hash = signnav::perception::vlm::image_sha256(IMAGE);
+    let mut book = AnswerBook::default();
+    book.by_key
+        .insert(hash, vec!["{'T': {'TOWER B': 'RIGHT'}}".to_string()]);
+    let outage = PlannedOutage {
+        after_s: 0.0,
+        lasting_s: 0.8,
+    };
+    let state = ReplayState::build(book, None, Some(outage));
+    let address = spawn_router(router(Arc::clone(&state)));
+    let mut reader = VlmReader::new(VlmConfig {
+        max_retries: 0,
+        ..config(Api::Openai, address)
+    })
+    .unwrap();
+    let started = Instant::now();
+    let down = reader
+        .read("read it", IMAGE, "image/png", None)
+        .unwrap_err();
+    assert!(
+        matches!(down, VlmError::Status { status: 503, .. }),
+        "{down:?}"
+    );
+    // What a world tells the core: the reader is out (wait), not that the board is junk.
+    match reading_response(Err(ReadError::Vlm(down))) {
+        WorldResponse::Unavailable { reason } => assert!(reason.contains("503"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+    // An unreadable board stays a failed read.
+    assert!(matches!(
+        reading_response(Err(ReadError::NothingRead)),
+        WorldResponse::Reading { result: Err(_) }
+    ));
+    std::thread::sleep(Duration::from_millis(900).saturating_sub(started.elapsed()));
+    let back = reader.read("read it", IMAGE, "image/png", None).unwrap();
+    assert_eq!(back.cues[0].cue.place, "TOWER B");
+    assert_eq!((state.refused(), state.served()), (1, 1));
 }

@@ -26,6 +26,23 @@ pub struct VlmReplayArgs {
     /// (by default an image with neither is OCR'd and matched to the plan's boards).
     #[arg(long)]
     pub no_content: bool,
+    /// Play an endpoint outage (fault tests): from this many seconds after the first
+    /// request, answer every request with 503 for `--outage-for-s`.
+    #[arg(long, requires = "outage_for_s", value_parser = non_negative_s)]
+    pub outage_after_s: Option<f64>,
+    /// How long the played outage lasts, seconds.
+    #[arg(long, requires = "outage_after_s", value_parser = non_negative_s)]
+    pub outage_for_s: Option<f64>,
+}
+
+/// Seconds from the command line: finite, at least 0, at most a day.
+fn non_negative_s(text: &str) -> Result<f64, String> {
+    let s: f64 = text.parse().map_err(|e| format!("{text:?}: {e}"))?;
+    if s.is_finite() && (0.0..=86_400.0).contains(&s) {
+        Ok(s)
+    } else {
+        Err(format!("{text:?} is not between 0 and 86400 seconds"))
+    }
 }
 
 pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -71,10 +88,16 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         // The bound address on stdout, for scripts that asked for port 0.
         println!("http://{address}");
-        let state = match content {
-            Some(reader) => ReplayState::with_content_reader(book, reader),
-            None => ReplayState::new(book),
-        };
+        let outage = args
+            .outage_after_s
+            .zip(args.outage_for_s)
+            .map(
+                |(after_s, lasting_s)| crate::perception::vlm::replay_server::PlannedOutage {
+                    after_s,
+                    lasting_s,
+                },
+            );
+        let state = ReplayState::build(book, content, outage);
         serve(listener, state).await.context("serving")?;
         Ok(Outcome::Success)
     })

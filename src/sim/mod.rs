@@ -351,18 +351,24 @@ impl SimWorld {
     /// the robot stands goes to the parser. Which floor-plan sign the board is (the sign
     /// nearest its plane) is asked only here, because the simulated parsers read a sign's
     /// cues; a board that is none goes to the parser as pixels only.
-    fn read_rendered_board(&mut self, track_id: i64) -> Result<crate::world::SignReading, String> {
+    fn read_rendered_board(
+        &mut self,
+        track_id: i64,
+    ) -> Result<crate::world::SignReading, perception::ReadError> {
+        use perception::ReadError::NoCrop;
         let plan = Arc::clone(&self.plan);
         let camera = self.camera_pose();
         let (k, odometry) = (self.config.intrinsics, self.odometry);
         let Some(rendered) = self.rendered.as_mut() else {
-            return Err("no rendered camera".into());
+            return Err(NoCrop("no rendered camera".into()));
         };
         let plane = rendered
             .track_plane(track_id)
             .cloned()
-            .ok_or_else(|| format!("no board is tracked as {track_id}"))?;
-        let crop = rendered.crop_of_track(&plan, &k, &camera, &odometry, track_id)?;
+            .ok_or_else(|| NoCrop(format!("no board is tracked as {track_id}")))?;
+        let crop = rendered
+            .crop_of_track(&plan, &k, &camera, &odometry, track_id)
+            .map_err(NoCrop)?;
         let (x, y) = self.map_from_odometry_xy(plane.centroid_m[0], plane.centroid_m[1]);
         let sign = plan
             .signs
@@ -380,12 +386,10 @@ impl SimWorld {
             Some((sign, view)) => self.perception.read_crop(sign, view, &crop, &mut self.rng),
             None => self.perception.read_unmapped_crop(track_id, &crop),
         };
-        result
-            .map(|mut r| {
-                r.track_id = track_id;
-                r
-            })
-            .map_err(|e| e.to_string())
+        result.map(|mut r| {
+            r.track_id = track_id;
+            r
+        })
     }
 
     /// Where the (drifting) odometry frame sits in the map now, by where the robot truly
@@ -568,29 +572,24 @@ impl World for SimWorld {
             }
             WorldRequest::Stop => WorldResponse::Stopped,
             WorldRequest::ReadSign { track_id } if self.rendered.is_some() => {
-                WorldResponse::Reading {
-                    result: self.read_rendered_board(*track_id),
-                }
+                perception::reading_response(self.read_rendered_board(*track_id))
             }
             WorldRequest::ReadSign { track_id } => {
+                use perception::ReadError::NoCrop;
                 let plan = Arc::clone(&self.plan);
                 let sign_id = self.track_sign.get(track_id).copied();
                 let result = match sign_id.and_then(|id| plan.signs.iter().find(|s| s.id == id)) {
-                    None => Err(format!("no board is tracked as {track_id}")),
+                    None => Err(NoCrop(format!("no board is tracked as {track_id}"))),
                     Some(sign) => match self.view_of(sign) {
-                        None => Err(format!("sign {track_id} is not in view")),
-                        Some(view) => self
-                            .perception
-                            .read(sign, view, &mut self.rng)
-                            .map_err(|e| e.to_string()),
+                        None => Err(NoCrop(format!("sign {track_id} is not in view"))),
+                        Some(view) => self.perception.read(sign, view, &mut self.rng),
                     },
                 };
                 // The reader names the board the robot asked about, by its tracker id.
-                let result = result.map(|mut r| {
+                perception::reading_response(result.map(|mut r| {
                     r.track_id = *track_id;
                     r
-                });
-                WorldResponse::Reading { result }
+                }))
             }
             WorldRequest::GroundTruth => WorldResponse::GroundTruth {
                 pose: Some(self.pose),

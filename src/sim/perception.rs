@@ -38,6 +38,39 @@ pub enum ReadError {
     Offline(#[from] crate::onnx_runtime::OnnxError),
     #[error("offline reader: no cue read")]
     NothingRead,
+    /// The world could not give the parser a crop (no such board, not in view, cut by the
+    /// frame's edge).
+    #[error("{0}")]
+    NoCrop(String),
+}
+
+impl ReadError {
+    /// Whether the reader's endpoint is down (no connection, timeouts, 5xx, the circuit
+    /// breaker open) rather than the board unreadable: the core waits such an outage out
+    /// instead of giving the board up (`WorldResponse::Unavailable`).
+    pub fn is_outage(&self) -> bool {
+        match self {
+            ReadError::Vlm(e) => {
+                e.is_endpoint_failure()
+                    || matches!(e, crate::perception::vlm::VlmError::CircuitOpen { .. })
+            }
+            _ => false,
+        }
+    }
+}
+
+/// What a world answers the core for one read: the reading, a failed read (its reason, as
+/// recordings keep it) or, while the reader's endpoint is down, `Unavailable`.
+pub fn reading_response(result: Result<SignReading, ReadError>) -> crate::world::WorldResponse {
+    use crate::world::WorldResponse;
+    match result {
+        Err(e) if e.is_outage() => WorldResponse::Unavailable {
+            reason: e.to_string(),
+        },
+        result => WorldResponse::Reading {
+            result: result.map_err(|e| e.to_string()),
+        },
+    }
 }
 
 /// Why a perception model could not be built.

@@ -229,6 +229,28 @@ pub struct ReplayState {
     missed: AtomicUsize,
     /// Reads an image it has no key or hash for, to find the board it shows.
     by_content: Option<Mutex<ContentReader>>,
+    /// A planned outage (for fault tests): the server answers 503 while it lasts.
+    outage: Option<PlannedOutage>,
+    /// When the first request came: the outage's clock starts there.
+    first_request_at: std::sync::OnceLock<std::time::Instant>,
+    refused: AtomicUsize,
+}
+
+/// An endpoint outage the replay server plays: from `after_s` seconds after its first
+/// request, for `lasting_s` seconds, every request gets `503 Service Unavailable` (what a
+/// real endpoint does when it is overloaded or restarting).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannedOutage {
+    pub after_s: f64,
+    pub lasting_s: f64,
+}
+
+impl PlannedOutage {
+    /// Seconds of the outage still to come at `t_s` after the first request, if it is on.
+    pub fn left_s(&self, t_s: f64) -> Option<f64> {
+        let end_s = self.after_s + self.lasting_s;
+        (t_s >= self.after_s && t_s < end_s).then_some(end_s - t_s)
+    }
 }
 
 /// Answers an image by what is printed on it: OCR its text lines and pick the floor-plan
@@ -351,25 +373,42 @@ impl ContentReader {
 
 impl ReplayState {
     pub fn new(book: AnswerBook) -> Arc<Self> {
-        Arc::new(ReplayState {
-            book,
-            turns: Mutex::new(HashMap::new()),
-            served: AtomicUsize::new(0),
-            by_content: None,
-            missed: AtomicUsize::new(0),
-        })
+        ReplayState::build(book, None, None)
     }
 
     /// A state that also answers images by their content (see [`ContentReader`]).
     pub fn with_content_reader(book: AnswerBook, reader: ContentReader) -> Arc<Self> {
-        let state = ReplayState::new(book);
-        match Arc::try_unwrap(state) {
-            Ok(mut s) => {
-                s.by_content = Some(Mutex::new(reader));
-                Arc::new(s)
-            }
-            Err(shared) => shared,
-        }
+        ReplayState::build(book, Some(reader), None)
+    }
+
+    /// A state with an optional content reader and an optional planned outage.
+    pub fn build(
+        book: AnswerBook,
+        reader: Option<ContentReader>,
+        outage: Option<PlannedOutage>,
+    ) -> Arc<Self> {
+        Arc::new(ReplayState {
+            book,
+            turns: Mutex::new(HashMap::new()),
+            served: AtomicUsize::new(0),
+            by_content: reader.map(Mutex::new),
+            missed: AtomicUsize::new(0),
+            outage,
+            first_request_at: std::sync::OnceLock::new(),
+            refused: AtomicUsize::new(0),
+        })
+    }
+
+    /// Requests refused by the planned outage.
+    pub fn refused(&self) -> usize {
+        self.refused.load(Ordering::Relaxed)
+    }
+
+    /// Seconds of the planned outage still to come, while it is on.
+    fn outage_left_s(&self) -> Option<f64> {
+        let outage = self.outage?;
+        let first = *self.first_request_at.get_or_init(std::time::Instant::now);
+        outage.left_s(first.elapsed().as_secs_f64())
     }
 
     pub fn served(&self) -> usize {
@@ -420,6 +459,7 @@ async fn health(State(state): State<Arc<ReplayState>>) -> Json<Value> {
         "keys": state.book.len(),
         "served": state.served(),
         "missed": state.missed(),
+        "refused": state.refused(),
     }))
 }
 
@@ -459,6 +499,13 @@ fn answer(
     headers: &HeaderMap,
     body: &[u8],
 ) -> Response {
+    if let Some(left_s) = state.outage_left_s() {
+        state.refused.fetch_add(1, Ordering::Relaxed);
+        return error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            &format!("planned outage: back in {left_s:.0} s"),
+        );
+    }
     let request: Value = match serde_json::from_slice(body) {
         Ok(v) => v,
         Err(e) => return error(StatusCode::BAD_REQUEST, &format!("body is not JSON: {e}")),
@@ -547,6 +594,18 @@ fn error(status: StatusCode, message: &str) -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_planned_outage_is_on_from_its_start_for_its_length() {
+        let outage = PlannedOutage {
+            after_s: 10.0,
+            lasting_s: 60.0,
+        };
+        assert_eq!(outage.left_s(9.9), None);
+        assert_eq!(outage.left_s(10.0), Some(60.0));
+        assert_eq!(outage.left_s(40.0), Some(30.0));
+        assert_eq!(outage.left_s(70.0), None);
+    }
 
     #[test]
     fn released_predictions_are_keyed_by_crop_name() {

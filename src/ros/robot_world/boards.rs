@@ -5,6 +5,7 @@
 use super::RosWorld;
 use crate::perception::detect::Detection;
 use crate::perception::plane::{board_plane, cut_by_frame};
+use crate::sim::perception::ReadError;
 use crate::world::{SignPlane, SignReading, SignSighting};
 use std::time::{Duration, Instant};
 
@@ -369,7 +370,7 @@ impl RosWorld {
         }
     }
 
-    pub(super) fn read_sign(&mut self, track_id: i64) -> Result<SignReading, String> {
+    pub(super) fn read_sign(&mut self, track_id: i64) -> Result<SignReading, ReadError> {
         // A frame taken now, from the viewpoint (the robot has stopped there). One frame
         // is not enough: the trigger can miss the board in it, or the board can stand at
         // the frame's edge while the last turn settles, and a crop cut by the edge reads
@@ -378,9 +379,9 @@ impl RosWorld {
         if self.tracker.most_lines(track_id) <= 1
             && wanted_at.is_some_and(|c| self.near_a_plate(&c))
         {
-            return Err(format!(
+            return Err(ReadError::NoCrop(format!(
                 "board {track_id} is a door plate (a plate was seen where it hangs)"
-            ));
+            )));
         }
         let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
@@ -417,9 +418,9 @@ impl RosWorld {
                     self.stats.reads_from_best_view += 1;
                     break crop;
                 }
-                return Err(format!(
+                return Err(ReadError::NoCrop(format!(
                     "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
-                ));
+                )));
             }
             std::thread::sleep(Duration::from_millis(10));
         };
@@ -431,10 +432,7 @@ impl RosWorld {
             }
         }
         // The parser reads the crop's pixels: the robot has no floor-plan sign to look up.
-        let reading = self
-            .perception
-            .read_unmapped_crop(track_id, &crop)
-            .map_err(|e| e.to_string())?;
+        let reading = self.perception.read_unmapped_crop(track_id, &crop)?;
         self.publish_reading(&reading);
         Ok(reading)
     }

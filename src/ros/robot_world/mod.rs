@@ -501,9 +501,10 @@ impl World for RosWorld {
                 self.stop();
                 WorldResponse::Stopped
             }
-            WorldRequest::ReadSign { track_id } => WorldResponse::Reading {
-                result: self.read_sign(*track_id),
-            },
+            // An endpoint that does not answer is an outage the core waits out.
+            WorldRequest::ReadSign { track_id } => {
+                crate::sim::perception::reading_response(self.read_sign(*track_id))
+            }
             // A robot does not know where it is on the floor plan: no pose, only the
             // distance its odometry drove.
             WorldRequest::GroundTruth => {

@@ -172,12 +172,19 @@ impl<W: World> Mission<W> {
         if let WorldResponse::Unavailable { reason } = &answer {
             return self.wait_out_outage(target.track_id, reason.clone(), dt_s);
         }
-        if let Some(o) = self.outage.take() {
+        let down_since_s = self
+            .outage
+            .take()
+            .map(|o| o.since_s)
+            .into_iter()
+            .chain(self.reader_down_since_s.take())
+            .reduce(f64::min);
+        if let Some(since_s) = down_since_s {
             self.event(
                 EventKind::Outage,
                 format!(
                     "the sign reader answers again after {:.0} s",
-                    self.t_s - o.since_s
+                    self.t_s - since_s
                 ),
             );
         }
@@ -310,6 +317,17 @@ impl<W: World> Mission<W> {
     /// give the sign up once the outage has lasted `OUTAGE_GIVE_UP_S`.
     fn wait_out_outage(&mut self, track_id: i64, reason: String, dt_s: f64) -> (Status, f64) {
         use super::{Outage, OUTAGE_FIRST_WAIT_S, OUTAGE_GIVE_UP_S, OUTAGE_MAX_WAIT_S};
+        // Waited out once already and still down: this board is not worth another wait.
+        if let (None, Some(since_s)) = (self.outage, self.reader_down_since_s) {
+            self.give_up_attempt(
+                track_id,
+                format!(
+                    "the sign reader is still down ({:.0} s now: {reason}); not waiting again",
+                    self.t_s - since_s
+                ),
+            );
+            return (Status::Failure, dt_s);
+        }
         let o = match self.outage {
             None => Outage {
                 since_s: self.t_s,
@@ -327,6 +345,7 @@ impl<W: World> Mission<W> {
         };
         if self.t_s - o.since_s >= OUTAGE_GIVE_UP_S {
             self.outage = None;
+            self.reader_down_since_s = Some(o.since_s);
             self.give_up_attempt(
                 track_id,
                 format!(

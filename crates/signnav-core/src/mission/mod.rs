@@ -160,6 +160,9 @@ pub struct Mission<W: World> {
     truth_at_sample: Option<Pose2>,
     /// The sign reader or camera did not answer: when it started, when to ask again.
     outage: Option<Outage>,
+    /// Since when the sign reader has been down for longer than `OUTAGE_GIVE_UP_S`: later
+    /// boards try it once each instead of waiting the whole outage out again.
+    reader_down_since_s: Option<f64>,
     motion_retry: Option<motion::MotionRetry>,
     /// The junction where a goal plate was last distrusted (one event per junction).
     plate_vetoed_at: Option<usize>,
@@ -317,6 +320,7 @@ impl<W: World> Mission<W> {
             belief_snapshots: Vec::new(),
             truth_at_sample: None,
             outage: None,
+            reader_down_since_s: None,
             motion_retry: None,
             plate_vetoed_at: None,
             outage_wait_s: 0.0,
