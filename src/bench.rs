@@ -79,6 +79,7 @@ pub fn run_episodes(
             max_time_s,
             fault: None,
             read_every_board: false,
+            opening_errors: OpeningErrorRates::default(),
         },
         &|| {},
     )
@@ -97,6 +98,18 @@ pub struct EpisodeSetup<'a> {
     /// `signs` reads every board, also once it is sure where it is
     /// ([`crate::mission::MissionConfig::skip_boards_when_sure`]).
     pub read_every_board: bool,
+    /// Opening error rates instead of the noisy sensors' defaults (`noisy` only: the
+    /// laser's misses and false ways come from the geometry).
+    pub opening_errors: OpeningErrorRates,
+}
+
+/// Opening error rates for a robustness study (`bench --opening-miss/--opening-spurious`):
+/// the share of corridors a junction does not show, and the chance it shows one that is
+/// not there. `None` keeps [`crate::sim::SensorNoise::DEFAULT`]'s rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OpeningErrorRates {
+    pub miss: Option<f64>,
+    pub spurious: Option<f64>,
 }
 
 /// When a bench episode's fault strikes: 30% of the way, at the simulator's speed.
@@ -148,6 +161,7 @@ pub fn run_episodes_costed(
         max_time_s,
         fault,
         read_every_board,
+        opening_errors,
     } = *setup;
     // `rendered+PARSER`: camera frames rendered and the real chain run on them, the crops
     // read by PARSER (offline: no network).
@@ -164,6 +178,12 @@ pub fn run_episodes_costed(
             let heading = default_heading_rad(plan, e.start_node);
             let mut sim_config = SimConfig::default();
             sensors.apply(&mut sim_config);
+            if let Some(miss) = opening_errors.miss {
+                sim_config.sensors.opening_miss = miss;
+            }
+            if let Some(spurious) = opening_errors.spurious {
+                sim_config.sensors.opening_spurious = spurious;
+            }
             // Big real graphs have walks longer than the default limit allows.
             let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(
                 crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,

@@ -56,6 +56,10 @@ pub struct RecordingHeader {
     /// from the simulator's defaults (a robot's): the replay must stand where it stood.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub servo: Option<crate::servo::ServoOptions>,
+    /// The camera the viewpoints were worked out for, written where it is not the
+    /// simulator's 640x480 at 90 degrees (a robot's, from its `camera_info`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<crate::camera::CameraIntrinsics>,
     pub tree: Behavior<Action>,
 }
 

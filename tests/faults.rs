@@ -189,6 +189,7 @@ proptest::proptest! {
                 max_time_s: 900.0,
                 fault: None,
                 read_every_board: false,
+                opening_errors: Default::default(),
             },
             &|| {},
         )
@@ -228,6 +229,7 @@ fn boards_the_plan_contradicts_are_reported_as_suspect() {
                 max_time_s: 900.0,
                 fault: None,
                 read_every_board: false,
+                opening_errors: Default::default(),
             },
             &|| {},
         )
@@ -335,6 +337,7 @@ fn every_signage_fault_is_survived_without_a_false_arrival() {
                 max_time_s: 900.0,
                 fault: None,
                 read_every_board: false,
+                opening_errors: Default::default(),
             },
             &|| {},
         )

@@ -470,6 +470,24 @@ fn a_recordings_servo_options_are_the_ones_its_replay_uses() {
         "{}",
         String::from_utf8_lossy(&other.stderr)
     );
+    // So is the camera the viewpoints were worked out for (a robot's, from camera_info).
+    assert!(header.get("camera").is_none(), "{header}");
+    header.as_object_mut().unwrap().remove("servo");
+    let mut with_camera = |hfov_deg: f64| {
+        let k = signnav::camera::CameraIntrinsics::from_hfov(640, 480, hfov_deg);
+        header["camera"] = serde_json::to_value(k).unwrap();
+        let path = dir.path().join(format!("camera_{hfov_deg}.jsonl"));
+        std::fs::write(&path, format!("{header}\n{rest}")).unwrap();
+        signnav(&["replay", path.to_str().unwrap(), "--report", "-"])
+    };
+    let same = with_camera(90.0);
+    assert_eq!(same.stdout, original.stdout);
+    let narrower = with_camera(60.0);
+    assert!(
+        String::from_utf8_lossy(&narrower.stderr).contains("diverged from the recording"),
+        "{}",
+        String::from_utf8_lossy(&narrower.stderr)
+    );
 }
 
 /// A ROS mission reads pixels: the parsers that look up the floor plan's sign are refused

@@ -177,6 +177,72 @@ fn the_trigger_rejects_bare_walls_and_fires_on_boards_naming_known_places() {
     assert!(!trigger.decide(&blank).unwrap().fire);
 }
 
+#[test]
+fn a_fine_camera_is_triggered_at_640_pixels_with_its_lines_in_its_own_pixels() {
+    let plan = hospital();
+    let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
+    let mut renderer = SceneRenderer::classic();
+    let sign = &plan.signs[0];
+    let f = sign.facing_deg.to_radians();
+    let facing = CameraPose {
+        x_m: sign.x_m + 2.5 * f.cos(),
+        y_m: sign.y_m + 2.5 * f.sin(),
+        level: sign.level,
+        heading_rad: f + std::f64::consts::PI,
+        height_m: 1.2,
+    };
+    let coarse = renderer.render(&plan, &CameraIntrinsics::default(), &facing, &[]);
+    let fine_k = CameraIntrinsics::from_hfov(1280, 960, 90.0);
+    let fine = renderer.render(&plan, &fine_k, &facing, &[]);
+    let mut trigger = SignTrigger::new(OcrEngine::load(&models()).unwrap(), places.clone());
+    let at_640 = trigger.decide(&coarse.rgb).unwrap();
+    let mut trigger = SignTrigger::new(OcrEngine::load(&models()).unwrap(), places);
+    let scaled = trigger.decide_at_most(&fine.rgb, 640).unwrap();
+    assert!(scaled.fire, "{}", scaled.reason);
+    let names = |d: &signnav::perception::trigger::TriggerDecision| {
+        let mut n: Vec<String> = d.places_seen.iter().map(|p| p.place.clone()).collect();
+        n.sort();
+        n.dedup();
+        n
+    };
+    // (A resampled frame is not the frame rendered small: a name may be missed.)
+    let (seen, seen_at_640) = (names(&scaled), names(&at_640));
+    assert!(
+        seen.len() >= 3 && seen.iter().all(|n| seen_at_640.contains(n)),
+        "{seen:?} vs {seen_at_640:?}"
+    );
+    // The legible lines lie where the 640-pixel frame has them, at twice the coordinates.
+    let legible = |d: &signnav::perception::trigger::TriggerDecision| -> Vec<[f32; 4]> {
+        d.lines
+            .iter()
+            .filter(|l| l.confidence >= 0.8)
+            .map(|l| l.bounds_px())
+            .collect()
+    };
+    let coarse_lines = legible(&at_640);
+    assert!(!coarse_lines.is_empty());
+    for a in legible(&scaled) {
+        let best = coarse_lines
+            .iter()
+            .map(|c| iou(a.map(f64::from), c.map(|v| 2.0 * v)))
+            .fold(0.0, f64::max);
+        assert!(
+            best > 0.6,
+            "{a:?}: best IoU {best:.2} with {coarse_lines:?} x 2"
+        );
+    }
+    // A frame no wider than the limit is decided as it is.
+    let mut trigger = SignTrigger::new(
+        OcrEngine::load(&models()).unwrap(),
+        plan.places.iter().map(|p| p.name.clone()).collect(),
+    );
+    let same = trigger.decide_at_most(&coarse.rgb, 640).unwrap();
+    assert_eq!(
+        same.lines.iter().map(|l| l.quad_px).collect::<Vec<_>>(),
+        at_640.lines.iter().map(|l| l.quad_px).collect::<Vec<_>>()
+    );
+}
+
 fn iou(a: [f64; 4], b: [f32; 4]) -> f64 {
     let b = b.map(f64::from);
     let w = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);

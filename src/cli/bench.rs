@@ -113,6 +113,32 @@ pub struct BenchArgs {
     /// A robot fault in every episode, striking 30% of the way in (`sim::faults`).
     #[arg(long, value_enum)]
     pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    /// Share of corridors a junction does not show (`noisy` sensors; default 0.03).
+    #[arg(long, value_parser = share)]
+    pub opening_miss: Option<f64>,
+    /// Chance that a junction shows a corridor that is not there (`noisy` sensors;
+    /// default 0.03).
+    #[arg(long, value_parser = share)]
+    pub opening_spurious: Option<f64>,
+}
+
+impl BenchArgs {
+    fn opening_errors(&self) -> crate::bench::OpeningErrorRates {
+        crate::bench::OpeningErrorRates {
+            miss: self.opening_miss,
+            spurious: self.opening_spurious,
+        }
+    }
+}
+
+/// A share or chance from the command line: a number from 0 to 1.
+fn share(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text:?}: {e}"))?;
+    if (0.0..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{text:?} is not between 0 and 1"))
+    }
 }
 
 /// A floor plan from its GeoJSON with the run's signage faults applied (none: as it is).
@@ -269,6 +295,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     max_time_s: args.max_time_s,
                     fault: args.fault,
                     read_every_board: args.read_every_board,
+                    opening_errors: args.opening_errors(),
                 },
                 &|| {
                     if let Some(bar) = &bar {
@@ -542,6 +569,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     max_time_s: args.max_time_s,
                     fault: args.fault,
                     read_every_board: args.read_every_board,
+                    opening_errors: args.opening_errors(),
                 },
                 &|| {},
             )

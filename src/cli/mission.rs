@@ -257,6 +257,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         start_yaw_deg: config.start_yaw_deg,
         skip_boards_when_sure: Some(config.skip_boards_when_sure),
         servo: (config.servo != crate::servo::ServoOptions::default()).then_some(config.servo),
+        camera: (config.intrinsics != crate::camera::CameraIntrinsics::default())
+            .then_some(config.intrinsics),
         tree: tree.clone(),
     };
     let mut mission =

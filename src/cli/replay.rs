@@ -103,6 +103,9 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     config.dt_s = header.dt_s;
     config.success_radius_m = header.success_radius_m;
     config.start_yaw_deg = header.start_yaw_deg;
+    if let Some(camera) = header.camera {
+        config.intrinsics = camera;
+    }
     if let Some(servo) = header.servo {
         config.servo = servo;
     }

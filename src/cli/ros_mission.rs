@@ -204,8 +204,19 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             settings.image_topic
         );
     }
+    let sensor_timeout = settings.sensor_timeout;
     let mut world = RosWorld::connect(&options, settings, trigger, perception, config.dt_s)
         .context("connecting to the robot")?;
+    // The viewpoints are worked out for the robot's own camera, as its camera_info says.
+    match world.camera_intrinsics_within(sensor_timeout) {
+        Some(camera) => config.intrinsics = camera,
+        None => tracing::warn!(
+            "no camera_info on {} within {} s: viewpoints are worked out for a 640x480 \
+             camera with a 90 degree field of view",
+            world.info_topic(),
+            args.sensor_timeout_s
+        ),
+    }
     let events = world.event_publisher()?;
     let beliefs = world.belief_publisher()?;
     let header = RecordingHeader {
@@ -225,6 +236,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         start_yaw_deg: config.start_yaw_deg,
         skip_boards_when_sure: Some(config.skip_boards_when_sure),
         servo: Some(config.servo),
+        camera: Some(config.intrinsics),
         tree: tree.clone(),
     };
     let mut mission =

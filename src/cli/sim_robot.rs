@@ -66,6 +66,15 @@ pub struct SimRobotArgs {
     /// mid-mission, the robot where it was, the odometry starting afresh.
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Camera image width, pixels (the depth image and camera_info follow).
+    #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(64..=4096))]
+    pub camera_width_px: u32,
+    /// Camera image height, pixels.
+    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(48..=4096))]
+    pub camera_height_px: u32,
+    /// Camera horizontal field of view, degrees.
+    #[arg(long, default_value_t = 90.0)]
+    pub camera_hfov_deg: f64,
     #[command(flatten)]
     pub topics: super::ros::RobotTopics,
 }
@@ -152,7 +161,19 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
     options.reliable_sensors = args.reliable;
+    if !(10.0..=170.0).contains(&args.camera_hfov_deg) {
+        return Err(BadInput(format!(
+            "--camera-hfov-deg {} is not between 10 and 170 degrees",
+            args.camera_hfov_deg
+        ))
+        .into());
+    }
     let settings = SimRobotSettings {
+        camera: crate::camera::CameraIntrinsics::from_hfov(
+            args.camera_width_px,
+            args.camera_height_px,
+            args.camera_hfov_deg,
+        ),
         rate_hz: args.rate_hz,
         frames: args.frames,
         duration: crate::limits::seconds("--duration-s", args.duration_s, 0.001, 31_536_000.0)

@@ -100,6 +100,41 @@ impl SignTrigger {
         self.memory.clear();
     }
 
+    /// [`SignTrigger::decide`] on the frame scaled down to at most `max_width_px` wide,
+    /// with the lines' corners given back in the frame's own pixels: the trigger's cost
+    /// stays that of a 640-pixel frame however fine the camera, while the crops that are
+    /// read come from the full frame.
+    pub fn decide_at_most(
+        &mut self,
+        frame: &RgbImage,
+        max_width_px: u32,
+    ) -> Result<TriggerDecision, OnnxError> {
+        let (w, h) = frame.dimensions();
+        if w <= max_width_px.max(1) {
+            return self.decide(frame);
+        }
+        let scale = w as f32 / max_width_px.max(1) as f32;
+        let small_h = ((h as f32 / scale).round() as u32).max(1);
+        let small = image::imageops::resize(
+            frame,
+            max_width_px.max(1),
+            small_h,
+            image::imageops::FilterType::Triangle,
+        );
+        let mut decision = self.decide(&small)?;
+        let (sx, sy) = (
+            w as f32 / small.width() as f32,
+            h as f32 / small.height() as f32,
+        );
+        for line in &mut decision.lines {
+            for corner in &mut line.quad_px {
+                corner[0] = (corner[0] * sx).clamp(0.0, w as f32 - 1.0);
+                corner[1] = (corner[1] * sy).clamp(0.0, h as f32 - 1.0);
+            }
+        }
+        Ok(decision)
+    }
+
     pub fn decide(&mut self, frame: &RgbImage) -> Result<TriggerDecision, OnnxError> {
         let started = Instant::now();
         let mut lines = self.ocr.detect(frame)?;

@@ -21,6 +21,8 @@ use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug)]
 pub struct SimRobotSettings {
+    /// The camera: image size and field of view (camera_info says so too).
+    pub camera: CameraIntrinsics,
     pub rate_hz: f64,
     /// Stop after this many frames (None: run until `duration`).
     pub frames: Option<u64>,
@@ -209,7 +211,7 @@ pub fn run(
     if waiting.elapsed() < settings.wait_for_subscriber {
         std::thread::sleep(Duration::from_millis(200));
     }
-    let k = CameraIntrinsics::default();
+    let k = settings.camera;
     let mut renderer = SceneRenderer::new();
     // The plates beside the places' doors, which the mission reads to know it arrived.
     let plates = if settings.door_plates {

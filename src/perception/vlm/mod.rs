@@ -13,6 +13,7 @@
 pub mod answer;
 pub mod breaker;
 pub mod client;
+pub mod content_reader;
 pub mod replay_server;
 pub mod vote;
 pub mod wire;

@@ -9,6 +9,10 @@ use crate::sim::perception::ReadError;
 use crate::world::{SignPlane, SignReading, SignSighting};
 use std::time::{Duration, Instant};
 
+/// The trigger runs on frames scaled down to this width (its cost bounded whatever the
+/// camera); boards are cropped for reading from the full frame.
+const TRIGGER_MAX_WIDTH_PX: u32 = 640;
+
 /// A board at most this tall (plane fit), whole in the frame, with one line of text, no
 /// arrow in it and no other legible line stacked on it, is a door plate: it names where
 /// the robot is. (A wayfinding board cut by the frame's edge can show one line of its
@@ -181,7 +185,7 @@ impl RosWorld {
         self.stats.frames_processed += 1;
         let age_ms = (crate::ros::msgs::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
         self.frame_age_ms.push(age_ms);
-        let decision = match self.trigger.decide(&rgb) {
+        let decision = match self.trigger.decide_at_most(&rgb, TRIGGER_MAX_WIDTH_PX) {
             Ok(d) => d,
             Err(e) => {
                 tracing::warn!("trigger: {e}");

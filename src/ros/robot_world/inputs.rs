@@ -56,6 +56,7 @@ impl RosWorld {
                     cx_px: info.k[2],
                     cy_px: info.k[5],
                 };
+                self.intrinsics_from_info = true;
             }
         }
         while let Ok(Some((scan, _))) = self.scans_in.take() {

@@ -207,6 +207,8 @@ pub struct RosWorld {
     grouping: BoardGrouping,
     perception: Box<dyn PerceptionModel>,
     intrinsics: CameraIntrinsics,
+    /// Whether `intrinsics` came from a `camera_info` (else the 640x480 default).
+    intrinsics_from_info: bool,
     latest_image: Option<Image>,
     /// When the last camera frame came.
     last_frame_at: Option<Instant>,
@@ -358,6 +360,7 @@ impl RosWorld {
             grouping: BoardGrouping::default(),
             perception,
             intrinsics: CameraIntrinsics::default(),
+            intrinsics_from_info: false,
             latest_image: None,
             last_frame_at: None,
             latest_scan: None,
@@ -441,6 +444,26 @@ impl RosWorld {
         self.drain_inputs();
         let silent = self.last_frame_at?.elapsed();
         (silent >= CAMERA_SILENT).then_some(silent.as_secs_f64())
+    }
+
+    /// The camera's intrinsics from its `camera_info`, waiting up to `wait` for the first
+    /// one; `None` when none came.
+    pub fn camera_intrinsics_within(&mut self, wait: Duration) -> Option<CameraIntrinsics> {
+        let started = Instant::now();
+        loop {
+            self.drain_inputs();
+            if self.intrinsics_from_info {
+                return Some(self.intrinsics);
+            }
+            if started.elapsed() >= wait {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    pub fn info_topic(&self) -> &str {
+        &self.settings.info_topic
     }
 
     fn pace(&mut self) {
