@@ -756,3 +756,47 @@ fn a_mission_over_dds_waits_out_a_silent_camera_and_drives_on_after_an_odometry_
     );
     assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
 }
+
+/// `sim-robot --fault blocked-corridor`: a fire door shuts 3 m down the first corridor the
+/// robot drives off along (one with a way around it). The robot cannot pass it and the
+/// scan shows a wall across the corridor; the mission, which knows no plan's edge, takes
+/// the wall so soon after the junction for a closed corridor, not a junction: it says the
+/// way is blocked, goes back to the junction it left and drives on by another way.
+#[test]
+fn a_mission_over_dds_meets_a_shut_fire_door_turns_back_and_takes_another_way() {
+    let _one = one_at_a_time();
+    let Some(m) = dds_mission(
+        "campus",
+        2,
+        "Library",
+        "offline",
+        49,
+        "--fault blocked-corridor --fault-at-s 0",
+        "",
+        70,
+    ) else {
+        return;
+    };
+    let ros = &m.report["ros"];
+    let robot = &m.robot;
+    assert!(robot["closed_edge_id"].is_i64(), "{robot}\n{}", m.log);
+    assert_count_at_least(ros, "corridors_closed", 1, &m.log);
+    let events = m.report["events"].as_array().unwrap();
+    let blocked = events
+        .iter()
+        .position(|e| {
+            e["kind"] == "blocked"
+                && e["detail"]
+                    .as_str()
+                    .is_some_and(|d| d.contains("the corridor is closed"))
+        })
+        .unwrap_or_else(|| panic!("no closed corridor in the events\n{}", m.log));
+    // It drove on afterwards: another way chosen after the door.
+    assert!(
+        events[blocked..].iter().any(|e| e["kind"] == "goal_chosen"),
+        "{}",
+        m.log
+    );
+    assert_count_at_least(ros, "corridors_followed", 2, &m.log);
+    assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
+}

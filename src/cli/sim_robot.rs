@@ -50,8 +50,10 @@ pub struct SimRobotArgs {
     /// arrived).
     #[arg(long)]
     pub no_door_plates: bool,
-    /// A robot fault to play: stall (twists ignored for 20 s), camera-outage (no frames
-    /// for 10 s), odometry-slip (the odometry jumps 1 m and 20 degrees once). Repeat for
+    /// A robot fault to play: blocked-corridor (a fire door shut 3.5 m down the next
+    /// corridor the robot drives off along, where there is a way around it), stall (twists
+    /// ignored for 20 s), camera-outage (no frames for 10 s), odometry-slip (the odometry
+    /// jumps 1 m and 20 degrees once). Repeat for
     /// several, each with its own --fault-at-s.
     #[arg(long, value_enum)]
     pub fault: Vec<crate::sim::faults::RobotFaultKind>,
@@ -115,6 +117,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .find(|&n| plan.is_route_node(n))
             .ok_or_else(|| BadInput("the floor plan has no route node".into()))?,
     };
+    let goal_nodes = goal.map_or_else(Vec::new, |place| plan.namesake_access_nodes(place));
     let heading_rad = match args.heading_deg {
         Some(deg) if deg.is_finite() => deg.to_radians(),
         Some(_) => return Err(BadInput("--heading-deg must be a number".into()).into()),
@@ -204,6 +207,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         start_node_id: plan.nodes[node].id,
         state_file: args.state_file.clone(),
         resumed,
+        goal_nodes,
     };
     if !quiet {
         eprintln!(

@@ -5,6 +5,7 @@
 //! flag. `RosOptions::localhost_only` restricts the participant to 127.0.0.1, which tests
 //! always set (and run inside a private network namespace with only loopback up).
 
+pub mod fire_door;
 pub mod levels;
 pub mod msgs;
 pub mod navigate;

@@ -51,11 +51,15 @@ pub struct SimRobotSettings {
     pub state_file: Option<std::path::PathBuf>,
     /// Carried over from the state of a run that was stopped (`--resume`).
     pub resumed: Option<SimRobotState>,
+    /// The goal's nodes, when there is a goal: a fire door is only shut where there is a
+    /// way around it to them.
+    pub goal_nodes: Vec<usize>,
 }
 
 /// The kinds of fault `sim-robot` plays; the others are the simulator's (`mission
 /// --fault`): a closed corridor needs the plan's edges, a reader outage the reader.
-pub const SIM_ROBOT_FAULTS: [crate::sim::faults::RobotFaultKind; 3] = [
+pub const SIM_ROBOT_FAULTS: [crate::sim::faults::RobotFaultKind; 4] = [
+    crate::sim::faults::RobotFaultKind::BlockedCorridor,
     crate::sim::faults::RobotFaultKind::Stall,
     crate::sim::faults::RobotFaultKind::CameraOutage,
     crate::sim::faults::RobotFaultKind::OdometrySlip,
@@ -106,6 +110,10 @@ pub struct SimRobotSummary {
     pub stalled_twists: u64,
     pub frames_withheld: u64,
     pub odometry_slipped: bool,
+    /// The plan's edge a `blocked-corridor` fault shut a fire door across (its id), and
+    /// the motion steps the door stopped.
+    pub closed_edge_id: Option<i64>,
+    pub door_stopped_steps: u64,
     pub wall_s: f64,
 }
 
@@ -219,7 +227,7 @@ pub fn run(
     } else {
         Vec::new()
     };
-    let corridors = crate::sim::corridors::CorridorSpace::from_plan(
+    let mut corridors = crate::sim::corridors::CorridorSpace::from_plan(
         plan,
         crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,
     );
@@ -248,6 +256,7 @@ pub fn run(
     let mut last_state_write = Instant::now();
     let mut next = Instant::now();
     let mut levels = LevelRides::default();
+    let mut door: Option<super::fire_door::FireDoor> = None;
     let mut tick: u64 = 0;
     while started.elapsed() < settings.duration
         && settings.frames.is_none_or(|n| summary.frames_published < n)
@@ -337,10 +346,53 @@ pub fn run(
                 };
             }
         }
+        let door_due = fault_t_s.is_some_and(|t| {
+            faults.iter().any(|f| {
+                f.kind == crate::sim::faults::RobotFaultKind::BlockedCorridor && t >= f.at_s
+            })
+        });
+        // Shut in front of the robot as it drives off along a corridor, not before.
+        if door_due && door.is_none() && command.linear.x > 0.1 {
+            let here = crate::geometry::Pose2 {
+                x_m: pose.x_m,
+                y_m: pose.y_m,
+                heading_rad: pose.heading_rad,
+                level: pose.level,
+            };
+            door = super::fire_door::FireDoor::ahead_of(
+                plan,
+                &here,
+                &settings.goal_nodes,
+                crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,
+            );
+            if let Some(d) = &door {
+                corridors.add_wall(d.level, d.ends_m);
+                summary.closed_edge_id = Some(plan.edges[d.edge].id);
+                tracing::info!(
+                    "fault: a fire door shut across edge {} ({:.1}, {:.1})-({:.1}, {:.1})",
+                    plan.edges[d.edge].id,
+                    d.ends_m[0][0],
+                    d.ends_m[0][1],
+                    d.ends_m[1][0],
+                    d.ends_m[1][1]
+                );
+            }
+        }
         pose.heading_rad += command.angular.z * dt;
-        pose.x_m += command.linear.x * dt * pose.heading_rad.cos();
-        pose.y_m += command.linear.x * dt * pose.heading_rad.sin();
-        summary.driven_m += (command.linear.x * dt).abs();
+        let step = [
+            pose.x_m + command.linear.x * dt * pose.heading_rad.cos(),
+            pose.y_m + command.linear.x * dt * pose.heading_rad.sin(),
+        ];
+        if door
+            .as_ref()
+            .is_some_and(|d| d.blocks(pose.level, [pose.x_m, pose.y_m], step))
+        {
+            // The door stops the robot where it stands (it may still turn).
+            summary.door_stopped_steps += 1;
+        } else {
+            [pose.x_m, pose.y_m] = step;
+            summary.driven_m += (command.linear.x * dt).abs();
+        }
         {
             let mut s = super::navigate::lock(&nav);
             s.odom_pose = to_odom(pose.x_m, pose.y_m, pose.heading_rad);

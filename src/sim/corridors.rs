@@ -241,6 +241,13 @@ impl CorridorSpace {
         CorridorSpace { levels }
     }
 
+    /// Adds a wall segment on `level` (a door shut across a corridor): scans stop at it.
+    pub fn add_wall(&mut self, level: i64, segment_m: [[f64; 2]; 2]) {
+        if let Some(space) = self.levels.get_mut(&level) {
+            space.walls.push(segment_m);
+        }
+    }
+
     /// Whether `(x_m, y_m)` on `level` is in a corridor.
     pub fn is_free(&self, level: i64, x_m: f64, y_m: f64) -> bool {
         self.levels

@@ -129,6 +129,9 @@ pub struct RosWorldStats {
     pub stops_side_way: u64,
     pub stops_expected: u64,
     pub stops_max_length: u64,
+    /// Corridors found closed (a wall across them well short of a junction): blocked.
+    #[serde(default)]
+    pub corridors_closed: u64,
     /// Corridors ended where the robot parked on the follower's last goal.
     #[serde(default)]
     pub stops_at_goal: u64,

@@ -67,6 +67,36 @@ pub(super) enum Whereabouts {
     },
 }
 
+/// A wall across the corridor this much short of where the core expects the next junction
+/// is a closed door, not the junction...
+const CLOSED_SHORT_OF_EXPECTED_M: f64 = 3.0;
+/// ...and so is one this soon after leaving a junction when nothing is expected (a shut
+/// fire door at the corridor's mouth; a dead end this short is a recess).
+const CLOSED_SOON_M: f64 = 4.0;
+
+/// Why a corridor that ended at `along_m` (by `cue`) was closed rather than at a junction,
+/// if it was: a wall ahead well before the junction the core expects, or right after
+/// setting off.
+pub(super) fn closed_corridor(
+    cue: JunctionCue,
+    along_m: f64,
+    expect_m: Option<f64>,
+) -> Option<String> {
+    if cue != JunctionCue::WallAhead {
+        return None;
+    }
+    match expect_m {
+        Some(e) if along_m + CLOSED_SHORT_OF_EXPECTED_M < e => Some(format!(
+            "the corridor is closed: a wall across it {along_m:.1} m along, the next junction \
+             expected at {e:.1} m"
+        )),
+        None if along_m < CLOSED_SOON_M => Some(format!(
+            "the corridor is closed: a wall across it {along_m:.1} m along"
+        )),
+        _ => None,
+    }
+}
+
 /// A motion that has commanded the robot to move for this long without the odometry
 /// showing it moved (`STALL_MOVE_M` or `STALL_TURN_DEG`) is stalled: a blocked drive, a
 /// robot held by its safety zones, a driver that stopped listening. The motion is
@@ -412,6 +442,17 @@ impl RosWorld {
                     JunctionCue::MaxLength => self.stats.stops_max_length += 1,
                 }
                 tracing::debug!("junction after {along_m:.1} m ({cue:?})");
+                if let Some(why) = closed_corridor(cue, along_m, follow.expect_m) {
+                    // Not a junction: the robot goes back to the one it left, and the core
+                    // hears that this way is blocked (and plans around it).
+                    self.stats.corridors_closed += 1;
+                    self.whereabouts = Whereabouts::OffRoute {
+                        back_to: RejoinPoint::Junction {
+                            at_m: follow.origin_m,
+                        },
+                    };
+                    return MotionStatus::Blocked { reason: why };
+                }
                 self.whereabouts = Whereabouts::Junction {
                     at_m: [pose.x_m, pose.y_m],
                     shown: None,
@@ -639,6 +680,25 @@ mod tests {
             y_m: y,
             heading_rad: yaw_deg.to_radians(),
             level: 0,
+        }
+    }
+
+    #[test]
+    fn a_wall_well_short_of_the_expected_junction_or_right_after_setting_off_is_a_closed_corridor()
+    {
+        use JunctionCue::*;
+        // Localized: the next junction expected at 20 m.
+        assert!(closed_corridor(WallAhead, 2.6, Some(20.0)).is_some());
+        assert!(closed_corridor(WallAhead, 16.5, Some(20.0)).is_some());
+        assert!(closed_corridor(WallAhead, 17.5, Some(20.0)).is_none());
+        assert!(closed_corridor(WallAhead, 21.0, Some(20.0)).is_none());
+        // Not localized: only right after leaving the junction.
+        assert!(closed_corridor(WallAhead, 2.6, None).is_some());
+        assert!(closed_corridor(WallAhead, 12.0, None).is_none());
+        // Other stops are junctions, however short.
+        for cue in [SideWay, Expected, MaxLength] {
+            assert!(closed_corridor(cue, 2.0, Some(20.0)).is_none());
+            assert!(closed_corridor(cue, 2.0, None).is_none());
         }
     }
 
