@@ -523,6 +523,24 @@ fn dds_mission(
     middle: &str,
     max_time_s: u32,
 ) -> Option<DdsMission> {
+    dds_mission_with_reader(
+        map, start, goal, parser, "", domain, robot_args, middle, max_time_s,
+    )
+}
+
+/// [`dds_mission`] with more flags for the `vlm-replay` server (`parser` "vlm").
+#[allow(clippy::too_many_arguments)]
+fn dds_mission_with_reader(
+    map: &str,
+    start: i64,
+    goal: &str,
+    parser: &str,
+    replay_args: &str,
+    domain: u32,
+    robot_args: &str,
+    middle: &str,
+    max_time_s: u32,
+) -> Option<DdsMission> {
     assert!(
         root().join(".cache/models/ppocrv6-tiny/det.onnx").is_file(),
         "run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
@@ -533,7 +551,7 @@ fn dds_mission(
 export ROS_DOMAIN_ID={domain}
 D={dir}
 if [ {parser} = vlm ]; then
-  "$SIGNNAV" -q vlm-replay --port 0 --map maps/{map}.geojson > "$D/url" 2> /dev/null &
+  "$SIGNNAV" -q vlm-replay --port 0 --map maps/{map}.geojson {replay_args} > "$D/url" 2> /dev/null &
   echo $! > "$D/replay.pid"
   for i in $(seq 50); do [ -s "$D/url" ] && break; sleep 0.1; done
   READ="--parser vlm --endpoint $(head -n 1 "$D/url")/v1 --samples 1"
@@ -757,23 +775,26 @@ fn a_mission_over_dds_waits_out_a_silent_camera_and_drives_on_after_an_odometry_
     assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
 }
 
-/// `sim-robot --fault blocked-corridor`: a fire door shuts 3 m down the first corridor the
-/// robot drives off along (one with a way around it). The robot cannot pass it and the
+/// `sim-robot --fault blocked-corridor`: a fire door shuts 3.5 m down the first corridor
+/// the robot drives off along (one with a way around it). The robot cannot pass it and the
 /// scan shows a wall across the corridor; the mission, which knows no plan's edge, takes
 /// the wall so soon after the junction for a closed corridor, not a junction: it says the
-/// way is blocked, goes back to the junction it left and drives on by another way.
+/// way is blocked, goes back to the junction it left and drives on by another way. And the
+/// sign reader's endpoint (a `vlm-replay` server) answers 503 for 20 s from 3 s after its
+/// first request: the mission waits it out and reads again when it is back.
 #[test]
-fn a_mission_over_dds_meets_a_shut_fire_door_turns_back_and_takes_another_way() {
+fn a_mission_over_dds_waits_out_a_vlm_outage_and_turns_back_at_a_shut_fire_door() {
     let _one = one_at_a_time();
-    let Some(m) = dds_mission(
+    let Some(m) = dds_mission_with_reader(
         "campus",
         2,
         "Library",
-        "offline",
+        "vlm",
+        "--outage-after-s 3 --outage-for-s 20",
         49,
         "--fault blocked-corridor --fault-at-s 0",
         "",
-        70,
+        90,
     ) else {
         return;
     };
@@ -798,5 +819,17 @@ fn a_mission_over_dds_meets_a_shut_fire_door_turns_back_and_takes_another_way() 
         m.log
     );
     assert_count_at_least(ros, "corridors_followed", 2, &m.log);
+    // The outage: waited out, then answered again.
+    let outage = |text: &str| {
+        events.iter().any(|e| {
+            e["kind"] == "outage" && e["detail"].as_str().is_some_and(|d| d.contains(text))
+        })
+    };
+    assert!(outage("503") && outage("answers again"), "{}", m.log);
+    assert!(
+        m.report["outage_wait_s"].as_f64().unwrap() > 0.0,
+        "{}",
+        m.log
+    );
     assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
 }
