@@ -231,30 +231,11 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
         }
         MapCommand::Places { file, json } => {
             let loaded = load_map(Some(&file))?;
-            let plan = &loaded.plan;
-            for p in &plan.places {
-                let level = plan.nodes[p.node].level;
+            for place in crate::floorplan::check::place_listing(&loaded.plan) {
                 if json {
-                    println!(
-                        "{}",
-                        serde_json::json!({
-                            "name": p.name,
-                            "id": plan.nodes[p.node].id,
-                            "level": level,
-                            "category": p.category,
-                            "aliases": p.aliases,
-                            "reachable": !p.access_nodes.is_empty(),
-                        })
-                    );
+                    println!("{}", serde_json::to_string(&place)?);
                 } else {
-                    let mut line = format!("{:<32} level {level}", p.name);
-                    if let Some(c) = &p.category {
-                        line.push_str(&format!("  {c}"));
-                    }
-                    if !p.aliases.is_empty() {
-                        line.push_str(&format!("  (also {})", p.aliases.join(", ")));
-                    }
-                    println!("{line}");
+                    println!("{place}");
                 }
             }
             Ok(Outcome::Success)

@@ -233,37 +233,6 @@ pub(crate) fn map_place_names(path: Option<&std::path::Path>) -> anyhow::Result<
 pub(crate) mod signnav_map {
     use super::BadInput;
 
-    /// "no such floor plan", with the nearest-named `*.geojson` beside it when there is one.
-    pub fn missing_map_message(path: &Path) -> String {
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let wanted = path
-            .file_name()
-            .map(|n| n.to_string_lossy().to_lowercase())
-            .unwrap_or_default();
-        let nearest = std::fs::read_dir(dir).ok().and_then(|entries| {
-            entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .take(10_000)
-                .filter(|p| p.extension().is_some_and(|x| x == "geojson"))
-                .filter_map(|p| {
-                    let name = p.file_name()?.to_string_lossy().to_lowercase();
-                    Some((strsim::normalized_levenshtein(&wanted, &name), p))
-                })
-                .filter(|(score, _)| *score >= 0.5)
-                .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(&a.1)))
-        });
-        match nearest {
-            Some((_, p)) => format!(
-                "no floor plan at {}: did you mean {}?",
-                path.display(),
-                p.display()
-            ),
-            None => format!("no floor plan at {}", path.display()),
-        }
-    }
     use crate::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
     use std::path::Path;
 
@@ -284,9 +253,6 @@ pub(crate) mod signnav_map {
                 })
             }
             Some(p) => {
-                if !p.exists() {
-                    return Err(BadInput(missing_map_message(p)).into());
-                }
                 let plan = FloorPlan::load(p).map_err(|e| BadInput(e.to_string()))?;
                 Ok(LoadedMap {
                     plan,

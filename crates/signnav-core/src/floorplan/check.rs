@@ -205,6 +205,46 @@ pub struct MapSummary {
     pub warnings: Vec<FloorPlanWarning>,
 }
 
+/// One place of a plan as `map places` lists it: the goals a mission accepts.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlaceListing {
+    pub name: String,
+    pub id: i64,
+    pub level: i64,
+    pub category: Option<String>,
+    pub aliases: Vec<String>,
+    /// Whether any route node stands for it (a mission can get there).
+    pub reachable: bool,
+}
+
+impl std::fmt::Display for PlaceListing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:<32} level {}", self.name, self.level)?;
+        if let Some(c) = &self.category {
+            write!(f, "  {c}")?;
+        }
+        if !self.aliases.is_empty() {
+            write!(f, "  (also {})", self.aliases.join(", "))?;
+        }
+        Ok(())
+    }
+}
+
+/// The places of `plan`, in the plan's order.
+pub fn place_listing(plan: &FloorPlan) -> Vec<PlaceListing> {
+    plan.places
+        .iter()
+        .map(|p| PlaceListing {
+            name: p.name.clone(),
+            id: plan.nodes[p.node].id,
+            level: plan.nodes[p.node].level,
+            category: p.category.clone(),
+            aliases: p.aliases.clone(),
+            reachable: !p.access_nodes.is_empty(),
+        })
+        .collect()
+}
+
 pub fn summarize(plan: &FloorPlan) -> MapSummary {
     let mut agree = 0;
     let mut disagree = 0;

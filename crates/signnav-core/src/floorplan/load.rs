@@ -7,6 +7,12 @@ use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 
 pub fn load_floor_plan_file(path: &Path) -> Result<FloorPlan, FloorPlanError> {
+    if !path.exists() {
+        return Err(FloorPlanError::NotFound {
+            path: path.display().to_string(),
+            nearest: nearest_named_geojson(path).map(|p| p.display().to_string()),
+        });
+    }
     let text = std::fs::read_to_string(path).map_err(|source| FloorPlanError::Io {
         path: path.display().to_string(),
         source,
@@ -16,6 +22,31 @@ pub fn load_floor_plan_file(path: &Path) -> Result<FloorPlan, FloorPlanError> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "floor plan".to_string());
     parse_floor_plan(&text, &fallback_name)
+}
+
+/// The `*.geojson` beside `path` whose name is nearest its name (a typo's likely meaning),
+/// if one is near enough; at most 10,000 directory entries are looked at.
+fn nearest_named_geojson(path: &Path) -> Option<std::path::PathBuf> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let wanted = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .take(10_000)
+        .filter(|p| p.extension().is_some_and(|x| x == "geojson"))
+        .filter_map(|p| {
+            let name = p.file_name()?.to_string_lossy().to_lowercase();
+            Some((strsim::normalized_levenshtein(&wanted, &name), p))
+        })
+        .filter(|(score, _)| *score >= 0.5)
+        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(&a.1)))
+        .map(|(_, p)| p)
 }
 
 /// Parses and validates GeoJSON text. `fallback_name` names the plan when the file has

@@ -150,6 +150,12 @@ pub struct FloorPlan {
 /// Why a floor plan was rejected.
 #[derive(Debug, thiserror::Error)]
 pub enum FloorPlanError {
+    /// No file there; `nearest` is the nearest-named `*.geojson` beside it, if any.
+    #[error("no floor plan at {path}{}", nearest.as_ref().map(|n| format!(": did you mean {n}?")).unwrap_or_default())]
+    NotFound {
+        path: String,
+        nearest: Option<String>,
+    },
     #[error("cannot read floor plan {path}: {source}")]
     Io {
         path: String,
