@@ -13,7 +13,8 @@
 #   bash scripts/bench_ros_missions.sh [MAX_TIME_S]   (default 600; PARSER=offline|vlm)
 # With PARSER=vlm, VLM_OUTAGE_S=60 makes the vlm-replay server answer 503 for 60 s from
 # 30 s after its first request (an endpoint that goes down mid-mission and comes back);
-# CASES="hospital 8 Tower B" runs those cases only (one per line).
+# CASES="hospital 8 Tower B" runs those cases only (one per line); SIM_ROBOT_ARGS adds
+# flags to every sim-robot (e.g. "--camera-width-px 1280 --camera-height-px 960").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MAX_TIME_S=${1:-600}
@@ -29,7 +30,8 @@ cargo build --release --features ros --quiet
 OUT=$(mktemp -d)
 # Its own copy of the binary: a rebuild during the run does not change it.
 cp target/release/signnav "$OUT/signnav"
-export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT PARSER VLM_OUTAGE_S
+SIM_ROBOT_ARGS=${SIM_ROBOT_ARGS:-}
+export SIGNNAV=$OUT/signnav SIGNNAV_MODELS=$PWD/.cache/models MAX_TIME_S OUT PARSER VLM_OUTAGE_S SIM_ROBOT_ARGS
 # map start-node goal
 if [ -n "${CASES:-}" ]; then
   printf '%s\n' "$CASES" > "$OUT/cases"
@@ -63,7 +65,8 @@ while read -r map start goal; do
     V=
     READ="--parser offline"
   fi
-  "$SIGNNAV" -q sim-robot --localhost-only --map "maps/$map.geojson" --start "$start" \
+  # shellcheck disable=SC2086
+  "$SIGNNAV" -q sim-robot --localhost-only $SIM_ROBOT_ARGS --map "maps/$map.geojson" --start "$start" \
     --goal "$goal" --duration-s $((MAX_TIME_S + 600)) > "$OUT/robot_$i.json" &
   R=$!
   # shellcheck disable=SC2086
