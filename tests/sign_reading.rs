@@ -145,6 +145,46 @@ fn each_layout_pairs_arrows_with_their_lines() {
     }
 }
 
+/// A split-panel board with one group of six (as the hospital's boards sent one way): the
+/// one big arrow stands at the middle of a list taller than itself and governs it all.
+#[test]
+fn one_big_arrow_beside_a_tall_list_governs_every_line_of_it() {
+    let mut reader = reader();
+    let mut cues: Vec<Cue> = [
+        "TOWER C",
+        "COMMUNITY HOSPITAL",
+        "TOWER B",
+        "WARDS",
+        "EMERGENCY",
+    ]
+    .into_iter()
+    .map(|p| Cue::text(p, Direction::StraightRight))
+    .collect();
+    cues.push(Cue {
+        place: "FIRST AID".into(),
+        label: Label::Symbol,
+        dir: Directions::one(Direction::StraightRight),
+    });
+    let board = sign(cues.clone(), [1.2, 0.9]);
+    for scheme in [SCHEMES[0], SCHEMES[2], SCHEMES[4]] {
+        let mut style = BoardStyle::classic();
+        style.layout = BoardLayout::SplitPanels;
+        style.scheme = scheme;
+        let image = render_board_styled(&board, 640, &style);
+        let read = reader.read(&image).unwrap();
+        for cue in cues.iter().filter(|c| c.label == Label::Text) {
+            let got = read
+                .cues
+                .iter()
+                .find(|r| squash(&r.cue.place) == squash(&cue.place))
+                .unwrap_or_else(|| {
+                    panic!("{}: {} not read: {:?}", scheme.name, cue.place, read.cues)
+                });
+            assert_eq!(got.cue.dir, cue.dir, "{}: {}", scheme.name, cue.place);
+        }
+    }
+}
+
 #[test]
 fn translations_are_no_places_and_a_header_is_where_the_sign_stands() {
     let mut reader = reader();

@@ -136,6 +136,19 @@ fn hospital() -> FloorPlan {
     FloorPlan::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/hospital.geojson")).unwrap()
 }
 
+/// A camera `standoff_m` in front of the plan's first board, facing it, 1.2 m up.
+fn facing_first_sign(plan: &FloorPlan, standoff_m: f64) -> CameraPose {
+    let sign = &plan.signs[0];
+    let f = sign.facing_deg.to_radians();
+    CameraPose {
+        x_m: sign.x_m + standoff_m * f.cos(),
+        y_m: sign.y_m + standoff_m * f.sin(),
+        level: sign.level,
+        heading_rad: f + std::f64::consts::PI,
+        height_m: 1.2,
+    }
+}
+
 #[test]
 fn the_trigger_rejects_bare_walls_and_fires_on_boards_naming_known_places() {
     let plan = hospital();
@@ -144,16 +157,9 @@ fn the_trigger_rejects_bare_walls_and_fires_on_boards_naming_known_places() {
     let k = CameraIntrinsics::default();
     // The classic boards: this checks the trigger's rules, not its reach on every style.
     let mut renderer = SceneRenderer::classic();
-    let sign = &plan.signs[0];
-    let f = sign.facing_deg.to_radians();
+    let f = plan.signs[0].facing_deg.to_radians();
     // 2.5 m in front of the board, facing it; then the same spot facing away.
-    let facing = CameraPose {
-        x_m: sign.x_m + 2.5 * f.cos(),
-        y_m: sign.y_m + 2.5 * f.sin(),
-        level: sign.level,
-        heading_rad: f + std::f64::consts::PI,
-        height_m: 1.2,
-    };
+    let facing = facing_first_sign(&plan, 2.5);
     let frame = renderer.render(&plan, &k, &facing, &[]);
     let decision = trigger.decide(&frame.rgb).unwrap();
     assert!(decision.fire, "{}", decision.reason);
@@ -182,15 +188,7 @@ fn a_fine_camera_is_triggered_at_640_pixels_with_its_lines_in_its_own_pixels() {
     let plan = hospital();
     let places: Vec<String> = plan.places.iter().map(|p| p.name.clone()).collect();
     let mut renderer = SceneRenderer::classic();
-    let sign = &plan.signs[0];
-    let f = sign.facing_deg.to_radians();
-    let facing = CameraPose {
-        x_m: sign.x_m + 2.5 * f.cos(),
-        y_m: sign.y_m + 2.5 * f.sin(),
-        level: sign.level,
-        heading_rad: f + std::f64::consts::PI,
-        height_m: 1.2,
-    };
+    let facing = facing_first_sign(&plan, 2.5);
     let coarse = renderer.render(&plan, &CameraIntrinsics::default(), &facing, &[]);
     let fine_k = CameraIntrinsics::from_hfov(1280, 960, 90.0);
     let fine = renderer.render(&plan, &fine_k, &facing, &[]);
