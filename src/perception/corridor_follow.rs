@@ -228,6 +228,31 @@ impl CorridorFollow {
     }
 }
 
+/// Rays this far either side of the corridor's bearing check a wall ahead for squareness...
+const SQUARE_CHECK_DEG: f64 = 25.0;
+/// ...which their ranges must match within this share of the longer one.
+const SQUARE_TOLERANCE: f64 = 0.35;
+
+impl CorridorFollow {
+    /// Whether the wall ahead (from a scan at `pose`) stands square across the corridor,
+    /// as a shut door does: the ranges 25 degrees either side of the corridor's bearing
+    /// agree (and are short: a wall, not the corridor's sides far ahead), and the robot
+    /// stands between two side walls, about centred. A robot that left its junction
+    /// askew and meets the corridor's side or a corner sees one side much nearer.
+    pub fn wall_square_across(&self, pose: &Pose2, scan: &Scan<'_>) -> bool {
+        let ahead_rel_deg = wrap_deg(self.bearing_deg - pose.heading_rad.to_degrees());
+        let at = |offset_deg: f64| free_range(scan, ahead_rel_deg + offset_deg, 2.0);
+        let agree = |a: Option<f64>, b: Option<f64>, most_m: f64, tolerance: f64| match (a, b) {
+            (Some(a), Some(b)) => a.max(b) <= most_m && (a - b).abs() <= tolerance,
+            _ => false,
+        };
+        let (front_left, front_right) = (at(SQUARE_CHECK_DEG), at(-SQUARE_CHECK_DEG));
+        let longer = front_left.unwrap_or(0.0).max(front_right.unwrap_or(0.0));
+        agree(front_left, front_right, 2.0, SQUARE_TOLERANCE * longer)
+            && agree(at(90.0), at(-90.0), 1.6, 0.5)
+    }
+}
+
 /// The shortest valid range among the rays within `half_deg` of `rel_deg` (scan frame),
 /// `None` when no ray there is valid.
 fn free_range(scan: &Scan<'_>, rel_deg: f64, half_deg: f64) -> Option<f64> {
@@ -281,6 +306,31 @@ mod tests {
             }
         }
         panic!("never arrived");
+    }
+
+    #[test]
+    fn a_door_across_the_corridor_is_square_and_a_corner_met_askew_is_not() {
+        let follow = CorridorFollow::new(0.0, [0.0, 0.0], None);
+        let mut walls = vec![[[-3.0, 1.0], [20.0, 1.0]], [[-3.0, -1.0], [20.0, -1.0]]];
+        walls.push([[3.5, -1.5], [3.5, 1.5]]);
+        let p = pose(2.6, 0.0, 0.0);
+        let ranges = ray_cast_scan(&walls, p.x_m, p.y_m, p.heading_rad, 720, 12.0);
+        assert!(follow.wall_square_across(&p, &Scan::all_round(&ranges, 12.0)));
+        // Off the line by most of the half-width, a wall slanting across ahead (the
+        // corner a robot that left its junction askew runs into).
+        let slanted = vec![
+            [[-3.0, 1.0], [20.0, 1.0]],
+            [[-3.0, -1.0], [20.0, -1.0]],
+            [[2.0, -1.0], [4.5, 1.0]],
+        ];
+        let p = pose(2.6, 0.7, 0.0);
+        let ranges = ray_cast_scan(&slanted, p.x_m, p.y_m, p.heading_rad, 720, 12.0);
+        assert!(!follow.wall_square_across(&p, &Scan::all_round(&ranges, 12.0)));
+        // Nothing ahead at all.
+        let open = vec![[[-3.0, 1.0], [20.0, 1.0]], [[-3.0, -1.0], [20.0, -1.0]]];
+        let p = pose(2.6, 0.0, 0.0);
+        let ranges = ray_cast_scan(&open, p.x_m, p.y_m, p.heading_rad, 720, 12.0);
+        assert!(!follow.wall_square_across(&p, &Scan::all_round(&ranges, 12.0)));
     }
 
     /// A corridor from the origin east to a junction at `(length, 0)` with ways at

@@ -75,14 +75,16 @@ const CLOSED_SHORT_OF_EXPECTED_M: f64 = 3.0;
 const CLOSED_SOON_M: f64 = 4.0;
 
 /// Why a corridor that ended at `along_m` (by `cue`) was closed rather than at a junction,
-/// if it was: a wall ahead well before the junction the core expects, or right after
-/// setting off.
+/// if it was: a wall standing `square` across it (`CorridorFollow::wall_square_across`)
+/// well before the junction the core expects, or right after setting off. A wall met
+/// askew is a junction as before (a robot that left its junction off the corridor's line).
 pub(super) fn closed_corridor(
     cue: JunctionCue,
     along_m: f64,
     expect_m: Option<f64>,
+    square: bool,
 ) -> Option<String> {
-    if cue != JunctionCue::WallAhead {
+    if cue != JunctionCue::WallAhead || !square {
         return None;
     }
     match expect_m {
@@ -442,7 +444,8 @@ impl RosWorld {
                     JunctionCue::MaxLength => self.stats.stops_max_length += 1,
                 }
                 tracing::debug!("junction after {along_m:.1} m ({cue:?})");
-                if let Some(why) = closed_corridor(cue, along_m, follow.expect_m) {
+                let square = follow.wall_square_across(&scan_pose, &scan_view(&scan));
+                if let Some(why) = closed_corridor(cue, along_m, follow.expect_m, square) {
                     // Not a junction: the robot goes back to the one it left, and the core
                     // hears that this way is blocked (and plans around it).
                     self.stats.corridors_closed += 1;
@@ -688,17 +691,20 @@ mod tests {
     {
         use JunctionCue::*;
         // Localized: the next junction expected at 20 m.
-        assert!(closed_corridor(WallAhead, 2.6, Some(20.0)).is_some());
-        assert!(closed_corridor(WallAhead, 16.5, Some(20.0)).is_some());
-        assert!(closed_corridor(WallAhead, 17.5, Some(20.0)).is_none());
-        assert!(closed_corridor(WallAhead, 21.0, Some(20.0)).is_none());
+        assert!(closed_corridor(WallAhead, 2.6, Some(20.0), true).is_some());
+        assert!(closed_corridor(WallAhead, 16.5, Some(20.0), true).is_some());
+        assert!(closed_corridor(WallAhead, 17.5, Some(20.0), true).is_none());
+        assert!(closed_corridor(WallAhead, 21.0, Some(20.0), true).is_none());
         // Not localized: only right after leaving the junction.
-        assert!(closed_corridor(WallAhead, 2.6, None).is_some());
-        assert!(closed_corridor(WallAhead, 12.0, None).is_none());
+        assert!(closed_corridor(WallAhead, 2.6, None, true).is_some());
+        assert!(closed_corridor(WallAhead, 12.0, None, true).is_none());
+        // A wall met askew is no door.
+        assert!(closed_corridor(WallAhead, 2.6, Some(20.0), false).is_none());
+        assert!(closed_corridor(WallAhead, 2.6, None, false).is_none());
         // Other stops are junctions, however short.
         for cue in [SideWay, Expected, MaxLength] {
-            assert!(closed_corridor(cue, 2.0, Some(20.0)).is_none());
-            assert!(closed_corridor(cue, 2.0, None).is_none());
+            assert!(closed_corridor(cue, 2.0, Some(20.0), true).is_none());
+            assert!(closed_corridor(cue, 2.0, None, true).is_none());
         }
     }
 
