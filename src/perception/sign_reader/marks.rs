@@ -51,6 +51,17 @@ pub struct MarkMap {
 
 impl MarkMap {
     pub fn of(image: &RgbImage) -> MarkMap {
+        let (w, h) = image.dimensions();
+        // A crop a pixel thin shows no sign (and imageproc's labelling panics on a 1x1
+        // image): no regions.
+        if w < 2 || h < 2 {
+            return MarkMap {
+                width: w,
+                height: h,
+                ids: vec![0; (w * h) as usize],
+                marks: Vec::new(),
+            };
+        }
         let gray: GrayImage = image::imageops::grayscale(image);
         let level = imageproc::contrast::otsu_level(&gray);
         let (w, h) = gray.dimensions();
