@@ -114,11 +114,11 @@ pub struct BenchArgs {
     #[arg(long, value_enum)]
     pub fault: Option<crate::sim::faults::RobotFaultKind>,
     /// Share of corridors a junction does not show (`noisy` sensors; default 0.03).
-    #[arg(long, value_parser = share)]
+    #[arg(long, value_parser = super::shared_args::share)]
     pub opening_miss: Option<f64>,
     /// Chance that a junction shows a corridor that is not there (`noisy` sensors;
     /// default 0.03).
-    #[arg(long, value_parser = share)]
+    #[arg(long, value_parser = super::shared_args::share)]
     pub opening_spurious: Option<f64>,
 }
 
@@ -128,16 +128,6 @@ impl BenchArgs {
             miss: self.opening_miss,
             spurious: self.opening_spurious,
         }
-    }
-}
-
-/// A share or chance from the command line: a number from 0 to 1.
-fn share(text: &str) -> Result<f64, String> {
-    let v: f64 = text.parse().map_err(|e| format!("{text:?}: {e}"))?;
-    if (0.0..=1.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{text:?} is not between 0 and 1"))
     }
 }
 

@@ -44,3 +44,23 @@ pub struct ReportArgs {
     #[arg(long)]
     pub render_belief: Option<PathBuf>,
 }
+
+/// A number from the command line within `[min, max]` (finite), for clap's `value_parser`.
+fn number_in(text: &str, min: f64, max: f64, unit: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text:?}: {e}"))?;
+    if v.is_finite() && (min..=max).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{text:?} is not between {min} and {max}{unit}"))
+    }
+}
+
+/// A share or chance: a number from 0 to 1.
+pub fn share(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 1.0, "")
+}
+
+/// Seconds, from 0 to a day.
+pub fn seconds_up_to_a_day(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 86_400.0, " seconds")
+}

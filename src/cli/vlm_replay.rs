@@ -28,21 +28,11 @@ pub struct VlmReplayArgs {
     pub no_content: bool,
     /// Play an endpoint outage (fault tests): from this many seconds after the first
     /// request, answer every request with 503 for `--outage-for-s`.
-    #[arg(long, requires = "outage_for_s", value_parser = non_negative_s)]
+    #[arg(long, requires = "outage_for_s", value_parser = super::shared_args::seconds_up_to_a_day)]
     pub outage_after_s: Option<f64>,
     /// How long the played outage lasts, seconds.
-    #[arg(long, requires = "outage_after_s", value_parser = non_negative_s)]
+    #[arg(long, requires = "outage_after_s", value_parser = super::shared_args::seconds_up_to_a_day)]
     pub outage_for_s: Option<f64>,
-}
-
-/// Seconds from the command line: finite, at least 0, at most a day.
-fn non_negative_s(text: &str) -> Result<f64, String> {
-    let s: f64 = text.parse().map_err(|e| format!("{text:?}: {e}"))?;
-    if s.is_finite() && (0.0..=86_400.0).contains(&s) {
-        Ok(s)
-    } else {
-        Err(format!("{text:?} is not between 0 and 86400 seconds"))
-    }
 }
 
 pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
