@@ -780,8 +780,11 @@ fn a_mission_over_dds_waits_out_a_silent_camera_and_drives_on_after_an_odometry_
 /// scan shows a wall across the corridor; the mission, which knows no plan's edge, takes
 /// the wall so soon after the junction for a closed corridor, not a junction: it says the
 /// way is blocked, goes back to the junction it left and drives on by another way. And the
-/// sign reader's endpoint (a `vlm-replay` server) answers 503 for 20 s from 3 s after its
-/// first request: the mission waits it out and reads again when it is back.
+/// sign reader's endpoint (a `vlm-replay` server) answers 503 for 8 s from its first
+/// request: the mission waits it out and reads again when it is back. (The outage starts
+/// at the first request, not some seconds after it: when the first board is read depends
+/// on the machine's speed, and on a slow one a later start let the whole outage fall
+/// between two requests, so none saw it.)
 #[test]
 fn a_mission_over_dds_waits_out_a_vlm_outage_and_turns_back_at_a_shut_fire_door() {
     let _one = one_at_a_time();
@@ -790,11 +793,11 @@ fn a_mission_over_dds_waits_out_a_vlm_outage_and_turns_back_at_a_shut_fire_door(
         2,
         "Library",
         "vlm",
-        "--outage-after-s 3 --outage-for-s 20",
+        "--outage-after-s 0 --outage-for-s 8",
         49,
         "--fault blocked-corridor --fault-at-s 0",
         "",
-        90,
+        100,
     ) else {
         return;
     };
