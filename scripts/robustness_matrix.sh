@@ -4,7 +4,7 @@
 # Usage: bash scripts/robustness_matrix.sh [BUILDINGS] [SEED]
 #   BUILDINGS generated buildings per cell, 3 episodes each (default 70: 210 episodes);
 #   SEED      first building seed (default 90000, a range no tuning looked at).
-# Writes the markdown table to docs/robustness.md and prints it. About 8 minutes on 2
+# Writes the markdown table to docs/robustness.md and prints it. 8-20 minutes on 2
 # cores with the defaults.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,7 +40,7 @@ run_row() {
   echo "| --- | --- | --- | --- |"
 } > "$OUT.tmp"
 run_row "none" >> "$OUT.tmp"
-for fault in remove-signs wrong-cues stale-names swap-cues phantom-places contradictory; do
+for fault in remove-signs wrong-cues stale-names swap-cues phantom-places contradictory occluded; do
   for share in 0.1 0.3 0.5; do
     run_row "$fault $share" "--$fault" "$share" >> "$OUT.tmp"
   done

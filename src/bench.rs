@@ -169,6 +169,12 @@ pub fn run_episodes_costed(
         Some(parser) => (true, parser),
         None => (false, perception),
     };
+    if rendered && !cfg!(feature = "onnx") {
+        return Err(format!(
+            "{perception}: the rendered camera's detector and OCR need the `onnx` feature, \
+             which this signnav was built without"
+        ));
+    }
     perception_by_name(parser).map_err(|e| e.to_string())?;
     episodes
         .par_iter()
@@ -192,7 +198,7 @@ pub fn run_episodes_costed(
                 kind,
                 at_s: fault_time_s(shortest_m, sim_config.speed_mps),
             });
-            let mut world = SimWorld::new(
+            let world = SimWorld::new(
                 Arc::clone(plan),
                 sim_config,
                 e.start_node,
@@ -200,15 +206,18 @@ pub fn run_episodes_costed(
                 e.seed,
                 perception_model,
             );
-            if rendered {
+            #[cfg(feature = "onnx")]
+            let world = if rendered {
                 let camera = crate::sim::rendered::RenderedCamera::new(
                     &crate::onnx_runtime::models_dir(),
                     plan.place_names(),
                     None,
                 )
                 .map_err(|err| format!("setting up the rendered camera: {err}"))?;
-                world = world.with_rendered_camera(camera);
-            }
+                world.with_rendered_camera(camera)
+            } else {
+                world
+            };
             let mut config = MissionConfig::new(&e.goal, e.start_node);
             config.seed = e.seed;
             config.strategy = strategy;

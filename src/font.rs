@@ -13,6 +13,7 @@ pub const MONO_BOLD_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSansMono-
 /// Registers the bundled font as plotters' `sans-serif`, once per process. Plotters looks
 /// fonts up by name for every text it lays out (SVG included), and without a registered
 /// font a PNG has no text at all.
+#[cfg(feature = "plots")]
 pub fn register_for_plots() -> Result<(), String> {
     static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
     REGISTERED

@@ -15,9 +15,11 @@ pub mod board_drawing;
 pub mod cli;
 pub mod eval;
 pub mod font;
+#[cfg(feature = "onnx")]
 pub mod onnx_runtime;
 pub mod perception;
 pub mod pyliteral;
+#[cfg(feature = "plots")]
 pub mod render;
 pub mod replay;
 #[cfg(feature = "ros")]

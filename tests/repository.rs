@@ -132,17 +132,14 @@ const NOT_IN_THE_CORE: &[&str] = &[
     "rayon",
 ];
 
-#[test]
-fn the_core_crate_depends_on_no_network_onnx_image_or_ros_crate() {
+/// The crates `cargo tree` lists for `package` built with `features` (cargo's flags).
+fn crates_of(package: &str, features: &[&str]) -> std::collections::BTreeSet<String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .current_dir(root())
+        .args(["tree", "--offline", "--package", package])
+        .args(features)
         .args([
-            "tree",
-            "--offline",
-            "--package",
-            "signnav-core",
-            "--all-features",
             "--edges",
             "normal,build",
             "--prefix",
@@ -157,11 +154,17 @@ fn the_core_crate_depends_on_no_network_onnx_image_or_ros_crate() {
         "cargo tree failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let tree = String::from_utf8(out.stdout).unwrap();
-    let crates: std::collections::BTreeSet<&str> = tree
+    String::from_utf8(out.stdout)
+        .unwrap()
         .lines()
         .filter_map(|l| l.split_whitespace().next())
-        .collect();
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn the_core_crate_depends_on_no_network_onnx_image_or_ros_crate() {
+    let crates = crates_of("signnav-core", &["--all-features"]);
     // The listing is real: the core's own crates are in it.
     for needed in ["signnav-core", "bonsai-bt", "petgraph", "nalgebra"] {
         assert!(crates.contains(needed), "{needed} missing from {crates:?}");
@@ -174,6 +177,36 @@ fn the_core_crate_depends_on_no_network_onnx_image_or_ros_crate() {
         forbidden.is_empty(),
         "signnav-core depends on {forbidden:?}; move that code out of the core (ARCHITECTURE.md)"
     );
+}
+
+/// The heavy crates and the features of the root crate that bring them in.
+const HEAVY_CRATES: [(&str, &str); 6] = [
+    ("ort", "onnx"),
+    ("tokenizers", "onnx"),
+    ("reqwest", "vlm"),
+    ("axum", "vlm"),
+    ("plotters", "plots"),
+    ("ros2-client", "ros"),
+];
+
+#[test]
+fn the_heavy_crates_come_only_with_the_features_that_use_them() {
+    let lean = crates_of("signnav", &["--no-default-features"]);
+    assert!(
+        lean.contains("signnav-core") && lean.contains("clap"),
+        "{lean:?}"
+    );
+    for (krate, feature) in HEAVY_CRATES {
+        assert!(
+            !lean.contains(krate),
+            "signnav --no-default-features depends on {krate}: put it behind `{feature}`"
+        );
+        let with = crates_of("signnav", &["--no-default-features", "--features", feature]);
+        assert!(
+            with.contains(krate),
+            "`{feature}` does not bring in {krate}"
+        );
+    }
 }
 
 /// The `crate::MODULE` paths a file names.

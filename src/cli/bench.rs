@@ -326,6 +326,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             summaries.push(s);
         }
     }
+    #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
         crate::render::bench_plot::plot_bench(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
@@ -651,6 +652,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             }
         }
     }
+    #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
         crate::render::bench_plot::plot_generated(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;

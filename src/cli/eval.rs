@@ -113,8 +113,7 @@ pub enum EvalCommand {
 fn symbol_embedder(
     symbol_sim: SymbolSimilarity,
 ) -> Result<Option<crate::eval::embedding::SentenceEmbedder>, BadInput> {
-    let load =
-        || crate::eval::embedding::SentenceEmbedder::load(&crate::eval::embedding::models_dir());
+    let load = crate::eval::embedding::SentenceEmbedder::load_from_models_dir;
     Ok(match symbol_sim {
         SymbolSimilarity::Minilm => Some(load().map_err(|e| {
             BadInput(format!(

@@ -80,8 +80,8 @@ pub struct SignageFaultArgs {
     /// Share of boards with a second board beside them disagreeing on every arrow.
     #[arg(long, default_value_t = 0.0)]
     pub contradictory: f64,
-    /// Share of boards partly hidden from below (30-60% of their height; drawn in
-    /// `--perception rendered`).
+    /// Share of boards partly hidden from below (30-60% of their height: drawn in
+    /// `--perception rendered`; in `noisy` the hidden lines are not read).
     #[arg(long, default_value_t = 0.0)]
     pub occluded: f64,
 }

@@ -113,6 +113,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     let rendered = args.perception == PerceptionKind::Rendered;
+    if rendered {
+        super::refuse_unbuilt("--perception rendered", "onnx", cfg!(feature = "onnx"))?;
+    }
     if !rendered && (args.parser.is_some() || args.frames.is_some()) {
         return Err(
             BadInput("--parser and --frames-dir go with --perception rendered".into()).into(),
@@ -146,14 +149,9 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut vlm_usage = None;
     let perception: Box<dyn crate::sim::perception::PerceptionModel> =
         if parser == PerceptionKind::Vlm {
-            let reader = args.vlm.reader()?;
-            vlm_usage = Some(reader.usage());
-            let places = plan.place_names();
-            Box::new(crate::sim::perception::VlmPerception {
-                prompt: args.vlm.prompt()?.fill(&places),
-                reader,
-                crop_width_px: 640,
-            })
+            let (model, usage) = args.vlm.perception(&plan.place_names())?;
+            vlm_usage = Some(usage);
+            model
         } else {
             let mut model = perception_model(parser).map_err(|e| BadInput(e.to_string()))?;
             model.know_places(&plan.place_names());
@@ -221,7 +219,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         sim_config.speed_mps,
         args.max_time_s,
     );
-    let mut world = SimWorld::new(
+    let world = SimWorld::new(
         Arc::clone(&plan),
         sim_config,
         start_node,
@@ -229,7 +227,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         args.seed,
         perception,
     );
-    if rendered {
+    #[cfg(feature = "onnx")]
+    let world = if rendered {
         let places = plan.place_names();
         let camera = crate::sim::rendered::RenderedCamera::new(
             &crate::onnx_runtime::models_dir(),
@@ -238,8 +237,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         )
         .context("setting up the rendered camera")?
         .with_board_look(args.boards);
-        world = world.with_rendered_camera(camera);
-    }
+        world.with_rendered_camera(camera)
+    } else {
+        world
+    };
     let header = RecordingHeader {
         format: RECORDING_FORMAT.into(),
         version: RECORDING_VERSION,
@@ -299,10 +300,41 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
 
 /// The output paths of a run, checked before it starts: pictures (`--render`, `--plot`) must
 /// be `.svg` or `.png`, every path must be writable.
+/// The mission's pictures (the paths were refused up front in a build without `plots`).
+#[cfg(feature = "plots")]
+fn draw_pictures(
+    plan: &FloorPlan,
+    outcome: &MissionOutcome,
+    pictures: Pictures<'_>,
+) -> anyhow::Result<()> {
+    let r = &outcome.report;
+    if let Some(path) = pictures.mission {
+        crate::render::render_mission(plan, r, &outcome.observations, path)
+            .with_context(|| format!("rendering {}", path.display()))?;
+    }
+    if let Some(path) = pictures.belief {
+        crate::render::belief::render_belief(
+            plan,
+            r,
+            &outcome.belief_snapshots,
+            &outcome.topomap,
+            path,
+        )
+        .with_context(|| format!("rendering {}", path.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "plots"))]
+fn draw_pictures(_: &FloorPlan, _: &MissionOutcome, _: Pictures<'_>) -> anyhow::Result<()> {
+    Ok(())
+}
+
 pub(crate) fn check_output_paths(paths: &[(&str, &Option<PathBuf>)]) -> Result<(), BadInput> {
     for (flag, path) in paths {
         let Some(path) = path else { continue };
         if matches!(*flag, "--render" | "--render-belief" | "--plot") {
+            super::refuse_unbuilt(flag, "plots", cfg!(feature = "plots"))?;
             let ext = path
                 .extension()
                 .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -424,6 +456,7 @@ pub(crate) fn stream_outputs<W: crate::world::World>(
 /// Writes what a finished mission produced (the report, the picture; recording and tick
 /// log were streamed); shared by `mission`, `replay` and `ros mission`.
 /// The pictures a run was asked for (`--render`, `--render-belief`).
+#[cfg_attr(not(feature = "plots"), allow(dead_code))] // drawn only with `plots`
 pub(crate) struct Pictures<'a> {
     pub mission: &'a Option<PathBuf>,
     pub belief: &'a Option<PathBuf>,
@@ -441,20 +474,7 @@ pub(crate) fn finish(
     if let Some(path) = report {
         write_output(path, &serde_json::to_string_pretty(r)?)?;
     }
-    if let Some(path) = pictures.mission {
-        crate::render::render_mission(plan, r, &outcome.observations, path)
-            .with_context(|| format!("rendering {}", path.display()))?;
-    }
-    if let Some(path) = pictures.belief {
-        crate::render::belief::render_belief(
-            plan,
-            r,
-            &outcome.belief_snapshots,
-            &outcome.topomap,
-            path,
-        )
-        .with_context(|| format!("rendering {}", path.display()))?;
-    }
+    draw_pictures(plan, &outcome, pictures)?;
     if !quiet {
         let scored = if r.start_unknown {
             "start unknown, so no SPL; the robot judged its own arrival".to_string()

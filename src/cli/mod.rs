@@ -1,12 +1,15 @@
 //! Command-line front end: one module per subcommand.
 
 mod bench;
+#[cfg(all(feature = "onnx", feature = "vlm"))]
 mod detect;
 mod eval;
 mod map;
 mod mission;
+#[cfg(feature = "onnx")]
 mod ocr;
 mod parse;
+#[cfg(feature = "onnx")]
 mod read;
 mod replay;
 #[cfg(feature = "ros")]
@@ -18,8 +21,11 @@ mod signs;
 #[cfg(feature = "ros")]
 mod sim_robot;
 mod tree;
+#[cfg(feature = "onnx")]
 mod trigger;
+#[cfg(feature = "onnx")]
 mod trigger_bench;
+#[cfg(all(feature = "vlm", feature = "onnx"))]
 mod vlm_replay;
 
 use clap::{Parser, Subcommand};
@@ -57,16 +63,22 @@ enum Command {
     #[command(subcommand)]
     Eval(eval::EvalCommand),
     /// Detect sign boards in images (built-in, ONNX or VLM detector).
+    #[cfg(all(feature = "onnx", feature = "vlm"))]
     Detect(detect::DetectArgs),
     /// Read the text in an image (PP-OCRv6 tiny).
+    #[cfg(feature = "onnx")]
     Ocr(ocr::OcrArgs),
     /// Would this frame wake the sign detector? (OCR trigger, fuzzy place matching.)
+    #[cfg(feature = "onnx")]
     Trigger(trigger::TriggerArgs),
     /// Benchmark the trigger on a rendered 640x480 camera stream.
+    #[cfg(feature = "onnx")]
     TriggerBench(trigger_bench::TriggerBenchArgs),
     /// Read one sign image with a VLM and print the voted reading (JSON).
+    #[cfg(feature = "vlm")]
     Parse(parse::ParseArgs),
     /// Read sign crops offline (OCR + arrow and pictogram shapes + layout), no network.
+    #[cfg(feature = "onnx")]
     Read(read::ReadArgs),
     /// Generated sign sets for benchmarking sign readers.
     #[command(subcommand)]
@@ -85,35 +97,75 @@ enum Command {
     #[command(subcommand)]
     Ros(ros::RosCommand),
     /// Serve recorded VLM answers over the OpenAI and Gemini wire formats.
+    #[cfg(all(feature = "vlm", feature = "onnx"))]
     VlmReplay(vlm_replay::VlmReplayArgs),
-    /// (Not in this build: needs the `ros` feature.)
+    // The subcommands a build left out are still taken (hidden), so the user hears which
+    // feature to build in rather than "unrecognized subcommand".
     #[cfg(not(feature = "ros"))]
     #[command(hide = true, disable_help_flag = true)]
-    SimRobot(WithoutRos),
-    /// (Not in this build: needs the `ros` feature.)
+    SimRobot(NotBuilt),
     #[cfg(not(feature = "ros"))]
     #[command(hide = true, disable_help_flag = true)]
-    Ros(WithoutRos),
+    Ros(NotBuilt),
+    #[cfg(not(all(feature = "onnx", feature = "vlm")))]
+    #[command(hide = true, disable_help_flag = true)]
+    Detect(NotBuilt),
+    #[cfg(not(feature = "onnx"))]
+    #[command(hide = true, disable_help_flag = true)]
+    Ocr(NotBuilt),
+    #[cfg(not(feature = "onnx"))]
+    #[command(hide = true, disable_help_flag = true)]
+    Trigger(NotBuilt),
+    #[cfg(not(feature = "onnx"))]
+    #[command(hide = true, disable_help_flag = true)]
+    TriggerBench(NotBuilt),
+    #[cfg(not(feature = "vlm"))]
+    #[command(hide = true, disable_help_flag = true)]
+    Parse(NotBuilt),
+    #[cfg(not(feature = "onnx"))]
+    #[command(hide = true, disable_help_flag = true)]
+    Read(NotBuilt),
+    #[cfg(not(all(feature = "vlm", feature = "onnx")))]
+    #[command(hide = true, disable_help_flag = true)]
+    VlmReplay(NotBuilt),
 }
 
-/// The arguments of a ROS subcommand in a build without ROS: taken as they come, so the
-/// user hears how to build it rather than "unrecognized subcommand".
-#[cfg(not(feature = "ros"))]
+/// The arguments of a subcommand this build left out: taken as they come.
 #[derive(clap::Args)]
-struct WithoutRos {
+#[allow(dead_code)] // every subcommand is built in a default build
+struct NotBuilt {
     /// Whatever was given.
     #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
     rest: Vec<String>,
 }
 
-#[cfg(not(feature = "ros"))]
-fn without_ros() -> anyhow::Result<Outcome> {
-    Err(BadInput(
-        "this signnav was built without ROS 2: build it with `cargo build --release --features ros` \
-         (or `cargo install --path . --features ros`)"
-            .into(),
-    )
+/// The error for a subcommand this build left out: which features it needs.
+#[allow(dead_code)] // every subcommand is built in a default build
+fn not_built(subcommand: &str, features: &str) -> anyhow::Result<Outcome> {
+    Err(BadInput(format!(
+        "signnav {subcommand} needs the {features} feature(s), which this signnav was built \
+         without: build it with `cargo build --release --features {features}` (or \
+         `cargo install --path . --features {features}`)"
+    ))
     .into())
+}
+
+/// Refuses, before any work, an option that needs a cargo feature this build left out
+/// (`built` is `cfg!(feature = ...)`), saying how to build it in.
+pub(crate) fn refuse_unbuilt(option: &str, feature: &str, built: bool) -> Result<(), BadInput> {
+    if built {
+        Ok(())
+    } else {
+        Err(unbuilt(option, feature))
+    }
+}
+
+/// What [`refuse_unbuilt`] says.
+pub(crate) fn unbuilt(option: &str, feature: &str) -> BadInput {
+    BadInput(format!(
+        "{option} needs the `{feature}` feature, which this signnav was built without: \
+         build it with `cargo build --release --features {feature}` (it is on by default)"
+    ))
 }
 
 /// Bad input from the user: exit status 2 with the reason.
@@ -149,7 +201,9 @@ pub fn main() -> ExitCode {
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args, cli.quiet),
         Command::Eval(cmd) => eval::run(cmd),
+        #[cfg(feature = "vlm")]
         Command::Parse(args) => parse::run(args),
+        #[cfg(feature = "onnx")]
         Command::Read(args) => read::run(args, cli.quiet),
         Command::Signs(cmd) => signs::run(cmd, cli.quiet),
         Command::Completions { shell } => {
@@ -162,17 +216,38 @@ pub fn main() -> ExitCode {
             );
             Ok(Outcome::Success)
         }
+        #[cfg(feature = "onnx")]
         Command::Ocr(args) => ocr::run(args),
+        #[cfg(all(feature = "onnx", feature = "vlm"))]
         Command::Detect(args) => detect::run(args, cli.quiet),
+        #[cfg(feature = "onnx")]
         Command::Trigger(args) => trigger::run(args),
+        #[cfg(feature = "onnx")]
         Command::TriggerBench(args) => trigger_bench::run(args, cli.quiet),
+        #[cfg(all(feature = "vlm", feature = "onnx"))]
         Command::VlmReplay(args) => vlm_replay::run(args, cli.quiet),
         #[cfg(feature = "ros")]
         Command::SimRobot(args) => sim_robot::run(args, cli.quiet),
         #[cfg(feature = "ros")]
         Command::Ros(cmd) => ros::run(cmd, cli.quiet),
         #[cfg(not(feature = "ros"))]
-        Command::SimRobot(_) | Command::Ros(_) => without_ros(),
+        Command::SimRobot(_) => not_built("sim-robot", "ros"),
+        #[cfg(not(feature = "ros"))]
+        Command::Ros(_) => not_built("ros", "ros"),
+        #[cfg(not(all(feature = "onnx", feature = "vlm")))]
+        Command::Detect(_) => not_built("detect", "onnx,vlm"),
+        #[cfg(not(feature = "onnx"))]
+        Command::Ocr(_) => not_built("ocr", "onnx"),
+        #[cfg(not(feature = "onnx"))]
+        Command::Trigger(_) => not_built("trigger", "onnx"),
+        #[cfg(not(feature = "onnx"))]
+        Command::TriggerBench(_) => not_built("trigger-bench", "onnx"),
+        #[cfg(not(feature = "vlm"))]
+        Command::Parse(_) => not_built("parse", "vlm"),
+        #[cfg(not(feature = "onnx"))]
+        Command::Read(_) => not_built("read", "onnx"),
+        #[cfg(not(all(feature = "vlm", feature = "onnx")))]
+        Command::VlmReplay(_) => not_built("vlm-replay", "vlm,onnx"),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
@@ -223,6 +298,7 @@ pub(crate) fn load_map(path: Option<&std::path::Path>) -> anyhow::Result<signnav
 }
 
 /// The place names of `--map FILE`, or none without one.
+#[cfg_attr(not(any(feature = "onnx", feature = "vlm")), allow(dead_code))] // for the readers
 pub(crate) fn map_place_names(path: Option<&std::path::Path>) -> anyhow::Result<Vec<String>> {
     match path {
         Some(p) => Ok(load_map(Some(p))?.plan.place_names()),
@@ -305,6 +381,26 @@ mod tests {
     #[test]
     fn verify_cli() {
         Cli::command().debug_assert();
+    }
+
+    /// An option this build left out is refused naming the feature and how to build it in.
+    #[test]
+    fn an_option_left_out_of_the_build_is_refused_with_its_feature() {
+        assert!(super::refuse_unbuilt("--render", "plots", true).is_ok());
+        let refused = super::refuse_unbuilt("--render", "plots", false).unwrap_err();
+        assert!(
+            refused.0.starts_with("--render needs the `plots` feature"),
+            "{refused}"
+        );
+        assert!(refused.0.contains("--features plots"), "{refused}");
+        let Err(said) = super::not_built("ocr", "onnx") else {
+            panic!("not_built said Ok")
+        };
+        let said = said.to_string();
+        assert!(
+            said.contains("signnav ocr") && said.contains("--features onnx"),
+            "{said}"
+        );
     }
 
     /// Every flag and positional of every subcommand says what it is for.

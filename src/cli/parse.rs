@@ -1,8 +1,13 @@
 //! `signnav parse IMAGE`: read one sign image with a VLM and print the voted reading. Also
 //! home of the VLM flags that `mission --perception vlm` shares.
 
-use super::{BadInput, Outcome};
-use crate::perception::vlm::{Api, PromptTemplate, VlmConfig, VlmReader};
+use super::BadInput;
+#[cfg(feature = "vlm")]
+use super::Outcome;
+#[cfg(feature = "vlm")]
+use crate::perception::vlm::VlmReader;
+use crate::perception::vlm::{Api, PromptTemplate, UsageHandle, VlmConfig};
+#[cfg(feature = "vlm")]
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -41,6 +46,7 @@ pub struct VlmArgs {
 }
 
 impl VlmArgs {
+    #[cfg_attr(not(feature = "vlm"), allow(dead_code))] // read only by the VLM reader
     pub fn config(&self) -> Result<VlmConfig, BadInput> {
         let mut config = match &self.vlm_config {
             Some(path) => VlmConfig::load(path).map_err(|e| BadInput(e.to_string()))?,
@@ -71,6 +77,7 @@ impl VlmArgs {
         Ok(config)
     }
 
+    #[cfg_attr(not(feature = "vlm"), allow(dead_code))] // read only by the VLM reader
     pub fn prompt(&self) -> Result<PromptTemplate, BadInput> {
         match &self.prompt {
             Some(path) => PromptTemplate::load(path).map_err(|e| BadInput(e.to_string())),
@@ -78,7 +85,46 @@ impl VlmArgs {
         }
     }
 
+    /// The VLM sign reader as a simulated or robot perception model (crops 640 px wide),
+    /// with the prompt filled with the floor plan's `places`, and its usage tally.
+    #[cfg(feature = "vlm")]
+    pub fn perception(
+        &self,
+        places: &[String],
+    ) -> Result<
+        (
+            Box<dyn crate::sim::perception::PerceptionModel>,
+            UsageHandle,
+        ),
+        BadInput,
+    > {
+        let reader = self.reader()?;
+        let usage = reader.usage();
+        let model = crate::sim::perception::VlmPerception {
+            prompt: self.prompt()?.fill(places),
+            reader,
+            crop_width_px: 640,
+        };
+        Ok((Box::new(model), usage))
+    }
+
+    /// In a build without `vlm`: the refusal, before any work.
+    #[cfg(not(feature = "vlm"))]
+    pub fn perception(
+        &self,
+        _: &[String],
+    ) -> Result<
+        (
+            Box<dyn crate::sim::perception::PerceptionModel>,
+            UsageHandle,
+        ),
+        BadInput,
+    > {
+        Err(super::unbuilt("vlm perception", "vlm"))
+    }
+
     /// A reader, or a [`BadInput`] naming what is missing.
+    #[cfg(feature = "vlm")]
     pub fn reader(&self) -> Result<VlmReader, BadInput> {
         let mut reader = VlmReader::new(self.config()?).map_err(|e| BadInput(e.to_string()))?;
         if let Some(dir) = &self.save_answers {
@@ -95,6 +141,7 @@ impl VlmArgs {
     }
 }
 
+#[cfg(feature = "vlm")]
 #[derive(Args, Debug)]
 pub struct ParseArgs {
     /// The sign image (PNG or JPEG), cropped to the sign.
@@ -109,6 +156,7 @@ pub struct ParseArgs {
     pub sign_key: Option<String>,
 }
 
+#[cfg(feature = "vlm")]
 pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
     let size = std::fs::metadata(&args.image)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?

@@ -134,14 +134,8 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 .map_err(|e| anyhow::anyhow!(e))?;
             (Box::new(model), None)
         } else {
-            let reader = args.vlm.reader()?;
-            let usage = Some(reader.usage());
-            let model = crate::sim::perception::VlmPerception {
-                prompt: args.vlm.prompt()?.fill(&plan.place_names()),
-                reader,
-                crop_width_px: 640,
-            };
-            (Box::new(model), usage)
+            let (model, usage) = args.vlm.perception(&plan.place_names())?;
+            (model, Some(usage))
         };
     if let Some(dir) = &args.crops {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -61,6 +61,7 @@ pub fn share(text: &str) -> Result<f64, String> {
 }
 
 /// Seconds, from 0 to a day.
+#[cfg_attr(not(all(feature = "vlm", feature = "onnx")), allow(dead_code))] // vlm-replay's
 pub fn seconds_up_to_a_day(text: &str) -> Result<f64, String> {
     number_in(text, 0.0, 86_400.0, " seconds")
 }

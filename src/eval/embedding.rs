@@ -33,6 +33,11 @@ pub struct SentenceEmbedder {
 }
 
 impl SentenceEmbedder {
+    /// The embedder from the models directory ([`models_dir`]).
+    pub fn load_from_models_dir() -> Result<SentenceEmbedder, EmbeddingError> {
+        SentenceEmbedder::load(&models_dir())
+    }
+
     pub fn load(dir: &Path) -> Result<SentenceEmbedder, EmbeddingError> {
         use crate::onnx_runtime::{load_session, required_file};
         let model = required_file(dir, MODEL_FILE, "the MiniLM model")?;

@@ -3,5 +3,9 @@
 
 pub mod calibrate;
 pub mod detection;
+#[cfg(feature = "onnx")]
+pub mod embedding;
+#[cfg(not(feature = "onnx"))]
+#[path = "embedding_unbuilt.rs"]
 pub mod embedding;
 pub mod recognition;

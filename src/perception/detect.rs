@@ -519,11 +519,13 @@ names, arrows or pictograms) in the image. Answer with JSON only: {\"signs\": [{
 empty list when there is no sign.";
 
 /// Detection by a VLM.
+#[cfg(feature = "vlm")]
 pub struct VlmDetector {
     pub reader: super::vlm::VlmReader,
     pub prompt: String,
 }
 
+#[cfg(feature = "vlm")]
 impl SignDetector for VlmDetector {
     fn name(&self) -> &'static str {
         "vlm"

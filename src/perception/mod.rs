@@ -3,11 +3,16 @@
 //! vision-language models.
 
 pub mod corridor_follow;
+#[cfg(feature = "onnx")]
 pub mod detect;
+#[cfg(feature = "onnx")]
 pub mod mono_depth;
+#[cfg(feature = "onnx")]
 pub mod ocr;
 pub mod plane;
 pub mod scan;
+#[cfg(feature = "onnx")]
 pub mod sign_reader;
+#[cfg(feature = "onnx")]
 pub mod trigger;
 pub mod vlm;

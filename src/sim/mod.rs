@@ -12,6 +12,10 @@ mod driving;
 pub mod faults;
 pub mod on_plan;
 pub mod perception;
+#[cfg(feature = "onnx")]
+pub mod rendered;
+#[cfg(not(feature = "onnx"))]
+#[path = "rendered_unbuilt.rs"]
 pub mod rendered;
 pub mod sensors;
 pub mod sign_set;

@@ -30,10 +30,12 @@ pub enum ReadError {
          floor-plan signs (use a VLM)"
     )]
     NotAPlanSign { track_id: i64, parser: &'static str },
+    #[cfg(feature = "vlm")]
     #[error("VLM: {0}")]
     Vlm(#[from] crate::perception::vlm::VlmError),
     #[error("VLM: no place agreed on by half the answers ({})", errors.join("; "))]
     NoAgreement { errors: Vec<String> },
+    #[cfg(feature = "onnx")]
     #[error("offline reader: {0}")]
     Offline(#[from] crate::onnx_runtime::OnnxError),
     #[error("offline reader: no cue read")]
@@ -50,6 +52,7 @@ impl ReadError {
     /// instead of giving the board up (`WorldResponse::Unavailable`).
     pub fn is_outage(&self) -> bool {
         match self {
+            #[cfg(feature = "vlm")]
             ReadError::Vlm(e) => {
                 e.is_endpoint_failure()
                     || matches!(e, crate::perception::vlm::VlmError::CircuitOpen { .. })
@@ -76,6 +79,7 @@ pub fn reading_response(result: Result<SignReading, ReadError>) -> crate::world:
 /// Why a perception model could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    #[cfg(feature = "onnx")]
     #[error("the offline parser needs the OCR models: {0}")]
     OcrModels(#[source] crate::onnx_runtime::OnnxError),
     #[error(
@@ -85,6 +89,14 @@ pub enum ModelError {
     NeedsEndpoint,
     #[error("rendered is a camera, not a parser: its crops are read by --parser")]
     CameraNotParser,
+    #[error(
+        "{kind} perception needs the `{feature}` feature, which this signnav was built \
+         without (build it with `--features {feature}`; it is on by default)"
+    )]
+    NotBuilt {
+        kind: &'static str,
+        feature: &'static str,
+    },
     #[error("unknown perception {name:?} (expected one of {})", PerceptionKind::ALL.map(PerceptionKind::name).join(", "))]
     UnknownKind { name: String },
 }
@@ -279,11 +291,14 @@ impl PerceptionModel for NoisyPerception {
         let factor = (1.0 + r.oblique_gain * angle * angle) * (1.0 + r.distance_gain * dist * dist);
         let p = |base: f64| (base * factor).clamp(0.0, 0.95);
         let perfect = rng.random_bool((r.perfect_reading_rate / factor).clamp(0.0, 1.0));
+        // What stands in front of an occluded board hides its lower lines: no reader,
+        // however good, reads them (the rendered board is drawn the same way).
+        let visible = &sign.cues[..visible_cue_count(sign.cues.len(), sign.occlusion)];
         let mut cues = Vec::new();
-        for cue in sign.cues.iter().filter(|_| perfect) {
+        for cue in visible.iter().filter(|_| perfect) {
             cues.push(cue.clone());
         }
-        for cue in sign.cues.iter().filter(|_| !perfect) {
+        for cue in visible.iter().filter(|_| !perfect) {
             let k = if cue.label == Label::Text {
                 &r.text
             } else {
@@ -329,6 +344,14 @@ impl PerceptionModel for NoisyPerception {
             errors: Vec::new(),
         })
     }
+}
+
+/// How many of a board's `cue_count` lines, laid out top to bottom, stay readable when
+/// the lower `occlusion` share of its height is hidden: a line is read while its middle
+/// is in sight.
+fn visible_cue_count(cue_count: usize, occlusion: f64) -> usize {
+    let shown = 1.0 - occlusion.clamp(0.0, 0.9);
+    ((cue_count as f64 * shown + 0.5).floor() as usize).min(cue_count)
 }
 
 /// Draws a direction from a confusion-matrix row.
@@ -401,6 +424,7 @@ fn corrupt_name(name: &str, rng: &mut ChaCha8Rng) -> String {
 /// Sign parsing by a vision-language model: the board is drawn as the camera crop
 /// ([`crate::board_drawing`]) and sent with the structured prompt; the voted answer is the
 /// reading. A failed or unreadable parse is an error on the read, and the mission goes on.
+#[cfg(feature = "vlm")]
 pub struct VlmPerception {
     pub reader: crate::perception::vlm::VlmReader,
     /// The filled prompt (known places of the floor plan included).
@@ -408,6 +432,7 @@ pub struct VlmPerception {
     pub crop_width_px: u32,
 }
 
+#[cfg(feature = "vlm")]
 impl PerceptionModel for VlmPerception {
     fn name(&self) -> &'static str {
         "vlm"
@@ -443,6 +468,7 @@ impl PerceptionModel for VlmPerception {
     }
 }
 
+#[cfg(feature = "vlm")]
 impl VlmPerception {
     fn parse_image(
         &mut self,
@@ -480,10 +506,12 @@ impl VlmPerception {
 /// on the crop. In geometric missions, where no camera renders frames, the board is drawn
 /// in its own style ([`crate::board_drawing::BoardStyle::for_sign`]) as the camera would crop
 /// it from the viewpoint (foreshortened by the view angle, blurred with distance).
+#[cfg(feature = "onnx")]
 pub struct OfflinePerception {
     pub reader: crate::perception::sign_reader::OfflineSignReader,
 }
 
+#[cfg(feature = "onnx")]
 impl OfflinePerception {
     /// The reader with the OCR models of [`crate::onnx_runtime::models_dir`].
     pub fn load(known_places: Vec<String>) -> Result<OfflinePerception, ModelError> {
@@ -507,6 +535,7 @@ impl OfflinePerception {
     }
 }
 
+#[cfg(feature = "onnx")]
 impl PerceptionModel for OfflinePerception {
     fn name(&self) -> &'static str {
         "offline"
@@ -622,7 +651,13 @@ pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>
         PerceptionKind::NoisyUncalibrated => Ok(Box::new(NoisyPerception {
             rates: NoiseRates::uncalibrated(),
         })),
+        #[cfg(feature = "onnx")]
         PerceptionKind::Offline => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
+        #[cfg(not(feature = "onnx"))]
+        PerceptionKind::Offline => Err(ModelError::NotBuilt {
+            kind: "offline",
+            feature: "onnx",
+        }),
         PerceptionKind::Vlm => Err(ModelError::NeedsEndpoint),
         PerceptionKind::Rendered => Err(ModelError::CameraNotParser),
     }
@@ -709,6 +744,42 @@ mod tests {
         });
         assert!(oblique < head_on * 0.6, "{oblique} vs {head_on}");
         assert!(far < head_on * 0.7, "{far} vs {head_on}");
+    }
+
+    #[test]
+    fn an_occluded_board_never_gives_its_hidden_lines() {
+        assert_eq!(visible_cue_count(6, 0.0), 6);
+        assert_eq!(visible_cue_count(6, 0.5), 3);
+        assert_eq!(visible_cue_count(4, 0.3), 3);
+        assert_eq!(visible_cue_count(1, 0.4), 1);
+        assert_eq!(visible_cue_count(1, 0.6), 0);
+        assert_eq!(visible_cue_count(0, 0.5), 0);
+        let mut model = NoisyPerception {
+            rates: NoiseRates::default(),
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut sign = board(6);
+        sign.occlusion = 0.5;
+        let hidden: Vec<&str> = sign.cues[3..].iter().map(|c| c.place.as_str()).collect();
+        let view = ViewGeometry {
+            distance_m: 2.0,
+            view_angle_deg: 0.0,
+        };
+        let mut upper_lines_read = 0;
+        for _ in 0..500 {
+            let reading = model.read(&sign, view, &mut rng).unwrap();
+            assert!(
+                reading
+                    .cues
+                    .iter()
+                    .all(|c| !hidden.contains(&c.place.as_str())),
+                "{:?}",
+                reading.cues
+            );
+            upper_lines_read += reading.cues.len();
+        }
+        // The lines in sight are still read.
+        assert!(upper_lines_read > 500, "{upper_lines_read}");
     }
 
     #[test]

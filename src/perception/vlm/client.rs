@@ -13,6 +13,9 @@ use tokio::sync::Semaphore;
 /// server can answer by sign when the image alone does not identify it. Real servers
 /// ignore it.
 pub const SIGN_KEY_HEADER: &str = "x-signnav-sign";
+/// Response header saying how the replay server found its answer (the client counts
+/// answers by it).
+pub const ANSWERED_BY_HEADER: &str = "x-signnav-answered-by";
 
 /// Why a request failed, after its retries.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -286,7 +289,7 @@ impl VlmClient {
             .and_then(parse_retry_after);
         let answered_by = response
             .headers()
-            .get(super::replay_server::ANSWERED_BY_HEADER)
+            .get(ANSWERED_BY_HEADER)
             .and_then(|v| v.to_str().ok())
             .filter(|v| v.len() <= 32)
             .map(str::to_string);

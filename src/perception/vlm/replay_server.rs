@@ -467,8 +467,7 @@ fn answer(
     }
 }
 
-/// Response header saying how the replay server found its answer.
-pub const ANSWERED_BY_HEADER: &str = "x-signnav-answered-by";
+pub use super::client::ANSWERED_BY_HEADER;
 
 fn error(status: StatusCode, message: &str) -> Response {
     (status, Json(error_body(status.as_u16(), message))).into_response()

@@ -1,0 +1,52 @@
+//! The rendered camera in a build without the `onnx` feature (its board detector and OCR
+//! trigger are ONNX models): a type with no values, so no `SimWorld` has a rendered camera
+//! and every path through one is unreachable, which the compiler checks. `mission` and
+//! `bench` refuse `rendered` perception up front in such a build.
+
+use super::camera_render::CameraPose;
+use crate::camera::CameraIntrinsics;
+use crate::floorplan::FloorPlan;
+use crate::geometry::Pose2;
+use crate::world::{SignPlane, SignSighting};
+use image::RgbImage;
+
+pub use crate::mission::report::RenderedStats;
+
+/// No rendered camera can be built without `onnx`.
+pub enum RenderedCamera {}
+
+impl RenderedCamera {
+    pub fn stats(&self) -> RenderedStats {
+        match *self {}
+    }
+
+    pub fn sightings(
+        &mut self,
+        _: &FloorPlan,
+        _: &CameraIntrinsics,
+        _: &CameraPose,
+        _: &Pose2,
+        _: f64,
+    ) -> Vec<SignSighting> {
+        match *self {}
+    }
+
+    pub fn track_plane(&self, _: i64) -> Option<&SignPlane> {
+        match *self {}
+    }
+
+    pub fn count_read(&mut self, _: bool) {
+        match *self {}
+    }
+
+    pub fn crop_of_track(
+        &mut self,
+        _: &FloorPlan,
+        _: &CameraIntrinsics,
+        _: &CameraPose,
+        _: &Pose2,
+        _: i64,
+    ) -> Result<RgbImage, String> {
+        match *self {}
+    }
+}
