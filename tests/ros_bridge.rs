@@ -89,7 +89,7 @@ export ROS_DOMAIN_ID=41
 OUT=$(mktemp)
 "$SIGNNAV" ros watch --localhost-only --reliable --frames 30 --timeout-s 60 > "$OUT" &
 W=$!
-"$SIGNNAV" -q sim-robot --localhost-only --reliable --frames 30 --rate-hz 10 --wait-for-subscriber-s 20
+"$SIGNNAV" -q sim-robot --localhost-only --reliable --frames 60 --rate-hz 20 --camera-every 2 --wait-for-subscriber-s 20
 wait $W
 cat "$OUT"
 rm -f "$OUT"
@@ -111,7 +111,9 @@ rm -f "$OUT"
         .iter()
         .find(|v| v.get("frames_received").is_some())
         .unwrap();
-    assert_eq!(robot["frames_published"], 30);
+    // 60 ticks at 20 Hz, the camera on every second one: 30 frames at 10 Hz.
+    assert_eq!(robot["frames_published"], 60);
+    assert_eq!(robot["camera_frames_published"], 30, "{robot}");
     assert_eq!(watch["frames_received"], 30, "{watch}");
     assert_eq!(watch["bytes_received"], 30 * 640 * 480 * 3);
     assert_eq!(watch["encodings"], serde_json::json!(["rgb8"]));

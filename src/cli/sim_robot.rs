@@ -21,10 +21,15 @@ pub struct SimRobotArgs {
     /// along the start's first walkable edge.
     #[arg(long, allow_hyphen_values = true)]
     pub heading_deg: Option<f64>,
-    /// Camera frame rate.
+    /// The robot's rate: odometry, scans and (see --camera-every) camera frames.
     #[arg(long, default_value_t = 10.0)]
     pub rate_hz: f64,
-    /// Stop after N frames.
+    /// Publish the camera (image, depth, camera_info) on every Nth tick only: a fine
+    /// camera costs the renderer and the mission's decoding per frame, and a robot's
+    /// camera often runs slower than its odometry.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub camera_every: u64,
+    /// Stop after N ticks.
     #[arg(long)]
     pub frames: Option<u64>,
     /// Stop after this many seconds.
@@ -178,6 +183,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             args.camera_hfov_deg,
         ),
         rate_hz: args.rate_hz,
+        camera_every: args.camera_every,
         frames: args.frames,
         duration: crate::limits::seconds("--duration-s", args.duration_s, 0.001, 31_536_000.0)
             .map_err(|e| BadInput(e.to_string()))?,

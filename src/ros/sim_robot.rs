@@ -24,7 +24,9 @@ pub struct SimRobotSettings {
     /// The camera: image size and field of view (camera_info says so too).
     pub camera: CameraIntrinsics,
     pub rate_hz: f64,
-    /// Stop after this many frames (None: run until `duration`).
+    /// Camera frames on every Nth tick only (1: every tick).
+    pub camera_every: u64,
+    /// Stop after this many ticks (None: run until `duration`).
     pub frames: Option<u64>,
     pub duration: Duration,
     pub start: CameraPose,
@@ -89,7 +91,11 @@ fn write_state(path: &std::path::Path, state: &SimRobotState) -> std::io::Result
 /// What the robot did.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct SimRobotSummary {
+    /// Ticks run: odometry and a scan on each (the camera on every `camera_every`th).
     pub frames_published: u64,
+    /// Camera frames (image, depth, camera_info) published: every `camera_every`th tick
+    /// while the camera is not withheld.
+    pub camera_frames_published: u64,
     pub scans_published: u64,
     pub twists_received: u64,
     pub goals_received: u64,
@@ -402,49 +408,14 @@ pub fn run(
                 }
             }
         }
-        let frame = renderer.render(plan, &k, &pose, &plates);
         let stamp = wall_stamp();
-        let camera_header = Header {
-            stamp,
-            frame_id: "camera_optical".into(),
-        };
-        let (w, h) = frame.rgb.dimensions();
-        let image = Image {
-            header: camera_header.clone(),
-            height: h,
-            width: w,
-            encoding: "rgb8".into(),
-            is_bigendian: 0,
-            step: w * 3,
-            data: frame.rgb.into_raw(),
-        };
-        let depth_bytes: Vec<u8> = frame
-            .depth_m
-            .iter()
-            .flat_map(|d| if d.is_finite() { *d } else { 0.0 }.to_le_bytes())
-            .collect();
-        let depth = Image {
-            header: camera_header.clone(),
-            height: h,
-            width: w,
-            encoding: "32FC1".into(),
-            is_bigendian: 0,
-            step: w * 4,
-            data: depth_bytes,
-        };
-        let info = CameraInfo {
-            header: camera_header,
-            height: h,
-            width: w,
-            distortion_model: "plumb_bob".into(),
-            d: vec![0.0; 5],
-            k: [k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0],
-            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            p: [
-                k.fx_px, 0.0, k.cx_px, 0.0, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0,
-            ],
-            ..CameraInfo::default()
-        };
+        let camera_due = tick % settings.camera_every.max(1) == 0;
+        let camera_withheld = fault_on(crate::sim::faults::RobotFaultKind::CameraOutage);
+        // Rendered only when published: at 1280x960 a frame is most of a tick's work.
+        let camera = (camera_due && !camera_withheld).then(|| {
+            let frame = renderer.render(plan, &k, &pose, &plates);
+            camera_messages(frame, &k, stamp)
+        });
         let ranges = crate::sim::sensors::laser_scan(
             &corridors,
             &crate::geometry::Pose2 {
@@ -495,9 +466,11 @@ pub fn run(
             },
         };
         let write = |e: String| RosError::Dds(e);
-        if fault_on(crate::sim::faults::RobotFaultKind::CameraOutage) {
+        if camera_due && camera_withheld {
             summary.frames_withheld += 1;
-        } else {
+        }
+        if let Some((image, depth, info)) = camera {
+            summary.camera_frames_published += 1;
             image_pub
                 .publish(image)
                 .map_err(|e| write(format!("{e:?}")))?;
@@ -670,4 +643,55 @@ impl LevelRides {
             reason,
         }
     }
+}
+
+/// The camera's three messages for one rendered frame: rgb8 image, 32FC1 depth in metres
+/// (0 where nothing was hit) and the intrinsics, all stamped alike.
+fn camera_messages(
+    frame: crate::sim::camera_render::RenderedFrame,
+    k: &CameraIntrinsics,
+    stamp: Time,
+) -> (Image, Image, CameraInfo) {
+    let camera_header = Header {
+        stamp,
+        frame_id: "camera_optical".into(),
+    };
+    let (w, h) = frame.rgb.dimensions();
+    let image = Image {
+        header: camera_header.clone(),
+        height: h,
+        width: w,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: w * 3,
+        data: frame.rgb.into_raw(),
+    };
+    let depth_bytes: Vec<u8> = frame
+        .depth_m
+        .iter()
+        .flat_map(|d| if d.is_finite() { *d } else { 0.0 }.to_le_bytes())
+        .collect();
+    let depth = Image {
+        header: camera_header.clone(),
+        height: h,
+        width: w,
+        encoding: "32FC1".into(),
+        is_bigendian: 0,
+        step: w * 4,
+        data: depth_bytes,
+    };
+    let info = CameraInfo {
+        header: camera_header,
+        height: h,
+        width: w,
+        distortion_model: "plumb_bob".into(),
+        d: vec![0.0; 5],
+        k: [k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0],
+        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: [
+            k.fx_px, 0.0, k.cx_px, 0.0, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
+        ..CameraInfo::default()
+    };
+    (image, depth, info)
 }
