@@ -6,14 +6,16 @@
 //!   so each OCR text line (arrow glyphs included) seeds a flood fill of the colour around
 //!   it; the filled region's bounds are the board, and lines whose boards overlap are one
 //!   board. Text painted straight on a wall or floor floods out of the frame and is dropped.
+//!   A text box that overflows its panel (a door plate's name fills the plate) floods the
+//!   colour between its glyphs instead, held to half its difference from the surround.
 //! - [`OnnxDetector`], an adapter for open-vocabulary detectors exported to ONNX
 //!   (GroundingDINO / OWL-ViT style): input and output tensor names, input size,
 //!   normalisation, box layout, and the text prompt (token ids) are configuration.
 //! - [`VlmDetector`]: boxes from a vision-language model, as the paper's Gemini variant
 //!   (`box_2d` as `[ymin, xmin, ymax, xmax]` in 0..1000, or `bbox` in pixels).
 //!
-//! Long because each detector keeps its adapter and its tests together; the code itself is
-//! under 600 lines.
+//! Long because each detector keeps its adapter and its tests together (the code itself
+//! is about 660 lines, the grouping's panel rules most of the growth).
 
 use super::ocr::{OcrEngine, TextLine};
 use super::trigger::iou;
@@ -95,7 +97,7 @@ impl BoardGrouping {
             let Some(panel) = self.panel_colour(image, b) else {
                 continue;
             };
-            let Some(region) = self.flood(image, b, panel, &mut labels) else {
+            let Some(region) = self.flood(image, b, &panel, &mut labels) else {
                 continue;
             };
             // A "panel" that fills the frame is a wall, not a board.
@@ -143,8 +145,12 @@ impl BoardGrouping {
         out
     }
 
-    /// The most common colour on the ring just outside the text box.
-    fn panel_colour(&self, image: &RgbImage, b: [f32; 4]) -> Option<[f32; 3]> {
+    /// The panel a text box lies on: the most common colour on the ring just outside it.
+    /// A door plate's text nearly fills the plate, so the OCR box can reach past the
+    /// plate's edges and that ring lie on the wall: where the most common colour between
+    /// the glyphs (inside the box) differs from the ring's, the panel is the inside colour
+    /// (seen on white plates on light walls: the wall flooded, no board found).
+    fn panel_colour(&self, image: &RgbImage, b: [f32; 4]) -> Option<Panel> {
         let (w, h) = image.dimensions();
         let pad = ((b[3] - b[1]) * 0.15).max(2.0);
         let (x0, y0) = ((b[0] - pad).max(0.0) as u32, (b[1] - pad).max(0.0) as u32);
@@ -161,24 +167,39 @@ impl BoardGrouping {
             samples.push(image.get_pixel(x0, y).0);
             samples.push(image.get_pixel(x1, y).0);
         }
-        // Mode over coarse colour bins, then the mean of that bin.
-        let bin = |p: &[u8; 3]| (p[0] / 32, p[1] / 32, p[2] / 32);
-        let mut counts: std::collections::HashMap<(u8, u8, u8), (usize, [f32; 3])> =
-            std::collections::HashMap::new();
-        for p in &samples {
-            let e = counts.entry(bin(p)).or_insert((0, [0.0; 3]));
-            e.0 += 1;
-            for (sum, &v) in e.1.iter_mut().zip(p) {
-                *sum += f32::from(v);
+        let ring = dominant_colour(&samples, 3);
+        let inside = {
+            let (ix0, iy0) = (b[0].max(0.0) as u32, b[1].max(0.0) as u32);
+            let (ix1, iy1) = ((b[2] as u32).min(w - 1), (b[3] as u32).min(h - 1));
+            let step = ((ix1.saturating_sub(ix0)).max(iy1.saturating_sub(iy0)) / 48).max(1);
+            let mut inner = Vec::new();
+            for y in (iy0..=iy1).step_by(step as usize) {
+                for x in (ix0..=ix1).step_by(step as usize) {
+                    inner.push(image.get_pixel(x, y).0);
+                }
             }
+            dominant_colour(&inner, 2)
+        };
+        let differ =
+            |a: &[f32; 3], b: &[f32; 3]| (0..3).map(|i| (a[i] - b[i]).abs()).sum::<f32>() / 3.0;
+        match (ring, inside) {
+            (Some(ring), Some(inside)) if differ(&ring, &inside) > self.colour_tolerance => {
+                // The box overflows its panel: flood the inside colour, held to half its
+                // difference from the surround so the fill stops at the panel's edge.
+                let tolerance = (differ(&ring, &inside) * 0.5).min(self.colour_tolerance);
+                Some(Panel {
+                    colour: inside,
+                    tolerance,
+                    seed_inside: true,
+                })
+            }
+            (Some(ring), _) => Some(Panel {
+                colour: ring,
+                tolerance: self.colour_tolerance,
+                seed_inside: false,
+            }),
+            (None, _) => None,
         }
-        let (n, sum) = counts
-            .into_values()
-            .max_by(|a, b| a.0.cmp(&b.0).then(a.1[0].total_cmp(&b.1[0])))?;
-        if n * 3 < samples.len() {
-            return None;
-        }
-        Some(sum.map(|s| s / n as f32))
     }
 
     /// The panel around a text box: the connected region of panel-coloured pixels that
@@ -189,17 +210,18 @@ impl BoardGrouping {
         &self,
         image: &RgbImage,
         b: [f32; 4],
-        panel: [f32; 3],
+        panel: &Panel,
         labels: &mut FloodLabels,
     ) -> Option<[f32; 4]> {
         let (w, h) = image.dimensions();
+        let colour = panel.colour;
         let close = |x: u32, y: u32| {
             let p = image.get_pixel(x, y).0;
             (0..3)
-                .map(|i| (f32::from(p[i]) - panel[i]).abs())
+                .map(|i| (f32::from(p[i]) - colour[i]).abs())
                 .sum::<f32>()
                 / 3.0
-                <= self.colour_tolerance
+                <= panel.tolerance
         };
         let pad = ((b[3] - b[1]) * 0.15).max(2.0);
         let (rx0, ry0) = ((b[0] - pad).max(0.0) as u32, (b[1] - pad).max(0.0) as u32);
@@ -215,6 +237,15 @@ impl BoardGrouping {
         for y in ry0..=ry1 {
             ring.push((rx0, y));
             ring.push((rx1, y));
+        }
+        if panel.seed_inside {
+            // The panel shows between the glyphs: seed there too (its edge row and column
+            // through the box's middle reach it whatever the letters).
+            let (mx, my) = (((b[0] + b[2]) / 2.0) as u32, ((b[1] + b[3]) / 2.0) as u32);
+            let (ix0, iy0) = (b[0].max(0.0) as u32, b[1].max(0.0) as u32);
+            let (ix1, iy1) = ((b[2] as u32).min(w - 1), (b[3] as u32).min(h - 1));
+            ring.extend((ix0..=ix1).map(|x| (x, my.min(h - 1))));
+            ring.extend((iy0..=iy1).map(|y| (mx.min(w - 1), y)));
         }
         let mut bounds: Option<[u32; 4]> = None;
         for (x, y) in ring {
@@ -251,6 +282,36 @@ impl BoardGrouping {
         }
         Some([x0 as f32, y0 as f32, (x1 + 1) as f32, (y1 + 1) as f32])
     }
+}
+
+/// The colour a text box's board is flooded with, and how close a pixel must be to it.
+struct Panel {
+    colour: [f32; 3],
+    tolerance: f32,
+    /// The box overflows its panel (a plate's text fills it): seed inside the box.
+    seed_inside: bool,
+}
+
+/// The mean of the most common coarse colour bin of `samples`, where that bin holds at
+/// least `1 / share_denominator` of them.
+fn dominant_colour(samples: &[[u8; 3]], share_denominator: usize) -> Option<[f32; 3]> {
+    let bin = |p: &[u8; 3]| (p[0] / 32, p[1] / 32, p[2] / 32);
+    let mut counts: std::collections::HashMap<(u8, u8, u8), (usize, [f32; 3])> =
+        std::collections::HashMap::new();
+    for p in samples {
+        let e = counts.entry(bin(p)).or_insert((0, [0.0; 3]));
+        e.0 += 1;
+        for (sum, &v) in e.1.iter_mut().zip(p) {
+            *sum += f32::from(v);
+        }
+    }
+    let (n, sum) = counts
+        .into_values()
+        .max_by(|a, b| a.0.cmp(&b.0).then(a.1[0].total_cmp(&b.1[0])))?;
+    if n * share_denominator < samples.len() {
+        return None;
+    }
+    Some(sum.map(|s| s / n as f32))
 }
 
 /// Connected components found so far in one frame, so lines on the same board share one
@@ -599,6 +660,62 @@ pub fn parse_vlm_boxes(answer: &str, width: u32, height: u32) -> Result<Vec<Dete
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn text_line(bounds: [f32; 4], text: &str) -> TextLine {
+        let [x0, y0, x1, y1] = bounds;
+        TextLine {
+            quad_px: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+            box_score: 0.9,
+            text: text.into(),
+            confidence: 0.99,
+        }
+    }
+
+    /// A light wall, brighter at the top (as the renderer lights it), with a panel at
+    /// `panel` and dark glyph strokes at `glyphs`.
+    fn wall_with_panel(panel: [u32; 4], panel_rgb: [u8; 3], glyphs: [u32; 4]) -> RgbImage {
+        RgbImage::from_fn(400, 300, |x, y| {
+            let inside = |b: [u32; 4]| x >= b[0] && x < b[2] && y >= b[1] && y < b[3];
+            if inside(glyphs) && (x / 4) % 2 == 0 {
+                image::Rgb([20, 40, 90])
+            } else if inside(panel) {
+                image::Rgb(panel_rgb)
+            } else {
+                let v = (228.0 - 30.0 * y as f32 / 300.0) as u8;
+                image::Rgb([v, v, v.saturating_sub(5)])
+            }
+        })
+    }
+
+    #[test]
+    fn a_white_plate_on_a_light_wall_is_its_own_board_though_its_text_box_overflows_it() {
+        // The OCR box reaches past the plate's top, bottom and left edge: the ring around
+        // it lies on the wall.
+        let image = wall_with_panel([150, 100, 290, 140], [250, 250, 250], [160, 108, 260, 132]);
+        let boards = BoardGrouping::default()
+            .boards_from_lines(&image, &[text_line([146.0, 96.0, 265.0, 144.0], "Library")]);
+        let [board] = boards.as_slice() else {
+            panic!("{boards:?}")
+        };
+        let want = [150.0, 100.0, 290.0, 140.0];
+        for (got, want) in board.bbox.iter().zip(want) {
+            assert!((got - want).abs() <= 2.0, "{:?} vs {want:?}", board.bbox);
+        }
+    }
+
+    #[test]
+    fn a_board_with_margins_round_its_text_is_grouped_from_the_ring_as_before() {
+        // A blue board, its text well inside: the ring is on the panel.
+        let image = wall_with_panel([100, 60, 300, 200], [30, 60, 150], [130, 100, 250, 130]);
+        let boards = BoardGrouping::default().boards_from_lines(
+            &image,
+            &[text_line([126.0, 96.0, 254.0, 134.0], "Radiology")],
+        );
+        let [board] = boards.as_slice() else {
+            panic!("{boards:?}")
+        };
+        assert_eq!(board.bbox, [100.0, 60.0, 300.0, 200.0]);
+    }
 
     #[test]
     fn vlm_boxes_in_both_conventions() {
