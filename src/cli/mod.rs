@@ -142,12 +142,7 @@ struct NotBuilt {
 /// The error for a subcommand this build left out: which features it needs.
 #[allow(dead_code)] // every subcommand is built in a default build
 fn not_built(subcommand: &str, features: &str) -> anyhow::Result<Outcome> {
-    Err(BadInput(format!(
-        "signnav {subcommand} needs the {features} feature(s), which this signnav was built \
-         without: build it with `cargo build --release --features {features}` (or \
-         `cargo install --path . --features {features}`)"
-    ))
-    .into())
+    Err(unbuilt(&format!("signnav {subcommand}"), features).into())
 }
 
 /// Refuses, before any work, an option that needs a cargo feature this build left out
@@ -160,11 +155,18 @@ pub(crate) fn refuse_unbuilt(option: &str, feature: &str, built: bool) -> Result
     }
 }
 
-/// What [`refuse_unbuilt`] says.
-pub(crate) fn unbuilt(option: &str, feature: &str) -> BadInput {
+/// What [`refuse_unbuilt`] and a left-out subcommand say: the features (comma-separated)
+/// and how to build them in.
+pub(crate) fn unbuilt(option: &str, features: &str) -> BadInput {
+    let noun = if features.contains(',') {
+        "features"
+    } else {
+        "feature"
+    };
     BadInput(format!(
-        "{option} needs the `{feature}` feature, which this signnav was built without: \
-         build it with `cargo build --release --features {feature}` (it is on by default)"
+        "{option} needs the `{features}` {noun}, which this signnav was built without: \
+         build it with `cargo build --release --features {features}` (or \
+         `cargo install --path . --features {features}`)"
     ))
 }
 
