@@ -6,13 +6,14 @@
 //! it); its modules are re-exported here under their own names, so `crate::mission` in
 //! this crate and `signnav::mission` for users are the core's modules.
 
+#![warn(unreachable_pub)]
+
 pub use signnav_core::{
     bt, camera, cue, floorplan, geometry, limits, mission, servo, stats, topomap, world,
 };
 
 pub mod bench;
 pub mod board_drawing;
-pub mod cli;
 pub mod eval;
 pub mod font;
 #[cfg(feature = "onnx")]

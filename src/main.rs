@@ -1,6 +1,8 @@
 //! The `signnav` command line: parse arguments, set up logging, call the library, and
 //! map errors to exit codes (0 success, 1 ran and failed, 2 bad input).
 
+mod cli;
+
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -11,5 +13,5 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    signnav::cli::main()
+    cli::main()
 }

@@ -321,3 +321,25 @@ fn every_long_source_file_says_why_in_its_header() {
     // There are such files today, so the check is exercised.
     assert!(long > 0);
 }
+
+/// `pub` means API (ARCHITECTURE.md): both library crates deny themselves `pub` items no
+/// user can reach, and the command line is the binary's module, not the library's.
+#[test]
+fn pub_is_the_api_and_the_command_line_is_the_binarys() {
+    for lib in ["src/lib.rs", "crates/signnav-core/src/lib.rs"] {
+        let text = std::fs::read_to_string(root().join(lib)).unwrap();
+        assert!(
+            text.contains("#![warn(unreachable_pub)]"),
+            "{lib} no longer lints unreachable_pub"
+        );
+    }
+    let lib = std::fs::read_to_string(root().join("src/lib.rs")).unwrap();
+    assert!(
+        !lib.lines()
+            .any(|l| l.trim_start().starts_with("pub mod cli")
+                || l.trim_start().starts_with("mod cli")),
+        "src/lib.rs declares the command line; it belongs to src/main.rs"
+    );
+    let main = std::fs::read_to_string(root().join("src/main.rs")).unwrap();
+    assert!(main.contains("mod cli;"), "src/main.rs does not own `cli`");
+}

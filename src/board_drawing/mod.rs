@@ -15,7 +15,7 @@ use imageproc::rect::Rect;
 use std::sync::OnceLock;
 
 mod arrow_glyphs;
-pub mod effects;
+pub(crate) mod effects;
 mod pictogram;
 pub mod styles;
 pub use pictogram::{draw_pictogram, Pictogram};

@@ -4,16 +4,16 @@
 //! table and picture outputs share one set of arguments; the episode logic is in `bench`.
 
 use super::{write_output, BadInput, Outcome};
-use crate::bench::{
+use anyhow::Context;
+use clap::Args;
+use signnav::bench::{
     run_episodes_costed, sample_episodes, summarize, with_costs, BenchSummary, EpisodeCost,
     EpisodeSetup,
 };
-use crate::bt::{default_tree, load_tree_file};
-use crate::floorplan::FloorPlan;
-use crate::mission::report::MissionReport;
-use crate::mission::Strategy;
-use anyhow::Context;
-use clap::Args;
+use signnav::bt::{default_tree, load_tree_file};
+use signnav::floorplan::FloorPlan;
+use signnav::mission::report::MissionReport;
+use signnav::mission::Strategy;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -78,7 +78,7 @@ pub struct BenchArgs {
     /// noisy openings, missed and misread plates, tracker id switches), `laser` (as noisy,
     /// with the openings read from a laser scan of the plan's corridors) or `ideal`.
     #[arg(long, value_enum)]
-    pub sensors: Vec<crate::sim::Sensors>,
+    pub sensors: Vec<signnav::sim::Sensors>,
     /// Simulated time limit per episode, seconds.
     #[arg(long, default_value_t = 900.0)]
     pub max_time_s: f64,
@@ -112,7 +112,7 @@ pub struct BenchArgs {
     pub faults: super::map::SignageFaultArgs,
     /// A robot fault in every episode, striking 30% of the way in (`sim::faults`).
     #[arg(long, value_enum)]
-    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    pub fault: Option<signnav::sim::faults::RobotFaultKind>,
     /// Share of corridors a junction does not show (`noisy` sensors; default 0.03).
     #[arg(long, value_parser = super::shared_args::share)]
     pub opening_miss: Option<f64>,
@@ -123,8 +123,8 @@ pub struct BenchArgs {
 }
 
 impl BenchArgs {
-    fn opening_errors(&self) -> crate::bench::OpeningErrorRates {
-        crate::bench::OpeningErrorRates {
+    fn opening_errors(&self) -> signnav::bench::OpeningErrorRates {
+        signnav::bench::OpeningErrorRates {
             miss: self.opening_miss,
             spurious: self.opening_spurious,
         }
@@ -135,21 +135,21 @@ impl BenchArgs {
 fn plan_with_faults(
     json: serde_json::Value,
     name: &str,
-    faults: &crate::floorplan::perturb::SignageFaults,
+    faults: &signnav::floorplan::perturb::SignageFaults,
     seed: u64,
 ) -> anyhow::Result<FloorPlan> {
     let json = if faults.is_none() {
         json
     } else {
-        crate::floorplan::perturb::perturb_geojson(&json, faults, seed).0
+        signnav::floorplan::perturb::perturb_geojson(&json, faults, seed).0
     };
-    crate::floorplan::parse_floor_plan(&json.to_string(), name)
+    signnav::floorplan::parse_floor_plan(&json.to_string(), name)
         .map_err(|e| BadInput(format!("{name}: {e}")).into())
 }
 
 fn load_with_faults(
     file: &std::path::Path,
-    faults: &crate::floorplan::perturb::SignageFaults,
+    faults: &signnav::floorplan::perturb::SignageFaults,
     seed: u64,
 ) -> anyhow::Result<FloorPlan> {
     if faults.is_none() {
@@ -171,11 +171,11 @@ const MAX_GENERATED: usize = 10_000;
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     super::mission::check_output_paths(&[("--out", &args.out), ("--plot", &args.plot)])?;
-    crate::limits::count(
+    signnav::limits::count(
         "--episodes",
         args.episodes,
         1,
-        crate::limits::MAX_BENCH_EPISODES,
+        signnav::limits::MAX_BENCH_EPISODES,
     )
     .map_err(|e| BadInput(e.to_string()))?;
     if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
@@ -219,11 +219,11 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         for &n in sizes {
             plans.push(Arc::new(
-                crate::bench::synthetic_grid_plan(n).map_err(BadInput)?,
+                signnav::bench::synthetic_grid_plan(n).map_err(BadInput)?,
             ));
         }
         for plan in &plans {
-            let t = crate::bench::time_belief_updates(plan, 20);
+            let t = signnav::bench::time_belief_updates(plan, 20);
             println!(
                 "{:<22} {:>11} {:>10} {:>10.3} {:>11.3} {:>10.3} {:>9.3}",
                 t.map,
@@ -328,7 +328,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
-        crate::render::bench_plot::plot_bench(&summaries, plot)
+        signnav::render::bench_plot::plot_bench(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {
@@ -343,9 +343,9 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
 }
 
 type Choices = (
-    crate::bt::Behavior<crate::bt::Action>,
+    signnav::bt::Behavior<signnav::bt::Action>,
     Vec<Strategy>,
-    Vec<crate::sim::Sensors>,
+    Vec<signnav::sim::Sensors>,
 );
 
 /// The tree, strategies and sensor models a bench run compares.
@@ -365,7 +365,7 @@ fn choices(args: &BenchArgs) -> anyhow::Result<Choices> {
         args.strategy.clone()
     };
     let sensors = if args.sensors.is_empty() {
-        vec![crate::sim::Sensors::Noisy]
+        vec![signnav::sim::Sensors::Noisy]
     } else {
         args.sensors.clone()
     };
@@ -376,11 +376,11 @@ fn choices(args: &BenchArgs) -> anyhow::Result<Choices> {
 fn report_failures(
     map: &std::path::Path,
     label: &str,
-    reports: &[crate::mission::report::MissionReport],
+    reports: &[signnav::mission::report::MissionReport],
     strategy: Strategy,
-    sensors: crate::sim::Sensors,
+    sensors: signnav::sim::Sensors,
     perception: &str,
-    fault: Option<crate::sim::faults::RobotFaultKind>,
+    fault: Option<signnav::sim::faults::RobotFaultKind>,
 ) {
     const SHOWN: usize = 3;
     let failed: Vec<_> = reports.iter().filter(|r| !r.success).collect();
@@ -389,9 +389,9 @@ fn report_failures(
             format!(
                 " --fault {} --fault-at-s {}",
                 f.name(),
-                crate::bench::fault_time_s(
+                signnav::bench::fault_time_s(
                     r.shortest_path_m,
-                    crate::sim::SimConfig::default().speed_mps
+                    signnav::sim::SimConfig::default().speed_mps
                 )
             )
         });
@@ -508,15 +508,15 @@ struct GeneratedRun {
     sensors: String,
     report: MissionReport,
     cost: EpisodeCost,
-    failure: Option<crate::bench::FailureClass>,
+    failure: Option<signnav::bench::FailureClass>,
 }
 
 /// `bench --generated N`: mixed generated buildings, a row per size class and overall,
 /// then failures by class with one episode of each to rerun.
 fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<Outcome> {
-    crate::limits::count("--generated", count, 1, MAX_GENERATED)
+    signnav::limits::count("--generated", count, 1, MAX_GENERATED)
         .map_err(|e| BadInput(e.to_string()))?;
-    crate::limits::count("--per-building", args.per_building, 1, 1_000)
+    signnav::limits::count("--per-building", args.per_building, 1, 1_000)
         .map_err(|e| BadInput(e.to_string()))?;
     if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
         return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
@@ -537,8 +537,8 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     let mut runs: Vec<GeneratedRun> = Vec::new();
     for i in 0..count {
         let building_seed = args.seed.wrapping_add(i as u64);
-        let options = crate::floorplan::generate::GenerateOptions::mixed(building_seed);
-        let json = crate::floorplan::generate::generate(&options)
+        let options = signnav::floorplan::generate::GenerateOptions::mixed(building_seed);
+        let json = signnav::floorplan::generate::generate(&options)
             .with_context(|| format!("generating building {building_seed}"))?;
         let plan = Arc::new(
             plan_with_faults(json, "generated", &faults, building_seed)
@@ -574,7 +574,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     density: density_class(options.sign_density),
                     strategy: strategy.name().to_string(),
                     sensors: sensors.name().to_string(),
-                    failure: crate::bench::classify_failure(&run.report),
+                    failure: signnav::bench::classify_failure(&run.report),
                     report: run.report,
                     cost: run.cost,
                 });
@@ -619,7 +619,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     for &strategy in &strategies {
         for &sensors in &sensor_choices {
             let mut by_class: std::collections::BTreeMap<
-                crate::bench::FailureClass,
+                signnav::bench::FailureClass,
                 Vec<&GeneratedRun>,
             > = Default::default();
             for r in runs
@@ -654,7 +654,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     }
     #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
-        crate::render::bench_plot::plot_generated(&summaries, plot)
+        signnav::render::bench_plot::plot_generated(&summaries, plot)
             .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
     }
     if let Some(out) = &args.out {

@@ -3,14 +3,14 @@
 
 use super::ocr::load_rgb;
 use super::{BadInput, Outcome};
-use crate::onnx_runtime::models_dir;
-use crate::perception::detect::{
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use signnav::onnx_runtime::models_dir;
+use signnav::perception::detect::{
     BoardDetector, OnnxDetector, OnnxDetectorConfig, SignDetector, VlmDetector,
     VLM_DETECTION_PROMPT,
 };
-use crate::perception::ocr::OcrEngine;
-use anyhow::Context;
-use clap::{Args, ValueEnum};
+use signnav::perception::ocr::OcrEngine;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

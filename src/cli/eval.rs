@@ -1,11 +1,11 @@
 //! `signnav eval`: the paper's metrics on the released data format.
 
 use super::{BadInput, Outcome};
-use crate::eval::recognition::{
+use clap::{Subcommand, ValueEnum};
+use signnav::eval::recognition::{
     load_ground_truth, load_predictions, score_full_pipeline, score_recognition,
     score_recognition_with,
 };
-use clap::{Subcommand, ValueEnum};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -55,10 +55,10 @@ pub enum EvalCommand {
         pred: PathBuf,
         /// Box layout of the detections; required, never guessed.
         #[arg(long, value_enum)]
-        box_format: crate::eval::detection::BoxFormat,
+        box_format: signnav::eval::detection::BoxFormat,
         /// Box layout of the ground truth (the released file uses cxcywh).
         #[arg(long, value_enum, default_value = "cxcywh")]
-        gt_box_format: crate::eval::detection::BoxFormat,
+        gt_box_format: signnav::eval::detection::BoxFormat,
         /// Print the scores as JSON.
         #[arg(long)]
         json: bool,
@@ -112,8 +112,8 @@ pub enum EvalCommand {
 /// (`auto`, saying so when it falls back to char-set Jaccard), or none (`charset`).
 fn symbol_embedder(
     symbol_sim: SymbolSimilarity,
-) -> Result<Option<crate::eval::embedding::SentenceEmbedder>, BadInput> {
-    let load = crate::eval::embedding::SentenceEmbedder::load_from_models_dir;
+) -> Result<Option<signnav::eval::embedding::SentenceEmbedder>, BadInput> {
+    let load = signnav::eval::embedding::SentenceEmbedder::load_from_models_dir;
     Ok(match symbol_sim {
         SymbolSimilarity::Minilm => Some(load().map_err(|e| {
             BadInput(format!(
@@ -255,7 +255,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             gt_box_format,
             json,
         } => {
-            let s = crate::eval::detection::score_detection(
+            let s = signnav::eval::detection::score_detection(
                 &read_json(&gt)?,
                 &read_json(&pred)?,
                 gt_box_format,
@@ -290,7 +290,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                             .iter()
                             .find(|m| m.area == area && m.max_dets == md && m.iou == iou)
                     };
-                    let f = |m: Option<&crate::eval::detection::DetectionMetric>, ap: bool| {
+                    let f = |m: Option<&signnav::eval::detection::DetectionMetric>, ap: bool| {
                         m.map_or("-".to_string(), |m| {
                             format!("{:.3}", if ap { m.ap } else { m.ar })
                         })
@@ -327,7 +327,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 let p = load_predictions(&pred_json, false, &mut problems);
                 require_overlap(&g, &p, &pred, problems.len())?;
             }
-            let c = crate::eval::calibrate::calibrate(
+            let c = signnav::eval::calibrate::calibrate(
                 &gt_json,
                 &pred_json,
                 &read_list(&exclude)?,
@@ -382,7 +382,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                         0.0
                     }
                 };
-                let scores = crate::eval::recognition::score_full_pipeline_with(
+                let scores = signnav::eval::recognition::score_full_pipeline_with(
                     &matched, &gt, &exclude, min_iou, strict, &mut sim,
                 );
                 if let Some(e) = failure {

@@ -1,10 +1,10 @@
 //! `signnav map check` and `signnav map signage`.
 
 use super::{load_map, write_output, BadInput, Outcome};
-use crate::floorplan::check::summarize;
-use crate::floorplan::signage::{add_signs_to_geojson, generate_signs, SignageOptions};
 use anyhow::Context;
 use clap::Subcommand;
+use signnav::floorplan::check::summarize;
+use signnav::floorplan::signage::{add_signs_to_geojson, generate_signs, SignageOptions};
 use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]
@@ -87,8 +87,8 @@ pub struct SignageFaultArgs {
 }
 
 impl SignageFaultArgs {
-    pub fn faults(&self) -> Result<crate::floorplan::perturb::SignageFaults, BadInput> {
-        let faults = crate::floorplan::perturb::SignageFaults {
+    pub fn faults(&self) -> Result<signnav::floorplan::perturb::SignageFaults, BadInput> {
+        let faults = signnav::floorplan::perturb::SignageFaults {
             remove_signs: self.remove_signs,
             wrong_cues: self.wrong_cues,
             stale_names: self.stale_names,
@@ -122,8 +122,8 @@ pub struct GenerateArgs {
     #[arg(long, default_value_t = 1)]
     pub levels: usize,
     /// Corridor layout: grid or irregular.
-    #[arg(long, value_enum, default_value_t = crate::floorplan::generate::Layout::Grid)]
-    pub layout: crate::floorplan::generate::Layout,
+    #[arg(long, value_enum, default_value_t = signnav::floorplan::generate::Layout::Grid)]
+    pub layout: signnav::floorplan::generate::Layout,
     /// Open halls per level.
     #[arg(long, default_value_t = 0)]
     pub halls: usize,
@@ -157,11 +157,11 @@ pub struct GenerateArgs {
 }
 
 impl GenerateArgs {
-    pub fn options(&self) -> crate::floorplan::generate::GenerateOptions {
+    pub fn options(&self) -> signnav::floorplan::generate::GenerateOptions {
         if self.mixed {
-            return crate::floorplan::generate::GenerateOptions::mixed(self.seed);
+            return signnav::floorplan::generate::GenerateOptions::mixed(self.seed);
         }
-        crate::floorplan::generate::GenerateOptions {
+        signnav::floorplan::generate::GenerateOptions {
             seed: self.seed,
             junctions: self.junctions,
             levels: self.levels,
@@ -231,7 +231,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
         }
         MapCommand::Places { file, json } => {
             let loaded = load_map(Some(&file))?;
-            for place in crate::floorplan::check::place_listing(&loaded.plan) {
+            for place in signnav::floorplan::check::place_listing(&loaded.plan) {
                 if json {
                     println!("{}", serde_json::to_string(&place)?);
                 } else {
@@ -254,7 +254,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let original: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| BadInput(e.to_string()))?;
             let (perturbed, summary) =
-                crate::floorplan::perturb::perturb_geojson(&original, &faults, seed);
+                signnav::floorplan::perturb::perturb_geojson(&original, &faults, seed);
             write_output(&out, &serde_json::to_string(&perturbed)?)?;
             if !quiet {
                 eprintln!(
@@ -278,8 +278,8 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
         MapCommand::Generate(args) => {
             let options = args.options();
             let started = std::time::Instant::now();
-            let json = crate::floorplan::generate::generate(&options).map_err(|e| match e {
-                crate::floorplan::generate::GenerateError::BadOption(m) => {
+            let json = signnav::floorplan::generate::generate(&options).map_err(|e| match e {
+                signnav::floorplan::generate::GenerateError::BadOption(m) => {
                     anyhow::Error::from(BadInput(m))
                 }
                 other => anyhow::Error::from(other),

@@ -8,12 +8,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 mod imports {
-    pub use crate::bt::{default_tree, load_tree_file};
-    pub use crate::floorplan::FloorPlan;
-    pub use crate::mission::{Mission, MissionConfig, MissionOutcome};
-    pub use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
-    pub use crate::sim::perception::{perception_model, PerceptionKind};
-    pub use crate::sim::{SimConfig, SimWorld};
+    pub use signnav::bt::{default_tree, load_tree_file};
+    pub use signnav::floorplan::FloorPlan;
+    pub use signnav::mission::{Mission, MissionConfig, MissionOutcome};
+    pub use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
+    pub use signnav::sim::perception::{perception_model, PerceptionKind};
+    pub use signnav::sim::{SimConfig, SimWorld};
 }
 
 #[derive(Args, Debug)]
@@ -53,8 +53,8 @@ pub struct MissionArgs {
     pub frames: Option<PathBuf>,
     /// With --perception rendered: how the boards look: varied (each in its own style,
     /// seeded by its id) or classic (all white on dark blue, arrow before each line).
-    #[arg(long, value_enum, default_value_t = crate::sim::camera_render::BoardLook::Varied)]
-    pub boards: crate::sim::camera_render::BoardLook,
+    #[arg(long, value_enum, default_value_t = signnav::sim::camera_render::BoardLook::Varied)]
+    pub boards: signnav::sim::camera_render::BoardLook,
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     /// Stop after this much simulated time, seconds; the report says `timeout`.
@@ -79,12 +79,12 @@ pub struct MissionArgs {
     /// Simulated sensors: `noisy` (drifting odometry, noisy and missed openings, missed
     /// and misread door plates, tracker id switches) or `ideal` (all exact, for
     /// comparison).
-    #[arg(long, value_enum, default_value_t = crate::sim::Sensors::Noisy)]
-    pub sensors: crate::sim::Sensors,
+    #[arg(long, value_enum, default_value_t = signnav::sim::Sensors::Noisy)]
+    pub sensors: signnav::sim::Sensors,
     /// A robot fault to meet (`sim::faults`): a corridor closed, a stalled drive, the
     /// sign reader or the camera out, an odometry slip.
     #[arg(long, value_enum)]
-    pub fault: Option<crate::sim::faults::RobotFaultKind>,
+    pub fault: Option<signnav::sim::faults::RobotFaultKind>,
     /// When the fault strikes, seconds of simulated time.
     #[arg(long, default_value_t = 30.0, requires = "fault")]
     pub fault_at_s: f64,
@@ -147,7 +147,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     let mut vlm_usage = None;
-    let perception: Box<dyn crate::sim::perception::PerceptionModel> =
+    let perception: Box<dyn signnav::sim::perception::PerceptionModel> =
         if parser == PerceptionKind::Vlm {
             let (model, usage) = args.vlm.perception(&plan.place_names())?;
             vlm_usage = Some(usage);
@@ -157,7 +157,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             model.know_places(&plan.place_names());
             model
         };
-    let goal_place = crate::mission::resolve_goal(&plan, &args.place.goal)
+    let goal_place = signnav::mission::resolve_goal(&plan, &args.place.goal)
         .map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
         report_goal_resolution(&plan, &args.place.goal, goal_place);
@@ -172,7 +172,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     loaded.label
                 ))
             })?,
-        None => crate::mission::default_start(&plan, goal_place).ok_or_else(|| {
+        None => signnav::mission::default_start(&plan, goal_place).ok_or_else(|| {
             BadInput(format!(
                 "goal {:?} cannot be reached from any node",
                 args.place.goal
@@ -182,7 +182,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let heading_rad = match args.heading_deg {
         Some(h) if h.is_finite() => h.to_radians(),
         Some(h) => return Err(BadInput(format!("--heading-deg must be finite, got {h}")).into()),
-        None => crate::mission::default_heading_rad(&plan, start_node),
+        None => signnav::mission::default_heading_rad(&plan, start_node),
     };
     let mut config = MissionConfig::new(&args.place.goal, start_node);
     config.keep_belief_snapshots = args.outputs.render_belief.is_some();
@@ -195,7 +195,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     };
     config.max_time_s = args.max_time_s;
     if args.way.read_every_board {
-        config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
+        config.skip_boards_when_sure = signnav::mission::READ_EVERY_BOARD;
     }
     config.max_wall_s = Some(args.max_wall_s);
     config.start_yaw_deg = heading_rad.to_degrees();
@@ -208,7 +208,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    sim_config.fault = args.fault.map(|kind| crate::sim::faults::RobotFault {
+    sim_config.fault = args.fault.map(|kind| signnav::sim::faults::RobotFault {
         kind,
         at_s: args.fault_at_s,
     });
@@ -230,8 +230,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     #[cfg(feature = "onnx")]
     let world = if rendered {
         let places = plan.place_names();
-        let camera = crate::sim::rendered::RenderedCamera::new(
-            &crate::onnx_runtime::models_dir(),
+        let camera = signnav::sim::rendered::RenderedCamera::new(
+            &signnav::onnx_runtime::models_dir(),
             places,
             args.frames.clone(),
         )
@@ -257,8 +257,8 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         success_radius_m: config.success_radius_m,
         start_yaw_deg: config.start_yaw_deg,
         skip_boards_when_sure: Some(config.skip_boards_when_sure),
-        servo: (config.servo != crate::servo::ServoOptions::default()).then_some(config.servo),
-        camera: (config.intrinsics != crate::camera::CameraIntrinsics::default())
+        servo: (config.servo != signnav::servo::ServoOptions::default()).then_some(config.servo),
+        camera: (config.intrinsics != signnav::camera::CameraIntrinsics::default())
             .then_some(config.intrinsics),
         tree: tree.clone(),
     };
@@ -309,11 +309,11 @@ fn draw_pictures(
 ) -> anyhow::Result<()> {
     let r = &outcome.report;
     if let Some(path) = pictures.mission {
-        crate::render::render_mission(plan, r, &outcome.observations, path)
+        signnav::render::render_mission(plan, r, &outcome.observations, path)
             .with_context(|| format!("rendering {}", path.display()))?;
     }
     if let Some(path) = pictures.belief {
-        crate::render::belief::render_belief(
+        signnav::render::belief::render_belief(
             plan,
             r,
             &outcome.belief_snapshots,
@@ -435,7 +435,7 @@ mod erased {
 }
 
 /// Streams the recording (header first) and the tick log of `mission` to their files.
-pub(crate) fn stream_outputs<W: crate::world::World>(
+pub(crate) fn stream_outputs<W: signnav::world::World>(
     mission: &mut Mission<W>,
     record: Option<(&Path, &RecordingHeader)>,
     tick_log: Option<&Path>,
@@ -525,10 +525,10 @@ fn warn_when_the_time_limit_cannot_be_met(
 /// places share the name (any of them is the goal: the robot goes to the nearest).
 fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
     let name = &plan.places[place].name;
-    let key = crate::cue::normalize_place_name(name);
-    if crate::cue::normalize_place_name(goal) != key {
-        let score = crate::cue::place_name_similarity(goal, name);
-        if score >= crate::cue::PLACE_MATCH_THRESHOLD {
+    let key = signnav::cue::normalize_place_name(name);
+    if signnav::cue::normalize_place_name(goal) != key {
+        let score = signnav::cue::place_name_similarity(goal, name);
+        if score >= signnav::cue::PLACE_MATCH_THRESHOLD {
             eprintln!("goal {goal:?} resolved to {name:?} (similarity {score:.2})");
         } else {
             eprintln!("goal {goal:?} resolved to {name:?} (the only place whose name begins so)");
@@ -537,15 +537,15 @@ fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
     let same = plan
         .places
         .iter()
-        .filter(|p| crate::cue::normalize_place_name(&p.name) == key)
+        .filter(|p| signnav::cue::normalize_place_name(&p.name) == key)
         .count();
     if same > 1 {
         eprintln!("note: {same} places are named {name:?}; any of them is the goal");
     }
 }
 
-pub(crate) fn print_progress(e: &crate::mission::report::MissionEvent) {
-    use crate::mission::report::EventKind as K;
+pub(crate) fn print_progress(e: &signnav::mission::report::MissionEvent) {
+    use signnav::mission::report::EventKind as K;
     // Not every sighting, belief change and halt: those are in the report.
     if !matches!(e.kind, K::SignSeen | K::Belief | K::Halted) {
         eprintln!("[{:>7.1} s] {:<12} {}", e.t_s, e.kind, e.detail);

@@ -311,7 +311,7 @@ pub(crate) fn map_place_names(path: Option<&std::path::Path>) -> anyhow::Result<
 pub(crate) mod signnav_map {
     use super::BadInput;
 
-    use crate::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
+    use signnav::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
     use std::path::Path;
 
     pub struct LoadedMap {

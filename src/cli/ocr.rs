@@ -1,10 +1,10 @@
 //! `signnav ocr IMAGE`: the text lines PP-OCRv6 tiny reads in an image.
 
 use super::{BadInput, Outcome};
-use crate::onnx_runtime::models_dir;
-use crate::perception::ocr::OcrEngine;
 use anyhow::Context;
 use clap::Args;
+use signnav::onnx_runtime::models_dir;
+use signnav::perception::ocr::OcrEngine;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]

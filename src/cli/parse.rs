@@ -5,11 +5,11 @@ use super::BadInput;
 #[cfg(feature = "vlm")]
 use super::Outcome;
 #[cfg(feature = "vlm")]
-use crate::perception::vlm::VlmReader;
-use crate::perception::vlm::{Api, PromptTemplate, UsageHandle, VlmConfig};
-#[cfg(feature = "vlm")]
 use anyhow::Context;
 use clap::Args;
+#[cfg(feature = "vlm")]
+use signnav::perception::vlm::VlmReader;
+use signnav::perception::vlm::{Api, PromptTemplate, UsageHandle, VlmConfig};
 use std::path::PathBuf;
 
 /// VLM settings: a TOML file (`--vlm-config`) with flags on top. API keys come only from
@@ -93,14 +93,14 @@ impl VlmArgs {
         places: &[String],
     ) -> Result<
         (
-            Box<dyn crate::sim::perception::PerceptionModel>,
+            Box<dyn signnav::sim::perception::PerceptionModel>,
             UsageHandle,
         ),
         BadInput,
     > {
         let reader = self.reader()?;
         let usage = reader.usage();
-        let model = crate::sim::perception::VlmPerception {
+        let model = signnav::sim::perception::VlmPerception {
             prompt: self.prompt()?.fill(places),
             reader,
             crop_width_px: 640,
@@ -115,7 +115,7 @@ impl VlmArgs {
         _: &[String],
     ) -> Result<
         (
-            Box<dyn crate::sim::perception::PerceptionModel>,
+            Box<dyn signnav::sim::perception::PerceptionModel>,
             UsageHandle,
         ),
         BadInput,
@@ -161,11 +161,11 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
     let size = std::fs::metadata(&args.image)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?
         .len();
-    if size > crate::limits::MAX_UPLOAD_BYTES {
+    if size > signnav::limits::MAX_UPLOAD_BYTES {
         return Err(BadInput(format!(
             "{} is {size} bytes; a sign image to upload may be at most {} (crop it to the sign)",
             args.image.display(),
-            crate::limits::MAX_UPLOAD_BYTES
+            signnav::limits::MAX_UPLOAD_BYTES
         ))
         .into());
     }

@@ -3,11 +3,11 @@
 //! writes `{"<image stem>": [cue, ...]}`, the readings format `eval recognition` scores.
 
 use super::{BadInput, Outcome};
-use crate::onnx_runtime::models_dir;
-use crate::perception::ocr::OcrEngine;
-use crate::perception::sign_reader::{OfflineSignReader, SignReadout};
 use anyhow::Context;
 use clap::Args;
+use signnav::onnx_runtime::models_dir;
+use signnav::perception::ocr::OcrEngine;
+use signnav::perception::sign_reader::{OfflineSignReader, SignReadout};
 use std::path::{Path, PathBuf};
 
 /// The most images one call reads.
@@ -99,8 +99,8 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
         eprintln!(
             "{} images; read time median {:.0} ms, 90th percentile {:.0} ms",
             paths.len(),
-            crate::stats::percentile(&read_ms, 0.5).unwrap_or(0.0),
-            crate::stats::percentile(&read_ms, 0.9).unwrap_or(0.0)
+            signnav::stats::percentile(&read_ms, 0.5).unwrap_or(0.0),
+            signnav::stats::percentile(&read_ms, 0.9).unwrap_or(0.0)
         );
     }
     Ok(Outcome::Success)

@@ -2,11 +2,11 @@
 
 use super::mission::{check_output_paths, finish, print_progress, stream_outputs, StreamErrors};
 use super::{load_map, BadInput, Outcome};
-use crate::bt::load_tree_file;
-use crate::mission::{Mission, MissionConfig};
-use crate::replay::{Recording, ReplayWorld};
 use anyhow::Context;
 use clap::Args;
+use signnav::bt::load_tree_file;
+use signnav::mission::{Mission, MissionConfig};
+use signnav::replay::{Recording, ReplayWorld};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -77,7 +77,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         Some(path) => load_tree_file(path).map_err(|e| BadInput(e.to_string()))?,
         None => {
             // A recording is input like any other: its tree is checked as `--tree` is.
-            crate::bt::validate_tree(&header.tree).map_err(|problems| {
+            signnav::bt::validate_tree(&header.tree).map_err(|problems| {
                 BadInput(format!(
                     "{}: the recorded tree is invalid: {}",
                     args.file.display(),

@@ -1,10 +1,10 @@
 //! `signnav ros ...`: the ROS 2 side of the bridge.
 
 use super::{BadInput, Outcome};
-use crate::ros::watch::{run as run_watch, WatchSettings};
-use crate::ros::RosOptions;
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use signnav::ros::watch::{run as run_watch, WatchSettings};
+use signnav::ros::RosOptions;
 use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]
@@ -112,16 +112,16 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let options =
                 RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
             let context = options.context()?;
-            let mut node = crate::ros::node(&context, "goto")?;
-            crate::ros::spawn_spinner(&mut node)?;
+            let mut node = signnav::ros::node(&context, "goto")?;
+            signnav::ros::spawn_spinner(&mut node)?;
             let cancel_after = args
                 .cancel_after_s
-                .map(|s| crate::limits::seconds("--cancel-after-s", s, 0.0, 3600.0))
+                .map(|s| signnav::limits::seconds("--cancel-after-s", s, 0.0, 3600.0))
                 .transpose()
                 .map_err(|e| BadInput(e.to_string()))?;
-            let timeout = crate::limits::seconds("--timeout-s", args.timeout_s, 0.1, 3600.0)
+            let timeout = signnav::limits::seconds("--timeout-s", args.timeout_s, 0.1, 3600.0)
                 .map_err(|e| BadInput(e.to_string()))?;
-            let outcome = crate::ros::navigate::send_goal_and_wait(
+            let outcome = signnav::ros::navigate::send_goal_and_wait(
                 &mut node,
                 &args.action,
                 [args.x, args.y, args.yaw_deg.to_radians()],
@@ -145,9 +145,9 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let trigger = if args.trigger {
                 let places = super::map_place_names(args.map.as_deref())?;
                 let ocr =
-                    crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
+                    signnav::perception::ocr::OcrEngine::load(&signnav::onnx_runtime::models_dir())
                         .context("loading the OCR models")?;
-                Some(crate::perception::trigger::SignTrigger::new(ocr, places))
+                Some(signnav::perception::trigger::SignTrigger::new(ocr, places))
             } else {
                 None
             };
@@ -155,9 +155,9 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 image_topic: args.image_topic,
                 decision_topic: args.decision_topic,
                 frames: args.frames,
-                timeout: crate::limits::seconds("--timeout-s", args.timeout_s, 0.1, 86_400.0)
+                timeout: signnav::limits::seconds("--timeout-s", args.timeout_s, 0.1, 86_400.0)
                     .map_err(|e| BadInput(e.to_string()))?,
-                idle_timeout: crate::limits::seconds(
+                idle_timeout: signnav::limits::seconds(
                     "--idle-timeout-s",
                     args.idle_timeout_s,
                     0.1,

@@ -5,15 +5,15 @@
 //! core's belief, which localizes from what the robot reads and senses.
 
 use super::{load_map, BadInput, Outcome};
-use crate::bt::{default_tree, load_tree_file};
-use crate::mission::{Mission, MissionConfig, Strategy};
-use crate::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
-use crate::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
-use crate::ros::robot_world::{RosWorld, RosWorldSettings};
-use crate::ros::RosOptions;
-use crate::sim::perception::PerceptionKind;
 use anyhow::Context;
 use clap::Args;
+use signnav::bt::{default_tree, load_tree_file};
+use signnav::mission::{Mission, MissionConfig, Strategy};
+use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
+use signnav::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
+use signnav::ros::robot_world::{RosWorld, RosWorldSettings};
+use signnav::ros::RosOptions;
+use signnav::sim::perception::PerceptionKind;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -109,7 +109,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let placeholder_start = (0..plan.nodes.len())
         .find(|&n| plan.is_route_node(n))
         .ok_or_else(|| BadInput(format!("{} has no route node", loaded.label)))?;
-    crate::mission::resolve_goal(&plan, &args.place.goal).map_err(|e| BadInput(e.to_string()))?;
+    signnav::mission::resolve_goal(&plan, &args.place.goal).map_err(|e| BadInput(e.to_string()))?;
     if args.way.strategy == Strategy::Oracle {
         return Err(BadInput(
             "--strategy oracle is told where the robot starts, and a ROS mission is not: \
@@ -128,9 +128,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let (perception, vlm_usage): (Box<dyn crate::sim::perception::PerceptionModel>, _) =
+    let (perception, vlm_usage): (Box<dyn signnav::sim::perception::PerceptionModel>, _) =
         if args.parser == PerceptionKind::Offline {
-            let model = crate::sim::perception::OfflinePerception::load(plan.place_names())
+            let model = signnav::sim::perception::OfflinePerception::load(plan.place_names())
                 .map_err(|e| anyhow::anyhow!(e))?;
             (Box::new(model), None)
         } else {
@@ -140,9 +140,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if let Some(dir) = &args.crops {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let ocr = crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
+    let ocr = signnav::perception::ocr::OcrEngine::load(&signnav::onnx_runtime::models_dir())
         .context("loading the OCR models")?;
-    let trigger = crate::perception::trigger::SignTrigger::new(ocr, plan.place_names());
+    let trigger = signnav::perception::trigger::SignTrigger::new(ocr, plan.place_names());
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
     options.reliable_sensors = args.reliable;
@@ -156,7 +156,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         camera_height_m: args.camera_height_m,
         servo_speed_mps: args.servo_speed_mps,
         corridor_speed_mps: args.corridor_speed_mps,
-        sensor_timeout: crate::limits::seconds(
+        sensor_timeout: signnav::limits::seconds(
             "--sensor-timeout-s",
             args.sensor_timeout_s,
             0.0,
@@ -182,7 +182,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     // reader lasts longer than its `dt_s`, so the tick count runs behind the clock.
     config.max_wall_s = Some(args.max_time_s);
     if args.way.read_every_board {
-        config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
+        config.skip_boards_when_sure = signnav::mission::READ_EVERY_BOARD;
     }
     config.record = args.record.is_some();
     if !quiet {
@@ -250,7 +250,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         };
         let _ = beliefs.publish(PoseStamped {
             header: Header {
-                stamp: crate::ros::msgs::wall_stamp(),
+                stamp: signnav::ros::msgs::wall_stamp(),
                 frame_id: "map".into(),
             },
             pose: Pose {

@@ -2,8 +2,8 @@
 //! defaulted and documented once: `mission` and `ros mission` take the same map, goal and
 //! way-finding flags, and those two and `replay` write the same report and pictures.
 
-use crate::mission::Strategy;
 use clap::Args;
+use signnav::mission::Strategy;
 use std::path::PathBuf;
 
 /// The floor plan and the goal on it.

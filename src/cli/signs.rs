@@ -2,9 +2,9 @@
 //! the paper's annotation format, to score a sign reader with `signnav eval recognition`.
 
 use super::{BadInput, Outcome};
-use crate::sim::sign_set::{generate_sign, ground_truth_json, style_record, MAX_SIGNS};
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use signnav::sim::sign_set::{generate_sign, ground_truth_json, style_record, MAX_SIGNS};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -107,7 +107,7 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
             first_crops.push(g.crop.clone());
         }
         // The ground truth needs only the cues; drop the pixels as we go.
-        signs.push(crate::sim::sign_set::GeneratedSign {
+        signs.push(signnav::sim::sign_set::GeneratedSign {
             crop: image::RgbImage::new(g.crop.width(), g.crop.height()),
             ..g
         });
@@ -165,7 +165,7 @@ fn normalized(place: &str) -> String {
         .collect()
 }
 
-fn direction_set(cue: &crate::cue::Cue) -> Vec<&'static str> {
+fn direction_set(cue: &signnav::cue::Cue) -> Vec<&'static str> {
     let mut d: Vec<&'static str> = cue.dir.iter().map(|d| d.label()).collect();
     d.sort_unstable();
     d
@@ -178,7 +178,7 @@ fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
         .map_err(|e| BadInput(format!("cannot read {}: {e}", styles_path.display())))?;
     let pred_text = std::fs::read_to_string(&args.pred)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", args.pred.display())))?;
-    let pred: BTreeMap<String, Vec<crate::cue::Cue>> = serde_json::from_str(&pred_text)
+    let pred: BTreeMap<String, Vec<signnav::cue::Cue>> = serde_json::from_str(&pred_text)
         .map_err(|e| BadInput(format!("{}: not a readings file: {e}", args.pred.display())))?;
     let mut groups: BTreeMap<(String, String), Tally> = BTreeMap::new();
     let (mut places_read, mut directions_right, mut total) = (0u32, 0u32, Tally::default());
@@ -186,7 +186,7 @@ fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
         let record: serde_json::Value = serde_json::from_str(line)
             .map_err(|e| BadInput(format!("{} line {}: {e}", styles_path.display(), i + 1)))?;
         let key = record["key"].as_str().unwrap_or_default().to_string();
-        let truth: Vec<crate::cue::Cue> = serde_json::from_value(record["cues"].clone())
+        let truth: Vec<signnav::cue::Cue> = serde_json::from_value(record["cues"].clone())
             .map_err(|e| BadInput(format!("{} line {}: {e}", styles_path.display(), i + 1)))?;
         let read = pred.get(&key).map(Vec::as_slice).unwrap_or(&[]);
         let mut all_right = true;

@@ -1,11 +1,11 @@
 //! `signnav sim-robot`: the simulator as a ROS 2 robot (see `ros::sim_robot`).
 
 use super::{BadInput, Outcome};
-use crate::ros::sim_robot::{run as run_robot, SimRobotSettings};
-use crate::ros::RosOptions;
-use crate::sim::camera_render::CameraPose;
 use anyhow::Context;
 use clap::Args;
+use signnav::ros::sim_robot::{run as run_robot, SimRobotSettings};
+use signnav::ros::RosOptions;
+use signnav::sim::camera_render::CameraPose;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -61,7 +61,7 @@ pub struct SimRobotArgs {
     /// jumps 1 m and 20 degrees once). Repeat for
     /// several, each with its own --fault-at-s.
     #[arg(long, value_enum)]
-    pub fault: Vec<crate::sim::faults::RobotFaultKind>,
+    pub fault: Vec<signnav::sim::faults::RobotFaultKind>,
     /// When the fault strikes, seconds after the mission's first motion command (default
     /// 20); one for every --fault in the same order, or one for all of them.
     #[arg(long)]
@@ -103,7 +103,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let plan = super::load_map(args.map.as_deref())?.plan;
     let goal = match &args.goal {
         Some(name) => {
-            let place = crate::mission::resolve_goal(&plan, name)
+            let place = signnav::mission::resolve_goal(&plan, name)
                 .map_err(|e| BadInput(format!("--goal: {e}")))?;
             if !(args.goal_radius_m.is_finite() && args.goal_radius_m > 0.0) {
                 return Err(BadInput("--goal-radius-m must be a positive number".into()).into());
@@ -116,7 +116,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         (Some(id), _) => plan
             .node_index(id)
             .ok_or_else(|| BadInput(format!("--start {id}: no node with that id")))?,
-        (None, Some(place)) => crate::mission::default_start(&plan, place)
+        (None, Some(place)) => signnav::mission::default_start(&plan, place)
             .ok_or_else(|| BadInput("no route node reaches the goal".into()))?,
         (None, None) => (0..plan.nodes.len())
             .find(|&n| plan.is_route_node(n))
@@ -126,7 +126,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let heading_rad = match args.heading_deg {
         Some(deg) if deg.is_finite() => deg.to_radians(),
         Some(_) => return Err(BadInput("--heading-deg must be a number".into()).into()),
-        None => crate::mission::default_heading_rad(&plan, node),
+        None => signnav::mission::default_heading_rad(&plan, node),
     };
     if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.duration_s > 0.0) {
         return Err(BadInput("--rate-hz and --duration-s must be positive".into()).into());
@@ -145,7 +145,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             }
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("--resume {}", path.display()))?;
-            let state: crate::ros::sim_robot::SimRobotState = serde_json::from_str(&text)
+            let state: signnav::ros::sim_robot::SimRobotState = serde_json::from_str(&text)
                 .map_err(|e| BadInput(format!("--resume {}: {e}", path.display())))?;
             let finite = state.pose_map.iter().all(|v| v.is_finite()) && state.driven_m >= 0.0;
             if !finite || plan.node_index(state.start_node_id).is_none() {
@@ -177,7 +177,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     let settings = SimRobotSettings {
-        camera: crate::camera::CameraIntrinsics::from_hfov(
+        camera: signnav::camera::CameraIntrinsics::from_hfov(
             args.camera_width_px,
             args.camera_height_px,
             args.camera_hfov_deg,
@@ -185,7 +185,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         rate_hz: args.rate_hz,
         camera_every: args.camera_every,
         frames: args.frames,
-        duration: crate::limits::seconds("--duration-s", args.duration_s, 0.001, 31_536_000.0)
+        duration: signnav::limits::seconds("--duration-s", args.duration_s, 0.001, 31_536_000.0)
             .map_err(|e| BadInput(e.to_string()))?,
         start: CameraPose {
             x_m: n.x_m,
@@ -200,7 +200,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         odom_topic: args.topics.odom_topic,
         scan_topic: args.topics.scan_topic,
         cmd_vel_topic: args.topics.cmd_vel_topic,
-        wait_for_subscriber: crate::limits::seconds(
+        wait_for_subscriber: signnav::limits::seconds(
             "--wait-for-subscriber-s",
             args.wait_for_subscriber_s,
             0.0,
@@ -243,7 +243,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .min_by(f64::total_cmp);
         let at_goal = distance_m.is_some_and(|d| d <= args.goal_radius_m);
         let shortest_path_m = plan.travel_distances_to(&plan.namesake_access_nodes(place))[node];
-        let spl = crate::mission::report::spl(at_goal, shortest_path_m, summary.driven_m);
+        let spl = signnav::mission::report::spl(at_goal, shortest_path_m, summary.driven_m);
         let judged = GoalJudgement {
             goal: p.name.clone(),
             distance_m,
@@ -259,9 +259,9 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
 
 /// Each `--fault` with its `--fault-at-s` (the same order, or one time for all, or 20 s).
 fn robot_faults(
-    kinds: &[crate::sim::faults::RobotFaultKind],
+    kinds: &[signnav::sim::faults::RobotFaultKind],
     at_s: &[f64],
-) -> Result<Vec<crate::sim::faults::RobotFault>, BadInput> {
+) -> Result<Vec<signnav::sim::faults::RobotFault>, BadInput> {
     if !at_s.is_empty() && kinds.is_empty() {
         return Err(BadInput("--fault-at-s goes with --fault".into()));
     }
@@ -277,7 +277,7 @@ fn robot_faults(
     }
     let mut out = Vec::with_capacity(kinds.len());
     for (i, &kind) in kinds.iter().enumerate() {
-        if !crate::ros::sim_robot::SIM_ROBOT_FAULTS.contains(&kind) {
+        if !signnav::ros::sim_robot::SIM_ROBOT_FAULTS.contains(&kind) {
             return Err(BadInput(format!(
                 "--fault {}: sim-robot plays stall, camera-outage and odometry-slip; \
                  the others are the simulator's (signnav mission --fault)",
@@ -290,7 +290,7 @@ fn robot_faults(
                 "--fault-at-s must be a number >= 0, got {t}"
             )));
         }
-        out.push(crate::sim::faults::RobotFault { kind, at_s: t });
+        out.push(signnav::sim::faults::RobotFault { kind, at_s: t });
     }
     Ok(out)
 }

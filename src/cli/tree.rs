@@ -1,8 +1,8 @@
 //! `signnav tree show`.
 
 use super::{BadInput, Outcome};
-use crate::bt::{default_tree, load_tree_file, to_dot};
 use clap::Subcommand;
+use signnav::bt::{default_tree, load_tree_file, to_dot};
 use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]

@@ -3,11 +3,11 @@
 
 use super::ocr::load_rgb;
 use super::Outcome;
-use crate::onnx_runtime::models_dir;
-use crate::perception::ocr::OcrEngine;
-use crate::perception::trigger::SignTrigger;
 use anyhow::Context;
 use clap::Args;
+use signnav::onnx_runtime::models_dir;
+use signnav::perception::ocr::OcrEngine;
+use signnav::perception::trigger::SignTrigger;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]

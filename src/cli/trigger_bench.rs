@@ -3,13 +3,13 @@
 //! det+rec on every frame as the baseline. Frames are rendered before timing starts.
 
 use super::Outcome;
-use crate::camera::CameraIntrinsics;
-use crate::onnx_runtime::models_dir;
-use crate::perception::ocr::OcrEngine;
-use crate::perception::trigger::SignTrigger;
-use crate::sim::camera_render::{CameraPose, SceneRenderer};
 use anyhow::Context;
 use clap::Args;
+use signnav::camera::CameraIntrinsics;
+use signnav::onnx_runtime::models_dir;
+use signnav::perception::ocr::OcrEngine;
+use signnav::perception::trigger::SignTrigger;
+use signnav::sim::camera_render::{CameraPose, SceneRenderer};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -30,11 +30,11 @@ pub struct TriggerBenchArgs {
 }
 
 pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    crate::limits::count(
+    signnav::limits::count(
         "--frames",
         args.frames,
         1,
-        crate::limits::MAX_TRIGGER_FRAMES,
+        signnav::limits::MAX_TRIGGER_FRAMES,
     )
     .map_err(|e| super::BadInput(e.to_string()))?;
     let plan = super::load_map(args.map.as_deref())?.plan;
@@ -167,7 +167,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
 
 fn percentiles(values: &mut [f64]) -> serde_json::Value {
     values.sort_by(f64::total_cmp);
-    let at = |q: f64| crate::stats::percentile(values, q);
+    let at = |q: f64| signnav::stats::percentile(values, q);
     serde_json::json!({"p50": at(0.5), "p90": at(0.9), "p99": at(0.99), "max": values.last()})
 }
 

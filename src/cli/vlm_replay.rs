@@ -1,9 +1,9 @@
 //! `signnav vlm-replay`: serve recorded VLM answers over both wire formats on loopback.
 
 use super::{BadInput, Outcome};
-use crate::perception::vlm::replay_server::{serve, AnswerBook, ContentReader, ReplayState};
 use anyhow::Context;
 use clap::Args;
+use signnav::perception::vlm::replay_server::{serve, AnswerBook, ContentReader, ReplayState};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -45,7 +45,7 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         let plan = super::load_map(Some(path))?.plan;
         book.add_floor_plan_signs(&plan);
         if !args.no_content {
-            match crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir()) {
+            match signnav::perception::ocr::OcrEngine::load(&signnav::onnx_runtime::models_dir()) {
                 Ok(ocr) => content = Some(ContentReader::new(ocr, &plan)),
                 Err(e) if !quiet => {
                     eprintln!("vlm-replay: answering by key and image hash only: {e}")
@@ -78,15 +78,12 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         // The bound address on stdout, for scripts that asked for port 0.
         println!("http://{address}");
-        let outage = args
-            .outage_after_s
-            .zip(args.outage_for_s)
-            .map(
-                |(after_s, lasting_s)| crate::perception::vlm::replay_server::PlannedOutage {
-                    after_s,
-                    lasting_s,
-                },
-            );
+        let outage =
+            args.outage_after_s
+                .zip(args.outage_for_s)
+                .map(|(after_s, lasting_s)| {
+                    signnav::perception::vlm::replay_server::PlannedOutage { after_s, lasting_s }
+                });
         let state = ReplayState::build(book, content, outage);
         serve(listener, state).await.context("serving")?;
         Ok(Outcome::Success)

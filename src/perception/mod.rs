@@ -9,7 +9,10 @@ pub mod detect;
 pub mod mono_depth;
 #[cfg(feature = "onnx")]
 pub mod ocr;
-pub mod plane;
+// Without `onnx` only the depth image type is used (the simulator's camera makes one);
+// the plane fit serves the detection chains of the rendered camera and the ROS bridge.
+#[cfg_attr(not(feature = "onnx"), allow(dead_code))]
+pub(crate) mod plane;
 pub mod scan;
 #[cfg(feature = "onnx")]
 pub mod sign_reader;

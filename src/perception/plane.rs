@@ -48,7 +48,7 @@ impl DepthImage {
 
 /// Camera-frame points (x right, y down, z forward) of the valid depth pixels in a box
 /// `[x1, y1, x2, y2]` (pixels, clipped to the image), every `stride`-th pixel.
-pub fn backproject_box(
+pub(crate) fn backproject_box(
     depth: &DepthImage,
     k: &CameraIntrinsics,
     bbox: [f64; 4],
@@ -77,7 +77,7 @@ pub fn backproject_box(
 }
 
 #[derive(Clone, Debug, PartialEq)]
-pub struct PlaneFit {
+pub(crate) struct PlaneFit {
     pub centroid: Point3<f64>,
     /// Unit normal pointing from the plane towards the camera.
     pub normal: Vector3<f64>,
@@ -90,7 +90,7 @@ pub struct PlaneFit {
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
-pub enum PlaneFitError {
+pub(crate) enum PlaneFitError {
     #[error("need at least {needed} depth points, got {got}")]
     TooFewPoints { needed: usize, got: usize },
     #[error("no plane found: the points are degenerate (collinear or all outliers)")]
@@ -98,7 +98,7 @@ pub enum PlaneFitError {
 }
 
 #[derive(Clone, Copy, Debug)]
-pub struct PlaneFitOptions {
+pub(crate) struct PlaneFitOptions {
     /// Points this close to a candidate plane are inliers.
     pub inlier_threshold_m: f64,
     pub iterations: usize,
@@ -135,7 +135,7 @@ fn least_squares(points: &[Point3<f64>]) -> Option<(Point3<f64>, Vector3<f64>)> 
 }
 
 /// Fits the sign plane (camera frame; the camera is at the origin).
-pub fn fit_plane(
+pub(crate) fn fit_plane(
     points: &[Point3<f64>],
     options: &PlaneFitOptions,
 ) -> Result<PlaneFit, PlaneFitError> {
@@ -225,7 +225,7 @@ impl PlaneFit {
     /// The plane in the robot's world frame (map or odometry) for a camera at the robot's
     /// pose, `camera_height_m` above the floor, looking level along the heading: the
     /// `SignPlane` the servo viewpoint takes.
-    pub fn in_world(
+    pub(crate) fn in_world(
         &self,
         robot: &crate::geometry::Pose2,
         camera_height_m: f64,
@@ -247,7 +247,7 @@ impl PlaneFit {
 /// A detected board as the robot sees it: its plane in the robot's world frame and where
 /// the camera stands relative to it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct BoardPlane {
+pub(crate) struct BoardPlane {
     pub plane: crate::world::SignPlane,
     pub distance_m: f64,
     /// Angle between the board's normal and the direction to the camera.
@@ -256,17 +256,17 @@ pub struct BoardPlane {
 
 /// Share of a detected box trimmed off each side before the plane fit: the box edges
 /// often take in wall pixels around the panel.
-pub const BOARD_BOX_SHRINK: f32 = 0.12;
+pub(crate) const BOARD_BOX_SHRINK: f32 = 0.12;
 
 /// How much larger than it looks a board cut by the frame's edge is taken to be.
-pub const CUT_BOARD_GROWTH: f64 = 2.0;
+pub(crate) const CUT_BOARD_GROWTH: f64 = 2.0;
 
 /// Pixels from the frame's edge within which a box counts as cut by it.
-pub const FRAME_EDGE_PX: f32 = 2.0;
+pub(crate) const FRAME_EDGE_PX: f32 = 2.0;
 
 /// Whether a box in a `width_px x height_px` frame is cut by its left or right edge, and
 /// by its top or bottom edge.
-pub fn cut_by_frame(bbox: [f32; 4], width_px: u32, height_px: u32) -> (bool, bool) {
+pub(crate) fn cut_by_frame(bbox: [f32; 4], width_px: u32, height_px: u32) -> (bool, bool) {
     let (w, h) = (width_px as f32, height_px as f32);
     (
         bbox[0] < FRAME_EDGE_PX || bbox[2] > w - FRAME_EDGE_PX,
@@ -277,7 +277,7 @@ pub fn cut_by_frame(bbox: [f32; 4], width_px: u32, height_px: u32) -> (bool, boo
 /// Whether a fitted board plane is upright. A board hangs on a wall or from a ceiling
 /// facing sideways: a plane fitted as floor or ceiling means the box took in the wrong
 /// pixels, and a robot cannot stand in front of it.
-pub fn is_upright(plane: &crate::world::SignPlane) -> bool {
+pub(crate) fn is_upright(plane: &crate::world::SignPlane) -> bool {
     plane.normal[2].abs() <= 0.5 && plane.normal[0].hypot(plane.normal[1]) >= 0.5
 }
 
@@ -289,7 +289,7 @@ pub fn is_upright(plane: &crate::world::SignPlane) -> bool {
 /// taken to be [`CUT_BOARD_GROWTH`] times larger in the cut direction, so that the
 /// viewpoint worked out from it stands back far enough to see all of it (a sighting from
 /// there measures the whole board).
-pub fn board_plane(
+pub(crate) fn board_plane(
     bbox: [f32; 4],
     depth: &DepthImage,
     k: &CameraIntrinsics,

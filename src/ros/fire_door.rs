@@ -10,7 +10,7 @@ use crate::floorplan::FloorPlan;
 use crate::geometry::{wrap_deg, Pose2};
 
 /// The door stands this far along the corridor from the junction it leaves...
-pub const DOOR_FROM_JUNCTION_M: f64 = 3.5;
+pub(crate) const DOOR_FROM_JUNCTION_M: f64 = 3.5;
 /// ...on corridors at least this long (a door needs a corridor both sides of it).
 const MIN_CORRIDOR_M: f64 = 2.0 * DOOR_FROM_JUNCTION_M;
 /// The robot has driven off along a corridor once it is this far along it (past the
@@ -21,11 +21,11 @@ const LEAVING_ACROSS_M: f64 = 0.7;
 /// ...and heads along it within this angle.
 const LEAVING_HEADING_DEG: f64 = 25.0;
 /// The robot's centre stays this far from the door (its footprint).
-pub const CLEARANCE_M: f64 = 0.4;
+pub(crate) const CLEARANCE_M: f64 = 0.4;
 
 /// A shut door across one corridor of the plan.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FireDoor {
+pub(crate) struct FireDoor {
     /// The plan's edge it closes (the reverse edge is closed with it).
     pub edge: usize,
     pub level: i64,
@@ -42,7 +42,7 @@ impl FireDoor {
     /// two down one of a route node's walkable corridors and heading along it, the
     /// corridor long enough for a door, and with a way around it to `goal_nodes` (a door
     /// on the only way would cut the building in two, a test of nothing but giving up).
-    pub fn ahead_of(
+    pub(crate) fn ahead_of(
         plan: &FloorPlan,
         pose: &Pose2,
         goal_nodes: &[usize],
@@ -107,7 +107,7 @@ impl FireDoor {
 
     /// Whether a step from `from` to `to` (map frame, on `level`) would take the robot's
     /// centre within [`CLEARANCE_M`] of the door, or through it, from either side.
-    pub fn blocks(&self, level: i64, from: [f64; 2], to: [f64; 2]) -> bool {
+    pub(crate) fn blocks(&self, level: i64, from: [f64; 2], to: [f64; 2]) -> bool {
         if level != self.level {
             return false;
         }

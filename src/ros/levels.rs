@@ -18,11 +18,11 @@
 use crate::floorplan::FloorPlan;
 use serde::{Deserialize, Serialize};
 
-pub const LEVEL_STATE_TOPIC: &str = "/signnav/level_state";
-pub const LEVEL_REQUEST_TOPIC: &str = "/signnav/level_request";
+pub(crate) const LEVEL_STATE_TOPIC: &str = "/signnav/level_state";
+pub(crate) const LEVEL_REQUEST_TOPIC: &str = "/signnav/level_request";
 /// The two level topics (state, request), reliable `std_msgs/String`, as both sides
 /// of the interface declare them.
-pub fn level_topics(
+pub(crate) fn level_topics(
     node: &ros2_client::Node,
 ) -> Result<
     (
@@ -37,13 +37,13 @@ pub fn level_topics(
 }
 
 /// Messages longer than this are refused (a state lists a handful of ways).
-pub const MAX_LEVEL_MESSAGE_BYTES: usize = 64 * 1024;
+pub(crate) const MAX_LEVEL_MESSAGE_BYTES: usize = 64 * 1024;
 /// Level ways listed at most in one state.
-pub const MAX_LEVEL_WAYS: usize = 32;
+pub(crate) const MAX_LEVEL_WAYS: usize = 32;
 
 /// A lift or stairs the robot can take from where it stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LevelWay {
+pub(crate) struct LevelWay {
     /// Levels it changes by (+1: one floor up).
     pub level_change: i64,
     /// Which way its door or first step lies, odometry frame, degrees; absent for a
@@ -58,7 +58,7 @@ pub struct LevelWay {
 /// How a level request went.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum RidePhase {
+pub(crate) enum RidePhase {
     Moving,
     Arrived,
     Refused,
@@ -66,7 +66,7 @@ pub enum RidePhase {
 
 /// The robot's side: published on [`LEVEL_STATE_TOPIC`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LevelState {
+pub(crate) struct LevelState {
     /// The robot's floor (its own numbering).
     pub level: i64,
     /// Lifts and stairs it can take from where it stands now.
@@ -83,13 +83,13 @@ pub struct LevelState {
 
 /// The mission's side: published on [`LEVEL_REQUEST_TOPIC`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LevelRequest {
+pub(crate) struct LevelRequest {
     pub request_id: u64,
     pub level_change: i64,
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
-pub enum LevelMessageError {
+pub(crate) enum LevelMessageError {
     #[error("level message of {0} bytes (at most {MAX_LEVEL_MESSAGE_BYTES})")]
     TooLong(usize),
     #[error("level message is not valid JSON of its kind: {0}")]
@@ -108,7 +108,7 @@ fn check_level_change(change: i64) -> Result<(), LevelMessageError> {
 }
 
 /// A state as a robot published it, checked: bounded, finite bearings, sane changes.
-pub fn parse_state(text: &str) -> Result<LevelState, LevelMessageError> {
+pub(crate) fn parse_state(text: &str) -> Result<LevelState, LevelMessageError> {
     if text.len() > MAX_LEVEL_MESSAGE_BYTES {
         return Err(LevelMessageError::TooLong(text.len()));
     }
@@ -125,7 +125,7 @@ pub fn parse_state(text: &str) -> Result<LevelState, LevelMessageError> {
 }
 
 /// A request as the mission published it, checked.
-pub fn parse_request(text: &str) -> Result<LevelRequest, LevelMessageError> {
+pub(crate) fn parse_request(text: &str) -> Result<LevelRequest, LevelMessageError> {
     if text.len() > MAX_LEVEL_MESSAGE_BYTES {
         return Err(LevelMessageError::TooLong(text.len()));
     }
@@ -136,12 +136,17 @@ pub fn parse_request(text: &str) -> Result<LevelRequest, LevelMessageError> {
 }
 
 /// A robot stands at a lift or stairs when this close to its node.
-pub const AT_LEVEL_WAY_M: f64 = 1.5;
+pub(crate) const AT_LEVEL_WAY_M: f64 = 1.5;
 
 /// The lift and stairs edges a robot at `(x, y)` on `level` (map frame) can take: those
 /// of the nearest route node within [`AT_LEVEL_WAY_M`]. Edge ids and what they offer
 /// (bearings in the map frame).
-pub fn plan_level_ways(plan: &FloorPlan, x_m: f64, y_m: f64, level: i64) -> Vec<(usize, LevelWay)> {
+pub(crate) fn plan_level_ways(
+    plan: &FloorPlan,
+    x_m: f64,
+    y_m: f64,
+    level: i64,
+) -> Vec<(usize, LevelWay)> {
     let Some(node) = plan.nearest_route_node(x_m, y_m, level) else {
         return Vec::new();
     };

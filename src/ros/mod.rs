@@ -5,8 +5,8 @@
 //! flag. `RosOptions::localhost_only` restricts the participant to 127.0.0.1, which tests
 //! always set (and run inside a private network namespace with only loopback up).
 
-pub mod fire_door;
-pub mod levels;
+pub(crate) mod fire_door;
+pub(crate) mod levels;
 pub mod msgs;
 pub mod navigate;
 pub mod robot_world;

@@ -9,6 +9,8 @@
 //! `signnav::mission` and `signnav_core::mission` are one module. See ARCHITECTURE.md for
 //! the codemap and the dependency rules this crate is the compiler's half of.
 
+#![warn(unreachable_pub)]
+
 pub mod bt;
 pub mod camera;
 pub mod cue;

@@ -7,7 +7,7 @@
 use crate::cue::Direction;
 
 /// A binary shape over its box.
-pub struct Shape<'a> {
+pub(crate) struct Shape<'a> {
     pub width: u32,
     pub height: u32,
     pub mask: &'a [bool],
@@ -15,7 +15,7 @@ pub struct Shape<'a> {
 
 /// What the shape test found.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ArrowFit {
+pub(crate) struct ArrowFit {
     /// Degrees counter-clockwise from "up" in the image, a multiple of 45.
     pub angle_deg: f32,
     /// Mirror symmetry about the shaft, 0..1.
@@ -27,8 +27,8 @@ pub struct ArrowFit {
 }
 
 /// The least symmetry and head ratio of an arrow.
-pub const MIN_SYMMETRY: f32 = 0.72;
-pub const MIN_HEAD_RATIO: f32 = 1.3;
+pub(crate) const MIN_SYMMETRY: f32 = 0.72;
+pub(crate) const MIN_HEAD_RATIO: f32 = 1.3;
 
 impl Shape<'_> {
     fn pixels(&self) -> impl Iterator<Item = (f32, f32)> + '_ {
@@ -122,13 +122,13 @@ impl Shape<'_> {
     }
 
     /// The arrow this shape is, if it is one.
-    pub fn arrow(&self) -> Option<ArrowFit> {
+    pub(crate) fn arrow(&self) -> Option<ArrowFit> {
         self.arrow_with(MIN_SYMMETRY, MIN_HEAD_RATIO)
     }
 
     /// [`Shape::arrow`] with other limits: a figure cut out of a disc or a rounded square
     /// is an arrow more often than not, and small ones lose their head to blur.
-    pub fn arrow_with(&self, min_symmetry: f32, min_head_ratio: f32) -> Option<ArrowFit> {
+    pub(crate) fn arrow_with(&self, min_symmetry: f32, min_head_ratio: f32) -> Option<ArrowFit> {
         if self.width < 5 || self.height < 5 {
             return None;
         }
@@ -156,7 +156,7 @@ impl Shape<'_> {
     }
 
     /// The shape resampled to `n` x `n` over its box.
-    pub fn resampled(&self, n: u32) -> Vec<bool> {
+    pub(crate) fn resampled(&self, n: u32) -> Vec<bool> {
         let mut out = Vec::with_capacity((n * n) as usize);
         for j in 0..n {
             for i in 0..n {
@@ -170,7 +170,7 @@ impl Shape<'_> {
 }
 
 /// Intersection over union of two masks of one size.
-pub fn mask_iou(a: &[bool], b: &[bool]) -> f32 {
+pub(crate) fn mask_iou(a: &[bool], b: &[bool]) -> f32 {
     let (mut inter, mut union) = (0u32, 0u32);
     for (&p, &q) in a.iter().zip(b) {
         inter += u32::from(p && q);
@@ -213,7 +213,7 @@ fn u_turn_templates() -> &'static [Vec<bool>; 2] {
 }
 
 /// Crops a mask to its set pixels: (mask, width, height).
-pub fn tight_box(mask: &[bool], w: u32, h: u32) -> (Vec<bool>, u32, u32) {
+pub(crate) fn tight_box(mask: &[bool], w: u32, h: u32) -> (Vec<bool>, u32, u32) {
     let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
     for (i, &on) in mask.iter().enumerate() {
         if on {
@@ -237,7 +237,7 @@ pub fn tight_box(mask: &[bool], w: u32, h: u32) -> (Vec<bool>, u32, u32) {
 }
 
 /// Whether the shape is a U-turn arrow (which means "back"), and how well it matches.
-pub fn u_turn(shape: &Shape) -> Option<f32> {
+pub(crate) fn u_turn(shape: &Shape) -> Option<f32> {
     let aspect = shape.width as f32 / shape.height.max(1) as f32;
     if !(0.5..=1.6).contains(&aspect) || shape.width < 8 {
         return None;
@@ -252,7 +252,7 @@ pub fn u_turn(shape: &Shape) -> Option<f32> {
 
 /// The sign direction of an arrow drawn at `angle_deg` (counter-clockwise from up), with
 /// a floor bar below it (floor arrows) or above it (ceiling arrows).
-pub fn direction_of(angle_deg: f32, bar_below: bool, bar_above: bool) -> Direction {
+pub(crate) fn direction_of(angle_deg: f32, bar_below: bool, bar_above: bool) -> Direction {
     use Direction::*;
     let a = ((angle_deg.rem_euclid(360.0) + 22.5) / 45.0) as u32 % 8;
     match (a, bar_below, bar_above) {

@@ -9,7 +9,7 @@ use imageproc::region_labelling::{connected_components, Connectivity};
 
 /// One connected region of one polarity.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Mark {
+pub(crate) struct Mark {
     pub id: u32,
     /// Lighter than the threshold.
     pub light: bool,
@@ -22,17 +22,17 @@ pub struct Mark {
 }
 
 impl Mark {
-    pub fn width(&self) -> u32 {
+    pub(crate) fn width(&self) -> u32 {
         self.bbox[2] - self.bbox[0]
     }
-    pub fn height(&self) -> u32 {
+    pub(crate) fn height(&self) -> u32 {
         self.bbox[3] - self.bbox[1]
     }
-    pub fn bbox_f32(&self) -> [f32; 4] {
+    pub(crate) fn bbox_f32(&self) -> [f32; 4] {
         self.bbox.map(|v| v as f32)
     }
     /// Whether `other`'s box lies inside this one's.
-    pub fn contains_box(&self, other: &Mark) -> bool {
+    pub(crate) fn contains_box(&self, other: &Mark) -> bool {
         other.bbox[0] >= self.bbox[0]
             && other.bbox[1] >= self.bbox[1]
             && other.bbox[2] <= self.bbox[2]
@@ -41,7 +41,7 @@ impl Mark {
 }
 
 /// Every region of a crop.
-pub struct MarkMap {
+pub(crate) struct MarkMap {
     pub width: u32,
     pub height: u32,
     /// Region id per pixel (row-major); ids index `marks` after subtracting 1.
@@ -50,7 +50,7 @@ pub struct MarkMap {
 }
 
 impl MarkMap {
-    pub fn of(image: &RgbImage) -> MarkMap {
+    pub(crate) fn of(image: &RgbImage) -> MarkMap {
         let (w, h) = image.dimensions();
         // A crop a pixel thin shows no sign (and imageproc's labelling panics on a 1x1
         // image): no regions.
@@ -144,12 +144,12 @@ impl MarkMap {
         }
     }
 
-    pub fn mark(&self, id: u32) -> Option<&Mark> {
+    pub(crate) fn mark(&self, id: u32) -> Option<&Mark> {
         id.checked_sub(1).and_then(|i| self.marks.get(i as usize))
     }
 
     /// The mark's pixels as a mask over its box (row-major, box width wide).
-    pub fn mask(&self, mark: &Mark) -> Vec<bool> {
+    pub(crate) fn mask(&self, mark: &Mark) -> Vec<bool> {
         let [x0, y0, x1, y1] = mark.bbox;
         let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
         for y in y0..y1 {
@@ -162,7 +162,7 @@ impl MarkMap {
 
     /// Marks of the other polarity that lie inside `mark` and touch nothing outside it
     /// (the holes: an arrow cut out of a disc, a figure on a tile).
-    pub fn holes(&self, mark: &Mark) -> Vec<&Mark> {
+    pub(crate) fn holes(&self, mark: &Mark) -> Vec<&Mark> {
         let [x0, y0, x1, y1] = mark.bbox;
         let mut seen = std::collections::BTreeSet::new();
         for y in y0..y1 {

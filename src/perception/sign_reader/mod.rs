@@ -21,10 +21,10 @@
 //! Long because the layout rules are documented beside the code that applies them; marks,
 //! arrows and symbols are submodules.
 
-pub mod arrows;
-pub mod marks;
+pub(crate) mod arrows;
+pub(crate) mod marks;
 mod shared_arrow;
-pub mod symbols;
+pub(crate) mod symbols;
 
 use crate::board_drawing::Pictogram;
 use crate::cue::{Cue, Direction, Directions, Label};

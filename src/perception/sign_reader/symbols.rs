@@ -78,7 +78,7 @@ fn bounds(mask: &[bool], w: u32) -> (u32, u32, u32, u32) {
 
 /// The pictogram whose figure best matches `figure` (a mask over the tile's box), and the
 /// overlap, when it is clear enough.
-pub fn classify(figure: &Shape) -> Option<(Pictogram, f32)> {
+pub(crate) fn classify(figure: &Shape) -> Option<(Pictogram, f32)> {
     let grid = figure.resampled(GRID);
     let mut scored: Vec<(Pictogram, f32)> = templates()
         .iter()

@@ -6,7 +6,7 @@
 use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug)]
-pub struct CircuitBreaker {
+pub(crate) struct CircuitBreaker {
     threshold: u32,
     cooldown: Duration,
     consecutive_failures: u32,
@@ -14,7 +14,7 @@ pub struct CircuitBreaker {
 }
 
 impl CircuitBreaker {
-    pub fn new(threshold: u32, cooldown: Duration) -> Self {
+    pub(crate) fn new(threshold: u32, cooldown: Duration) -> Self {
         CircuitBreaker {
             threshold: threshold.max(1),
             cooldown,
@@ -25,7 +25,7 @@ impl CircuitBreaker {
 
     /// `Err(time left)` while open; `Ok` when closed or when the cool-down is over (the
     /// call is the half-open trial).
-    pub fn check(&mut self, now: Instant) -> Result<(), Duration> {
+    pub(crate) fn check(&mut self, now: Instant) -> Result<(), Duration> {
         match self.open_until {
             Some(until) if now < until => Err(until - now),
             Some(_) => {
@@ -38,23 +38,24 @@ impl CircuitBreaker {
         }
     }
 
-    pub fn record_success(&mut self) {
+    pub(crate) fn record_success(&mut self) {
         self.consecutive_failures = 0;
         self.open_until = None;
     }
 
-    pub fn record_failure(&mut self, now: Instant) {
+    pub(crate) fn record_failure(&mut self, now: Instant) {
         self.consecutive_failures += 1;
         if self.consecutive_failures >= self.threshold {
             self.open_until = Some(now + self.cooldown);
         }
     }
 
-    pub fn consecutive_failures(&self) -> u32 {
+    pub(crate) fn consecutive_failures(&self) -> u32 {
         self.consecutive_failures
     }
 
-    pub fn is_open(&self, now: Instant) -> bool {
+    #[cfg(test)]
+    fn is_open(&self, now: Instant) -> bool {
         self.open_until.is_some_and(|until| now < until)
     }
 }

@@ -12,16 +12,17 @@
 //! votes build without it (the evaluation and recordings use them).
 
 pub mod answer;
-pub mod breaker;
 #[cfg(feature = "vlm")]
-pub mod client;
+mod breaker;
+#[cfg(feature = "vlm")]
+pub(crate) mod client;
 #[cfg(all(feature = "vlm", feature = "onnx"))]
-pub mod content_reader;
+pub(crate) mod content_reader;
 #[cfg(feature = "vlm")]
 mod reader;
 #[cfg(all(feature = "vlm", feature = "onnx"))]
 pub mod replay_server;
-pub mod vote;
+pub(crate) mod vote;
 pub mod wire;
 
 pub use answer::{parse_answer, ParsedAnswer};

@@ -104,7 +104,7 @@ pub(super) fn closed_corridor(
 /// robot held by its safety zones, a driver that stopped listening. The motion is
 /// stopped and answered `Aborted` (the core retries it a bounded number of times),
 /// rather than running on to its deadline.
-pub const STALL_S: f64 = 8.0;
+pub(super) const STALL_S: f64 = 8.0;
 const STALL_MOVE_M: f64 = 0.05;
 const STALL_TURN_DEG: f64 = 3.0;
 

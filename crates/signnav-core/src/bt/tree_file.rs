@@ -68,9 +68,9 @@ pub fn validate_tree(tree: &Behavior<Action>) -> Result<(), Vec<String>> {
 /// consuming time, so a loop around it spins inside one tick without calling any action
 /// (bonsai-bt loops `While` bodies within a tick): it would never end. A tenth of a
 /// 10 Hz tick bounds such a loop to ten turns per tick.
-pub const MIN_WAIT_S: f64 = 0.01;
+pub(super) const MIN_WAIT_S: f64 = 0.01;
 /// The longest (a day): a longer wait is a typo, and huge values overflow durations.
-pub const MAX_WAIT_S: f64 = 86_400.0;
+pub(super) const MAX_WAIT_S: f64 = 86_400.0;
 
 fn walk(b: &Behavior<Action>, path: &str, problems: &mut Vec<String>) {
     let mut time = |t: f64, what: &str| {

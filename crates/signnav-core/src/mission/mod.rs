@@ -11,7 +11,7 @@ mod attention;
 mod config;
 mod goal;
 mod motion;
-pub mod navigator;
+pub(crate) mod navigator;
 pub mod report;
 
 pub use config::{

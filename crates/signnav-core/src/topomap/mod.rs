@@ -4,7 +4,7 @@
 //! against the floor plan.
 
 pub mod belief;
-pub mod junctions;
+pub(crate) mod junctions;
 
 use crate::cue::{Cue, Directions};
 use crate::floorplan::FloorPlan;
