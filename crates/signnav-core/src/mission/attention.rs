@@ -67,7 +67,21 @@ impl<W: World> Mission<W> {
                     .then(a.track_id.cmp(&b.track_id))
             });
         // Asked only when there is a board to read: `top` is a pass over the belief.
-        candidate.filter(|_| !self.sure_of_pose())
+        candidate.filter(|_| !self.sign_awaits_junction() && !self.sure_of_pose())
+    }
+
+    /// Whether a board read since the last junction still waits to be weighed while the
+    /// belief already holds one pose (`LOCALIZED_THRESHOLD`): the belief takes signs at
+    /// a junction, with the openings seen there, so until then a further board cannot
+    /// make the robot sure (and pass boards by), and the robot is driving its plan, not
+    /// a cue. It rejoins its way first and reads on from there if still unsure. A robot
+    /// whose camera meets several boards on the approach to a junction otherwise spends
+    /// its time reading them all. Unlocalized, every board in view is read (all of them
+    /// are weighed at the junction).
+    fn sign_awaits_junction(&self) -> bool {
+        self.config.strategy == Strategy::Signs
+            && !self.pending_signs.is_empty()
+            && self.localized().is_some()
     }
 
     /// Whether the belief is sure enough of the pose to pass boards by (see
@@ -253,7 +267,7 @@ impl<W: World> Mission<W> {
             round3(facing_deg),
             &with_bearings,
         );
-        self.pending_sign = Some((sighting.track_id, with_bearings));
+        self.pending_signs.push((sighting.track_id, with_bearings));
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {

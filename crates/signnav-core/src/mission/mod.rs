@@ -150,8 +150,10 @@ pub struct Mission<W: World> {
     belief: Option<Belief>,
     /// Odometry at the last junction, for motion updates.
     last_node_odometry: Option<Pose2>,
-    /// A read sign's cues (odometry-frame bearings), applied when back on the graph.
-    pending_sign: Option<PendingSign>,
+    /// Read signs' cues (odometry-frame bearings), in read order, applied when back on
+    /// the graph (every one: a second board read before the junction used to replace the
+    /// first, whose evidence was then lost to the belief).
+    pending_signs: Vec<PendingSign>,
     localized_after_signs: Option<usize>,
     localized_correctly: Option<bool>,
     belief_samples: Vec<report::BeliefSample>,
@@ -313,7 +315,7 @@ impl<W: World> Mission<W> {
             topomap: TopoMap::default(),
             belief: None,
             last_node_odometry: None,
-            pending_sign: None,
+            pending_signs: Vec::new(),
             localized_after_signs: None,
             localized_correctly: None,
             belief_samples: Vec::new(),
@@ -619,25 +621,8 @@ impl<W: World> Mission<W> {
             })
             .collect();
         belief.openings_update(&seen);
-        let mut suspect = None;
-        if let Some((track_id, cues)) = self.pending_sign.take() {
-            use crate::topomap::belief::SignVerdict;
-            suspect = match belief.sign_update(&cues) {
-                SignVerdict::Suspect { agreement } => Some(format!(
-                    "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
-                     robot surely is; left out of the belief",
-                    agreement * 100.0
-                )),
-                SignVerdict::Discounted { best_agreement } => Some(format!(
-                    "sign {track_id}: at best {:.0}% of its cues agree with the floor plan at \
-                     any pose the earlier evidence leaves plausible; weighed in weakly",
-                    best_agreement * 100.0
-                )),
-                SignVerdict::Applied { .. } | SignVerdict::NothingKnown => None,
-            }
-            .map(|why| (track_id, why));
-        }
-        if let Some((track_id, why)) = suspect {
+        let suspects = weigh_signs(belief, std::mem::take(&mut self.pending_signs));
+        for (track_id, why) in suspects {
             self.suspect_signs.push(track_id);
             self.event(EventKind::SuspectSign, why);
         }
@@ -687,6 +672,30 @@ impl<W: World> Mission<W> {
             .map(Belief::top)
             .filter(|h| h.probability >= LOCALIZED_THRESHOLD)
     }
+}
+
+/// Weighs the signs read since the last junction into the belief, in read order, and says
+/// which of them it found suspect or discounted (tracker id, why).
+fn weigh_signs(belief: &mut Belief, pending: Vec<PendingSign>) -> Vec<(i64, String)> {
+    use crate::topomap::belief::SignVerdict;
+    let mut suspects = Vec::new();
+    for (track_id, cues) in pending {
+        let why = match belief.sign_update(&cues) {
+            SignVerdict::Suspect { agreement } => Some(format!(
+                "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
+                 robot surely is; left out of the belief",
+                agreement * 100.0
+            )),
+            SignVerdict::Discounted { best_agreement } => Some(format!(
+                "sign {track_id}: at best {:.0}% of its cues agree with the floor plan at \
+                 any pose the earlier evidence leaves plausible; weighed in weakly",
+                best_agreement * 100.0
+            )),
+            SignVerdict::Applied { .. } | SignVerdict::NothingKnown => None,
+        };
+        suspects.extend(why.map(|why| (track_id, why)));
+    }
+    suspects
 }
 
 fn round2(v: f64) -> f64 {
@@ -758,5 +767,49 @@ impl<W: World> ActionExecutor for Mission<W> {
             self.viewpoint = None;
         }
         self.event(EventKind::Halted, action.name().to_string());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::floorplan::{parse_floor_plan, DEFAULT_MAP_GEOJSON};
+
+    /// A sign's cues as read with the odometry frame aligned with the map.
+    fn read(plan: &FloorPlan, sign_index: usize) -> PendingSign {
+        let sign = &plan.signs[sign_index];
+        let cues = sign
+            .cues
+            .iter()
+            .map(|c| (c.clone(), c.dir.world_bearings_deg(sign.facing_deg)))
+            .collect();
+        (sign_index as i64, cues)
+    }
+
+    /// Two boards read before the next junction are both weighed, in read order: a
+    /// second read used to replace the first, whose evidence the belief never saw.
+    #[test]
+    fn every_sign_read_before_a_junction_is_weighed_there() {
+        let plan = Arc::new(parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").unwrap());
+        let mut both = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        let suspects = weigh_signs(&mut both, vec![read(&plan, 0), read(&plan, 2)]);
+        let mut one_by_one = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        one_by_one.sign_update(&read(&plan, 0).1);
+        one_by_one.sign_update(&read(&plan, 2).1);
+        let mut last_only = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        last_only.sign_update(&read(&plan, 2).1);
+        assert!(suspects.is_empty(), "{suspects:?}");
+        assert_eq!(both.top(), one_by_one.top());
+        let n2 = plan.node_index(2).unwrap();
+        assert_eq!(
+            both.probability_of(n2, 0.0),
+            one_by_one.probability_of(n2, 0.0)
+        );
+        assert_ne!(
+            both.probability_of(n2, 0.0),
+            last_only.probability_of(n2, 0.0),
+            "the first sign left no trace"
+        );
+        assert!(weigh_signs(&mut both, Vec::new()).is_empty());
     }
 }
