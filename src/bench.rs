@@ -13,6 +13,25 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::Arc;
 
+/// Why a batch of episodes could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(
+        "{perception}: the rendered camera's detector and OCR need the `onnx` feature, \
+         which this signnav was built without"
+    )]
+    RenderedNeedsOnnx { perception: String },
+    #[error(transparent)]
+    Perception(#[from] crate::sim::perception::ModelError),
+    #[error(transparent)]
+    Mission(#[from] crate::mission::MissionError),
+    #[cfg(feature = "onnx")]
+    #[error("setting up the rendered camera: {0}")]
+    RenderedCamera(#[from] crate::onnx_runtime::OnnxError),
+    #[error(transparent)]
+    FloorPlan(#[from] crate::floorplan::FloorPlanError),
+}
+
 /// One sampled episode.
 #[derive(Clone, Debug, Serialize)]
 pub struct Episode {
@@ -67,7 +86,7 @@ pub fn run_episodes(
     perception: &str,
     sensors: Sensors,
     max_time_s: f64,
-) -> Result<Vec<MissionReport>, String> {
+) -> Result<Vec<MissionReport>, BenchError> {
     run_episodes_reporting(
         plan,
         tree,
@@ -124,7 +143,7 @@ pub fn run_episodes_reporting(
     tree: &Behavior<Action>,
     setup: &EpisodeSetup<'_>,
     episode_done: &(dyn Fn() + Sync),
-) -> Result<Vec<MissionReport>, String> {
+) -> Result<Vec<MissionReport>, BenchError> {
     Ok(run_episodes_costed(plan, tree, setup, episode_done)?
         .into_iter()
         .map(|run| run.report)
@@ -152,7 +171,7 @@ pub fn run_episodes_costed(
     tree: &Behavior<Action>,
     setup: &EpisodeSetup<'_>,
     episode_done: &(dyn Fn() + Sync),
-) -> Result<Vec<EpisodeRun>, String> {
+) -> Result<Vec<EpisodeRun>, BenchError> {
     let EpisodeSetup {
         episodes,
         strategy,
@@ -170,16 +189,15 @@ pub fn run_episodes_costed(
         None => (false, perception),
     };
     if rendered && !cfg!(feature = "onnx") {
-        return Err(format!(
-            "{perception}: the rendered camera's detector and OCR need the `onnx` feature, \
-             which this signnav was built without"
-        ));
+        return Err(BenchError::RenderedNeedsOnnx {
+            perception: perception.to_string(),
+        });
     }
-    perception_by_name(parser).map_err(|e| e.to_string())?;
+    perception_by_name(parser)?;
     episodes
         .par_iter()
         .map(|e| {
-            let mut perception_model = perception_by_name(parser).map_err(|e| e.to_string())?;
+            let mut perception_model = perception_by_name(parser)?;
             perception_model.know_places(&plan.place_names());
             let heading = default_heading_rad(plan, e.start_node);
             let mut sim_config = SimConfig::default();
@@ -191,9 +209,9 @@ pub fn run_episodes_costed(
                 sim_config.sensors.opening_spurious = spurious;
             }
             // Big real graphs have walks longer than the default limit allows.
-            let shortest_m = plan.travel_distances_to(&plan.namesake_access_nodes(
-                crate::mission::resolve_goal(plan, &e.goal).map_err(|err| err.to_string())?,
-            ))[e.start_node];
+            let shortest_m = plan.travel_distances_to(
+                &plan.namesake_access_nodes(crate::mission::resolve_goal(plan, &e.goal)?),
+            )[e.start_node];
             sim_config.fault = fault.map(|kind| crate::sim::faults::RobotFault {
                 kind,
                 at_s: fault_time_s(shortest_m, sim_config.speed_mps),
@@ -212,8 +230,7 @@ pub fn run_episodes_costed(
                     &crate::onnx_runtime::models_dir(),
                     plan.place_names(),
                     None,
-                )
-                .map_err(|err| format!("setting up the rendered camera: {err}"))?;
+                )?;
                 world.with_rendered_camera(camera)
             } else {
                 world
@@ -228,8 +245,7 @@ pub fn run_episodes_costed(
                 config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
             }
             let started = std::time::Instant::now();
-            let mission =
-                Mission::new(Arc::clone(plan), world, config).map_err(|err| err.to_string())?;
+            let mission = Mission::new(Arc::clone(plan), world, config)?;
             let outcome = mission.run(tree);
             let cost = EpisodeCost {
                 wall_s: started.elapsed().as_secs_f64(),
@@ -383,7 +399,7 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 
 /// A square grid floor plan of about `nodes` junctions 10 m apart, with a named place
 /// every 37th node: for timing the belief on big plans.
-pub fn synthetic_grid_plan(nodes: usize) -> Result<FloorPlan, String> {
+pub fn synthetic_grid_plan(nodes: usize) -> Result<FloorPlan, BenchError> {
     let side = (nodes as f64).sqrt().ceil().max(2.0) as i64;
     let mut features = Vec::new();
     let id = |x: i64, y: i64| y * side + x + 1;
@@ -414,7 +430,7 @@ pub fn synthetic_grid_plan(nodes: usize) -> Result<FloorPlan, String> {
         }
     }
     let text = serde_json::json!({"type": "FeatureCollection", "name": format!("grid-{}", side * side), "features": features}).to_string();
-    crate::floorplan::parse_floor_plan(&text, "grid").map_err(|e| e.to_string())
+    Ok(crate::floorplan::parse_floor_plan(&text, "grid")?)
 }
 
 /// Median and 90th percentile wall time (ms) of belief updates on a plan: one motion and

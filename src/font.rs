@@ -10,20 +10,24 @@ pub const SANS_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 pub const SERIF_BOLD_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSerif-Bold.ttf");
 pub const MONO_BOLD_TTF: &[u8] = include_bytes!("../assets/fonts/DejaVuSansMono-Bold.ttf");
 
+/// The bundled font did not load (a broken build: it is compiled in).
+#[cfg(feature = "plots")]
+#[derive(Clone, Copy, Debug, thiserror::Error)]
+#[error("the bundled font is not a valid TrueType font")]
+pub struct BadBundledFont;
+
 /// Registers the bundled font as plotters' `sans-serif`, once per process. Plotters looks
 /// fonts up by name for every text it lays out (SVG included), and without a registered
 /// font a PNG has no text at all.
 #[cfg(feature = "plots")]
-pub fn register_for_plots() -> Result<(), String> {
-    static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font(
-                "sans-serif",
-                plotters::style::FontStyle::Normal,
-                BUNDLED_FONT_TTF,
-            )
-            .map_err(|_| "the bundled font is not a valid TrueType font".to_string())
-        })
-        .clone()
+pub fn register_for_plots() -> Result<(), BadBundledFont> {
+    static REGISTERED: std::sync::OnceLock<Result<(), BadBundledFont>> = std::sync::OnceLock::new();
+    *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            BUNDLED_FONT_TTF,
+        )
+        .map_err(|_| BadBundledFont)
+    })
 }

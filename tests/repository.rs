@@ -1,7 +1,8 @@
 //! The repository keeps its promises to users: every document the code cites is in it, the
 //! shell completions the binary prints are valid scripts naming its subcommands, and the
 //! dependency rules of ARCHITECTURE.md hold (the core crate reaches no network, ONNX, image
-//! or ROS crate; only the command line reaches the ROS bridge and the pictures).
+//! or ROS crate; only the command line reaches the ROS bridge and the pictures; library
+//! functions fail with typed errors; every module says first what it owns).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -342,4 +343,75 @@ fn pub_is_the_api_and_the_command_line_is_the_binarys() {
     );
     let main = std::fs::read_to_string(root().join("src/main.rs")).unwrap();
     assert!(main.contains("mod cli;"), "src/main.rs does not own `cli`");
+}
+
+/// The `pub fn` signatures in `text` whose error is a bare `String` (a signature is read
+/// from `pub fn` to its body or `;`, so split lines count).
+fn string_errors_in_pub_fns(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(at) = rest.find("pub fn ") {
+        let tail = &rest[at..];
+        let end = tail.find(['{', ';']).unwrap_or(tail.len());
+        let signature: String = tail[..end].split_whitespace().collect::<Vec<_>>().join(" ");
+        if let Some(returns) = signature.split("->").nth(1) {
+            let returns = returns.trim();
+            if returns.contains("Result<") && returns.ends_with(", String>") {
+                out.push(signature.clone());
+            }
+        }
+        rest = &rest[at + "pub fn ".len()..];
+    }
+    out
+}
+
+/// Library boundaries fail with typed errors (ARCHITECTURE.md): no `pub fn` of either
+/// library crate returns `Result<_, String>`. (The command line's clap value parsers do,
+/// as clap expects, and they are the binary's.)
+#[test]
+fn library_functions_fail_with_typed_errors() {
+    assert_eq!(
+        string_errors_in_pub_fns("pub fn a(\n  x: u8,\n) -> Result<u8, String> {"),
+        vec!["pub fn a( x: u8, ) -> Result<u8, String>".to_string()]
+    );
+    assert!(string_errors_in_pub_fns("pub fn b() -> Result<u8, Vec<String>>;").is_empty());
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    rust_files(&root().join("crates"), &mut files);
+    let cli = root().join("src/cli");
+    let mut found = Vec::new();
+    for file in files.iter().filter(|f| !f.starts_with(&cli)) {
+        let text = std::fs::read_to_string(file).unwrap();
+        for signature in string_errors_in_pub_fns(&text) {
+            found.push(format!(
+                "{}: {signature}",
+                file.strip_prefix(root()).unwrap_or(file).display()
+            ));
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "String errors at library boundaries:\n{}",
+        found.join("\n")
+    );
+}
+
+/// Every source file opens with a `//!` line that says what the module owns.
+#[test]
+fn every_source_file_says_what_it_owns_first() {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    rust_files(&root().join("crates"), &mut files);
+    let silent: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            let text = std::fs::read_to_string(f).unwrap();
+            !text.lines().next().is_some_and(|l| l.starts_with("//! "))
+        })
+        .map(|f| f.strip_prefix(root()).unwrap_or(f).display().to_string())
+        .collect();
+    assert!(
+        silent.is_empty(),
+        "files without a first `//!` line: {silent:?}"
+    );
 }

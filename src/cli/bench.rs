@@ -219,7 +219,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         for &n in sizes {
             plans.push(Arc::new(
-                signnav::bench::synthetic_grid_plan(n).map_err(BadInput)?,
+                signnav::bench::synthetic_grid_plan(n).map_err(|e| BadInput(e.to_string()))?,
             ));
         }
         for plan in &plans {
@@ -293,7 +293,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     }
                 },
             )
-            .map_err(BadInput)?;
+            .map_err(|e| BadInput(e.to_string()))?;
             if let Some(bar) = bar {
                 bar.finish_and_clear();
             }
@@ -564,7 +564,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                 },
                 &|| {},
             )
-            .map_err(BadInput)?;
+            .map_err(|e| BadInput(e.to_string()))?;
             for run in episode_runs {
                 runs.push(GeneratedRun {
                     building_seed,

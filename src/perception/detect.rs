@@ -38,6 +38,8 @@ pub enum DetectError {
     Onnx(#[from] OnnxError),
     #[error("VLM detection: {0}")]
     Vlm(String),
+    #[error("VLM detection: {0}")]
+    VlmAnswer(#[from] VlmBoxesError),
     #[error("detector output: {0}")]
     Output(String),
 }
@@ -597,22 +599,38 @@ impl SignDetector for VlmDetector {
             .reader
             .ask(&self.prompt, &png, "image/png", None)
             .map_err(|e| DetectError::Vlm(e.to_string()))?;
-        parse_vlm_boxes(&answer, image.width(), image.height()).map_err(DetectError::Vlm)
+        Ok(parse_vlm_boxes(&answer, image.width(), image.height())?)
     }
+}
+
+/// Why a VLM's answer gave no boxes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VlmBoxesError {
+    #[error("no JSON in the answer")]
+    NoJson,
+    #[error("the answer has no \"signs\" list")]
+    NoSignsList,
+    #[error("the answer is not a list of boxes")]
+    NotAList,
+    #[error("a box without box_2d or bbox: {item}")]
+    BoxWithoutCorners { item: String },
 }
 
 /// Boxes from a VLM answer: `box_2d` (`[ymin, xmin, ymax, xmax]`, 0..1000) or `bbox`
 /// (`[x1, y1, x2, y2]` pixels), in a `signs` list or a bare list; prose and fences allowed.
-pub fn parse_vlm_boxes(answer: &str, width: u32, height: u32) -> Result<Vec<Detection>, String> {
-    let value = super::vlm::answer::structured_value(answer)
-        .ok_or_else(|| "no JSON in the answer".to_string())?;
+pub fn parse_vlm_boxes(
+    answer: &str,
+    width: u32,
+    height: u32,
+) -> Result<Vec<Detection>, VlmBoxesError> {
+    let value = super::vlm::answer::structured_value(answer).ok_or(VlmBoxesError::NoJson)?;
     let items = match &value {
         serde_json::Value::Array(items) => items.clone(),
         serde_json::Value::Object(map) => match map.get("signs").or_else(|| map.get("boxes")) {
             Some(serde_json::Value::Array(items)) => items.clone(),
-            _ => return Err("the answer has no \"signs\" list".to_string()),
+            _ => return Err(VlmBoxesError::NoSignsList),
         },
-        _ => return Err("the answer is not a list of boxes".to_string()),
+        _ => return Err(VlmBoxesError::NotAList),
     };
     let number = |v: &serde_json::Value| v.as_f64().filter(|x| x.is_finite());
     let mut out = Vec::new();
@@ -640,7 +658,9 @@ pub fn parse_vlm_boxes(answer: &str, width: u32, height: u32) -> Result<Vec<Dete
         } else if let Some(b) = four("bbox") {
             b
         } else {
-            return Err(format!("a box without box_2d or bbox: {item}"));
+            return Err(VlmBoxesError::BoxWithoutCorners {
+                item: item.to_string(),
+            });
         };
         let bbox = [
             bbox[0].clamp(0.0, w) as f32,
@@ -737,7 +757,14 @@ mod tests {
         assert!(parse_vlm_boxes("{\"signs\": []}", 640, 480)
             .unwrap()
             .is_empty());
-        assert!(parse_vlm_boxes("no", 640, 480).is_err());
-        assert!(parse_vlm_boxes("[{\"box_2d\": [1, 2]}]", 640, 480).is_err());
+        assert_eq!(parse_vlm_boxes("no", 640, 480), Err(VlmBoxesError::NoJson));
+        assert_eq!(
+            parse_vlm_boxes("{\"boxes\": 3}", 640, 480),
+            Err(VlmBoxesError::NoSignsList)
+        );
+        assert!(matches!(
+            parse_vlm_boxes("[{\"box_2d\": [1, 2]}]", 640, 480),
+            Err(VlmBoxesError::BoxWithoutCorners { .. })
+        ));
     }
 }

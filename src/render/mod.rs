@@ -22,6 +22,8 @@ pub enum RenderError {
     Format(String),
     #[error("drawing failed: {0}")]
     Draw(String),
+    #[error(transparent)]
+    Font(#[from] crate::font::BadBundledFont),
 }
 
 pub(crate) const GOAL_RGB: RGBColor = RGBColor(200, 0, 160);
@@ -58,7 +60,7 @@ pub(crate) fn with_canvas(
     draw_png: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), RenderError> {
     let format = picture_format(path)?;
-    crate::font::register_for_plots().map_err(RenderError::Draw)?;
+    crate::font::register_for_plots()?;
     match format {
         PictureFormat::Svg => {
             let root = SVGBackend::new(path, size).into_drawing_area();

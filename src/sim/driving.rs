@@ -35,7 +35,11 @@ impl SimWorld {
             MotionCommand::TakeOpening { opening, .. } => {
                 let edge = match self.handles.resolve(&self.on_graph, opening) {
                     Ok(edge) => edge,
-                    Err(reason) => return MotionStatus::Blocked { reason },
+                    Err(refused) => {
+                        return MotionStatus::Blocked {
+                            reason: refused.to_string(),
+                        }
+                    }
                 };
                 let plan = Arc::clone(&self.plan);
                 let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {

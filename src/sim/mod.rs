@@ -372,7 +372,7 @@ impl SimWorld {
             .ok_or_else(|| NoCrop(format!("no board is tracked as {track_id}")))?;
         let crop = rendered
             .crop_of_track(&plan, &k, &camera, &odometry, track_id)
-            .map_err(NoCrop)?;
+            .map_err(|e| NoCrop(e.to_string()))?;
         let (x, y) = self.map_from_odometry_xy(plane.centroid_m[0], plane.centroid_m[1]);
         let sign = plan
             .signs

@@ -7,6 +7,17 @@ use crate::floorplan::FloorPlan;
 use crate::geometry::Pose2;
 use crate::world::{Location, Opening};
 
+/// Why a `TakeOpening` names no edge from where the robot is (the motion is blocked).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum OpeningRefused {
+    #[error("opening {opening} is no way through (a recess or a wall)")]
+    NoWayThrough { opening: u64 },
+    #[error("opening {opening} is not one seen at this junction")]
+    NotSeenHere { opening: u64 },
+    #[error("the robot is not at opening {opening}")]
+    NotAtOpening { opening: u64 },
+}
+
 /// Where an adapter that knows the floor plan has the robot. Never sent to the core,
 /// which gets a [`Location`] without indices.
 #[derive(Clone, Debug, PartialEq)]
@@ -93,7 +104,7 @@ impl OpeningHandles {
     }
 
     /// The edge `TakeOpening { opening }` means from `position`, or why it means none.
-    pub fn resolve(&self, position: &PlanPosition, opening: u64) -> Result<usize, String> {
+    pub fn resolve(&self, position: &PlanPosition, opening: u64) -> Result<usize, OpeningRefused> {
         match (position, self.walking) {
             (PlanPosition::Edge { .. }, Some((handle, edge))) if handle == opening => Ok(edge),
             (PlanPosition::Node(node), _) => {
@@ -104,15 +115,11 @@ impl OpeningHandles {
                     .and_then(|(_, v)| v.iter().find(|(_, o)| o.handle == opening));
                 match shown {
                     Some((Some(edge), _)) => Ok(*edge),
-                    Some((None, _)) => Err(format!(
-                        "opening {opening} is no way through (a recess or a wall)"
-                    )),
-                    None => Err(format!(
-                        "opening {opening} is not one seen at this junction"
-                    )),
+                    Some((None, _)) => Err(OpeningRefused::NoWayThrough { opening }),
+                    None => Err(OpeningRefused::NotSeenHere { opening }),
                 }
             }
-            _ => Err(format!("the robot is not at opening {opening}")),
+            _ => Err(OpeningRefused::NotAtOpening { opening }),
         }
     }
 

@@ -25,6 +25,23 @@ use std::path::PathBuf;
 /// Counted here, declared with the mission report it goes into (the core crate).
 pub use crate::mission::report::RenderedStats;
 
+/// Why the camera gave no crop of a tracked board from the viewpoint.
+#[derive(Debug, thiserror::Error)]
+pub enum CropError {
+    #[error("no board is tracked as {track_id}")]
+    NotTracked { track_id: i64 },
+    #[error("the trigger saw no legible text from the viewpoint")]
+    NoLegibleText,
+    #[error(transparent)]
+    Onnx(#[from] OnnxError),
+    #[error("board {track_id} was not detected from the viewpoint")]
+    NotDetected { track_id: i64 },
+    #[error("board {track_id} is cut by the frame's edge")]
+    CutByFrame { track_id: i64 },
+    #[error("board {track_id}: the detected box is degenerate")]
+    DegenerateBox { track_id: i64 },
+}
+
 pub struct RenderedCamera {
     renderer: SceneRenderer,
     trigger: SignTrigger,
@@ -207,37 +224,35 @@ impl RenderedCamera {
         camera: &CameraPose,
         odometry: &Pose2,
         track_id: i64,
-    ) -> Result<RgbImage, String> {
+    ) -> Result<RgbImage, CropError> {
         let Some(wanted) = self.track_plane(track_id).cloned() else {
-            return Err(format!("no board is tracked as {track_id}"));
+            return Err(CropError::NotTracked { track_id });
         };
         let frame = self.renderer.render(plan, k, camera, &[]);
         self.stats.frames += 1;
         let boards = match self.detect(&frame) {
             Ok(Some(boards)) => boards,
-            Ok(None) => return Err("the trigger saw no legible text from the viewpoint".into()),
-            Err(e) => return Err(e.to_string()),
+            Ok(None) => return Err(CropError::NoLegibleText),
+            Err(e) => return Err(CropError::Onnx(e)),
         };
         let found = self
             .planes_of(&frame, k, camera, odometry, &boards)
             .into_iter()
             .find(|(_, seen)| same_board(&seen.plane, &wanted));
         let Some((board, seen)) = found else {
-            return Err(format!(
-                "board {track_id} was not detected from the viewpoint"
-            ));
+            return Err(CropError::NotDetected { track_id });
         };
         self.track(&seen.plane);
         let (w, h) = frame.rgb.dimensions();
         // A crop cut by the frame's edge has lost lines of the sign; the next look plans
         // its viewpoint from this sighting, which takes the board to be larger than it looks.
         if crate::perception::plane::cut_by_frame(board.bbox, w, h) != (false, false) {
-            return Err(format!("board {track_id} is cut by the frame's edge"));
+            return Err(CropError::CutByFrame { track_id });
         }
         let [x1, y1, x2, y2] = board.bbox.map(|v| v.max(0.0) as u32);
         let (x2, y2) = (x2.min(w), y2.min(h));
         if x2 <= x1 + 4 || y2 <= y1 + 4 {
-            return Err(format!("board {track_id}: the detected box is degenerate"));
+            return Err(CropError::DegenerateBox { track_id });
         }
         let crop = image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1).to_image();
         self.stats.crops += 1;

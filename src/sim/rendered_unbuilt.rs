@@ -11,6 +11,8 @@ use crate::world::{SignPlane, SignSighting};
 use image::RgbImage;
 
 pub use crate::mission::report::RenderedStats;
+/// No crop is ever asked of a camera that cannot exist.
+pub use std::convert::Infallible as CropError;
 
 /// No rendered camera can be built without `onnx`.
 pub enum RenderedCamera {}
@@ -46,7 +48,7 @@ impl RenderedCamera {
         _: &CameraPose,
         _: &Pose2,
         _: i64,
-    ) -> Result<RgbImage, String> {
+    ) -> Result<RgbImage, CropError> {
         match *self {}
     }
 }
