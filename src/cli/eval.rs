@@ -180,7 +180,7 @@ fn require_overlap<G, P>(
     Ok(())
 }
 
-pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
+pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
     match cmd {
         EvalCommand::Recognition {
             gt,
@@ -216,18 +216,22 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
                 let mut embedding_errors: Vec<String> = Vec::new();
                 let scores = match embedder.as_mut() {
                     Some(e) => {
-                        let mut sim = |a: &str, b: &str| match e
-                            .similarity(&format!("symbol of {a}"), &format!("symbol of {b}"))
-                        {
-                            Ok(s) => s,
-                            Err(err) => {
+                        // MiniLM runs once per symbol pair: the long part of a scoring.
+                        let bar = super::spinner("scoring", "symbol comparisons", quiet);
+                        let mut sim = |a: &str, b: &str| {
+                            bar.inc(1);
+                            let similarity =
+                                e.similarity(&format!("symbol of {a}"), &format!("symbol of {b}"));
+                            similarity.unwrap_or_else(|err| {
                                 embedding_errors.push(err.to_string());
                                 0.0
-                            }
+                            })
                         };
-                        score_recognition_with(
+                        let scores = score_recognition_with(
                             &g, &p, &excluded, strict, problems, "minilm", &mut sim,
-                        )
+                        );
+                        bar.finish_and_clear();
+                        scores
                     }
                     None => score_recognition(&g, &p, &excluded, strict, problems),
                 };
@@ -373,18 +377,20 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<Outcome> {
             let embedder = symbol_embedder(symbol_sim)?;
             let (scores, symbols) = if let Some(mut embedder) = embedder {
                 let mut failure: Option<String> = None;
-                let mut sim = |a: &str, b: &str| match embedder
-                    .similarity(&format!("symbol of {a}"), &format!("symbol of {b}"))
-                {
-                    Ok(s) => s,
-                    Err(e) => {
+                let bar = super::spinner("scoring", "symbol comparisons", quiet);
+                let mut sim = |a: &str, b: &str| {
+                    bar.inc(1);
+                    let similarity =
+                        embedder.similarity(&format!("symbol of {a}"), &format!("symbol of {b}"));
+                    similarity.unwrap_or_else(|e| {
                         failure.get_or_insert(e.to_string());
                         0.0
-                    }
+                    })
                 };
                 let scores = signnav::eval::recognition::score_full_pipeline_with(
                     &matched, &gt, &exclude, min_iou, strict, &mut sim,
                 );
+                bar.finish_and_clear();
                 if let Some(e) = failure {
                     return Err(anyhow::anyhow!("symbol embeddings failed: {e}"));
                 }

@@ -278,7 +278,11 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
         MapCommand::Generate(args) => {
             let options = args.options();
             let started = std::time::Instant::now();
-            let json = signnav::floorplan::generate::generate(&options).map_err(|e| match e {
+            // One call that takes seconds on thousands of junctions: a spinner says it runs.
+            let bar = super::spinner("generating the building", "", quiet);
+            let generated = signnav::floorplan::generate::generate(&options);
+            bar.finish_and_clear();
+            let json = generated.map_err(|e| match e {
                 signnav::floorplan::generate::GenerateError::BadOption(m) => {
                     anyhow::Error::from(BadInput(m))
                 }

@@ -202,7 +202,7 @@ pub fn main() -> ExitCode {
         Command::Tree(cmd) => tree::run(cmd),
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::Bench(args) => bench::run(args, cli.quiet),
-        Command::Eval(cmd) => eval::run(cmd),
+        Command::Eval(cmd) => eval::run(cmd, cli.quiet),
         #[cfg(feature = "vlm")]
         Command::Parse(args) => parse::run(args),
         #[cfg(feature = "onnx")]
@@ -278,6 +278,27 @@ pub(crate) fn progress_bar(len: u64, unit: &str, quiet: bool) -> indicatif::Prog
         ))
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    bar
+}
+
+/// A spinner on stderr for work of unknown length: `message`, the count of `unit` done
+/// (`inc`; no count when `unit` is empty) and the time taken, redrawn ten times a second
+/// so a single long step shows it is alive (hidden when `quiet`; indicatif draws nothing
+/// when stderr is no terminal).
+pub(crate) fn spinner(message: &str, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&if unit.is_empty() {
+            format!("{{spinner}} {message} {{elapsed}}")
+        } else {
+            format!("{{spinner}} {message}: {{pos}} {unit} {{elapsed}}")
+        })
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(100));
     bar
 }
 
