@@ -77,9 +77,11 @@ impl<W: World> Mission<W> {
     /// a cue. It rejoins its way first and reads on from there if still unsure. A robot
     /// whose camera meets several boards on the approach to a junction otherwise spends
     /// its time reading them all. Unlocalized, every board in view is read (all of them
-    /// are weighed at the junction).
+    /// are weighed at the junction). `--read-every-board` (`READ_EVERY_BOARD`) turns this
+    /// off too: it reads every board.
     fn sign_awaits_junction(&self) -> bool {
         self.config.strategy == Strategy::Signs
+            && self.config.skip_boards_when_sure <= 1.0
             && !self.pending_signs.is_empty()
             && self.localized().is_some()
     }
