@@ -2,7 +2,8 @@
 //! shell completions the binary prints are valid scripts naming its subcommands, and the
 //! dependency rules of ARCHITECTURE.md hold (the core crate reaches no network, ONNX, image
 //! or ROS crate; only the command line reaches the ROS bridge and the pictures; library
-//! functions fail with typed errors; every module says first what it owns).
+//! functions fail with typed errors; every module says first what it owns; no module
+//! imports one that imports it back).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -414,4 +415,123 @@ fn every_source_file_says_what_it_owns_first() {
         silent.is_empty(),
         "files without a first `//!` line: {silent:?}"
     );
+}
+
+/// The modules under `dir` and what each names with `prefix` (`crate::` for a crate's
+/// top-level modules, every file of a module directory counted; `super::` for the
+/// sibling files of one module directory). Comments are left out: a doc link is no
+/// dependency.
+fn module_graph(
+    dir: &Path,
+    prefix: &str,
+    with_subdirectories: bool,
+) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
+    let mut files_of: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if let Some(stem) = name.strip_suffix(".rs") {
+            if !matches!(stem, "lib" | "main" | "mod") {
+                files_of.insert(stem.to_string(), vec![path]);
+            }
+        } else if path.is_dir() && with_subdirectories {
+            let mut files = Vec::new();
+            rust_files(&path, &mut files);
+            files_of.insert(name, files);
+        }
+    }
+    let mut graph = std::collections::BTreeMap::new();
+    for (module, files) in &files_of {
+        let mut named = std::collections::BTreeSet::new();
+        for file in files {
+            let text = std::fs::read_to_string(file).unwrap();
+            for line in text.lines() {
+                let code = line.split("//").next().unwrap_or("");
+                let mut rest = code;
+                while let Some(at) = rest.find(prefix) {
+                    let tail = &rest[at + prefix.len()..];
+                    let other: String = tail
+                        .chars()
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                        .collect();
+                    if other != *module && files_of.contains_key(&other) {
+                        named.insert(other);
+                    }
+                    rest = tail;
+                }
+            }
+        }
+        graph.insert(module.clone(), named);
+    }
+    graph
+}
+
+/// A cycle in `graph`, as the modules along it, if there is one.
+fn a_cycle(
+    graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+) -> Option<Vec<String>> {
+    fn visit(
+        graph: &std::collections::BTreeMap<String, std::collections::BTreeSet<String>>,
+        module: &str,
+        path: &mut Vec<String>,
+        done: &mut std::collections::BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(at) = path.iter().position(|m| m == module) {
+            let mut cycle = path[at..].to_vec();
+            cycle.push(module.to_string());
+            return Some(cycle);
+        }
+        if done.contains(module) {
+            return None;
+        }
+        path.push(module.to_string());
+        for next in graph.get(module).into_iter().flatten() {
+            if let Some(cycle) = visit(graph, next, path, done) {
+                return Some(cycle);
+            }
+        }
+        path.pop();
+        done.insert(module.to_string());
+        None
+    }
+    let mut done = std::collections::BTreeSet::new();
+    graph
+        .keys()
+        .find_map(|m| visit(graph, m, &mut Vec::new(), &mut done))
+}
+
+/// The modules depend on each other one way (ARCHITECTURE.md): no import cycle among a
+/// crate's top-level modules, among the command line's subcommands, or among the ROS
+/// bridge's and perception's files (the issue that asked for this found
+/// bench <-> mission <-> sim <-> vlm, cli/ros <-> cli/ros_mission and
+/// ros/navigate <-> ros/sim_robot).
+#[test]
+fn no_module_imports_one_that_imports_it_back() {
+    let cyclic: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = [
+        ("a", vec!["b"]),
+        ("b", vec!["c"]),
+        ("c", vec!["a"]),
+        ("d", vec![]),
+    ]
+    .into_iter()
+    .map(|(m, n)| (m.to_string(), n.into_iter().map(String::from).collect()))
+    .collect();
+    assert_eq!(a_cycle(&cyclic).map(|c| c.len()), Some(4));
+    for (dir, prefix, with_subdirectories) in [
+        ("src", "crate::", true),
+        ("crates/signnav-core/src", "crate::", true),
+        ("src/cli", "super::", false),
+        ("src/ros", "super::", false),
+        ("src/perception", "super::", false),
+    ] {
+        let graph = module_graph(&root().join(dir), prefix, with_subdirectories);
+        assert!(graph.len() > 3, "{dir}: only {} modules found", graph.len());
+        assert!(
+            graph.values().any(|named| !named.is_empty()),
+            "{dir}: no module names another, so the check reads nothing"
+        );
+        if let Some(cycle) = a_cycle(&graph) {
+            panic!("{dir}: an import cycle: {}", cycle.join(" -> "));
+        }
+    }
 }

@@ -20,29 +20,6 @@ pub enum RosCommand {
     Mission(Box<super::ros_mission::RosMissionArgs>),
 }
 
-/// The robot's topics, as a driver stack names them by default.
-#[derive(Args, Debug)]
-pub struct RobotTopics {
-    /// Colour camera frames (`sensor_msgs/Image`, rgb8 or bgr8).
-    #[arg(long, default_value = "/camera/image_raw")]
-    pub image_topic: String,
-    /// Depth frames aligned with the camera (`sensor_msgs/Image`, 16UC1 mm or 32FC1 m).
-    #[arg(long, default_value = "/camera/depth/image_raw")]
-    pub depth_topic: String,
-    /// The camera's intrinsics (`sensor_msgs/CameraInfo`).
-    #[arg(long, default_value = "/camera/camera_info")]
-    pub info_topic: String,
-    /// Wheel or visual odometry (`nav_msgs/Odometry`), the robot's own frame.
-    #[arg(long, default_value = "/odom")]
-    pub odom_topic: String,
-    /// The 2D laser scan (`sensor_msgs/LaserScan`) the corridors are read from.
-    #[arg(long, default_value = "/scan")]
-    pub scan_topic: String,
-    /// Velocity commands out (`geometry_msgs/Twist`).
-    #[arg(long, default_value = "/cmd_vel")]
-    pub cmd_vel_topic: String,
-}
-
 #[derive(Args, Debug)]
 pub struct GotoArgs {
     /// Goal x in the goal frame, metres.

@@ -69,7 +69,7 @@ pub struct RosMissionArgs {
     #[arg(long)]
     pub reliable: bool,
     #[command(flatten)]
-    pub topics: super::ros::RobotTopics,
+    pub topics: super::shared_args::RobotTopics,
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {

@@ -1,6 +1,7 @@
 //! Argument groups several subcommands share (`#[command(flatten)]`), so a flag is spelled,
 //! defaulted and documented once: `mission` and `ros mission` take the same map, goal and
-//! way-finding flags, and those two and `replay` write the same report and pictures.
+//! way-finding flags, and those two and `replay` write the same report and pictures;
+//! `ros mission` and `sim-robot` name the robot's topics alike.
 
 use clap::Args;
 use signnav::mission::Strategy;
@@ -64,4 +65,27 @@ pub fn share(text: &str) -> Result<f64, String> {
 #[cfg_attr(not(all(feature = "vlm", feature = "onnx")), allow(dead_code))] // vlm-replay's
 pub fn seconds_up_to_a_day(text: &str) -> Result<f64, String> {
     number_in(text, 0.0, 86_400.0, " seconds")
+}
+
+/// The robot's topics, as a driver stack names them by default.
+#[derive(Args, Debug)]
+pub struct RobotTopics {
+    /// Colour camera frames (`sensor_msgs/Image`, rgb8 or bgr8).
+    #[arg(long, default_value = "/camera/image_raw")]
+    pub image_topic: String,
+    /// Depth frames aligned with the camera (`sensor_msgs/Image`, 16UC1 mm or 32FC1 m).
+    #[arg(long, default_value = "/camera/depth/image_raw")]
+    pub depth_topic: String,
+    /// The camera's intrinsics (`sensor_msgs/CameraInfo`).
+    #[arg(long, default_value = "/camera/camera_info")]
+    pub info_topic: String,
+    /// Wheel or visual odometry (`nav_msgs/Odometry`), the robot's own frame.
+    #[arg(long, default_value = "/odom")]
+    pub odom_topic: String,
+    /// The 2D laser scan (`sensor_msgs/LaserScan`) the corridors are read from.
+    #[arg(long, default_value = "/scan")]
+    pub scan_topic: String,
+    /// Velocity commands out (`geometry_msgs/Twist`).
+    #[arg(long, default_value = "/cmd_vel")]
+    pub cmd_vel_topic: String,
 }

@@ -83,7 +83,7 @@ pub struct SimRobotArgs {
     #[arg(long, default_value_t = 90.0)]
     pub camera_hfov_deg: f64,
     #[command(flatten)]
-    pub topics: super::ros::RobotTopics,
+    pub topics: super::shared_args::RobotTopics,
 }
 
 /// Where the robot ended relative to the goal it was sent to.
