@@ -108,6 +108,24 @@ pub enum EvalCommand {
     },
 }
 
+/// MiniLM's similarity of two symbol names, counted on `bar` (it runs once per symbol
+/// pair: the long part of a scoring); a failed embedding scores 0 and is kept in `errors`.
+fn counted_similarity<'a>(
+    embedder: &'a mut signnav::eval::embedding::SentenceEmbedder,
+    bar: &'a indicatif::ProgressBar,
+    errors: &'a mut Vec<String>,
+) -> impl FnMut(&str, &str) -> f64 + 'a {
+    move |a, b| {
+        bar.inc(1);
+        embedder
+            .similarity(&format!("symbol of {a}"), &format!("symbol of {b}"))
+            .unwrap_or_else(|e| {
+                errors.push(e.to_string());
+                0.0
+            })
+    }
+}
+
 /// The MiniLM embedder `--symbol-sim` asks for: required (`minilm`), where available
 /// (`auto`, saying so when it falls back to char-set Jaccard), or none (`charset`).
 fn symbol_embedder(
@@ -216,17 +234,8 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 let mut embedding_errors: Vec<String> = Vec::new();
                 let scores = match embedder.as_mut() {
                     Some(e) => {
-                        // MiniLM runs once per symbol pair: the long part of a scoring.
                         let bar = super::spinner("scoring", "symbol comparisons", quiet);
-                        let mut sim = |a: &str, b: &str| {
-                            bar.inc(1);
-                            let similarity =
-                                e.similarity(&format!("symbol of {a}"), &format!("symbol of {b}"));
-                            similarity.unwrap_or_else(|err| {
-                                embedding_errors.push(err.to_string());
-                                0.0
-                            })
-                        };
+                        let mut sim = counted_similarity(e, &bar, &mut embedding_errors);
                         let scores = score_recognition_with(
                             &g, &p, &excluded, strict, problems, "minilm", &mut sim,
                         );
@@ -376,22 +385,15 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let exclude = read_list(&exclude)?;
             let embedder = symbol_embedder(symbol_sim)?;
             let (scores, symbols) = if let Some(mut embedder) = embedder {
-                let mut failure: Option<String> = None;
+                let mut failures = Vec::new();
                 let bar = super::spinner("scoring", "symbol comparisons", quiet);
-                let mut sim = |a: &str, b: &str| {
-                    bar.inc(1);
-                    let similarity =
-                        embedder.similarity(&format!("symbol of {a}"), &format!("symbol of {b}"));
-                    similarity.unwrap_or_else(|e| {
-                        failure.get_or_insert(e.to_string());
-                        0.0
-                    })
-                };
+                let mut sim = counted_similarity(&mut embedder, &bar, &mut failures);
                 let scores = signnav::eval::recognition::score_full_pipeline_with(
                     &matched, &gt, &exclude, min_iou, strict, &mut sim,
                 );
+                drop(sim);
                 bar.finish_and_clear();
-                if let Some(e) = failure {
+                if let Some(e) = failures.first() {
                     return Err(anyhow::anyhow!("symbol embeddings failed: {e}"));
                 }
                 (scores, "MiniLM")

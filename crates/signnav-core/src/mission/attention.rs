@@ -3,11 +3,12 @@
 //! reading puts into the map and the guidance.
 
 use super::report::{round3, EventKind};
-use super::{dir_text, Guidance, Mission, SignObservation, Strategy};
+use super::{dir_text, Guidance, Mission, PendingSign, SignObservation, Strategy};
 use crate::bt::{Action, Status};
 use crate::cue::Cue;
 use crate::geometry::Pose2;
 use crate::servo::canonical_viewpoint;
+use crate::topomap::belief::Belief;
 use crate::world::{MotionCommand, SignSighting, World, WorldRequest, WorldResponse};
 
 impl<W: World> Mission<W> {
@@ -381,5 +382,74 @@ impl<W: World> Mission<W> {
         self.outage = Some(o);
         self.outage_wait_s += dt_s;
         (Status::Running, 0.0)
+    }
+}
+
+/// Weighs the signs read since the last junction into the belief, in read order, and says
+/// which of them it found suspect or discounted (tracker id, why).
+pub(super) fn weigh_signs(belief: &mut Belief, pending: Vec<PendingSign>) -> Vec<(i64, String)> {
+    use crate::topomap::belief::SignVerdict;
+    let mut suspects = Vec::new();
+    for (track_id, cues) in pending {
+        let why = match belief.sign_update(&cues) {
+            SignVerdict::Suspect { agreement } => Some(format!(
+                "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
+                 robot surely is; left out of the belief",
+                agreement * 100.0
+            )),
+            SignVerdict::Discounted { best_agreement } => Some(format!(
+                "sign {track_id}: at best {:.0}% of its cues agree with the floor plan at \
+                 any pose the earlier evidence leaves plausible; weighed in weakly",
+                best_agreement * 100.0
+            )),
+            SignVerdict::Applied { .. } | SignVerdict::NothingKnown => None,
+        };
+        suspects.extend(why.map(|why| (track_id, why)));
+    }
+    suspects
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
+    use std::sync::Arc;
+
+    /// A sign's cues as read with the odometry frame aligned with the map.
+    fn read(plan: &FloorPlan, sign_index: usize) -> PendingSign {
+        let sign = &plan.signs[sign_index];
+        let cues = sign
+            .cues
+            .iter()
+            .map(|c| (c.clone(), c.dir.world_bearings_deg(sign.facing_deg)))
+            .collect();
+        (sign_index as i64, cues)
+    }
+
+    /// Two boards read before the next junction are both weighed, in read order: a
+    /// second read used to replace the first, whose evidence the belief never saw.
+    #[test]
+    fn every_sign_read_before_a_junction_is_weighed_there() {
+        let plan = Arc::new(parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").unwrap());
+        let mut both = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        let suspects = weigh_signs(&mut both, vec![read(&plan, 0), read(&plan, 2)]);
+        let mut one_by_one = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        one_by_one.sign_update(&read(&plan, 0).1);
+        one_by_one.sign_update(&read(&plan, 2).1);
+        let mut last_only = Belief::uniform_on_level(Arc::clone(&plan), 0);
+        last_only.sign_update(&read(&plan, 2).1);
+        assert!(suspects.is_empty(), "{suspects:?}");
+        assert_eq!(both.top(), one_by_one.top());
+        let n2 = plan.node_index(2).unwrap();
+        assert_eq!(
+            both.probability_of(n2, 0.0),
+            one_by_one.probability_of(n2, 0.0)
+        );
+        assert_ne!(
+            both.probability_of(n2, 0.0),
+            last_only.probability_of(n2, 0.0),
+            "the first sign left no trace"
+        );
+        assert!(weigh_signs(&mut both, Vec::new()).is_empty());
     }
 }

@@ -214,7 +214,7 @@ pub struct BeliefCost {
 
 /// A read board (tracker id) and its cues with odometry-frame bearings, waiting for the
 /// belief update at the next junction.
-type PendingSign = (i64, Vec<(Cue, Vec<f64>)>);
+pub(super) type PendingSign = (i64, Vec<(Cue, Vec<f64>)>);
 
 /// An outage being waited out: since when, when to ask again, and the current back-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -621,7 +621,7 @@ impl<W: World> Mission<W> {
             })
             .collect();
         belief.openings_update(&seen);
-        let suspects = weigh_signs(belief, std::mem::take(&mut self.pending_signs));
+        let suspects = attention::weigh_signs(belief, std::mem::take(&mut self.pending_signs));
         for (track_id, why) in suspects {
             self.suspect_signs.push(track_id);
             self.event(EventKind::SuspectSign, why);
@@ -672,30 +672,6 @@ impl<W: World> Mission<W> {
             .map(Belief::top)
             .filter(|h| h.probability >= LOCALIZED_THRESHOLD)
     }
-}
-
-/// Weighs the signs read since the last junction into the belief, in read order, and says
-/// which of them it found suspect or discounted (tracker id, why).
-fn weigh_signs(belief: &mut Belief, pending: Vec<PendingSign>) -> Vec<(i64, String)> {
-    use crate::topomap::belief::SignVerdict;
-    let mut suspects = Vec::new();
-    for (track_id, cues) in pending {
-        let why = match belief.sign_update(&cues) {
-            SignVerdict::Suspect { agreement } => Some(format!(
-                "sign {track_id}: {:.0}% of its cues agree with the floor plan where the \
-                 robot surely is; left out of the belief",
-                agreement * 100.0
-            )),
-            SignVerdict::Discounted { best_agreement } => Some(format!(
-                "sign {track_id}: at best {:.0}% of its cues agree with the floor plan at \
-                 any pose the earlier evidence leaves plausible; weighed in weakly",
-                best_agreement * 100.0
-            )),
-            SignVerdict::Applied { .. } | SignVerdict::NothingKnown => None,
-        };
-        suspects.extend(why.map(|why| (track_id, why)));
-    }
-    suspects
 }
 
 fn round2(v: f64) -> f64 {
@@ -767,49 +743,5 @@ impl<W: World> ActionExecutor for Mission<W> {
             self.viewpoint = None;
         }
         self.event(EventKind::Halted, action.name().to_string());
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::floorplan::{parse_floor_plan, DEFAULT_MAP_GEOJSON};
-
-    /// A sign's cues as read with the odometry frame aligned with the map.
-    fn read(plan: &FloorPlan, sign_index: usize) -> PendingSign {
-        let sign = &plan.signs[sign_index];
-        let cues = sign
-            .cues
-            .iter()
-            .map(|c| (c.clone(), c.dir.world_bearings_deg(sign.facing_deg)))
-            .collect();
-        (sign_index as i64, cues)
-    }
-
-    /// Two boards read before the next junction are both weighed, in read order: a
-    /// second read used to replace the first, whose evidence the belief never saw.
-    #[test]
-    fn every_sign_read_before_a_junction_is_weighed_there() {
-        let plan = Arc::new(parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").unwrap());
-        let mut both = Belief::uniform_on_level(Arc::clone(&plan), 0);
-        let suspects = weigh_signs(&mut both, vec![read(&plan, 0), read(&plan, 2)]);
-        let mut one_by_one = Belief::uniform_on_level(Arc::clone(&plan), 0);
-        one_by_one.sign_update(&read(&plan, 0).1);
-        one_by_one.sign_update(&read(&plan, 2).1);
-        let mut last_only = Belief::uniform_on_level(Arc::clone(&plan), 0);
-        last_only.sign_update(&read(&plan, 2).1);
-        assert!(suspects.is_empty(), "{suspects:?}");
-        assert_eq!(both.top(), one_by_one.top());
-        let n2 = plan.node_index(2).unwrap();
-        assert_eq!(
-            both.probability_of(n2, 0.0),
-            one_by_one.probability_of(n2, 0.0)
-        );
-        assert_ne!(
-            both.probability_of(n2, 0.0),
-            last_only.probability_of(n2, 0.0),
-            "the first sign left no trace"
-        );
-        assert!(weigh_signs(&mut both, Vec::new()).is_empty());
     }
 }
