@@ -5,7 +5,7 @@
 # Usage: bash scripts/sign_reading_bench.sh [COUNT] [SEED]
 #   COUNT signs (default 500); SEED the set's seed (default 2027, a set no tuning looked
 #   at: the reader was tuned on seeds 7 and 8).
-# Writes docs/sign_reading.md and prints it. About 2 minutes on 2 cores with the defaults.
+# Writes docs/sign_reading.md and prints it. About 4 minutes on 2 cores with the defaults.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 COUNT="${1:-500}"
@@ -33,5 +33,20 @@ OUT=docs/sign_reading.md
   echo '```'
   echo
   "$SIGNNAV" signs report "$WORK/set" --pred "$WORK/pred.json"
+  echo
+  echo "Read from afar: the same crops shrunk to a long side of 300 and 200 px before"
+  echo "reading (\`read --shrink-to-px\`; a 1280 px camera sees a board about 300 px wide"
+  echo "from its reading viewpoint 2.7 m away). The reader scales crops under 480 px up"
+  echo "to 600 px before it reads them."
+  echo
+  echo "| long side | signs fully right | direction accuracy on places read right |"
+  echo "|---:|---:|---:|"
+  for px in 300 200; do
+    "$SIGNNAV" -q read "$WORK/set/crops" --shrink-to-px "$px" --out "$WORK/pred_$px.json"
+    "$SIGNNAV" signs report "$WORK/set" --pred "$WORK/pred_$px.json" > "$WORK/report_$px.md"
+    right=$(grep -m1 "^Signs fully right" "$WORK/report_$px.md" | sed 's/.*: //')
+    dirs=$(grep -m1 "^Direction accuracy" "$WORK/report_$px.md" | sed 's/.*: //')
+    echo "| $px px | $right | $dirs |"
+  done
 } > "$OUT"
 cat "$OUT"

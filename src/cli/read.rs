@@ -27,6 +27,11 @@ pub struct ReadArgs {
     /// Snap readings to the places of this floor plan (as a robot that knows its building).
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Shrink each image first so that its long side is at most this many pixels (boxes
+    /// are then in the shrunk image's pixels): how well boards are read as a camera
+    /// sees them from a few metres away.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=10_000))]
+    pub shrink_to_px: Option<u32>,
 }
 
 fn image_paths(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
@@ -76,7 +81,10 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut readings = serde_json::Map::new();
     let mut read_ms = Vec::new();
     for path in &paths {
-        let image = super::ocr::load_rgb(path)?;
+        let mut image = super::ocr::load_rgb(path)?;
+        if let Some(long_px) = args.shrink_to_px {
+            image = shrink_to(&image, long_px);
+        }
         let started = std::time::Instant::now();
         let readout: SignReadout = reader
             .read(&image)
@@ -106,6 +114,18 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     Ok(Outcome::Success)
 }
 
+/// `image` scaled down (never up) so that its long side is at most `long_px`.
+fn shrink_to(image: &image::RgbImage, long_px: u32) -> image::RgbImage {
+    let long_side = image.width().max(image.height());
+    if long_side <= long_px {
+        return image.clone();
+    }
+    let k = f64::from(long_px) / f64::from(long_side);
+    let w = ((f64::from(image.width()) * k).round() as u32).max(1);
+    let h = ((f64::from(image.height()) * k).round() as u32).max(1);
+    image::imageops::resize(image, w, h, image::imageops::FilterType::Triangle)
+}
+
 fn print_readout(path: &Path, r: &SignReadout) {
     println!("{}", path.display());
     if r.cues.is_empty() {
@@ -124,5 +144,19 @@ fn print_readout(path: &Path, r: &SignReadout) {
     }
     for t in &r.translations {
         println!("  (translation: {t})");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shrinking_keeps_the_aspect_and_never_enlarges() {
+        let image = image::RgbImage::new(640, 320);
+        assert_eq!(shrink_to(&image, 300).dimensions(), (300, 150));
+        assert_eq!(shrink_to(&image, 1000).dimensions(), (640, 320));
+        let tall = image::RgbImage::new(10, 400);
+        assert_eq!(shrink_to(&tall, 200).dimensions(), (5, 200));
     }
 }

@@ -59,7 +59,8 @@ pub struct RosMissionArgs {
     /// Record what the robot perceived and did, for `signnav replay` offline.
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// Save each crop sent to the parser in DIR.
+    /// Save each crop sent to the parser in DIR, and the frame from each reading
+    /// viewpoint that did not show its board whole (detected boards outlined).
     #[arg(long)]
     pub crops: Option<PathBuf>,
     /// Only 127.0.0.1: nothing leaves the machine.

@@ -9,9 +9,14 @@ use crate::sim::perception::ReadError;
 use crate::world::{SignPlane, SignReading, SignSighting};
 use std::time::{Duration, Instant};
 
-/// The trigger runs on frames scaled down to this width (its cost bounded whatever the
-/// camera); boards are cropped for reading from the full frame.
+/// The trigger runs on frames scaled down to this width while the robot drives (its
+/// cost bounded whatever the camera); boards are cropped for reading from the full frame.
 const TRIGGER_MAX_WIDTH_PX: u32 = 640;
+/// At a reading viewpoint (the robot stands still) the trigger runs on frames up to this
+/// wide: a board 2-3 m away is a few hundred pixels of a 1280 px frame, and scaled to
+/// 640 px its text lines are too thin for the text detector, so the board the robot came
+/// to read went undetected and an oblique view from the way there was read instead.
+const READING_TRIGGER_MAX_WIDTH_PX: u32 = 1600;
 
 /// A board at most this tall (plane fit), whole in the frame, with one line of text, no
 /// arrow in it and no other legible line stacked on it, is a door plate: it names where
@@ -105,6 +110,11 @@ impl BoardTracker {
             .map(|t| t.centroid_m)
     }
 
+    /// Which way board `id` faces (its first plane's normal, odometry frame).
+    pub fn normal(&self, id: i64) -> Option<[f64; 3]> {
+        self.tracks.iter().find(|t| t.id == id).map(|t| t.normal)
+    }
+
     /// The id of the tracked board `plane` belongs to (a new track when none is close).
     pub fn track(&mut self, plane: &SignPlane) -> i64 {
         let c = plane.centroid_m;
@@ -153,9 +163,10 @@ pub(super) struct PlateSeen {
 }
 
 impl RosWorld {
-    /// Runs the trigger, detection, plane fits and the tracker on the newest frame, if it
-    /// is newer than the last one processed.
-    pub(super) fn process_newest_frame(&mut self) {
+    /// Runs the trigger (on the frame scaled to at most `trigger_width_px`), detection,
+    /// plane fits and the tracker on the newest frame, if it is newer than the last one
+    /// processed.
+    pub(super) fn process_newest_frame(&mut self, trigger_width_px: u32) {
         self.drain_inputs();
         let Some(image) = self.latest_image.as_ref() else {
             return;
@@ -185,7 +196,7 @@ impl RosWorld {
         self.stats.frames_processed += 1;
         let age_ms = (crate::ros::msgs::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
         self.frame_age_ms.push(age_ms);
-        let decision = match self.trigger.decide_at_most(&rgb, TRIGGER_MAX_WIDTH_PX) {
+        let decision = match self.trigger.decide_at_most(&rgb, trigger_width_px) {
             Ok(d) => d,
             Err(e) => {
                 tracing::warn!("trigger: {e}");
@@ -341,7 +352,7 @@ impl RosWorld {
     /// each text once). A plate is read on the way to it: standing under it, the camera
     /// no longer sees it.
     pub(super) fn place_plates(&mut self) -> Vec<String> {
-        self.process_newest_frame();
+        self.process_newest_frame(TRIGGER_MAX_WIDTH_PX);
         let Some(here) = self.odometry else {
             return Vec::new();
         };
@@ -362,7 +373,7 @@ impl RosWorld {
     }
 
     pub(super) fn sightings_now(&mut self) -> Vec<SignSighting> {
-        self.process_newest_frame();
+        self.process_newest_frame(TRIGGER_MAX_WIDTH_PX);
         let fresh = self
             .processed
             .as_ref()
@@ -393,7 +404,7 @@ impl RosWorld {
         let mut frames_tried = 0u32;
         let crop = loop {
             let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
-            self.process_newest_frame();
+            self.process_newest_frame(READING_TRIGGER_MAX_WIDTH_PX);
             if let Some(frame) = self.processed.as_ref() {
                 let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
                 if fresh {
@@ -408,6 +419,7 @@ impl RosWorld {
                 }
             }
             if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
+                self.viewpoint_missed(track_id, &why_not);
                 // The robot stands where it should see the board and does not (a plane
                 // estimated from afar put the viewpoint off, the board is out of the
                 // frame): the best whole view of it on the way there is read instead.
@@ -429,6 +441,13 @@ impl RosWorld {
             std::thread::sleep(Duration::from_millis(10));
         };
         self.stats.crops += 1;
+        tracing::debug!(
+            "board {track_id}: crop {} x {} px, robot at {:?}, board tracked at {:?}",
+            crop.width(),
+            crop.height(),
+            self.odometry,
+            wanted_at
+        );
         if let Some(dir) = &self.settings.crops_dir {
             let path = dir.join(format!("crop_{:03}_sign{track_id}.png", self.stats.crops));
             if let Err(e) = crop.save(&path) {
@@ -439,6 +458,80 @@ impl RosWorld {
         let reading = self.perception.read_unmapped_crop(track_id, &crop)?;
         self.publish_reading(&reading);
         Ok(reading)
+    }
+}
+
+impl RosWorld {
+    /// With `--crops`, keeps the last frame taken from a viewpoint that did not show the
+    /// board whole (`viewpoint_NNN_signK.png`, the detected boards outlined), so a user
+    /// can see what the robot saw there; the log says where the robot stood.
+    fn viewpoint_missed(&mut self, track_id: i64, why_not: &str) {
+        let Some(frame) = self.processed.as_ref() else {
+            return;
+        };
+        tracing::debug!(
+            "board {track_id}: {why_not}; robot at {:?} (odometry), board tracked at {:?} \
+             facing {:?}; the frame's boards {:?}",
+            self.odometry,
+            self.tracker.centroid(track_id),
+            self.tracker.normal(track_id),
+            frame
+                .boards
+                .iter()
+                .map(|(d, id)| (*id, d.bbox, self.tracker.centroid(*id)))
+                .collect::<Vec<_>>()
+        );
+        self.stats.viewpoint_misses += 1;
+        let Some(dir) = &self.settings.crops_dir else {
+            return;
+        };
+        let mut rgb = frame.rgb.clone();
+        for (board, _) in &frame.boards {
+            outline(&mut rgb, board.bbox);
+        }
+        let path = dir.join(format!(
+            "viewpoint_{:03}_sign{track_id}.png",
+            self.stats.viewpoint_misses
+        ));
+        if let Err(e) = rgb.save(&path) {
+            tracing::warn!("cannot save {}: {e}", path.display());
+        }
+    }
+}
+
+/// Draws a box's outline (two pixels wide, magenta) on a frame.
+fn outline(rgb: &mut image::RgbImage, bbox: [f32; 4]) {
+    let (w, h) = rgb.dimensions();
+    if w == 0 || h == 0 {
+        return;
+    }
+    let clamp = |v: f32, max: u32| (v.max(0.0) as u32).min(max - 1);
+    let [x1, y1, x2, y2] = [
+        clamp(bbox[0], w),
+        clamp(bbox[1], h),
+        clamp(bbox[2], w),
+        clamp(bbox[3], h),
+    ];
+    let magenta = image::Rgb([255, 0, 255]);
+    for x in x1..=x2 {
+        for y in [
+            y1,
+            y1.saturating_add(1).min(y2),
+            y2.saturating_sub(1).max(y1),
+            y2,
+        ] {
+            rgb.put_pixel(x, y, magenta);
+        }
+    }
+    for y in y1..=y2 {
+        for x in [
+            x1,
+            x1.saturating_add(1).min(x2),
+            x2.saturating_sub(1).max(x1),
+            x2,
+        ] {
+            rgb.put_pixel(x, y, magenta);
+        }
     }
 }
 

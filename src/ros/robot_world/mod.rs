@@ -157,6 +157,9 @@ pub struct RosWorldStats {
     /// of it on the way there.
     #[serde(default)]
     pub reads_from_best_view: u64,
+    /// Reads whose viewpoint showed no whole view of the board within the wait.
+    #[serde(default)]
+    pub viewpoint_misses: u64,
     /// Odometry restarts (a driver restarted mid-mission), re-anchored.
     #[serde(default)]
     pub odometry_resets: u64,

@@ -524,6 +524,12 @@ impl RosWorld {
             };
             self.whereabouts = Whereabouts::OffRoute { back_to };
             let distance = self.odometry.map_or(0.0, |p| p.distance_to(x_m, y_m));
+            tracing::debug!(
+                "servo to ({x_m:.2}, {y_m:.2}) heading {:.0} deg (odometry frame), {distance:.1} m \
+                 from {:?}",
+                heading_rad.to_degrees(),
+                self.odometry
+            );
             let limit_s = distance / self.settings.servo_speed_mps.max(0.05) * 3.0 + 20.0;
             self.active = Some(ActiveMotion::new(command, limit_s));
         }
