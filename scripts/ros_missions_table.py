@@ -3,8 +3,8 @@ mission report (read from stdin as `map|start|goal|robot.json|report.json`)."""
 import json
 import sys
 
-print("| map | start | goal | robot at goal | ends m from goal | mission says | SPL (robot truth) | wall s | signs read | failed reads | corridors by laser | lift rides | plates seen |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| map | start | goal | robot at goal | ends m from goal | mission says | SPL (robot truth) | wall s | signs read | failed reads | viewpoint misses | corridors by laser | lift rides | plates seen |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 ok = n = 0
 spls = []
 for line in sys.stdin:
@@ -17,7 +17,7 @@ for line in sys.stdin:
         report = json.load(open(report_path))
         robot = json.loads(open(robot_path).read().strip().splitlines()[-1])
     except (OSError, ValueError, IndexError) as e:
-        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | | | | | |")
+        print(f"| {m} | {start} | {goal} | no result ({e}) | | | | | | | | | | |")
         continue
     at = bool(robot.get("goal", {}).get("at_goal"))
     ok += at
@@ -29,7 +29,8 @@ for line in sys.stdin:
     distance = robot.get("goal", {}).get("distance_m")
     distance = "other level" if distance is None else f"{distance:.1f}"
     print(f"| {m} | {start} | {goal} | {at} | {distance} | {report['stop_reason']} | {spl:.2f} | "
-          f"{wall_s:.0f} | {report['signs_read']} | {failed} | {ros.get('corridors_followed')} | "
+          f"{wall_s:.0f} | {report['signs_read']} | {failed} | {ros.get('viewpoint_misses', 0)} | "
+          f"{ros.get('corridors_followed')} | "
           f"{ros.get('level_rides_made', 0)} | {ros.get('plates_seen')} |")
 mean_spl = sum(spls) / len(spls) if spls else 0.0
 print(f"\n{ok}/{n} missions ended at the goal, as judged by sim-robot; mean SPL {mean_spl:.2f}")

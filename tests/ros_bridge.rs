@@ -460,43 +460,49 @@ rm -f "$OUT" "$PEER"
 /// (ticks that wait for frames used to stretch the limit), this mission has not arrived
 /// within 240 s in today's runs (it took 144 s and 260 s when I watched it arrive); the
 /// reader's misses from the viewpoint cost it the time. Run with `--ignored`.
+/// The short whole mission of the test command: `sim-robot` at hospital node 8 (the
+/// mission is not told), a 1280x960 camera on every third tick, and `ros mission`
+/// reading its boards offline from the crops' pixels, following corridors by laser and
+/// reading door plates, until it declares the arrival on Tower B's plate; `sim-robot`'s
+/// own truth judges it. About 60-100 s of wall time (shortest way 30 m). It runs in
+/// wall time on a shared machine and arrived in 5 of 6 runs here (the sixth was still
+/// looking at its 200 s cap), so it has two tries to arrive; every try must be free of
+/// a false arrival. The longer cases (two starts on each map, a lift ride) are
+/// `scripts/bench_ros_missions.sh`'s.
 #[test]
-#[ignore = "does not arrive within its 240 s wall-time limit every time yet; run with --ignored"]
-fn a_mission_over_dds_reads_its_signs_offline() {
+fn a_mission_over_dds_from_an_unknown_start_reads_its_signs_offline_and_arrives() {
     let _one = one_at_a_time();
-    assert!(
-        root().join(".cache/models/ppocrv6-tiny/det.onnx").is_file(),
-        "run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
-    );
-    let dir = tempfile::tempdir().unwrap();
-    let script = format!(
-        r#"
-export ROS_DOMAIN_ID=45
-D={dir}
-"$SIGNNAV" -q sim-robot --localhost-only --start 8 --heading-deg 0 --goal "Tower B" --duration-s 300 > "$D/robot.json" &
-R=$!
-"$SIGNNAV" -q ros mission --localhost-only --goal "Tower B" --parser offline --max-time-s 240 \
-  --report "$D/report.json" || echo "mission exit $?"
-kill -TERM $R
-wait $R || true
-"#,
-        dir = dir.path().display(),
-    );
-    let Some(out) = in_private_network_for(&script, 360) else {
-        return;
-    };
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{stdout}\n{stderr}");
-    assert!(!stdout.contains("mission exit"), "{stdout}\n{stderr}");
-    let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
-    let report: serde_json::Value = serde_json::from_str(&read("report.json")).unwrap();
-    assert_eq!(report["perception"], "ros+offline");
-    assert_eq!(report["success"], true, "{report}");
-    assert!(report["signs_read"].as_u64().unwrap() >= 1, "{report}");
-    assert!(report["vlm"].is_null(), "{report}");
-    let robot: serde_json::Value = serde_json::from_str(read("robot.json").trim()).unwrap();
-    assert_eq!(robot["goal"]["at_goal"], true, "{robot}");
+    let mut missed = Vec::new();
+    for try_number in 1..=2 {
+        let Some(m) = dds_mission(
+            "hospital",
+            8,
+            "Tower B",
+            "offline",
+            45,
+            "--camera-width-px 1280 --camera-height-px 960 --camera-every 3",
+            "",
+            200,
+        ) else {
+            return;
+        };
+        assert_eq!(m.report["perception"], "ros+offline");
+        assert_eq!(m.report["start_unknown"], true, "{}", m.report);
+        assert!(m.report["vlm"].is_null(), "{}", m.report);
+        assert!(
+            m.report["signs_read"].as_u64().unwrap() >= 1,
+            "{}",
+            m.report
+        );
+        // Whatever the try, a mission that says it arrived is at the goal.
+        if m.report["success"] == true {
+            assert_eq!(m.robot["goal"]["at_goal"], true, "{}\n{}", m.robot, m.log);
+            return;
+        }
+        assert_ne!(m.report["stop_reason"], "wrong_arrival", "{}", m.report);
+        missed.push(format!("try {try_number}: {}\n{}", m.robot, m.log));
+    }
+    panic!("did not arrive in two tries:\n{}", missed.join("\n\n"));
 }
 
 /// What one mission over DDS left: the mission's report, the robot's

@@ -78,6 +78,10 @@ struct Remembered {
 const THUMB_W: usize = 32;
 const THUMB_H: usize = 8;
 
+/// The widest (and tallest) a frame is scaled to for the trigger: bounds the memory and
+/// time of a call whatever width is asked for.
+pub const MAX_TRIGGER_WIDTH_PX: u32 = 4096;
+
 pub struct SignTrigger {
     ocr: OcrEngine,
     known_places: Vec<String>,
@@ -109,22 +113,39 @@ impl SignTrigger {
         frame: &RgbImage,
         max_width_px: u32,
     ) -> Result<TriggerDecision, OnnxError> {
-        let (w, h) = frame.dimensions();
-        if w <= max_width_px.max(1) {
+        if frame.width() <= max_width_px.max(1) {
             return self.decide(frame);
         }
-        let scale = w as f32 / max_width_px.max(1) as f32;
-        let small_h = ((h as f32 / scale).round() as u32).max(1);
-        let small = image::imageops::resize(
-            frame,
-            max_width_px.max(1),
-            small_h,
-            image::imageops::FilterType::Triangle,
-        );
-        let mut decision = self.decide(&small)?;
+        self.decide_at_width(frame, max_width_px)
+    }
+
+    /// [`SignTrigger::decide`] on the frame scaled (down or up) to `width_px` wide, with
+    /// the lines' corners given back in the frame's own pixels. Scaled up, a small board
+    /// a coarse camera sees from a few metres has lines thick enough for the detector
+    /// (a robot standing still to read can afford it). Call [`SignTrigger::reset`] when
+    /// switching scales: remembered regions are in the scaled frame's pixels.
+    pub fn decide_at_width(
+        &mut self,
+        frame: &RgbImage,
+        width_px: u32,
+    ) -> Result<TriggerDecision, OnnxError> {
+        let (w, h) = frame.dimensions();
+        let width_px = width_px.clamp(1, MAX_TRIGGER_WIDTH_PX);
+        if w == width_px || w == 0 || h == 0 {
+            return self.decide(frame);
+        }
+        let scale = w as f32 / width_px as f32;
+        let scaled_h = ((h as f32 / scale).round() as u32).clamp(1, MAX_TRIGGER_WIDTH_PX);
+        let filter = if width_px < w {
+            image::imageops::FilterType::Triangle
+        } else {
+            image::imageops::FilterType::CatmullRom
+        };
+        let scaled = image::imageops::resize(frame, width_px, scaled_h, filter);
+        let mut decision = self.decide(&scaled)?;
         let (sx, sy) = (
-            w as f32 / small.width() as f32,
-            h as f32 / small.height() as f32,
+            w as f32 / scaled.width() as f32,
+            h as f32 / scaled.height() as f32,
         );
         for line in &mut decision.lines {
             for corner in &mut line.quad_px {

@@ -12,11 +12,20 @@ use std::time::{Duration, Instant};
 /// The trigger runs on frames scaled down to this width while the robot drives (its
 /// cost bounded whatever the camera); boards are cropped for reading from the full frame.
 const TRIGGER_MAX_WIDTH_PX: u32 = 640;
-/// At a reading viewpoint (the robot stands still) the trigger runs on frames up to this
-/// wide: a board 2-3 m away is a few hundred pixels of a 1280 px frame, and scaled to
-/// 640 px its text lines are too thin for the text detector, so the board the robot came
-/// to read went undetected and an oblique view from the way there was read instead.
-const READING_TRIGGER_MAX_WIDTH_PX: u32 = 1600;
+/// At a reading viewpoint (the robot stands still) the trigger runs on frames scaled to
+/// this width, up or down: a board 2.5-3.4 m away is 150-320 px wide in a 640 or 1280
+/// px frame, and at 640 px its text lines are too thin for the text detector, so the
+/// board the robot came to read went undetected and an oblique view from the way there
+/// was read instead.
+const READING_TRIGGER_WIDTH_PX: u32 = 1280;
+
+/// How the trigger sees a frame: scaled down to at most a width while driving, scaled to
+/// a width at a reading viewpoint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum TriggerScale {
+    AtMost(u32),
+    Exactly(u32),
+}
 
 /// A board at most this tall (plane fit), whole in the frame, with one line of text, no
 /// arrow in it and no other legible line stacked on it, is a door plate: it names where
@@ -163,10 +172,10 @@ pub(super) struct PlateSeen {
 }
 
 impl RosWorld {
-    /// Runs the trigger (on the frame scaled to at most `trigger_width_px`), detection,
+    /// Runs the trigger (on the frame scaled as `scale` says), detection,
     /// plane fits and the tracker on the newest frame, if it is newer than the last one
     /// processed.
-    pub(super) fn process_newest_frame(&mut self, trigger_width_px: u32) {
+    pub(super) fn process_newest_frame(&mut self, scale: TriggerScale) {
         self.drain_inputs();
         let Some(image) = self.latest_image.as_ref() else {
             return;
@@ -196,7 +205,11 @@ impl RosWorld {
         self.stats.frames_processed += 1;
         let age_ms = (crate::ros::msgs::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
         self.frame_age_ms.push(age_ms);
-        let decision = match self.trigger.decide_at_most(&rgb, trigger_width_px) {
+        let decided = match scale {
+            TriggerScale::AtMost(px) => self.trigger.decide_at_most(&rgb, px),
+            TriggerScale::Exactly(px) => self.trigger.decide_at_width(&rgb, px),
+        };
+        let decision = match decided {
             Ok(d) => d,
             Err(e) => {
                 tracing::warn!("trigger: {e}");
@@ -352,7 +365,7 @@ impl RosWorld {
     /// each text once). A plate is read on the way to it: standing under it, the camera
     /// no longer sees it.
     pub(super) fn place_plates(&mut self) -> Vec<String> {
-        self.process_newest_frame(TRIGGER_MAX_WIDTH_PX);
+        self.process_newest_frame(TriggerScale::AtMost(TRIGGER_MAX_WIDTH_PX));
         let Some(here) = self.odometry else {
             return Vec::new();
         };
@@ -373,7 +386,7 @@ impl RosWorld {
     }
 
     pub(super) fn sightings_now(&mut self) -> Vec<SignSighting> {
-        self.process_newest_frame(TRIGGER_MAX_WIDTH_PX);
+        self.process_newest_frame(TriggerScale::AtMost(TRIGGER_MAX_WIDTH_PX));
         let fresh = self
             .processed
             .as_ref()
@@ -398,13 +411,16 @@ impl RosWorld {
                 "board {track_id} is a door plate (a plate was seen where it hangs)"
             )));
         }
+        // The trigger remembers regions in the pixels of the scale it ran at: it starts
+        // afresh at the reading scale, and again when it goes back to driving.
+        self.trigger.reset();
         let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
         let mut why_not = "no camera frame came from the viewpoint".to_string();
         let mut frames_tried = 0u32;
         let crop = loop {
             let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
-            self.process_newest_frame(READING_TRIGGER_MAX_WIDTH_PX);
+            self.process_newest_frame(TriggerScale::Exactly(READING_TRIGGER_WIDTH_PX));
             if let Some(frame) = self.processed.as_ref() {
                 let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
                 if fresh {
@@ -434,12 +450,14 @@ impl RosWorld {
                     self.stats.reads_from_best_view += 1;
                     break crop;
                 }
+                self.trigger.reset();
                 return Err(ReadError::NoCrop(format!(
                     "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
                 )));
             }
             std::thread::sleep(Duration::from_millis(10));
         };
+        self.trigger.reset();
         self.stats.crops += 1;
         tracing::debug!(
             "board {track_id}: crop {} x {} px, robot at {:?}, board tracked at {:?}",
