@@ -472,6 +472,14 @@ rm -f "$OUT" "$PEER"
 #[test]
 fn a_mission_over_dds_from_an_unknown_start_reads_its_signs_offline_and_arrives() {
     let _one = one_at_a_time();
+    // An rclpy peer (Fast DDS) listens as the mission runs: signs, goals, events, /scan.
+    let peer = rclpy_available();
+    let listen = if peer {
+        r#""$PEER_PYTHON" tests/ros_peer/peer.py listen --seconds 230 > "$D/peer.json" &
+echo $! > "$D/peer.pid""#
+    } else {
+        ""
+    };
     let mut missed = Vec::new();
     for try_number in 1..=2 {
         let Some(m) = dds_mission(
@@ -481,11 +489,27 @@ fn a_mission_over_dds_from_an_unknown_start_reads_its_signs_offline_and_arrives(
             "offline",
             45,
             "--camera-width-px 1280 --camera-height-px 960 --camera-every 3",
-            "",
+            listen,
             200,
         ) else {
             return;
         };
+        if peer {
+            let heard = m
+                .peer
+                .as_ref()
+                .unwrap_or_else(|| panic!("no peer summary\n{}", m.log));
+            // It decodes the robot's scan with its own sensor_msgs/LaserScan, and hears
+            // the mission's goals (odometry frame), its sign readings and its events.
+            assert!(heard["scans"].as_u64().unwrap() >= 10, "{heard}");
+            assert_eq!(heard["scan_rays"], 720, "{heard}");
+            assert_eq!(heard["scan_frame"], "base_scan", "{heard}");
+            assert!(heard["goals"].as_u64().unwrap() >= 1, "{heard}");
+            assert_eq!(heard["goal_frames"], serde_json::json!(["odom"]), "{heard}");
+            assert!(!heard["sign_ids"].as_array().unwrap().is_empty(), "{heard}");
+            let kinds = heard["event_kinds"].as_array().unwrap();
+            assert!(kinds.iter().any(|k| k == "sign_read"), "{heard}");
+        }
         assert_eq!(m.report["perception"], "ros+offline");
         assert_eq!(m.report["start_unknown"], true, "{}", m.report);
         assert!(m.report["vlm"].is_null(), "{}", m.report);
@@ -512,6 +536,8 @@ struct DdsMission {
     robot: serde_json::Value,
     /// The robot's state file as it was when a test restarted the robot (if it did).
     state_at_restart: String,
+    /// What an rclpy peer started by `middle` heard (`peer.py listen`'s summary), if one ran.
+    peer: Option<serde_json::Value>,
     log: String,
 }
 
@@ -574,6 +600,11 @@ echo $! > "$D/robot.pid"
 M=$!
 {middle}
 wait $M || echo "mission exit $?"
+# A peer started by `middle` stops a second after the mission's last event.
+if [ -s "$D/peer.pid" ]; then
+  for i in $(seq 100); do kill -0 $(cat "$D/peer.pid") 2>/dev/null || break; sleep 0.1; done
+  kill $(cat "$D/peer.pid") 2>/dev/null || true
+fi
 kill -TERM $(cat "$D/robot.pid")
 wait $(cat "$D/robot.pid") 2>/dev/null || true
 # The replay server would outlive the namespace's shell and hold its output open.
@@ -599,10 +630,15 @@ sleep 0.5
         serde_json::from_str(&read("report.json")).unwrap_or_else(|e| panic!("{e}\n{log}"));
     let robot: serde_json::Value =
         serde_json::from_str(read("robot.json").trim()).unwrap_or_else(|e| panic!("{e}\n{log}"));
+    let peer = read("peer.json")
+        .lines()
+        .last()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("peer: {e}: {l}\n{log}")));
     Some(DdsMission {
         report,
         robot,
         state_at_restart: read("state_at_restart.json"),
+        peer,
         log,
     })
 }

@@ -32,10 +32,12 @@ mod boards;
 mod inputs;
 mod motion;
 mod publishing;
+mod tracker;
 
-pub use boards::{BoardTracker, PLATE_MAX_HEIGHT_M};
+pub use boards::PLATE_MAX_HEIGHT_M;
 pub use inputs::depth_image;
 pub use motion::servo_twist;
+pub use tracker::BoardTracker;
 
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
