@@ -415,36 +415,21 @@ impl RosWorld {
 
 /// Draws a box's outline (two pixels wide, magenta) on a frame.
 fn outline(rgb: &mut image::RgbImage, bbox: [f32; 4]) {
-    let (w, h) = rgb.dimensions();
-    if w == 0 || h == 0 {
-        return;
-    }
-    let clamp = |v: f32, max: u32| (v.max(0.0) as u32).min(max - 1);
-    let [x1, y1, x2, y2] = [
-        clamp(bbox[0], w),
-        clamp(bbox[1], h),
-        clamp(bbox[2], w),
-        clamp(bbox[3], h),
-    ];
     let magenta = image::Rgb([255, 0, 255]);
-    for x in x1..=x2 {
-        for y in [
-            y1,
-            y1.saturating_add(1).min(y2),
-            y2.saturating_sub(1).max(y1),
-            y2,
-        ] {
-            rgb.put_pixel(x, y, magenta);
-        }
-    }
-    for y in y1..=y2 {
-        for x in [
-            x1,
-            x1.saturating_add(1).min(x2),
-            x2.saturating_sub(1).max(x1),
-            x2,
-        ] {
-            rgb.put_pixel(x, y, magenta);
+    // Clamped to the frame first: the drawing walks every pixel of each edge.
+    let (frame_w, frame_h) = (rgb.width() as f32, rgb.height() as f32);
+    let [x1, y1, x2, y2] = [
+        bbox[0].clamp(0.0, frame_w),
+        bbox[1].clamp(0.0, frame_h),
+        bbox[2].clamp(0.0, frame_w),
+        bbox[3].clamp(0.0, frame_h),
+    ];
+    for inset in [0.0f32, 1.0] {
+        let (x, y) = (x1 + inset, y1 + inset);
+        let (w, h) = (x2 - x1 - 2.0 * inset, y2 - y1 - 2.0 * inset);
+        if w >= 1.0 && h >= 1.0 {
+            let rect = imageproc::rect::Rect::at(x as i32, y as i32).of_size(w as u32, h as u32);
+            imageproc::drawing::draw_hollow_rect_mut(rgb, rect, magenta);
         }
     }
 }
@@ -538,6 +523,29 @@ fn whole_board_box(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_outline_marks_the_box_edges_and_survives_any_box() {
+        let mut rgb = image::RgbImage::new(40, 30);
+        outline(&mut rgb, [5.0, 5.0, 20.0, 15.0]);
+        let magenta = image::Rgb([255, 0, 255]);
+        assert_eq!(*rgb.get_pixel(5, 10), magenta);
+        assert_eq!(*rgb.get_pixel(6, 10), magenta, "two pixels wide");
+        assert_eq!(
+            *rgb.get_pixel(12, 10),
+            image::Rgb([0, 0, 0]),
+            "inside left alone"
+        );
+        for bbox in [
+            [-10.0, -10.0, 100.0, 100.0],
+            [30.0, 20.0, 31.0, 21.0],
+            [f32::NAN, 0.0, 5.0, 5.0],
+            [0.0, 0.0, f32::INFINITY, 5.0],
+            [10.0, 10.0, 5.0, 5.0],
+        ] {
+            outline(&mut rgb, bbox);
+        }
+    }
 
     fn line(x1: f32, y1: f32, x2: f32, y2: f32, text: &str) -> crate::perception::ocr::TextLine {
         crate::perception::ocr::TextLine {
