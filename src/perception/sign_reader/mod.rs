@@ -72,9 +72,9 @@ const STRONG_PICTOGRAM_IOU: f32 = 0.72;
 pub const MAX_CROP_SIDE_PX: u32 = 1600;
 
 /// The long side a crop shorter than [`UPSCALE_BELOW_PX`] is scaled up to before it is
-/// read (at most [`MAX_UPSCALE`] times). On 200 generated signs scaled to 300 px (as a
-/// 1280 px camera sees a board from its viewpoint 2.7 m away), signs fully right went
-/// from 63.5% to 71.0% and direction accuracy from 86% to 93%.
+/// read (at most [`MAX_UPSCALE`] times). On 500 generated signs of a held-out seed shrunk
+/// to 300 px (as a 1280 px camera sees a board from its viewpoint 2.7 m away), signs
+/// fully right went from 58.0% to 71.6% and direction accuracy from 85.9% to 94.8%.
 pub const MIN_CROP_SIDE_PX: u32 = 600;
 /// Crops at least this long are read as they are (a small scaling gains nothing).
 const UPSCALE_BELOW_PX: u32 = 480;

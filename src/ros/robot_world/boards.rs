@@ -1,6 +1,7 @@
 //! Boards and door plates from the camera: the trigger, boards grown from its text
-//! lines, plane fits on the matching depth frame, the board tracker, crops for the
-//! parser, and door plates (small one-line boards) read by the same OCR.
+//! lines, plane fits on the matching depth frame, ids from the board tracker
+//! (`tracker`), crops for the parser, and door plates (small one-line boards) read by
+//! the same OCR.
 
 use super::tracker::BoardTracker;
 use super::RosWorld;
@@ -20,12 +21,12 @@ const TRIGGER_MAX_WIDTH_PX: u32 = 640;
 /// was read instead.
 const READING_TRIGGER_WIDTH_PX: u32 = 1280;
 
-/// How the trigger sees a frame: scaled down to at most a width while driving, scaled to
-/// a width at a reading viewpoint.
+/// How the trigger sees a frame: scaled down to at most [`TRIGGER_MAX_WIDTH_PX`] while
+/// the robot drives, scaled to [`READING_TRIGGER_WIDTH_PX`] at a reading viewpoint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) enum TriggerScale {
-    AtMost(u32),
-    Exactly(u32),
+    Driving,
+    Reading,
 }
 
 /// A board at most this tall (plane fit), whole in the frame, with one line of text, no
@@ -102,8 +103,8 @@ impl RosWorld {
         let age_ms = (crate::ros::msgs::wall_stamp().as_secs_f64() - stamp_s) * 1e3;
         self.frame_age_ms.push(age_ms);
         let decided = match scale {
-            TriggerScale::AtMost(px) => self.trigger.decide_at_most(&rgb, px),
-            TriggerScale::Exactly(px) => self.trigger.decide_at_width(&rgb, px),
+            TriggerScale::Driving => self.trigger.decide_at_most(&rgb, TRIGGER_MAX_WIDTH_PX),
+            TriggerScale::Reading => self.trigger.decide_at_width(&rgb, READING_TRIGGER_WIDTH_PX),
         };
         let decision = match decided {
             Ok(d) => d,
@@ -261,7 +262,7 @@ impl RosWorld {
     /// each text once). A plate is read on the way to it: standing under it, the camera
     /// no longer sees it.
     pub(super) fn place_plates(&mut self) -> Vec<String> {
-        self.process_newest_frame(TriggerScale::AtMost(TRIGGER_MAX_WIDTH_PX));
+        self.process_newest_frame(TriggerScale::Driving);
         let Some(here) = self.odometry else {
             return Vec::new();
         };
@@ -282,7 +283,7 @@ impl RosWorld {
     }
 
     pub(super) fn sightings_now(&mut self) -> Vec<SignSighting> {
-        self.process_newest_frame(TriggerScale::AtMost(TRIGGER_MAX_WIDTH_PX));
+        self.process_newest_frame(TriggerScale::Driving);
         let fresh = self
             .processed
             .as_ref()
@@ -310,50 +311,9 @@ impl RosWorld {
         // The trigger remembers regions in the pixels of the scale it ran at: it starts
         // afresh at the reading scale, and again when it goes back to driving.
         self.trigger.reset();
-        let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
-        let waiting = Instant::now();
-        let mut why_not = "no camera frame came from the viewpoint".to_string();
-        let mut frames_tried = 0u32;
-        let crop = loop {
-            let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
-            self.process_newest_frame(TriggerScale::Exactly(READING_TRIGGER_WIDTH_PX));
-            if let Some(frame) = self.processed.as_ref() {
-                let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
-                if fresh {
-                    frames_tried += 1;
-                    match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
-                        Ok([x1, y1, x2, y2]) => {
-                            break image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1)
-                                .to_image()
-                        }
-                        Err(reason) => why_not = reason,
-                    }
-                }
-            }
-            if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
-                self.viewpoint_missed(track_id, &why_not);
-                // The robot stands where it should see the board and does not (a plane
-                // estimated from afar put the viewpoint off, the board is out of the
-                // frame): the best whole view of it on the way there is read instead.
-                if let Some((crop, age)) = self.best_views.get(track_id, Instant::now()) {
-                    tracing::info!(
-                        "board {track_id}: {why_not}; reading its best view on the way there \
-                         ({} px wide, {:.0} s old)",
-                        crop.width(),
-                        age.as_secs_f64()
-                    );
-                    let crop = crop.clone();
-                    self.stats.reads_from_best_view += 1;
-                    break crop;
-                }
-                self.trigger.reset();
-                return Err(ReadError::NoCrop(format!(
-                    "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
-                )));
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        };
+        let crop = self.crop_from_viewpoint(track_id, wanted_at);
         self.trigger.reset();
+        let crop = crop?;
         self.stats.crops += 1;
         tracing::debug!(
             "board {track_id}: crop {} x {} px, robot at {:?}, board tracked at {:?}",
@@ -373,12 +333,68 @@ impl RosWorld {
         self.publish_reading(&reading);
         Ok(reading)
     }
-}
 
-impl RosWorld {
-    /// With `--crops`, keeps the last frame taken from a viewpoint that did not show the
-    /// board whole (`viewpoint_NNN_signK.png`, the detected boards outlined), so a user
-    /// can see what the robot saw there; the log says where the robot stood.
+    /// A crop of board `track_id` from frames taken at its viewpoint (the trigger at the
+    /// reading scale): the first frame that shows the whole board, or after
+    /// [`VIEWPOINT_WAIT_S`] the best whole view of it on the way there.
+    fn crop_from_viewpoint(
+        &mut self,
+        track_id: i64,
+        wanted_at: Option<[f64; 3]>,
+    ) -> Result<image::RgbImage, ReadError> {
+        let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
+        let waiting = Instant::now();
+        let mut why_not = "no camera frame came from the viewpoint".to_string();
+        let mut frames_tried = 0u32;
+        loop {
+            let seen_before = self.processed.as_ref().map(|p| p.stamp_s);
+            self.process_newest_frame(TriggerScale::Reading);
+            if let Some(frame) = self.processed.as_ref() {
+                let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
+                if fresh {
+                    frames_tried += 1;
+                    match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
+                        Ok([x1, y1, x2, y2]) => {
+                            return Ok(image::imageops::crop_imm(
+                                &frame.rgb,
+                                x1,
+                                y1,
+                                x2 - x1,
+                                y2 - y1,
+                            )
+                            .to_image());
+                        }
+                        Err(reason) => why_not = reason,
+                    }
+                }
+            }
+            if waiting.elapsed() > Duration::from_secs(VIEWPOINT_WAIT_S) {
+                self.viewpoint_missed(track_id, &why_not);
+                // The robot stands where it should see the board and does not (a plane
+                // estimated from afar put the viewpoint off, the board is out of the
+                // frame): the best whole view of it on the way there is read instead.
+                if let Some((crop, age)) = self.best_views.get(track_id, Instant::now()) {
+                    tracing::info!(
+                        "board {track_id}: {why_not}; reading its best view on the way there \
+                         ({} px wide, {:.0} s old)",
+                        crop.width(),
+                        age.as_secs_f64()
+                    );
+                    let crop = crop.clone();
+                    self.stats.reads_from_best_view += 1;
+                    return Ok(crop);
+                }
+                return Err(ReadError::NoCrop(format!(
+                    "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"
+                )));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Counts a viewpoint that did not show its board whole and logs where the robot
+    /// stood; with `--crops`, keeps the last frame taken there (`viewpoint_NNN_signK.png`,
+    /// the detected boards outlined), so a user can see what the robot saw.
     fn viewpoint_missed(&mut self, track_id: i64, why_not: &str) {
         let Some(frame) = self.processed.as_ref() else {
             return;
