@@ -221,6 +221,31 @@ def complete_signage(m, names, symbols, per_sign=5):
                    symbols=[n for n in listed if n in symbols])
 
 
+AREA_CATEGORIES = {"building", "wing", "area", "exit", "entrance", "lift", "elevator", "stairs",
+                   "escalator", "taxi", "lobby", "car_park", "parking", "platform"}
+
+
+def area_name_boards(m):
+    """A "you are here" board at every area (a wing, an entrance, a lift lobby): its name,
+    locational, facing each way in. Areas carry no door plate, so this board is how a
+    robot without a floor plan confirms it has arrived (docs/FORMATS.md section 2)."""
+    neighbours = {}
+    for _, a, b, _ in m.edges:
+        if m.nodes[a]["level"] == m.nodes[b]["level"]:
+            neighbours.setdefault(a, set()).add(b)
+            neighbours.setdefault(b, set()).add(a)
+    # Where a junction board already faces that way in, it is the area's board (it lists
+    # the area as here, or the real sign it copies does not): none is added in front of it.
+    have = {(meta.get("_junction"), meta.get("_from")) for _, _, _, meta in m.signs}
+    for nid in sorted(m.nodes):
+        v = m.nodes[nid]
+        if not v["name"] or v["meta"].get("category") not in AREA_CATEGORIES:
+            continue
+        for came_from in sorted(neighbours.get(nid, ())):
+            if (nid, came_from) not in have:
+                m.sign(nid, came_from, names=[v["name"]], offset=1.0)
+
+
 def hospital(boards, readings):
     m = Map("hospital", "A general hospital with three towers (Ng Teng Fong-like). Boards at the main "
             "junctions copy real signs of the sign-understanding dataset.")
@@ -439,6 +464,7 @@ def main():
     os.makedirs("maps", exist_ok=True)
     for build in (hospital, mall, campus):
         m = build(boards, readings)
+        area_name_boards(m)
         path = os.path.join("maps", f"{m.name}.geojson")
         with open(path, "w") as f:
             json.dump(m.geojson(), f, indent=1)

@@ -99,6 +99,7 @@ pub fn run_episodes(
             fault: None,
             read_every_board: false,
             opening_errors: OpeningErrorRates::default(),
+            plates: crate::sim::plates::PlateModel::default(),
         },
         &|| {},
     )
@@ -120,6 +121,8 @@ pub struct EpisodeSetup<'a> {
     /// Opening error rates instead of the noisy sensors' defaults (`noisy` only: the
     /// laser's misses and false ways come from the geometry).
     pub opening_errors: OpeningErrorRates,
+    /// Which doors carry plates (`sim::plates`).
+    pub plates: crate::sim::plates::PlateModel,
 }
 
 /// Opening error rates for a robustness study (`bench --opening-miss/--opening-spurious`):
@@ -181,6 +184,7 @@ pub fn run_episodes_costed(
         fault,
         read_every_board,
         opening_errors,
+        plates,
     } = *setup;
     // `rendered+PARSER`: camera frames rendered and the real chain run on them, the crops
     // read by PARSER (offline: no network).
@@ -200,7 +204,10 @@ pub fn run_episodes_costed(
             let mut perception_model = perception_by_name(parser)?;
             perception_model.know_places(&plan.place_names());
             let heading = default_heading_rad(plan, e.start_node);
-            let mut sim_config = SimConfig::default();
+            let mut sim_config = SimConfig {
+                plates,
+                ..SimConfig::default()
+            };
             sensors.apply(&mut sim_config);
             if let Some(miss) = opening_errors.miss {
                 sim_config.sensors.opening_miss = miss;

@@ -190,6 +190,7 @@ proptest::proptest! {
                 fault: None,
                 read_every_board: false,
                 opening_errors: Default::default(),
+                plates: signnav::sim::plates::PlateModel::default(),
             },
             &|| {},
         )
@@ -230,6 +231,7 @@ fn boards_the_plan_contradicts_are_reported_as_suspect() {
                 fault: None,
                 read_every_board: false,
                 opening_errors: Default::default(),
+                plates: signnav::sim::plates::PlateModel::default(),
             },
             &|| {},
         )
@@ -338,6 +340,7 @@ fn every_signage_fault_is_survived_without_a_false_arrival() {
                 fault: None,
                 read_every_board: false,
                 opening_errors: Default::default(),
+                plates: signnav::sim::plates::PlateModel::default(),
             },
             &|| {},
         )

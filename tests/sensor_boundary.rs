@@ -25,15 +25,44 @@ struct ScrambledHandles<W: World> {
     inner: W,
     salt: u64,
     to_inner: BTreeMap<u64, u64>,
+    /// Scramble the board tracker's ids too (and back in `ReadSign`).
+    tracks: bool,
+    track_to_inner: BTreeMap<i64, i64>,
+    /// What the inner world was asked, in order (the decisions, in its own handles).
+    inner_requests: Vec<String>,
+    /// The reasons of every blocked or aborted motion the world answered.
+    motion_reasons: Vec<String>,
 }
 
 impl<W: World> ScrambledHandles<W> {
+    fn new(inner: W, salt: u64, tracks: bool) -> Self {
+        ScrambledHandles {
+            inner,
+            salt,
+            to_inner: BTreeMap::new(),
+            tracks,
+            track_to_inner: BTreeMap::new(),
+            inner_requests: Vec::new(),
+            motion_reasons: Vec::new(),
+        }
+    }
+
     fn outer(&mut self, h: u64) -> u64 {
         let o = h
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(self.salt)
             .rotate_left(17);
         self.to_inner.insert(o, h);
+        o
+    }
+
+    fn outer_track(&mut self, id: i64) -> i64 {
+        if !self.tracks {
+            return id;
+        }
+        let o = ((id as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9) ^ self.salt) >> 2;
+        let o = o as i64 + 1;
+        self.track_to_inner.insert(o, id);
         o
     }
 }
@@ -51,9 +80,30 @@ impl<W: World> World for ScrambledHandles<W> {
                 },
                 dt_s: *dt_s,
             },
+            WorldRequest::ReadSign { track_id } if self.tracks => WorldRequest::ReadSign {
+                track_id: self.track_to_inner.get(track_id).copied().unwrap_or(-1),
+            },
             other => other.clone(),
         };
+        if !matches!(request, WorldRequest::GroundTruth) {
+            self.inner_requests
+                .push(serde_json::to_string(&request).unwrap());
+        }
         let mut response = self.inner.handle(&request);
+        match &mut response {
+            WorldResponse::Motion {
+                status:
+                    signnav::world::MotionStatus::Blocked { reason }
+                    | signnav::world::MotionStatus::Aborted { reason },
+            } => self.motion_reasons.push(reason.clone()),
+            WorldResponse::Sightings { signs } => {
+                for s in signs.iter_mut() {
+                    s.track_id = self.outer_track(s.track_id);
+                }
+            }
+            WorldResponse::Reading { result: Ok(r) } => r.track_id = self.outer_track(r.track_id),
+            _ => {}
+        }
         if let WorldResponse::Localized {
             openings, location, ..
         } = &mut response
@@ -69,6 +119,10 @@ impl<W: World> World for ScrambledHandles<W> {
     }
 }
 
+/// What a scrambled run leaves to check: the inner world's requests and the reasons of
+/// its blocked motions.
+type Scrambled = (Vec<String>, Vec<String>);
+
 fn mission_report(
     plan: &Arc<FloorPlan>,
     goal: &str,
@@ -76,6 +130,18 @@ fn mission_report(
     salt: Option<u64>,
     record: bool,
 ) -> (MissionReport, Vec<String>) {
+    let (report, lines, _) = scrambled_mission(plan, goal, seed, salt, false, record);
+    (report, lines)
+}
+
+fn scrambled_mission(
+    plan: &Arc<FloorPlan>,
+    goal: &str,
+    seed: u64,
+    salt: Option<u64>,
+    tracks: bool,
+    record: bool,
+) -> (MissionReport, Vec<String>, Scrambled) {
     let goal_place = resolve_goal(plan, goal).unwrap();
     let start = default_start(plan, goal_place).unwrap();
     let heading = default_heading_rad(plan, start);
@@ -93,28 +159,30 @@ fn mission_report(
     config.seed = seed;
     config.record = record;
     let tree = default_tree();
-    let outcome = match salt {
-        None => Mission::new(Arc::clone(plan), world, config)
+    let (outcome, scrambled) = match salt {
+        None => (
+            Mission::new(Arc::clone(plan), world, config)
+                .unwrap()
+                .run(&tree),
+            (Vec::new(), Vec::new()),
+        ),
+        Some(salt) => {
+            let (outcome, world) = Mission::new(
+                Arc::clone(plan),
+                ScrambledHandles::new(world, salt, tracks),
+                config,
+            )
             .unwrap()
-            .run(&tree),
-        Some(salt) => Mission::new(
-            Arc::clone(plan),
-            ScrambledHandles {
-                inner: world,
-                salt,
-                to_inner: BTreeMap::new(),
-            },
-            config,
-        )
-        .unwrap()
-        .run(&tree),
+            .run_returning_world(&tree);
+            (outcome, (world.inner_requests, world.motion_reasons))
+        }
     };
     let lines = outcome
         .recording
         .iter()
         .map(|c| serde_json::to_string(&c.response).unwrap())
         .collect();
-    (outcome.report, lines)
+    (outcome.report, lines, scrambled)
 }
 
 /// Event details name opening bearings, never handles, so scrambled handles must leave
@@ -135,6 +203,34 @@ fn scrambled_opening_handles_change_no_decision() {
                     serde_json::to_string(&plain).unwrap(),
                     serde_json::to_string(&scrambled).unwrap(),
                     "{map} seed {seed} salt {salt}"
+                );
+            }
+        }
+    }
+}
+
+/// The board tracker's ids are opaque too: scrambling them (and the opening handles)
+/// leaves every request the world receives, in its own handles and ids, the same, so no
+/// decision read meaning into them. And no blocked or aborted motion's reason repeats a
+/// handle (a reason reaches the report's events).
+#[test]
+fn scrambled_tracker_ids_change_no_request_and_reasons_carry_no_handle() {
+    for (map, goal) in [("hospital", "Tower B"), ("mall", "Cinema")] {
+        let plan = plan(map);
+        for seed in [4u64, 21] {
+            let (_, _, (plain, _)) = scrambled_mission(&plan, goal, seed, Some(0), false, false);
+            let (report, _, (scrambled, reasons)) =
+                scrambled_mission(&plan, goal, seed, Some(0x5EED), true, false);
+            assert!(report.signs_read > 0, "{map} seed {seed}: no board read");
+            assert_eq!(plain.len(), scrambled.len(), "{map} seed {seed}");
+            assert!(plain == scrambled, "{map} seed {seed}: the requests differ");
+            for reason in &reasons {
+                let after = reason.split("opening ").skip(1);
+                assert!(
+                    after
+                        .into_iter()
+                        .all(|rest| !rest.starts_with(|c: char| c.is_ascii_digit())),
+                    "a motion reason names a handle: {reason}"
                 );
             }
         }
@@ -177,11 +273,71 @@ fn runs_with_drifting_sensors_are_byte_identical_per_seed() {
         serde_json::to_string(&b).unwrap()
     );
     assert_eq!(ra, rb);
-    // And drift is on: odometry and truth part ways.
-    let (c, _) = mission_report(&plan, "Cinema", 10, None, false);
-    assert_ne!(
-        serde_json::to_string(&a).unwrap(),
-        serde_json::to_string(&c).unwrap()
+}
+
+/// Drift is on by default: driven along a corridor, the odometry's displacement parts
+/// from the world's truth by more than rounding, and by the amount the noise model gives
+/// (a few percent of the distance), not by an arbitrary jump.
+#[test]
+fn default_odometry_drifts_from_the_worlds_truth() {
+    let plan = plan("mall");
+    let mut sim = SimConfig::default();
+    Sensors::Noisy.apply(&mut sim);
+    let start = 0;
+    let heading = default_heading_rad(&plan, start);
+    let mut world = SimWorld::new(
+        Arc::clone(&plan),
+        sim,
+        start,
+        heading,
+        7,
+        perception_by_name("noisy").unwrap(),
+    );
+    let odometry = |w: &mut SimWorld| match w.handle(&WorldRequest::Localize) {
+        WorldResponse::Localized {
+            odometry, openings, ..
+        } => (odometry, openings),
+        other => panic!("{other:?}"),
+    };
+    let (odo0, _) = odometry(&mut world);
+    let truth0 = world.pose();
+    let mut worst_gap_share: f64 = 0.0;
+    let mut driven_m = 0.0;
+    for _leg in 0..6 {
+        let (_, openings) = odometry(&mut world);
+        let Some(o) = openings.first() else { break };
+        let command = MotionCommand::TakeOpening {
+            opening: o.handle,
+            expect_m: None,
+        };
+        for _ in 0..2000 {
+            match world.handle(&WorldRequest::Drive {
+                command: command.clone(),
+                dt_s: 0.1,
+            }) {
+                WorldResponse::Motion {
+                    status: signnav::world::MotionStatus::Running,
+                } => {}
+                _ => break,
+            }
+        }
+        let (odo, _) = odometry(&mut world);
+        let truth = world.pose();
+        let odo_m = (odo.x_m - odo0.x_m).hypot(odo.y_m - odo0.y_m);
+        let true_m = (truth.x_m - truth0.x_m).hypot(truth.y_m - truth0.y_m);
+        driven_m = true_m;
+        if true_m > 5.0 {
+            worst_gap_share = worst_gap_share.max((odo_m - true_m).abs() / true_m);
+        }
+    }
+    assert!(driven_m > 5.0, "the robot did not get anywhere");
+    assert!(
+        worst_gap_share > 1e-4,
+        "odometry followed the truth exactly (gap share {worst_gap_share})"
+    );
+    assert!(
+        worst_gap_share < 0.2,
+        "odometry parted from the truth by {worst_gap_share} of the distance"
     );
 }
 

@@ -64,7 +64,8 @@ struct ScriptedWorld {
     last_done_tick: usize,
     violations: Vec<String>,
     /// Whether the last door-plate answer put the robot at the goal: arrival may only be
-    /// declared on the world's word.
+    /// declared on the world's word, or where the robot truly stands at the goal's node
+    /// (a sure belief arrives there after a look round, as at a wing with no plate).
     plates_said_goal: bool,
 }
 
@@ -242,6 +243,8 @@ impl World for ScriptedWorld {
                         self.location = Scripted::Node(self.node);
                         MotionStatus::Done { used_s: 0.05 }
                     }
+                    // A look round: the turn ends where it started.
+                    MotionCommand::Turn { .. } => MotionStatus::Done { used_s: 0.05 },
                 };
                 self.active = matches!(status, MotionStatus::Running).then(|| command.clone());
                 WorldResponse::Motion { status }
@@ -291,6 +294,8 @@ struct Run {
     log: Vec<TickLogEntry>,
     violations: Vec<String>,
     plates_said_goal: bool,
+    /// The robot ended on the goal's node.
+    truly_at_goal: bool,
 }
 
 fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) -> Run {
@@ -320,6 +325,7 @@ fn run(plan: &Arc<FloorPlan>, tree: &Behavior<Action>, script: &[TickScript]) ->
         log: outcome.tick_log,
         violations: world.violations,
         plates_said_goal: world.plates_said_goal,
+        truly_at_goal: world.node == world.goal_node,
     }
 }
 
@@ -381,7 +387,7 @@ proptest! {
             // The world's last answer about where the robot is must have been the goal.
             // (Indexing the script by the report's tick count was off by one when the
             // arrival came in the same tick as another action finishing.)
-            prop_assert!(a.plates_said_goal, "success away from the goal");
+            prop_assert!(a.plates_said_goal || a.truly_at_goal, "success away from the goal");
             prop_assert_eq!(a.report.stop_reason.as_str(), "arrived");
         }
         // Same script, same trace.
@@ -436,8 +442,14 @@ fn default_tree_preempts_motion_for_a_sign_and_halts_it() {
             at_goal: false,
         })
         .collect();
+    // While the robot drives its first corridor (a sure belief arrives at the goal's
+    // node after a look round a few ticks later); the servo takes its time, so the tick
+    // that sees the board does not come back to FollowGoal.
+    script[4].sign_visible = true;
     script[5].sign_visible = true;
-    script[6].sign_visible = true;
+    for tick in &mut script[4..8] {
+        tick.servo_arrives = false;
+    }
     let r = run(&plan, &tree, &script);
     assert!(r.violations.is_empty(), "{:?}", r.violations);
     let trace: Vec<String> = r

@@ -120,6 +120,117 @@ pub struct BenchArgs {
     /// default 0.03).
     #[arg(long, value_parser = super::shared_args::share)]
     pub opening_spurious: Option<f64>,
+    /// Which doors carry plates: `rooms` (the default: rooms' doors, some plates missing,
+    /// stale or foreign; no plate for a wing, an area, an entrance or a lift), `all`
+    /// (every place, none missing) or `off`.
+    #[arg(long, value_enum, default_value_t = signnav::sim::plates::PlateModel::Rooms)]
+    pub plates: signnav::sim::plates::PlateModel,
+    /// Leave out the `no-boards` row (`signs` on the same episodes with every board
+    /// taken down) and the boards' worth it gives.
+    #[arg(long)]
+    pub no_boards_worth: bool,
+}
+
+/// One row kind of the table: a strategy on the building as signed, or `signs` with every
+/// board taken down (`no-boards`), whose difference is what the boards are worth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Arm {
+    strategy: Strategy,
+    boards: bool,
+}
+
+impl Arm {
+    fn name(self) -> &'static str {
+        if self.boards {
+            self.strategy.name()
+        } else {
+            NO_BOARDS
+        }
+    }
+}
+
+/// The row label of `signs` run with every board taken down.
+const NO_BOARDS: &str = "no-boards";
+
+/// The strategies compared, each on the building as signed, and `signs` once more with
+/// no boards right after it (unless `--no-boards-worth`).
+fn arms(strategies: &[Strategy], worth: bool) -> Vec<Arm> {
+    let mut arms = Vec::new();
+    for &strategy in strategies {
+        arms.push(Arm {
+            strategy,
+            boards: true,
+        });
+        if worth && strategy == Strategy::Signs {
+            arms.push(Arm {
+                strategy,
+                boards: false,
+            });
+        }
+    }
+    arms
+}
+
+/// What the boards are worth on one map (or row) and sensor model: `signs` with the
+/// boards minus `signs` with none, on the same episodes.
+#[derive(Clone, Debug, serde::Serialize)]
+struct BoardsWorth {
+    map: String,
+    sensors: String,
+    spl_with: f64,
+    spl_without: f64,
+    spl_worth: f64,
+    success_with: f64,
+    success_without: f64,
+    success_worth: f64,
+    boards_read_per_mission: f64,
+}
+
+/// The boards' worth for every (map, sensors) that has both rows, printed after the table.
+fn boards_worth(summaries: &[BenchSummary]) -> Vec<BoardsWorth> {
+    let mut out = Vec::new();
+    for with in summaries
+        .iter()
+        .filter(|s| s.strategy == Strategy::Signs.name())
+    {
+        let Some(without) = summaries
+            .iter()
+            .find(|s| s.strategy == NO_BOARDS && s.map == with.map && s.sensors == with.sensors)
+        else {
+            continue;
+        };
+        let r3 = |v: f64| (v * 1000.0).round() / 1000.0;
+        out.push(BoardsWorth {
+            map: with.map.clone(),
+            sensors: with.sensors.clone(),
+            spl_with: r3(with.mean_spl),
+            spl_without: r3(without.mean_spl),
+            spl_worth: r3(with.mean_spl - without.mean_spl),
+            success_with: r3(with.success_rate),
+            success_without: r3(without.success_rate),
+            success_worth: r3(with.success_rate - without.success_rate),
+            boards_read_per_mission: (with.mean_signs_read * 100.0).round() / 100.0,
+        });
+    }
+    if !out.is_empty() {
+        println!();
+        println!("boards' worth (signs with the boards minus signs with none, same episodes):");
+        for w in &out {
+            println!(
+                "  {:<18} {:<7} SPL {:.3} - {:.3} = {:+.3}   success {:.3} - {:.3} = {:+.3}   {:.2} boards read a mission",
+                w.map,
+                w.sensors,
+                w.spl_with,
+                w.spl_without,
+                w.spl_worth,
+                w.success_with,
+                w.success_without,
+                w.success_worth,
+                w.boards_read_per_mission
+            );
+        }
+    }
+    out
 }
 
 impl BenchArgs {
@@ -245,20 +356,24 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     print_header();
-    let runs = files.len() * strategies.len() * sensor_choices.len();
+    let arms = arms(&strategies, !args.no_boards_worth);
+    let runs = files.len() * arms.len() * sensor_choices.len();
     let mut run_index = 0;
     for file in &files {
-        let plan = Arc::new(load_with_faults(file, &faults, args.seed)?);
-        let episodes = sample_episodes(&plan, args.episodes, args.seed);
-        for (&strategy, &sensors) in strategies
+        let signed = Arc::new(load_with_faults(file, &faults, args.seed)?);
+        let bare = Arc::new(signed.without_signs());
+        let episodes = sample_episodes(&signed, args.episodes, args.seed);
+        for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
+            let strategy = arm.strategy;
+            let plan = if arm.boards { &signed } else { &bare };
             run_index += 1;
             let label = format!(
                 "{} / {} / {} sensors",
                 plan.name,
-                strategy.name(),
+                arm.name(),
                 sensors.name()
             );
             // A bar on a terminal; indicatif draws nothing when stderr is not one.
@@ -275,7 +390,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             });
             let started = Instant::now();
             let runs = run_episodes_costed(
-                &plan,
+                plan,
                 &tree,
                 &EpisodeSetup {
                     episodes: &episodes,
@@ -286,6 +401,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     fault: args.fault,
                     read_every_board: args.read_every_board,
                     opening_errors: args.opening_errors(),
+                    plates: args.plates,
                 },
                 &|| {
                     if let Some(bar) = &bar {
@@ -300,7 +416,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             let wall = started.elapsed().as_secs_f64();
             let costs: Vec<EpisodeCost> = runs.iter().map(|r| r.cost).collect();
             let reports: Vec<MissionReport> = runs.into_iter().map(|r| r.report).collect();
-            let s = with_costs(
+            let mut s = with_costs(
                 summarize(
                     &plan.name,
                     strategy,
@@ -310,6 +426,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 ),
                 &costs,
             );
+            s.strategy = arm.name().to_string();
             print_row(&s, wall);
             if !quiet {
                 report_failures(
@@ -326,6 +443,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             summaries.push(s);
         }
     }
+    let worth = boards_worth(&summaries);
     #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
         signnav::render::bench_plot::plot_bench(&summaries, plot)
@@ -335,7 +453,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         write_output(
             out,
             &serde_json::to_string_pretty(
-                &serde_json::json!({"summaries": summaries, "runs": all}),
+                &serde_json::json!({"summaries": summaries, "boards_worth": worth, "runs": all}),
             )?,
         )?;
     }
@@ -418,7 +536,7 @@ fn report_failures(
 
 fn print_header() {
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
+        "{:<18} {:<9} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
         "map",
         "strategy",
         "sensors",
@@ -442,7 +560,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
     println!(
-        "{:<18} {:<8} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
+        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
         s.map,
         s.strategy,
         s.sensors,
@@ -522,6 +640,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
     }
     let (tree, strategies, sensor_choices) = choices(args)?;
+    let arms = arms(&strategies, !args.no_boards_worth);
     let faults = args.faults.faults()?;
     let started = Instant::now();
     let progress = (!quiet).then(|| {
@@ -540,17 +659,20 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         let options = signnav::floorplan::generate::GenerateOptions::mixed(building_seed);
         let json = signnav::floorplan::generate::generate(&options)
             .with_context(|| format!("generating building {building_seed}"))?;
-        let plan = Arc::new(
+        let signed = Arc::new(
             plan_with_faults(json, "generated", &faults, building_seed)
                 .with_context(|| format!("loading generated building {building_seed}"))?,
         );
-        let episodes = sample_episodes(&plan, args.per_building, building_seed);
-        for (&strategy, &sensors) in strategies
+        let bare = Arc::new(signed.without_signs());
+        let episodes = sample_episodes(&signed, args.per_building, building_seed);
+        for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
+            let strategy = arm.strategy;
+            let plan = if arm.boards { &signed } else { &bare };
             let episode_runs = run_episodes_costed(
-                &plan,
+                plan,
                 &tree,
                 &EpisodeSetup {
                     episodes: &episodes,
@@ -561,6 +683,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     fault: args.fault,
                     read_every_board: args.read_every_board,
                     opening_errors: args.opening_errors(),
+                    plates: args.plates,
                 },
                 &|| {},
             )
@@ -572,7 +695,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     size: size_class(options.junctions),
                     sign_density: options.sign_density,
                     density: density_class(options.sign_density),
-                    strategy: strategy.name().to_string(),
+                    strategy: arm.name().to_string(),
                     sensors: sensors.name().to_string(),
                     failure: signnav::bench::classify_failure(&run.report),
                     report: run.report,
@@ -591,12 +714,12 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     let wall_s = started.elapsed().as_secs_f64();
     print_header();
     let mut summaries = Vec::new();
-    for &strategy in &strategies {
+    for &arm in &arms {
         for &sensors in &sensor_choices {
             for row in GENERATED_ROWS {
                 let members: Vec<&GeneratedRun> = runs
                     .iter()
-                    .filter(|r| r.strategy == strategy.name() && r.sensors == sensors.name())
+                    .filter(|r| r.strategy == arm.name() && r.sensors == sensors.name())
                     .filter(|r| row == "generated" || r.size == row || r.density == row)
                     .collect();
                 if members.is_empty() {
@@ -605,18 +728,21 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                 let reports: Vec<MissionReport> =
                     members.iter().map(|r| r.report.clone()).collect();
                 let costs: Vec<EpisodeCost> = members.iter().map(|r| r.cost).collect();
-                let s = with_costs(
-                    summarize(row, strategy, args.perception.name(), sensors, &reports),
+                let mut s = with_costs(
+                    summarize(row, arm.strategy, args.perception.name(), sensors, &reports),
                     &costs,
                 );
+                s.strategy = arm.name().to_string();
                 print_row(&s, if row == "generated" { wall_s } else { f64::NAN });
                 summaries.push(s);
             }
         }
     }
+    let worth = boards_worth(&summaries);
     println!();
     println!("failures by class (strategy, sensors: class count, one episode to rerun):");
-    for &strategy in &strategies {
+    for &arm in &arms {
+        let strategy = arm.strategy;
         for &sensors in &sensor_choices {
             let mut by_class: std::collections::BTreeMap<
                 signnav::bench::FailureClass,
@@ -624,24 +750,29 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             > = Default::default();
             for r in runs
                 .iter()
-                .filter(|r| r.strategy == strategy.name() && r.sensors == sensors.name())
+                .filter(|r| r.strategy == arm.name() && r.sensors == sensors.name())
             {
                 if let Some(class) = r.failure {
                     by_class.entry(class).or_default().push(r);
                 }
             }
             if by_class.is_empty() {
-                println!("  {} {}: none", strategy.name(), sensors.name());
+                println!("  {} {}: none", arm.name(), sensors.name());
             }
             for (class, list) in by_class {
                 let r = list[0];
                 println!(
-                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
-                    strategy.name(),
+                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson{} && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
+                    arm.name(),
                     sensors.name(),
                     class.name(),
                     list.len(),
                     r.building_seed,
+                    if arm.boards {
+                        ""
+                    } else {
+                        " && signnav map perturb b.geojson --out b.geojson --remove-signs 1"
+                    },
                     r.report.goal,
                     r.report.start_node,
                     r.report.seed,
@@ -660,7 +791,9 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
     if let Some(out) = &args.out {
         write_output(
             out,
-            &serde_json::to_string(&serde_json::json!({"summaries": summaries, "runs": runs}))?,
+            &serde_json::to_string(
+                &serde_json::json!({"summaries": summaries, "boards_worth": worth, "runs": runs}),
+            )?,
         )?;
     }
     Ok(Outcome::Success)

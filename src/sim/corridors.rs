@@ -255,6 +255,28 @@ impl CorridorSpace {
             .is_some_and(|s| s.strips_at([x_m, y_m]).next().is_some())
     }
 
+    /// Whether the straight line from `from` to `to` on `level` stays in the corridors
+    /// and crosses no drawn wall, up to `slack_m` short of `to` (a plate on a corridor's
+    /// wall sits where the free space ends).
+    pub fn clear_line(&self, level: i64, from: [f64; 2], to: [f64; 2], slack_m: f64) -> bool {
+        let Some(space) = self.levels.get(&level) else {
+            return false;
+        };
+        let length = (to[0] - from[0]).hypot(to[1] - from[1]);
+        if !length.is_finite() || length <= slack_m {
+            return length.is_finite();
+        }
+        let dir = [(to[0] - from[0]) / length, (to[1] - from[1]) / length];
+        let reach = length - slack_m.max(0.0);
+        let free = space.free_run_m(from, dir, reach);
+        let walled = space
+            .walls
+            .iter()
+            .filter_map(|[p, q]| crate::geometry::ray_segment(from[0], from[1], dir, *p, *q))
+            .any(|hit| hit < reach);
+        free >= reach && !walled
+    }
+
     /// A scan from `(x_m, y_m)` on `level` facing `heading_rad`: `rays` rays over the full
     /// circle starting straight behind (the layout of `perception::scan::ray_cast_scan`),
     /// each the distance to the end of the free space or to a drawn wall, whichever is

@@ -5,6 +5,15 @@
 
 use super::*;
 
+/// A corridor going on within this of the robot's heading past a junction is "straight
+/// on": where there is one, a missed junction is driven through.
+const STRAIGHT_ON_DEG: f64 = 25.0;
+/// The robot stops at a junction it expects this far short of where it expects it.
+const EXPECTED_JUNCTION_SLACK_M: f64 = 1.0;
+
+/// How fast the robot turns on the spot (a quarter turn a second).
+const TURN_RATE_RADPS: f64 = std::f64::consts::FRAC_PI_2;
+
 impl SimWorld {
     /// Moves the true pose to `(x, y)` and the odometry by the same motion, with drift.
     pub(super) fn move_to(&mut self, x_m: f64, y_m: f64, heading_rad: f64, level: i64) {
@@ -32,7 +41,7 @@ impl SimWorld {
     pub(super) fn drive(&mut self, command: &MotionCommand, dt_s: f64) -> MotionStatus {
         let reach_m = self.config.speed_mps * dt_s.max(0.0);
         match *command {
-            MotionCommand::TakeOpening { opening, .. } => {
+            MotionCommand::TakeOpening { opening, expect_m } => {
                 let edge = match self.handles.resolve(&self.on_graph, opening) {
                     Ok(edge) => edge,
                     Err(refused) => {
@@ -44,24 +53,25 @@ impl SimWorld {
                 let plan = Arc::clone(&self.plan);
                 let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {
                     return MotionStatus::Blocked {
-                        reason: format!("opening {opening} is not walkable"),
+                        reason: "that opening is not walkable".into(),
                     };
                 };
                 if self.close_corridor_if_due(edge) {
                     return MotionStatus::Blocked {
-                        reason: format!(
-                            "the corridor through opening {opening} is closed (a fire door)"
-                        ),
+                        reason: "the corridor through that opening is closed (a fire door)".into(),
                     };
                 }
                 if self.config.blocked_edges.contains(&edge) {
                     return MotionStatus::Blocked {
-                        reason: format!("the corridor through opening {opening} is blocked"),
+                        reason: "the corridor through that opening is blocked".into(),
                     };
                 }
                 let along = match self.on_graph {
                     PlanPosition::Edge { along_m, .. } => along_m,
-                    _ => 0.0,
+                    _ => {
+                        self.corridor_run_m = 0.0;
+                        0.0
+                    }
                 };
                 // Time and distance run on the edge's travel (its cost where that is more
                 // than its length), so a lift with a cost but no length takes time, and
@@ -86,6 +96,20 @@ impl SimWorld {
                 // mission ending part-way along an edge counts the part it drove.
                 self.travelled_m += (new_along - along) * (1.0 - geometric / length).max(0.0);
                 if new_along >= length {
+                    let run_m = self.corridor_run_m + length;
+                    if let Some(next) = self.unnoticed_continuation(edge, end, run_m, expect_m) {
+                        // The robot's sensors did not notice this junction: it drives on
+                        // along the corridor, on the same handle.
+                        self.corridor_run_m = run_m;
+                        self.junctions_passed += 1;
+                        self.on_graph = PlanPosition::Edge {
+                            edge: next,
+                            along_m: 0.0,
+                        };
+                        self.handles.walk(opening, next);
+                        return MotionStatus::Running;
+                    }
+                    self.corridor_run_m = 0.0;
                     self.on_graph = PlanPosition::Node(end);
                     self.handles.moved_on();
                     MotionStatus::Done {
@@ -122,6 +146,27 @@ impl SimWorld {
                 self.handles.moved_on();
                 self.straight_line(target_x, target_y, Some(heading_rad - rot), reach_m)
             }
+            MotionCommand::Turn { heading_rad } => {
+                if !heading_rad.is_finite() {
+                    return MotionStatus::Blocked {
+                        reason: "the target heading is not finite".into(),
+                    };
+                }
+                // The heading is in the odometry frame: turn until odometry says so.
+                let error = wrap_rad(heading_rad - self.odometry.heading_rad);
+                let step = TURN_RATE_RADPS * dt_s.max(0.0);
+                let (x, y, level) = (self.pose.x_m, self.pose.y_m, self.pose.level);
+                if error.abs() <= step {
+                    self.move_to(x, y, wrap_rad(self.pose.heading_rad + error), level);
+                    MotionStatus::Done {
+                        used_s: error.abs() / TURN_RATE_RADPS,
+                    }
+                } else {
+                    let turn = step.copysign(error);
+                    self.move_to(x, y, wrap_rad(self.pose.heading_rad + turn), level);
+                    MotionStatus::Running
+                }
+            }
             MotionCommand::RejoinNearest => {
                 if let PlanPosition::Node(_) = self.on_graph {
                     return MotionStatus::Done { used_s: 0.0 };
@@ -147,6 +192,45 @@ impl SimWorld {
                 status
             }
         }
+    }
+
+    /// The corridor's straight continuation past `end` when the robot's sensors miss the
+    /// junction there (`SensorNoise::junction_miss`), having driven `run_m` since the last
+    /// junction it noticed. A junction is always noticed where the core expects one
+    /// (`expect_m`: the robot stops where its belief says the next junction is), where a
+    /// door is (a place's node), and where no corridor goes straight on (a wall ahead).
+    fn unnoticed_continuation(
+        &mut self,
+        edge: usize,
+        end: usize,
+        run_m: f64,
+        expect_m: Option<f64>,
+    ) -> Option<usize> {
+        let miss = self.config.sensors.junction_miss;
+        if miss <= 0.0
+            || expect_m.is_some_and(|m| run_m >= m - EXPECTED_JUNCTION_SLACK_M)
+            || self.door_nodes.contains(&end)
+        {
+            return None;
+        }
+        let plan = Arc::clone(&self.plan);
+        let back = plan.edge_start(edge);
+        let heading_deg = self.pose.heading_rad.to_degrees();
+        let straight: Vec<usize> = plan
+            .outgoing_walkable(end)
+            .into_iter()
+            .filter(|&e| plan.edge_end(e) != back)
+            .filter(|&e| plan.nodes[plan.edge_end(e)].level == plan.nodes[end].level)
+            .filter(|&e| !self.config.blocked_edges.contains(&e))
+            .filter(|&e| {
+                plan.edge_bearing_deg(e)
+                    .is_some_and(|b| bearing_difference_deg(b, heading_deg) <= STRAIGHT_ON_DEG)
+            })
+            .collect();
+        let [next] = straight[..] else {
+            return None;
+        };
+        (self.rng.random::<f64>() < miss).then_some(next)
     }
 
     fn straight_line(

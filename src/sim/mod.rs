@@ -12,6 +12,7 @@ mod driving;
 pub mod faults;
 pub mod on_plan;
 pub mod perception;
+pub mod plates;
 #[cfg(feature = "onnx")]
 pub mod rendered;
 #[cfg(not(feature = "onnx"))]
@@ -53,8 +54,9 @@ pub struct SimConfig {
     /// Where the openings at a junction come from: the noise model over the plan's edges,
     /// or a laser scan ray-cast in the plan's corridors and read by `perception::scan`.
     pub openings_from: OpeningSource,
-    /// Plates (door signs) are read from this close.
-    pub plate_radius_m: f64,
+    /// Which doors carry plates (`sim::plates`); a camera reads them in its view, within
+    /// a range their text height sets.
+    pub plates: plates::PlateModel,
     /// Depth-based plane estimates: centroid and normal noise (1 sigma).
     pub plane_noise_m: f64,
     pub plane_noise_deg: f64,
@@ -79,7 +81,7 @@ impl Default for SimConfig {
             odometry_noise: Some(OdometryNoise::DEFAULT),
             sensors: SensorNoise::DEFAULT,
             openings_from: OpeningSource::Model,
-            plate_radius_m: 1.0,
+            plates: plates::PlateModel::Rooms,
             plane_noise_m: 0.02,
             plane_noise_deg: 1.0,
             blocked_edges: Vec::new(),
@@ -115,6 +117,17 @@ pub struct SimWorld {
     /// Signs bucketed by level and a grid of `sign_range_m` cells, so a camera frame only
     /// looks at the boards around the robot.
     sign_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>>,
+    /// The building's door plates (`sim::plates`) and their grid of [`PLATE_CELL_M`] cells.
+    door_plates: Vec<crate::floorplan::SignFeature>,
+    /// Route nodes that are a place's door: a junction there is always noticed.
+    door_nodes: std::collections::BTreeSet<usize>,
+    /// Driven since the last junction the robot noticed, along the edges it drove through.
+    corridor_run_m: f64,
+    /// Junctions the robot's sensors did not notice and drove through.
+    junctions_passed: u64,
+    /// Lines on each board (by sign id): how large its text is for the trigger.
+    sign_lines: std::collections::BTreeMap<i64, usize>,
+    plate_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>>,
     /// Route nodes around where the robot left the graph: a detour rejoins among them,
     /// as a robot can only drive back through the space it came from.
     rejoin_candidates: Vec<usize>,
@@ -129,6 +142,12 @@ pub struct SimWorld {
     /// Mission time (every tick, driving or not): when faults strike and end.
     world_time_s: f64,
 }
+
+/// Grid cell of the plate index: larger than any plate's legible range, so the 3 x 3
+/// cells round the robot hold every plate it could read.
+const PLATE_CELL_M: f64 = 5.0;
+/// A plate hangs on a corridor's wall: the line of sight may end this short of it.
+const PLATE_WALL_SLACK_M: f64 = 0.15;
 
 fn grid_cell(x_m: f64, y_m: f64, cell_m: f64) -> (i64, i64) {
     ((x_m / cell_m).floor() as i64, (y_m / cell_m).floor() as i64)
@@ -167,7 +186,26 @@ impl SimWorld {
             let (cx, cy) = grid_cell(s.x_m, s.y_m, cell);
             sign_grid.entry((s.level, cx, cy)).or_default().push(i);
         }
+        let door_plates = plates::door_plates(&plan, config.plates);
+        let mut plate_grid: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>> =
+            std::collections::BTreeMap::new();
+        for (i, p) in door_plates.iter().enumerate() {
+            let (cx, cy) = grid_cell(p.x_m, p.y_m, PLATE_CELL_M);
+            plate_grid.entry((p.level, cx, cy)).or_default().push(i);
+        }
+        let sign_lines = plan.signs.iter().map(|s| (s.id, s.cues.len())).collect();
+        let door_nodes = plan
+            .places
+            .iter()
+            .flat_map(|p| p.access_nodes.iter().copied())
+            .collect();
         SimWorld {
+            door_nodes,
+            corridor_run_m: 0.0,
+            junctions_passed: 0,
+            sign_lines,
+            door_plates,
+            plate_grid,
             fault_log: faults::FaultLog::default(),
             world_time_s: 0.0,
             rendered: None,
@@ -204,6 +242,11 @@ impl SimWorld {
     }
 
     /// What the configured fault did (for tests and benchmarks).
+    /// Junctions the robot drove through without its sensors noticing them.
+    pub fn junctions_passed(&self) -> u64 {
+        self.junctions_passed
+    }
+
     pub fn fault_log(&self) -> &faults::FaultLog {
         &self.fault_log
     }
@@ -275,12 +318,27 @@ impl SimWorld {
 
     /// Viewing geometry of a sign from the current pose, if the camera sees it.
     fn view_of(&self, sign: &crate::floorplan::SignFeature) -> Option<ViewGeometry> {
+        self.view_within(
+            sign,
+            self.config.sign_range_m,
+            self.config.max_view_angle_deg,
+        )
+    }
+
+    /// How the camera sees `sign` from the true pose: within `range_m`, in the field of
+    /// view, at most `max_view_angle_deg` off its normal, no drawn wall between.
+    fn view_within(
+        &self,
+        sign: &crate::floorplan::SignFeature,
+        range_m: f64,
+        max_view_angle_deg: f64,
+    ) -> Option<ViewGeometry> {
         if sign.level != self.pose.level {
             return None;
         }
         let (dx, dy) = (sign.x_m - self.pose.x_m, sign.y_m - self.pose.y_m);
         let distance_m = dx.hypot(dy);
-        if distance_m > self.config.sign_range_m || distance_m < 0.05 {
+        if distance_m > range_m || distance_m < 0.05 {
             return None;
         }
         let bearing = dy.atan2(dx).to_degrees();
@@ -294,7 +352,7 @@ impl SimWorld {
             return None;
         }
         let view_angle_deg = bearing_difference_deg(sign.facing_deg, bearing + 180.0);
-        if view_angle_deg > self.config.max_view_angle_deg {
+        if view_angle_deg > max_view_angle_deg {
             return None;
         }
         let from = [self.pose.x_m, self.pose.y_m];
@@ -327,9 +385,20 @@ impl SimWorld {
         }
         let mut signs = self.sightings();
         let mut now = std::collections::BTreeSet::new();
+        let mut missed = std::collections::BTreeSet::new();
         for s in &mut signs {
             let sign_id = s.track_id;
             now.insert(sign_id);
+            // The trigger may miss a board on this frame (more often a small one); the
+            // tracker keeps its id, as it keeps a board it sees on most frames.
+            let lines = self.sign_lines.get(&sign_id).copied().unwrap_or(1).max(1);
+            let line_px = self.config.intrinsics.fy_px * s.plane.height_m / lines as f64 * 0.6
+                / s.distance_m.max(0.1)
+                * s.view_angle_deg.to_radians().cos().max(0.0).sqrt();
+            let miss = sensors::trigger_miss_chance(&self.config.sensors, line_px);
+            if miss > 0.0 && self.rng.random::<f64>() < miss {
+                missed.insert(sign_id);
+            }
             let reacquired = !self.in_view.contains(&sign_id);
             let switch = reacquired
                 && self.tracks.contains_key(&sign_id)
@@ -346,8 +415,12 @@ impl SimWorld {
                 }
             };
             s.track_id = track;
+            if missed.contains(&sign_id) {
+                s.track_id = i64::MIN;
+            }
         }
         self.in_view = now;
+        signs.retain(|s| s.track_id != i64::MIN);
         signs
     }
 
@@ -452,26 +525,80 @@ impl SimWorld {
             ];
             // Facing in the odometry frame: the map facing turned as odometry is turned.
             let facing = sign.facing_deg.to_radians() + normal_error + odom_from_map.yaw_rad();
+            // Size, distance and view angle as the depth fit measures them.
+            let noise = self.config.sensors;
+            let size_error = 1.0 + gaussian(&mut self.rng) * noise.board_size_fraction;
+            let distance_error = 1.0 + gaussian(&mut self.rng) * noise.distance_fraction;
+            let angle_error_deg = gaussian(&mut self.rng) * noise.view_angle_deg;
             out.push(SignSighting {
                 track_id: sign.id,
-                distance_m: view.distance_m,
-                view_angle_deg: view.view_angle_deg,
+                distance_m: view.distance_m * distance_error.max(0.5),
+                view_angle_deg: (view.view_angle_deg + angle_error_deg).clamp(0.0, 89.0),
                 plane: SignPlane {
                     centroid_m: c,
                     normal: [facing.cos(), facing.sin(), 0.0],
-                    width_m: sign.size_m[0],
-                    height_m: sign.size_m[1],
+                    width_m: sign.size_m[0] * size_error.max(0.5),
+                    height_m: sign.size_m[1] * size_error.max(0.5),
                 },
             });
         }
         out
     }
 
-    /// Door plates as read: each legible plate may be missed or misread on this look.
+    /// Door plates as read: those the camera sees legibly now (`sim::plates`), each of
+    /// which may be missed or misread on this look.
     fn place_plates(&mut self) -> Vec<String> {
-        let legible =
-            crate::sim::on_plan::place_plates(&self.plan, &self.pose, self.config.plate_radius_m);
+        let legible = self.legible_plates();
         sensors::read_plates(legible, &self.config.sensors, &mut self.rng)
+    }
+
+    /// The text of the plates legible from the true pose: in view, in range for their
+    /// letters, not too oblique, and not behind a corridor's wall. Sorted, each once.
+    fn legible_plates(&mut self) -> Vec<String> {
+        let range_m =
+            plates::legible_range_m(plates::PLATE_TEXT_HEIGHT_M, self.config.intrinsics.fx_px);
+        let (cx, cy) = grid_cell(self.pose.x_m, self.pose.y_m, PLATE_CELL_M);
+        let mut seen: Vec<usize> = Vec::new();
+        for gx in cx - 1..=cx + 1 {
+            for gy in cy - 1..=cy + 1 {
+                let Some(cell) = self.plate_grid.get(&(self.pose.level, gx, gy)) else {
+                    continue;
+                };
+                seen.extend(cell.iter().copied().filter(|&i| {
+                    self.view_within(
+                        &self.door_plates[i],
+                        range_m,
+                        plates::MAX_PLATE_INCIDENCE_DEG,
+                    )
+                    .is_some()
+                }));
+            }
+        }
+        let from = [self.pose.x_m, self.pose.y_m];
+        let level = self.pose.level;
+        let mut names: Vec<String> = Vec::new();
+        for i in seen {
+            let to = [self.door_plates[i].x_m, self.door_plates[i].y_m];
+            if self
+                .corridor_space()
+                .clear_line(level, from, to, PLATE_WALL_SLACK_M)
+            {
+                names.push(self.door_plates[i].cues[0].place.clone());
+            }
+        }
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// The plan's corridors as walkable space (built on first use).
+    fn corridor_space(&mut self) -> Arc<corridors::CorridorSpace> {
+        Arc::clone(self.corridors.get_or_insert_with(|| {
+            Arc::new(corridors::CorridorSpace::from_plan(
+                &self.plan,
+                corridors::DEFAULT_CORRIDOR_WIDTH_M,
+            ))
+        }))
     }
 
     /// Where the robot is, as it knows it.
@@ -504,13 +631,8 @@ impl SimWorld {
 
     /// A laser scan from where the robot truly stands (see [`sensors::laser_scan`]).
     fn laser_scan(&mut self) -> Vec<f32> {
-        let space = self.corridors.get_or_insert_with(|| {
-            Arc::new(corridors::CorridorSpace::from_plan(
-                &self.plan,
-                corridors::DEFAULT_CORRIDOR_WIDTH_M,
-            ))
-        });
-        sensors::laser_scan(space, &self.pose, &mut self.rng)
+        let space = self.corridor_space();
+        sensors::laser_scan(&space, &self.pose, &mut self.rng)
     }
 }
 

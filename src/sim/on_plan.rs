@@ -8,13 +8,15 @@ use crate::geometry::Pose2;
 use crate::world::{Location, Opening};
 
 /// Why a `TakeOpening` names no edge from where the robot is (the motion is blocked).
+/// The messages do not repeat the handle: a motion's reason reaches the core's report,
+/// and handles are opaque (`tests/sensor_boundary.rs` scrambles them).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum OpeningRefused {
-    #[error("opening {opening} is no way through (a recess or a wall)")]
+    #[error("that opening is no way through (a recess or a wall)")]
     NoWayThrough { opening: u64 },
-    #[error("opening {opening} is not one seen at this junction")]
+    #[error("that opening is not one seen at this junction")]
     NotSeenHere { opening: u64 },
-    #[error("the robot is not at opening {opening}")]
+    #[error("the robot is not at that opening")]
     NotAtOpening { opening: u64 },
 }
 
@@ -239,25 +241,6 @@ fn sort_by_bearing<T>(openings: &mut [(T, Opening)]) {
                 .total_cmp(&b.bearing_deg.unwrap_or(0.0)),
         )
     });
-}
-
-/// Names of the places whose plates are legible from `pose` (map frame): an access
-/// node on its level within `radius_m`. Sorted, each once.
-pub fn place_plates(plan: &FloorPlan, pose: &Pose2, radius_m: f64) -> Vec<String> {
-    let mut names: Vec<String> = plan
-        .places
-        .iter()
-        .filter(|p| {
-            p.access_nodes.iter().any(|&n| {
-                let node = &plan.nodes[n];
-                node.level == pose.level && pose.distance_to(node.x_m, node.y_m) <= radius_m
-            })
-        })
-        .map(|p| p.name.clone())
-        .collect();
-    names.sort();
-    names.dedup();
-    names
 }
 
 /// Route nodes a servo detour may rejoin at: the nodes `around` and their

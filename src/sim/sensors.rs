@@ -40,12 +40,25 @@ pub struct SensorNoise {
     /// Chance that a junction shows a corridor that is not there (a recess, a glass
     /// wall); taking it ends blocked.
     pub opening_spurious: f64,
+    /// Chance that the robot drives through a junction without noticing it, where a
+    /// corridor goes straight on and the core expects no junction there (the laser
+    /// corridor follower found 70-78 % of junctions unhinted).
+    pub junction_miss: f64,
     /// Chance that a legible door plate is not read on one look.
     pub plate_miss: f64,
     /// Chance that a plate read is misread (one character wrong).
     pub plate_misread: f64,
     /// Chance that a board re-acquired after leaving the view gets a new tracker id.
     pub track_switch: f64,
+    /// Chance that the sign trigger misses a board in view on one frame, where its lines
+    /// are large in the image; small lines are missed more ([`trigger_miss_chance`]).
+    pub trigger_miss: f64,
+    /// A board's measured size (depth plane fit) is off by this fraction (1 sigma).
+    pub board_size_fraction: f64,
+    /// The measured view angle and distance of a board are off by this many degrees and
+    /// this fraction (1 sigma).
+    pub view_angle_deg: f64,
+    pub distance_fraction: f64,
 }
 
 impl SensorNoise {
@@ -54,9 +67,14 @@ impl SensorNoise {
         opening_bearing_deg: 0.0,
         opening_miss: 0.0,
         opening_spurious: 0.0,
+        junction_miss: 0.0,
         plate_miss: 0.0,
         plate_misread: 0.0,
         track_switch: 0.0,
+        trigger_miss: 0.0,
+        board_size_fraction: 0.0,
+        view_angle_deg: 0.0,
+        distance_fraction: 0.0,
     };
     /// The default: a laser-scan corridor detector and an OCR plate reader of the kind
     /// `ros mission` runs, with the miss rates seen on them.
@@ -64,10 +82,31 @@ impl SensorNoise {
         opening_bearing_deg: 4.0,
         opening_miss: 0.03,
         opening_spurious: 0.03,
+        junction_miss: 0.25,
         plate_miss: 0.3,
         plate_misread: 0.05,
         track_switch: 0.05,
+        trigger_miss: 0.1,
+        board_size_fraction: 0.05,
+        view_angle_deg: 3.0,
+        distance_fraction: 0.03,
     };
+}
+
+/// Lines of a board shorter than this in the image (pixels) are never triggered on; from
+/// it up to [`SURE_LINE_PX`] the trigger's miss chance falls to its base rate.
+const MIN_LINE_PX: f64 = 5.0;
+const SURE_LINE_PX: f64 = 12.0;
+
+/// The chance that the trigger misses a board on one frame: its base rate where a line of
+/// the board is at least [`SURE_LINE_PX`] high in the image, rising to certain at
+/// [`MIN_LINE_PX`] (a far or oblique board's text is too thin for the detector).
+pub fn trigger_miss_chance(noise: &SensorNoise, line_px: f64) -> f64 {
+    if noise.trigger_miss <= 0.0 {
+        return 0.0;
+    }
+    let t = ((line_px - MIN_LINE_PX) / (SURE_LINE_PX - MIN_LINE_PX)).clamp(0.0, 1.0);
+    1.0 - t * (1.0 - noise.trigger_miss)
 }
 
 /// Which sensor models a simulated run uses.

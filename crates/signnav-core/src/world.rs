@@ -58,6 +58,10 @@ pub enum MotionCommand {
     },
     /// Drive straight back to the nearest junction around where the detour began.
     RejoinNearest,
+    /// Turn on the spot to a heading (odometry frame, radians), to look round: a door
+    /// plate beside the robot is outside a forward camera's view until it turns. The
+    /// robot stays where it is (at a junction, its openings stay valid).
+    Turn { heading_rad: f64 },
 }
 
 /// A corridor leaving the junction the robot stands at, as its sensors see it.
@@ -191,6 +195,10 @@ impl MotionCommand {
                 heading_rad.to_degrees()
             ),
             MotionCommand::RejoinNearest => "drive back to the nearest junction".into(),
+            MotionCommand::Turn { heading_rad } => format!(
+                "turn on the spot to heading {:.0} deg (odometry frame)",
+                heading_rad.to_degrees()
+            ),
         }
     }
 }

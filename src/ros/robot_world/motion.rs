@@ -74,6 +74,10 @@ const CLOSED_SHORT_OF_EXPECTED_M: f64 = 3.0;
 /// fire door at the corridor's mouth; a dead end this short is a recess).
 const CLOSED_SOON_M: f64 = 4.0;
 
+/// A turn on the spot that has not ended after this long is given up (a half turn at
+/// the servo's 0.8 rad/s takes 4 s).
+const TURN_LIMIT_S: f64 = 20.0;
+
 /// Why a corridor that ended at `along_m` (by `cue`) was closed rather than at a junction,
 /// if it was: a wall standing `square` across it (`CorridorFollow::wall_square_across`)
 /// well before the junction the core expects, or right after setting off. A wall met
@@ -345,7 +349,29 @@ impl RosWorld {
                 y_m,
                 heading_rad,
             } => self.servo_to(command, x_m, y_m, heading_rad),
+            MotionCommand::Turn { heading_rad } => self.turn_to(command, heading_rad),
         }
+    }
+
+    /// A turn on the spot to an odometry-frame heading (a look round for a door plate):
+    /// where the robot is (a junction, a corridor) does not change.
+    fn turn_to(&mut self, command: &MotionCommand, heading_rad: f64) -> MotionStatus {
+        if !heading_rad.is_finite() {
+            return MotionStatus::Blocked {
+                reason: "the target heading is not finite".into(),
+            };
+        }
+        if self.active.as_ref().map(|a| &a.command) != Some(command) {
+            self.stop();
+            self.active = Some(ActiveMotion::new(command, TURN_LIMIT_S));
+        }
+        let Some(pose) = self.odometry else {
+            return MotionStatus::Running;
+        };
+        self.twist_towards(
+            [pose.x_m, pose.y_m, heading_rad],
+            "the robot did not turn to its heading in time",
+        )
     }
 
     fn take_opening(

@@ -76,6 +76,14 @@ impl FloorPlan {
     pub fn place_names(&self) -> Vec<String> {
         self.places.iter().map(|p| p.name.clone()).collect()
     }
+
+    /// The same building with every board taken down: the benchmark's measure of what the
+    /// boards are worth runs the same episodes on it.
+    pub fn without_signs(&self) -> FloorPlan {
+        let mut bare = self.clone();
+        bare.signs.clear();
+        bare
+    }
 }
 
 impl SignFeature {
@@ -123,6 +131,45 @@ pub struct Place {
     /// has walkable edges, else its portals (nodes joined to it by non-walkable edges that
     /// have walkable edges themselves), as SignLoc graphs link rooms to doors.
     pub access_nodes: Vec<usize>,
+}
+
+/// Categories of places that are areas people head for (a wing, an entrance, the lifts),
+/// not a room behind one door: they carry no door plate and are signed from afar.
+pub const AREA_CATEGORIES: [&str; 14] = [
+    "building",
+    "wing",
+    "area",
+    "exit",
+    "entrance",
+    "lift",
+    "elevator",
+    "stairs",
+    "escalator",
+    "taxi",
+    "lobby",
+    "car_park",
+    "parking",
+    "platform",
+];
+
+impl Place {
+    /// Whether the place is an area ([`AREA_CATEGORIES`]) rather than a room: an area has
+    /// no door plate; a place with no category is a room.
+    pub fn is_area(&self) -> bool {
+        self.category
+            .as_deref()
+            .is_some_and(|c| AREA_CATEGORIES.contains(&c.to_ascii_lowercase().as_str()))
+    }
+
+    /// Whether wayfinding signs it from afar (`signage`): areas, and toilets, which every
+    /// visitor may need from anywhere.
+    pub fn is_major_destination(&self) -> bool {
+        self.is_area()
+            || self
+                .category
+                .as_deref()
+                .is_some_and(|c| c.eq_ignore_ascii_case("toilet"))
+    }
 }
 
 /// Something the loader accepted but the user should know about.
@@ -222,6 +269,14 @@ impl FloorPlan {
     }
 
     /// Walkable edges leaving a node, as indices into `edges`, sorted by edge id.
+    /// The route nodes from which a walkable edge arrives at `node`, in edge order.
+    pub fn incoming_walkable_starts(&self, node: usize) -> Vec<usize> {
+        (0..self.edges.len())
+            .filter(|&e| self.edges[e].walkable && self.edge_end(e) == node)
+            .map(|e| self.edge_start(e))
+            .collect()
+    }
+
     pub fn outgoing_walkable(&self, node: usize) -> Vec<usize> {
         let mut out: Vec<usize> = self
             .graph

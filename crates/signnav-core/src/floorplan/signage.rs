@@ -1,18 +1,32 @@
-//! Placing signs on a graph that has none (`signnav map signage`): at every junction
-//! (walkable degree >= 3), one board per approach, facing the approaching walker, listing
-//! the nearest named places with the directions of their shortest paths.
+//! Placing signs on a graph that has none (`signnav map signage`, `map generate`): at
+//! every junction (walkable degree >= 3), one board per approach, facing the approaching
+//! walker, listing places with the directions of their shortest paths.
+//!
+//! What a board lists follows how wayfinding is designed: **major destinations** (areas
+//! such as wings, entrances, lifts and stairs, and toilets: [`Place::is_major_destination`])
+//! are carried on every board within `major_distance_m` of them, nearest first, so a
+//! visitor can follow them from decision point to decision point; **local places** (rooms)
+//! fill the rest of the board, nearest first, up to `places_per_sign` lines. A board
+//! keeps at least [`MIN_LOCAL_LINES`] lines for local places when there are any.
 
 use super::*;
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::geometry::{bearing_deg, wrap_deg};
 use serde_json::{json, Value};
 
+/// Lines a board keeps for local places (rooms near it) however many major destinations
+/// it could list.
+pub const MIN_LOCAL_LINES: usize = 2;
+
 #[derive(Clone, Debug)]
 pub struct SignageOptions {
-    /// Places listed per board, nearest first by walking distance.
+    /// Lines per board: major destinations first, then local places, each nearest first
+    /// by walking distance.
     pub places_per_sign: usize,
     /// Places farther than this (walking) are not listed.
     pub max_distance_m: f64,
+    /// Major destinations are listed on every board within this walking distance.
+    pub major_distance_m: f64,
     /// How far past the junction the board stands, at most.
     pub offset_m: f64,
     /// Share of the junctions that get boards (1: all), picked by a hash of the
@@ -26,6 +40,7 @@ impl Default for SignageOptions {
         SignageOptions {
             places_per_sign: 8,
             max_distance_m: 2000.0,
+            major_distance_m: 2000.0,
             offset_m: 1.5,
             junction_share: 1.0,
             salt: 0,
@@ -67,13 +82,7 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             .map(|(p, f)| (f[junction], p))
             .collect();
         by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut seen_names = std::collections::BTreeSet::new();
-        let listed: Vec<usize> = by_distance
-            .into_iter()
-            .map(|(_, p)| p)
-            .filter(|&p| seen_names.insert(normalize(&plan.places[p].name)))
-            .take(options.places_per_sign)
-            .collect();
+        let listed = board_lines(plan, &by_distance, options);
         if listed.is_empty() {
             continue;
         }
@@ -144,7 +153,111 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             });
         }
     }
+    let junction_boards: std::collections::BTreeSet<i64> =
+        signs.iter().map(|s| s.junction_id).collect();
+    signs.extend(area_name_boards(plan, options, &junction_boards));
     signs
+}
+
+/// A "you are here" board at every area ([`Place::is_area`]: a wing, an entrance, a lift
+/// lobby), facing each way in, with the area's name as a locational cue. Areas carry no
+/// door plate, so this is how a robot without a floor plan confirms it has arrived. An
+/// area at a signed junction (ids in `junction_boards`) has its boards already: they list
+/// it as here, first.
+fn area_name_boards(
+    plan: &FloorPlan,
+    options: &SignageOptions,
+    junction_boards: &std::collections::BTreeSet<i64>,
+) -> Vec<GeneratedSign> {
+    let mut boards = Vec::new();
+    for place in plan.places.iter().filter(|p| p.is_area()) {
+        for &n in &place.access_nodes {
+            let node = &plan.nodes[n];
+            if junction_boards.contains(&node.id) {
+                continue;
+            }
+            let mut approaches: Vec<usize> = plan
+                .incoming_walkable_starts(n)
+                .into_iter()
+                .filter(|&m| {
+                    let from = &plan.nodes[m];
+                    from.level == node.level
+                        && (from.x_m - node.x_m).hypot(from.y_m - node.y_m) > 0.05
+                })
+                .collect();
+            approaches.sort_by_key(|&m| plan.nodes[m].id);
+            approaches.dedup();
+            for from in approaches {
+                let f = &plan.nodes[from];
+                let facing_deg = bearing_deg(node.x_m, node.y_m, f.x_m, f.y_m);
+                let along = (node.x_m - f.x_m).hypot(node.y_m - f.y_m);
+                let offset = options.offset_m.min(0.3 * along).clamp(0.01, 1.0);
+                let h = wrap_deg(facing_deg + 180.0).to_radians();
+                boards.push(GeneratedSign {
+                    junction_id: node.id,
+                    x_m: node.x_m + offset * h.cos(),
+                    y_m: node.y_m + offset * h.sin(),
+                    level: node.level,
+                    facing_deg,
+                    cues: vec![Cue {
+                        place: place.name.clone(),
+                        label: Label::Text,
+                        dir: Directions::one(Direction::Locational),
+                    }],
+                });
+            }
+        }
+    }
+    boards
+}
+
+/// The places a board lists, in board order, from every place in reach sorted by walking
+/// distance: major destinations within `major_distance_m` first (leaving
+/// [`MIN_LOCAL_LINES`] for local places when there are any), then the nearest others.
+/// A name is listed once (the nearest place of it).
+fn board_lines(
+    plan: &FloorPlan,
+    by_distance: &[(f64, usize)],
+    options: &SignageOptions,
+) -> Vec<usize> {
+    let mut seen_names = std::collections::BTreeSet::new();
+    let unique: Vec<(f64, usize)> = by_distance
+        .iter()
+        .copied()
+        .filter(|&(_, p)| seen_names.insert(normalize(&plan.places[p].name)))
+        .collect();
+    let is_major = |&(d, p): &(f64, usize)| {
+        plan.places[p].is_major_destination() && d <= options.major_distance_m
+    };
+    let locals = unique.iter().filter(|e| !is_major(e)).count();
+    let major_room = options
+        .places_per_sign
+        .saturating_sub(MIN_LOCAL_LINES.min(locals));
+    let mut lines: Vec<usize> = unique
+        .iter()
+        .filter(|e| is_major(e))
+        .take(major_room)
+        .map(|&(_, p)| p)
+        .collect();
+    for &(_, p) in &unique {
+        if lines.len() >= options.places_per_sign {
+            break;
+        }
+        if !lines.contains(&p) {
+            lines.push(p);
+        }
+    }
+    // Board order: nearest first, as the listing was before (majors are the far lines).
+    lines.sort_by(|&a, &b| {
+        let d = |p: usize| {
+            unique
+                .iter()
+                .find(|e| e.1 == p)
+                .map_or(f64::INFINITY, |e| e.0)
+        };
+        d(a).total_cmp(&d(b)).then(a.cmp(&b))
+    });
+    lines
 }
 
 /// A number in [0, 1) from a junction id and a salt (splitmix64), to pick junctions

@@ -11,6 +11,10 @@ use crate::servo::canonical_viewpoint;
 use crate::topomap::belief::Belief;
 use crate::world::{MotionCommand, SignSighting, World, WorldRequest, WorldResponse};
 
+/// A reading of at most this many lines whose line for the goal is locational says the
+/// robot is at the goal (`mission::arrival`).
+const LOCATIONAL_ARRIVAL_MAX_LINES: usize = 2;
+
 impl<W: World> Mission<W> {
     pub(super) fn sightings(&mut self) -> Vec<SignSighting> {
         if let Some((tick, s)) = &self.sightings_cache {
@@ -271,6 +275,17 @@ impl<W: World> Mission<W> {
             &with_bearings,
         );
         self.pending_signs.push((sighting.track_id, with_bearings));
+        // A board that names the goal as here arrives (an area's name at its entrance).
+        // Only a short board counts: on a long one an arrow misread as none ("WARDS right"
+        // read "WARDS" alone) would end the mission at the wrong place.
+        if reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
+            && reading.cues.iter().any(|c| {
+                c.dir.is_locational()
+                    && self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place)
+            })
+        {
+            self.arrival.board_says_goal_is_here();
+        }
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {

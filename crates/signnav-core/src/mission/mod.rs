@@ -7,6 +7,7 @@
 //! report are submodules.
 
 mod accounting;
+mod arrival;
 mod attention;
 mod config;
 mod goal;
@@ -14,6 +15,7 @@ mod motion;
 pub(crate) mod navigator;
 pub mod report;
 
+pub use arrival::SURE_ARRIVAL;
 pub use config::{
     MissionConfig, MissionError, Strategy, DEFAULT_SKIP_BOARDS_WHEN_SURE, MAX_TICKS,
     READ_EVERY_BOARD,
@@ -21,7 +23,7 @@ pub use config::{
 pub use goal::{default_heading_rad, default_start, resolve_goal};
 
 use crate::bt::{Action, ActionExecutor, Behavior, Status, TickLogEntry, TreeRunner};
-use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
+use crate::cue::Cue;
 use crate::floorplan::FloorPlan;
 use crate::geometry::Pose2;
 use crate::servo::Viewpoint;
@@ -37,13 +39,6 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-
-/// A goal plate read where the belief is sure the robot is farther than this from the
-/// goal (in a straight line, on the same level) is taken for a misread.
-const PLATE_VETO_M: f64 = 15.0;
-
-/// Looks reading the goal's plate (since the last junction) that arrival takes.
-const GOAL_PLATE_LOOKS: u32 = 2;
 
 /// One line of a recording: a request the core made and what the world answered.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -137,11 +132,8 @@ pub struct Mission<W: World> {
     /// The robot's own memory of junctions and the ways between them.
     junctions: JunctionMemory,
     last_choice_reason: String,
-    /// The goal's plate was read where the robot stands (cleared when it moves).
-    goal_plate_read: bool,
-    /// Looks that read the goal's plate since the last junction: arrival takes two (a
-    /// single misread look, "Room 14I" for "Room 141", is not enough).
-    goal_plate_looks: u32,
+    /// Whether the robot stands at its goal: plates read, the look round (`arrival`).
+    arrival: arrival::Arrival,
     arrived: bool,
     /// How far along the corridor being taken the belief expects the next junction.
     expect_next_m: Option<f64>,
@@ -166,8 +158,6 @@ pub struct Mission<W: World> {
     /// boards try it once each instead of waiting the whole outage out again.
     reader_down_since_s: Option<f64>,
     motion_retry: Option<motion::MotionRetry>,
-    /// The junction where a goal plate was last distrusted (one event per junction).
-    plate_vetoed_at: Option<usize>,
     outage_wait_s: f64,
     /// Boards the belief found the plan disagreeing with (tracker ids): left out.
     suspect_signs: Vec<i64>,
@@ -308,8 +298,7 @@ impl<W: World> Mission<W> {
             leaving: None,
             junctions: JunctionMemory::default(),
             last_choice_reason: String::new(),
-            goal_plate_read: false,
-            goal_plate_looks: 0,
+            arrival: arrival::Arrival::default(),
             arrived: false,
             expect_next_m: None,
             topomap: TopoMap::default(),
@@ -324,7 +313,6 @@ impl<W: World> Mission<W> {
             outage: None,
             reader_down_since_s: None,
             motion_retry: None,
-            plate_vetoed_at: None,
             outage_wait_s: 0.0,
             suspect_signs: Vec::new(),
             belief_cost: BeliefCost::default(),
@@ -457,72 +445,6 @@ impl<W: World> Mission<W> {
         response
     }
 
-    /// Whether the goal's door plate is read here. A plate read stays read until the
-    /// robot moves (plates are missed on some looks: one miss after a read does not
-    /// unread it).
-    fn at_goal(&mut self) -> bool {
-        if self.goal_plate_read {
-            return true;
-        }
-        let names = match self.call(WorldRequest::PlacePlates) {
-            WorldResponse::PlacePlates { names } => names,
-            _ => return false,
-        };
-        let goal = &self.plan.places[self.goal_place];
-        let Some(plate) = names.iter().find(|n| {
-            std::iter::once(&goal.name)
-                .chain(&goal.aliases)
-                .any(|g| place_name_similarity(n, g) >= PLACE_MATCH_THRESHOLD)
-                && self.plan.find_place(n).map(|(p, _)| p) == Some(self.goal_place)
-        }) else {
-            return false;
-        };
-        // A plate can be misread ("Room 1401" as "Room 140"): where the belief is sure
-        // the robot stands far from every place of the goal's name, the reading is not
-        // enough to declare arrival on.
-        if let Some(top) = self.localized() {
-            // Straight-line distance: a plate is read across a few metres, and the way
-            // round to a door seen from here may be long.
-            let at = &self.plan.nodes[top.node];
-            let away_m = self
-                .plan
-                .namesake_access_nodes(self.goal_place)
-                .into_iter()
-                .chain(std::iter::once(self.plan.places[self.goal_place].node))
-                .map(|n| &self.plan.nodes[n])
-                .filter(|n| n.level == at.level)
-                .map(|n| (n.x_m - at.x_m).hypot(n.y_m - at.y_m))
-                .fold(f64::INFINITY, f64::min);
-            // The belief is of the last junction; on the way to the next one the robot
-            // may be as far on as the plan's expected corridor length (unknown: no veto).
-            let slack_m = match &self.active_motion {
-                None => 0.0,
-                Some((_, MotionCommand::TakeOpening { expect_m, .. })) => {
-                    expect_m.unwrap_or(f64::INFINITY)
-                }
-                Some(_) => f64::INFINITY,
-            };
-            if away_m > PLATE_VETO_M + slack_m {
-                if self.plate_vetoed_at != self.junction {
-                    self.plate_vetoed_at = self.junction;
-                    self.event(
-                        EventKind::SuspectSign,
-                        format!(
-                            "plate {plate:?} read, but the belief puts the robot at node {} \
-                             ({away_m:.0} m from the goal in a straight line, p {:.2}): not \
-                             arriving on it",
-                            top.node_id, top.probability
-                        ),
-                    );
-                }
-                return false;
-            }
-        }
-        self.goal_plate_looks += 1;
-        self.goal_plate_read = self.goal_plate_looks >= GOAL_PLATE_LOOKS;
-        self.goal_plate_read
-    }
-
     /// At most this many openings are taken from one localization (a junction has a
     /// handful; a world answering thousands is broken).
     const MAX_OPENINGS: usize = 64;
@@ -558,8 +480,9 @@ impl<W: World> Mission<W> {
     /// corridors seen here, and a sign read on the way. `came_by`: the (junction, way) of
     /// the corridor it walked here, if it did.
     fn arrive_at_junction(&mut self, moved: bool, came_by: Option<(usize, usize)>) {
-        self.goal_plate_looks = 0;
         self.localize();
+        self.arrival
+            .at_junction(self.odometry.map(|p| p.heading_rad));
         let Some(odometry) = self.odometry else {
             return;
         };

@@ -37,8 +37,10 @@ impl<W: World> Mission<W> {
             self.call(WorldRequest::Stop);
         }
         self.active_motion = Some((action, command.clone()));
-        // Driving moves the robot away from any plate it read.
-        self.goal_plate_read = false;
+        // Driving moves the robot away from any plate it read (turning on the spot does not).
+        if !matches!(command, MotionCommand::Turn { .. }) {
+            self.arrival.arrived_here = false;
+        }
         // An aborted motion is tried again only when its wait is over.
         if self
             .motion_retry
@@ -161,6 +163,10 @@ impl<W: World> Mission<W> {
                 if let Some(j) = self.junction {
                     self.anchor_guidance(j);
                 }
+            }
+            MotionCommand::Turn { .. } => {
+                self.planned = None;
+                self.arrival.turns_done += 1;
             }
             MotionCommand::DriveToPose { .. } => {}
         }

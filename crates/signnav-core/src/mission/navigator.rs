@@ -426,6 +426,10 @@ impl<W: World> Mission<W> {
 
     pub(super) fn choose_goal(&mut self, dt_s: f64) -> (Status, f64) {
         self.localize();
+        if self.arrival_due() {
+            return (Status::Running, 0.0);
+        }
+        let look = self.look_round();
         let (command, reason) = match self.location.clone() {
             Location::OffRoute => (
                 MotionCommand::RejoinNearest,
@@ -438,6 +442,10 @@ impl<W: World> Mission<W> {
                 },
                 self.last_choice_reason.clone(),
             ),
+            Location::Junction if look.is_some() => match look {
+                Some(turn) => (turn, "looking round for the goal's door plate".to_string()),
+                None => return (Status::Failure, dt_s),
+            },
             Location::Junction => match self.choose_way() {
                 Ok((i, reason, expect_m)) => {
                     self.expect_next_m = expect_m;
@@ -479,6 +487,10 @@ impl<W: World> Mission<W> {
                     }
                     MotionCommand::RejoinNearest => "the nearest junction".into(),
                     MotionCommand::DriveToPose { .. } => "a pose".into(),
+                    MotionCommand::Turn { heading_rad } => format!(
+                        "a turn on the spot to {:.0} deg (odometry frame)",
+                        heading_rad.to_degrees()
+                    ),
                 };
                 self.event(EventKind::GoalChosen, format!("{target}: {reason}"));
             }

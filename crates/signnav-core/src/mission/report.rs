@@ -32,6 +32,9 @@ pub enum EventKind {
     SuspectSign,
     /// A motion was aborted by the robot; it is tried again after a wait.
     MotionRetry,
+    /// A door plate bearing on arrival: the goal's read on the way (the robot will look
+    /// round), or none found after a look round where the belief is sure.
+    Plate,
 }
 
 impl EventKind {
@@ -53,6 +56,7 @@ impl EventKind {
             EventKind::Outage => "outage",
             EventKind::SuspectSign => "suspect_sign",
             EventKind::MotionRetry => "motion_retry",
+            EventKind::Plate => "plate",
         }
     }
 }

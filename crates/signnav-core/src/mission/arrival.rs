@@ -1,0 +1,253 @@
+//! Arrival: when the robot may say it stands at its goal, and the look round that finds
+//! out. A door plate is read only by a camera that faces it, so the robot that stops at a
+//! junction with the goal's door beside it turns to look.
+//!
+//! - The goal's plate read on two looks while the robot **stands** at a junction arrives.
+//!   A plate read while driving is a few metres off (a camera reads one from 2-4 m): it
+//!   does not arrive, it makes the robot look round at the next junction.
+//! - Where no plate can be read (a wing, a lobby, an entrance, a plate that is missing),
+//!   a sure belief ([`SURE_ARRIVAL`]) at one of the goal's access nodes arrives once the
+//!   look round is done.
+//! - A board that names the goal as here (a locational cue: "Tower B" with no arrow, at
+//!   the wing's entrance) arrives at the junction the robot stands at or returns to
+//!   after reading it, where the robot has no floor plan (`mapless`): that is how an
+//!   area is confirmed without one. With a floor plan the board is evidence for the
+//!   belief and makes the robot look round; the sure belief arrives.
+//! - A plate read where the sure belief puts the robot far from the goal is distrusted
+//!   ([`PLATE_VETO_M`]).
+
+use super::report::EventKind;
+use super::Mission;
+use crate::cue::{place_name_similarity, PLACE_MATCH_THRESHOLD};
+use crate::topomap::belief::Hypothesis;
+use crate::world::{Location, MotionCommand, World, WorldRequest, WorldResponse};
+
+/// A goal plate read where the belief is sure the robot is farther than this from the
+/// goal (in a straight line, on the same level) is taken for a misread.
+const PLATE_VETO_M: f64 = 15.0;
+
+/// Looks reading the goal's plate (standing at the junction) that arrival takes.
+const GOAL_PLATE_LOOKS: u32 = 2;
+
+/// Quarter turns of a look round: with a 90 degree camera, three turns from the arrival
+/// heading have seen every wall of the junction.
+pub(super) const LOOK_TURNS: u32 = 3;
+
+/// The belief's top hypothesis at a goal access node with this much mass (localized)
+/// makes the robot look round there (it may be at the goal's door).
+const LOOK_WHEN_BELIEF_AT_GOAL: f64 = crate::topomap::belief::LOCALIZED_THRESHOLD;
+
+/// A belief this sure, at one of the goal's access nodes, arrives without a plate once the
+/// robot has looked round.
+pub const SURE_ARRIVAL: f64 = 0.8;
+
+/// What the mission knows about arriving; reset at every junction.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Arrival {
+    /// Arrival is established (the plate twice, or the sure belief after a look).
+    pub(super) arrived_here: bool,
+    /// Looks that read the goal's plate standing at this junction.
+    looks: u32,
+    /// The goal's plate was read on the way to the next junction: look round there.
+    seen_on_the_way: bool,
+    /// Whether to look round at this junction (a plate was read on the way here).
+    look_wanted: bool,
+    /// Quarter turns of the look round done at this junction.
+    pub(super) turns_done: u32,
+    /// The odometry heading the robot arrived with (the turns are counted from it).
+    base_heading_rad: Option<f64>,
+    /// The junction where a goal plate was last distrusted (one event per junction).
+    vetoed_at: Option<usize>,
+    /// A board read here named the goal as here (locational).
+    board_says_here: bool,
+    /// ... and it holds at the junction the robot returns to after reading it.
+    board_says_next: bool,
+}
+
+impl Arrival {
+    /// The robot stands at a new junction.
+    pub(super) fn at_junction(&mut self, heading_rad: Option<f64>) {
+        self.arrived_here = false;
+        self.looks = 0;
+        self.look_wanted = std::mem::take(&mut self.seen_on_the_way);
+        self.turns_done = 0;
+        self.base_heading_rad = heading_rad;
+        self.board_says_here = std::mem::take(&mut self.board_says_next);
+    }
+
+    /// A board read now names the goal as here (a locational cue).
+    pub(super) fn board_says_goal_is_here(&mut self) {
+        self.board_says_here = true;
+        self.board_says_next = true;
+    }
+}
+
+impl<W: World> Mission<W> {
+    /// Whether the robot stands at a junction (turning on the spot counts as standing).
+    fn standing_at_junction(&self) -> bool {
+        self.location == Location::Junction
+            && self
+                .active_motion
+                .as_ref()
+                .is_none_or(|(_, c)| matches!(c, MotionCommand::Turn { .. }))
+    }
+
+    /// Whether the robot is at its goal: see the module comment. Arrival established
+    /// stays until the robot moves on.
+    pub(super) fn at_goal(&mut self) -> bool {
+        if self.arrival.arrived_here {
+            return true;
+        }
+        let names = match self.call(WorldRequest::PlacePlates) {
+            WorldResponse::PlacePlates { names } => names,
+            _ => return false,
+        };
+        let goal = &self.plan.places[self.goal_place];
+        let plate = names
+            .iter()
+            .find(|n| {
+                std::iter::once(&goal.name)
+                    .chain(&goal.aliases)
+                    .any(|g| place_name_similarity(n, g) >= PLACE_MATCH_THRESHOLD)
+                    && self.plan.find_place(n).map(|(p, _)| p) == Some(self.goal_place)
+            })
+            .cloned();
+        let standing = self.standing_at_junction();
+        if standing && self.arrival.board_says_here {
+            // Heard once: a vetoed board is not asked about again.
+            self.arrival.board_says_here = false;
+            if self.belief.is_some() {
+                // A robot with a floor plan weighs the board in its belief (a board can
+                // lie: a stale or swapped "you are here") and looks round; the sure
+                // belief arrives.
+                self.arrival.look_wanted = true;
+            } else if !self.plate_vetoed("a board naming the goal as here") {
+                self.arrival.arrived_here = true;
+                self.event(
+                    EventKind::Plate,
+                    "a board read here names the goal as here (locational): arriving".to_string(),
+                );
+                return true;
+            }
+        }
+        let Some(plate) = plate else {
+            if standing && self.arrival.turns_done >= LOOK_TURNS {
+                if let Some(top) = self.sure_at_goal() {
+                    self.arrival.arrived_here = true;
+                    self.event(
+                        EventKind::Plate,
+                        format!(
+                            "no plate of the goal here after a look round; the belief is \
+                             sure the robot is at its node {} (p {:.2})",
+                            top.node_id, top.probability
+                        ),
+                    );
+                }
+            }
+            return self.arrival.arrived_here;
+        };
+        if !standing {
+            // Read from a few metres off: the door is ahead, look round where the robot stops.
+            if !self.arrival.seen_on_the_way {
+                self.arrival.seen_on_the_way = true;
+                self.event(
+                    EventKind::Plate,
+                    format!("plate {plate:?} read on the way: looking round at the next junction"),
+                );
+            }
+            return false;
+        }
+        if self.plate_vetoed(&format!("plate {plate:?}")) {
+            return false;
+        }
+        self.arrival.looks += 1;
+        self.arrival.arrived_here = self.arrival.looks >= GOAL_PLATE_LOOKS;
+        self.arrival.arrived_here
+    }
+
+    /// A plate can be misread ("Room 1401" as "Room 140"), a board's arrow read as none:
+    /// where the belief is sure the robot stands far from every place of the goal's name,
+    /// `what` was read is not enough to declare arrival on.
+    fn plate_vetoed(&mut self, what: &str) -> bool {
+        let Some(top) = self.localized() else {
+            return false;
+        };
+        // Straight-line distance: a plate is read across a few metres, and the way round
+        // to a door seen from here may be long.
+        let at = &self.plan.nodes[top.node];
+        let away_m = self
+            .plan
+            .namesake_access_nodes(self.goal_place)
+            .into_iter()
+            .chain(std::iter::once(self.plan.places[self.goal_place].node))
+            .map(|n| &self.plan.nodes[n])
+            .filter(|n| n.level == at.level)
+            .map(|n| (n.x_m - at.x_m).hypot(n.y_m - at.y_m))
+            .fold(f64::INFINITY, f64::min);
+        if away_m <= PLATE_VETO_M {
+            return false;
+        }
+        if self.arrival.vetoed_at != self.junction {
+            self.arrival.vetoed_at = self.junction;
+            self.event(
+                EventKind::SuspectSign,
+                format!(
+                    "{what} read, but the belief puts the robot at node {} ({away_m:.0} \
+                     m from the goal in a straight line, p {:.2}): not arriving on it",
+                    top.node_id, top.probability
+                ),
+            );
+        }
+        true
+    }
+
+    /// The belief's top hypothesis when it is sure the robot stands at one of the goal's
+    /// access nodes (or a namesake's).
+    fn sure_at_goal(&self) -> Option<Hypothesis> {
+        let top = self.belief.as_ref()?.top();
+        (top.probability >= SURE_ARRIVAL
+            && self
+                .plan
+                .namesake_access_nodes(self.goal_place)
+                .contains(&top.node))
+        .then_some(top)
+    }
+
+    /// Whether the next arrival check will arrive (a board said the goal is here, or the
+    /// robot has looked round where the sure belief puts it at the goal): it waits for
+    /// that check instead of choosing a way on (the motion that brought it here ends
+    /// part-way through a tick, and the tree would drive on in the rest of it).
+    pub(super) fn arrival_due(&self) -> bool {
+        !self.arrival.arrived_here
+            && self.standing_at_junction()
+            && ((self.arrival.board_says_here && self.belief.is_none())
+                || (self.arrival.turns_done >= LOOK_TURNS && self.sure_at_goal().is_some()))
+    }
+
+    /// The next quarter turn of a look round at this junction, when one is wanted: a goal
+    /// plate was read on the way here, or the belief may put the robot at the goal.
+    pub(super) fn look_round(&self) -> Option<MotionCommand> {
+        if self.arrival.turns_done >= LOOK_TURNS || !self.standing_at_junction() {
+            return None;
+        }
+        let belief_at_goal = self.belief.as_ref().is_some_and(|b| {
+            let top = b.top();
+            top.probability >= LOOK_WHEN_BELIEF_AT_GOAL
+                && self
+                    .plan
+                    .namesake_access_nodes(self.goal_place)
+                    .contains(&top.node)
+        });
+        if !(self.arrival.look_wanted || belief_at_goal) {
+            return None;
+        }
+        let base = self
+            .arrival
+            .base_heading_rad
+            .or(self.odometry.map(|p| p.heading_rad))?;
+        let turn = std::f64::consts::FRAC_PI_2 * f64::from(self.arrival.turns_done + 1);
+        Some(MotionCommand::Turn {
+            heading_rad: crate::geometry::wrap_rad(base + turn),
+        })
+    }
+}
