@@ -285,6 +285,9 @@ pub struct BenchSummary {
     pub mean_sim_time_s: f64,
     /// Median of `localized_after_signs` over episodes that localized.
     pub localized_after_signs_median: Option<f64>,
+    /// Among episodes that localized, the share a board's update localized (the rest:
+    /// junctions, plates).
+    pub localized_by_boards_rate: Option<f64>,
     /// Episodes whose belief passed the threshold with a wrong hypothesis.
     pub wrong_localization_rate: f64,
     /// Episodes that ran out of time.
@@ -349,6 +352,14 @@ pub fn summarize(
         },
         mean_signs_read: reports.iter().map(|r| r.signs_read as f64).sum::<f64>() / n,
         mean_sim_time_s: reports.iter().map(|r| r.sim_time_s).sum::<f64>() / n,
+        localized_by_boards_rate: {
+            let by: Vec<&str> = reports
+                .iter()
+                .filter_map(|r| r.localized_by.as_deref())
+                .collect();
+            (!by.is_empty())
+                .then(|| by.iter().filter(|&&b| b == "boards").count() as f64 / by.len() as f64)
+        },
         localized_after_signs_median: median(
             reports
                 .iter()

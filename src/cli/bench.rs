@@ -536,7 +536,7 @@ fn report_failures(
 
 fn print_header() {
     println!(
-        "{:<18} {:<9} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
+        "{:<18} {:<9} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>8} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
         "map",
         "strategy",
         "sensors",
@@ -546,6 +546,7 @@ fn print_header() {
         "path/short",
         "signs",
         "loc.after",
+        "by board",
         "wrong",
         "ok<=2sig",
         "timecap",
@@ -560,7 +561,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
     println!(
-        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
+        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>8} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
         s.map,
         s.strategy,
         s.sensors,
@@ -570,6 +571,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
         s.mean_path_over_shortest,
         s.mean_signs_read,
         opt(s.localized_after_signs_median, 1),
+        opt(s.localized_by_boards_rate, 3),
         s.wrong_localization_rate,
         opt(s.correct_after_two_signs_rate, 3),
         s.time_capped_rate,

@@ -185,6 +185,7 @@ fn plate_at(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Arc;
 
     fn plan() -> FloorPlan {
         crate::floorplan::FloorPlan::load(std::path::Path::new("maps/hospital.geojson"))
@@ -227,6 +228,111 @@ mod tests {
                 p.cues[0].place
             );
         }
+    }
+
+    /// A corridor along x from (0, 0) to (20, 0): "Room 5" is a door on its line at
+    /// (10, 0), "Store" a dead-end spur up to (15, 5); optionally a wall across the spur.
+    fn rooms(wall_across_spur: bool) -> Arc<FloorPlan> {
+        let wall = if wall_across_spur {
+            r#",{"type":"Feature","properties":{"id":90,"metadata":{"kind":"wall"}},"geometry":{"type":"LineString","coordinates":[[13,4],[17,4]]}}"#
+        } else {
+            ""
+        };
+        let node = |id: i64, x: f64, y: f64, meta: &str| {
+            format!(
+                r#"{{"type":"Feature","properties":{{"id":{id}{meta}}},"geometry":{{"type":"Point","coordinates":[{x},{y}]}}}}"#
+            )
+        };
+        let edge = |id: i64, a: i64, b: i64, p: [f64; 2], q: [f64; 2]| {
+            format!(
+                r#"{{"type":"Feature","properties":{{"id":{id},"startid":{a},"endid":{b}}},"geometry":{{"type":"LineString","coordinates":[[{},{}],[{},{}]]}}}}"#,
+                p[0], p[1], q[0], q[1]
+            )
+        };
+        let room = r#","metadata":{"name":"Room 5","category":"room"}"#;
+        let store = r#","metadata":{"name":"Store","category":"room"}"#;
+        let features = [
+            node(1, 0.0, 0.0, ""),
+            node(2, 10.0, 0.0, room),
+            node(3, 15.0, 0.0, ""),
+            node(4, 20.0, 0.0, ""),
+            node(5, 15.0, 5.0, store),
+            edge(10, 1, 2, [0.0, 0.0], [10.0, 0.0]),
+            edge(11, 2, 1, [10.0, 0.0], [0.0, 0.0]),
+            edge(12, 2, 3, [10.0, 0.0], [15.0, 0.0]),
+            edge(13, 3, 2, [15.0, 0.0], [10.0, 0.0]),
+            edge(14, 3, 4, [15.0, 0.0], [20.0, 0.0]),
+            edge(15, 4, 3, [20.0, 0.0], [15.0, 0.0]),
+            edge(16, 3, 5, [15.0, 0.0], [15.0, 5.0]),
+            edge(17, 5, 3, [15.0, 5.0], [15.0, 0.0]),
+        ];
+        let text = format!(
+            r#"{{"type":"FeatureCollection","features":[{}{wall}]}}"#,
+            features.join(",")
+        );
+        Arc::new(crate::floorplan::parse_floor_plan(&text, "rooms").expect("plan"))
+    }
+
+    /// What the camera reads of the plates from `(x, y)` facing `heading_deg`, with
+    /// perfect sensors (no misses, no misreads).
+    fn read_from(plan: &Arc<FloorPlan>, x: f64, y: f64, heading_deg: f64) -> Vec<String> {
+        let mut w = crate::sim::SimWorld::new(
+            Arc::clone(plan),
+            crate::sim::SimConfig {
+                sensors: crate::sim::SensorNoise::IDEAL,
+                odometry_noise: None,
+                plates: PlateModel::All,
+                ..crate::sim::SimConfig::default()
+            },
+            0,
+            0.0,
+            1,
+            Box::new(crate::sim::perception::OraclePerception),
+        );
+        w.pose.x_m = x;
+        w.pose.y_m = y;
+        w.pose.heading_rad = heading_deg.to_radians();
+        w.place_plates()
+    }
+
+    #[test]
+    fn a_plate_is_read_only_in_view_in_range_not_oblique_and_not_through_a_wall() {
+        let plan = rooms(false);
+        let store = vec!["Store".to_string()];
+        // The store's plate closes the spur's end, facing down it (about (14.4, 5.95)).
+        assert_eq!(read_from(&plan, 15.0, 3.5, 90.0), store, "head-on, 2.5 m");
+        assert!(
+            read_from(&plan, 15.0, 0.5, 90.0).is_empty(),
+            "5.5 m: too far"
+        );
+        assert!(
+            read_from(&plan, 15.0, 3.5, -90.0).is_empty(),
+            "behind the camera"
+        );
+        assert!(
+            read_from(&plan, 15.0, 3.5, 0.0).is_empty(),
+            "outside the field of view"
+        );
+        let walled = rooms(true);
+        assert!(
+            read_from(&walled, 15.0, 3.0, 90.0).is_empty(),
+            "behind a wall"
+        );
+        // Room 5's plate is on a side wall beside its door: abeam of a robot at the
+        // door looking down the corridor, and too oblique from along the corridor.
+        let room = vec!["Room 5".to_string()];
+        assert!(
+            read_from(&plan, 10.0, 0.0, 0.0).is_empty(),
+            "abeam: out of view"
+        );
+        assert!(
+            read_from(&plan, 7.0, 0.0, 0.0).is_empty(),
+            "from along the corridor: too oblique"
+        );
+        let side_deg = [90.0, -90.0]
+            .into_iter()
+            .find(|&h| read_from(&plan, 10.0, 0.0, h) == room);
+        assert!(side_deg.is_some(), "turned to the wall, the plate is read");
     }
 
     #[test]

@@ -100,6 +100,7 @@ impl<W: World> Mission<W> {
             signs_read: self.read.len(),
             parser_calls: self.parser_calls,
             localized_after_signs: self.localized_after_signs,
+            localized_by: self.localized_by.map(str::to_string),
             localized_correctly: self.localized_correctly,
             belief: self.belief_samples,
             halted_actions: self.halted,
@@ -209,6 +210,7 @@ impl<W: World> Mission<W> {
         self.belief_samples.push(sample);
         if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
             self.localized_after_signs = Some(self.read.len());
+            self.localized_by = Some(self.localizing_cue.unwrap_or("junctions"));
             self.localized_correctly = correct;
             self.event(
                 EventKind::Localized,

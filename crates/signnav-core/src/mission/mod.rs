@@ -147,6 +147,10 @@ pub struct Mission<W: World> {
     /// first, whose evidence was then lost to the belief).
     pending_signs: Vec<PendingSign>,
     localized_after_signs: Option<usize>,
+    /// The update that last put the belief over the localization threshold (junctions,
+    /// boards, plates); reported with the first localization.
+    localizing_cue: Option<&'static str>,
+    localized_by: Option<&'static str>,
     localized_correctly: Option<bool>,
     belief_samples: Vec<report::BeliefSample>,
     belief_snapshots: Vec<BeliefSnapshot>,
@@ -306,6 +310,8 @@ impl<W: World> Mission<W> {
             last_node_odometry: None,
             pending_signs: Vec::new(),
             localized_after_signs: None,
+            localizing_cue: None,
+            localized_by: None,
             localized_correctly: None,
             belief_samples: Vec::new(),
             belief_snapshots: Vec::new(),
@@ -527,6 +533,20 @@ impl<W: World> Mission<W> {
                 .belief
                 .get_or_insert_with(|| Belief::uniform(Arc::clone(&plan))),
         };
+        // Which update first puts the top hypothesis over the threshold at this junction:
+        // the report says what localized the robot (junctions, a board, a plate).
+        let above = |b: &Belief| b.top().probability >= LOCALIZED_THRESHOLD;
+        let mut was_above = above(belief);
+        let mut by: Option<&'static str> = None;
+        let mut step = |b: &Belief, cue: &'static str, by: &mut Option<&'static str>| {
+            let now = above(b);
+            if now && !was_above {
+                *by = Some(cue);
+            } else if !now {
+                *by = None;
+            }
+            was_above = now;
+        };
         if moved {
             if let Some(last) = self.last_node_odometry {
                 belief.motion_update(
@@ -544,7 +564,9 @@ impl<W: World> Mission<W> {
             })
             .collect();
         belief.openings_update(&seen);
+        step(belief, "junctions", &mut by);
         let suspects = attention::weigh_signs(belief, std::mem::take(&mut self.pending_signs));
+        step(belief, "boards", &mut by);
         for (track_id, why) in suspects {
             self.suspect_signs.push(track_id);
             self.event(EventKind::SuspectSign, why);
@@ -553,8 +575,12 @@ impl<W: World> Mission<W> {
             if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {
                 if let Some(belief) = self.belief.as_mut() {
                     belief.plate_update(&names);
+                    step(belief, "plates", &mut by);
                 }
             }
+        }
+        if by.is_some() {
+            self.localizing_cue = by;
         }
     }
 

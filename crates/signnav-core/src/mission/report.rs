@@ -160,6 +160,11 @@ pub struct MissionReport {
     pub signs_read: usize,
     pub parser_calls: usize,
     pub localized_after_signs: Option<usize>,
+    /// What first put the belief over the threshold: `junctions` (motion and the
+    /// corridors seen), `boards` or `plates`. Signs read before localizing are not
+    /// credited with it unless a board's update did it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub localized_by: Option<String>,
     /// Whether the hypothesis that first passed the threshold was right (ground truth).
     pub localized_correctly: Option<bool>,
     /// The belief's top hypothesis after each update (strategy `signs`).

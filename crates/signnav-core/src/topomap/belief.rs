@@ -36,6 +36,13 @@ const READING_JUNK: f64 = 0.02;
 const RECOVERY: f64 = 1e-4;
 /// Mass on one (node, yaw +- 1 bin) needed to call the robot localized.
 pub const LOCALIZED_THRESHOLD: f64 = 0.7;
+
+/// A plate read from a node names a door within this many metres of it (straight line):
+/// a camera reads plates from 2-4 m.
+pub const PLATE_READ_M: f64 = 4.0;
+/// The likelihood of a plate's reading where no door of its place is near (a stale plate,
+/// a misread one, a namesake).
+pub const PLATE_ELSEWHERE: f64 = 0.1;
 /// A reading is weighed against the plan once the belief is this sure of the pose.
 pub const SUSPECT_CONFIDENCE: f64 = 0.9;
 /// Below this share of a reading's cues agreeing with the plan (over the belief's mass),
@@ -348,7 +355,10 @@ impl Belief {
         SignVerdict::Applied { agreement }
     }
 
-    /// Door plates read at the current node.
+    /// Door plates read from the current node. A camera reads a plate from a few metres
+    /// ([`PLATE_READ_M`]), so each says a door of that place is that near; a plate can be
+    /// stale or of a room of the same name elsewhere, so one that agrees with no nearby
+    /// door weighs [`PLATE_ELSEWHERE`], not nothing.
     pub fn plate_update(&mut self, names: &[String]) {
         let places: Vec<usize> = names
             .iter()
@@ -358,11 +368,15 @@ impl Belief {
             return;
         }
         for r in 0..self.route.len() {
-            let node = self.route[r];
-            let here = places
-                .iter()
-                .all(|&p| self.plan.places[p].access_nodes.contains(&node));
-            let l = if here { 1.0 } else { 0.02 };
+            let node = &self.plan.nodes[self.route[r]];
+            let here = places.iter().all(|&p| {
+                self.plan.places[p].access_nodes.iter().any(|&a| {
+                    let door = &self.plan.nodes[a];
+                    door.level == node.level
+                        && (door.x_m - node.x_m).hypot(door.y_m - node.y_m) <= PLATE_READ_M
+                })
+            });
+            let l = if here { 1.0 } else { PLATE_ELSEWHERE };
             for b in 0..YAW_BINS {
                 self.prob[r * YAW_BINS + b] *= l;
             }
