@@ -192,6 +192,35 @@ pub const DOOR_PLATE_ID_BASE: i64 = 9_000_000_000;
 pub const DOOR_PLATE_SIZE_M: [f64; 2] = [0.8, 0.22];
 pub const DOOR_PLATE_HEIGHT_M: f64 = 2.0;
 
+/// A door plate as a board: one line of text, no arrow, [`DOOR_PLATE_SIZE_M`], its centre
+/// `height_m` up at `at_m` on `level`, facing `facing_deg`.
+pub fn plate_board(
+    id: i64,
+    at_m: [f64; 2],
+    level: i64,
+    facing_deg: f64,
+    text: &str,
+    height_m: f64,
+) -> SignFeature {
+    SignFeature {
+        id,
+        x_m: at_m[0],
+        y_m: at_m[1],
+        level,
+        facing_deg,
+        cues: vec![crate::cue::Cue {
+            place: text.to_string(),
+            label: Label::Text,
+            dir: crate::cue::Directions(Vec::new()),
+        }],
+        size_m: DOOR_PLATE_SIZE_M,
+        height_m,
+        reading: None,
+        source: None,
+        occlusion: 0.0,
+    }
+}
+
 /// Door plates as a robot's camera sees them: at each access node of each place, a
 /// small one-line board with the place's name, hung across every corridor arriving there
 /// and facing whoever comes along it (0.3 m out from the node, so that the plates of one
@@ -211,23 +240,14 @@ pub fn door_plates(plan: &crate::floorplan::FloorPlan) -> Vec<SignFeature> {
                     continue;
                 }
                 let b = bearing_deg.to_radians();
-                plates.push(SignFeature {
-                    id: DOOR_PLATE_ID_BASE + plates.len() as i64,
-                    x_m: node.x_m + 0.3 * b.cos(),
-                    y_m: node.y_m + 0.3 * b.sin(),
-                    level: node.level,
-                    facing_deg: bearing_deg,
-                    cues: vec![crate::cue::Cue {
-                        place: place.name.clone(),
-                        label: Label::Text,
-                        dir: crate::cue::Directions(Vec::new()),
-                    }],
-                    size_m: DOOR_PLATE_SIZE_M,
-                    height_m: DOOR_PLATE_HEIGHT_M,
-                    reading: None,
-                    source: None,
-                    occlusion: 0.0,
-                });
+                plates.push(plate_board(
+                    DOOR_PLATE_ID_BASE + plates.len() as i64,
+                    [node.x_m + 0.3 * b.cos(), node.y_m + 0.3 * b.sin()],
+                    node.level,
+                    bearing_deg,
+                    &place.name,
+                    DOOR_PLATE_HEIGHT_M,
+                ));
             }
         }
     }

@@ -38,10 +38,11 @@ impl PlateModel {
     }
 }
 
-/// Id of the first door plate [`door_plates`] makes (clear of any floor plan's signs).
-pub const DOOR_PLATE_ID_BASE: i64 = 9_000_000_000;
-/// A door plate's size, `[width, height]` metres, and the height of its centre.
-pub const DOOR_PLATE_SIZE_M: [f64; 2] = [0.8, 0.22];
+/// Id of the first door plate [`door_plates`] makes (clear of any floor plan's signs; the
+/// plates `sim-robot` draws share the range).
+pub const DOOR_PLATE_ID_BASE: i64 = crate::board_drawing::DOOR_PLATE_ID_BASE;
+/// The height of a plate's centre (beside a door, at eye height; its size is
+/// `board_drawing::DOOR_PLATE_SIZE_M`).
 pub const DOOR_PLATE_HEIGHT_M: f64 = 1.6;
 /// Height of a plate's letters (room plates carry 50-100 mm text).
 pub const PLATE_TEXT_HEIGHT_M: f64 = 0.08;
@@ -163,23 +164,17 @@ fn plate_at(
     let d = door_deg.to_radians();
     let wall_m = DEFAULT_CORRIDOR_WIDTH_M / 2.0 - 0.05;
     let (along_x, along_y) = (-d.sin(), d.cos());
-    Some(SignFeature {
-        id: DOOR_PLATE_ID_BASE + index as i64,
-        x_m: node.x_m + wall_m * d.cos() + BESIDE_DOOR_M * along_x,
-        y_m: node.y_m + wall_m * d.sin() + BESIDE_DOOR_M * along_y,
-        level: node.level,
-        facing_deg: crate::geometry::wrap_deg(door_deg + 180.0),
-        cues: vec![crate::cue::Cue {
-            place: text,
-            label: crate::cue::Label::Text,
-            dir: crate::cue::Directions(Vec::new()),
-        }],
-        size_m: DOOR_PLATE_SIZE_M,
-        height_m: DOOR_PLATE_HEIGHT_M,
-        reading: None,
-        source: None,
-        occlusion: 0.0,
-    })
+    Some(crate::board_drawing::plate_board(
+        DOOR_PLATE_ID_BASE + index as i64,
+        [
+            node.x_m + wall_m * d.cos() + BESIDE_DOOR_M * along_x,
+            node.y_m + wall_m * d.sin() + BESIDE_DOOR_M * along_y,
+        ],
+        node.level,
+        crate::geometry::wrap_deg(door_deg + 180.0),
+        &text,
+        DOOR_PLATE_HEIGHT_M,
+    ))
 }
 
 #[cfg(test)]

@@ -86,17 +86,7 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
         if listed.is_empty() {
             continue;
         }
-        // Approaches: neighbours from which a walkable edge arrives here.
-        let mut approaches: Vec<usize> = (0..plan.edges.len())
-            .filter(|&e| plan.edges[e].walkable && plan.edge_end(e) == junction)
-            .map(|e| plan.edge_start(e))
-            .filter(|&n| {
-                let m = &plan.nodes[n];
-                (m.x_m - j.x_m).hypot(m.y_m - j.y_m) > 0.05
-            })
-            .collect();
-        approaches.sort_by_key(|&n| plan.nodes[n].id);
-        approaches.dedup();
+        let approaches = approaches(plan, junction);
         let shortest_edge = plan
             .outgoing_walkable(junction)
             .iter()
@@ -142,21 +132,45 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             if cues.is_empty() {
                 continue;
             }
-            let h = heading_deg.to_radians();
-            signs.push(GeneratedSign {
-                junction_id: j.id,
-                x_m: j.x_m + offset * h.cos(),
-                y_m: j.y_m + offset * h.sin(),
-                level: j.level,
-                facing_deg,
-                cues,
-            });
+            signs.push(GeneratedSign::facing_walker(j, f, offset, cues));
         }
     }
     let junction_boards: std::collections::BTreeSet<i64> =
         signs.iter().map(|s| s.junction_id).collect();
     signs.extend(area_name_boards(plan, options, &junction_boards));
     signs
+}
+
+/// The neighbours from which a walkable edge arrives at `node` (not on top of it), by id.
+fn approaches(plan: &FloorPlan, node: usize) -> Vec<usize> {
+    let j = &plan.nodes[node];
+    let mut from: Vec<usize> = plan
+        .incoming_walkable_starts(node)
+        .into_iter()
+        .filter(|&n| {
+            let m = &plan.nodes[n];
+            (m.x_m - j.x_m).hypot(m.y_m - j.y_m) > 0.05
+        })
+        .collect();
+    from.sort_by_key(|&n| plan.nodes[n].id);
+    from.dedup();
+    from
+}
+
+impl GeneratedSign {
+    /// A board `offset_m` past `at` facing a walker arriving from `from`.
+    fn facing_walker(at: &FloorNode, from: &FloorNode, offset_m: f64, cues: Vec<Cue>) -> Self {
+        let facing_deg = bearing_deg(at.x_m, at.y_m, from.x_m, from.y_m);
+        let h = wrap_deg(facing_deg + 180.0).to_radians();
+        GeneratedSign {
+            junction_id: at.id,
+            x_m: at.x_m + offset_m * h.cos(),
+            y_m: at.y_m + offset_m * h.sin(),
+            level: at.level,
+            facing_deg,
+            cues,
+        }
+    }
 }
 
 /// A "you are here" board at every area ([`Place::is_area`]: a wing, an entrance, a lift
@@ -176,35 +190,19 @@ fn area_name_boards(
             if junction_boards.contains(&node.id) {
                 continue;
             }
-            let mut approaches: Vec<usize> = plan
-                .incoming_walkable_starts(n)
-                .into_iter()
-                .filter(|&m| {
-                    let from = &plan.nodes[m];
-                    from.level == node.level
-                        && (from.x_m - node.x_m).hypot(from.y_m - node.y_m) > 0.05
-                })
-                .collect();
-            approaches.sort_by_key(|&m| plan.nodes[m].id);
-            approaches.dedup();
-            for from in approaches {
+            for from in approaches(plan, n) {
                 let f = &plan.nodes[from];
-                let facing_deg = bearing_deg(node.x_m, node.y_m, f.x_m, f.y_m);
+                if f.level != node.level {
+                    continue;
+                }
                 let along = (node.x_m - f.x_m).hypot(node.y_m - f.y_m);
                 let offset = options.offset_m.min(0.3 * along).clamp(0.01, 1.0);
-                let h = wrap_deg(facing_deg + 180.0).to_radians();
-                boards.push(GeneratedSign {
-                    junction_id: node.id,
-                    x_m: node.x_m + offset * h.cos(),
-                    y_m: node.y_m + offset * h.sin(),
-                    level: node.level,
-                    facing_deg,
-                    cues: vec![Cue {
-                        place: place.name.clone(),
-                        label: Label::Text,
-                        dir: Directions::one(Direction::Locational),
-                    }],
-                });
+                let here = Cue {
+                    place: place.name.clone(),
+                    label: Label::Text,
+                    dir: Directions::one(Direction::Locational),
+                };
+                boards.push(GeneratedSign::facing_walker(node, f, offset, vec![here]));
             }
         }
     }
