@@ -16,11 +16,13 @@ cd "$(dirname "$0")/.."
 buildings="${1:-100}"
 seed="${2:-910000}"
 episodes="${3:-100}"
+# The commit the numbers are of, taken before the build (edits made while it runs do not
+# count).
+commit="$(git rev-parse --short HEAD)$(git diff --quiet || echo '+changes')"
 cargo build --release --quiet
 bin=target/release/signnav
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-commit="$(git rev-parse --short HEAD)$(git diff --quiet || echo '+changes')"
 
 "$bin" map signage fixtures/nus_navgraph.geojson --out "$out/nus_soc_navgraph.geojson" -q
 mkdir -p "$out/maps"
