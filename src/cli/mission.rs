@@ -76,11 +76,16 @@ pub struct MissionArgs {
     /// Write the robot's topo-semantic map (JSON).
     #[arg(long)]
     pub map_out: Option<PathBuf>,
-    /// Simulated sensors: `noisy` (drifting odometry, noisy and missed openings, missed
-    /// and misread door plates, tracker id switches) or `ideal` (all exact, for
-    /// comparison).
+    /// Simulated sensors: `noisy` (drifting odometry, noisy and missed openings, junctions
+    /// driven through unnoticed, a trigger that misses, missed and misread door plates,
+    /// tracker id switches), `laser` (openings from a ray-cast scan) or `ideal` (all
+    /// exact, for comparison).
     #[arg(long, value_enum, default_value_t = signnav::sim::Sensors::Noisy)]
     pub sensors: signnav::sim::Sensors,
+    /// Which doors carry plates: `rooms` (rooms' doors, some missing, stale or foreign;
+    /// none for a wing, an area, an entrance or a lift), `all` (every place) or `off`.
+    #[arg(long, value_enum, default_value_t = signnav::sim::plates::PlateModel::Rooms)]
+    pub plates: signnav::sim::plates::PlateModel,
     /// A robot fault to meet (`sim::faults`): a corridor closed, a stalled drive, the
     /// sign reader or the camera out, an odometry slip.
     #[arg(long, value_enum)]
@@ -199,7 +204,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     config.max_wall_s = Some(args.max_wall_s);
     config.start_yaw_deg = heading_rad.to_degrees();
-    let mut sim_config = SimConfig::default();
+    let mut sim_config = SimConfig {
+        plates: args.plates,
+        ..SimConfig::default()
+    };
     args.sensors.apply(&mut sim_config);
     if !(args.fault_at_s.is_finite() && args.fault_at_s >= 0.0) {
         return Err(BadInput(format!(

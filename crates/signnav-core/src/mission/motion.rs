@@ -4,7 +4,7 @@
 use super::report::EventKind;
 use super::Mission;
 use crate::bt::{Action, Status};
-use crate::world::{MotionCommand, MotionStatus, World, WorldRequest, WorldResponse};
+use crate::world::{Location, MotionCommand, MotionStatus, World, WorldRequest, WorldResponse};
 
 /// An aborted motion waiting to be tried again: the command, how many times it was
 /// aborted, and when to try next.
@@ -168,7 +168,9 @@ impl<W: World> Mission<W> {
                 self.planned = None;
                 self.arrival.turns_done += 1;
             }
-            MotionCommand::DriveToPose { .. } => {}
+            // At the viewpoint the robot is off its route until it rejoins: no arrival
+            // (which needs it standing at a junction) is judged from here.
+            MotionCommand::DriveToPose { .. } => self.location = Location::OffRoute,
         }
     }
 }
