@@ -72,9 +72,26 @@ for label, path in (("plates off", sys.argv[7]), ("openings 25 % missed, 10 % fa
     for w in json.load(open(path)).get("boards_worth", []):
         if w["map"] == "generated":
             worths.append(dict(w, map=f"generated, {label}"))
-print("| map | SPL with boards | SPL without | boards' worth (SPL) | success with | without | boards read a mission |")
-print("| --- | --- | --- | --- | --- | --- | --- |")
+# What first localized `signs` (report field `localized_by`), per map or size row.
+def rows_of(size):
+    if size is None or size == "generated":
+        return lambda r: True
+    return lambda r: r.get("size") == size
+localized = {}
+gen_runs = json.load(open(gen))["runs"]
+for row in ("generated", "gen 10-40 j", "gen 41-300 j", "gen 301-2000 j"):
+    keep = rows_of(row)
+    localized[row] = [r["report"].get("localized_by") for r in gen_runs
+                      if r["strategy"] == "signs" and keep(r)]
+for run in json.load(open(maps))["runs"]:
+    if run["summary"]["strategy"] == "signs":
+        localized[run["summary"]["map"]] = [e.get("localized_by") for e in run["episodes"]]
+def by(row):
+    got = localized.get(row, [])
+    return " / ".join(str(sum(1 for b in got if b == k)) for k in ("boards", "plates", "junctions"))
+print("| map | SPL with boards | SPL without | boards' worth (SPL) | success with | without | boards read a mission | localized by boards / plates / junctions |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
 for w in worths:
     print(f"| {w['map']} | {w['spl_with']:.3f} | {w['spl_without']:.3f} | {w['spl_worth']:+.3f} | "
-          f"{w['success_with']:.3f} | {w['success_without']:.3f} | {w['boards_read_per_mission']:.2f} |")
+          f"{w['success_with']:.3f} | {w['success_without']:.3f} | {w['boards_read_per_mission']:.2f} | {by(w['map']) if w['map'] in localized else '-'} |")
 EOF
