@@ -241,12 +241,12 @@ impl SimWorld {
         self
     }
 
-    /// What the configured fault did (for tests and benchmarks).
     /// Junctions the robot drove through without its sensors noticing them.
     pub fn junctions_passed(&self) -> u64 {
         self.junctions_passed
     }
 
+    /// What the configured fault did (for tests and benchmarks).
     pub fn fault_log(&self) -> &faults::FaultLog {
         &self.fault_log
     }
@@ -415,12 +415,13 @@ impl SimWorld {
                 }
             };
             s.track_id = track;
-            if missed.contains(&sign_id) {
-                s.track_id = i64::MIN;
-            }
         }
         self.in_view = now;
-        signs.retain(|s| s.track_id != i64::MIN);
+        signs.retain(|s| {
+            self.track_sign
+                .get(&s.track_id)
+                .is_none_or(|sign_id| !missed.contains(sign_id))
+        });
         signs
     }
 

@@ -429,24 +429,22 @@ impl<W: World> Mission<W> {
         if self.arrival_due() {
             return (Status::Running, 0.0);
         }
-        let look = self.look_round();
-        let (command, reason) = match self.location.clone() {
-            Location::OffRoute => (
+        let (command, reason) = match (self.location.clone(), self.look_round()) {
+            (Location::OffRoute, _) => (
                 MotionCommand::RejoinNearest,
                 "back to the nearest junction".to_string(),
             ),
-            Location::Corridor { opening, .. } => (
+            (Location::Corridor { opening, .. }, _) => (
                 MotionCommand::TakeOpening {
                     opening,
                     expect_m: self.expect_next_m,
                 },
                 self.last_choice_reason.clone(),
             ),
-            Location::Junction if look.is_some() => match look {
-                Some(turn) => (turn, "looking round for the goal's door plate".to_string()),
-                None => return (Status::Failure, dt_s),
-            },
-            Location::Junction => match self.choose_way() {
+            (Location::Junction, Some(turn)) => {
+                (turn, "looking round for the goal's door plate".to_string())
+            }
+            (Location::Junction, None) => match self.choose_way() {
                 Ok((i, reason, expect_m)) => {
                     self.expect_next_m = expect_m;
                     let junction = self.junction.unwrap_or(0);

@@ -17,6 +17,9 @@ use signnav::mission::Strategy;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
+use worth::{arms, boards_worth};
+
+mod worth;
 
 /// Simulated perception in a benchmark: a parser on its own, or `rendered+PARSER` (camera
 /// frames rendered and the real chain run on them, the crops read by PARSER).
@@ -129,108 +132,6 @@ pub struct BenchArgs {
     /// taken down) and the boards' worth it gives.
     #[arg(long)]
     pub no_boards_worth: bool,
-}
-
-/// One row kind of the table: a strategy on the building as signed, or `signs` with every
-/// board taken down (`no-boards`), whose difference is what the boards are worth.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Arm {
-    strategy: Strategy,
-    boards: bool,
-}
-
-impl Arm {
-    fn name(self) -> &'static str {
-        if self.boards {
-            self.strategy.name()
-        } else {
-            NO_BOARDS
-        }
-    }
-}
-
-/// The row label of `signs` run with every board taken down.
-const NO_BOARDS: &str = "no-boards";
-
-/// The strategies compared, each on the building as signed, and `signs` once more with
-/// no boards right after it (unless `--no-boards-worth`).
-fn arms(strategies: &[Strategy], worth: bool) -> Vec<Arm> {
-    let mut arms = Vec::new();
-    for &strategy in strategies {
-        arms.push(Arm {
-            strategy,
-            boards: true,
-        });
-        if worth && strategy == Strategy::Signs {
-            arms.push(Arm {
-                strategy,
-                boards: false,
-            });
-        }
-    }
-    arms
-}
-
-/// What the boards are worth on one map (or row) and sensor model: `signs` with the
-/// boards minus `signs` with none, on the same episodes.
-#[derive(Clone, Debug, serde::Serialize)]
-struct BoardsWorth {
-    map: String,
-    sensors: String,
-    spl_with: f64,
-    spl_without: f64,
-    spl_worth: f64,
-    success_with: f64,
-    success_without: f64,
-    success_worth: f64,
-    boards_read_per_mission: f64,
-}
-
-/// The boards' worth for every (map, sensors) that has both rows, printed after the table.
-fn boards_worth(summaries: &[BenchSummary]) -> Vec<BoardsWorth> {
-    let mut out = Vec::new();
-    for with in summaries
-        .iter()
-        .filter(|s| s.strategy == Strategy::Signs.name())
-    {
-        let Some(without) = summaries
-            .iter()
-            .find(|s| s.strategy == NO_BOARDS && s.map == with.map && s.sensors == with.sensors)
-        else {
-            continue;
-        };
-        let r3 = |v: f64| (v * 1000.0).round() / 1000.0;
-        out.push(BoardsWorth {
-            map: with.map.clone(),
-            sensors: with.sensors.clone(),
-            spl_with: r3(with.mean_spl),
-            spl_without: r3(without.mean_spl),
-            spl_worth: r3(with.mean_spl - without.mean_spl),
-            success_with: r3(with.success_rate),
-            success_without: r3(without.success_rate),
-            success_worth: r3(with.success_rate - without.success_rate),
-            boards_read_per_mission: (with.mean_signs_read * 100.0).round() / 100.0,
-        });
-    }
-    if !out.is_empty() {
-        println!();
-        println!("boards' worth (signs with the boards minus signs with none, same episodes):");
-        for w in &out {
-            println!(
-                "  {:<18} {:<7} SPL {:.3} - {:.3} = {:+.3}   success {:.3} - {:.3} = {:+.3}   {:.2} boards read a mission",
-                w.map,
-                w.sensors,
-                w.spl_with,
-                w.spl_without,
-                w.spl_worth,
-                w.success_with,
-                w.success_without,
-                w.success_worth,
-                w.boards_read_per_mission
-            );
-        }
-    }
-    out
 }
 
 impl BenchArgs {
@@ -361,14 +262,14 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut run_index = 0;
     for file in &files {
         let signed = Arc::new(load_with_faults(file, &faults, args.seed)?);
-        let bare = Arc::new(signed.without_signs());
+        let bare = worth::bare_if_needed(&arms, &signed);
         let episodes = sample_episodes(&signed, args.episodes, args.seed);
         for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
             let strategy = arm.strategy;
-            let plan = if arm.boards { &signed } else { &bare };
+            let plan = arm.plan(&signed, &bare);
             run_index += 1;
             let label = format!(
                 "{} / {} / {} sensors",
@@ -665,14 +566,14 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             plan_with_faults(json, "generated", &faults, building_seed)
                 .with_context(|| format!("loading generated building {building_seed}"))?,
         );
-        let bare = Arc::new(signed.without_signs());
+        let bare = worth::bare_if_needed(&arms, &signed);
         let episodes = sample_episodes(&signed, args.per_building, building_seed);
         for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
         {
             let strategy = arm.strategy;
-            let plan = if arm.boards { &signed } else { &bare };
+            let plan = arm.plan(&signed, &bare);
             let episode_runs = run_episodes_costed(
                 plan,
                 &tree,
