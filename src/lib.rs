@@ -18,6 +18,7 @@ pub mod eval;
 pub mod font;
 #[cfg(feature = "onnx")]
 pub mod onnx_runtime;
+pub mod osm;
 pub mod perception;
 pub mod pyliteral;
 #[cfg(feature = "plots")]

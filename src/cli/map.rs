@@ -48,6 +48,19 @@ pub enum MapCommand {
         #[command(flatten)]
         faults: SignageFaultArgs,
     },
+    /// Import an OpenStreetMap indoor map (Simple Indoor Tagging; .osm XML or .osm.pbf)
+    /// as a floor plan: corridors to centre lines, rooms through their doors, lifts and
+    /// stairs across levels; says what it dropped and why.
+    Import {
+        /// The OSM file (`.osm`, or `.osm.pbf`).
+        file: PathBuf,
+        /// Where to write the floor plan (GeoJSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Print the import report as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the places of a floor plan: name, level, category, aliases (the goals a
     /// mission accepts).
     Places {
@@ -229,6 +242,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             }
             Ok(Outcome::Success)
         }
+        MapCommand::Import { file, out, json } => import(&file, &out, json, quiet),
         MapCommand::Places { file, json } => {
             let loaded = load_map(Some(&file))?;
             for place in signnav::floorplan::check::place_listing(&loaded.plan) {
@@ -315,4 +329,29 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             Ok(Outcome::Success)
         }
     }
+}
+
+/// `signnav map import`: a spinner with the bytes read, the plan written, the report.
+fn import(
+    file: &std::path::Path,
+    out: &std::path::Path,
+    json: bool,
+    quiet: bool,
+) -> anyhow::Result<Outcome> {
+    super::mission::check_output_paths(&[("--out", &Some(out.to_path_buf()))])?;
+    let bar = super::spinner(&format!("importing {}", file.display()), "kB read", quiet);
+    let imported = signnav::osm::import_file(file, &mut |bytes| bar.set_position(bytes / 1000));
+    bar.finish_and_clear();
+    let imported = imported.map_err(|e| match e {
+        signnav::osm::OsmError::Io { .. } => anyhow::Error::from(e),
+        other => anyhow::Error::from(BadInput(other.to_string())),
+    })?;
+    write_output(out, &serde_json::to_string(&imported.geojson)?)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&imported.report)?);
+    } else if !quiet {
+        eprint!("{}", imported.report);
+        eprintln!("  wrote {}", out.display());
+    }
+    Ok(Outcome::Success)
 }
