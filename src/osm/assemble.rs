@@ -22,6 +22,10 @@ const POINT_JOIN_M: f64 = 12.0;
 /// this close (a footway drawn to a corridor without a shared node).
 const PATH_END_TO_AREA_M: f64 = 3.0;
 const PATH_END_TO_PATH_M: f64 = 1.0;
+/// Route nodes closer than this are one (a robot stops at junctions it can tell apart).
+const MIN_EDGE_M: f64 = 2.0;
+/// Two ways leaving a node closer in bearing than this are one opening to a robot.
+const MIN_WAY_ANGLE_DEG: f64 = 25.0;
 /// Travel costs beyond length: a lift ride (waiting included) per floor, a staircase per
 /// floor, an escalator per floor.
 pub const LIFT_COST_PER_FLOOR_M: f64 = 12.0;
@@ -52,6 +56,9 @@ pub fn assemble(
     b.rooms(features);
     b.shafts(features);
     b.point_places();
+    net.contract_short_links(MIN_EDGE_M);
+    net.separate_close_ways(MIN_WAY_ANGLE_DEG);
+    net.contract_short_links(MIN_EDGE_M);
     net
 }
 

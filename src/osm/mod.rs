@@ -218,16 +218,36 @@ pub fn import_data(data: &read::OsmData, name: &str) -> Result<Imported, OsmErro
     })
 }
 
+/// The name of the largest named building outline in the file (a station's hall, not the
+/// police post beside it), if any.
 fn building_name(data: &read::OsmData) -> Option<String> {
-    let mut names: Vec<&str> = data
-        .ways
+    let frame = features::LocalFrame::around(&data.nodes);
+    data.ways
         .iter()
         .filter(|w| w.tags.has("building") || w.tags.is("indoor", "building"))
-        .filter_map(|w| w.tags.get("name"))
-        .filter(|n| !n.trim().is_empty() && n.len() <= 120)
-        .collect();
-    names.sort_unstable();
-    names.first().map(|n| n.trim().to_string())
+        .filter_map(|w| {
+            let name = w
+                .tags
+                .get("name")
+                .map(str::trim)
+                .filter(|n| !n.is_empty() && n.len() <= 120)?;
+            let points: Vec<[f64; 2]> = w
+                .refs
+                .iter()
+                .filter_map(|r| data.nodes.get(r))
+                .map(|n| frame.project(n.lat, n.lon))
+                .collect();
+            // The shoelace area of the outline.
+            let area: f64 = points
+                .windows(2)
+                .map(|p| p[0][0] * p[1][1] - p[1][0] * p[0][1])
+                .sum::<f64>()
+                .abs()
+                / 2.0;
+            Some((area, name.to_string()))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0).then_with(|| b.1.cmp(&a.1)))
+        .map(|(_, name)| name)
 }
 
 fn fill_plan_stats(plan: &FloorPlan, report: &mut ImportReport) {

@@ -194,6 +194,141 @@ impl Network {
         }
     }
 
+    /// Merges vertices joined by walkable links shorter than `min_m` (on one floor), so no
+    /// two route nodes stand closer than a robot can tell junctions apart: a door beside a
+    /// corridor's bend is the bend. Two places are never merged; a merged vertex keeps the
+    /// position of its place, door or kept vertex. Parallel links left by a merge go.
+    pub fn contract_short_links(&mut self, min_m: f64) {
+        let n = self.vertices.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(parent: &mut [usize], mut v: usize) -> usize {
+            while parent[v] != v {
+                parent[v] = parent[parent[v]];
+                v = parent[v];
+            }
+            v
+        }
+        let mut has_place = vec![false; n];
+        for (v, _) in &self.places {
+            has_place[*v] = true;
+        }
+        let length = |net: &Network, a: usize, b: usize| {
+            let (p, q) = (net.vertices[a].xy, net.vertices[b].xy);
+            (q[0] - p[0]).hypot(q[1] - p[1])
+        };
+        let mut short: Vec<(f64, usize)> = self
+            .links
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| !l.dead && matches!(l.kind, LinkKind::Walk { .. }) && l.a != l.b)
+            .map(|(i, l)| (length(self, l.a, l.b), i))
+            .filter(|(d, _)| *d < min_m)
+            .collect();
+        short.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, i) in short {
+            let (a, b) = (self.links[i].a, self.links[i].b);
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra == rb || (has_place[ra] && has_place[rb]) || length(self, ra, rb) >= min_m {
+                continue;
+            }
+            let rank =
+                |v: &Vertex, place: bool| (place as u8) * 4 + (v.keep as u8) * 2 + v.portal as u8;
+            let (keep, gone) = if rank(&self.vertices[rb], has_place[rb])
+                > rank(&self.vertices[ra], has_place[ra])
+            {
+                (rb, ra)
+            } else {
+                (ra, rb)
+            };
+            parent[gone] = keep;
+            has_place[keep] |= has_place[gone];
+            let (k, p) = (self.vertices[gone].keep, self.vertices[gone].portal);
+            self.vertices[keep].keep |= k;
+            self.vertices[keep].portal |= p;
+        }
+        let mut seen: std::collections::HashSet<(usize, usize, bool)> = Default::default();
+        for l in &mut self.links {
+            if l.dead {
+                continue;
+            }
+            l.a = find(&mut parent, l.a);
+            l.b = find(&mut parent, l.b);
+            let walk = matches!(l.kind, LinkKind::Walk { .. });
+            if l.a == l.b || (walk && !seen.insert((l.a.min(l.b), l.a.max(l.b), true))) {
+                l.dead = true;
+            }
+        }
+        for (v, _) in &mut self.places {
+            *v = find(&mut parent, *v);
+        }
+    }
+
+    /// Where two walkable links leave a vertex within `min_deg` of each other (a robot
+    /// sees one opening there, the plan would have two ways), the longer is rerouted to
+    /// start at the shorter's far end: v-a and v-b become v-a and a-b. Bounded passes.
+    pub fn separate_close_ways(&mut self, min_deg: f64) {
+        for _ in 0..8 {
+            let mut at: Vec<Vec<usize>> = vec![Vec::new(); self.vertices.len()];
+            for (i, l) in self.links.iter().enumerate() {
+                if !l.dead && matches!(l.kind, LinkKind::Walk { .. }) && l.a != l.b {
+                    at[l.a].push(i);
+                    at[l.b].push(i);
+                }
+            }
+            let mut changed = false;
+            let mut touched = vec![false; self.vertices.len()];
+            for v in 0..self.vertices.len() {
+                if touched[v] || at[v].len() < 2 {
+                    continue;
+                }
+                let far = |net: &Network, i: usize| {
+                    let l = &net.links[i];
+                    if l.a == v {
+                        l.b
+                    } else {
+                        l.a
+                    }
+                };
+                let bearing = |net: &Network, w: usize| {
+                    let (p, q) = (net.vertices[v].xy, net.vertices[w].xy);
+                    (q[1] - p[1]).atan2(q[0] - p[0]).to_degrees()
+                };
+                let length = |net: &Network, w: usize| {
+                    let (p, q) = (net.vertices[v].xy, net.vertices[w].xy);
+                    (q[0] - p[0]).hypot(q[1] - p[1])
+                };
+                'pairs: for (x, &i) in at[v].iter().enumerate() {
+                    for &j in &at[v][x + 1..] {
+                        let (a, b) = (far(self, i), far(self, j));
+                        if a == b || touched[a] || touched[b] {
+                            continue;
+                        }
+                        let diff = (bearing(self, a) - bearing(self, b)).rem_euclid(360.0);
+                        if diff.min(360.0 - diff) >= min_deg {
+                            continue;
+                        }
+                        let (near, far_link, far_end) = if length(self, a) <= length(self, b) {
+                            (a, j, b)
+                        } else {
+                            (b, i, a)
+                        };
+                        self.links[far_link].dead = true;
+                        let kind = self.links[far_link].kind;
+                        self.add_link(near, far_end, kind, None);
+                        touched[v] = true;
+                        touched[near] = true;
+                        touched[far_end] = true;
+                        changed = true;
+                        break 'pairs;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
     /// Walkable links at each vertex (live ones).
     pub fn walk_degree(&self) -> Vec<usize> {
         let mut degree = vec![0; self.vertices.len()];

@@ -26,6 +26,10 @@ use crate::world::{Location, MotionCommand, World, WorldRequest, WorldResponse};
 /// goal (in a straight line, on the same level) is taken for a misread.
 const PLATE_VETO_M: f64 = 15.0;
 
+/// A goal door this near (straight line) the node a sure belief puts the robot at is
+/// walked on to when its plate is read (a plate is legible from about 3 m).
+const DOOR_ON_M: f64 = 5.0;
+
 /// Looks reading the goal's plate (standing at the junction) that arrival takes.
 const GOAL_PLATE_LOOKS: u32 = 2;
 
@@ -58,6 +62,9 @@ pub(super) struct Arrival {
     base_heading_rad: Option<f64>,
     /// The junction where a goal plate was last distrusted (one event per junction).
     vetoed_at: Option<usize>,
+    /// The junction where a goal plate was read with the goal's door a node on (one
+    /// event per junction).
+    door_on_at: Option<usize>,
     /// A board read here named the goal as here (locational).
     board_says_here: bool,
     /// ... and it holds at the junction the robot returns to after reading it.
@@ -157,7 +164,7 @@ impl<W: World> Mission<W> {
             }
             return false;
         }
-        if self.plate_vetoed(&format!("plate {plate:?}")) {
+        if self.plate_vetoed(&format!("plate {plate:?}")) || self.goal_door_is_a_node_on(&plate) {
             return false;
         }
         self.arrival.looks += 1;
@@ -195,6 +202,49 @@ impl<W: World> Mission<W> {
                     "{what} read, but the belief puts the robot at node {} ({away_m:.0} \
                      m from the goal in a straight line, p {:.2}): not arriving on it",
                     top.node_id, top.probability
+                ),
+            );
+        }
+        true
+    }
+
+    /// Doors a few metres apart (a real corridor's offices) put the goal's plate in view
+    /// from the neighbouring door: where the belief is sure the robot stands at a node that
+    /// is not the goal's, with one of the goal's access nodes within reading range, the
+    /// robot walks on to it rather than arrive beside it.
+    fn goal_door_is_a_node_on(&mut self, plate: &str) -> bool {
+        let Some(top) = self
+            .belief
+            .as_ref()
+            .map(|b| b.top())
+            .filter(|t| t.probability >= SURE_ARRIVAL)
+        else {
+            return false;
+        };
+        let access = self.plan.namesake_access_nodes(self.goal_place);
+        if access.contains(&top.node) {
+            return false;
+        }
+        let at = &self.plan.nodes[top.node];
+        let Some((door, away_m)) = access
+            .iter()
+            .map(|&n| (n, &self.plan.nodes[n]))
+            .filter(|(_, n)| n.level == at.level)
+            .map(|(i, n)| (i, (n.x_m - at.x_m).hypot(n.y_m - at.y_m)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            return false;
+        };
+        if away_m > DOOR_ON_M {
+            return false;
+        }
+        if self.arrival.door_on_at != self.junction {
+            self.arrival.door_on_at = self.junction;
+            self.event(
+                EventKind::Plate,
+                format!(
+                    "plate {plate:?} read at node {}, but the goal's door is node {} ({away_m:.1} m on, p {:.2}): walking on to it",
+                    top.node_id, self.plan.nodes[door].id, top.probability
                 ),
             );
         }
