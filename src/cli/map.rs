@@ -198,6 +198,16 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
         MapCommand::Check { file, json } => {
             let loaded = load_map(Some(&file))?;
             let summary = summarize(&loaded.plan);
+            if summary.route_nodes == 0 || summary.walkable_edges == 0 {
+                print!("{summary}");
+                return Err(BadInput(format!(
+                    "{}: {} nodes and {} walkable edges: a robot cannot go anywhere on it (edges need `startid`/`endid`; `metadata.type` virtual or hierarchical edges are not walkable)",
+                    file.display(),
+                    summary.nodes,
+                    summary.walkable_edges
+                ))
+                .into());
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
             } else {

@@ -191,7 +191,9 @@ pub fn import_data(data: &read::OsmData, name: &str) -> Result<Imported, OsmErro
     let frame = features::LocalFrame::around(&data.nodes);
     let features = features::features(data, &frame, &mut report.dropped);
     let network = assemble::assemble(data, &frame, &features, &mut report);
-    let plan_name = building_name(data).unwrap_or_else(|| name.to_string());
+    // The file's name names the plan: a file holds many buildings (a station's hall, the
+    // hotel beside it) and which of them the user means is theirs to say.
+    let plan_name = name.to_string();
     let metadata = json!({
         "crs": {
             "type": "local_enu",
@@ -200,6 +202,7 @@ pub fn import_data(data: &read::OsmData, name: &str) -> Result<Imported, OsmErro
             "origin_lon": frame.origin_lon,
         },
         "generator": { "command": "signnav map import", "levels": "OSM levels between floors (1.5) join the floor below" },
+        "largest_building": building_name(data),
         "licence": "Derived from OpenStreetMap data (c) OpenStreetMap contributors, Open Database Licence (ODbL 1.0)",
     });
     let geojson = network.to_geojson(&plan_name, metadata);
@@ -218,8 +221,8 @@ pub fn import_data(data: &read::OsmData, name: &str) -> Result<Imported, OsmErro
     })
 }
 
-/// The name of the largest named building outline in the file (a station's hall, not the
-/// police post beside it), if any.
+/// The name of the largest named building outline in the file, if any (for the plan's
+/// metadata).
 fn building_name(data: &read::OsmData) -> Option<String> {
     let frame = features::LocalFrame::around(&data.nodes);
     data.ways

@@ -126,6 +126,8 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
             });
         }
     }
+    warnings.extend(one_way_warnings(plan));
+    warnings.extend(degree_warning(plan));
     // One name for several places: a goal or a cue naming it means the first of them.
     let mut by_name: std::collections::BTreeMap<String, Vec<i64>> = Default::default();
     for p in &plan.places {
@@ -183,6 +185,85 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
         }
     }
     warnings
+}
+
+/// Places a robot can reach but not leave, or leave but not reach, because of one-way
+/// edges; and how many walkable edges have no way back.
+fn one_way_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
+    let mut warnings = Vec::new();
+    let directed: std::collections::HashSet<(i64, i64)> = plan
+        .edges
+        .iter()
+        .filter(|e| e.walkable)
+        .map(|e| (e.start_id, e.end_id))
+        .collect();
+    let one_way: Vec<i64> = plan
+        .edges
+        .iter()
+        .filter(|e| e.walkable && e.start_id != e.end_id)
+        .filter(|e| !directed.contains(&(e.end_id, e.start_id)))
+        .map(|e| e.id)
+        .collect();
+    if one_way.is_empty() {
+        return warnings;
+    }
+    warnings.push(FloorPlanWarning {
+        feature_id: one_way.first().copied(),
+        message: format!(
+            "{} walkable edges go one way only (ids {:?}{}): a corridor walked both ways needs an edge each way",
+            one_way.len(),
+            &one_way[..one_way.len().min(8)],
+            if one_way.len() > 8 { ", ..." } else { "" }
+        ),
+    });
+    let (reach, back) = plan.main_way_both_directions();
+    for p in &plan.places {
+        if p.access_nodes.is_empty() {
+            continue;
+        }
+        let id = plan.nodes[p.node].id;
+        if !p.access_nodes.iter().any(|&n| reach[n]) {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(id),
+                message: format!("place {:?} cannot be reached from the rest of the building: the one-way edges lead away from it", p.name),
+            });
+        } else if !p.access_nodes.iter().any(|&n| back[n]) {
+            warnings.push(FloorPlanWarning {
+                feature_id: Some(id),
+                message: format!(
+                    "place {:?} can be reached but not left: the one-way edges lead only into it",
+                    p.name
+                ),
+            });
+        }
+    }
+    warnings
+}
+
+/// Coordinates that are longitude and latitude, not metres: a whole building within a
+/// degree, away from the origin.
+fn degree_warning(plan: &FloorPlan) -> Option<FloorPlanWarning> {
+    if plan.nodes.len() < 3 {
+        return None;
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for n in &plan.nodes {
+        x0 = x0.min(n.x_m);
+        x1 = x1.max(n.x_m);
+        y0 = y0.min(n.y_m);
+        y1 = y1.max(n.y_m);
+    }
+    let in_degrees = x0 >= -180.0 && x1 <= 180.0 && y0 >= -90.0 && y1 <= 90.0;
+    let tiny = (x1 - x0) < 0.5 && (y1 - y0) < 0.5;
+    let away = x0.abs().max(y0.abs()) > 1.0;
+    (in_degrees && tiny && away).then(|| FloorPlanWarning {
+        feature_id: None,
+        message: format!(
+            "every node lies within {:.4} x {:.4} of ({x0:.4}, {y0:.4}): these look like longitude/latitude degrees, but floor plans are in metres (signnav map import turns OpenStreetMap into metres)",
+            x1 - x0,
+            y1 - y0
+        ),
+    })
 }
 
 /// What `signnav map check` prints.
@@ -262,10 +343,15 @@ pub fn summarize(plan: &FloorPlan) -> MapSummary {
         }
     }
     let main = plan.main_component();
+    let (reach, back) = plan.main_way_both_directions();
     let unreachable_places = plan
         .places
         .iter()
-        .filter(|p| !p.access_nodes.iter().any(|&n| main[n]))
+        .filter(|p| {
+            !p.access_nodes.iter().any(|&n| main[n])
+                || !p.access_nodes.iter().any(|&n| reach[n])
+                || !p.access_nodes.iter().any(|&n| back[n])
+        })
         .map(|p| p.name.clone())
         .collect();
     let mut levels: Vec<i64> = plan.nodes.iter().map(|n| n.level).collect();

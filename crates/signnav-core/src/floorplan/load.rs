@@ -82,6 +82,7 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
     };
 
     let mut nodes = Vec::new();
+    let mut misplaced: Vec<FloorPlanWarning> = Vec::new();
     let mut raw_edges: Vec<(usize, FloorEdge)> = Vec::new();
     let mut signs = Vec::new();
     let mut walls = Vec::new();
@@ -161,6 +162,18 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
                     continue;
                 }
                 let str_field = |k: &str| meta.get(k).and_then(Value::as_str).map(str::to_string);
+                // A name where GeoJSON habit puts it (`properties.name`) and not where this
+                // format reads it would make the place vanish without a word.
+                for key in ["name", "aliases", "category", "level", "kind"] {
+                    if props.get(key).is_some() && meta.get(key).is_none() {
+                        misplaced.push(FloorPlanWarning {
+                            feature_id: Some(id),
+                            message: format!(
+                                "`properties.{key}` is not read: write it as `properties.metadata.{key}`"
+                            ),
+                        });
+                    }
+                }
                 let aliases = meta
                     .get("aliases")
                     .and_then(Value::as_array)
@@ -300,7 +313,8 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
         node_index_by_id,
     };
     plan.places = collect_places(&plan);
-    plan.warnings = super::check::graph_warnings(&plan);
+    plan.warnings = misplaced;
+    plan.warnings.extend(super::check::graph_warnings(&plan));
     Ok(plan)
 }
 

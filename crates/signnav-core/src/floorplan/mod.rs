@@ -501,6 +501,37 @@ impl FloorPlan {
     }
 
     /// Largest weakly connected set of route nodes, as a membership mask.
+    /// The route nodes reachable from the largest strongly connected part of the graph,
+    /// and those from which it can be reached: a place outside either is cut off by
+    /// one-way edges (into it or out of it).
+    pub fn main_way_both_directions(&self) -> (Vec<bool>, Vec<bool>) {
+        let n = self.nodes.len();
+        let parts = petgraph::algo::tarjan_scc(&self.graph);
+        let Some(core) = parts.iter().max_by_key(|p| p.len()) else {
+            return (vec![false; n], vec![false; n]);
+        };
+        let mut sets = Vec::new();
+        for direction in [GraphDirection::Outgoing, GraphDirection::Incoming] {
+            let mut seen = vec![false; n];
+            let mut stack: Vec<NodeIndex> = core.clone();
+            for v in &stack {
+                seen[v.index()] = true;
+            }
+            while let Some(v) = stack.pop() {
+                for w in self.graph.neighbors_directed(v, direction) {
+                    if !seen[w.index()] {
+                        seen[w.index()] = true;
+                        stack.push(w);
+                    }
+                }
+            }
+            sets.push(seen);
+        }
+        let back = sets.pop().unwrap_or_default();
+        let reach = sets.pop().unwrap_or_default();
+        (reach, back)
+    }
+
     pub fn main_component(&self) -> Vec<bool> {
         let mut component = vec![usize::MAX; self.nodes.len()];
         let mut sizes = Vec::new();
