@@ -405,3 +405,143 @@ proptest! {
         }
     }
 }
+
+/// One OSM element written as XML from drawn parts: nodes near one spot (or anywhere),
+/// ways over drawn node ids (some missing, some closed), multipolygons, tags from the
+/// indoor vocabulary with drawn values (level strings included).
+fn osm_xml() -> impl Strategy<Value = String> {
+    let key = prop::sample::select(vec![
+        "indoor",
+        "highway",
+        "door",
+        "entrance",
+        "level",
+        "repeat_on",
+        "ref",
+        "name",
+        "stairs",
+        "building:part",
+        "public_transport",
+        "railway",
+        "area",
+        "shop",
+        "amenity",
+        "conveying",
+        "incline",
+        "type",
+        "point:lowest",
+    ]);
+    let value = prop::sample::select(vec![
+        "corridor",
+        "room",
+        "area",
+        "pathway",
+        "footway",
+        "steps",
+        "elevator",
+        "yes",
+        "no",
+        "main",
+        "platform",
+        "multipolygon",
+        "0",
+        "1",
+        "-1;0",
+        "0-3",
+        "-3--1",
+        "1.5",
+        "x",
+        "0-1000",
+        "",
+        "toilets",
+        "up",
+        "down",
+        "3078",
+        "Hörsaal <1>",
+    ]);
+    let tags = prop::collection::vec((key, value), 0..6);
+    let coordinate = prop_oneof![
+        (51.0f64..51.001, 13.7f64..13.701),
+        (-91.0f64..91.0, -181.0f64..181.0),
+    ];
+    let node = (0i64..40, coordinate, tags.clone());
+    let closed = any::<bool>();
+    let way = (
+        40i64..60,
+        prop::collection::vec(0i64..45, 0..12),
+        closed,
+        tags.clone(),
+    );
+    let relation = (
+        60i64..64,
+        prop::collection::vec((40i64..62, any::<bool>()), 0..5),
+        tags,
+    );
+    (
+        prop::collection::vec(node, 0..40),
+        prop::collection::vec(way, 0..14),
+        prop::collection::vec(relation, 0..3),
+    )
+        .prop_map(|(nodes, ways, relations)| {
+            let tag_xml = |tags: &[(&str, &str)]| {
+                tags.iter()
+                    .map(|(k, v)| format!("<tag k='{k}' v='{}'/>", v.replace('<', "&lt;")))
+                    .collect::<String>()
+            };
+            let mut xml = String::from("<?xml version='1.0'?><osm version='0.6'>");
+            for (id, (lat, lon), tags) in &nodes {
+                xml += &format!(
+                    "<node id='{id}' lat='{lat}' lon='{lon}'>{}</node>",
+                    tag_xml(tags)
+                );
+            }
+            for (id, refs, closed, tags) in &ways {
+                let mut refs = refs.clone();
+                if *closed {
+                    if let Some(&first) = refs.first() {
+                        refs.push(first);
+                    }
+                }
+                let nds: String = refs.iter().map(|r| format!("<nd ref='{r}'/>")).collect();
+                xml += &format!("<way id='{id}'>{nds}{}</way>", tag_xml(tags));
+            }
+            for (id, members, tags) in &relations {
+                let m: String = members
+                    .iter()
+                    .map(|(r, outer)| {
+                        format!(
+                            "<member type='way' ref='{r}' role='{}'/>",
+                            if *outer { "outer" } else { "inner" }
+                        )
+                    })
+                    .collect();
+                xml += &format!("<relation id='{id}'>{m}{}</relation>", tag_xml(tags));
+            }
+            xml + "</osm>"
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    /// The OSM importer returns a plan or an error on any element soup, and whatever plan
+    /// it returns loads (it is checked by the ordinary loader inside).
+    #[test]
+    fn the_osm_importer_never_panics(xml in osm_xml()) {
+        let limits = signnav::osm::read::ReadLimits::default();
+        let read = signnav::osm::read::read_xml(xml.as_bytes(), &limits, &mut |_| {});
+        if let Ok(data) = read {
+            let _ = signnav::osm::import_data(&data, "drawn");
+        }
+    }
+
+    /// Bytes that are no XML at all, or XML cut anywhere.
+    #[test]
+    fn the_osm_reader_never_panics_on_bytes(bytes in prop::collection::vec(any::<u8>(), 0..400), cut in 0usize..2000) {
+        let limits = signnav::osm::read::ReadLimits::default();
+        let _ = signnav::osm::read::read_xml(bytes.as_slice(), &limits, &mut |_| {});
+        let osm = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/osm/darmstadt_hbf.osm")).unwrap_or_default();
+        let cut = osm.char_indices().map(|(i, _)| i).nth(cut * 500).unwrap_or(osm.len());
+        let _ = signnav::osm::read::read_xml(&osm.as_bytes()[..cut], &limits, &mut |_| {});
+    }
+}
