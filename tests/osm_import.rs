@@ -193,3 +193,89 @@ fn from_an_osm_file_to_a_robot_at_a_room_on_another_floor() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The hand-written plans a new user gets wrong: each gets its line from `map check`.
+#[test]
+fn map_check_names_the_likely_mistakes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let node = |id: i64, x: f64, y: f64, meta: serde_json::Value| {
+        serde_json::json!({"type": "Feature", "properties": {"id": id, "metadata": meta},
+            "geometry": {"type": "Point", "coordinates": [x, y]}})
+    };
+    let edge = |id: i64, a: i64, b: i64, p: [f64; 2], q: [f64; 2]| {
+        serde_json::json!({"type": "Feature", "properties": {"id": id, "startid": a, "endid": b},
+            "geometry": {"type": "LineString", "coordinates": [p, q]}})
+    };
+    let both = |id: i64, a: i64, b: i64, p: [f64; 2], q: [f64; 2]| {
+        [edge(id, a, b, p, q), edge(id + 1, b, a, q, p)]
+    };
+    let plan = |features: Vec<serde_json::Value>| serde_json::json!({"type": "FeatureCollection", "features": features});
+    let mut wrong_key = node(2, 10.0, 0.0, serde_json::json!({}));
+    wrong_key["properties"]["name"] = "Room 101".into();
+    let (a, b, c) = ([13.7221, 51.025], [13.7222, 51.025], [13.7223, 51.0251]);
+    let cases = [
+        (
+            "wrong_key",
+            plan(
+                [
+                    vec![node(1, 0.0, 0.0, serde_json::json!({})), wrong_key],
+                    both(10, 1, 2, [0.0, 0.0], [10.0, 0.0]).to_vec(),
+                ]
+                .concat(),
+            ),
+            "`properties.name` is not read",
+        ),
+        (
+            "degrees",
+            plan(
+                [
+                    vec![
+                        node(1, a[0], a[1], serde_json::json!({})),
+                        node(2, b[0], b[1], serde_json::json!({"name": "Lab"})),
+                        node(3, c[0], c[1], serde_json::json!({})),
+                    ],
+                    both(10, 1, 2, a, b).to_vec(),
+                    both(12, 2, 3, b, c).to_vec(),
+                ]
+                .concat(),
+            ),
+            "look like longitude/latitude degrees",
+        ),
+        (
+            "one_way",
+            plan(
+                [
+                    vec![
+                        node(1, 0.0, 0.0, serde_json::json!({})),
+                        node(2, 10.0, 0.0, serde_json::json!({})),
+                        node(3, 20.0, 0.0, serde_json::json!({"name": "Lab"})),
+                    ],
+                    both(10, 1, 2, [0.0, 0.0], [10.0, 0.0]).to_vec(),
+                    vec![edge(12, 2, 3, [10.0, 0.0], [20.0, 0.0])],
+                ]
+                .concat(),
+            ),
+            "can be reached but not left",
+        ),
+    ];
+    for (name, json, expected) in cases {
+        let path = dir.path().join(format!("{name}.geojson"));
+        std::fs::write(&path, json.to_string()).expect("write");
+        let out = signnav(&["map", "check", "--json", text(&path)]);
+        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("summary");
+        assert!(
+            summary["warnings"].to_string().contains(expected),
+            "{name}: {summary}"
+        );
+    }
+    let path = dir.path().join("no_edges.geojson");
+    std::fs::write(
+        &path,
+        plan(vec![node(1, 0.0, 0.0, serde_json::json!({"name": "Lab"}))]).to_string(),
+    )
+    .expect("write");
+    assert_eq!(
+        signnav(&["map", "check", text(&path)]).status.code(),
+        Some(2)
+    );
+}

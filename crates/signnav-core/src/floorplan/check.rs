@@ -207,15 +207,6 @@ fn one_way_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
     if one_way.is_empty() {
         return warnings;
     }
-    warnings.push(FloorPlanWarning {
-        feature_id: one_way.first().copied(),
-        message: format!(
-            "{} walkable edges go one way only (ids {:?}{}): a corridor walked both ways needs an edge each way",
-            one_way.len(),
-            &one_way[..one_way.len().min(8)],
-            if one_way.len() > 8 { ", ..." } else { "" }
-        ),
-    });
     let (reach, back) = plan.main_way_both_directions();
     for p in &plan.places {
         if p.access_nodes.is_empty() {
@@ -236,6 +227,22 @@ fn one_way_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
                 ),
             });
         }
+    }
+    // One-way corridors that leave every place reachable both ways are a design (a
+    // loop walked one way); they are worth a word only where they cut a place off.
+    if !warnings.is_empty() {
+        warnings.insert(
+            0,
+            FloorPlanWarning {
+                feature_id: one_way.first().copied(),
+                message: format!(
+                    "{} walkable edges go one way only (ids {:?}{}): a corridor walked both ways needs an edge each way",
+                    one_way.len(),
+                    &one_way[..one_way.len().min(8)],
+                    if one_way.len() > 8 { ", ..." } else { "" }
+                ),
+            },
+        );
     }
     warnings
 }
