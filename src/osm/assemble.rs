@@ -130,6 +130,18 @@ impl Builder<'_> {
         }
     }
 
+    /// Makes vertex `v` the place `name` (one of a room's floors, a lift's floor...).
+    fn mark_place(&mut self, v: usize, name: &str, aliases: &[String], category: &str) {
+        self.net.places.push((
+            v,
+            PlaceSpec {
+                name: name.to_string(),
+                aliases: aliases.to_vec(),
+                category: category.to_string(),
+            },
+        ));
+    }
+
     fn way_vertex(&mut self, node: i64, floor: i64) -> Option<usize> {
         if let Some(&v) = self.way_vertex.get(&(node, floor)) {
             return Some(v);
@@ -361,14 +373,7 @@ impl Builder<'_> {
                 for p in portals.into_iter().take(16) {
                     self.net.add_link(v, p, LinkKind::Portal, None);
                 }
-                self.net.places.push((
-                    v,
-                    PlaceSpec {
-                        name: name.clone(),
-                        aliases: aliases.clone(),
-                        category: category.clone(),
-                    },
-                ));
+                self.mark_place(v, &name, &aliases, &category);
                 self.report.rooms += 1;
             }
         }
@@ -386,14 +391,7 @@ impl Builder<'_> {
             for &floor in &f.floors {
                 if let Some(v) = self.net.attach(floor, [c.x(), c.y()], 200.0, true) {
                     self.net.vertices[v].keep = true;
-                    self.net.places.push((
-                        v,
-                        PlaceSpec {
-                            name: name.clone(),
-                            aliases: aliases.clone(),
-                            category: category.clone(),
-                        },
-                    ));
+                    self.mark_place(v, &name, &aliases, &category);
                 }
             }
         }
@@ -446,14 +444,7 @@ impl Builder<'_> {
                 let v = self.net.add_vertex(xy, floor);
                 if self.net.join(v, POINT_JOIN_M, false) {
                     self.net.vertices[v].keep = true;
-                    self.net.places.push((
-                        v,
-                        PlaceSpec {
-                            name: name.clone(),
-                            aliases: aliases.clone(),
-                            category: category.clone(),
-                        },
-                    ));
+                    self.mark_place(v, &name, &aliases, &category);
                     self.report.point_places += 1;
                 }
             }

@@ -154,14 +154,7 @@ impl Builder<'_> {
                 };
                 self.net.vertices[v].keep = true;
                 at_floor.push((floor, v));
-                self.net.places.push((
-                    v,
-                    PlaceSpec {
-                        name: name.clone(),
-                        aliases: aliases.clone(),
-                        category: category.clone(),
-                    },
-                ));
+                self.mark_place(v, &name, &aliases, &category);
             }
             if at_floor.len() < floors.len().min(2) || at_floor.len() < 2 {
                 if floors.len() >= 2 && self.report.warnings.len() < 200 {
