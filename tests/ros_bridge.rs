@@ -603,7 +603,10 @@ wait $M || echo "mission exit $?"
 # A peer started by `middle` stops a second after the mission's last event.
 if [ -s "$D/peer.pid" ]; then
   for i in $(seq 100); do kill -0 $(cat "$D/peer.pid") 2>/dev/null || break; sleep 0.1; done
+  # Asked to stop, it still prints what it heard (bounded: 5 s, then it is killed).
   kill $(cat "$D/peer.pid") 2>/dev/null || true
+  for i in $(seq 50); do kill -0 $(cat "$D/peer.pid") 2>/dev/null || break; sleep 0.1; done
+  kill -KILL $(cat "$D/peer.pid") 2>/dev/null || true
 fi
 kill -TERM $(cat "$D/robot.pid")
 wait $(cat "$D/robot.pid") 2>/dev/null || true

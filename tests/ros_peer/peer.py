@@ -19,15 +19,19 @@
       prints the states it saw as JSON.
 
 Every wait is bounded. Run it inside a private network namespace (the tests do).
+SIGTERM or SIGINT ends a wait early and the peer still prints what it saw: a test that
+stops it (the mission ended without an event it heard) reads a summary, not a silence.
 """
 
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 
 import rclpy
+from rclpy.signals import SignalHandlerOptions
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, LaserScan
@@ -77,7 +81,7 @@ def publish_images(node, count, rate_hz, encoding):
         time.sleep(period)
     # Let reliable delivery finish before the participant goes away.
     end = time.monotonic() + 2.0
-    while time.monotonic() < end:
+    while time.monotonic() < end and not STOP["asked"]:
         rclpy.spin_once(node, timeout_sec=0.05)
     print(json.dumps({"published": count, "bytes_each": width * height * 3,
                       "encoding": encoding}))
@@ -162,7 +166,7 @@ def listen(node, seconds):
     print(json.dumps({"listening": True}), flush=True)
     deadline = time.monotonic() + seconds
     ended_at = None
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not STOP["asked"]:
         rclpy.spin_once(node, timeout_sec=0.05)
         if ended_at is None and any(
             e.get("kind") in ("arrived", "gave_up", "stopped") for e in seen["events"]
@@ -171,6 +175,7 @@ def listen(node, seconds):
         if ended_at is not None and time.monotonic() - ended_at > 1.0:
             break
     summary = {
+        "stopped_by_signal": STOP["asked"],
         "goals": len(seen["goals"]),
         "goal_frames": sorted({g["frame_id"] for g in seen["goals"]}),
         "goals_finite": all(math.isfinite(g["x"]) and math.isfinite(g["y"])
@@ -203,7 +208,7 @@ def ride(node, level_change, seconds):
     pub = node.create_publisher(String, "/signnav/level_request", qos)
     deadline = time.monotonic() + seconds
     offered = None
-    while time.monotonic() < deadline and offered is None:
+    while time.monotonic() < deadline and offered is None and not STOP["asked"]:
         rclpy.spin_once(node, timeout_sec=0.05)
         offered = next((s for s in states
                         if any(w.get("level_change") == level_change
@@ -217,7 +222,7 @@ def ride(node, level_change, seconds):
         pub.publish(String(data=json.dumps({"request_id": request_id,
                                             "level_change": level_change})))
         result["sent"] = True
-        while time.monotonic() < deadline and result["answer"] is None:
+        while time.monotonic() < deadline and result["answer"] is None and not STOP["asked"]:
             rclpy.spin_once(node, timeout_sec=0.05)
             result["answer"] = next((s for s in states if s.get("request_id") == request_id
                                      and s.get("phase") in ("arrived", "refused")), None)
@@ -225,6 +230,13 @@ def ride(node, level_change, seconds):
                                    if s.get("request_id") == request_id})
     print(json.dumps(result))
     return 0
+
+
+STOP = {"asked": False}
+
+
+def ask_to_stop(_signum, _frame):
+    STOP["asked"] = True
 
 
 def main():
@@ -243,7 +255,11 @@ def main():
     rid.add_argument("--level-change", type=int, default=1)
     rid.add_argument("--seconds", type=float, default=60.0)
     args = parser.parse_args()
-    rclpy.init()
+    # rclpy's own handlers would shut the context down under a spin and lose the
+    # summary; ours only ask the wait loop to end.
+    signal.signal(signal.SIGTERM, ask_to_stop)
+    signal.signal(signal.SIGINT, ask_to_stop)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("signnav_peer")
     try:
         if args.mode == "images":
