@@ -45,6 +45,21 @@ pub enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Per-cue scores by crop width: text right, text and direction right.
+    Cues {
+        /// Ground truth: annotations in the paper's format (e.g. a real set's `gt_annotation.json`).
+        #[arg(long)]
+        gt: PathBuf,
+        /// Predictions: `signnav read --json` output, or the released predictions' format.
+        #[arg(long)]
+        pred: PathBuf,
+        /// The folder of the crops (their widths bin the cues).
+        #[arg(long)]
+        images: PathBuf,
+        /// Print the table as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// COCO-style AP and AR of sign detections (as pycocotools computes them).
     Detection {
         /// Ground-truth boxes (the released detection annotations).
@@ -258,6 +273,33 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
             }
             if json {
                 println!("{}", serde_json::to_string_pretty(&all)?);
+            }
+            Ok(Outcome::Success)
+        }
+        EvalCommand::Cues {
+            gt,
+            pred,
+            images,
+            json,
+        } => {
+            if !images.is_dir() {
+                return Err(
+                    BadInput(format!("{} is not a folder of crops", images.display())).into(),
+                );
+            }
+            let table =
+                signnav::eval::cue_table::score_cues(&read_json(&gt)?, &read_json(&pred)?, &images);
+            if table.all.cues == 0 {
+                return Err(BadInput(format!(
+                    "{} has no text cues to score (is it the ground truth?)",
+                    gt.display()
+                ))
+                .into());
+            }
+            if json {
+                println!("{}", serde_json::to_string_pretty(&table)?);
+            } else {
+                print!("{table}");
             }
             Ok(Outcome::Success)
         }

@@ -2,6 +2,7 @@
 //! detection + recognition pipeline, on the released data format.
 
 pub mod calibrate;
+pub mod cue_table;
 pub mod detection;
 #[cfg(feature = "onnx")]
 pub mod embedding;

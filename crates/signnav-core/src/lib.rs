@@ -18,6 +18,7 @@ pub mod floorplan;
 pub mod geometry;
 pub mod limits;
 pub mod mission;
+pub mod room_range;
 pub mod servo;
 pub mod stats;
 pub mod topomap;

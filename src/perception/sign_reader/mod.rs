@@ -23,8 +23,10 @@
 
 pub(crate) mod arrows;
 pub(crate) mod marks;
+mod range_text;
 mod shared_arrow;
 pub(crate) mod symbols;
+mod tiles;
 
 use crate::board_drawing::Pictogram;
 use crate::cue::{Cue, Direction, Directions, Label};
@@ -67,6 +69,12 @@ pub struct OfflineSignReader {
 /// A figure matching a pictogram this well is that pictogram, even when it is as
 /// symmetric as an arrow (stairs, a car).
 const STRONG_PICTOGRAM_IOU: f32 = 0.72;
+/// A figure matching a pictogram less well than this is no clear pictogram: an arrow
+/// read from it is taken instead.
+const CLEAR_PICTOGRAM_IOU: f32 = 0.6;
+/// A tile's figure is read as an arrow only where it is one piece: its largest piece at
+/// least this share of the figure's pixels.
+const ONE_PIECE_SHARE: f32 = 0.85;
 
 /// The longest crop side the reader works on (larger crops are scaled down first).
 pub const MAX_CROP_SIDE_PX: u32 = 1600;
@@ -296,6 +304,7 @@ fn read_layout_with(
     let mut char_only_arrows: Vec<([f32; 4], Vec<Direction>)> = Vec::new();
     for line in lines {
         let (char_arrows, text) = clean_text(&line.text);
+        let text = range_text::mend(&text).unwrap_or(text);
         // Shapes read as text come out as one or two odd characters ("1日" for a U-turn
         // and a pictogram): a line needs two Latin letters or digits and some confidence.
         let meaningful = text.chars().filter(|c| c.is_ascii_alphanumeric()).count();
@@ -364,6 +373,14 @@ fn read_layout_with(
             m.area_px,
             holes.len()
         );
+        let box_area = (m.width() * m.height()).max(1) as f32;
+        let aspect = m.width() as f32 / m.height().max(1) as f32;
+        let holes_total: u32 = holes.iter().map(|h| h.area_px).sum();
+        // A tile: a filled square (or disc) with something on it. It is never an arrow
+        // itself, however its holes make it look; its figure may be.
+        let tile_like = !holes.is_empty()
+            && (0.7..=1.45).contains(&aspect)
+            && (m.area_px + holes_total) as f32 / box_area > 0.75;
         // A U-turn (no axis of symmetry, but arrow-like ends) first, on shapes with no
         // holes; then arrows.
         if holes.is_empty() {
@@ -372,17 +389,16 @@ fn read_layout_with(
                 continue;
             }
         }
-        if let Some(fit) = shape.arrow() {
-            arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
-            continue;
+        if !tile_like {
+            if let Some(fit) = shape.arrow() {
+                arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
+                continue;
+            }
         }
-        let box_area = (m.width() * m.height()).max(1) as f32;
         let big: Vec<&&Mark> = holes
             .iter()
             .filter(|h| h.area_px as f32 > 0.04 * box_area)
             .collect();
-        let aspect = m.width() as f32 / m.height().max(1) as f32;
-        let holes_total: u32 = holes.iter().map(|h| h.area_px).sum();
         // A badge: one figure cut out of a disc or square (a pictogram has several
         // pieces, or one with others beside it).
         if big.len() == 1
@@ -399,7 +415,8 @@ fn read_layout_with(
             let fit = hole_shape.arrow_with(0.8, 1.15);
             // A one-piece pictogram (stairs, a cross) can be as symmetric as an arrow:
             // a clean arrow wins, then a clear pictogram, then a rough arrow.
-            let pictogram = classify_tile(map, m, &holes).filter(|(_, iou)| *iou >= 0.6);
+            let pictogram =
+                classify_tile(map, m, &holes).filter(|(_, iou)| *iou >= CLEAR_PICTOGRAM_IOU);
             let clean = fit.is_some_and(|f| f.symmetry >= 0.88);
             match (fit, pictogram) {
                 (_, Some((p, iou))) if !clean || iou >= STRONG_PICTOGRAM_IOU => {
@@ -412,6 +429,13 @@ fn read_layout_with(
                     continue;
                 }
                 (Some(fit), _) => {
+                    // The hole may be a piece of a blurred figure (an arrow's head
+                    // without its shaft): the tile's own cuts see it whole, and the
+                    // more symmetric of the two is the arrow.
+                    let fit = match tile_arrow(crop, m, tile_like) {
+                        Some(t) if t.symmetry > fit.symmetry => t,
+                        _ => fit,
+                    };
                     used_holes.insert(hole.id);
                     arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
                     continue;
@@ -431,7 +455,13 @@ fn read_layout_with(
             && fill > 0.6
             && holes_area as f32 > 0.05 * box_area
         {
-            if let Some((p, iou)) = classify_tile(map, m, &holes) {
+            // A near-perfect arrow (at the tile's own cuts) wins over a pictogram that
+            // is no clear match: an up arrow on a tile is a rough person, while a
+            // wheelchair is a rough arrow (symmetry about 0.9).
+            let clean_arrow = tile_arrow(crop, m, tile_like).filter(|f| f.symmetry >= 0.95);
+            if let Some((p, iou)) = classify_tile(map, m, &holes)
+                .filter(|(_, iou)| clean_arrow.is_none() || *iou >= CLEAR_PICTOGRAM_IOU)
+            {
                 used_holes.extend(holes.iter().map(|h| h.id));
                 symbols.push(Item {
                     figure: Figure::Symbol(p, iou),
@@ -440,6 +470,16 @@ fn read_layout_with(
                 });
                 continue;
             }
+        }
+        // The figure as the tile's own threshold sees it: a blurred thin arrow that the
+        // crop's threshold broke into pieces, or left in none (see `tiles`).
+        // Pictograms were looked for above: a figure that is none of them and an arrow
+        // at one of the tile's cuts is that arrow.
+        if let Some(fit) = tile_arrow(crop, m, tile_like) {
+            tracing::debug!("mark {}: tile figure {fit:?}", m.id);
+            used_holes.extend(holes.iter().map(|h| h.id));
+            arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
+            continue;
         }
     }
     // Floor and ceiling bars turn down/up-pointing arrows into floor/ceiling arrows.
@@ -697,6 +737,28 @@ fn read_layout_with(
         ocr_ms: 0.0,
         layout_ms: started.elapsed().as_secs_f64() * 1e3,
     }
+}
+
+/// The arrow a tile's figure is, as the tile's own cuts see it (`tiles`), if the mark is
+/// a tile and the figure at one of the cuts one piece and a clean arrow: the first such
+/// cut, Otsu's before the deeper ones (a cut nearer the ink can leave a shaft without its
+/// head).
+fn tile_arrow(crop: &RgbImage, tile: &Mark, tile_like: bool) -> Option<arrows::ArrowFit> {
+    if !tile_like {
+        return None;
+    }
+    tiles::figures_on(crop, tile)
+        .iter()
+        .filter(|figure| figure.whole_share >= ONE_PIECE_SHARE)
+        .map(|figure| {
+            Shape {
+                width: figure.width,
+                height: figure.height,
+                mask: &figure.mask,
+            }
+            .arrow_with(0.8, 1.15)
+        })
+        .find_map(|f| f.filter(|f| f.symmetry >= 0.85))
 }
 
 /// The median height of the marks in a text box: its letters' height.

@@ -1,0 +1,112 @@
+//! The offline reader on real pixels: 116 crops a robot's detector cut from its own
+//! camera stream in a university building (`fixtures/real_signs/`, MIT, see its
+//! LICENSE.md), blurred, dim and seen at an angle, scored cue by cue with `eval cues`.
+//! A development set (the reader was tuned against it): these floors catch a reader that
+//! got worse on real signs; what it reads of signs nobody tuned for is measured elsewhere.
+
+use signnav::room_range::{RoomNumber, RoomRange};
+use std::path::Path;
+use std::process::Command;
+
+fn signnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env(
+            "SIGNNAV_MODELS",
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(".cache/models"),
+        )
+        .output()
+        .unwrap()
+}
+
+fn read_real_set(pred: &Path) -> serde_json::Value {
+    assert!(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(".cache/models")
+            .join(signnav::perception::ocr::DET_FILE)
+            .is_file(),
+        "OCR models missing: run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
+    );
+    let out = signnav(&[
+        "read",
+        "fixtures/real_signs/crops",
+        "--out",
+        pred.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(pred).unwrap()).unwrap()
+}
+
+/// Of the cues on crops 200 px and wider, at least 65 % come out with the right text and
+/// direction (71 % when this was written, 47 % before arrows on tiles were read by the
+/// tile's own threshold and ranges mended); the table names every width bin.
+#[test]
+fn real_crops_200_px_and_wider_are_mostly_read_right() {
+    let dir = tempfile::tempdir().unwrap();
+    let pred = dir.path().join("pred.json");
+    read_real_set(&pred);
+    let out = signnav(&[
+        "eval",
+        "cues",
+        "--gt",
+        "fixtures/real_signs/gt_annotation.json",
+        "--pred",
+        pred.to_str().unwrap(),
+        "--images",
+        "fixtures/real_signs/crops",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(table["all"]["crops"], 116, "{table}");
+    assert_eq!(table["all"]["cues"], 848, "{table}");
+    assert!(
+        table["missing_images"].as_array().unwrap().is_empty(),
+        "{table}"
+    );
+    let wide = &table["wide"];
+    let share = wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap();
+    assert!(
+        share >= 0.65,
+        "cues right on crops >= 200 px: {share:.3}\n{table}"
+    );
+}
+
+/// The room-number ranges of the real signs come out whole and as ranges: a robot sent
+/// to room 2-241 finds the cue that holds it ("2-224 to 2-260", straight on) on most
+/// wide crops of the sign that prints it.
+#[test]
+fn real_range_cues_are_read_as_ranges_that_hold_their_rooms() {
+    let dir = tempfile::tempdir().unwrap();
+    let readings = read_real_set(&dir.path().join("pred.json"));
+    let goal = RoomNumber::in_name("room 2-241").unwrap();
+    let (mut wide_c_crops, mut found) = (0, 0);
+    for (key, cues) in readings.as_object().unwrap() {
+        let path = Path::new("fixtures/real_signs/crops").join(format!("{key}.jpg"));
+        let (w, _) =
+            image::image_dimensions(Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap();
+        if !key.starts_with("umn_c_") || w < 200 {
+            continue;
+        }
+        wide_c_crops += 1;
+        let holds = cues.as_array().unwrap().iter().any(|c| {
+            RoomRange::parse(c["place"].as_str().unwrap_or("")).is_some_and(|r| r.holds(&goal))
+                && c["dir"] == "straight"
+        });
+        found += usize::from(holds);
+    }
+    assert!(wide_c_crops >= 20, "{wide_c_crops}");
+    assert!(
+        found * 2 >= wide_c_crops,
+        "the range holding 2-241 read straight on {found} of {wide_c_crops} wide crops"
+    );
+}
