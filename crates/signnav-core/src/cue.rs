@@ -251,8 +251,9 @@ fn name_tokens(name: &str) -> Vec<String> {
 ///
 /// Tolerates case, spacing and punctuation, OCR-like edits ("TUDY" for "STUDY") and
 /// truncation or decoration ("TOWER B(WARDS)" for "Tower B"), but never confuses names
-/// that differ only in a short identifier token ("Tower A" vs "Tower B", "Exit 2" vs
-/// "Exit 3"): those are different places with near-identical spelling.
+/// that differ only in an identifier token, short or numbered ("Tower A" vs "Tower B",
+/// "Exit 2" vs "Exit 3", "Room 099" vs "Room 009"): those are different places with
+/// near-identical spelling.
 pub fn place_name_similarity(read: &str, known: &str) -> f64 {
     let a = normalize_place_name(read);
     let b = normalize_place_name(known);
@@ -265,10 +266,13 @@ pub fn place_name_similarity(read: &str, known: &str) -> f64 {
     let tokens_a = name_tokens(read);
     let tokens_b = name_tokens(known);
     if tokens_a.len() == tokens_b.len() {
+        // A short token or a number is an identifier: "Room 099" is no misspelt
+        // "Room 009", whatever the edit distance says.
+        let is_identifier = |t: &String| t.len() <= 2 || t.chars().any(|c| c.is_ascii_digit());
         let identifier_differs = tokens_a
             .iter()
             .zip(&tokens_b)
-            .any(|(x, y)| x != y && (x.len() <= 2 || y.len() <= 2));
+            .any(|(x, y)| x != y && (is_identifier(x) || is_identifier(y)));
         if identifier_differs {
             return 0.0;
         }
@@ -369,6 +373,8 @@ mod tests {
         assert!(place_name_similarity("PHARMACV", "Pharmacy") >= PLACE_MATCH_THRESHOLD);
         assert_eq!(place_name_similarity("TOWER A", "Tower B"), 0.0);
         assert_eq!(place_name_similarity("EXIT 2", "Exit 3"), 0.0);
+        assert_eq!(place_name_similarity("Room 099", "Room 009"), 0.0);
+        assert_eq!(place_name_similarity("Room 2-241", "Room 2-247"), 0.0);
         assert!(place_name_similarity("CAFE", "Pharmacy") < PLACE_MATCH_THRESHOLD);
         assert_eq!(place_name_similarity("", "Pharmacy"), 0.0);
     }

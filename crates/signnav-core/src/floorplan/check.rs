@@ -35,28 +35,39 @@ pub fn check_sign_cues(plan: &FloorPlan, sign: &SignFeature) -> Vec<(Cue, CueVer
 }
 
 /// Checks every cue of every sign, one sign's verdicts per entry. Names are resolved once
-/// each and the walking distances to a place (and its namesakes) are searched once however
-/// many cues name it, one place at a time: a 5,000-junction building with 10,000 boards
+/// each and the walking distances to a place (and its namesakes; or to the rooms of a
+/// range) are searched once however many cues name it, one target at a time: a 5,000-junction building with 10,000 boards
 /// is checked in seconds and in memory for one distance field.
 pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueVerdict)>> {
-    let mut resolved: std::collections::HashMap<&str, Option<usize>> = Default::default();
+    // A cue's doors: those of the place it names and its namesakes, or of every room
+    // of a range it names ("Rooms 101 to 108").
+    let doors_of = |text: &str| match crate::room_range::RoomRange::parse(text) {
+        Some(_) => plan.cue_target_nodes(text),
+        None => plan
+            .find_place(text)
+            .map(|(p, _)| plan.namesake_access_nodes(p)),
+    };
+    let mut resolved: std::collections::HashMap<&str, Option<Vec<usize>>> = Default::default();
     let mut verdicts: Vec<Vec<(Cue, CueVerdict)>> = Vec::with_capacity(signs.len());
-    // (sign, cue, anchor) waiting for each place's distances.
-    let mut waiting: std::collections::BTreeMap<usize, Vec<(usize, usize, usize)>> =
+    // (sign, cue, anchor) waiting for each target's distances.
+    let mut waiting: std::collections::BTreeMap<Vec<usize>, Vec<(usize, usize, usize)>> =
         Default::default();
     for (s, sign) in signs.iter().enumerate() {
         let anchor = plan.sign_anchor_node(sign);
         let mut these = Vec::with_capacity(sign.cues.len());
         for (c, cue) in sign.cues.iter().enumerate() {
-            let place = *resolved
+            let doors = resolved
                 .entry(cue.place.as_str())
-                .or_insert_with(|| plan.find_place(&cue.place).map(|(p, _)| p));
-            let verdict = match (place, anchor) {
+                .or_insert_with(|| doors_of(&cue.place));
+            let verdict = match (doors.as_ref(), anchor) {
                 (None, _) => CueVerdict::UnknownPlace,
                 (Some(_), None) => CueVerdict::Unreachable,
                 (Some(_), Some(_)) if cue.dir.is_locational() => CueVerdict::NotChecked,
-                (Some(place), Some(anchor)) => {
-                    waiting.entry(place).or_default().push((s, c, anchor));
+                (Some(doors), Some(anchor)) => {
+                    waiting
+                        .entry(doors.clone())
+                        .or_default()
+                        .push((s, c, anchor));
                     CueVerdict::NotChecked
                 }
             };
@@ -64,8 +75,8 @@ pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueV
         }
         verdicts.push(these);
     }
-    for (place, cues) in waiting {
-        let dist = plan.distances_to(&plan.namesake_access_nodes(place));
+    for (doors, cues) in waiting {
+        let dist = plan.distances_to(&doors);
         for (s, c, anchor) in cues {
             let (cue, verdict) = &mut verdicts[s][c];
             *verdict = verdict_on_path(plan, signs[s].facing_deg, cue, anchor, &dist);

@@ -3,6 +3,7 @@
 //! shortest-path queries everything else is built on.
 
 pub mod check;
+pub mod cue_targets;
 pub mod generate;
 mod load;
 pub mod perturb;

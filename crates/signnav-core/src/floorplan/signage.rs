@@ -9,6 +9,8 @@
 //! fill the rest of the board, nearest first, up to `places_per_sign` lines. A board
 //! keeps at least [`MIN_LOCAL_LINES`] lines for local places when there are any.
 
+mod ranges;
+
 use super::*;
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::geometry::{bearing_deg, wrap_deg};
@@ -33,6 +35,9 @@ pub struct SignageOptions {
     /// junction's id and `salt`, so the same salt signs the same junctions.
     pub junction_share: f64,
     pub salt: u64,
+    /// Rooms that lie down one way in a run of numbers are listed as one range line
+    /// ("Rooms 101 to 108", [`ranges`]) before rooms are listed by name.
+    pub room_ranges: bool,
 }
 
 impl Default for SignageOptions {
@@ -44,6 +49,7 @@ impl Default for SignageOptions {
             offset_m: 1.5,
             junction_share: 1.0,
             salt: 0,
+            room_ranges: true,
         }
     }
 }
@@ -82,7 +88,14 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             .map(|(p, f)| (f[junction], p))
             .collect();
         by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let listed = board_lines(plan, &by_distance, options);
+        let listed = with_ranges(
+            plan,
+            junction,
+            board_lines(plan, &by_distance, options),
+            &by_distance,
+            &fields,
+            options,
+        );
         if listed.is_empty() {
             continue;
         }
@@ -110,7 +123,12 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             let heading_deg = wrap_deg(facing_deg + 180.0);
             let cues: Vec<Cue> = listed
                 .iter()
-                .filter_map(|&p| {
+                .filter_map(|line| {
+                    // A range points the way to its nearest room (all lie down one way).
+                    let (p, text) = match line {
+                        Line::Place(p) => (*p, None),
+                        Line::Range(r) => (r.nearest, Some(r.text.clone())),
+                    };
                     let direction = if fields[p][junction] == 0.0 {
                         Direction::Locational
                     } else {
@@ -119,11 +137,12 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
                     };
                     let place = &plan.places[p];
                     let label = match place.category.as_deref() {
+                        _ if text.is_some() => Label::Text,
                         Some("toilet" | "lift" | "stairs" | "exit" | "taxi") => Label::Symbol,
                         _ => Label::Text,
                     };
                     Some(Cue {
-                        place: place.name.clone(),
+                        place: text.unwrap_or_else(|| place.name.clone()),
                         label,
                         dir: Directions::one(direction),
                     })
@@ -209,6 +228,67 @@ fn area_name_boards(
     boards
 }
 
+/// A line of a board: a place by name, or a range of room numbers.
+enum Line {
+    Place(usize),
+    Range(ranges::RangeLine),
+}
+
+/// A board's lines with room ranges ([`SignageOptions::room_ranges`]): the major
+/// destinations of `listed` first, then the ranges of the rooms in reach (nearest first,
+/// leaving no fewer lines than before for local places), then the local places of
+/// `listed` that no printed range holds, up to `places_per_sign` lines in all; in board
+/// order, nearest first.
+fn with_ranges(
+    plan: &FloorPlan,
+    junction: usize,
+    listed: Vec<usize>,
+    by_distance: &[(f64, usize)],
+    fields: &[Vec<f64>],
+    options: &SignageOptions,
+) -> Vec<Line> {
+    if !options.room_ranges {
+        return listed.into_iter().map(Line::Place).collect();
+    }
+    let distance = |p: usize| fields[p][junction];
+    let rooms: Vec<usize> = (0..plan.places.len())
+        .filter(|&p| !plan.places[p].is_major_destination())
+        .collect();
+    let in_reach = |r: &ranges::RangeLine| {
+        r.nearest_m <= options.max_distance_m && by_distance.iter().any(|e| e.1 == r.nearest)
+    };
+    let majors: Vec<usize> = listed
+        .iter()
+        .copied()
+        .filter(|&p| plan.places[p].is_major_destination())
+        .collect();
+    let budget = options.places_per_sign.saturating_sub(majors.len());
+    let mut chosen: Vec<ranges::RangeLine> = ranges::range_lines(plan, junction, &rooms, fields)
+        .into_iter()
+        .filter(in_reach)
+        .collect();
+    chosen.truncate(budget);
+    let held: std::collections::BTreeSet<usize> = chosen
+        .iter()
+        .flat_map(|r| r.members.iter().copied())
+        .collect();
+    let mut lines: Vec<(f64, Line)> = majors
+        .iter()
+        .map(|&p| (distance(p), Line::Place(p)))
+        .collect();
+    lines.extend(chosen.into_iter().map(|r| (r.nearest_m, Line::Range(r))));
+    for p in listed {
+        if lines.len() >= options.places_per_sign {
+            break;
+        }
+        if !plan.places[p].is_major_destination() && !held.contains(&p) {
+            lines.push((distance(p), Line::Place(p)));
+        }
+    }
+    lines.sort_by(|a, b| a.0.total_cmp(&b.0));
+    lines.into_iter().map(|(_, l)| l).collect()
+}
+
 /// The places a board lists, in board order, from every place in reach sorted by walking
 /// distance: major destinations within `major_distance_m` first (leaving
 /// [`MIN_LOCAL_LINES`] for local places when there are any), then the nearest others.
@@ -273,6 +353,28 @@ fn normalize(name: &str) -> String {
     crate::cue::normalize_place_name(name)
 }
 
+/// Characters a line of the default board (1.2 m x 0.6 m) holds at its usual letter
+/// height.
+const DEFAULT_BOARD_CHARS: usize = 12;
+
+/// The size of a board whose lines are longer than the default board holds ("Rooms 101
+/// to 108"): as a sign maker does, the letters keep their height and the board grows
+/// (about 7.5 cm a character and 11 cm a line, at most 2.4 m x 1.4 m); `None` keeps the
+/// default size. A board that kept its size would print its lines in letters too small
+/// to read from the viewpoint a robot reads it from.
+fn board_size_m(cues: &[Cue]) -> Option<[f64; 2]> {
+    let chars = cues.iter().map(|c| c.place.chars().count()).max()?;
+    if chars <= DEFAULT_BOARD_CHARS {
+        return None;
+    }
+    let width_m = (0.3 + 0.075 * chars as f64).clamp(1.2, 2.4);
+    let height_m = (0.12 + 0.11 * cues.len() as f64).clamp(0.6, 1.4);
+    Some([
+        (width_m * 100.0).round() / 100.0,
+        (height_m * 100.0).round() / 100.0,
+    ])
+}
+
 /// Adds generated signs to the original GeoJSON, keeping every existing feature as it was
 /// and giving the new ones ids above the largest in the file.
 pub fn add_signs_to_geojson(original: &Value, signs: &[GeneratedSign]) -> Value {
@@ -290,18 +392,19 @@ pub fn add_signs_to_geojson(original: &Value, signs: &[GeneratedSign]) -> Value 
     let first_id = (max_id / 1000 + 1) * 1000;
     if let Some(features) = out.get_mut("features").and_then(Value::as_array_mut) {
         for (i, s) in signs.iter().enumerate() {
+            let mut metadata = json!({
+                "kind": "sign",
+                "level": s.level,
+                "facing_deg": (s.facing_deg * 10.0).round() / 10.0,
+                "cues": s.cues,
+                "source": {"generator": "signnav map signage", "junction": s.junction_id},
+            });
+            if let Some(size_m) = board_size_m(&s.cues) {
+                metadata["size_m"] = json!(size_m);
+            }
             features.push(json!({
                 "type": "Feature",
-                "properties": {
-                    "id": first_id + i as i64,
-                    "metadata": {
-                        "kind": "sign",
-                        "level": s.level,
-                        "facing_deg": (s.facing_deg * 10.0).round() / 10.0,
-                        "cues": s.cues,
-                        "source": {"generator": "signnav map signage", "junction": s.junction_id},
-                    }
-                },
+                "properties": {"id": first_id + i as i64, "metadata": metadata},
                 "geometry": {"type": "Point", "coordinates": [s.x_m, s.y_m]}
             }));
         }

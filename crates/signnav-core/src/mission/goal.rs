@@ -4,10 +4,47 @@
 
 use super::MissionError;
 use crate::cue::{place_name_similarity, PLACE_MATCH_THRESHOLD};
+use crate::floorplan::cue_targets::noun_fits;
 use crate::floorplan::FloorPlan;
+use crate::room_range::RoomNumber;
+
+/// A goal that is a room number ("2-241", "room 2-241", "Room 2086") is the one place
+/// with exactly that number (of the goal's noun, where it has one); `None` when no place
+/// has it, so that the name is matched as any other.
+fn room_of_number(plan: &FloorPlan, goal: &str) -> Result<Option<usize>, MissionError> {
+    let Some(number) = RoomNumber::in_name(goal) else {
+        return Ok(None);
+    };
+    let words: Vec<&str> = goal.split_whitespace().collect();
+    let noun = (words.len() == 2).then(|| words[0]);
+    if words.len() > 2 {
+        return Ok(None);
+    }
+    let mut found: Vec<usize> = (0..plan.places.len())
+        .filter(|&p| plan.room_number(p).as_ref() == Some(&number))
+        .filter(|&p| noun.is_none_or(|n| noun_fits(n, &plan.places[p].name)))
+        .collect();
+    // Namesakes ("Room 101" on two wings) are one goal: the nearest of them is meant.
+    found.sort_by_key(|&p| crate::cue::normalize_place_name(&plan.places[p].name));
+    found.dedup_by(|a, b| {
+        crate::cue::normalize_place_name(&plan.places[*a].name)
+            == crate::cue::normalize_place_name(&plan.places[*b].name)
+    });
+    match found.as_slice() {
+        [] => Ok(None),
+        [one] => Ok(Some(*one)),
+        _ => Err(MissionError::AmbiguousGoal {
+            goal: goal.to_string(),
+            candidates: found.iter().map(|&p| plan.places[p].name.clone()).collect(),
+        }),
+    }
+}
 
 /// Resolves a goal name against the floor plan's places.
 pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError> {
+    if let Some(p) = room_of_number(plan, goal)? {
+        return Ok(p);
+    }
     match plan.find_place(goal) {
         Some((p, score)) => {
             // "Tower" matches "Tower A" and "Tower B" alike: refuse rather than pick one.

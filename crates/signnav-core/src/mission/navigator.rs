@@ -8,6 +8,7 @@ use super::{dir_text, Mission, Strategy};
 use crate::bt::Status;
 use crate::cue::Cue;
 use crate::geometry::{bearing_difference_deg, wrap_deg};
+use crate::room_range::RoomRange;
 use crate::topomap::belief::LOCALIZED_THRESHOLD;
 use crate::topomap::junctions::Way;
 use crate::world::{Location, MotionCommand, Opening, World};
@@ -382,7 +383,8 @@ impl<W: World> Mission<W> {
         ))
     }
 
-    /// The cue to follow from a reading: one naming the goal; else the one naming the
+    /// The cue to follow from a reading: one naming the goal (or a range of room numbers
+    /// that holds the goal's); else the one naming the
     /// place the floor plan puts nearest the goal, if that place is nearer the goal than
     /// the sign is. The second value names that place when it is not the goal.
     pub(super) fn best_cue(&self, cues: &[Cue]) -> Option<(Cue, Option<String>)> {
@@ -390,7 +392,7 @@ impl<W: World> Mission<W> {
         if let Some(c) = cues
             .iter()
             .filter(directional)
-            .find(|c| self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place))
+            .find(|c| self.plan.cue_names_place(&c.place, self.goal_place))
         {
             return Some((c.clone(), None));
         }
@@ -405,9 +407,10 @@ impl<W: World> Mission<W> {
         cues.iter()
             .filter(directional)
             .filter_map(|c| {
-                let (p, _) = self.plan.find_place(&c.place)?;
-                let d = self.plan.places[p]
-                    .access_nodes
+                // A range's doors count by the one nearest the goal.
+                let d = self
+                    .plan
+                    .cue_target_nodes(&c.place)?
                     .iter()
                     .map(|&n| self.goal_distances[n])
                     .fold(f64::INFINITY, f64::min);
@@ -415,12 +418,13 @@ impl<W: World> Mission<W> {
             })
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.place.cmp(&b.1.place)))
             .map(|(_, c)| {
-                (
-                    c.clone(),
-                    self.plan
-                        .find_place(&c.place)
-                        .map(|(p, _)| self.plan.places[p].name.clone()),
-                )
+                let name = match self.plan.find_place(&c.place) {
+                    Some((p, _)) if RoomRange::parse(&c.place).is_none() => {
+                        self.plan.places[p].name.clone()
+                    }
+                    _ => c.place.clone(),
+                };
+                (c.clone(), Some(name))
             })
     }
 

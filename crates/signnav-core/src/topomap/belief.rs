@@ -95,7 +95,9 @@ pub struct Belief {
     prob: Vec<f64>,
     /// Bearings (map frame) of the walkable edges leaving each route node.
     edge_bearings: Vec<Vec<f64>>,
-    bearings: BTreeMap<usize, PlaceBearings>,
+    /// Distances and path bearings towards each cue target met so far (a target: the
+    /// sorted doors of a place, or of every room of a range).
+    bearings: BTreeMap<Vec<usize>, PlaceBearings>,
 }
 
 struct PlaceBearings {
@@ -263,14 +265,12 @@ impl Belief {
 
     /// A sign read at the current junction: cues with bearings in the odometry frame.
     pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) -> SignVerdict {
-        let mut known: Vec<(usize, bool, &Vec<f64>)> = Vec::new();
+        // Each cue's doors: the place it names, or every room of a range it names.
+        let mut known: Vec<(Vec<usize>, bool, &Vec<f64>)> = Vec::new();
         for (cue, bearings) in cues {
-            if let Some((p, _)) = self.plan.find_place(&cue.place) {
-                if self.plan.places[p].access_nodes.is_empty() {
-                    continue;
-                }
+            if let Some(doors) = self.plan.cue_target_nodes(&cue.place) {
                 known.push((
-                    p,
+                    doors,
                     cue.dir.iter().any(|d| d == Direction::Locational),
                     bearings,
                 ));
@@ -279,8 +279,8 @@ impl Belief {
         if known.is_empty() {
             return SignVerdict::NothingKnown;
         }
-        for &(p, _, _) in &known {
-            self.ensure_place(p);
+        for (doors, _, _) in &known {
+            self.ensure_target(doors);
         }
         let confident = self.top().probability >= SUSPECT_CONFIDENCE;
         let before = self.prob.clone();
@@ -292,7 +292,7 @@ impl Belief {
             let node = self.route[r];
             let node_bearings: Vec<(f64, Option<f64>)> = known
                 .iter()
-                .map(|&(p, _, _)| self.bearing_from(p, node))
+                .map(|(doors, _, _)| self.bearing_from(doors, node))
                 .collect();
             for b in 0..YAW_BINS {
                 let i = r * YAW_BINS + b;
@@ -384,12 +384,12 @@ impl Belief {
         self.finish_update();
     }
 
-    fn ensure_place(&mut self, p: usize) {
-        if !self.bearings.contains_key(&p) {
-            let distance = self.plan.distances_to(&self.plan.places[p].access_nodes);
+    fn ensure_target(&mut self, doors: &[usize]) {
+        if !self.bearings.contains_key(doors) {
+            let distance = self.plan.distances_to(doors);
             let first_bearing = vec![None; self.plan.nodes.len()];
             self.bearings.insert(
-                p,
+                doors.to_vec(),
                 PlaceBearings {
                     distance,
                     first_bearing,
@@ -398,10 +398,11 @@ impl Belief {
         }
     }
 
-    /// Walking distance from `node` to place `p` and the bearing its path leaves at.
-    fn bearing_from(&mut self, p: usize, node: usize) -> (f64, Option<f64>) {
+    /// Walking distance from `node` to the nearest of `doors` (a cue's target) and the
+    /// bearing its path leaves at.
+    fn bearing_from(&mut self, doors: &[usize], node: usize) -> (f64, Option<f64>) {
         let plan = Arc::clone(&self.plan);
-        let Some(pb) = self.bearings.get_mut(&p) else {
+        let Some(pb) = self.bearings.get_mut(doors) else {
             return (f64::INFINITY, None);
         };
         let bearing = *pb.first_bearing[node]

@@ -23,6 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
 mod options;
+mod room_numbers;
 pub use options::*;
 
 /// A node being built: position, level, and the place it is (if any).
@@ -524,6 +525,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Value, GenerateError> {
             }
         }
     }
+    room_numbers::number_rooms_along_corridors(&mut b, &levels);
     let name = format!(
         "generated-{}-{}j-{}l",
         options.seed, options.junctions, options.levels

@@ -1,0 +1,163 @@
+//! Room-number ranges on generated boards ("Rooms 101 to 108"), as real wayfinding signs
+//! rooms: a board cannot list every room of a wing by name, so it gives the run of
+//! numbers that lies down each way. A range is only printed where it is true: the rooms
+//! of one prefix and noun, sorted by number, are cut into runs whose shortest paths all
+//! leave the junction by the same way, and a run of at least [`MIN_RUN`] rooms becomes one
+//! line. So "Rooms 101 to 108" never holds a room that lies down another way.
+
+use super::super::FloorPlan;
+use crate::room_range::RoomNumber;
+
+/// Rooms a run needs to be printed as a range (fewer are listed by name, if at all).
+pub(super) const MIN_RUN: usize = 2;
+
+/// One range line: its text, the rooms it holds and the walking distance to the nearest.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct RangeLine {
+    pub text: String,
+    pub members: Vec<usize>,
+    pub nearest_m: f64,
+    /// The member nearest the junction: its path gives the line's direction.
+    pub nearest: usize,
+}
+
+/// A room's noun and number as printed: "Room 105" is ("Room", "105", number).
+fn printed(name: &str) -> Option<(String, String, RoomNumber)> {
+    let mut words = name.split_whitespace();
+    let noun = words.next()?;
+    let token = words.next()?;
+    if words.next().is_some() || !noun.chars().all(char::is_alphabetic) {
+        return None;
+    }
+    Some((
+        noun.to_string(),
+        token.to_string(),
+        RoomNumber::parse_token(token)?,
+    ))
+}
+
+/// The range lines for a board at `junction`, from every room of the plan (`rooms`:
+/// place indices), each with its distance field in `fields`. A room at the junction
+/// itself, or one that cannot be reached from it, lies down no way: it breaks a run, so
+/// that no printed range holds it.
+pub(super) fn range_lines(
+    plan: &FloorPlan,
+    junction: usize,
+    rooms: &[usize],
+    fields: &[Vec<f64>],
+) -> Vec<RangeLine> {
+    type Room = (u32, String, usize, f64, Option<usize>);
+    // (noun, prefix) -> [(number, token, place, distance, way)]
+    let mut groups: std::collections::BTreeMap<(String, String), Vec<Room>> = Default::default();
+    for &p in rooms {
+        let Some((noun, token, number)) = printed(&plan.places[p].name) else {
+            continue;
+        };
+        let d = fields[p][junction];
+        let way = if d > 0.0 && d.is_finite() {
+            plan.first_edge_towards(junction, &fields[p])
+        } else {
+            None
+        };
+        groups
+            .entry((noun, number.prefix.clone()))
+            .or_default()
+            .push((number.number, token, p, d, way));
+    }
+    let mut lines = Vec::new();
+    for ((noun, _), mut rooms) in groups {
+        rooms.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.cmp(&b.2)));
+        // Numbers printed twice (namesakes on two wings) make no run.
+        rooms.dedup_by(|a, b| a.0 == b.0);
+        let mut start = 0;
+        while start < rooms.len() {
+            let way = rooms[start].4;
+            let mut end = start + 1;
+            while end < rooms.len() && rooms[end].4 == way {
+                end += 1;
+            }
+            let run = &rooms[start..end];
+            if way.is_some() && run.len() >= MIN_RUN {
+                let (nearest, nearest_m) = run
+                    .iter()
+                    .map(|r| (r.2, r.3))
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                    .unwrap_or((run[0].2, run[0].3));
+                lines.push(RangeLine {
+                    text: format!("{noun}s {} to {}", run[0].1, run[run.len() - 1].1),
+                    members: run.iter().map(|r| r.2).collect(),
+                    nearest_m,
+                    nearest,
+                });
+            }
+            start = end;
+        }
+    }
+    lines.sort_by(|a, b| {
+        a.nearest_m
+            .total_cmp(&b.nearest_m)
+            .then(a.text.cmp(&b.text))
+    });
+    lines
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::floorplan::check::{check_cues, CueVerdict};
+    use crate::floorplan::generate::{generate, GenerateOptions};
+    use crate::floorplan::parse_floor_plan;
+    use crate::room_range::RoomRange;
+
+    /// On generated buildings of seeds and sizes no rule here was tuned on, one and two
+    /// levels: boards carry ranges, every room a printed range holds (as the floor plan
+    /// reads the range) lies down one and the same way from the board's junction, and the
+    /// cue's arrow agrees with that way.
+    #[test]
+    fn every_printed_range_holds_only_rooms_down_its_way() {
+        let mut ranges_seen = 0;
+        for (seed, levels) in [(11u64, 1usize), (12, 2), (13, 1), (14, 3)] {
+            let value = generate(&GenerateOptions {
+                seed,
+                levels,
+                junctions: 30 * levels,
+                places_per_junction: 1.5,
+                ..GenerateOptions::default()
+            })
+            .unwrap();
+            let plan = parse_floor_plan(&value.to_string(), "generated").unwrap();
+            let verdicts = check_cues(&plan, &plan.signs);
+            for (sign, cues) in plan.signs.iter().zip(&verdicts) {
+                let anchor = plan.sign_anchor_node(sign).unwrap();
+                for (cue, verdict) in cues {
+                    let Some(range) = RoomRange::parse(&cue.place) else {
+                        continue;
+                    };
+                    ranges_seen += 1;
+                    assert_eq!(*verdict, CueVerdict::Agrees, "seed {seed}: {cue:?}");
+                    let held = plan.places_in_range(&range);
+                    assert!(
+                        held.len() >= super::MIN_RUN,
+                        "seed {seed}: {cue:?} {held:?}"
+                    );
+                    let ways: std::collections::BTreeSet<Option<usize>> = held
+                        .iter()
+                        .map(|&p| {
+                            let d = plan.distances_to(&plan.places[p].access_nodes);
+                            plan.first_edge_towards(anchor, &d)
+                        })
+                        .collect();
+                    assert_eq!(
+                        ways.len(),
+                        1,
+                        "seed {seed}: {cue:?} holds rooms down {ways:?}"
+                    );
+                    assert!(ways.iter().all(Option::is_some), "seed {seed}: {cue:?}");
+                }
+            }
+        }
+        assert!(
+            ranges_seen >= 20,
+            "{ranges_seen} range cues in four buildings"
+        );
+    }
+}
