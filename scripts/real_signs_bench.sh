@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The offline reader on real sign crops: `signnav read` over a set's crops, scored cue by
 # cue by crop width (`eval cues`) and by the paper's sign metrics (`eval recognition`),
-# with the read time per crop. Any set laid out the same way works: SET/crops/*.jpg|png
-# and SET/gt_annotation.json in the paper's annotation format.
+# with the read time per crop; then each crop fused with the views before it of its
+# board. Any set laid out the same way works: SET/crops/*.jpg|png and
+# SET/gt_annotation.json in the paper's annotation format.
 # Usage: bash scripts/real_signs_bench.sh [SET] [OUT]
 #   SET defaults to fixtures/real_signs (the development set: the reader was tuned on it);
 #   OUT (default docs/real_signs.md) gets the tables with the commit they were made on.
@@ -36,7 +37,14 @@ dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | head -c1)
   echo
   "$SIGNNAV" eval cues --gt "$SET/gt_annotation.json" --pred "$WORK/pred.json" --images "$SET/crops"
   echo
-  echo "The paper's sign metrics on the same readings (\`eval recognition\`):"
+  echo "Each crop read fused with the crops before it of the same board (\`read --fuse-views 5\`:"
+  echo "the views a robot has of a board it tracks as it drives up to it; lines voted on by"
+  echo "place and spelling, weighted by crop width and confidence):"
+  echo
+  "$SIGNNAV" read "$SET/crops" --fuse-views 5 --out "$WORK/fused.json" 2> /dev/null
+  "$SIGNNAV" eval cues --gt "$SET/gt_annotation.json" --pred "$WORK/fused.json" --images "$SET/crops"
+  echo
+  echo "The paper's sign metrics on the single-view readings (\`eval recognition\`):"
   echo
   echo '```'
   "$SIGNNAV" eval recognition --gt "$SET/gt_annotation.json" --pred "$WORK/pred.json" --symbol-sim charset 2> /dev/null

@@ -110,3 +110,45 @@ fn real_range_cues_are_read_as_ranges_that_hold_their_rooms() {
         "the range holding 2-241 read straight on {found} of {wide_c_crops} wide crops"
     );
 }
+
+/// A robot sees a board in several frames as it drives up to it: each crop read fused
+/// with up to four crops before it of the same board gets at least 85 % of the cues of
+/// crops 200 px and wider right (95 % when this was written, against 71 % one view at a
+/// time).
+#[test]
+fn views_of_one_board_fused_read_real_crops_better_than_one_view() {
+    let dir = tempfile::tempdir().unwrap();
+    let pred = dir.path().join("fused.json");
+    let out = signnav(&[
+        "read",
+        "fixtures/real_signs/crops",
+        "--fuse-views",
+        "5",
+        "--out",
+        pred.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = signnav(&[
+        "eval",
+        "cues",
+        "--gt",
+        "fixtures/real_signs/gt_annotation.json",
+        "--pred",
+        pred.to_str().unwrap(),
+        "--images",
+        "fixtures/real_signs/crops",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let table: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let wide = &table["wide"];
+    let share = wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap();
+    assert!(
+        share >= 0.85,
+        "fused cues right on crops >= 200 px: {share:.3}\n{table}"
+    );
+}

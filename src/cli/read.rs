@@ -8,6 +8,7 @@ use clap::Args;
 use signnav::onnx_runtime::models_dir;
 use signnav::perception::ocr::OcrEngine;
 use signnav::perception::sign_reader::{OfflineSignReader, SignReadout};
+use signnav::perception::view_fusion::{self, ViewFusion};
 use std::path::{Path, PathBuf};
 
 /// The most images one call reads.
@@ -32,6 +33,24 @@ pub struct ReadArgs {
     /// sees them from a few metres away.
     #[arg(long, value_parser = clap::value_parser!(u32).range(16..=10_000))]
     pub shrink_to_px: Option<u32>,
+    /// Read each crop fused with the crops before it of the same board, at most this many
+    /// views in all, as a robot reads a board it tracks over several frames. Crops of one
+    /// board are named `<board>_<frame>[_<n>]` and are taken in name order.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=view_fusion::MAX_VIEWS as i64))]
+    pub fuse_views: Option<u32>,
+}
+
+/// The board a crop named `<board>_<frame>[_<n>]` is of: its stem without the trailing
+/// groups of digits.
+fn board_of(stem: &str) -> &str {
+    let mut board = stem;
+    while let Some((head, tail)) = board.rsplit_once('_') {
+        if tail.is_empty() || !tail.chars().all(|c| c.is_ascii_digit()) || head.is_empty() {
+            break;
+        }
+        board = head;
+    }
+    board
 }
 
 fn image_paths(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
@@ -80,16 +99,35 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let bar = super::progress_bar(paths.len() as u64, "images", quiet || paths.len() < 5);
     let mut readings = serde_json::Map::new();
     let mut read_ms = Vec::new();
+    let mut tracks: std::collections::HashMap<
+        String,
+        std::collections::VecDeque<(SignReadout, u32, u32)>,
+    > = Default::default();
     for path in &paths {
         let mut image = super::ocr::load_rgb(path)?;
         if let Some(long_px) = args.shrink_to_px {
             image = shrink_to(&image, long_px);
         }
         let started = std::time::Instant::now();
-        let readout: SignReadout = reader
+        let mut readout: SignReadout = reader
             .read(&image)
             .with_context(|| format!("reading {}", path.display()))?;
         read_ms.push(started.elapsed().as_secs_f64() * 1e3);
+        if let Some(k) = args.fuse_views {
+            // Views of one board: this crop and the k - 1 before it, in name order.
+            let name = stem(path);
+            let board = board_of(&name).to_string();
+            let recent = tracks.entry(board).or_default();
+            recent.push_back((readout.clone(), image.width(), image.height()));
+            while recent.len() > k as usize {
+                recent.pop_front();
+            }
+            let mut fusion = ViewFusion::new();
+            for (r, w, h) in recent.iter() {
+                fusion.add(r, *w, *h);
+            }
+            readout.cues = fusion.fused();
+        }
         bar.inc(1);
         if json {
             readings.insert(stem(path), serde_json::to_value(&readout.cues)?);
@@ -150,6 +188,15 @@ fn print_readout(path: &Path, r: &SignReadout) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn crops_of_one_board_are_told_by_their_names() {
+        assert_eq!(board_of("umn_b_0320_0"), "umn_b");
+        assert_eq!(board_of("umn_c_0678"), "umn_c");
+        assert_eq!(board_of("gen2027-00027_0"), "gen2027-00027");
+        assert_eq!(board_of("lobby"), "lobby");
+        assert_eq!(board_of("_12"), "_12");
+    }
 
     #[test]
     fn shrinking_keeps_the_aspect_and_never_enlarges() {

@@ -1,6 +1,6 @@
 //! Perception on real sensor data: depth images and the sign-plane fit that feeds the servo
-//! viewpoint, corridors from a laser scan, OCR, sign detection, and sign parsing by
-//! vision-language models.
+//! viewpoint, corridors from a laser scan, OCR, sign detection, sign parsing by
+//! vision-language models, and the fusion of many views of one board.
 
 pub mod corridor_follow;
 #[cfg(feature = "onnx")]
@@ -18,4 +18,6 @@ pub mod scan;
 pub mod sign_reader;
 #[cfg(feature = "onnx")]
 pub mod trigger;
+#[cfg(feature = "onnx")]
+pub mod view_fusion;
 pub mod vlm;

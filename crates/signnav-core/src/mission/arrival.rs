@@ -26,9 +26,16 @@ use crate::world::{Location, MotionCommand, World, WorldRequest, WorldResponse};
 /// goal (in a straight line, on the same level) is taken for a misread.
 const PLATE_VETO_M: f64 = 15.0;
 
-/// A goal door this near (straight line) the node a sure belief puts the robot at is
-/// walked on to when its plate is read (a plate is legible from about 3 m).
+/// A goal door this near (straight line) the node the belief puts the robot at is walked
+/// on to when its plate is read (a plate is legible from about 3 m).
 const DOOR_ON_M: f64 = 5.0;
+
+/// The belief's top hypothesis needs this much mass (a majority) to send the robot on
+/// from a neighbouring door to the goal's. Not the sure 0.8 of an arrival: reading the
+/// goal's plate from the next door is itself what halves a sure belief (the plate says
+/// the goal's door is near, and both doors are), and arriving on that plate there is a
+/// false arrival 1.5 m short (two offices' doors side by side).
+const DOOR_ON_BELIEF: f64 = 0.5;
 
 /// Looks reading the goal's plate (standing at the junction) that arrival takes.
 const GOAL_PLATE_LOOKS: u32 = 2;
@@ -209,15 +216,16 @@ impl<W: World> Mission<W> {
     }
 
     /// Doors a few metres apart (a real corridor's offices) put the goal's plate in view
-    /// from the neighbouring door: where the belief is sure the robot stands at a node that
-    /// is not the goal's, with one of the goal's access nodes within reading range, the
-    /// robot walks on to it rather than arrive beside it.
+    /// from the neighbouring door: where the belief's top hypothesis (a majority,
+    /// [`DOOR_ON_BELIEF`]) puts the robot at a node that is not the goal's, with one of the
+    /// goal's access nodes within reading range, the robot walks on to it rather than
+    /// arrive beside it.
     fn goal_door_is_a_node_on(&mut self, plate: &str) -> bool {
         let Some(top) = self
             .belief
             .as_ref()
             .map(|b| b.top())
-            .filter(|t| t.probability >= SURE_ARRIVAL)
+            .filter(|t| t.probability >= DOOR_ON_BELIEF)
         else {
             return false;
         };
