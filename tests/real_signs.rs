@@ -152,3 +152,73 @@ fn views_of_one_board_fused_read_real_crops_better_than_one_view() {
         "fused cues right on crops >= 200 px: {share:.3}\n{table}"
     );
 }
+
+/// The trigger on real crops, knowing the places of a building that has these signs (the
+/// places they name, four rooms their ranges hold) and of another (the campus map's, as
+/// distractors): every place it says it saw is on the sign in front of it (precision at
+/// least 0.95; 199 of 199 when this was written), and it fires on most wide crops.
+#[test]
+fn the_trigger_on_real_crops_names_only_places_on_the_sign() {
+    use signnav::perception::ocr::OcrEngine;
+    use signnav::perception::trigger::SignTrigger;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gt: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(root.join("fixtures/real_signs/gt_annotation.json")).unwrap(),
+    )
+    .unwrap();
+    let campus =
+        signnav::floorplan::load_floor_plan_file(&root.join("maps/campus.geojson")).unwrap();
+    let mut places: Vec<String> = campus.places.iter().map(|p| p.name.clone()).collect();
+    for name in [
+        "Amundson Hall",
+        "Classroom 2-260",
+        "Main Elevators",
+        "Restrooms",
+        "Stairs",
+        "Vending Services",
+        "Room 2-241",
+        "Room 2-105",
+        "Room 2-210",
+        "Room 2-272",
+    ] {
+        places.push(name.to_string());
+    }
+    let ocr =
+        OcrEngine::load(&root.join(".cache/models")).expect("run `bash scripts/fetch_models.sh`");
+    let mut trigger = SignTrigger::new(ocr, places);
+    let key = signnav::cue::normalize_place_name;
+    let (mut named, mut on_sign, mut wide_crops, mut wide_fired) = (0, 0, 0, 0);
+    let mut wrong = Vec::new();
+    for sign in gt.as_array().unwrap() {
+        let stem = sign["imagePath"].as_str().unwrap().trim_end_matches(".jpg");
+        let path = root.join(format!("fixtures/real_signs/crops/{stem}_0.jpg"));
+        let image = image::open(&path).unwrap().to_rgb8();
+        trigger.reset();
+        let decision = trigger.decide(&image).unwrap();
+        if image.width() >= 200 {
+            wide_crops += 1;
+            wide_fired += usize::from(decision.fire);
+        }
+        let labels: Vec<String> = sign["annotation"][0]["text labels"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| key(k))
+            .collect();
+        for seen in &decision.places_seen {
+            named += 1;
+            if labels.contains(&key(&seen.place)) {
+                on_sign += 1;
+            } else {
+                wrong.push(format!("{stem}: {} (read {:?})", seen.place, seen.text));
+            }
+        }
+    }
+    assert!(named >= 100, "{named} places named");
+    let precision = on_sign as f64 / named as f64;
+    assert!(precision >= 0.95, "precision {precision:.3}: {wrong:?}");
+    assert!(
+        wide_fired * 10 >= wide_crops * 9,
+        "fired on {wide_fired} of {wide_crops} wide crops"
+    );
+}
