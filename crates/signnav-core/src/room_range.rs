@@ -116,11 +116,16 @@ mod tests {
         assert!(r.holds(&RoomNumber::in_name("2-276").unwrap()));
         assert!(!r.holds(&RoomNumber::in_name("2-277").unwrap()));
         assert!(!r.holds(&RoomNumber::in_name("3-241").unwrap()));
+        let c = RoomRange::parse("2-224 to 2-260").unwrap();
+        assert!(c.holds(&RoomNumber::in_name("2-241").unwrap()));
+        assert!(!c.holds(&RoomNumber::in_name("2-261").unwrap()));
+        assert!(!c.holds(&RoomNumber::in_name("2-223").unwrap()));
         let bare = RoomRange::parse("6-146 to 6-199").unwrap();
         assert_eq!(bare.noun, None);
         assert!(bare.holds(&RoomNumber::in_name("Room 6-150").unwrap()));
         let wards = RoomRange::parse("Wards 20 to 64").unwrap();
         assert!(wards.holds(&RoomNumber::in_name("Ward 31").unwrap()));
+        assert!(!wards.holds(&RoomNumber::in_name("Ward 65").unwrap()));
         assert!(RoomRange::parse("B.101 - B.140").is_some());
     }
 

@@ -44,9 +44,13 @@ const GOAL_PLATE_LOOKS: u32 = 2;
 /// heading have seen every wall of the junction.
 pub(super) const LOOK_TURNS: u32 = 3;
 
-/// The belief's top hypothesis at a goal access node with this much mass (localized)
-/// makes the robot look round there (it may be at the goal's door).
-const LOOK_WHEN_BELIEF_AT_GOAL: f64 = crate::topomap::belief::LOCALIZED_THRESHOLD;
+/// The belief's top hypothesis at a goal access node with this much mass (a majority)
+/// makes the robot look round there (it may be at the goal's door). Not the localized
+/// 0.7: where several rooms share one door node (an imported building's portal with four
+/// offices round it) the belief there stays near 0.6, the goal's plate is on a side wall
+/// out of a forward camera's view, and a robot that did not look round walked back and
+/// forth past the goal until its time ran out.
+const LOOK_WHEN_BELIEF_AT_GOAL: f64 = 0.5;
 
 /// A belief this sure, at one of the goal's access nodes, arrives without a plate once the
 /// robot has looked round.
