@@ -115,3 +115,19 @@ fn a_robot_sent_to_a_room_number_follows_the_range_that_holds_it() {
     let range_cue = range_cue.unwrap_or_else(|| panic!("no range followed: {followed:?}"));
     assert!(plan.cue_names_place(range_cue, goal), "{range_cue}");
 }
+
+/// On the real NUS campus graph, where a lab is named "Makers@SoC 01-19" and its room
+/// "01-19" too, each name is its own place: a goal spelt as a place is named is that
+/// place, not an ambiguity between the two that hold the number.
+#[test]
+fn a_goal_spelt_as_a_place_is_named_is_that_place() {
+    let plan = signnav::floorplan::load_floor_plan_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/nus_navgraph.geojson"),
+    )
+    .unwrap();
+    for name in ["Makers@SoC 01-19", "01-19"] {
+        let p =
+            signnav::mission::resolve_goal(&plan, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(plan.places[p].name, name);
+    }
+}

@@ -15,6 +15,14 @@ fn room_of_number(plan: &FloorPlan, goal: &str) -> Result<Option<usize>, Mission
     let Some(number) = RoomNumber::in_name(goal) else {
         return Ok(None);
     };
+    // A goal spelt as a place is named is that place ("Makers@SoC 01-19" beside a bare
+    // "01-19"): the name lookup below has it.
+    if plan
+        .find_place(goal)
+        .is_some_and(|(_, score)| score >= 0.999)
+    {
+        return Ok(None);
+    }
     let words: Vec<&str> = goal.split_whitespace().collect();
     let noun = (words.len() == 2).then(|| words[0]);
     if words.len() > 2 {
