@@ -21,6 +21,11 @@ fn signnav(args: &[&str]) -> std::process::Output {
 }
 
 fn read_real_set(pred: &Path) -> serde_json::Value {
+    read_real_set_with(pred, &[])
+}
+
+/// `signnav read` over the real set with `extra` arguments, its JSON written to `pred`.
+fn read_real_set_with(pred: &Path, extra: &[&str]) -> serde_json::Value {
     assert!(
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(".cache/models")
@@ -28,12 +33,14 @@ fn read_real_set(pred: &Path) -> serde_json::Value {
             .is_file(),
         "OCR models missing: run `bash scripts/fetch_models.sh` (scripts/test.sh does)"
     );
-    let out = signnav(&[
+    let mut args = vec![
         "read",
         "fixtures/real_signs/crops",
         "--out",
         pred.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let out = signnav(&args);
     assert!(
         out.status.success(),
         "{}",
@@ -42,14 +49,8 @@ fn read_real_set(pred: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(pred).unwrap()).unwrap()
 }
 
-/// Of the cues on crops 200 px and wider, at least 65 % come out with the right text and
-/// direction (71 % when this was written, 47 % before arrows on tiles were read by the
-/// tile's own threshold and ranges mended); the table names every width bin.
-#[test]
-fn real_crops_200_px_and_wider_are_mostly_read_right() {
-    let dir = tempfile::tempdir().unwrap();
-    let pred = dir.path().join("pred.json");
-    read_real_set(&pred);
+/// `eval cues --json` of the readings in `pred` against the real set's ground truth.
+fn cue_table(pred: &Path) -> serde_json::Value {
     let out = signnav(&[
         "eval",
         "cues",
@@ -66,15 +67,31 @@ fn real_crops_200_px_and_wider_are_mostly_read_right() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let table: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The share of the cues of crops 200 px and wider read right (text and direction).
+fn wide_share(table: &serde_json::Value) -> f64 {
+    let wide = &table["wide"];
+    wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap()
+}
+
+/// Of the cues on crops 200 px and wider, at least 65 % come out with the right text and
+/// direction (71 % when this was written, 47 % before arrows on tiles were read by the
+/// tile's own threshold and ranges mended); the table names every width bin.
+#[test]
+fn real_crops_200_px_and_wider_are_mostly_read_right() {
+    let dir = tempfile::tempdir().unwrap();
+    let pred = dir.path().join("pred.json");
+    read_real_set(&pred);
+    let table = cue_table(&pred);
     assert_eq!(table["all"]["crops"], 116, "{table}");
     assert_eq!(table["all"]["cues"], 848, "{table}");
     assert!(
         table["missing_images"].as_array().unwrap().is_empty(),
         "{table}"
     );
-    let wide = &table["wide"];
-    let share = wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap();
+    let share = wide_share(&table);
     assert!(
         share >= 0.65,
         "cues right on crops >= 200 px: {share:.3}\n{table}"
@@ -119,34 +136,9 @@ fn real_range_cues_are_read_as_ranges_that_hold_their_rooms() {
 fn views_of_one_board_fused_read_real_crops_better_than_one_view() {
     let dir = tempfile::tempdir().unwrap();
     let pred = dir.path().join("fused.json");
-    let out = signnav(&[
-        "read",
-        "fixtures/real_signs/crops",
-        "--fuse-views",
-        "5",
-        "--out",
-        pred.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = signnav(&[
-        "eval",
-        "cues",
-        "--gt",
-        "fixtures/real_signs/gt_annotation.json",
-        "--pred",
-        pred.to_str().unwrap(),
-        "--images",
-        "fixtures/real_signs/crops",
-        "--json",
-    ]);
-    assert!(out.status.success());
-    let table: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let wide = &table["wide"];
-    let share = wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap();
+    read_real_set_with(&pred, &["--fuse-views", "5"]);
+    let table = cue_table(&pred);
+    let share = wide_share(&table);
     assert!(
         share >= 0.85,
         "fused cues right on crops >= 200 px: {share:.3}\n{table}"

@@ -99,10 +99,7 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let bar = super::progress_bar(paths.len() as u64, "images", quiet || paths.len() < 5);
     let mut readings = serde_json::Map::new();
     let mut read_ms = Vec::new();
-    let mut tracks: std::collections::HashMap<
-        String,
-        std::collections::VecDeque<(SignReadout, u32, u32)>,
-    > = Default::default();
+    let mut tracks: std::collections::HashMap<String, ViewFusion> = Default::default();
     for path in &paths {
         let mut image = super::ocr::load_rgb(path)?;
         if let Some(long_px) = args.shrink_to_px {
@@ -115,17 +112,10 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
         read_ms.push(started.elapsed().as_secs_f64() * 1e3);
         if let Some(k) = args.fuse_views {
             // Views of one board: this crop and the k - 1 before it, in name order.
-            let name = stem(path);
-            let board = board_of(&name).to_string();
-            let recent = tracks.entry(board).or_default();
-            recent.push_back((readout.clone(), image.width(), image.height()));
-            while recent.len() > k as usize {
-                recent.pop_front();
-            }
-            let mut fusion = ViewFusion::new();
-            for (r, w, h) in recent.iter() {
-                fusion.add(r, *w, *h);
-            }
+            let fusion = tracks
+                .entry(board_of(&stem(path)).to_string())
+                .or_insert_with(|| ViewFusion::with_max_views(k as usize));
+            fusion.add(&readout, image.width(), image.height());
             readout.cues = fusion.fused();
         }
         bar.inc(1);

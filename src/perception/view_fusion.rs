@@ -35,9 +35,17 @@ struct View {
 }
 
 /// The views of one tracked board, fused on demand.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ViewFusion {
     views: std::collections::VecDeque<View>,
+    /// The most views kept (1..=[`MAX_VIEWS`]); the oldest is dropped beyond it.
+    max_views: usize,
+}
+
+impl Default for ViewFusion {
+    fn default() -> Self {
+        ViewFusion::with_max_views(MAX_VIEWS)
+    }
 }
 
 /// A line being voted on: every view's reading of it, with its weight, and the views
@@ -53,9 +61,17 @@ impl ViewFusion {
         ViewFusion::default()
     }
 
+    /// A fusion that keeps the newest `max_views` views (clamped to 1..=[`MAX_VIEWS`]).
+    pub fn with_max_views(max_views: usize) -> ViewFusion {
+        ViewFusion {
+            views: std::collections::VecDeque::new(),
+            max_views: max_views.clamp(1, MAX_VIEWS),
+        }
+    }
+
     /// Adds one view: the readout of a crop `width_px` x `height_px`.
     pub fn add(&mut self, readout: &SignReadout, width_px: u32, height_px: u32) {
-        if self.views.len() >= MAX_VIEWS {
+        if self.views.len() >= self.max_views {
             self.views.pop_front();
         }
         self.views.push_back(View {

@@ -381,6 +381,8 @@ fn read_layout_with(
         let tile_like = !holes.is_empty()
             && (0.7..=1.45).contains(&aspect)
             && (m.area_px + holes_total) as f32 / box_area > 0.75;
+        // The tile's figure as its own cuts see it, found once for the three rules below.
+        let tile_fit = tile_arrow(crop, m, tile_like);
         // A U-turn (no axis of symmetry, but arrow-like ends) first, on shapes with no
         // holes; then arrows.
         if holes.is_empty() {
@@ -432,7 +434,7 @@ fn read_layout_with(
                     // The hole may be a piece of a blurred figure (an arrow's head
                     // without its shaft): the tile's own cuts see it whole, and the
                     // more symmetric of the two is the arrow.
-                    let fit = match tile_arrow(crop, m, tile_like) {
+                    let fit = match tile_fit {
                         Some(t) if t.symmetry > fit.symmetry => t,
                         _ => fit,
                     };
@@ -458,7 +460,7 @@ fn read_layout_with(
             // A near-perfect arrow (at the tile's own cuts) wins over a pictogram that
             // is no clear match: an up arrow on a tile is a rough person, while a
             // wheelchair is a rough arrow (symmetry about 0.9).
-            let clean_arrow = tile_arrow(crop, m, tile_like).filter(|f| f.symmetry >= 0.95);
+            let clean_arrow = tile_fit.filter(|f| f.symmetry >= 0.95);
             if let Some((p, iou)) = classify_tile(map, m, &holes)
                 .filter(|(_, iou)| clean_arrow.is_none() || *iou >= CLEAR_PICTOGRAM_IOU)
             {
@@ -475,7 +477,7 @@ fn read_layout_with(
         // crop's threshold broke into pieces, or left in none (see `tiles`).
         // Pictograms were looked for above: a figure that is none of them and an arrow
         // at one of the tile's cuts is that arrow.
-        if let Some(fit) = tile_arrow(crop, m, tile_like) {
+        if let Some(fit) = tile_fit {
             tracing::debug!("mark {}: tile figure {fit:?}", m.id);
             used_holes.extend(holes.iter().map(|h| h.id));
             arrow_items.push(ArrowItem::from_fit(&fit, bbox, panel));
