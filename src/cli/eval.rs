@@ -1,5 +1,7 @@
 //! `signnav eval`: the paper's metrics on the released data format.
 
+use crate::cli::stdout::{out, outln};
+
 use super::{BadInput, Outcome};
 use clap::{Subcommand, ValueEnum};
 use signnav::eval::recognition::{
@@ -267,12 +269,12 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 }
 
                 if !json {
-                    print!("{scores}");
+                    out!("{scores}")?;
                 }
                 all.push(scores);
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&all)?);
+                outln!("{}", serde_json::to_string_pretty(&all)?)?;
             }
             Ok(Outcome::Success)
         }
@@ -297,9 +299,9 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .into());
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&table)?);
+                outln!("{}", serde_json::to_string_pretty(&table)?)?;
             } else {
-                print!("{table}");
+                out!("{table}")?;
             }
             Ok(Outcome::Success)
         }
@@ -327,17 +329,25 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .into());
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&s)?);
+                outln!("{}", serde_json::to_string_pretty(&s)?)?;
                 return Ok(Outcome::Success);
             }
-            println!(
+            outln!(
                 "sign detection: {} images, {} ground-truth boxes, {} detections",
-                s.images, s.ground_truth_boxes, s.detections
-            );
-            println!(
+                s.images,
+                s.ground_truth_boxes,
+                s.detections
+            )?;
+            outln!(
                 "{:<8} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8}",
-                "area", "maxDets", "AP@0.25", "AP@0.5", "AP@0.75", "AP mean", "AR mean"
-            );
+                "area",
+                "maxDets",
+                "AP@0.25",
+                "AP@0.5",
+                "AP@0.75",
+                "AP mean",
+                "AR mean"
+            )?;
             for area in ["all", "small", "medium", "large"] {
                 for md in [1, 10, 100] {
                     let get = |iou: &str| {
@@ -350,7 +360,7 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                             format!("{:.3}", if ap { m.ap } else { m.ar })
                         })
                     };
-                    println!(
+                    outln!(
                         "{:<8} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8}",
                         area,
                         md,
@@ -359,11 +369,11 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                         f(get("0.75"), true),
                         f(get("mean"), true),
                         f(get("mean"), false)
-                    );
+                    )?;
                 }
             }
             if !s.problems.is_empty() {
-                println!("{} input problems (see --json)", s.problems.len());
+                outln!("{} input problems (see --json)", s.problems.len())?;
             }
             Ok(Outcome::Success)
         }
@@ -388,26 +398,26 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 &read_list(&exclude)?,
                 &source,
             );
-            println!(
+            outln!(
                 "calibrated on {} signs ({} input problems): {} read fully right ({:.3}); on the others:",
                 c.signs,
                 c.problems.len(),
                 c.perfect_signs,
                 c.model.perfect_reading_rate
-            );
+            )?;
             for (kind, k, r) in [
                 ("text", &c.text, &c.model.text),
                 ("symbol", &c.symbol, &c.model.symbol),
             ] {
-                println!(
+                outln!(
                     "  {kind:<6} {} cues: dropped {:.3}, wrong direction {:.3}, corrupted name {:.3}; {} invented",
                     k.ground_truth, r.drop_rate, r.wrong_direction_rate, r.name_corruption_rate, k.invented
-                );
+                )?;
             }
-            println!(
+            outln!(
                 "  invented cues: chance {:.3} for each of two slots per sign",
                 c.model.hallucination_rate
-            );
+            )?;
             if let Some(out) = out {
                 super::write_output(&out, &serde_json::to_string_pretty(&c.model)?)?;
             }
@@ -452,9 +462,9 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .into());
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&scores)?);
+                outln!("{}", serde_json::to_string_pretty(&scores)?)?;
             } else {
-                println!(
+                outln!(
                     "full pipeline ({} rules, substring text, {symbols} symbols): precision {}/{} ({:.1}%), recall {}/{} ({:.1}%)",
                     if strict { "strict" } else { "original" },
                     scores.understood,
@@ -463,9 +473,9 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     scores.understood,
                     scores.readable_ground_truth_signs,
                     100.0 * scores.recall
-                );
+                )?;
                 if !scores.problems.is_empty() {
-                    println!("{} input problems (see --json)", scores.problems.len());
+                    outln!("{} input problems (see --json)", scores.problems.len())?;
                 }
             }
             Ok(Outcome::Success)

@@ -1,5 +1,7 @@
 //! `signnav map check` and `signnav map signage`.
 
+use crate::cli::stdout::{out, outln};
+
 use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Subcommand;
@@ -199,7 +201,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let loaded = load_map(Some(&file))?;
             let summary = summarize(&loaded.plan);
             if summary.route_nodes == 0 || summary.walkable_edges == 0 {
-                print!("{summary}");
+                out!("{summary}")?;
                 return Err(BadInput(format!(
                     "{}: {} nodes and {} walkable edges: a robot cannot go anywhere on it (edges need `startid`/`endid`; `metadata.type` virtual or hierarchical edges are not walkable)",
                     file.display(),
@@ -209,9 +211,9 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .into());
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&summary)?);
+                outln!("{}", serde_json::to_string_pretty(&summary)?)?;
             } else {
-                print!("{summary}");
+                out!("{summary}")?;
             }
             Ok(Outcome::Success)
         }
@@ -257,9 +259,9 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let loaded = load_map(Some(&file))?;
             for place in signnav::floorplan::check::place_listing(&loaded.plan) {
                 if json {
-                    println!("{}", serde_json::to_string(&place)?);
+                    outln!("{}", serde_json::to_string(&place)?)?;
                 } else {
-                    println!("{place}");
+                    outln!("{place}")?;
                 }
             }
             Ok(Outcome::Success)
@@ -358,7 +360,7 @@ fn import(
     })?;
     write_output(out, &serde_json::to_string(&imported.geojson)?)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&imported.report)?);
+        outln!("{}", serde_json::to_string_pretty(&imported.report)?)?;
     } else if !quiet {
         eprint!("{}", imported.report);
         eprintln!("  wrote {}", out.display());

@@ -363,7 +363,11 @@ pub(crate) fn check_output_paths(paths: &[(&str, &Option<PathBuf>)]) -> Result<(
 /// path discovered bad at its end.
 pub(crate) fn check_output_path(flag: &str, path: &Path) -> Result<(), BadInput> {
     if path.as_os_str() == "-" {
-        return Ok(());
+        return if super::stdout::is_open() {
+            Ok(())
+        } else {
+            Err(BadInput(format!("{flag} -: stdout is closed")))
+        };
     }
     if path.is_dir() {
         return Err(BadInput(format!(

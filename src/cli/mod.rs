@@ -20,6 +20,7 @@ mod shared_args;
 mod signs;
 #[cfg(feature = "ros")]
 mod sim_robot;
+pub(crate) mod stdout;
 mod tree;
 #[cfg(feature = "onnx")]
 mod trigger;
@@ -182,7 +183,10 @@ pub enum Outcome {
 }
 
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
     // RustDDS warns about every discovery hiccup on loopback; keep its errors only.
     let filter = if cli.quiet {
         "error"
@@ -210,13 +214,11 @@ pub fn main() -> ExitCode {
         Command::Signs(cmd) => signs::run(cmd, cli.quiet),
         Command::Completions { shell } => {
             use clap::CommandFactory;
-            clap_complete::generate(
-                shell,
-                &mut Cli::command(),
-                "signnav",
-                &mut std::io::stdout(),
-            );
-            Ok(Outcome::Success)
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "signnav", &mut script);
+            stdout::out!("{}", String::from_utf8_lossy(&script))
+                .map(|()| Outcome::Success)
+                .map_err(anyhow::Error::from)
         }
         #[cfg(feature = "onnx")]
         Command::Ocr(args) => ocr::run(args),
@@ -255,11 +257,33 @@ pub fn main() -> ExitCode {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
         Ok(Outcome::Failed) => ExitCode::from(1),
         Err(e) => {
+            // Not eprintln!: a full or closed stderr must not turn an error into a panic.
+            use std::io::Write;
             if let Some(bad) = e.downcast_ref::<BadInput>() {
-                eprintln!("error: {bad}");
+                let _ = writeln!(std::io::stderr(), "error: {bad}");
                 return ExitCode::from(2);
             }
-            eprintln!("error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// What clap's own answers end with: help and version on stdout (exit 1 when stdout
+/// cannot take them, not 0), usage errors on stderr with exit 2.
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    use std::io::Write;
+    if !e.use_stderr() && !stdout::is_open() {
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: writing to stdout: stdout is closed"
+        );
+        return ExitCode::from(1);
+    }
+    match e.print() {
+        Ok(()) => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+        Err(io) => {
+            let _ = writeln!(std::io::stderr(), "error: writing to stdout: {io}");
             ExitCode::from(1)
         }
     }
@@ -306,7 +330,7 @@ pub(crate) fn spinner(message: &str, unit: &str, quiet: bool) -> indicatif::Prog
 pub(crate) fn write_output(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
     use anyhow::Context;
     if path.as_os_str() == "-" {
-        println!("{text}");
+        stdout::outln!("{text}")?;
         Ok(())
     } else {
         std::fs::write(path, format!("{text}\n"))

@@ -1,5 +1,7 @@
 //! `signnav ocr IMAGE`: the text lines PP-OCRv6 tiny reads in an image.
 
+use crate::cli::stdout::outln;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -34,14 +36,15 @@ pub fn run(args: OcrArgs) -> anyhow::Result<Outcome> {
             "lines": lines,
             "timings": ocr.last_timings,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         for line in &lines {
             let [x1, y1, x2, y2] = line.bounds_px();
-            println!(
+            outln!(
                 "{:.2}  [{x1:.0},{y1:.0} {x2:.0},{y2:.0}]  {}",
-                line.confidence, line.text
-            );
+                line.confidence,
+                line.text
+            )?;
         }
         eprintln!(
             "{} lines; detection {:.1} ms, recognition {:.1} ms",

@@ -1,6 +1,8 @@
 //! `signnav parse IMAGE`: read one sign image with a VLM and print the voted reading. Also
 //! home of the VLM flags that `mission --perception vlm` shares.
 
+use crate::cli::stdout::outln;
+
 use super::BadInput;
 #[cfg(feature = "vlm")]
 use super::Outcome;
@@ -201,7 +203,7 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
         "reading": reading,
         "usage": reader.usage().snapshot(),
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    outln!("{}", serde_json::to_string_pretty(&out)?)?;
     if let Some(e) = reader.save_failure() {
         // Asked for and not done: an error even under -q.
         eprintln!("error: {e}");

@@ -2,6 +2,8 @@
 //! text by OCR, arrows and pictograms by shape, paired by the layout rules. `--json`
 //! writes `{"<image stem>": [cue, ...]}`, the readings format `eval recognition` scores.
 
+use crate::cli::stdout::outln;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -122,7 +124,7 @@ pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
         if json {
             readings.insert(stem(path), serde_json::to_value(&readout.cues)?);
         } else {
-            bar.suspend(|| print_readout(path, &readout));
+            bar.suspend(|| print_readout(path, &readout))?;
         }
     }
     bar.finish_and_clear();
@@ -154,25 +156,26 @@ fn shrink_to(image: &image::RgbImage, long_px: u32) -> image::RgbImage {
     image::imageops::resize(image, w, h, image::imageops::FilterType::Triangle)
 }
 
-fn print_readout(path: &Path, r: &SignReadout) {
-    println!("{}", path.display());
+fn print_readout(path: &Path, r: &SignReadout) -> Result<(), crate::cli::stdout::StdoutError> {
+    outln!("{}", path.display())?;
     if r.cues.is_empty() {
-        println!("  (no cue read)");
+        outln!("  (no cue read)")?;
     }
     for c in &r.cues {
         let dirs: Vec<&str> = c.cue.dir.iter().map(|d| d.label()).collect();
         let [x1, y1, x2, y2] = c.box_px;
-        println!(
+        outln!(
             "  {:<32} {:<24} {:<6} {:.2}  [{x1:.0},{y1:.0} {x2:.0},{y2:.0}]",
             c.cue.place,
             dirs.join("+"),
             format!("{:?}", c.cue.label).to_lowercase(),
             c.confidence
-        );
+        )?;
     }
     for t in &r.translations {
-        println!("  (translation: {t})");
+        outln!("  (translation: {t})")?;
     }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,5 +1,7 @@
 //! `signnav ros ...`: the ROS 2 side of the bridge.
 
+use crate::cli::stdout::outln;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::{Args, Subcommand};
@@ -106,7 +108,7 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 cancel_after,
                 timeout,
             )?;
-            println!("{}", serde_json::to_string(&outcome)?);
+            outln!("{}", serde_json::to_string(&outcome)?)?;
             Ok(
                 if outcome.status == 4 || (outcome.canceled_by_us && outcome.status == 5) {
                     Outcome::Success
@@ -143,7 +145,7 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .map_err(|e| BadInput(e.to_string()))?,
             };
             let summary = run_watch(&options, &settings, trigger).context("watching the camera")?;
-            println!("{}", serde_json::to_string(&summary)?);
+            outln!("{}", serde_json::to_string(&summary)?)?;
             Ok(if summary.frames_received > 0 {
                 Outcome::Success
             } else {

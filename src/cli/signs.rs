@@ -1,6 +1,8 @@
 //! `signnav signs generate`: a seeded set of varied sign crops with their ground truth in
 //! the paper's annotation format, to score a sign reader with `signnav eval recognition`.
 
+use crate::cli::stdout::out;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::{Args, Subcommand};
@@ -255,7 +257,7 @@ fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
             share(t.fully_right, t.signs)
         ));
     }
-    print!("{md}");
+    out!("{md}")?;
     if let Some(path) = &args.markdown {
         std::fs::write(path, &md).with_context(|| format!("writing {}", path.display()))?;
     }

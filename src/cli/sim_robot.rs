@@ -1,5 +1,7 @@
 //! `signnav sim-robot`: the simulator as a ROS 2 robot (see `ros::sim_robot`).
 
+use crate::cli::stdout::outln;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -253,7 +255,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         };
         fields.insert("goal".into(), serde_json::to_value(judged)?);
     }
-    println!("{line}");
+    outln!("{line}")?;
     Ok(Outcome::Success)
 }
 

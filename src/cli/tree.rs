@@ -1,5 +1,7 @@
 //! `signnav tree show`.
 
+use crate::cli::stdout::out;
+
 use super::{BadInput, Outcome};
 use clap::Subcommand;
 use signnav::bt::{default_tree, load_tree_file, to_dot};
@@ -22,7 +24,7 @@ pub fn run(cmd: TreeCommand) -> anyhow::Result<Outcome> {
                 Some(path) => load_tree_file(&path).map_err(|e| BadInput(e.to_string()))?,
                 None => default_tree(),
             };
-            print!("{}", to_dot(&t));
+            out!("{}", to_dot(&t))?;
             Ok(Outcome::Success)
         }
     }

@@ -1,6 +1,8 @@
 //! `signnav trigger IMAGE`: would this frame wake the sign detector? With `--map`, which of
 //! the floor plan's places it names.
 
+use crate::cli::stdout::outln;
+
 use super::ocr::load_rgb;
 use super::Outcome;
 use anyhow::Context;
@@ -29,15 +31,15 @@ pub fn run(args: TriggerArgs) -> anyhow::Result<Outcome> {
     let mut trigger = SignTrigger::new(ocr, places);
     let decision = trigger.decide(&image).context("running the trigger")?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&decision)?);
+        outln!("{}", serde_json::to_string_pretty(&decision)?)?;
     } else {
-        println!(
+        outln!(
             "{}: {}",
             if decision.fire { "fire" } else { "no" },
             decision.reason
-        );
+        )?;
         for p in &decision.places_seen {
-            println!("  {} (read {:?}, score {:.2})", p.place, p.text, p.score);
+            outln!("  {} (read {:?}, score {:.2})", p.place, p.text, p.score)?;
         }
         eprintln!("{:.1} ms", decision.total_ms);
     }

@@ -1,5 +1,7 @@
 //! `signnav vlm-replay`: serve recorded VLM answers over both wire formats on loopback.
 
+use crate::cli::stdout::outln;
+
 use super::{BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -77,7 +79,7 @@ pub fn run(args: VlmReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
             );
         }
         // The bound address on stdout, for scripts that asked for port 0.
-        println!("http://{address}");
+        outln!("http://{address}")?;
         let outage =
             args.outage_after_s
                 .zip(args.outage_for_s)

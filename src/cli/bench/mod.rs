@@ -3,6 +3,8 @@
 //! Long because the benchmark's flags, its two modes (maps, generated buildings) and the
 //! table and picture outputs share one set of arguments; the episode logic is in `bench`.
 
+use crate::cli::stdout::{outln, StdoutError};
+
 use super::{write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -219,10 +221,16 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         return run_generated(&args, count, quiet);
     }
     if let Some(sizes) = &args.belief_timing {
-        println!(
+        outln!(
             "{:<22} {:>11} {:>10} {:>10} {:>11} {:>10} {:>9}",
-            "map", "route nodes", "hypotheses", "motion ms", "openings ms", "sign ms", "sign p90"
-        );
+            "map",
+            "route nodes",
+            "hypotheses",
+            "motion ms",
+            "openings ms",
+            "sign ms",
+            "sign p90"
+        )?;
         let mut plans = Vec::new();
         for file in &files {
             plans.push(Arc::new(
@@ -236,7 +244,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
         for plan in &plans {
             let t = signnav::bench::time_belief_updates(plan, 20);
-            println!(
+            outln!(
                 "{:<22} {:>11} {:>10} {:>10.3} {:>11.3} {:>10.3} {:>9.3}",
                 t.map,
                 t.route_nodes,
@@ -245,7 +253,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 t.openings_ms_median,
                 t.sign_ms_median,
                 t.sign_ms_p90
-            );
+            )?;
         }
         return Ok(Outcome::Success);
     }
@@ -256,7 +264,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
-    print_header();
+    print_header()?;
     let arms = arms(&strategies, !args.no_boards_worth);
     let runs = files.len() * arms.len() * sensor_choices.len();
     let mut run_index = 0;
@@ -328,7 +336,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 &costs,
             );
             s.strategy = arm.name().to_string();
-            print_row(&s, wall);
+            print_row(&s, wall)?;
             if !quiet {
                 report_failures(
                     file,
@@ -345,6 +353,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
     }
     let worth = boards_worth(&summaries);
+    worth::print_boards_worth(&worth)?;
     #[cfg(feature = "plots")]
     if let Some(plot) = &args.plot {
         signnav::render::bench_plot::plot_bench(&summaries, plot)
@@ -435,8 +444,8 @@ fn report_failures(
     }
 }
 
-fn print_header() {
-    println!(
+fn print_header() -> Result<(), StdoutError> {
+    outln!(
         "{:<18} {:<9} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>8} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
         "map",
         "strategy",
@@ -455,13 +464,13 @@ fn print_header() {
         "wall s",
         "ep ms",
         "belief ms"
-    );
+    )
 }
 
-fn print_row(s: &BenchSummary, wall_s: f64) {
+fn print_row(s: &BenchSummary, wall_s: f64) -> Result<(), StdoutError> {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
-    println!(
+    outln!(
         "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>8} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
         s.map,
         s.strategy,
@@ -480,7 +489,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) {
         wall_s,
         opt(s.cost.map(|c| c.median_episode_ms), 0),
         opt(s.cost.and_then(|c| c.mean_belief_update_ms), 2),
-    );
+    )
 }
 
 /// The size classes the generated benchmark reports by (junctions asked for).
@@ -615,7 +624,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         bar.finish_and_clear();
     }
     let wall_s = started.elapsed().as_secs_f64();
-    print_header();
+    print_header()?;
     let mut summaries = Vec::new();
     for &arm in &arms {
         for &sensors in &sensor_choices {
@@ -636,14 +645,15 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     &costs,
                 );
                 s.strategy = arm.name().to_string();
-                print_row(&s, if row == "generated" { wall_s } else { f64::NAN });
+                print_row(&s, if row == "generated" { wall_s } else { f64::NAN })?;
                 summaries.push(s);
             }
         }
     }
     let worth = boards_worth(&summaries);
-    println!();
-    println!("failures by class (strategy, sensors: class count, one episode to rerun):");
+    worth::print_boards_worth(&worth)?;
+    outln!()?;
+    outln!("failures by class (strategy, sensors: class count, one episode to rerun):")?;
     for &arm in &arms {
         let strategy = arm.strategy;
         for &sensors in &sensor_choices {
@@ -660,11 +670,11 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                 }
             }
             if by_class.is_empty() {
-                println!("  {} {}: none", arm.name(), sensors.name());
+                outln!("  {} {}: none", arm.name(), sensors.name())?;
             }
             for (class, list) in by_class {
                 let r = list[0];
-                println!(
+                outln!(
                     "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson{} && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
                     arm.name(),
                     sensors.name(),
@@ -682,7 +692,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     strategy.name(),
                     sensors.name(),
                     args.perception.name(),
-                );
+                )?;
             }
         }
     }

@@ -1,6 +1,8 @@
 //! The boards' worth: `signs` run again on the same episodes with every board taken down
 //! (the `no-boards` row), and the difference printed after the table.
 
+use crate::cli::stdout::outln;
+
 use signnav::bench::BenchSummary;
 use signnav::floorplan::FloorPlan;
 use signnav::mission::Strategy;
@@ -106,11 +108,18 @@ pub(super) fn boards_worth(summaries: &[BenchSummary]) -> Vec<BoardsWorth> {
             boards_read_per_mission: (with.mean_signs_read * 100.0).round() / 100.0,
         });
     }
-    if !out.is_empty() {
-        println!();
-        println!("boards' worth (signs with the boards minus signs with none, same episodes):");
-        for w in &out {
-            println!(
+    out
+}
+
+/// Prints the boards' worth after the table (nothing when no row has both arms).
+pub(super) fn print_boards_worth(
+    worth: &[BoardsWorth],
+) -> Result<(), crate::cli::stdout::StdoutError> {
+    if !worth.is_empty() {
+        outln!()?;
+        outln!("boards' worth (signs with the boards minus signs with none, same episodes):")?;
+        for w in worth {
+            outln!(
                 "  {:<18} {:<7} SPL {:.3} - {:.3} = {:+.3}   success {:.3} - {:.3} = {:+.3}   {:.2} boards read a mission",
                 w.map,
                 w.sensors,
@@ -121,8 +130,8 @@ pub(super) fn boards_worth(summaries: &[BenchSummary]) -> Vec<BoardsWorth> {
                 w.success_without,
                 w.success_worth,
                 w.boards_read_per_mission
-            );
+            )?;
         }
     }
-    out
+    Ok(())
 }
