@@ -9,7 +9,8 @@
 #![warn(unreachable_pub)]
 
 pub use signnav_core::{
-    bt, camera, cue, floorplan, geometry, limits, mission, room_range, servo, stats, topomap, world,
+    bt, camera, cue, floorplan, geometry, input_file, limits, mission, room_range, servo, stats,
+    topomap, world,
 };
 
 pub mod bench;

@@ -97,8 +97,12 @@ impl Recording {
         Ok(())
     }
 
-    pub fn read_from(input: impl BufRead) -> Result<Recording, RecordingError> {
-        let mut lines = input.lines().enumerate();
+    pub fn read_from(mut input: impl BufRead) -> Result<Recording, RecordingError> {
+        // Each line bounded: `/dev/zero` or a file with no newline is one endless line.
+        let mut lines = std::iter::from_fn(move || {
+            crate::input_file::read_line(&mut input, crate::input_file::MAX_LINE_BYTES).transpose()
+        })
+        .enumerate();
         let header_line = match lines.next() {
             Some((_, line)) => line?,
             None => {

@@ -2,36 +2,12 @@
 //! reason, a run that did not do what it should exits 1. (Issue "Bounded and lossless":
 //! classes 1 and 4 so far.)
 
+mod common;
+
+use common::{root, signnav};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs signnav with a hard wall-clock bound, so a hang fails the test instead of
-/// freezing the suite.
-fn signnav(args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args(args)
-        .current_dir(root())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("run signnav");
-    let started = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return child.wait_with_output().expect("output");
-        }
-        if started.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("signnav {args:?} did not end within 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// Records the default mission into `dir` and returns the recording's path.
 fn record_default_mission(dir: &std::path::Path) -> PathBuf {
@@ -319,6 +295,56 @@ fn keys_in_the_wrong_place_are_refused_and_never_printed() {
             "{toml}: the key was printed: {text}"
         );
         assert!(text.contains("VLM"), "{toml}: {text}");
+    }
+}
+
+/// A key in an endpoint URL (user information or a query value), by flag or config, is
+/// refused pointing to `api_key_env`, and is never printed.
+#[test]
+fn keys_in_an_endpoint_url_are_refused_and_never_printed() {
+    let dir = tempfile::tempdir().unwrap();
+    let secret = "sk-proj-TOPSECRET0123456789";
+    let config = dir.path().join("vlm.toml");
+    std::fs::write(
+        &config,
+        format!("model = \"m\"\nendpoint = \"http://127.0.0.1:9/v1?key={secret}\"\n"),
+    )
+    .unwrap();
+    let by_flag = |endpoint: String| {
+        vec![
+            "-q".to_string(),
+            "mission".into(),
+            "--perception".into(),
+            "vlm".into(),
+            "--endpoint".into(),
+            endpoint,
+        ]
+    };
+    for args in [
+        by_flag(format!("http://user:{secret}@127.0.0.1:9/v1")),
+        by_flag(format!("http://127.0.0.1:9/v1?alt=json&api_key={secret}")),
+        by_flag(format!("ftp://user:{secret}@127.0.0.1:9/v1")),
+        vec![
+            "-q".into(),
+            "mission".into(),
+            "--perception".into(),
+            "vlm".into(),
+            "--vlm-config".into(),
+            config.to_str().unwrap().into(),
+        ],
+    ] {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = signnav(&refs);
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        assert!(!text.contains("TOPSECRET"), "the key was printed: {text}");
+        if !args[5].starts_with("ftp") {
+            assert!(text.contains("api_key_env"), "{args:?}: {text}");
+        }
     }
 }
 

@@ -417,6 +417,54 @@ fn every_source_file_says_what_it_owns_first() {
     );
 }
 
+/// A file named from outside is read through `input_file` (regular files only, sizes
+/// bounded), never opened directly: a FIFO blocks `open` forever and `/dev/zero` never
+/// ends. Test modules, the kernel's `/proc` files and the few files opened after
+/// `input_file` checked them are the exceptions, each with its reason.
+#[test]
+fn files_from_outside_are_read_through_input_file() {
+    const EXCEPTIONS: [(&str, &str); 2] = [
+        // Opened to stream XML or PBF after `input_file::open` checked the same path.
+        ("src/osm/mod.rs", "File::open(path)"),
+        // The OCR dictionary from the models folder, next to models ort loads itself.
+        ("src/perception/ocr.rs", "read_to_string(&dict)"),
+    ];
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    rust_files(&root().join("crates"), &mut files);
+    let mut found = Vec::new();
+    for f in &files {
+        let name = f.strip_prefix(root()).unwrap_or(f).display().to_string();
+        if name.ends_with("input_file.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap_or_default();
+        for (i, line) in code.lines().enumerate() {
+            let reads = [
+                "fs::read_to_string(",
+                "fs::read(",
+                "File::open(",
+                "image::open(",
+            ]
+            .iter()
+            .any(|call| line.contains(call));
+            let excepted = line.contains("\"/proc/")
+                || EXCEPTIONS
+                    .iter()
+                    .any(|(file, call)| name == *file && line.contains(call));
+            if reads && !excepted && !line.trim_start().starts_with("//") {
+                found.push(format!("{name}:{}: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "files read without input_file's bounds:\n{}",
+        found.join("\n")
+    );
+}
+
 /// The modules under `dir` and what each names with `prefix` (`crate::` for a crate's
 /// top-level modules, every file of a module directory counted; `super::` for the
 /// sibling files of one module directory). Comments are left out: a doc link is no

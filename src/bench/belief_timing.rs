@@ -6,9 +6,14 @@ use crate::floorplan::FloorPlan;
 use serde::Serialize;
 use std::sync::Arc;
 
+/// Largest synthetic building timed: the plan and the belief over it are held in memory,
+/// and each size is updated 60 times.
+pub(crate) const MAX_SYNTHETIC_NODES: usize = 1_000_000;
+
 /// A square grid floor plan of about `nodes` junctions 10 m apart, with a named place
 /// every 37th node: for timing the belief on big plans.
 pub fn synthetic_grid_plan(nodes: usize) -> Result<FloorPlan, BenchError> {
+    crate::limits::count("--belief-timing", nodes, 4, MAX_SYNTHETIC_NODES)?;
     let side = (nodes as f64).sqrt().ceil().max(2.0) as i64;
     let mut features = Vec::new();
     let id = |x: i64, y: i64| y * side + x + 1;

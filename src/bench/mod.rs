@@ -33,6 +33,8 @@ pub enum BenchError {
     RenderedCamera(#[from] crate::onnx_runtime::OnnxError),
     #[error(transparent)]
     FloorPlan(#[from] crate::floorplan::FloorPlanError),
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
 }
 
 /// One sampled episode.

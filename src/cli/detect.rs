@@ -53,10 +53,16 @@ pub fn run(args: DetectArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 .onnx_config
                 .as_ref()
                 .ok_or_else(|| BadInput("--detector onnx needs --onnx-config FILE.toml".into()))?;
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+            let text = signnav::input_file::read_to_string(
+                path,
+                signnav::input_file::MAX_SETTINGS_FILE_BYTES,
+            )
+            .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
             let config: OnnxDetectorConfig =
                 toml::from_str(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+            config
+                .check()
+                .map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
             Box::new(OnnxDetector::load(&models_dir(), config)?)
         }
         DetectorKind::Vlm => Box::new(VlmDetector {

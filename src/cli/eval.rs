@@ -167,7 +167,7 @@ fn symbol_embedder(
 }
 
 fn read_json(path: &Path) -> anyhow::Result<serde_json::Value> {
-    let text = std::fs::read_to_string(path)
+    let text = signnav::input_file::read_to_string(path, signnav::input_file::MAX_TEXT_FILE_BYTES)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
     Ok(serde_json::from_str(&text)
         .map_err(|e| BadInput(format!("{} is not JSON: {e}", path.display())))?)
@@ -177,7 +177,7 @@ fn read_list(path: &Option<PathBuf>) -> anyhow::Result<BTreeSet<String>> {
     let Some(path) = path else {
         return Ok(BTreeSet::new());
     };
-    let text = std::fs::read_to_string(path)
+    let text = signnav::input_file::read_to_string(path, signnav::input_file::MAX_TEXT_FILE_BYTES)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
     Ok(text
         .lines()

@@ -230,8 +230,11 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 .into());
             }
             let loaded = load_map(Some(&file))?;
-            let text = std::fs::read_to_string(&file)
-                .with_context(|| format!("reading {}", file.display()))?;
+            let text = signnav::input_file::read_to_string(
+                &file,
+                signnav::input_file::MAX_TEXT_FILE_BYTES,
+            )
+            .with_context(|| format!("reading {}", file.display()))?;
             let original: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| BadInput(e.to_string()))?;
             let options = SignageOptions {
@@ -275,8 +278,11 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let faults = faults.faults()?;
             super::mission::check_output_paths(&[("--out", &Some(out.clone()))])?;
             let loaded = load_map(Some(&file))?;
-            let text = std::fs::read_to_string(&file)
-                .with_context(|| format!("reading {}", file.display()))?;
+            let text = signnav::input_file::read_to_string(
+                &file,
+                signnav::input_file::MAX_TEXT_FILE_BYTES,
+            )
+            .with_context(|| format!("reading {}", file.display()))?;
             let original: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| BadInput(e.to_string()))?;
             let (perturbed, summary) =

@@ -18,9 +18,19 @@ pub struct OcrArgs {
     pub json: bool,
 }
 
+/// An image file as RGB, its format told by its first bytes (a JPEG named `.png` is a
+/// JPEG); only regular files of at most `MAX_IMAGE_FILE_BYTES`, decoded within the image
+/// crate's default memory limits.
 pub(crate) fn load_rgb(path: &std::path::Path) -> anyhow::Result<image::RgbImage> {
-    let image = image::open(path)
-        .map_err(|e| BadInput(format!("cannot read image {}: {e}", path.display())))?;
+    let cannot =
+        |e: &dyn std::fmt::Display| BadInput(format!("cannot read image {}: {e}", path.display()));
+    let bytes = signnav::input_file::read(path, signnav::input_file::MAX_IMAGE_FILE_BYTES)
+        .map_err(|e| cannot(&e))?;
+    let image = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| cannot(&e))?
+        .decode()
+        .map_err(|e| cannot(&e))?;
     Ok(image.to_rgb8())
 }
 

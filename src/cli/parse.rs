@@ -171,7 +171,7 @@ pub fn run(args: ParseArgs) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let image = std::fs::read(&args.image)
+    let image = signnav::input_file::read(&args.image, signnav::limits::MAX_UPLOAD_BYTES)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", args.image.display())))?;
     let mime = match image::guess_format(&image) {
         Ok(image::ImageFormat::Png) => "image/png",

@@ -70,7 +70,8 @@ fn image_paths(inputs: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
                 .collect();
             found.sort();
             out.extend(found);
-        } else if p.is_file() {
+        } else if p.exists() {
+            // Not only regular files: a FIFO or a device is refused by name when loaded.
             out.push(p.clone());
         } else {
             return Err(BadInput(format!("no such image or folder: {}", p.display())).into());

@@ -35,7 +35,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ("--render-belief", &args.outputs.render_belief),
         ("--tick-log", &args.tick_log),
     ])?;
-    let file = std::fs::File::open(&args.file)
+    let file = signnav::input_file::open(&args.file, u64::MAX)
         .map_err(|e| BadInput(format!("cannot open {}: {e}", args.file.display())))?;
     let recording = Recording::read_from(std::io::BufReader::new(file))
         .map_err(|e| BadInput(format!("{}: {e}", args.file.display())))?;

@@ -176,10 +176,12 @@ fn direction_set(cue: &signnav::cue::Cue) -> Vec<&'static str> {
 fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
     use std::collections::BTreeMap;
     let styles_path = args.dir.join("styles.jsonl");
-    let styles = std::fs::read_to_string(&styles_path)
-        .map_err(|e| BadInput(format!("cannot read {}: {e}", styles_path.display())))?;
-    let pred_text = std::fs::read_to_string(&args.pred)
-        .map_err(|e| BadInput(format!("cannot read {}: {e}", args.pred.display())))?;
+    let styles =
+        signnav::input_file::read_to_string(&styles_path, signnav::input_file::MAX_TEXT_FILE_BYTES)
+            .map_err(|e| BadInput(format!("cannot read {}: {e}", styles_path.display())))?;
+    let pred_text =
+        signnav::input_file::read_to_string(&args.pred, signnav::input_file::MAX_TEXT_FILE_BYTES)
+            .map_err(|e| BadInput(format!("cannot read {}: {e}", args.pred.display())))?;
     let pred: BTreeMap<String, Vec<signnav::cue::Cue>> = serde_json::from_str(&pred_text)
         .map_err(|e| BadInput(format!("{}: not a readings file: {e}", args.pred.display())))?;
     let mut groups: BTreeMap<(String, String), Tally> = BTreeMap::new();

@@ -145,8 +145,11 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 ))
                 .into());
             }
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("--resume {}", path.display()))?;
+            let text = signnav::input_file::read_to_string(
+                path,
+                signnav::input_file::MAX_SETTINGS_FILE_BYTES,
+            )
+            .with_context(|| format!("--resume {}", path.display()))?;
             let state: signnav::ros::sim_robot::SimRobotState = serde_json::from_str(&text)
                 .map_err(|e| BadInput(format!("--resume {}: {e}", path.display())))?;
             let finite = state.pose_map.iter().all(|v| v.is_finite()) && state.driven_m >= 0.0;

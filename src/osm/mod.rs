@@ -147,7 +147,11 @@ pub fn import_file(path: &Path, progress: &mut dyn FnMut(u64)) -> Result<Importe
         path: path.display().to_string(),
         source,
     };
-    let size = std::fs::metadata(path).map_err(io)?.len();
+    let size = crate::input_file::open(path, u64::MAX)
+        .map_err(io)?
+        .metadata()
+        .map_err(io)?
+        .len();
     if size > MAX_FILE_BYTES {
         return Err(OsmError::TooLarge(format!(
             "{size} bytes (at most {MAX_FILE_BYTES})"

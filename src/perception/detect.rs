@@ -42,6 +42,8 @@ pub enum DetectError {
     VlmAnswer(#[from] VlmBoxesError),
     #[error("detector output: {0}")]
     Output(String),
+    #[error("ONNX detector config: {0}")]
+    Config(String),
 }
 
 pub trait SignDetector {
@@ -465,8 +467,51 @@ pub struct OnnxDetector {
     pub config: OnnxDetectorConfig,
 }
 
+/// Largest model input side a config may ask for (an input tensor is 3 x side x side).
+pub const MAX_ONNX_INPUT_SIDE_PX: u32 = 4096;
+/// Most prompt tokens a config may give.
+pub const MAX_PROMPT_TOKENS: usize = 4096;
+
+impl OnnxDetectorConfig {
+    /// The first setting out of its range: sizes from a file become tensor allocations.
+    pub fn check(&self) -> Result<(), DetectError> {
+        let side = |name: &str, v: u32| {
+            if (1..=MAX_ONNX_INPUT_SIDE_PX).contains(&v) {
+                Ok(())
+            } else {
+                Err(DetectError::Config(format!(
+                    "{name} must be 1..={MAX_ONNX_INPUT_SIDE_PX} pixels, got {v}"
+                )))
+            }
+        };
+        side("input_width", self.input_width)?;
+        side("input_height", self.input_height)?;
+        if self.prompt_token_ids.len() > MAX_PROMPT_TOKENS {
+            return Err(DetectError::Config(format!(
+                "prompt_token_ids holds {} tokens, at most {MAX_PROMPT_TOKENS}",
+                self.prompt_token_ids.len()
+            )));
+        }
+        let finite = self.mean.iter().chain(&self.std).all(|v| v.is_finite())
+            && self.std.iter().all(|v| *v > 0.0);
+        if !finite {
+            return Err(DetectError::Config(
+                "mean must be finite and std finite and positive".into(),
+            ));
+        }
+        if !(self.score_threshold.is_finite() && (0.0..=1.0).contains(&self.score_threshold)) {
+            return Err(DetectError::Config(format!(
+                "score_threshold must be in 0..=1, got {}",
+                self.score_threshold
+            )));
+        }
+        Ok(())
+    }
+}
+
 impl OnnxDetector {
     pub fn load(models_dir: &Path, config: OnnxDetectorConfig) -> Result<Self, DetectError> {
+        config.check()?;
         if !config.model.is_file() {
             return Err(OnnxError::Missing {
                 what: "the ONNX detector model",

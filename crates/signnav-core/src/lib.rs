@@ -16,6 +16,7 @@ pub mod camera;
 pub mod cue;
 pub mod floorplan;
 pub mod geometry;
+pub mod input_file;
 pub mod limits;
 pub mod mission;
 pub mod room_range;

@@ -169,8 +169,8 @@ fn load_with_faults(
     if faults.is_none() {
         return Ok(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
     }
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let text = signnav::input_file::read_to_string(file, signnav::input_file::MAX_TEXT_FILE_BYTES)
+        .with_context(|| format!("reading {}", file.display()))?;
     let json: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| BadInput(format!("{}: {e}", file.display())))?;
     let name = file

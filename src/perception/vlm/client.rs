@@ -103,6 +103,8 @@ pub struct VlmClient {
     http: reqwest::Client,
     config: VlmConfig,
     url: String,
+    /// `url` as it may be printed (user information and query values hidden).
+    shown_url: String,
     api_key: Option<ApiKey>,
     in_flight: Arc<Semaphore>,
 }
@@ -130,8 +132,9 @@ impl VlmClient {
         let api_key = match api_key {
             Some(_) if !config.allow_insecure_key && !key_safe_to_send(&base) => {
                 tracing::warn!(
-                    "not sending the API key from {variable} to {base}: plain HTTP to another \
-                     host (use https, a loopback endpoint, or allow_insecure_key = true)"
+                    "not sending the API key from {variable} to {}: plain HTTP to another \
+                     host (use https, a loopback endpoint, or allow_insecure_key = true)",
+                    super::endpoint_url::redacted(&base)
                 );
                 None
             }
@@ -147,13 +150,15 @@ impl VlmClient {
             http,
             in_flight: Arc::new(Semaphore::new(config.max_concurrent.max(1))),
             config,
+            shown_url: super::endpoint_url::redacted(&url),
             url,
             api_key,
         })
     }
 
-    pub fn url(&self) -> &str {
-        &self.url
+    /// The request URL as it may be printed (user information and query values hidden).
+    pub fn shown_url(&self) -> &str {
+        &self.shown_url
     }
 
     pub fn config(&self) -> &VlmConfig {
@@ -210,7 +215,7 @@ impl VlmClient {
             let wait = match failure.retry_after {
                 Some(wait) if wait.as_secs_f64() > self.config.backoff_max_s => {
                     return Err(VlmError::RetryAfterTooLong {
-                        url: self.url.clone(),
+                        url: self.shown_url.clone(),
                         retry_after_s: wait.as_secs_f64(),
                         max_wait_s: self.config.backoff_max_s,
                     })
@@ -253,7 +258,7 @@ impl VlmClient {
         if let Some(sign) = sign_key {
             request = request.header(SIGN_KEY_HEADER, sign);
         }
-        let url = || self.url.clone();
+        let url = || self.shown_url.clone();
         let transport = |e: reqwest::Error| {
             let error = if e.is_timeout() {
                 VlmError::Timeout {

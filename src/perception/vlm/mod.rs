@@ -18,6 +18,7 @@ mod breaker;
 pub(crate) mod client;
 #[cfg(all(feature = "vlm", feature = "onnx"))]
 pub(crate) mod content_reader;
+pub mod endpoint_url;
 #[cfg(feature = "vlm")]
 mod reader;
 #[cfg(all(feature = "vlm", feature = "onnx"))]
@@ -125,11 +126,13 @@ pub enum VlmConfigError {
 impl VlmConfig {
     /// Reads a TOML config file.
     pub fn load(path: &Path) -> Result<VlmConfig, VlmConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| VlmConfigError::Read {
-            what: "VLM config",
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::input_file::read_to_string(path, crate::input_file::MAX_SETTINGS_FILE_BYTES)
+                .map_err(|source| VlmConfigError::Read {
+                    what: "VLM config",
+                    path: path.to_path_buf(),
+                    source,
+                })?;
         // toml's own message quotes the offending line, which may hold a key someone
         // typed in: say where and what, never the text.
         let config: VlmConfig = toml::from_str(&text).map_err(|e| {
@@ -192,8 +195,18 @@ impl VlmConfig {
         if self.samples == 0 || self.samples > 64 {
             return Err(format!("samples must be 1..=64, got {}", self.samples));
         }
-        if self.max_concurrent == 0 {
-            return Err("max_concurrent must be at least 1".to_string());
+        // Each retry waits up to backoff_max_s: an unbounded count is a run without end.
+        if self.max_retries > MAX_RETRIES {
+            return Err(format!(
+                "max_retries must be at most {MAX_RETRIES}, got {}",
+                self.max_retries
+            ));
+        }
+        if self.max_concurrent == 0 || self.max_concurrent > 64 {
+            return Err(format!(
+                "max_concurrent must be 1..=64, got {}",
+                self.max_concurrent
+            ));
         }
         if let Some(name) = &self.api_key_env {
             let is_name = !name.is_empty()
@@ -213,15 +226,26 @@ impl VlmConfig {
             return Err("model must not be empty".to_string());
         }
         if let Some(endpoint) = &self.endpoint {
+            let shown = endpoint_url::redacted(endpoint);
             if !(endpoint.starts_with("http://") || endpoint.starts_with("https://")) {
                 return Err(format!(
-                    "VLM endpoint must be an http(s) URL, got {endpoint:?}"
+                    "VLM endpoint must be an http(s) URL, got {shown:?}"
+                ));
+            }
+            if let Some(what) = endpoint_url::credential_in(endpoint) {
+                // URLs end up in logs and reports: a key goes in the environment.
+                return Err(format!(
+                    "VLM endpoint {shown} holds a credential ({what}): put the key in an \
+                     environment variable and name it with api_key_env; the value is not shown"
                 ));
             }
         }
         Ok(())
     }
 }
+
+/// Most retries of one request a config may ask for.
+pub const MAX_RETRIES: u32 = 20;
 
 /// The built-in prompt (`prompts/sign_parse.md`).
 pub const DEFAULT_PROMPT: &str = include_str!("../../../prompts/sign_parse.md");
@@ -243,11 +267,13 @@ impl PromptTemplate {
 
     /// Loads a template, rejecting placeholders it would leave unfilled.
     pub fn load(path: &Path) -> Result<Self, VlmConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| VlmConfigError::Read {
-            what: "prompt",
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::input_file::read_to_string(path, crate::input_file::MAX_SETTINGS_FILE_BYTES)
+                .map_err(|source| VlmConfigError::Read {
+                    what: "prompt",
+                    path: path.to_path_buf(),
+                    source,
+                })?;
         let template = PromptTemplate { text };
         template.check().map_err(|problem| VlmConfigError::Prompt {
             path: path.to_path_buf(),

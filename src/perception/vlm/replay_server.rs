@@ -62,7 +62,11 @@ impl AnswerBook {
                 ) else {
                     continue;
                 };
-                let text = std::fs::read_to_string(&file).map_err(|e| AnswerBookError::Read {
+                let text = crate::input_file::read_to_string(
+                    &file,
+                    crate::input_file::MAX_TEXT_FILE_BYTES,
+                )
+                .map_err(|e| AnswerBookError::Read {
                     path: file.display().to_string(),
                     reason: e.to_string(),
                 })?;
@@ -84,7 +88,9 @@ impl AnswerBook {
                 book.by_key.insert(stem.to_string(), answers);
             }
         } else {
-            let text = std::fs::read_to_string(path).map_err(read_err)?;
+            let text =
+                crate::input_file::read_to_string(path, crate::input_file::MAX_TEXT_FILE_BYTES)
+                    .map_err(read_err)?;
             let value: Value =
                 serde_json::from_str(&text).map_err(|e| AnswerBookError::Format {
                     path: shown.clone(),

@@ -50,8 +50,10 @@ impl Api {
     /// The full URL for `model` given a base URL. A base that already ends with the
     /// method path is used as it is.
     pub fn request_url(self, base: &str, model: &str) -> String {
+        // A query (`?api-version=...`) stays after the path the API adds.
+        let (base, query) = super::endpoint_url::split_query(base);
         let base = base.trim_end_matches('/');
-        match self {
+        let url = match self {
             Api::Openai if base.ends_with("/chat/completions") => base.to_string(),
             Api::Openai => format!("{base}/chat/completions"),
             Api::Gemini if base.contains(":generateContent") => base.to_string(),
@@ -59,7 +61,8 @@ impl Api {
                 format!("{base}/models/{model}:generateContent")
             }
             Api::Gemini => format!("{base}/v1beta/models/{model}:generateContent"),
-        }
+        };
+        format!("{url}{query}")
     }
 }
 
@@ -293,6 +296,23 @@ pub fn error_body(code: u16, message: &str) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A query an endpoint needs (`?api-version=`) stays after the path the API adds.
+    #[test]
+    fn a_query_in_the_endpoint_follows_the_added_path() {
+        assert_eq!(
+            Api::Openai.request_url("https://h/openai/v1/?api-version=2024-02-01", "m"),
+            "https://h/openai/v1/chat/completions?api-version=2024-02-01"
+        );
+        assert_eq!(
+            Api::Gemini.request_url("https://h/v1beta?alt=json", "g"),
+            "https://h/v1beta/models/g:generateContent?alt=json"
+        );
+        assert_eq!(
+            Api::Openai.request_url("http://127.0.0.1:9/v1", "m"),
+            "http://127.0.0.1:9/v1/chat/completions"
+        );
+    }
 
     #[test]
     fn requests_round_trip_through_the_server_side_reader() {

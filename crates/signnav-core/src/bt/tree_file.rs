@@ -33,10 +33,11 @@ pub fn default_tree() -> Behavior<Action> {
 }
 
 pub fn load_tree_file(path: &Path) -> Result<Behavior<Action>, TreeError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TreeError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::input_file::read_to_string(path, crate::input_file::MAX_TEXT_FILE_BYTES)
+        .map_err(|source| TreeError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
     parse_tree(&text, &path.display().to_string())
 }
 

@@ -13,10 +13,11 @@ pub fn load_floor_plan_file(path: &Path) -> Result<FloorPlan, FloorPlanError> {
             nearest: nearest_named_geojson(path).map(|p| p.display().to_string()),
         });
     }
-    let text = std::fs::read_to_string(path).map_err(|source| FloorPlanError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = crate::input_file::read_to_string(path, crate::input_file::MAX_TEXT_FILE_BYTES)
+        .map_err(|source| FloorPlanError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
     let fallback_name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
