@@ -44,6 +44,14 @@ pub struct DetectArgs {
 }
 
 pub fn run(args: DetectArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    super::run_files::RunFiles::new()
+        .inputs("IMAGES", &args.images)
+        .input("--onnx-config", args.onnx_config.as_deref())
+        .input("--vlm-config", args.vlm.vlm_config.as_deref())
+        .input("--prompt", args.vlm.prompt.as_deref())
+        .output("--out", Some(&args.out))
+        .output_folder("--save-answers", args.vlm.save_answers.as_deref())
+        .check()?;
     let mut detector: Box<dyn SignDetector> = match args.detector {
         DetectorKind::Builtin => Box::new(BoardDetector::new(
             OcrEngine::load(&models_dir()).context("loading the OCR models")?,

@@ -384,6 +384,12 @@ pub fn run(cmd: EvalCommand, quiet: bool) -> anyhow::Result<Outcome> {
             out,
             source,
         } => {
+            super::run_files::RunFiles::new()
+                .input("--gt", Some(&gt))
+                .input("--pred", Some(&pred))
+                .input("--exclude", exclude.as_deref())
+                .output("--out", out.as_deref())
+                .check()?;
             let (gt_json, pred_json) = (read_json(&gt)?, read_json(&pred)?);
             {
                 // Calibrating on no answers would write a confident, empty model.

@@ -229,6 +229,10 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 )
                 .into());
             }
+            super::run_files::RunFiles::new()
+                .input("FILE", Some(&file))
+                .output("--out", Some(&out))
+                .check()?;
             let loaded = load_map(Some(&file))?;
             let text = signnav::input_file::read_to_string(
                 &file,
@@ -276,7 +280,10 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             faults,
         } => {
             let faults = faults.faults()?;
-            super::mission::check_output_paths(&[("--out", &Some(out.clone()))])?;
+            super::run_files::RunFiles::new()
+                .input("FILE", Some(&file))
+                .output("--out", Some(&out))
+                .check()?;
             let loaded = load_map(Some(&file))?;
             let text = signnav::input_file::read_to_string(
                 &file,
@@ -308,6 +315,9 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             Ok(Outcome::Success)
         }
         MapCommand::Generate(args) => {
+            super::run_files::RunFiles::new()
+                .output("--out", Some(&args.out))
+                .check()?;
             let options = args.options();
             let started = std::time::Instant::now();
             // One call that takes seconds on thousands of junctions: a spinner says it runs.
@@ -356,7 +366,10 @@ fn import(
     json: bool,
     quiet: bool,
 ) -> anyhow::Result<Outcome> {
-    super::mission::check_output_paths(&[("--out", &Some(out.to_path_buf()))])?;
+    super::run_files::RunFiles::new()
+        .input("FILE", Some(file))
+        .output("--out", Some(out))
+        .check()?;
     let bar = super::spinner(&format!("importing {}", file.display()), "kB read", quiet);
     let imported = signnav::osm::import_file(file, &mut |bytes| bar.set_position(bytes / 1000));
     bar.finish_and_clear();

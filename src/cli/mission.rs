@@ -1,5 +1,6 @@
 //! `signnav mission`: one simulated mission.
 
+use super::run_files::RunFiles;
 use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -96,14 +97,17 @@ pub struct MissionArgs {
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    check_output_paths(&[
-        ("--report", &args.outputs.report),
-        ("--render", &args.outputs.render),
-        ("--render-belief", &args.outputs.render_belief),
-        ("--tick-log", &args.tick_log),
-        ("--record", &args.record),
-        ("--map-out", &args.map_out),
-    ])?;
+    RunFiles::new()
+        .input("--map", args.place.map.as_deref())
+        .input("--tree", args.tree.as_deref())
+        .output("--report", args.outputs.report.as_deref())
+        .output("--render", args.outputs.render.as_deref())
+        .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--tick-log", args.tick_log.as_deref())
+        .output("--record", args.record.as_deref())
+        .output("--map-out", args.map_out.as_deref())
+        .output_folder("--frames-dir", args.frames.as_deref())
+        .check()?;
     let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -336,74 +340,6 @@ fn draw_pictures(
 #[cfg(not(feature = "plots"))]
 fn draw_pictures(_: &FloorPlan, _: &MissionOutcome, _: Pictures<'_>) -> anyhow::Result<()> {
     Ok(())
-}
-
-pub(crate) fn check_output_paths(paths: &[(&str, &Option<PathBuf>)]) -> Result<(), BadInput> {
-    for (flag, path) in paths {
-        let Some(path) = path else { continue };
-        if matches!(*flag, "--render" | "--render-belief" | "--plot") {
-            super::refuse_unbuilt(flag, "plots", cfg!(feature = "plots"))?;
-            let ext = path
-                .extension()
-                .map(|e| e.to_string_lossy().to_ascii_lowercase())
-                .unwrap_or_default();
-            if ext != "svg" && ext != "png" {
-                return Err(BadInput(format!(
-                    "{flag} {}: pictures are .svg or .png",
-                    path.display()
-                )));
-            }
-        }
-        check_output_path(flag, path)?;
-    }
-    Ok(())
-}
-
-/// An output path given by a flag, checked before the run: a run must not be lost to a
-/// path discovered bad at its end.
-pub(crate) fn check_output_path(flag: &str, path: &Path) -> Result<(), BadInput> {
-    if path.as_os_str() == "-" {
-        return if super::stdout::is_open() {
-            Ok(())
-        } else {
-            Err(BadInput(format!("{flag} -: stdout is closed")))
-        };
-    }
-    if path.is_dir() {
-        return Err(BadInput(format!(
-            "{flag} {}: is a directory; give a file name",
-            path.display()
-        )));
-    }
-    let parent = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !parent.is_dir() {
-        return Err(BadInput(format!(
-            "{flag} {}: the folder {} does not exist",
-            path.display(),
-            parent.display()
-        )));
-    }
-    // Writable? Open without truncating, and remove what this check created.
-    let existed = path.exists();
-    match std::fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(path)
-    {
-        Ok(_) => {
-            if !existed {
-                let _ = std::fs::remove_file(path);
-            }
-            Ok(())
-        }
-        Err(e) => Err(BadInput(format!(
-            "{flag} {}: cannot write: {e}",
-            path.display()
-        ))),
-    }
 }
 
 /// The first error a streamed output met (a full disk); reported when the run ends.

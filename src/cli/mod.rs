@@ -16,6 +16,7 @@ mod replay;
 mod ros;
 #[cfg(feature = "ros")]
 mod ros_mission;
+mod run_files;
 mod shared_args;
 mod signs;
 #[cfg(feature = "ros")]

@@ -95,6 +95,11 @@ fn stem(path: &Path) -> String {
 
 pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let paths = image_paths(&args.images)?;
+    super::run_files::RunFiles::new()
+        .inputs("IMAGES", &paths)
+        .input("--map", args.map.as_deref())
+        .output("--out", args.out.as_deref())
+        .check()?;
     let known = super::map_place_names(args.map.as_deref())?;
     let ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;
     let mut reader = OfflineSignReader::new(ocr, known);

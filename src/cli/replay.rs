@@ -1,6 +1,6 @@
 //! `signnav replay`: re-run the tree and map offline on a recording.
 
-use super::mission::{check_output_paths, finish, print_progress, stream_outputs, StreamErrors};
+use super::mission::{finish, print_progress, stream_outputs, StreamErrors};
 use super::{load_map, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -29,12 +29,15 @@ pub struct ReplayArgs {
 }
 
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    check_output_paths(&[
-        ("--report", &args.outputs.report),
-        ("--render", &args.outputs.render),
-        ("--render-belief", &args.outputs.render_belief),
-        ("--tick-log", &args.tick_log),
-    ])?;
+    super::run_files::RunFiles::new()
+        .input("RECORDING", Some(&args.file))
+        .input("--map", args.map.as_deref())
+        .input("--tree", args.tree.as_deref())
+        .output("--report", args.outputs.report.as_deref())
+        .output("--render", args.outputs.render.as_deref())
+        .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--tick-log", args.tick_log.as_deref())
+        .check()?;
     let file = signnav::input_file::open(&args.file, u64::MAX)
         .map_err(|e| BadInput(format!("cannot open {}: {e}", args.file.display())))?;
     let recording = Recording::read_from(std::io::BufReader::new(file))

@@ -74,12 +74,15 @@ pub struct RosMissionArgs {
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    super::mission::check_output_paths(&[
-        ("--report", &args.outputs.report),
-        ("--render", &args.outputs.render),
-        ("--render-belief", &args.outputs.render_belief),
-        ("--record", &args.record),
-    ])?;
+    super::run_files::RunFiles::new()
+        .input("--map", args.place.map.as_deref())
+        .input("--tree", args.tree.as_deref())
+        .output("--report", args.outputs.report.as_deref())
+        .output("--render", args.outputs.render.as_deref())
+        .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--record", args.record.as_deref())
+        .output_folder("--crops", args.crops.as_deref())
+        .check()?;
     let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {

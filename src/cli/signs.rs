@@ -80,6 +80,10 @@ fn generate(args: GenerateArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if args.count == 0 || args.count > MAX_SIGNS {
         return Err(BadInput(format!("--count must be 1 to {MAX_SIGNS}")).into());
     }
+    super::run_files::RunFiles::new()
+        .output_folder("--out", Some(&args.out))
+        .output("--sheet", args.sheet.as_deref())
+        .check()?;
     let crops = args.out.join("crops");
     std::fs::create_dir_all(&crops).with_context(|| format!("creating {}", crops.display()))?;
     let styles_path = args.out.join("styles.jsonl");
@@ -176,6 +180,11 @@ fn direction_set(cue: &signnav::cue::Cue) -> Vec<&'static str> {
 fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
     use std::collections::BTreeMap;
     let styles_path = args.dir.join("styles.jsonl");
+    super::run_files::RunFiles::new()
+        .input("DIR", Some(&styles_path))
+        .input("--pred", Some(&args.pred))
+        .output("--markdown", args.markdown.as_deref())
+        .check()?;
     let styles =
         signnav::input_file::read_to_string(&styles_path, signnav::input_file::MAX_TEXT_FILE_BYTES)
             .map_err(|e| BadInput(format!("cannot read {}: {e}", styles_path.display())))?;

@@ -102,6 +102,11 @@ struct GoalJudgement {
 }
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // `--resume` may be the `--state-file` it goes on writing: not an overwritten input.
+    super::run_files::RunFiles::new()
+        .input("--map", args.map.as_deref())
+        .output("--state-file", args.state_file.as_deref())
+        .check()?;
     let plan = super::load_map(args.map.as_deref())?.plan;
     let goal = match &args.goal {
         Some(name) => {

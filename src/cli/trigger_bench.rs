@@ -37,6 +37,11 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         signnav::limits::MAX_TRIGGER_FRAMES,
     )
     .map_err(|e| super::BadInput(e.to_string()))?;
+    super::run_files::RunFiles::new()
+        .input("--map", args.map.as_deref())
+        .output("--out", args.out.as_deref())
+        .output_folder("--frames-dir", args.frames_dir.as_deref())
+        .check()?;
     let plan = super::load_map(args.map.as_deref())?.plan;
     let k = CameraIntrinsics::default();
     let mut renderer = SceneRenderer::new();

@@ -184,7 +184,11 @@ fn load_with_faults(
 const MAX_GENERATED: usize = 10_000;
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
-    super::mission::check_output_paths(&[("--out", &args.out), ("--plot", &args.plot)])?;
+    super::run_files::RunFiles::new()
+        .input("--tree", args.tree.as_deref())
+        .output("--out", args.out.as_deref())
+        .output("--plot", args.plot.as_deref())
+        .check()?;
     signnav::limits::count(
         "--episodes",
         args.episodes,
