@@ -14,8 +14,14 @@ fn fixture(name: &str) -> std::path::PathBuf {
 fn nus_graph_has_the_published_counts() {
     let plan = FloorPlan::load(&fixture("fixtures/nus_navgraph.geojson")).unwrap();
     assert_eq!(plan.nodes.len(), 604);
-    assert_eq!(plan.walkable_edge_count(), 807);
-    assert_eq!(plan.edges.len(), 2143);
+    // The published 807 walkable edges and 2143 in all hold one edge from node 513 to
+    // itself, which is left out with a warning.
+    assert_eq!(plan.walkable_edge_count(), 806);
+    assert_eq!(plan.edges.len(), 2142);
+    assert!(plan
+        .warnings
+        .iter()
+        .any(|w| w.feature_id == Some(101975) && w.message.contains("to itself")));
     assert!(plan.signs.is_empty());
     // Rooms are reached through their portals.
     let room = plan

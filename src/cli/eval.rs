@@ -110,7 +110,7 @@ pub enum EvalCommand {
         #[arg(long)]
         exclude: Option<PathBuf>,
         /// Smallest IoU at which a detection counts as the ground-truth board.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = 0.5, value_parser = super::shared_args::share)]
         min_iou: f64,
         /// The corrected rules instead of the original ones.
         #[arg(long)]

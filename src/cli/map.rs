@@ -30,7 +30,7 @@ pub enum MapCommand {
         #[arg(long, default_value_t = 8)]
         places_per_sign: usize,
         /// Places farther than this walking distance are not listed.
-        #[arg(long, default_value_t = 2000.0)]
+        #[arg(long, default_value_t = 2000.0, value_parser = super::shared_args::positive_metres)]
         max_distance_m: f64,
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
@@ -78,26 +78,26 @@ pub enum MapCommand {
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct SignageFaultArgs {
     /// Share of boards taken down.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub remove_signs: f64,
     /// Share of cues whose arrow points another way (90 to 180 degrees off).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub wrong_cues: f64,
     /// Share of cues printed with a place's old name ("Tower B" as "Block B").
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub stale_names: f64,
     /// Share of boards whose cues are swapped with another board's.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub swap_cues: f64,
     /// Share of boards given a cue naming a place the plan does not have.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub phantom_places: f64,
     /// Share of boards with a second board beside them disagreeing on every arrow.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub contradictory: f64,
     /// Share of boards partly hidden from below (30-60% of their height: drawn in
     /// `--perception rendered`; in `noisy` the hidden lines are not read).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub occluded: f64,
 }
 
@@ -143,22 +143,22 @@ pub struct GenerateArgs {
     #[arg(long, default_value_t = 0)]
     pub halls: usize,
     /// Share of the corridors beyond a spanning tree that are built (loops).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = super::shared_args::share)]
     pub loops: f64,
     /// Share of junctions with a dead-end spur.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, value_parser = super::shared_args::share)]
     pub dead_ends: f64,
     /// Places (doors of shops, wards...) per junction, on average.
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = 0.4, value_parser = super::shared_args::per_unit)]
     pub places_per_junction: f64,
     /// Share of places whose door lies on a corridor's own line.
-    #[arg(long, default_value_t = 0.15)]
+    #[arg(long, default_value_t = 0.15, value_parser = super::shared_args::share)]
     pub doors_on_line: f64,
     /// Share of loop corridors that are one way.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::share)]
     pub one_way: f64,
     /// Share of junctions with boards (0.34: every third junction).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::shared_args::share)]
     pub sign_density: f64,
     /// Give "Toilets" and "Lift Lobby" a distinct name on each floor.
     #[arg(long)]
@@ -207,6 +207,14 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                     file.display(),
                     summary.nodes,
                     summary.walkable_edges
+                ))
+                .into());
+            }
+            if summary.places == 0 {
+                out!("{summary}")?;
+                return Err(BadInput(format!(
+                    "{}: no named place (`metadata.name` on a node): no goal can be given on it",
+                    file.display()
                 ))
                 .into());
             }

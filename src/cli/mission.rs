@@ -30,7 +30,7 @@ pub struct MissionArgs {
     pub start: Option<i64>,
     /// Initial heading, degrees counter-clockwise from east; default: along the start
     /// node's first walkable edge.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::shared_args::degrees)]
     pub heading_deg: Option<f64>,
     /// Seed of every random draw (sensor noise, perception errors): the same seed gives the same mission.
     #[arg(long, default_value_t = 0)]
@@ -59,11 +59,11 @@ pub struct MissionArgs {
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     /// Stop after this much simulated time, seconds; the report says `timeout`.
-    #[arg(long, default_value_t = 900.0)]
+    #[arg(long, default_value_t = 900.0, value_parser = super::shared_args::positive_seconds)]
     pub max_time_s: f64,
     /// Stop after this much wall-clock time, seconds (a slow VLM or camera cannot hold
     /// the run longer); the report says `wall_time_limit`.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, value_parser = super::shared_args::positive_seconds)]
     pub max_wall_s: f64,
     /// Behaviour tree (JSON); default: trees/default.json (embedded).
     #[arg(long)]
@@ -92,7 +92,7 @@ pub struct MissionArgs {
     #[arg(long, value_enum)]
     pub fault: Option<signnav::sim::faults::RobotFaultKind>,
     /// When the fault strikes, seconds of simulated time.
-    #[arg(long, default_value_t = 30.0, requires = "fault")]
+    #[arg(long, default_value_t = 30.0, requires = "fault", value_parser = super::shared_args::seconds)]
     pub fault_at_s: f64,
 }
 

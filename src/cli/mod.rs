@@ -183,8 +183,30 @@ pub enum Outcome {
     Failed,
 }
 
+/// The command line as clap parses it: every subcommand takes negative numbers as values
+/// (`--heading-deg -90` is a heading, not an unknown flag `-9`).
+fn command() -> clap::Command {
+    fn with_negative_numbers(cmd: clap::Command) -> clap::Command {
+        let names: Vec<String> = cmd
+            .get_subcommands()
+            .map(|s| s.get_name().to_string())
+            .collect();
+        names
+            .into_iter()
+            .fold(cmd.allow_negative_numbers(true), |cmd, name| {
+                cmd.mut_subcommand(name, with_negative_numbers)
+            })
+    }
+    use clap::CommandFactory;
+    with_negative_numbers(Cli::command())
+}
+
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    use clap::FromArgMatches;
+    let cli = match command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
         Ok(cli) => cli,
         Err(e) => return clap_exit(&e),
     };
@@ -449,6 +471,59 @@ mod tests {
             said.contains("signnav ocr") && said.contains("--features onnx"),
             "{said}"
         );
+    }
+
+    /// Every number a flag takes is checked as it is parsed: a parser that takes numbers
+    /// ("0.5" or "1") and refuses words takes neither NaN nor an infinity, and negative
+    /// numbers reach it as values.
+    #[test]
+    fn numeric_flags_refuse_nan_and_infinity_and_take_negative_numbers() {
+        fn walk(cmd: &clap::Command, path: &[String], lax: &mut Vec<String>) {
+            for arg in cmd.get_arguments() {
+                let Some(long) = arg.get_long() else { continue };
+                if !arg.get_action().takes_values() {
+                    continue;
+                }
+                // Taken when parsing gets past the value (other errors come later).
+                let parses = |v: &str| {
+                    let mut argv = vec!["signnav".to_string()];
+                    argv.extend(path.iter().cloned());
+                    argv.extend([format!("--{long}"), v.to_string()]);
+                    match super::command().try_get_matches_from(argv) {
+                        Ok(_) => true,
+                        Err(e) => !matches!(
+                            e.kind(),
+                            clap::error::ErrorKind::InvalidValue
+                                | clap::error::ErrorKind::ValueValidation
+                                | clap::error::ErrorKind::UnknownArgument
+                        ),
+                    }
+                };
+                let numeric = (parses("0.5") || parses("1")) && !parses("abc");
+                if numeric {
+                    for bad in ["NaN", "inf", "-inf", "1e999"] {
+                        if parses(bad) {
+                            lax.push(format!("signnav {} --{long} takes {bad}", path.join(" ")));
+                        }
+                    }
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                let mut deeper = path.to_vec();
+                deeper.push(sub.get_name().to_string());
+                walk(sub, &deeper, lax);
+            }
+        }
+        let mut lax = Vec::new();
+        walk(&super::command(), &[], &mut lax);
+        assert!(
+            lax.is_empty(),
+            "numbers taken unchecked:\n{}",
+            lax.join("\n")
+        );
+        let negative =
+            super::command().try_get_matches_from(["signnav", "mission", "--heading-deg", "-90"]);
+        assert!(negative.is_ok(), "{negative:?}");
     }
 
     /// Every flag and positional of every subcommand says what it is for.

@@ -34,10 +34,10 @@ pub struct VlmArgs {
     #[arg(long)]
     pub samples: Option<usize>,
     /// Sampling temperature of each answer (default 0.4: the votes need varied samples).
-    #[arg(long)]
+    #[arg(long, value_parser = super::shared_args::temperature)]
     pub temperature: Option<f64>,
     /// Per-request timeout in seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = super::shared_args::positive_seconds)]
     pub timeout_s: Option<f64>,
     /// Prompt template (default: prompts/sign_parse.md, embedded).
     #[arg(long)]

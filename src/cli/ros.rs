@@ -25,13 +25,13 @@ pub enum RosCommand {
 #[derive(Args, Debug)]
 pub struct GotoArgs {
     /// Goal x in the goal frame, metres.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::shared_args::coordinate_m)]
     pub x: f64,
     /// Goal y in the goal frame, metres.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::shared_args::coordinate_m)]
     pub y: f64,
     /// Goal heading, degrees counter-clockwise from the frame's x axis.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = super::shared_args::degrees)]
     pub yaw_deg: f64,
     /// Frame of the goal pose: odom, or map (for a robot localized in the map).
     #[arg(long, default_value = "odom")]
@@ -40,10 +40,10 @@ pub struct GotoArgs {
     #[arg(long, default_value = "/navigate_to_pose")]
     pub action: String,
     /// Cancel the goal after this many seconds (to try cancellation).
-    #[arg(long)]
+    #[arg(long, value_parser = super::shared_args::seconds)]
     pub cancel_after_s: Option<f64>,
     /// Give up waiting for the result after this many seconds.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = super::shared_args::positive_seconds)]
     pub timeout_s: f64,
     /// Only 127.0.0.1: nothing leaves the machine.
     #[arg(long)]
@@ -62,10 +62,10 @@ pub struct WatchArgs {
     #[arg(long, default_value_t = 100)]
     pub frames: u64,
     /// Give up after this many seconds in all.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = super::shared_args::positive_seconds)]
     pub timeout_s: f64,
     /// Stop when no frame came for this long (after the first).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, value_parser = super::shared_args::positive_seconds)]
     pub idle_timeout_s: f64,
     /// Run the sign trigger on every frame (needs the OCR models).
     #[arg(long)]

@@ -39,19 +39,19 @@ pub struct RosMissionArgs {
     #[command(flatten)]
     pub vlm: super::parse::VlmArgs,
     /// Stop after this many seconds of the robot's time; the report says `timeout`.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, value_parser = super::shared_args::positive_seconds)]
     pub max_time_s: f64,
     /// Camera height above the floor, metres (the camera looks level along base_link x).
-    #[arg(long, default_value_t = 1.2)]
+    #[arg(long, default_value_t = 1.2, value_parser = super::shared_args::positive_metres)]
     pub camera_height_m: f64,
     /// Top speed along corridors (Twist), m/s.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8, value_parser = super::shared_args::speed_mps)]
     pub corridor_speed_mps: f64,
     /// Top speed of the servo moves (Twist), m/s.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = super::shared_args::speed_mps)]
     pub servo_speed_mps: f64,
     /// Wait this long for the first odometry and camera frame.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = super::shared_args::positive_seconds)]
     pub sensor_timeout_s: f64,
     /// Behaviour tree (JSON); default: trees/default.json (embedded).
     #[arg(long)]

@@ -67,6 +67,74 @@ pub fn seconds_up_to_a_day(text: &str) -> Result<f64, String> {
     number_in(text, 0.0, 86_400.0, " seconds")
 }
 
+/// A number from the command line in `(0, max]`.
+fn positive_up_to(text: &str, max: f64, unit: &str) -> Result<f64, String> {
+    let v = number_in(text, 0.0, max, unit)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{text:?} is not more than 0{unit}"))
+    }
+}
+
+/// A time limit or a wait: more than 0 seconds, at most a year.
+#[allow(dead_code)] // some flags come with features
+pub fn positive_seconds(text: &str) -> Result<f64, String> {
+    positive_up_to(text, 3.2e7, " seconds")
+}
+
+/// A moment or a wait that may be 0: 0 seconds to a year.
+#[allow(dead_code)] // some flags come with features
+pub fn seconds(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 3.2e7, " seconds")
+}
+
+/// A distance or a height: more than 0 metres, at most 1,000 km.
+#[allow(dead_code)] // some flags come with features
+pub fn positive_metres(text: &str) -> Result<f64, String> {
+    positive_up_to(text, 1e6, " m")
+}
+
+/// A coordinate in a map frame: metres within 10,000 km of its origin.
+#[allow(dead_code)] // some flags come with features
+pub fn coordinate_m(text: &str) -> Result<f64, String> {
+    number_in(text, -1e7, 1e7, " m")
+}
+
+/// A heading or a yaw, degrees from -360 to 360.
+#[allow(dead_code)] // some flags come with features
+pub fn degrees(text: &str) -> Result<f64, String> {
+    number_in(text, -360.0, 360.0, " degrees")
+}
+
+/// A robot's speed: more than 0, at most 10 m/s.
+#[allow(dead_code)] // some flags come with features
+pub fn speed_mps(text: &str) -> Result<f64, String> {
+    positive_up_to(text, 10.0, " m/s")
+}
+
+/// A sensor rate: more than 0, at most 1 kHz.
+#[allow(dead_code)] // some flags come with features
+pub fn rate_hz(text: &str) -> Result<f64, String> {
+    positive_up_to(text, 1000.0, " Hz")
+}
+
+/// A camera's horizontal field of view: 1 to 179 degrees.
+#[allow(dead_code)] // some flags come with features
+pub fn field_of_view_deg(text: &str) -> Result<f64, String> {
+    number_in(text, 1.0, 179.0, " degrees")
+}
+
+/// A sampling temperature: 0 to 2.
+pub fn temperature(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 2.0, "")
+}
+
+/// How many per unit on average (places per junction): 0 to 100.
+pub fn per_unit(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 100.0, "")
+}
+
 /// The robot's topics, as a driver stack names them by default.
 #[derive(Args, Debug)]
 pub struct RobotTopics {

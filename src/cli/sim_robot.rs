@@ -21,10 +21,10 @@ pub struct SimRobotArgs {
     pub start: Option<i64>,
     /// Initial heading, degrees counter-clockwise from east; default, as for `mission`:
     /// along the start's first walkable edge.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::shared_args::degrees)]
     pub heading_deg: Option<f64>,
     /// The robot's rate: odometry, scans and (see --camera-every) camera frames.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = super::shared_args::rate_hz)]
     pub rate_hz: f64,
     /// Publish the camera (image, depth, camera_info) on every Nth tick only: a fine
     /// camera costs the renderer and the mission's decoding per frame, and a robot's
@@ -35,7 +35,7 @@ pub struct SimRobotArgs {
     #[arg(long)]
     pub frames: Option<u64>,
     /// Stop after this many seconds.
-    #[arg(long, default_value_t = 3600.0)]
+    #[arg(long, default_value_t = 3600.0, value_parser = super::shared_args::positive_seconds)]
     pub duration_s: f64,
     /// Only 127.0.0.1: nothing leaves the machine.
     #[arg(long)]
@@ -44,14 +44,14 @@ pub struct SimRobotArgs {
     #[arg(long)]
     pub reliable: bool,
     /// Wait up to this long for a camera subscriber before the first frame.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = super::shared_args::seconds)]
     pub wait_for_subscriber_s: f64,
     /// A place the mission is sent to: the summary then says how far from it the robot
     /// ended and whether it is there (success judged by the world, not by the mission).
     #[arg(long)]
     pub goal: Option<String>,
     /// The robot is at the goal when it ends this close to the place (metres, same level).
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, value_parser = super::shared_args::positive_metres)]
     pub goal_radius_m: f64,
     /// Draw no door plates in the camera frames (a mission then cannot read that it
     /// arrived).
@@ -66,7 +66,7 @@ pub struct SimRobotArgs {
     pub fault: Vec<signnav::sim::faults::RobotFaultKind>,
     /// When the fault strikes, seconds after the mission's first motion command (default
     /// 20); one for every --fault in the same order, or one for all of them.
-    #[arg(long)]
+    #[arg(long, value_parser = super::shared_args::seconds)]
     pub fault_at_s: Vec<f64>,
     /// Write where the robot truly is to FILE about once a second, for `--resume`.
     #[arg(long, value_name = "FILE")]
@@ -82,7 +82,7 @@ pub struct SimRobotArgs {
     #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(48..=4096))]
     pub camera_height_px: u32,
     /// Camera horizontal field of view, degrees.
-    #[arg(long, default_value_t = 90.0)]
+    #[arg(long, default_value_t = 90.0, value_parser = super::shared_args::field_of_view_deg)]
     pub camera_hfov_deg: f64,
     #[command(flatten)]
     pub topics: super::shared_args::RobotTopics,

@@ -85,7 +85,7 @@ pub struct BenchArgs {
     #[arg(long, value_enum)]
     pub sensors: Vec<signnav::sim::Sensors>,
     /// Simulated time limit per episode, seconds.
-    #[arg(long, default_value_t = 900.0)]
+    #[arg(long, default_value_t = 900.0, value_parser = crate::cli::shared_args::positive_seconds)]
     pub max_time_s: f64,
     /// Behaviour tree (JSON) every episode runs; default: trees/default.json (embedded).
     #[arg(long)]
@@ -276,6 +276,24 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         let signed = Arc::new(load_with_faults(file, &faults, args.seed)?);
         let bare = worth::bare_if_needed(&arms, &signed);
         let episodes = sample_episodes(&signed, args.episodes, args.seed);
+        if episodes.is_empty() {
+            // A row of 0 episodes would print NaN and exit 0.
+            return Err(BadInput(format!(
+                "{}: no episode can be drawn on it: no named place has a route node that \
+                 another node reaches (see `signnav map check {}`)",
+                file.display(),
+                file.display()
+            ))
+            .into());
+        }
+        if episodes.len() < args.episodes && !quiet {
+            eprintln!(
+                "{}: only {} of the {} episodes asked for could be drawn",
+                file.display(),
+                episodes.len(),
+                args.episodes
+            );
+        }
         for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))

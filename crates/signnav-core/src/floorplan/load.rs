@@ -1,6 +1,7 @@
 //! Parsing GeoJSON into a [`FloorPlan`], collecting every problem with its feature id
 //! instead of stopping at the first, so a user fixes a file in one pass.
 
+use super::fields::{metadata_problems, shown, MAX_EDGE_COST_M};
 use super::*;
 use crate::cue::Cue;
 use serde_json::Value;
@@ -101,7 +102,7 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
                         &mut problems,
                         None,
                         index,
-                        format!("`id` must be an integer, found {v}"),
+                        format!("`id` must be an integer, found {}", shown(v)),
                     );
                     continue;
                 }
@@ -117,6 +118,13 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
         let geometry = feature.get("geometry").cloned().unwrap_or(Value::Null);
         let geometry_type = geometry.get("type").and_then(Value::as_str).unwrap_or("");
         let coordinates = geometry.get("coordinates").cloned().unwrap_or(Value::Null);
+        let wrong_types = metadata_problems(&meta);
+        if !wrong_types.is_empty() {
+            for reason in wrong_types {
+                problem(&mut problems, id, index, reason);
+            }
+            continue;
+        }
         let level = meta.get("level").and_then(Value::as_i64).unwrap_or(0);
 
         if kind == "wall" {
@@ -175,6 +183,12 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
                         });
                     }
                 }
+                if str_field("name").is_some_and(|n| n.trim().is_empty()) {
+                    misplaced.push(FloorPlanWarning {
+                        feature_id: Some(id),
+                        message: "`metadata.name` is empty: this node is no place".into(),
+                    });
+                }
                 let aliases = meta
                     .get("aliases")
                     .and_then(Value::as_array)
@@ -216,13 +230,22 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
                 let cost = match props.get("cost") {
                     None | Some(Value::Null) => None,
                     Some(v) => match v.as_f64() {
-                        Some(c) if c.is_finite() && c >= 0.0 => Some(c),
+                        Some(c) if (0.0..=MAX_EDGE_COST_M).contains(&c) => Some(c),
                         _ => {
-                            problem(&mut problems, Some(id), index, format!("`cost` must be a finite number >= 0, found {v}"));
+                            problem(&mut problems, Some(id), index, format!("`cost` must be a number of metres from 0 to {MAX_EDGE_COST_M}, found {}", shown(v)));
                             continue;
                         }
                     },
                 };
+                if start_id == end_id {
+                    // Real converted graphs have them (the NUS campus has one): said, and
+                    // left out rather than refusing the building.
+                    misplaced.push(FloorPlanWarning {
+                        feature_id: Some(id),
+                        message: format!("an edge from node {start_id} to itself goes nowhere: left out"),
+                    });
+                    continue;
+                }
                 raw_edges.push((
                     index,
                     FloorEdge {
@@ -397,7 +420,7 @@ fn read_sign(id: i64, point: [f64; 2], level: i64, meta: &Value) -> Result<SignF
         Some(v) => v
             .as_f64()
             .filter(|f| f.is_finite())
-            .ok_or_else(|| format!("`facing_deg` must be a finite number, found {v}"))?,
+            .ok_or_else(|| format!("`facing_deg` must be a finite number, found {}", shown(v)))?,
     };
     let cues_value = meta.get("cues").ok_or("a sign needs `metadata.cues`")?;
     let cues = read_cues(cues_value).map_err(|e| format!("in `cues`: {e}"))?;
@@ -416,7 +439,8 @@ fn read_sign(id: i64, point: [f64; 2], level: i64, meta: &Value) -> Result<SignF
                 [w, h] if w.is_finite() && h.is_finite() && *w > 0.0 && *h > 0.0 => [*w, *h],
                 _ => {
                     return Err(format!(
-                        "`size_m` must be [width, height] in metres > 0, found {v}"
+                        "`size_m` must be [width, height] in metres > 0, found {}",
+                        shown(v)
                     ))
                 }
             }
@@ -427,14 +451,19 @@ fn read_sign(id: i64, point: [f64; 2], level: i64, meta: &Value) -> Result<SignF
         Some(v) => v
             .as_f64()
             .filter(|h| h.is_finite())
-            .ok_or_else(|| format!("`height_m` must be a finite number, found {v}"))?,
+            .ok_or_else(|| format!("`height_m` must be a finite number, found {}", shown(v)))?,
     };
     let occlusion = match meta.get("occlusion") {
         None | Some(Value::Null) => 0.0,
         Some(v) => v
             .as_f64()
             .filter(|o| o.is_finite() && (0.0..=0.9).contains(o))
-            .ok_or_else(|| format!("`occlusion` must be a share from 0 to 0.9, found {v}"))?,
+            .ok_or_else(|| {
+                format!(
+                    "`occlusion` must be a share from 0 to 0.9, found {}",
+                    shown(v)
+                )
+            })?,
     };
     Ok(SignFeature {
         id,

@@ -4,6 +4,7 @@
 
 pub mod check;
 pub mod cue_targets;
+pub mod fields;
 pub mod generate;
 mod load;
 pub mod perturb;
