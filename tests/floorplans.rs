@@ -279,3 +279,51 @@ fn generated_buildings_pass_map_check() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("junctions"));
 }
+
+/// A plan of two named nodes and a corridor, with `meta` as node 1's metadata.
+fn two_nodes_with(meta: &serde_json::Value) -> String {
+    serde_json::json!({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"id": 1, "metadata": meta},
+         "geometry": {"type": "Point", "coordinates": [0, 0]}},
+        {"type": "Feature", "properties": {"id": 2, "metadata": {"name": "B"}},
+         "geometry": {"type": "Point", "coordinates": [10, 0]}},
+        {"type": "Feature", "properties": {"id": 3, "startid": 1, "endid": 2},
+         "geometry": {"type": "LineString", "coordinates": []}},
+        {"type": "Feature", "properties": {"id": 4, "startid": 2, "endid": 1},
+         "geometry": {"type": "LineString", "coordinates": []}}
+    ]})
+    .to_string()
+}
+
+use proptest::prelude::*;
+
+proptest! {
+    /// Whatever value a metadata field holds, the plan either reads it as what it says
+    /// (a whole level, a string name, a list of alias strings) or refuses it naming the
+    /// field: nothing is truncated (`level: 0.5` as 0) or dropped (`name: 123`).
+    #[test]
+    fn metadata_is_read_as_written_or_refused(
+        field in prop::sample::select(vec!["level", "name", "aliases", "category"]),
+        value in proptest::prop_oneof![
+            proptest::num::i64::ANY.prop_map(serde_json::Value::from),
+            proptest::num::f64::NORMAL.prop_map(serde_json::Value::from),
+            "[a-zA-Z ]{0,12}".prop_map(serde_json::Value::from),
+            proptest::collection::vec("[a-z]{1,5}", 0..3).prop_map(serde_json::Value::from),
+            proptest::bool::ANY.prop_map(serde_json::Value::from),
+        ],
+    ) {
+        let meta = serde_json::json!({ field: value.clone() });
+        match parse_floor_plan(&two_nodes_with(&meta), "t") {
+            Ok(plan) => {
+                let node = &plan.nodes[0];
+                match field {
+                    "level" => prop_assert_eq!(Some(node.level), value.as_i64()),
+                    "name" => prop_assert!(value.is_string()),
+                    "category" => prop_assert_eq!(node.category.as_deref(), value.as_str()),
+                    _ => prop_assert!(value.as_array().is_some_and(|a| a.iter().all(|v| v.is_string()))),
+                }
+            }
+            Err(e) => prop_assert!(e.to_string().contains(&format!("metadata.{field}")), "{}", e),
+        }
+    }
+}

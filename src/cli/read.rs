@@ -95,6 +95,20 @@ fn stem(path: &Path) -> String {
 
 pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let paths = image_paths(&args.images)?;
+    // Readings are keyed by file stem: two images of one stem would keep one reading.
+    let mut by_stem = std::collections::BTreeMap::new();
+    for path in &paths {
+        if let Some(first) = by_stem.insert(stem(path), path) {
+            return Err(BadInput(format!(
+                "{} and {} are both read as {:?} (readings are keyed by file name): \
+                 rename one or read them apart",
+                first.display(),
+                path.display(),
+                stem(path)
+            ))
+            .into());
+        }
+    }
     super::run_files::RunFiles::new()
         .inputs("IMAGES", &paths)
         .input("--map", args.map.as_deref())

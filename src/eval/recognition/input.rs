@@ -97,6 +97,34 @@ pub(super) fn cue_map(
     out
 }
 
+/// Ground-truth directions that are no direction label (`"sideways"`): a problem each,
+/// not a label no answer can match. Compound labels (`... AND ...`) are the annotators'
+/// and are dropped by rule 2, so they pass here.
+fn unknown_labels(v: Option<&Value>, item: &str, problems: &mut Vec<ItemProblem>) {
+    let Some(obj) = v.and_then(Value::as_object) else {
+        return;
+    };
+    for (place, dir) in obj {
+        let labels: Vec<&str> = match dir {
+            Value::String(s) => vec![s.as_str()],
+            Value::Array(items) => items.iter().filter_map(Value::as_str).collect(),
+            _ => continue,
+        };
+        for label in labels {
+            let known = crate::cue::Direction::parse(label).is_ok()
+                || normalize_name(label).contains("AND");
+            if !known {
+                problems.push(ItemProblem {
+                    item: item.to_string(),
+                    problem: format!(
+                        "direction {label:?} of {place:?} is no direction label (straight, left, right, locational, ...)"
+                    ),
+                });
+            }
+        }
+    }
+}
+
 /// Reads the ground-truth file: crop key -> sign, for signs with cues.
 pub fn load_ground_truth(
     json: &Value,
@@ -135,6 +163,9 @@ pub fn load_ground_truth(
             });
             if !has_cues {
                 continue;
+            }
+            for field in ["text labels", "symbol labels", "mixed"] {
+                unknown_labels(ann.get(field), &key, problems);
             }
             let sign = GroundTruthSign {
                 text: cue_map(ann.get("text labels"), strict, &key, problems),
