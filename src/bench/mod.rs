@@ -180,6 +180,24 @@ pub fn run_episodes_costed(
     setup: &EpisodeSetup<'_>,
     episode_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<EpisodeRun>, BenchError> {
+    run_episodes_until(
+        plan,
+        tree,
+        setup,
+        episode_done,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+}
+
+/// [`run_episodes_costed`] until `stop` is set: episodes not started by then are left
+/// out (the ones under way finish), so a stopped bench keeps what it finished, in order.
+pub fn run_episodes_until(
+    plan: &Arc<FloorPlan>,
+    tree: &Behavior<Action>,
+    setup: &EpisodeSetup<'_>,
+    episode_done: &(dyn Fn() + Sync),
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Vec<EpisodeRun>, BenchError> {
     let EpisodeSetup {
         episodes,
         strategy,
@@ -205,6 +223,7 @@ pub fn run_episodes_costed(
     perception_by_name(parser)?;
     episodes
         .par_iter()
+        .filter(|_| !stop.load(std::sync::atomic::Ordering::SeqCst))
         .map(|e| {
             let mut perception_model = perception_by_name(parser)?;
             perception_model.know_places(&plan.place_names());
@@ -252,7 +271,7 @@ pub fn run_episodes_costed(
             config.strategy = strategy;
             config.start_yaw_deg = heading.to_degrees();
             config.perception = perception.to_string();
-            config.max_time_s = max_time_s.max(5.0 * shortest_m);
+            config.max_time_s = episode_time_limit_s(max_time_s, shortest_m);
             if read_every_board {
                 config.skip_boards_when_sure = crate::mission::READ_EVERY_BOARD;
             }
@@ -272,6 +291,12 @@ pub fn run_episodes_costed(
             Ok(EpisodeRun { report, cost })
         })
         .collect()
+}
+
+/// The simulated time an episode gets: the bench's limit, or 5 times its shortest way's
+/// length in seconds where that is more (big real graphs have long walks).
+pub fn episode_time_limit_s(max_time_s: f64, shortest_m: f64) -> f64 {
+    max_time_s.max(5.0 * shortest_m)
 }
 
 /// Aggregates of one map and strategy.

@@ -97,6 +97,8 @@ pub struct MissionArgs {
 }
 
 pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // Claimed first: a signal while the map loads stops the run at its first tick.
+    let stop = super::signals::stop_flag();
     RunFiles::new()
         .input("--map", args.place.map.as_deref())
         .input("--tree", args.tree.as_deref())
@@ -286,7 +288,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         args.tick_log.as_deref(),
         &stream_errors,
     )?;
-    mission.stop_when(super::stop_on_signal());
+    mission.stop_when(stop);
     let (mut outcome, world) = mission.run_returning_world(&tree);
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
     outcome.report.rendered = world.rendered_stats();

@@ -18,6 +18,7 @@ mod ros;
 mod ros_mission;
 mod run_files;
 mod shared_args;
+mod signals;
 mod signs;
 #[cfg(feature = "ros")]
 mod sim_robot;
@@ -223,6 +224,7 @@ pub fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
+    signals::install();
     let result = match cli.command {
         Command::Mission(args) => mission::run(*args, cli.quiet),
         Command::Map(cmd) => map::run(cmd, cli.quiet),
@@ -407,38 +409,6 @@ pub(crate) mod signnav_map {
             }
         }
     }
-}
-
-/// A flag set on SIGINT or SIGTERM, so a robot or a mission stops cleanly and writes its
-/// summary or partial report.
-pub(crate) fn stop_on_signal() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let flag = std::sync::Arc::clone(&stop);
-    let spawned = std::thread::Builder::new()
-        .name("signals".into())
-        .spawn(move || {
-            let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-            else {
-                return;
-            };
-            runtime.block_on(async {
-                use tokio::signal::unix::{signal, SignalKind};
-                let Ok(mut term) = signal(SignalKind::terminate()) else {
-                    return;
-                };
-                tokio::select! {
-                    _ = tokio::signal::ctrl_c() => {}
-                    _ = term.recv() => {}
-                }
-            });
-            flag.store(true, std::sync::atomic::Ordering::Relaxed);
-        });
-    if let Err(e) = spawned {
-        tracing::warn!("no signal handler ({e}): Ctrl-C will end the run without a summary");
-    }
-    stop
 }
 
 #[cfg(test)]

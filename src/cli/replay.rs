@@ -29,6 +29,8 @@ pub struct ReplayArgs {
 }
 
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // Claimed first: a signal while the map loads stops the run at its first tick.
+    let stop = super::signals::stop_flag();
     super::run_files::RunFiles::new()
         .input("RECORDING", Some(&args.file))
         .input("--map", args.map.as_deref())
@@ -123,7 +125,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let stream_errors = StreamErrors::default();
     stream_outputs(&mut mission, None, args.tick_log.as_deref(), &stream_errors)?;
-    mission.stop_when(super::stop_on_signal());
+    mission.stop_when(stop);
     let (outcome, world) = mission.run_returning_world(&tree);
     if !quiet {
         match world.divergences.first() {

@@ -74,6 +74,8 @@ pub struct RosMissionArgs {
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // Claimed first: a signal while the map loads stops the run at its first tick.
+    let stop = super::signals::stop_flag();
     super::run_files::RunFiles::new()
         .input("--map", args.place.map.as_deref())
         .input("--tree", args.tree.as_deref())
@@ -270,7 +272,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         None,
         &stream_errors,
     )?;
-    mission.stop_when(super::stop_on_signal());
+    mission.stop_when(stop);
     let (mut outcome, mut world) = mission.run_returning_world(&tree);
     world.stop();
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());

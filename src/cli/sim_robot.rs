@@ -102,6 +102,8 @@ struct GoalJudgement {
 }
 
 pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // Claimed first: a signal while the map loads stops the run at its first tick.
+    let stop = super::signals::stop_flag();
     // `--resume` may be the `--state-file` it goes on writing: not an overwritten input.
     super::run_files::RunFiles::new()
         .input("--map", args.map.as_deref())
@@ -218,7 +220,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
         )
         .map_err(|e| BadInput(e.to_string()))?,
         door_plates: !args.no_door_plates,
-        stop: super::stop_on_signal(),
+        stop,
         faults,
         start_node_id: plan.nodes[node].id,
         state_file: args.state_file.clone(),

@@ -9,7 +9,7 @@ use super::{write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
 use signnav::bench::{
-    run_episodes_costed, sample_episodes, summarize, with_costs, BenchSummary, EpisodeCost,
+    run_episodes_until, sample_episodes, summarize, with_costs, BenchSummary, EpisodeCost,
     EpisodeSetup,
 };
 use signnav::bt::{default_tree, load_tree_file};
@@ -184,6 +184,8 @@ fn load_with_faults(
 const MAX_GENERATED: usize = 10_000;
 
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // Claimed first: a signal stops the bench after the episodes under way, which it keeps.
+    let stop = super::signals::stop_flag();
     super::run_files::RunFiles::new()
         .input("--tree", args.tree.as_deref())
         .output("--out", args.out.as_deref())
@@ -222,7 +224,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .into());
     }
     if let Some(count) = args.generated {
-        return run_generated(&args, count, quiet);
+        return run_generated(&args, count, quiet, &stop);
     }
     if let Some(sizes) = &args.belief_timing {
         outln!(
@@ -272,7 +274,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let arms = arms(&strategies, !args.no_boards_worth);
     let runs = files.len() * arms.len() * sensor_choices.len();
     let mut run_index = 0;
-    for file in &files {
+    'maps: for file in &files {
         let signed = Arc::new(load_with_faults(file, &faults, args.seed)?);
         let bare = worth::bare_if_needed(&arms, &signed);
         let episodes = sample_episodes(&signed, args.episodes, args.seed);
@@ -320,7 +322,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 bar
             });
             let started = Instant::now();
-            let runs = run_episodes_costed(
+            let runs = run_episodes_until(
                 plan,
                 &tree,
                 &EpisodeSetup {
@@ -339,10 +341,14 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                         bar.inc(1);
                     }
                 },
+                &stop,
             )
             .map_err(|e| BadInput(e.to_string()))?;
             if let Some(bar) = bar {
                 bar.finish_and_clear();
+            }
+            if runs.is_empty() {
+                break 'maps;
             }
             let wall = started.elapsed().as_secs_f64();
             let costs: Vec<EpisodeCost> = runs.iter().map(|r| r.cost).collect();
@@ -368,10 +374,20 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     sensors,
                     args.perception.name(),
                     args.fault,
+                    &Rerun {
+                        tree: args.tree.as_deref(),
+                        max_time_s: args.max_time_s,
+                        plates: args.plates,
+                        faults: &arm_faults(&faults, arm.boards),
+                        faults_seed: args.seed,
+                    },
                 );
             }
             all.push(serde_json::json!({"summary": s, "episodes": reports}));
             summaries.push(s);
+            if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                break 'maps;
+            }
         }
     }
     let worth = boards_worth(&summaries);
@@ -389,7 +405,10 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             )?,
         )?;
     }
-    Ok(Outcome::Success)
+    Ok(stopped_or_done(
+        &stop,
+        summaries.iter().map(|s| s.episodes).sum(),
+    ))
 }
 
 type Choices = (
@@ -422,7 +441,80 @@ fn choices(args: &BenchArgs) -> anyhow::Result<Choices> {
     Ok((tree, strategies, sensors))
 }
 
+/// What a rerun of one episode needs besides its goal, start and seed: everything the
+/// bench set that a mission would not do by default.
+struct Rerun<'a> {
+    tree: Option<&'a std::path::Path>,
+    /// The bench's `--max-time-s` (an episode gets at least 5 times its shortest way).
+    max_time_s: f64,
+    plates: signnav::sim::plates::PlateModel,
+    faults: &'a signnav::floorplan::perturb::SignageFaults,
+    /// The seed the signage faults were drawn with.
+    faults_seed: u64,
+}
+
+impl Rerun<'_> {
+    /// The mission flags (" --tree T --plates all"; empty when all are defaults) for an
+    /// episode whose shortest way is `shortest_m`.
+    fn mission_flags(&self, shortest_m: f64) -> String {
+        let mut flags = String::new();
+        let max_time_s = signnav::bench::episode_time_limit_s(self.max_time_s, shortest_m);
+        if max_time_s != signnav::mission::MissionConfig::DEFAULT_MAX_TIME_S {
+            flags.push_str(&format!(" --max-time-s {max_time_s}"));
+        }
+        if let Some(tree) = self.tree {
+            flags.push_str(&format!(" --tree {}", tree.display()));
+        }
+        if self.plates != signnav::sim::plates::PlateModel::Rooms {
+            flags.push_str(&format!(" --plates {}", self.plates.name()));
+        }
+        flags
+    }
+
+    /// `map` as the rerun's map: the bench's signage faults applied first, when any.
+    fn map_step(&self, map: &str) -> (String, String) {
+        if self.faults.is_none() {
+            return (String::new(), map.to_string());
+        }
+        (
+            format!(
+                "signnav map perturb {map} --out perturbed.geojson --seed {}{} && ",
+                self.faults_seed,
+                self.faults.flags()
+            ),
+            "perturbed.geojson".to_string(),
+        )
+    }
+}
+
+/// How a bench ends: a stop by a signal says so (exit 1, the table and `--out` hold the
+/// `episodes` finished), else success.
+fn stopped_or_done(stop: &std::sync::atomic::AtomicBool, episodes: usize) -> Outcome {
+    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!(
+            "stopped by a signal: the table (and --out) hold the {episodes} episodes finished"
+        );
+        Outcome::Failed
+    } else {
+        Outcome::Success
+    }
+}
+
+/// The signage faults an arm's episodes met: the no-boards arm takes every board down
+/// after the bench's own faults.
+fn arm_faults(
+    faults: &signnav::floorplan::perturb::SignageFaults,
+    boards: bool,
+) -> signnav::floorplan::perturb::SignageFaults {
+    let mut faults = faults.clone();
+    if !boards {
+        faults.remove_signs = 1.0;
+    }
+    faults
+}
+
 /// The first failures of a run, each with the command that reruns it, and how many more.
+#[allow(clippy::too_many_arguments)] // each is one thing the rerun needs
 fn report_failures(
     map: &std::path::Path,
     label: &str,
@@ -431,10 +523,13 @@ fn report_failures(
     sensors: signnav::sim::Sensors,
     perception: &str,
     fault: Option<signnav::sim::faults::RobotFaultKind>,
+    rerun: &Rerun<'_>,
 ) {
+    let (map_step, map) = rerun.map_step(&map.display().to_string());
     const SHOWN: usize = 3;
     let failed: Vec<_> = reports.iter().filter(|r| !r.success).collect();
     for r in failed.iter().take(SHOWN) {
+        let extra = rerun.mission_flags(r.shortest_path_m);
         let fault = fault.map_or(String::new(), |f| {
             format!(
                 " --fault {} --fault-at-s {}",
@@ -446,13 +541,13 @@ fn report_failures(
             )
         });
         eprintln!(
-            "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: signnav mission \
-             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{fault}",
+            "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: {map_step}signnav mission \
+             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{fault}{extra}",
             r.goal,
             r.start_node,
             r.seed,
             r.stop_reason,
-            map.display(),
+            map,
             r.goal,
             r.start_node,
             r.seed,
@@ -565,7 +660,12 @@ struct GeneratedRun {
 
 /// `bench --generated N`: mixed generated buildings, a row per size class and overall,
 /// then failures by class with one episode of each to rerun.
-fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<Outcome> {
+fn run_generated(
+    args: &BenchArgs,
+    count: usize,
+    quiet: bool,
+    stop: &std::sync::atomic::AtomicBool,
+) -> anyhow::Result<Outcome> {
     signnav::limits::count("--generated", count, 1, MAX_GENERATED)
         .map_err(|e| BadInput(e.to_string()))?;
     signnav::limits::count("--per-building", args.per_building, 1, 1_000)
@@ -605,7 +705,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         {
             let strategy = arm.strategy;
             let plan = arm.plan(&signed, &bare);
-            let episode_runs = run_episodes_costed(
+            let episode_runs = run_episodes_until(
                 plan,
                 &tree,
                 &EpisodeSetup {
@@ -620,6 +720,7 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
                     plates: args.plates,
                 },
                 &|| {},
+                stop,
             )
             .map_err(|e| BadInput(e.to_string()))?;
             for run in episode_runs {
@@ -640,6 +741,9 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
         if let Some(bar) = &progress {
             bar.set_message(format!("({} junctions)", options.junctions));
             bar.inc(1);
+        }
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            break;
         }
     }
     if let Some(bar) = &progress {
@@ -696,24 +800,31 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             }
             for (class, list) in by_class {
                 let r = list[0];
+                let faults = arm_faults(&faults, arm.boards);
+                let rerun = Rerun {
+                    tree: args.tree.as_deref(),
+                    max_time_s: args.max_time_s,
+                    plates: args.plates,
+                    faults: &faults,
+                    faults_seed: r.building_seed,
+                };
+                let (map_step, map) = rerun.map_step("b.geojson");
                 outln!(
-                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson{} && signnav mission --map b.geojson --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}",
+                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && {}signnav mission --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{}",
                     arm.name(),
                     sensors.name(),
                     class.name(),
                     list.len(),
                     r.building_seed,
-                    if arm.boards {
-                        ""
-                    } else {
-                        " && signnav map perturb b.geojson --out b.geojson --remove-signs 1"
-                    },
+                    map_step,
+                    map,
                     r.report.goal,
                     r.report.start_node,
                     r.report.seed,
                     strategy.name(),
                     sensors.name(),
                     args.perception.name(),
+                    rerun.mission_flags(r.report.shortest_path_m),
                 )?;
             }
         }
@@ -731,5 +842,5 @@ fn run_generated(args: &BenchArgs, count: usize, quiet: bool) -> anyhow::Result<
             )?,
         )?;
     }
-    Ok(Outcome::Success)
+    Ok(stopped_or_done(stop, runs.len()))
 }

@@ -70,6 +70,16 @@ impl SignageFaults {
         ]
     }
 
+    /// The faults as `map perturb` flags (" --wrong-cues 0.3"; empty for none), for the
+    /// commands that rerun an episode.
+    pub fn flags(&self) -> String {
+        self.shares()
+            .iter()
+            .filter(|(_, v)| *v > 0.0)
+            .map(|(n, v)| format!(" --{n} {v}"))
+            .collect()
+    }
+
     /// A short label for tables ("wrong-cues 0.3"; "none").
     pub fn label(&self) -> String {
         let parts: Vec<String> = self

@@ -76,6 +76,9 @@ pub struct MissionConfig {
 }
 
 impl MissionConfig {
+    /// Simulated seconds a mission gets unless told otherwise (`mission --max-time-s`).
+    pub const DEFAULT_MAX_TIME_S: f64 = 900.0;
+
     pub fn new(goal: &str, start_node: usize) -> MissionConfig {
         MissionConfig {
             goal: goal.to_string(),
@@ -85,7 +88,7 @@ impl MissionConfig {
             seed: 0,
             strategy: Strategy::Signs,
             perception: "noisy".into(),
-            max_time_s: 900.0,
+            max_time_s: Self::DEFAULT_MAX_TIME_S,
             dt_s: 0.1,
             success_radius_m: 1.0,
             intrinsics: CameraIntrinsics::default(),
