@@ -188,3 +188,33 @@ fn an_image_is_decoded_by_its_content_not_its_name() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(json["width"].as_u64().unwrap() > 0);
 }
+
+/// An answer of a million cues is scored, not searched quadratically: this took minutes
+/// (a 200,000-cue answer 46 s) when each cue looked for its name among those before it;
+/// the runner's 120 s bound fails the test if that comes back.
+#[test]
+fn an_answer_of_a_million_cues_is_scored_within_the_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let cues: Vec<String> = (0..1_000_000)
+        .map(|i| format!("'PLACE {i}': 'left'"))
+        .collect();
+    let pred = serde_json::json!([{
+        "frame_path": "x/IMG_0037_frame_0014_0.jpg",
+        "voted response": format!("{{'S': {{}}, 'T': {{{}}}}}", cues.join(", ")),
+    }]);
+    let path = dir.path().join("pred.json");
+    std::fs::write(&path, pred.to_string()).unwrap();
+    let out = signnav(&[
+        "eval",
+        "recognition",
+        "--gt",
+        "fixtures/sign-understanding/gt_annotation.json",
+        "--pred",
+        path.to_str().unwrap(),
+        "--symbol-sim",
+        "charset",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("per-sign success"));
+}

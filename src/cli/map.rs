@@ -6,7 +6,7 @@ use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Subcommand;
 use signnav::floorplan::check::summarize;
-use signnav::floorplan::signage::{add_signs_to_geojson, generate_signs, SignageOptions};
+use signnav::floorplan::signage::{add_signs_to_geojson, SignageOptions};
 use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]
@@ -254,7 +254,17 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 max_distance_m,
                 ..SignageOptions::default()
             };
-            let signs = generate_signs(&loaded.plan, &options);
+            // Thousands of junctions take seconds each thousand: a bar says how far it is.
+            let bar = super::progress_bar(0, "junctions", quiet);
+            let signs = signnav::floorplan::signage::generate_signs_with_progress(
+                &loaded.plan,
+                &options,
+                &mut |done, of| {
+                    bar.set_length(of as u64);
+                    bar.set_position(done as u64);
+                },
+            );
+            bar.finish_and_clear();
             let with_signs = add_signs_to_geojson(&original, &signs);
             write_output(&out, &serde_json::to_string(&with_signs)?)?;
             if !quiet {

@@ -84,10 +84,22 @@ pub(super) fn cue_map(
         }
         return out;
     };
+    // Where each name already is in `out`: an answer of 200,000 cues was a quadratic
+    // search with `CueMap::insert`.
+    let mut at: std::collections::HashMap<String, usize> = Default::default();
     for (place, dir) in obj {
         match direction_of(dir) {
             Some(d) if dropped(&d, strict) => {}
-            Some(d) => out.insert(normalize_name(place), d),
+            Some(d) => {
+                let name = normalize_name(place);
+                match at.get(&name) {
+                    Some(&i) => out.0[i].1 = d,
+                    None => {
+                        at.insert(name.clone(), out.0.len());
+                        out.0.push((name, d));
+                    }
+                }
+            }
             None => problems.push(ItemProblem {
                 item: item.to_string(),
                 problem: format!("direction of {place:?} is not a label or list of labels: {dir}"),

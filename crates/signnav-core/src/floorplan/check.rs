@@ -50,8 +50,11 @@ pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueV
     let mut resolved: std::collections::HashMap<&str, Option<Vec<usize>>> = Default::default();
     let mut verdicts: Vec<Vec<(Cue, CueVerdict)>> = Vec::with_capacity(signs.len());
     // (sign, cue, anchor) waiting for each target's distances.
-    let mut waiting: std::collections::BTreeMap<Vec<usize>, Vec<(usize, usize, usize)>> =
-        Default::default();
+    // Targets in first-seen order (a map keyed by door lists spent its time comparing them).
+    let mut waiting_at: std::collections::HashMap<Vec<usize>, usize> = Default::default();
+    // (doors, [(sign, cue, anchor)])
+    type Waiting = (Vec<usize>, Vec<(usize, usize, usize)>);
+    let mut waiting: Vec<Waiting> = Vec::new();
     for (s, sign) in signs.iter().enumerate() {
         let anchor = plan.sign_anchor_node(sign);
         let mut these = Vec::with_capacity(sign.cues.len());
@@ -64,10 +67,11 @@ pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueV
                 (Some(_), None) => CueVerdict::Unreachable,
                 (Some(_), Some(_)) if cue.dir.is_locational() => CueVerdict::NotChecked,
                 (Some(doors), Some(anchor)) => {
-                    waiting
-                        .entry(doors.clone())
-                        .or_default()
-                        .push((s, c, anchor));
+                    let at = *waiting_at.entry(doors.clone()).or_insert_with(|| {
+                        waiting.push((doors.clone(), Vec::new()));
+                        waiting.len() - 1
+                    });
+                    waiting[at].1.push((s, c, anchor));
                     CueVerdict::NotChecked
                 }
             };

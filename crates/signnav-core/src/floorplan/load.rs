@@ -335,7 +335,12 @@ pub fn parse_floor_plan(text: &str, fallback_name: &str) -> Result<FloorPlan, Fl
         warnings: Vec::new(),
         graph,
         node_index_by_id,
+        route_grid: Default::default(),
     };
+    plan.route_grid = super::route_grid::RouteGrid::new(
+        plan.route_nodes()
+            .map(|n| (n, plan.nodes[n].x_m, plan.nodes[n].y_m, plan.nodes[n].level)),
+    );
     plan.places = collect_places(&plan);
     plan.warnings = misplaced;
     plan.warnings.extend(super::check::graph_warnings(&plan));

@@ -8,6 +8,7 @@ pub mod fields;
 pub mod generate;
 mod load;
 pub mod perturb;
+mod route_grid;
 pub mod signage;
 
 use crate::cue::{place_name_similarity, Cue, PLACE_MATCH_THRESHOLD};
@@ -194,6 +195,8 @@ pub struct FloorPlan {
     /// Walkable edges only; node weights are indices into `nodes`, edge weights into `edges`.
     graph: DiGraph<usize, usize>,
     node_index_by_id: BTreeMap<i64, usize>,
+    /// The route nodes by position, for nearest-node queries.
+    route_grid: route_grid::RouteGrid,
 }
 
 /// Why a floor plan was rejected.
@@ -336,14 +339,32 @@ impl FloorPlan {
 
     /// Nearest route node on `level` to a point, ties broken by node id.
     pub fn nearest_route_node(&self, x_m: f64, y_m: f64, level: i64) -> Option<usize> {
-        self.route_nodes()
-            .filter(|&n| self.nodes[n].level == level)
-            .min_by(|&a, &b| {
-                let da = (self.nodes[a].x_m - x_m).hypot(self.nodes[a].y_m - y_m);
-                let db = (self.nodes[b].x_m - x_m).hypot(self.nodes[b].y_m - y_m);
-                da.total_cmp(&db)
-                    .then(self.nodes[a].id.cmp(&self.nodes[b].id))
-            })
+        self.route_grid.nearest(
+            x_m,
+            y_m,
+            level,
+            |n| (self.nodes[n].x_m - x_m).hypot(self.nodes[n].y_m - y_m),
+            |n| self.nodes[n].id,
+        )
+    }
+
+    /// The route node nearest `node` on its level other than itself (ties by id).
+    pub fn nearest_other_route_node(&self, node: usize) -> Option<usize> {
+        let at = &self.nodes[node];
+        let found = self.route_grid.nearest(
+            at.x_m,
+            at.y_m,
+            at.level,
+            |n| {
+                if n == node {
+                    f64::INFINITY
+                } else {
+                    (self.nodes[n].x_m - at.x_m).hypot(self.nodes[n].y_m - at.y_m)
+                }
+            },
+            |n| self.nodes[n].id,
+        )?;
+        (found != node).then_some(found)
     }
 
     /// Cost of the cheapest walkable path from every node to any of `targets`

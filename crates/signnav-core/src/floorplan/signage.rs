@@ -66,6 +66,43 @@ pub struct GeneratedSign {
 }
 
 pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<GeneratedSign> {
+    generate_signs_with_progress(plan, options, &mut |_, _| {})
+}
+
+/// What every junction's boards look up about the places, worked out once per plan (a
+/// building of thousands of junctions parsed each room's name at every one of them).
+pub(super) struct PlaceFacts {
+    /// The places that are not major destinations (the rooms ranges are made of).
+    pub(super) rooms: Vec<usize>,
+    /// Each place's name as boards compare names.
+    normalized: Vec<String>,
+    /// Each place's name as a range prints it (noun, token, number), if it is one.
+    pub(super) printed: Vec<Option<(String, String, crate::room_range::RoomNumber)>>,
+}
+
+impl PlaceFacts {
+    fn of(plan: &FloorPlan) -> Self {
+        PlaceFacts {
+            rooms: (0..plan.places.len())
+                .filter(|&p| !plan.places[p].is_major_destination())
+                .collect(),
+            normalized: plan.places.iter().map(|p| normalize(&p.name)).collect(),
+            printed: plan
+                .places
+                .iter()
+                .map(|p| ranges::printed(&p.name))
+                .collect(),
+        }
+    }
+}
+
+/// [`generate_signs`], calling `progress(done, of)` as the junctions are worked through.
+pub fn generate_signs_with_progress(
+    plan: &FloorPlan,
+    options: &SignageOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Vec<GeneratedSign> {
+    let facts = PlaceFacts::of(plan);
     // One distance field per place: reused by every junction.
     let fields: Vec<Vec<f64>> = plan
         .places
@@ -73,7 +110,9 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
         .map(|p| plan.distances_to(&p.access_nodes))
         .collect();
     let mut signs = Vec::new();
-    for junction in plan.route_nodes() {
+    let route_nodes: Vec<usize> = plan.route_nodes().collect();
+    for (done, &junction) in route_nodes.iter().enumerate() {
+        progress(done, route_nodes.len());
         if plan.walkable_degree(junction) < 3 {
             continue;
         }
@@ -91,9 +130,9 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
         let listed = with_ranges(
             plan,
             junction,
-            board_lines(plan, &by_distance, options),
+            board_lines(plan, &facts, &by_distance, options),
             &by_distance,
-            &fields,
+            (&fields, &facts),
             options,
         );
         if listed.is_empty() {
@@ -107,10 +146,10 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
             .fold(f64::INFINITY, f64::min);
         // Keep the junction the nearest route node to its boards: that is where their cues apply.
         let nearest_other = plan
-            .route_nodes()
-            .filter(|&n| n != junction && plan.nodes[n].level == j.level)
-            .map(|n| (plan.nodes[n].x_m - j.x_m).hypot(plan.nodes[n].y_m - j.y_m))
-            .fold(f64::INFINITY, f64::min);
+            .nearest_other_route_node(junction)
+            .map_or(f64::INFINITY, |n| {
+                (plan.nodes[n].x_m - j.x_m).hypot(plan.nodes[n].y_m - j.y_m)
+            });
         let offset = options
             .offset_m
             .min(0.3 * shortest_edge)
@@ -244,16 +283,13 @@ fn with_ranges(
     junction: usize,
     listed: Vec<usize>,
     by_distance: &[(f64, usize)],
-    fields: &[Vec<f64>],
+    (fields, facts): (&[Vec<f64>], &PlaceFacts),
     options: &SignageOptions,
 ) -> Vec<Line> {
     if !options.room_ranges {
         return listed.into_iter().map(Line::Place).collect();
     }
     let distance = |p: usize| fields[p][junction];
-    let rooms: Vec<usize> = (0..plan.places.len())
-        .filter(|&p| !plan.places[p].is_major_destination())
-        .collect();
     let in_reach = |r: &ranges::RangeLine| {
         r.nearest_m <= options.max_distance_m && by_distance.iter().any(|e| e.1 == r.nearest)
     };
@@ -263,7 +299,7 @@ fn with_ranges(
         .filter(|&p| plan.places[p].is_major_destination())
         .collect();
     let budget = options.places_per_sign.saturating_sub(majors.len());
-    let mut chosen: Vec<ranges::RangeLine> = ranges::range_lines(plan, junction, &rooms, fields)
+    let mut chosen: Vec<ranges::RangeLine> = ranges::range_lines(plan, junction, facts, fields)
         .into_iter()
         .filter(in_reach)
         .collect();
@@ -295,6 +331,7 @@ fn with_ranges(
 /// A name is listed once (the nearest place of it).
 fn board_lines(
     plan: &FloorPlan,
+    facts: &PlaceFacts,
     by_distance: &[(f64, usize)],
     options: &SignageOptions,
 ) -> Vec<usize> {
@@ -302,7 +339,7 @@ fn board_lines(
     let unique: Vec<(f64, usize)> = by_distance
         .iter()
         .copied()
-        .filter(|&(_, p)| seen_names.insert(normalize(&plan.places[p].name)))
+        .filter(|&(_, p)| seen_names.insert(facts.normalized[p].as_str()))
         .collect();
     let is_major = |&(d, p): &(f64, usize)| {
         plan.places[p].is_major_destination() && d <= options.major_distance_m

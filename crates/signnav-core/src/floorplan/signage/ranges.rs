@@ -25,7 +25,7 @@ pub(super) struct RangeLine {
 }
 
 /// A room's noun and number as printed: "Room 105" is ("Room", "105", number).
-fn printed(name: &str) -> Option<(String, String, RoomNumber)> {
+pub(super) fn printed(name: &str) -> Option<(String, String, RoomNumber)> {
     let mut words = name.split_whitespace();
     let noun = words.next()?;
     let token = words.next()?;
@@ -46,14 +46,14 @@ fn printed(name: &str) -> Option<(String, String, RoomNumber)> {
 pub(super) fn range_lines(
     plan: &FloorPlan,
     junction: usize,
-    rooms: &[usize],
+    facts: &super::PlaceFacts,
     fields: &[Vec<f64>],
 ) -> Vec<RangeLine> {
     type Room = (u32, String, usize, f64, Option<usize>);
     // (noun, prefix) -> [(number, token, place, distance, way)]
     let mut groups: std::collections::BTreeMap<(String, String), Vec<Room>> = Default::default();
-    for &p in rooms {
-        let Some((noun, token, number)) = printed(&plan.places[p].name) else {
+    for &p in &facts.rooms {
+        let Some((noun, token, number)) = facts.printed[p].clone() else {
             continue;
         };
         let d = fields[p][junction];
