@@ -296,7 +296,9 @@ pub fn run_episodes_until(
 /// The simulated time an episode gets: the bench's limit, or 5 times its shortest way's
 /// length in seconds where that is more (big real graphs have long walks).
 pub fn episode_time_limit_s(max_time_s: f64, shortest_m: f64) -> f64 {
-    max_time_s.max(5.0 * shortest_m)
+    // Within what a mission takes (a plan's edge costs, not the flag, made it larger).
+    let most_s = crate::mission::MAX_TICKS * 0.1;
+    max_time_s.max(5.0 * shortest_m).min(most_s)
 }
 
 /// Aggregates of one map and strategy.
