@@ -50,7 +50,7 @@ fn nonsense_is_refused_or_said_not_read_as_something_else() {
                 node(2, serde_json::json!({})),
                 edge(3, 1, 2, serde_json::json!({})),
             ]),
-            2,
+            0,
             "no named place",
         ),
         (

@@ -210,14 +210,6 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 ))
                 .into());
             }
-            if summary.places == 0 {
-                out!("{summary}")?;
-                return Err(BadInput(format!(
-                    "{}: no named place (`metadata.name` on a node): no goal can be given on it",
-                    file.display()
-                ))
-                .into());
-            }
             if json {
                 outln!("{}", serde_json::to_string_pretty(&summary)?)?;
             } else {

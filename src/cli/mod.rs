@@ -285,13 +285,33 @@ pub fn main() -> ExitCode {
             // Not eprintln!: a full or closed stderr must not turn an error into a panic.
             use std::io::Write;
             if let Some(bad) = e.downcast_ref::<BadInput>() {
-                let _ = writeln!(std::io::stderr(), "error: {bad}");
+                let _ = writeln!(std::io::stderr(), "{}", capped(&format!("error: {bad}")));
                 return ExitCode::from(2);
             }
-            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "{}", capped(&format!("error: {e:#}")));
             ExitCode::from(1)
         }
     }
+}
+
+/// Longest error line printed whole: longer ones quote something from outside.
+const MAX_ERROR_LINE_CHARS: usize = 300;
+
+/// `text` with every line over [`MAX_ERROR_LINE_CHARS`] cut to its first 200 characters
+/// and its length.
+fn capped(text: &str) -> String {
+    text.split_inclusive('\n')
+        .map(|line| {
+            let n = line.trim_end_matches('\n').chars().count();
+            if n <= MAX_ERROR_LINE_CHARS {
+                line.to_string()
+            } else {
+                let head: String = line.chars().take(200).collect();
+                let newline = if line.ends_with('\n') { "\n" } else { "" };
+                format!("{head}... ({n} characters){newline}")
+            }
+        })
+        .collect()
 }
 
 /// What clap's own answers end with: help and version on stdout (exit 1 when stdout
@@ -305,8 +325,16 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
         );
         return ExitCode::from(1);
     }
+    let code = ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+    // A value quoted back megabytes long (`--goal $(cat big)`) is cut; colours are kept
+    // where nothing needs cutting.
+    let plain = e.render().to_string();
+    if e.use_stderr() && capped(&plain) != plain {
+        let _ = write!(std::io::stderr(), "{}", capped(&plain));
+        return code;
+    }
     match e.print() {
-        Ok(()) => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+        Ok(()) => code,
         Err(io) => {
             let _ = writeln!(std::io::stderr(), "error: writing to stdout: {io}");
             ExitCode::from(1)
@@ -494,6 +522,20 @@ mod tests {
         let negative =
             super::command().try_get_matches_from(["signnav", "mission", "--heading-deg", "-90"]);
         assert!(negative.is_ok(), "{negative:?}");
+    }
+
+    /// Error lines quoting something huge are cut; short ones are left as they are.
+    #[test]
+    fn long_error_lines_are_cut() {
+        let long = format!(
+            "error: no place named {}\nhint: map places\n",
+            "x".repeat(100_000)
+        );
+        let cut = super::capped(&long);
+        assert!(cut.len() < 400, "{}", cut.len());
+        assert!(cut.contains("... (100022 characters)"), "{cut}");
+        assert!(cut.ends_with("hint: map places\n"), "{cut}");
+        assert_eq!(super::capped("error: short\n"), "error: short\n");
     }
 
     /// Every flag and positional of every subcommand says what it is for.

@@ -123,6 +123,13 @@ fn verdict_on_path(
 /// The warnings docs/FORMATS.md asks for, each naming the feature.
 pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
     let mut warnings = Vec::new();
+    if plan.places.is_empty() {
+        warnings.push(FloorPlanWarning {
+            feature_id: None,
+            message: "no named place (`metadata.name` on a node): no goal can be given on it"
+                .into(),
+        });
+    }
     let main = plan.main_component();
     for p in &plan.places {
         let id = plan.nodes[p.node].id;
