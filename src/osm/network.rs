@@ -510,6 +510,13 @@ mod tests {
         let edges = features.len() - points;
         assert_eq!(edges, 6, "three two-way edges");
         let plan = signnav_core::floorplan::parse_floor_plan(&json.to_string(), "t").unwrap();
-        assert!(plan.warnings.is_empty(), "{:?}", plan.warnings);
+        // No place was added: that is the one warning.
+        assert!(
+            plan.warnings
+                .iter()
+                .all(|w| w.message.starts_with("no named place")),
+            "{:?}",
+            plan.warnings
+        );
     }
 }
