@@ -337,36 +337,6 @@ impl FloorPlan {
         ))
     }
 
-    /// Nearest route node on `level` to a point, ties broken by node id.
-    pub fn nearest_route_node(&self, x_m: f64, y_m: f64, level: i64) -> Option<usize> {
-        self.route_grid.nearest(
-            x_m,
-            y_m,
-            level,
-            |n| (self.nodes[n].x_m - x_m).hypot(self.nodes[n].y_m - y_m),
-            |n| self.nodes[n].id,
-        )
-    }
-
-    /// The route node nearest `node` on its level other than itself (ties by id).
-    pub fn nearest_other_route_node(&self, node: usize) -> Option<usize> {
-        let at = &self.nodes[node];
-        let found = self.route_grid.nearest(
-            at.x_m,
-            at.y_m,
-            at.level,
-            |n| {
-                if n == node {
-                    f64::INFINITY
-                } else {
-                    (self.nodes[n].x_m - at.x_m).hypot(self.nodes[n].y_m - at.y_m)
-                }
-            },
-            |n| self.nodes[n].id,
-        )?;
-        (found != node).then_some(found)
-    }
-
     /// Cost of the cheapest walkable path from every node to any of `targets`
     /// (multi-source Dijkstra on the reversed graph). `f64::INFINITY` where unreachable.
     /// What taking the edge costs a robot in distance travelled: its length, or its cost

@@ -101,6 +101,38 @@ fn ring_cells(qx: i64, qy: i64, ring: i64) -> Vec<(i64, i64)> {
     cells
 }
 
+impl super::FloorPlan {
+    /// Nearest route node on `level` to a point, ties broken by node id.
+    pub fn nearest_route_node(&self, x_m: f64, y_m: f64, level: i64) -> Option<usize> {
+        self.route_grid.nearest(
+            x_m,
+            y_m,
+            level,
+            |n| (self.nodes[n].x_m - x_m).hypot(self.nodes[n].y_m - y_m),
+            |n| self.nodes[n].id,
+        )
+    }
+
+    /// The route node nearest `node` on its level other than itself (ties by id).
+    pub fn nearest_other_route_node(&self, node: usize) -> Option<usize> {
+        let at = &self.nodes[node];
+        let found = self.route_grid.nearest(
+            at.x_m,
+            at.y_m,
+            at.level,
+            |n| {
+                if n == node {
+                    f64::INFINITY
+                } else {
+                    (self.nodes[n].x_m - at.x_m).hypot(self.nodes[n].y_m - at.y_m)
+                }
+            },
+            |n| self.nodes[n].id,
+        )?;
+        (found != node).then_some(found)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
