@@ -76,6 +76,9 @@ fn start_known_by_default() -> bool {
 pub struct Recording {
     pub header: RecordingHeader,
     pub calls: Vec<RecordedCall>,
+    /// The number of a last line cut short (no newline, not JSON: the recording process
+    /// was killed while writing it), which was left out.
+    pub cut_short_line: Option<usize>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -100,11 +103,13 @@ impl Recording {
     pub fn read_from(mut input: impl BufRead) -> Result<Recording, RecordingError> {
         // Each line bounded: `/dev/zero` or a file with no newline is one endless line.
         let mut lines = std::iter::from_fn(move || {
-            crate::input_file::read_line(&mut input, crate::input_file::MAX_LINE_BYTES).transpose()
+            crate::input_file::read_line_ended(&mut input, crate::input_file::MAX_LINE_BYTES)
+                .transpose()
         })
-        .enumerate();
+        .enumerate()
+        .peekable();
         let header_line = match lines.next() {
-            Some((_, line)) => line?,
+            Some((_, line)) => line?.0,
             None => {
                 return Err(RecordingError::Bad {
                     line: 1,
@@ -146,19 +151,29 @@ impl Recording {
             });
         }
         let mut calls = Vec::new();
-        for (i, line) in lines {
-            let line = line?;
+        let mut cut_short_line = None;
+        while let Some((i, line)) = lines.next() {
+            let (line, ended) = line?;
             if line.trim().is_empty() {
                 continue;
             }
-            calls.push(
-                serde_json::from_str(&line).map_err(|e| RecordingError::Bad {
-                    line: i + 1,
-                    reason: e.to_string(),
-                })?,
-            );
+            match serde_json::from_str(&line) {
+                Ok(call) => calls.push(call),
+                // The last line, without its newline: cut by a kill mid-write.
+                Err(_) if !ended && lines.peek().is_none() => cut_short_line = Some(i + 1),
+                Err(e) => {
+                    return Err(RecordingError::Bad {
+                        line: i + 1,
+                        reason: e.to_string(),
+                    })
+                }
+            }
         }
-        Ok(Recording { header, calls })
+        Ok(Recording {
+            header,
+            calls,
+            cut_short_line,
+        })
     }
 }
 
@@ -177,6 +192,9 @@ pub struct ReplayWorld {
     calls: Vec<RecordedCall>,
     cursor: usize,
     pub divergences: Vec<Divergence>,
+    /// Set when the replay asks past the last call ([`ReplayWorld::stop_at_end`]).
+    ran_out: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    asked_past_the_end: bool,
 }
 
 /// How far ahead to look for a response of the same kind after a divergence.
@@ -188,7 +206,22 @@ impl ReplayWorld {
             calls,
             cursor: 0,
             divergences: Vec::new(),
+            ran_out: None,
+            asked_past_the_end: false,
         }
+    }
+
+    /// Sets `flag` when the replay asks past the recording's last call (an interrupted
+    /// run ends there): the mission stops at its next tick instead of meeting a world
+    /// that answers nothing.
+    pub fn stop_at_end(mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
+        self.ran_out = Some(flag);
+        self
+    }
+
+    /// Whether the replay asked past the recording's last call.
+    pub fn ran_past_the_end(&self) -> bool {
+        self.asked_past_the_end
     }
 
     /// Calls of the recording the replay never asked for.
@@ -200,6 +233,10 @@ impl ReplayWorld {
 impl World for ReplayWorld {
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse {
         let Some(next) = self.calls.get(self.cursor) else {
+            self.asked_past_the_end = true;
+            if let Some(flag) = &self.ran_out {
+                flag.store(true, std::sync::atomic::Ordering::SeqCst);
+            }
             return WorldResponse::Unavailable {
                 reason: "the recording has ended".into(),
             };

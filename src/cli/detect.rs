@@ -44,6 +44,9 @@ pub struct DetectArgs {
 }
 
 pub fn run(args: DetectArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    if matches!(args.detector, DetectorKind::Builtin) {
+        super::require_ocr_models()?;
+    }
     super::run_files::RunFiles::new()
         .inputs("IMAGES", &args.images)
         .input("--onnx-config", args.onnx_config.as_deref())

@@ -137,6 +137,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     } else {
         args.perception
     };
+    #[cfg(feature = "onnx")]
+    if rendered || parser == PerceptionKind::Offline {
+        super::require_ocr_models()?;
+    }
     if parser == PerceptionKind::Rendered {
         return Err(BadInput(
             "--parser rendered: rendered is the camera; the parser is vlm, offline, oracle, \

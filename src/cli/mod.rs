@@ -173,6 +173,14 @@ pub(crate) fn unbuilt(option: &str, features: &str) -> BadInput {
     ))
 }
 
+/// The OCR models a command needs, checked before its work: missing models are bad
+/// input (exit 2, naming where they are looked for), not a failed run.
+#[cfg(feature = "onnx")]
+pub(crate) fn require_ocr_models() -> Result<(), BadInput> {
+    signnav::perception::ocr::OcrEngine::check_files(&signnav::onnx_runtime::models_dir())
+        .map_err(|e| BadInput(e.to_string()))
+}
+
 /// Bad input from the user: exit status 2 with the reason.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -295,9 +303,9 @@ pub fn main() -> ExitCode {
 }
 
 /// Longest error line printed whole: longer ones quote something from outside.
-const MAX_ERROR_LINE_CHARS: usize = 300;
+const MAX_ERROR_LINE_CHARS: usize = 1000;
 
-/// `text` with every line over [`MAX_ERROR_LINE_CHARS`] cut to its first 200 characters
+/// `text` with every line over [`MAX_ERROR_LINE_CHARS`] cut to its first 300 characters
 /// and its length.
 fn capped(text: &str) -> String {
     text.split_inclusive('\n')
@@ -306,7 +314,7 @@ fn capped(text: &str) -> String {
             if n <= MAX_ERROR_LINE_CHARS {
                 line.to_string()
             } else {
-                let head: String = line.chars().take(200).collect();
+                let head: String = line.chars().take(300).collect();
                 let newline = if line.ends_with('\n') { "\n" } else { "" };
                 format!("{head}... ({n} characters){newline}")
             }
@@ -532,7 +540,7 @@ mod tests {
             "x".repeat(100_000)
         );
         let cut = super::capped(&long);
-        assert!(cut.len() < 400, "{}", cut.len());
+        assert!(cut.len() < 500, "{}", cut.len());
         assert!(cut.contains("... (100022 characters)"), "{cut}");
         assert!(cut.ends_with("hint: map places\n"), "{cut}");
         assert_eq!(super::capped("error: short\n"), "error: short\n");

@@ -35,6 +35,7 @@ pub(crate) fn load_rgb(path: &std::path::Path) -> anyhow::Result<image::RgbImage
 }
 
 pub fn run(args: OcrArgs) -> anyhow::Result<Outcome> {
+    super::require_ocr_models()?;
     let image = load_rgb(&args.image)?;
     let mut ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;
     let lines = ocr.read(&image).context("running OCR")?;

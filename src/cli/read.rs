@@ -94,6 +94,7 @@ fn stem(path: &Path) -> String {
 }
 
 pub fn run(args: ReadArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    super::require_ocr_models()?;
     let paths = image_paths(&args.images)?;
     // Readings are keyed by file stem: two images of one stem would keep one reading.
     let mut by_stem = std::collections::BTreeMap::new();

@@ -117,7 +117,15 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     if let Some(p) = header.skip_boards_when_sure {
         config.skip_boards_when_sure = p;
     }
-    let world = ReplayWorld::new(recording.calls.clone());
+    if let Some(line) = recording.cut_short_line {
+        eprintln!(
+            "warning: {}: line {line}, the last, was cut short (the recording was killed while \
+             writing it) and is left out",
+            args.file.display()
+        );
+    }
+    // Past its last call the recording has nothing to say: the replay stops there.
+    let world = ReplayWorld::new(recording.calls.clone()).stop_at_end(Arc::clone(&stop));
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
@@ -127,6 +135,18 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     stream_outputs(&mut mission, None, args.tick_log.as_deref(), &stream_errors)?;
     mission.stop_when(stop);
     let (outcome, world) = mission.run_returning_world(&tree);
+    if world.ran_past_the_end() {
+        let last_s = recording
+            .calls
+            .last()
+            .map_or(0.0, |c| c.tick as f64 * header.dt_s);
+        eprintln!(
+            "replay: the recording ends at t = {last_s:.1} s (call {} of {}): the run was \
+             interrupted there, and the replay stopped with it",
+            recording.calls.len(),
+            recording.calls.len()
+        );
+    }
     if !quiet {
         match world.divergences.first() {
             None => eprintln!(

@@ -74,6 +74,8 @@ pub struct RosMissionArgs {
 }
 
 pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    // The trigger and the offline reader run on the OCR.
+    super::require_ocr_models()?;
     // Claimed first: a signal while the map loads stops the run at its first tick.
     let stop = super::signals::stop_flag();
     super::run_files::RunFiles::new()

@@ -25,6 +25,7 @@ pub struct TriggerArgs {
 }
 
 pub fn run(args: TriggerArgs) -> anyhow::Result<Outcome> {
+    super::require_ocr_models()?;
     let image = load_rgb(&args.image)?;
     let places = super::map_place_names(args.map.as_deref())?;
     let ocr = OcrEngine::load(&models_dir()).context("loading the OCR models")?;

@@ -30,6 +30,7 @@ pub struct TriggerBenchArgs {
 }
 
 pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
+    super::require_ocr_models()?;
     signnav::limits::count(
         "--frames",
         args.frames,

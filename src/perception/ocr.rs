@@ -158,6 +158,21 @@ impl OcrEngine {
         Self::load_with_threads(models_dir, threads)
     }
 
+    /// Whether every file the OCR needs (the runtime and the three model files) is in
+    /// `models_dir`: checked before a command's work, so a missing model is bad input
+    /// said up front, not a failure found later.
+    pub fn check_files(models_dir: &Path) -> Result<(), OnnxError> {
+        required_file(
+            models_dir,
+            crate::onnx_runtime::RUNTIME_FILE,
+            "the ONNX Runtime library",
+        )?;
+        required_file(models_dir, DET_FILE, "the PP-OCRv6 tiny detector")?;
+        required_file(models_dir, REC_FILE, "the PP-OCRv6 tiny recogniser")?;
+        required_file(models_dir, DICT_FILE, "the PP-OCRv6 tiny dictionary")?;
+        Ok(())
+    }
+
     /// Like [`OcrEngine::load`] with `threads` intra-op threads per model.
     pub fn load_with_threads(models_dir: &Path, threads: usize) -> Result<OcrEngine, OnnxError> {
         let det = required_file(models_dir, DET_FILE, "the PP-OCRv6 tiny detector")?;

@@ -91,6 +91,15 @@ pub fn read_to_string(path: &Path, max_bytes: u64) -> std::io::Result<String> {
 /// longer than `max_bytes` is an error instead of an allocation without end (`/dev/zero`
 /// is one endless line).
 pub fn read_line(input: &mut impl BufRead, max_bytes: usize) -> std::io::Result<Option<String>> {
+    Ok(read_line_ended(input, max_bytes)?.map(|(line, _)| line))
+}
+
+/// [`read_line`], and whether the line ended with a newline (a file cut by a hard kill
+/// ends with a line that did not).
+pub fn read_line_ended(
+    input: &mut impl BufRead,
+    max_bytes: usize,
+) -> std::io::Result<Option<(String, bool)>> {
     let mut bytes = Vec::new();
     let limit = u64::try_from(max_bytes)
         .unwrap_or(u64::MAX)
@@ -99,7 +108,8 @@ pub fn read_line(input: &mut impl BufRead, max_bytes: usize) -> std::io::Result<
     if n == 0 {
         return Ok(None);
     }
-    if bytes.last() == Some(&b'\n') {
+    let ended = bytes.last() == Some(&b'\n');
+    if ended {
         bytes.pop();
         if bytes.last() == Some(&b'\r') {
             bytes.pop();
@@ -108,7 +118,7 @@ pub fn read_line(input: &mut impl BufRead, max_bytes: usize) -> std::io::Result<
         return Err(invalid(format!("a line longer than {max_bytes} bytes")));
     }
     String::from_utf8(bytes)
-        .map(Some)
+        .map(|line| Some((line, ended)))
         .map_err(|e| invalid(format!("a line that is not UTF-8 ({e})")))
 }
 

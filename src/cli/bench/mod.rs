@@ -186,6 +186,13 @@ const MAX_GENERATED: usize = 10_000;
 pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     // Claimed first: a signal stops the bench after the episodes under way, which it keeps.
     let stop = super::signals::stop_flag();
+    #[cfg(feature = "onnx")]
+    {
+        let name = args.perception.name();
+        if name.starts_with("rendered") || name == "offline" {
+            super::require_ocr_models()?;
+        }
+    }
     super::run_files::RunFiles::new()
         .input("--tree", args.tree.as_deref())
         .output("--out", args.out.as_deref())

@@ -107,7 +107,7 @@ impl MissionConfig {
 
 #[derive(Debug, thiserror::Error)]
 pub enum MissionError {
-    #[error("unknown goal {goal:?}: no place of floor plan {map:?} matches it{}", if suggestions.is_empty() { String::new() } else { format!(" (closest: {})", suggestions.join(", ")) })]
+    #[error("unknown goal {goal:?}: no place of floor plan {map:?} matches it{}; `signnav map places FILE` lists them", if suggestions.is_empty() { String::new() } else { format!(" (closest: {})", suggestions.join(", ")) })]
     UnknownGoal {
         goal: String,
         map: String,

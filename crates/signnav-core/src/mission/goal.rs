@@ -114,6 +114,35 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
                     }
                 }
             }
+            // A kind of place by a common word ("lift", "WC"): the one place of that
+            // category, or the names to choose from.
+            if let Some(category) = category_of_word(goal) {
+                let mut names: Vec<(usize, String)> = plan
+                    .places
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, q)| {
+                        q.category
+                            .as_deref()
+                            .is_some_and(|c| c.eq_ignore_ascii_case(category))
+                    })
+                    .map(|(i, q)| (i, q.name.clone()))
+                    .collect();
+                names.sort_by(|a, b| a.1.cmp(&b.1));
+                names.dedup_by(|a, b| {
+                    crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+                });
+                match names.len() {
+                    0 => {}
+                    1 => return Ok(names[0].0),
+                    _ => {
+                        return Err(MissionError::AmbiguousGoal {
+                            goal: goal.to_string(),
+                            candidates: names.into_iter().map(|(_, n)| n).collect(),
+                        })
+                    }
+                }
+            }
             // Suggestions by plain spelling ("Tower D" -> Tower A, B, C): the place-name
             // match refuses names that differ in an identifier on purpose, which is what
             // someone who mistyped one wants to see.
@@ -142,6 +171,21 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
     }
 }
 
+/// The place category a common word asks for: "lift", "elevator" -> `lift`; "toilet",
+/// "WC", "restroom", "bathroom", "washroom" -> `toilet`; "exit", "way out" -> `exit`;
+/// "stairs", "staircase", "stairway" -> `stairs` (case and a plural `s` ignored).
+fn category_of_word(goal: &str) -> Option<&'static str> {
+    let word = goal.trim().to_lowercase();
+    let word = word.strip_suffix('s').unwrap_or(&word);
+    Some(match word {
+        "lift" | "elevator" => "lift",
+        "toilet" | "wc" | "restroom" | "bathroom" | "washroom" | "lavatory" => "toilet",
+        "exit" | "way out" => "exit",
+        "stair" | "staircase" | "stairway" => "stairs",
+        _ => return None,
+    })
+}
+
 /// The route node farthest (walking) from the goal, ties by id: a fixed, far start.
 pub fn default_start(plan: &FloorPlan, goal_place: usize) -> Option<usize> {
     let d = plan.distances_to(&plan.namesake_access_nodes(goal_place));
@@ -160,4 +204,48 @@ pub fn default_heading_rad(plan: &FloorPlan, node: usize) -> f64 {
         .and_then(|&e| plan.edge_bearing_deg(e))
         .unwrap_or(0.0)
         .to_radians()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::floorplan::{parse_floor_plan, DEFAULT_MAP_GEOJSON};
+
+    /// Common words for a kind of place find it: the one place of its category, or the
+    /// names to choose from; a word for a kind the plan lacks points to `map places`.
+    #[test]
+    fn goals_by_common_words_find_the_kind_of_place() {
+        let hospital = parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").unwrap();
+        for word in ["WC", "restroom", "Bathrooms", "toilet"] {
+            let p = resolve_goal(&hospital, word).unwrap();
+            assert_eq!(
+                hospital.places[p].category.as_deref(),
+                Some("toilet"),
+                "{word}"
+            );
+        }
+        let lift = resolve_goal(&hospital, "elevator").unwrap();
+        assert_eq!(hospital.places[lift].category.as_deref(), Some("lift"));
+        let e = resolve_goal(&hospital, "stairs").unwrap_err().to_string();
+        assert!(e.contains("map places"), "{e}");
+        let node = |id: i64, name: &str| {
+            serde_json::json!({"type": "Feature", "properties": {"id": id, "metadata":
+                {"name": name, "category": "lift"}},
+                "geometry": {"type": "Point", "coordinates": [id as f64 * 10.0, 0.0]}})
+        };
+        let edge = |id: i64, a: i64, b: i64| {
+            serde_json::json!({"type": "Feature", "properties": {"id": id, "startid": a, "endid": b},
+                "geometry": {"type": "LineString", "coordinates": []}})
+        };
+        let two_lifts = serde_json::json!({"type": "FeatureCollection", "features": [
+            node(1, "North Core"), node(2, "South Core"), edge(3, 1, 2), edge(4, 2, 1)
+        ]});
+        let plan = parse_floor_plan(&two_lifts.to_string(), "t").unwrap();
+        match resolve_goal(&plan, "lifts") {
+            Err(MissionError::AmbiguousGoal { candidates, .. }) => {
+                assert_eq!(candidates, vec!["North Core", "South Core"])
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 }
