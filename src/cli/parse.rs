@@ -1,6 +1,7 @@
 //! `signnav parse IMAGE`: read one sign image with a VLM and print the voted reading. Also
 //! home of the VLM flags that `mission --perception vlm` shares.
 
+#[cfg(feature = "vlm")]
 use crate::cli::stdout::outln;
 
 use super::BadInput;

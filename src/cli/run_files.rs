@@ -42,6 +42,7 @@ impl RunFiles {
     }
 
     /// Files the run reads, all named by one flag or positional.
+    #[cfg_attr(not(feature = "onnx"), allow(dead_code))] // the image readers'
     pub(crate) fn inputs(self, flag: &str, paths: &[PathBuf]) -> Self {
         paths
             .iter()
