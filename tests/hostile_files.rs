@@ -13,7 +13,7 @@ fn file_inputs() -> Vec<Vec<&'static str>> {
     let mut inputs = vec![
         vec!["map", "check", "{}"],
         vec!["map", "places", "{}"],
-        vec!["-q", "mission", "--map", "{}"],
+        vec!["-q", "mission", "--goal", "Tower B", "--map", "{}"],
         vec!["-q", "mission", "--tree", "{}"],
         vec!["-q", "replay", "{}"],
         vec!["tree", "show", "--tree", "{}"],

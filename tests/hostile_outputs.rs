@@ -113,6 +113,8 @@ fn an_output_that_is_an_input_or_another_output_is_refused() {
         &[
             "-q",
             "mission",
+            "--goal",
+            "Tower B",
             "--map",
             map.to_str().unwrap(),
             "--record",

@@ -390,10 +390,14 @@ fn bad_input_exits_2_with_a_reason() {
     let bad_s = bad.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["map", "check", bad_s], "duplicate id"),
-        (vec!["mission", "--map", bad_s], "duplicate id"),
+        (vec!["mission", "--goal", "A", "--map", bad_s], "duplicate id"),
         (
-            vec!["mission", "--map", "no/such/file.geojson"],
+            vec!["mission", "--goal", "A", "--map", "no/such/file.geojson"],
             "no floor plan at no/such/file.geojson",
+        ),
+        (
+            vec!["mission", "--map", "maps/mall.geojson"],
+            "--goal is needed with --map maps/mall.geojson",
         ),
         (vec!["mission", "--goal", "Tower Z"], "unknown goal"),
         (vec!["mission", "--start", "424242"], "no route node"),

@@ -110,6 +110,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .output("--map-out", args.map_out.as_deref())
         .output_folder("--frames-dir", args.frames.as_deref())
         .check()?;
+    let goal = args.place.goal()?;
     let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -172,10 +173,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             model.know_places(&plan.place_names());
             model
         };
-    let goal_place = signnav::mission::resolve_goal(&plan, &args.place.goal)
-        .map_err(|e| BadInput(e.to_string()))?;
+    let goal_place =
+        signnav::mission::resolve_goal(&plan, &goal).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
-        report_goal_resolution(&plan, &args.place.goal, goal_place);
+        report_goal_resolution(&plan, &goal, goal_place);
     }
     let start_node = match args.start {
         Some(id) => plan
@@ -187,19 +188,15 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     loaded.label
                 ))
             })?,
-        None => signnav::mission::default_start(&plan, goal_place).ok_or_else(|| {
-            BadInput(format!(
-                "goal {:?} cannot be reached from any node",
-                args.place.goal
-            ))
-        })?,
+        None => signnav::mission::default_start(&plan, goal_place)
+            .ok_or_else(|| BadInput(format!("goal {:?} cannot be reached from any node", goal)))?,
     };
     let heading_rad = match args.heading_deg {
         Some(h) if h.is_finite() => h.to_radians(),
         Some(h) => return Err(BadInput(format!("--heading-deg must be finite, got {h}")).into()),
         None => signnav::mission::default_heading_rad(&plan, start_node),
     };
-    let mut config = MissionConfig::new(&args.place.goal, start_node);
+    let mut config = MissionConfig::new(&goal, start_node);
     config.keep_belief_snapshots = args.outputs.render_belief.is_some();
     config.seed = args.seed;
     config.strategy = args.way.strategy;
@@ -264,7 +261,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         version: RECORDING_VERSION,
         source: "sim".into(),
         map: plan.name.clone(),
-        goal: args.place.goal.clone(),
+        goal: goal.clone(),
         start_node_id: plan.nodes[start_node].id,
         start_known: true,
         seed: args.seed,

@@ -87,6 +87,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .output("--record", args.record.as_deref())
         .output_folder("--crops", args.crops.as_deref())
         .check()?;
+    let goal = args.place.goal()?;
     let loaded = load_map(args.place.map.as_deref())?;
     let plan = Arc::new(loaded.plan);
     let tree = match &args.tree {
@@ -117,7 +118,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let placeholder_start = (0..plan.nodes.len())
         .find(|&n| plan.is_route_node(n))
         .ok_or_else(|| BadInput(format!("{} has no route node", loaded.label)))?;
-    signnav::mission::resolve_goal(&plan, &args.place.goal).map_err(|e| BadInput(e.to_string()))?;
+    signnav::mission::resolve_goal(&plan, &goal).map_err(|e| BadInput(e.to_string()))?;
     if args.way.strategy == Strategy::Oracle {
         return Err(BadInput(
             "--strategy oracle is told where the robot starts, and a ROS mission is not: \
@@ -174,7 +175,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         crops_dir: args.crops.clone(),
         ..RosWorldSettings::default()
     };
-    let mut config = MissionConfig::new(&args.place.goal, placeholder_start);
+    let mut config = MissionConfig::new(&goal, placeholder_start);
     config.keep_belief_snapshots = args.outputs.render_belief.is_some();
     config.start_known = false;
     config.strategy = args.way.strategy;
@@ -226,7 +227,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         version: RECORDING_VERSION,
         source: "ros".into(),
         map: plan.name.clone(),
-        goal: args.place.goal.clone(),
+        goal: goal.clone(),
         start_node_id: plan.nodes[placeholder_start].id,
         start_known: false,
         seed: 0,

@@ -13,9 +13,26 @@ pub struct MapGoalArgs {
     /// Floor plan (GeoJSON); default: the embedded hospital.
     #[arg(long)]
     pub map: Option<PathBuf>,
-    /// The place to go to, as a sign would name it.
-    #[arg(long, default_value = "Tower B")]
-    pub goal: String,
+    /// The place to go to, as a sign would name it (`signnav map places FILE` lists them);
+    /// needed with `--map` (the embedded hospital's default is "Tower B").
+    #[arg(long)]
+    pub goal: Option<String>,
+}
+
+impl MapGoalArgs {
+    /// The goal: `--goal`, or "Tower B" on the embedded hospital; refused without one on
+    /// a map of the user's (a goal silently taken from the demo would name nothing there).
+    pub fn goal(&self) -> Result<String, super::BadInput> {
+        match (&self.goal, &self.map) {
+            (Some(goal), _) => Ok(goal.clone()),
+            (None, None) => Ok("Tower B".to_string()),
+            (None, Some(map)) => Err(super::BadInput(format!(
+                "--goal is needed with --map {}: `signnav map places {}` lists its places",
+                map.display(),
+                map.display()
+            ))),
+        }
+    }
 }
 
 /// How the robot finds its way.

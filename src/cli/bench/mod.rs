@@ -371,7 +371,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 &costs,
             );
             s.strategy = arm.name().to_string();
-            print_row(&s, wall)?;
+            print_row(&s, Some(wall))?;
             if !quiet {
                 report_failures(
                     file,
@@ -591,11 +591,12 @@ fn print_header() -> Result<(), StdoutError> {
     )
 }
 
-fn print_row(s: &BenchSummary, wall_s: f64) -> Result<(), StdoutError> {
+/// One table row; `wall_s` is `None` for a sub-row (its episodes ran among the others').
+fn print_row(s: &BenchSummary, wall_s: Option<f64>) -> Result<(), StdoutError> {
     let opt =
         |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
     outln!(
-        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>8} {:>7.3} {:>9} {:>7.3} {:>6} {:>7.2} {:>8} {:>9}",
+        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>8} {:>7.3} {:>9} {:>7.3} {:>6} {:>7} {:>8} {:>9}",
         s.map,
         s.strategy,
         s.sensors,
@@ -610,7 +611,7 @@ fn print_row(s: &BenchSummary, wall_s: f64) -> Result<(), StdoutError> {
         opt(s.correct_after_two_signs_rate, 3),
         s.time_capped_rate,
         s.false_arrivals,
-        wall_s,
+        opt(wall_s, 2),
         opt(s.cost.map(|c| c.median_episode_ms), 0),
         opt(s.cost.and_then(|c| c.mean_belief_update_ms), 2),
     )
@@ -778,7 +779,7 @@ fn run_generated(
                     &costs,
                 );
                 s.strategy = arm.name().to_string();
-                print_row(&s, if row == "generated" { wall_s } else { f64::NAN })?;
+                print_row(&s, (row == "generated").then_some(wall_s))?;
                 summaries.push(s);
             }
         }
