@@ -113,3 +113,29 @@ fn a_recording_cut_short_replays_to_where_it_ends() {
     assert_eq!(report["stop_reason"], "interrupted", "{report}");
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// A reader that never answers does not hide behind the mission's success: the run's last
+/// line says how many of its requests the reader answered (port 9 on loopback: nothing
+/// listens there).
+#[test]
+fn the_end_of_a_run_says_when_the_reader_never_answered() {
+    let out = Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args([
+            "mission",
+            "--perception",
+            "vlm",
+            "--endpoint",
+            "http://127.0.0.1:9/v1",
+            "--timeout-s",
+            "0.2",
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("note: the sign reader") && last.contains("answered 0 of"),
+        "{stderr}"
+    );
+}

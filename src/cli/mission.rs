@@ -440,6 +440,27 @@ pub(crate) fn finish(
             r.path_length_m,
             r.signs_read
         );
+        // A reader that never answered is no success of the reader's: say so at the end.
+        if let Some(vlm) = r.vlm.as_ref().filter(|v| v.requests > 0) {
+            let answered = vlm.requests.saturating_sub(vlm.failed_requests);
+            if answered == 0 || vlm.circuit_open_skips > 0 {
+                eprintln!(
+                    "note: the sign reader ({} {}) answered {answered} of {} requests{}; the \
+                     mission went on without what it did not read",
+                    vlm.api,
+                    vlm.model,
+                    vlm.requests,
+                    if vlm.circuit_open_skips > 0 {
+                        format!(
+                            ", and {} signs were skipped while its circuit breaker was open",
+                            vlm.circuit_open_skips
+                        )
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+        }
     }
     if let Some(e) = stream_errors.lock().ok().and_then(|mut e| e.take()) {
         anyhow::bail!("{e}");

@@ -89,7 +89,7 @@ pub struct CameraPose {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum BoardLook {
     /// Each board in its own style, seeded by its id (layouts, colours, typefaces, arrow
-    /// forms: [`crate::board_drawing::styles`]), as a real building's signs differ.
+    /// forms, as `board_drawing::styles` draws them), as a real building's signs differ.
     #[default]
     Varied,
     /// Every board white on dark blue with an arrow before each line.

@@ -151,14 +151,17 @@ pub(crate) fn graph_warnings(plan: &FloorPlan) -> Vec<FloorPlanWarning> {
     warnings.extend(one_way_warnings(plan));
     warnings.extend(degree_warning(plan));
     // One name for several places: a goal or a cue naming it means the first of them.
-    let mut by_name: std::collections::BTreeMap<String, Vec<i64>> = Default::default();
+    // Keyed as names compare, said as the first of them is written ("Lift Lobby", not
+    // the key "LIFTLOBBY").
+    let mut by_name: std::collections::BTreeMap<String, (String, Vec<i64>)> = Default::default();
     for p in &plan.places {
         by_name
             .entry(crate::cue::normalize_place_name(&p.name))
-            .or_default()
+            .or_insert_with(|| (p.name.clone(), Vec::new()))
+            .1
             .push(plan.nodes[p.node].id);
     }
-    for (name, ids) in by_name.iter().filter(|(_, ids)| ids.len() > 1) {
+    for (name, ids) in by_name.values().filter(|(_, ids)| ids.len() > 1) {
         warnings.push(FloorPlanWarning {
             feature_id: ids.first().copied(),
             message: format!(
