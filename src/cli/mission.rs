@@ -499,12 +499,32 @@ fn report_goal_resolution(plan: &FloorPlan, goal: &str, place: usize) {
     let name = &plan.places[place].name;
     let key = signnav::cue::normalize_place_name(name);
     if signnav::cue::normalize_place_name(goal) != key {
-        let score = signnav::cue::place_name_similarity(goal, name);
-        if score >= signnav::cue::PLACE_MATCH_THRESHOLD {
-            eprintln!("goal {goal:?} resolved to {name:?} (similarity {score:.2})");
+        // Say how it matched, as `resolve_goal` tried: a name or alias like it, the one
+        // name beginning so, a kind of place, or a room number.
+        let p = &plan.places[place];
+        let (best, spelt) = std::iter::once(name)
+            .chain(&p.aliases)
+            .map(|n| (signnav::cue::place_name_similarity(goal, n), n))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap_or((0.0, name));
+        let goal_key = signnav::cue::normalize_place_name(goal);
+        let why = if best >= signnav::cue::PLACE_MATCH_THRESHOLD {
+            if spelt == name {
+                format!("spelt like it: similarity {best:.2}")
+            } else {
+                format!("its other name {spelt:?}, similarity {best:.2}")
+            }
+        } else if std::iter::once(name)
+            .chain(&p.aliases)
+            .any(|n| signnav::cue::normalize_place_name(n).starts_with(&goal_key))
+        {
+            "the only place whose name begins so".to_string()
+        } else if let Some(category) = &p.category {
+            format!("the {category} of this plan")
         } else {
-            eprintln!("goal {goal:?} resolved to {name:?} (the only place whose name begins so)");
-        }
+            "by its room number".to_string()
+        };
+        eprintln!("goal {goal:?} resolved to {name:?} ({why})");
     }
     let same = plan
         .places

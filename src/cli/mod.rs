@@ -61,6 +61,7 @@ enum Command {
     /// Re-run the tree offline on a recording.
     Replay(replay::ReplayArgs),
     /// Benchmark navigation: random starts and goals, in parallel.
+    #[command(after_long_help = bench::COLUMNS)]
     Bench(bench::BenchArgs),
     /// The paper's perception metrics on the released data.
     #[command(subcommand)]

@@ -59,6 +59,33 @@ impl BenchPerception {
     }
 }
 
+/// What each column of the table is (`bench --help`, and the README's bench section).
+pub(crate) const COLUMNS: &str = "Columns of the table:
+  map         the floor plan (or, with --generated, a size or sign-density class)
+  strategy    signs (boards, plates and the floor plan), no-boards (signs with every board
+              taken down: the boards' worth is the difference), mapless (signs without
+              the floor plan), explore (no signs), oracle (told its start; an upper
+              bound on finding the way, not on SPL: it also drives what the others read)
+  sensors     noisy (the default sensor models), laser, ideal
+  episodes    start/goal pairs run
+  success     share that arrived
+  SPL         success weighted by shortest path / path driven
+  path/short  mean path driven over the shortest path
+  signs       boards read per mission
+  loc.after   median boards read when the belief first became sure (p >= 0.8), over
+              the missions that became sure
+  by board    of those, the share a board's update made sure (the rest: junctions,
+              door plates)
+  wrong       share of missions whose belief became sure of a wrong pose
+  ok<=2sig    share whose best pose was right (3 m, 45 deg) once at most two boards
+              had been read, among missions with a belief
+  timecap     share that ran out of simulated time
+  false       false arrivals (a count): the robot said it was at the goal where the
+              world says it is not
+  wall s      wall time of the row's run (- for sub-rows of a --generated run)
+  ep ms       median wall time of one episode
+  belief ms   mean wall time of one belief update";
+
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// A floor plan file or a folder of `*.geojson` files.
