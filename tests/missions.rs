@@ -717,7 +717,7 @@ fn mistyped_goals_and_maps_get_suggestions_and_map_places_lists_the_goals() {
     let typo = signnav(&["mission", "--goal", "Towr B", "--max-time-s", "1"]);
     let said = String::from_utf8_lossy(&typo.stderr);
     assert!(
-        said.contains(r#"goal "Towr B" resolved to "Tower B" (similarity"#),
+        said.contains(r#"goal "Towr B" resolved to "Tower B" (spelt like it: similarity"#),
         "{said}"
     );
     let prefix = signnav(&["mission", "--goal", "Visitor", "--max-time-s", "1"]);
