@@ -68,22 +68,37 @@ impl RunFiles {
                 Role::Input => {}
             }
         }
-        for (i, (flag_a, a, role_a)) in self.entries.iter().enumerate() {
-            for (flag_b, b, role_b) in &self.entries[i + 1..] {
-                let outputs = [*role_a, *role_b]
-                    .iter()
-                    .filter(|r| **r != Role::Input)
-                    .count();
-                if outputs == 0 {
+        // Each path's identity once; only pairs with an output are compared (`read DIR`
+        // may name 100,000 inputs and one output).
+        let ids: Vec<Option<Identity>> = self
+            .entries
+            .iter()
+            .map(|(_, path, _)| (path.as_os_str() != "-").then(|| identity(path)).flatten())
+            .collect();
+        for (o, (flag_o, out, role_o)) in self.entries.iter().enumerate() {
+            if *role_o == Role::Input {
+                continue;
+            }
+            for (j, (flag_j, other, role_j)) in self.entries.iter().enumerate() {
+                // Two outputs are compared once, from the first of them.
+                if j == o || (*role_j != Role::Input && j < o) {
                     continue;
                 }
-                let stdout = a.as_os_str() == "-" && b.as_os_str() == "-";
-                if stdout && outputs == 2 {
-                    return Err(BadInput(format!(
-                        "{flag_a} - and {flag_b} -: both go to stdout; give one of them a file"
-                    )));
+                let (first, second) = if j < o {
+                    ((flag_j, *role_j), (flag_o, *role_o))
+                } else {
+                    ((flag_o, *role_o), (flag_j, *role_j))
+                };
+                if out.as_os_str() == "-" && other.as_os_str() == "-" {
+                    if *role_j != Role::Input {
+                        return Err(BadInput(format!(
+                            "{} - and {} -: both go to stdout; give one of them a file",
+                            first.0, second.0
+                        )));
+                    }
+                    continue;
                 }
-                if !stdout && same_file(a, b) {
+                if ids[o].is_some() && ids[o] == ids[j] {
                     let what = |flag: &str, role: Role| match role {
                         Role::Input => format!("the input {flag}"),
                         _ => format!("the output {flag}"),
@@ -91,9 +106,9 @@ impl RunFiles {
                     return Err(BadInput(format!(
                         "{} is both {} and {}: one would overwrite the other; give the \
                          output another name",
-                        b.display(),
-                        what(flag_a, *role_a),
-                        what(flag_b, *role_b)
+                        if j < o { out } else { other }.display(),
+                        what(first.0, first.1),
+                        what(second.0, second.1)
                     )));
                 }
             }
@@ -102,24 +117,21 @@ impl RunFiles {
     }
 }
 
-/// Whether two paths name one file or folder: the same inode when both exist, else the
-/// same absolute path once the folder part is resolved (links and `..` included).
-fn same_file(a: &Path, b: &Path) -> bool {
-    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::MetadataExt;
-            return ma.dev() == mb.dev() && ma.ino() == mb.ino();
-        }
-        #[cfg(not(unix))]
-        {
-            let _ = (ma, mb);
-        }
+/// What a path names: its inode when it exists, else its absolute path once the folder
+/// part is resolved (links and `..` included); `None` when neither can be told.
+#[derive(PartialEq, Eq)]
+enum Identity {
+    Inode(u64, u64),
+    Path(PathBuf),
+}
+
+fn identity(path: &Path) -> Option<Identity> {
+    #[cfg(unix)]
+    if let Ok(m) = std::fs::metadata(path) {
+        use std::os::unix::fs::MetadataExt;
+        return Some(Identity::Inode(m.dev(), m.ino()));
     }
-    match (resolved(a), resolved(b)) {
-        (Some(a), Some(b)) => a == b,
-        _ => false,
-    }
+    resolved(path).map(Identity::Path)
 }
 
 /// `path` with its folder resolved to an absolute path (the file itself need not exist).

@@ -88,59 +88,25 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
             // for "Visitor Lift Lobby A"); of several, it is ambiguous ("Tower").
             let key = crate::cue::normalize_place_name(goal);
             if key.chars().count() >= 4 {
-                let mut starting: Vec<(usize, String)> = plan
-                    .places
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, q)| {
-                        std::iter::once(&q.name)
-                            .chain(&q.aliases)
-                            .any(|n| crate::cue::normalize_place_name(n).starts_with(&key))
-                    })
-                    .map(|(i, q)| (i, q.name.clone()))
-                    .collect();
-                starting.sort_by(|a, b| a.1.cmp(&b.1));
-                starting.dedup_by(|a, b| {
-                    crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+                let starting = one_name_of(plan, goal, |q| {
+                    std::iter::once(&q.name)
+                        .chain(&q.aliases)
+                        .any(|n| crate::cue::normalize_place_name(n).starts_with(&key))
                 });
-                match starting.len() {
-                    0 => {}
-                    1 => return Ok(starting[0].0),
-                    _ => {
-                        return Err(MissionError::AmbiguousGoal {
-                            goal: goal.to_string(),
-                            candidates: starting.into_iter().map(|(_, n)| n).collect(),
-                        })
-                    }
+                if let Some(found) = starting {
+                    return found;
                 }
             }
             // A kind of place by a common word ("lift", "WC"): the one place of that
             // category, or the names to choose from.
             if let Some(category) = category_of_word(goal) {
-                let mut names: Vec<(usize, String)> = plan
-                    .places
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, q)| {
-                        q.category
-                            .as_deref()
-                            .is_some_and(|c| c.eq_ignore_ascii_case(category))
-                    })
-                    .map(|(i, q)| (i, q.name.clone()))
-                    .collect();
-                names.sort_by(|a, b| a.1.cmp(&b.1));
-                names.dedup_by(|a, b| {
-                    crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+                let of_kind = one_name_of(plan, goal, |q| {
+                    q.category
+                        .as_deref()
+                        .is_some_and(|c| c.eq_ignore_ascii_case(category))
                 });
-                match names.len() {
-                    0 => {}
-                    1 => return Ok(names[0].0),
-                    _ => {
-                        return Err(MissionError::AmbiguousGoal {
-                            goal: goal.to_string(),
-                            candidates: names.into_iter().map(|(_, n)| n).collect(),
-                        })
-                    }
+                if let Some(found) = of_kind {
+                    return found;
                 }
             }
             // Suggestions by plain spelling ("Tower D" -> Tower A, B, C): the place-name
@@ -168,6 +134,34 @@ pub fn resolve_goal(plan: &FloorPlan, goal: &str) -> Result<usize, MissionError>
                 suggestions: scored.iter().take(3).map(|(_, n)| n.to_string()).collect(),
             })
         }
+    }
+}
+
+/// The places that `fits`, by name (namesakes once): `None` for none, the place for one
+/// name, and an ambiguous goal naming them for several.
+fn one_name_of(
+    plan: &FloorPlan,
+    goal: &str,
+    fits: impl Fn(&crate::floorplan::Place) -> bool,
+) -> Option<Result<usize, MissionError>> {
+    let mut names: Vec<(usize, String)> = plan
+        .places
+        .iter()
+        .enumerate()
+        .filter(|(_, q)| fits(q))
+        .map(|(i, q)| (i, q.name.clone()))
+        .collect();
+    names.sort_by(|a, b| a.1.cmp(&b.1));
+    names.dedup_by(|a, b| {
+        crate::cue::normalize_place_name(&a.1) == crate::cue::normalize_place_name(&b.1)
+    });
+    match names.len() {
+        0 => None,
+        1 => Some(Ok(names[0].0)),
+        _ => Some(Err(MissionError::AmbiguousGoal {
+            goal: goal.to_string(),
+            candidates: names.into_iter().map(|(_, n)| n).collect(),
+        })),
     }
 }
 
