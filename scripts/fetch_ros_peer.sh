@@ -16,12 +16,14 @@ PACKAGES=(
   ros-kilted-std-msgs==5.5.1
   ros-kilted-sensor-msgs==5.5.1
   ros-kilted-geometry-msgs==5.5.1
+  ros-kilted-nav-msgs==5.5.1
+  ros-kilted-visualization-msgs==5.5.1
   catkin-pkg==1.1.1
 )
 MSGS=.cache/ros-peer-msgs
 MSGS_MARK=.cache/ros-peer-msgs.unavailable
 probe() {
-  "$VENV/bin/python" -c "import rclpy, sensor_msgs.msg, geometry_msgs.msg, std_msgs.msg" 2>/dev/null
+  "$VENV/bin/python" -c "import rclpy, sensor_msgs.msg, geometry_msgs.msg, std_msgs.msg, nav_msgs.msg, visualization_msgs.msg" 2>/dev/null
 }
 mkdir -p .cache
 build_msgs() {

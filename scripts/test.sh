@@ -8,6 +8,8 @@ bash scripts/fetch_models.sh
 # rclpy + Fast DDS (ROS 2 Kilted wheels) for the interop tests; skipped with a reason if
 # pip cannot install them.
 bash scripts/fetch_ros_peer.sh
+# The Python MCAP reader (mcap, mcap-ros2-support) that checks `--mcap` files.
+bash scripts/fetch_mcap_reader.sh
 # The DDS tests bring up loopback in a private network namespace with `ip` (iproute2).
 if ! command -v ip >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
   (apt-get update -qq && apt-get install -y -qq iproute2) >&2 || echo "warning: could not install iproute2" >&2

@@ -17,6 +17,7 @@ pub mod bench;
 pub mod board_drawing;
 pub mod eval;
 pub mod font;
+pub mod mcap_run;
 #[cfg(feature = "onnx")]
 pub mod onnx_runtime;
 pub mod osm;
@@ -27,4 +28,5 @@ pub mod render;
 pub mod replay;
 #[cfg(feature = "ros")]
 pub mod ros;
+pub mod ros_msgs;
 pub mod sim;

@@ -1,11 +1,14 @@
 //! `signnav mission`: one simulated mission.
 
 use super::run_files::RunFiles;
+use super::run_streams::{
+    close_mcap, mcap_sink, open_mcap, stream_mcap, stream_outputs, StreamErrors,
+};
 use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
 use imports::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 mod imports {
@@ -105,6 +108,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .output("--report", args.outputs.report.as_deref())
         .output("--render", args.outputs.render.as_deref())
         .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--mcap", args.outputs.mcap.as_deref())
         .output("--tick-log", args.tick_log.as_deref())
         .output("--record", args.record.as_deref())
         .output("--map-out", args.map_out.as_deref())
@@ -277,22 +281,41 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             .then_some(config.intrinsics),
         tree: tree.clone(),
     };
+    let stream_errors = StreamErrors::default();
+    let mcap = open_mcap(&args.outputs, &plan, config.dt_s)?;
+    let mut world = world;
+    if let Some(shared) = &mcap {
+        world.on_driver_tick(mcap_sink(
+            shared,
+            &stream_errors,
+            |run, tick: &signnav::sim::DriverTick| {
+                run.drivers(tick.t_s, tick.odometry, Some(tick.truth))
+            },
+        ));
+    }
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
         mission.on_event(print_progress);
     }
-    let stream_errors = StreamErrors::default();
     stream_outputs(
         &mut mission,
         args.record.as_deref().map(|p| (p, &header)),
         args.tick_log.as_deref(),
         &stream_errors,
     )?;
+    stream_mcap(&mut mission, mcap.as_ref(), &stream_errors);
     mission.stop_when(stop);
     let (mut outcome, world) = mission.run_returning_world(&tree);
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
     outcome.report.rendered = world.rendered_stats();
+    close_mcap(
+        mcap,
+        &outcome,
+        args.outputs.mcap.as_deref(),
+        &stream_errors,
+        quiet,
+    );
     if let Some(path) = &args.map_out {
         std::fs::write(
             path,
@@ -342,65 +365,6 @@ fn draw_pictures(
 
 #[cfg(not(feature = "plots"))]
 fn draw_pictures(_: &FloorPlan, _: &MissionOutcome, _: Pictures<'_>) -> anyhow::Result<()> {
-    Ok(())
-}
-
-/// The first error a streamed output met (a full disk); reported when the run ends.
-pub(crate) type StreamErrors = Arc<std::sync::Mutex<Option<String>>>;
-
-/// A JSON-lines file written line by line as the run goes, flushed at each line, so a
-/// killed run leaves everything up to its last line.
-fn line_stream(
-    path: &Path,
-    errors: &StreamErrors,
-) -> anyhow::Result<impl FnMut(&dyn erased::Line)> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut out = std::io::LineWriter::new(file);
-    let errors = Arc::clone(errors);
-    let label = path.display().to_string();
-    Ok(move |line: &dyn erased::Line| {
-        use std::io::Write;
-        let result = line
-            .json()
-            .map_err(|e| e.to_string())
-            .and_then(|text| writeln!(out, "{text}").map_err(|e| e.to_string()));
-        if let Err(e) = result {
-            if let Ok(mut first) = errors.lock() {
-                first.get_or_insert_with(|| format!("writing {label}: {e}"));
-            }
-        }
-    })
-}
-
-mod erased {
-    /// Anything written as one JSON line.
-    pub trait Line {
-        fn json(&self) -> serde_json::Result<String>;
-    }
-    impl<T: serde::Serialize> Line for T {
-        fn json(&self) -> serde_json::Result<String> {
-            serde_json::to_string(self)
-        }
-    }
-}
-
-/// Streams the recording (header first) and the tick log of `mission` to their files.
-pub(crate) fn stream_outputs<W: signnav::world::World>(
-    mission: &mut Mission<W>,
-    record: Option<(&Path, &RecordingHeader)>,
-    tick_log: Option<&Path>,
-    errors: &StreamErrors,
-) -> anyhow::Result<()> {
-    if let Some((path, header)) = record {
-        let mut write = line_stream(path, errors)?;
-        write(header);
-        mission.on_record(move |call| write(call));
-    }
-    if let Some(path) = tick_log {
-        let mut write = line_stream(path, errors)?;
-        mission.on_tick_log(move |entry| write(entry));
-    }
     Ok(())
 }
 

@@ -17,6 +17,7 @@ mod ros;
 #[cfg(feature = "ros")]
 mod ros_mission;
 mod run_files;
+mod run_streams;
 mod shared_args;
 mod signals;
 mod signs;

@@ -1,6 +1,7 @@
 //! `signnav replay`: re-run the tree and map offline on a recording.
 
-use super::mission::{finish, print_progress, stream_outputs, StreamErrors};
+use super::mission::{finish, print_progress};
+use super::run_streams::{close_mcap, open_mcap, stream_mcap, stream_outputs, StreamErrors};
 use super::{load_map, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
@@ -38,6 +39,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .output("--report", args.outputs.report.as_deref())
         .output("--render", args.outputs.render.as_deref())
         .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--mcap", args.outputs.mcap.as_deref())
         .output("--tick-log", args.tick_log.as_deref())
         .check()?;
     let file = signnav::input_file::open(&args.file, u64::MAX)
@@ -126,6 +128,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     // Past its last call the recording has nothing to say: the replay stops there.
     let world = ReplayWorld::new(recording.calls.clone()).stop_at_end(Arc::clone(&stop));
+    let dt_s = config.dt_s;
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
@@ -133,8 +136,17 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let stream_errors = StreamErrors::default();
     stream_outputs(&mut mission, None, args.tick_log.as_deref(), &stream_errors)?;
+    let mcap = open_mcap(&args.outputs, &plan, dt_s)?;
+    stream_mcap(&mut mission, mcap.as_ref(), &stream_errors);
     mission.stop_when(stop);
     let (outcome, world) = mission.run_returning_world(&tree);
+    close_mcap(
+        mcap,
+        &outcome,
+        args.outputs.mcap.as_deref(),
+        &stream_errors,
+        quiet,
+    );
     if world.ran_past_the_end() {
         let last_s = recording
             .calls

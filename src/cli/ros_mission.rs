@@ -84,6 +84,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         .output("--report", args.outputs.report.as_deref())
         .output("--render", args.outputs.render.as_deref())
         .output("--render-belief", args.outputs.render_belief.as_deref())
+        .output("--mcap", args.outputs.mcap.as_deref())
         .output("--record", args.record.as_deref())
         .output_folder("--crops", args.crops.as_deref())
         .check()?;
@@ -242,6 +243,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         camera: Some(config.intrinsics),
         tree: tree.clone(),
     };
+    let dt_s = config.dt_s;
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     mission.on_event(move |e| {
@@ -268,18 +270,27 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             },
         });
     });
-    let stream_errors = super::mission::StreamErrors::default();
-    super::mission::stream_outputs(
+    let stream_errors = super::run_streams::StreamErrors::default();
+    super::run_streams::stream_outputs(
         &mut mission,
         args.record.as_deref().map(|p| (p, &header)),
         None,
         &stream_errors,
     )?;
+    let mcap = super::run_streams::open_mcap(&args.outputs, &plan, dt_s)?;
+    super::run_streams::stream_mcap(&mut mission, mcap.as_ref(), &stream_errors);
     mission.stop_when(stop);
     let (mut outcome, mut world) = mission.run_returning_world(&tree);
     world.stop();
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
     outcome.report.ros = Some(serde_json::to_value(world.stats())?);
+    super::run_streams::close_mcap(
+        mcap,
+        &outcome,
+        args.outputs.mcap.as_deref(),
+        &stream_errors,
+        quiet,
+    );
     // The process ends next: leave the DDS entities to the exit instead of tearing them
     // down one by one (RustDDS logs an error for each reader and writer it removes after
     // its event loop has stopped).

@@ -61,6 +61,17 @@ pub struct ReportArgs {
     /// (.svg or .png).
     #[arg(long)]
     pub render_belief: Option<PathBuf>,
+    /// Write the run as MCAP (ROS 2 messages, CDR with their schemas) for Foxglove and
+    /// `ros2 bag`: tf, odometry, scans, the floor plan, the boards read and the robot's
+    /// own map as markers, goals, events and tree ticks (docs/FORMATS.md section 10).
+    /// Streamed: a killed run leaves the file readable up to its last 10 s.
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    /// With --mcap: a laser scan every N ticks (1: each tick, 10 Hz; 0: none), to bound
+    /// the file's size.
+    #[arg(long, default_value_t = 1, requires = "mcap",
+          value_parser = clap::value_parser!(u64).range(0..=10_000))]
+    pub mcap_scan_every: u64,
 }
 
 /// A number from the command line within `[min, max]` (finite), for clap's `value_parser`.

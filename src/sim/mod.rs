@@ -141,7 +141,21 @@ pub struct SimWorld {
     fault_log: faults::FaultLog,
     /// Mission time (every tick, driving or not): when faults strike and end.
     world_time_s: f64,
+    /// Told at the end of every tick what the robot's drivers would publish (`--mcap`).
+    driver_sink: Option<DriverSink>,
 }
+
+/// What a simulated robot's drivers publish each tick, for a run's MCAP: its (drifting)
+/// odometry and, for scoring and pictures, where it truly is. Never shown to the core.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriverTick {
+    pub t_s: f64,
+    pub odometry: Pose2,
+    pub truth: Pose2,
+}
+
+/// Receives a [`DriverTick`] at the end of every tick.
+pub type DriverSink = Box<dyn FnMut(&DriverTick) + Send>;
 
 /// Grid cell of the plate index: larger than any plate's legible range, so the 3 x 3
 /// cells round the robot hold every plate it could read.
@@ -208,6 +222,7 @@ impl SimWorld {
             plate_grid,
             fault_log: faults::FaultLog::default(),
             world_time_s: 0.0,
+            driver_sink: None,
             rendered: None,
             corridors: None,
             clock_s: 0.0,
@@ -233,6 +248,13 @@ impl SimWorld {
 
     pub fn pose(&self) -> Pose2 {
         self.pose
+    }
+
+    /// Called at the end of every tick with the odometry and the true pose (what a
+    /// robot's drivers would stream into a bag); draws nothing from the run's RNG, so a
+    /// run is the same with it or without.
+    pub fn on_driver_tick(&mut self, f: impl FnMut(&DriverTick) + Send + 'static) {
+        self.driver_sink = Some(Box::new(f));
     }
 
     /// Sees through a rendered camera and the real perception chain (see [`rendered`]).
@@ -640,6 +662,13 @@ impl SimWorld {
 impl World for SimWorld {
     fn end_tick(&mut self, dt_s: f64) {
         self.world_time_s += dt_s.max(0.0);
+        if let Some(sink) = self.driver_sink.as_mut() {
+            sink(&DriverTick {
+                t_s: self.world_time_s,
+                odometry: self.odometry,
+                truth: self.pose,
+            });
+        }
     }
 
     fn handle(&mut self, request: &WorldRequest) -> WorldResponse {

@@ -115,8 +115,10 @@ impl<W: World> Mission<W> {
         let mut runner = runner;
         let mut tick_log = runner.take_log();
         // Halts at the end of a run are logged after the last tick: stream them too.
-        if let Some(sink) = self.tick_log_sink.as_mut() {
-            tick_log.drain(..).for_each(|e| sink(&e));
+        if !self.tick_log_sink.is_empty() {
+            for e in tick_log.drain(..) {
+                self.tick_log_sink.iter_mut().for_each(|sink| sink(&e));
+            }
         }
         let outcome = MissionOutcome {
             report,
@@ -136,9 +138,7 @@ impl<W: World> Mission<W> {
             kind,
             detail,
         };
-        if let Some(p) = self.progress.as_mut() {
-            p(&e);
-        }
+        self.progress.iter_mut().for_each(|p| p(&e));
         self.events.push(e);
     }
 
@@ -204,9 +204,7 @@ impl<W: World> Mission<W> {
             probability: round3(top.probability),
             correct,
         };
-        if let Some(sink) = self.belief_sink.as_mut() {
-            sink(&sample);
-        }
+        self.belief_sink.iter_mut().for_each(|sink| sink(&sample));
         self.belief_samples.push(sample);
         if self.localized_after_signs.is_none() && top.probability >= LOCALIZED_THRESHOLD {
             self.localized_after_signs = Some(self.read.len());

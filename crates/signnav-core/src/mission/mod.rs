@@ -176,10 +176,11 @@ pub struct Mission<W: World> {
     events: Vec<MissionEvent>,
     failure: Option<String>,
     recording: Vec<RecordedCall>,
-    progress: Option<ProgressSink>,
-    belief_sink: Option<BeliefSink>,
-    record_sink: Option<RecordSink>,
-    tick_log_sink: Option<TickLogSink>,
+    /// Every sink given (`on_event`, `on_belief`, ...), each called in the order added.
+    progress: Vec<ProgressSink>,
+    belief_sink: Vec<BeliefSink>,
+    record_sink: Vec<RecordSink>,
+    tick_log_sink: Vec<TickLogSink>,
     /// Set from outside (a signal handler) to stop the run with a partial report.
     stop_flag: Option<Arc<AtomicBool>>,
 }
@@ -331,37 +332,38 @@ impl<W: World> Mission<W> {
             events: Vec::new(),
             failure: None,
             recording: Vec::new(),
-            progress: None,
-            belief_sink: None,
-            record_sink: None,
-            tick_log_sink: None,
+            progress: Vec::new(),
+            belief_sink: Vec::new(),
+            record_sink: Vec::new(),
+            tick_log_sink: Vec::new(),
             stop_flag: None,
             plan,
             config,
         })
     }
 
-    /// Called with every event as it happens (the CLI prints them on stderr).
+    /// Called with every event as it happens (the CLI prints them on stderr). Each `on_*`
+    /// adds a sink: several can follow one run (a recording and an MCAP file).
     pub fn on_event(&mut self, f: impl FnMut(&MissionEvent) + Send + 'static) {
-        self.progress = Some(Box::new(f));
+        self.progress.push(Box::new(f));
     }
 
     /// Called with every belief sample as it is taken (the ROS bridge publishes the top
     /// hypothesis as a pose).
     pub fn on_belief(&mut self, f: impl FnMut(&report::BeliefSample) + Send + 'static) {
-        self.belief_sink = Some(Box::new(f));
+        self.belief_sink.push(Box::new(f));
     }
 
     /// Streams the recording: every world call goes to `f` as it is made, and is not
     /// kept in memory (`MissionOutcome::recording` stays empty).
     pub fn on_record(&mut self, f: impl FnMut(&RecordedCall) + Send + 'static) {
-        self.record_sink = Some(Box::new(f));
+        self.record_sink.push(Box::new(f));
         self.config.record = true;
     }
 
     /// Streams the tick log: each tick's entries go to `f` when the tick ends.
     pub fn on_tick_log(&mut self, f: impl FnMut(&TickLogEntry) + Send + 'static) {
-        self.tick_log_sink = Some(Box::new(f));
+        self.tick_log_sink.push(Box::new(f));
         self.config.tick_log = true;
     }
 
@@ -415,9 +417,9 @@ impl<W: World> Mission<W> {
             let dt_s = self.config.dt_s;
             let status = runner.tick(&mut self, dt_s);
             self.world.end_tick(dt_s);
-            if let Some(sink) = self.tick_log_sink.as_mut() {
+            if !self.tick_log_sink.is_empty() {
                 for entry in runner.take_log() {
-                    sink(&entry);
+                    self.tick_log_sink.iter_mut().for_each(|sink| sink(&entry));
                 }
             }
             self.t_s = self.tick as f64 * self.config.dt_s;
@@ -443,9 +445,10 @@ impl<W: World> Mission<W> {
                 request,
                 response: response.clone(),
             };
-            match self.record_sink.as_mut() {
-                Some(sink) => sink(&call),
-                None => self.recording.push(call),
+            if self.record_sink.is_empty() {
+                self.recording.push(call);
+            } else {
+                self.record_sink.iter_mut().for_each(|sink| sink(&call));
             }
         }
         response
