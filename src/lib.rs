@@ -30,3 +30,4 @@ pub mod replay;
 pub mod ros;
 pub mod ros_msgs;
 pub mod sim;
+pub mod tree_xml;

@@ -285,6 +285,31 @@ fn tree() -> impl Strategy<Value = Behavior<Action>> {
     })
 }
 
+/// The tree with every time rounded to whole milliseconds.
+fn whole_milliseconds(b: Behavior<Action>) -> Behavior<Action> {
+    let ms = |t: f64| (t * 1000.0).round() / 1000.0;
+    let all = |cs: Vec<Behavior<Action>>| cs.into_iter().map(whole_milliseconds).collect();
+    let one = |c: Box<Behavior<Action>>| Box::new(whole_milliseconds(*c));
+    match b {
+        Behavior::Wait(t) => Behavior::Wait(ms(t)),
+        Behavior::Timeout(t, c) => Behavior::Timeout(ms(t), one(c)),
+        Behavior::Invert(c) => Behavior::Invert(one(c)),
+        Behavior::AlwaysSucceed(c) => Behavior::AlwaysSucceed(one(c)),
+        Behavior::If(c, s, f) => Behavior::If(one(c), one(s), one(f)),
+        Behavior::While(c, body) => Behavior::While(one(c), all(body)),
+        Behavior::WhileAll(c, body) => Behavior::WhileAll(one(c), all(body)),
+        Behavior::Sequence(cs) => Behavior::Sequence(all(cs)),
+        Behavior::MemorylessSequence(cs) => Behavior::MemorylessSequence(all(cs)),
+        Behavior::Select(cs) => Behavior::Select(all(cs)),
+        Behavior::MemorylessSelector(cs) => Behavior::MemorylessSelector(all(cs)),
+        Behavior::WhenAll(cs) => Behavior::WhenAll(all(cs)),
+        Behavior::WhenAny(cs) => Behavior::WhenAny(all(cs)),
+        Behavior::After(cs) => Behavior::After(all(cs)),
+        Behavior::Race(cs) => Behavior::Race(all(cs)),
+        other => other,
+    }
+}
+
 fn hospital() -> Arc<FloorPlan> {
     Arc::new(parse_floor_plan(DEFAULT_MAP_GEOJSON, "hospital").expect("fixture loads"))
 }
@@ -403,6 +428,35 @@ proptest! {
             Ok(()) => prop_assert_eq!(parse_tree(&json, "t").unwrap(), tree),
             Err(_) => prop_assert!(parse_tree(&json, "t").is_err()),
         }
+    }
+
+    #[test]
+    fn trees_round_trip_through_btcpp_xml(tree in tree()) {
+        // BT.CPP's time ports are whole milliseconds.
+        let tree = whole_milliseconds(tree);
+        let xml = signnav::tree_xml::to_btcpp_xml(&tree);
+        match validate_tree(&tree) {
+            Ok(()) => prop_assert_eq!(signnav::tree_xml::parse_btcpp_xml(&xml, "t").unwrap(), tree),
+            Err(_) => prop_assert!(signnav::tree_xml::parse_btcpp_xml(&xml, "t").is_err()),
+        }
+    }
+
+    #[test]
+    fn btcpp_xml_reading_never_panics(
+        tree in tree(),
+        cut in 0usize..4000,
+        flips in prop::collection::vec((0usize..4000, any::<u8>()), 0..6),
+        junk in ".{0,200}",
+    ) {
+        let mut bytes = signnav::tree_xml::to_btcpp_xml(&tree).into_bytes();
+        for (at, b) in flips {
+            let n = bytes.len();
+            bytes[at % n] = b;
+        }
+        bytes.truncate(cut.max(1).min(bytes.len()));
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let _ = signnav::tree_xml::parse_btcpp_xml(&text, "t");
+        let _ = signnav::tree_xml::parse_btcpp_xml(&junk, "t");
     }
 
     #[test]

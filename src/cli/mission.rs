@@ -12,12 +12,13 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 mod imports {
-    pub use signnav::bt::{default_tree, load_tree_file};
+    pub use signnav::bt::default_tree;
     pub use signnav::floorplan::FloorPlan;
     pub use signnav::mission::{Mission, MissionConfig, MissionOutcome};
     pub use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
     pub use signnav::sim::perception::{perception_model, PerceptionKind};
     pub use signnav::sim::{SimConfig, SimWorld};
+    pub use signnav::tree_xml::load_tree as load_tree_file;
 }
 
 #[derive(Args, Debug)]

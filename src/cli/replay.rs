@@ -5,9 +5,9 @@ use super::run_streams::{close_mcap, open_mcap, stream_mcap, stream_outputs, Str
 use super::{load_map, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
-use signnav::bt::load_tree_file;
 use signnav::mission::{Mission, MissionConfig};
 use signnav::replay::{Recording, ReplayWorld};
+use signnav::tree_xml::load_tree as load_tree_file;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

@@ -7,13 +7,14 @@
 use super::{load_map, BadInput, Outcome};
 use anyhow::Context;
 use clap::Args;
-use signnav::bt::{default_tree, load_tree_file};
+use signnav::bt::default_tree;
 use signnav::mission::{Mission, MissionConfig, Strategy};
 use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
 use signnav::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
 use signnav::ros::robot_world::{RosWorld, RosWorldSettings};
 use signnav::ros::RosOptions;
 use signnav::sim::perception::PerceptionKind;
+use signnav::tree_xml::load_tree as load_tree_file;
 use std::path::PathBuf;
 use std::sync::Arc;
 

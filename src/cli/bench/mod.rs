@@ -12,10 +12,11 @@ use signnav::bench::{
     run_episodes_until, sample_episodes, summarize, with_costs, BenchSummary, EpisodeCost,
     EpisodeSetup,
 };
-use signnav::bt::{default_tree, load_tree_file};
+use signnav::bt::default_tree;
 use signnav::floorplan::FloorPlan;
 use signnav::mission::report::MissionReport;
 use signnav::mission::Strategy;
+use signnav::tree_xml::load_tree as load_tree_file;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
