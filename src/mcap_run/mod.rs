@@ -12,6 +12,9 @@
 //! chunk (`mcap recover` rebuilds its index); a finished or stopped run gets its summary.
 
 mod markers;
+mod view;
+
+pub use view::{Out, RunMessage, RunView};
 
 use crate::bt::TickLogEntry;
 use crate::floorplan::FloorPlan;
@@ -106,25 +109,9 @@ pub struct McapRun {
     channels: BTreeMap<&'static str, u16>,
     counts: BTreeMap<&'static str, u64>,
     sequence: u32,
-    dt_s: f64,
-    options: McapOptions,
-    plan: Arc<FloorPlan>,
-    /// The plan's corridors, ray-cast for the scan where the world gives a true pose.
-    corridors: CorridorSpace,
-    odometry: Option<Pose2>,
-    /// Openings of the last `Localized`, by handle: where a `TakeOpening` heads.
-    openings: Vec<Opening>,
-    /// map_from_odom from the belief's best hypothesis: (yaw, x, y, z).
-    map_from_odom: Option<(f64, f64, f64, f64)>,
-    goal: Option<MotionCommand>,
-    boards: markers::BoardsRead,
+    view: RunView,
     last_flush_s: f64,
     full: bool,
-    /// Whether the world streams its drivers' odometry and truth every tick (a simulated
-    /// robot); otherwise (a replay) they come from the mission's own calls.
-    drivers: bool,
-    /// The tick of the last truth written.
-    truth_tick: Option<u64>,
 }
 
 impl McapRun {
@@ -159,33 +146,17 @@ impl McapRun {
             let id = writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?;
             channels.insert(topic, id);
         }
-        let corridors =
-            CorridorSpace::from_plan(&plan, crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M);
         let mut run = McapRun {
             writer,
             channels,
             counts: BTreeMap::new(),
             sequence: 0,
-            dt_s: if dt_s.is_finite() && dt_s > 0.0 {
-                dt_s
-            } else {
-                0.1
-            },
-            options,
-            plan,
-            corridors,
-            odometry: None,
-            openings: Vec::new(),
-            map_from_odom: None,
-            goal: None,
-            boards: markers::BoardsRead::default(),
+            view: RunView::new(plan, dt_s, options),
             last_flush_s: 0.0,
             full: false,
-            drivers: false,
-            truth_tick: None,
         };
-        let floor_plan = markers::floor_plan(&run.plan, stamp(0.0));
-        run.write(FLOOR_PLAN, 0.0, &floor_plan)?;
+        let plan_markers = run.view.floor_plan(0.0);
+        run.write(vec![plan_markers])?;
         Ok(run)
     }
 
@@ -194,12 +165,14 @@ impl McapRun {
         &self.counts
     }
 
-    fn write<T: Serialize>(
-        &mut self,
-        topic: &'static str,
-        t_s: f64,
-        message: &T,
-    ) -> Result<(), McapError> {
+    fn write(&mut self, shown: Vec<Out>) -> Result<(), McapError> {
+        for o in shown {
+            self.write_one(&o)?;
+        }
+        Ok(())
+    }
+
+    fn write_one(&mut self, o: &Out) -> Result<(), McapError> {
         if self.full {
             return Ok(());
         }
@@ -210,11 +183,15 @@ impl McapRun {
             );
             return Ok(());
         }
-        let Some(&channel_id) = self.channels.get(topic) else {
+        let Some(&channel_id) = self.channels.get(o.topic) else {
             return Ok(());
         };
-        let data = msg::to_cdr(message).map_err(|source| McapError::Encode { topic, source })?;
-        let time_ns = nanoseconds(t_s);
+        let topic = o.topic;
+        let data = o
+            .message
+            .to_cdr()
+            .map_err(|source| McapError::Encode { topic, source })?;
+        let time_ns = nanoseconds(o.t_s);
         self.writer.write_to_known_channel(
             &::mcap::records::MessageHeader {
                 channel_id,
@@ -226,135 +203,46 @@ impl McapRun {
         )?;
         self.sequence += 1;
         *self.counts.entry(topic).or_default() += 1;
-        if t_s - self.last_flush_s >= FLUSH_EVERY_S {
+        if o.t_s - self.last_flush_s >= FLUSH_EVERY_S {
             self.writer.flush()?;
-            self.last_flush_s = t_s;
+            self.last_flush_s = o.t_s;
         }
         Ok(())
     }
 
     /// One world call of the mission, as it was made.
     pub fn call(&mut self, call: &RecordedCall) -> Result<(), McapError> {
-        let t_s = call.tick as f64 * self.dt_s;
-        match (&call.request, &call.response) {
-            (
-                _,
-                WorldResponse::Localized {
-                    odometry, openings, ..
-                },
-            ) => {
-                if !openings.is_empty() {
-                    self.openings = openings.clone();
-                }
-                if !self.drivers {
-                    self.odometry = Some(*odometry);
-                    self.write_odometry(t_s, *odometry)?;
-                }
-            }
-            (WorldRequest::Drive { command, .. }, _) if self.goal.as_ref() != Some(command) => {
-                self.goal = Some(command.clone());
-                if let Some(goal) = self.goal_pose(command) {
-                    self.write(GOAL, t_s, &pose_stamped("odom", t_s, goal))?;
-                }
-            }
-            (WorldRequest::Stop, _) => self.goal = None,
-            (WorldRequest::Sightings, WorldResponse::Sightings { signs }) => {
-                self.boards.seen(signs);
-            }
-            (WorldRequest::ReadSign { track_id }, WorldResponse::Reading { result }) => {
-                if let Some(array) = self.boards.read(*track_id, result, stamp(t_s)) {
-                    self.write(BOARDS, t_s, &array)?;
-                }
-            }
-            (
-                _,
-                WorldResponse::GroundTruth {
-                    pose: Some(truth), ..
-                },
-            ) if !self.drivers => {
-                self.truth(call.tick, t_s, *truth)?;
-            }
-            _ => {}
-        }
-        Ok(())
+        let shown = self.view.call(call);
+        self.write(shown)
     }
 
-    /// What the robot's drivers published at the end of a tick (a simulated robot): the
-    /// odometry with its tf, and the truth with the scan a laser would take there.
+    /// What a simulated robot's drivers published at the end of a tick.
     pub fn drivers(
         &mut self,
         t_s: f64,
         odometry: Pose2,
         truth: Option<Pose2>,
     ) -> Result<(), McapError> {
-        self.drivers = true;
-        self.odometry = Some(odometry);
-        self.write_odometry(t_s, odometry)?;
-        if let Some(truth) = truth {
-            let tick = (t_s / self.dt_s).round() as u64;
-            self.truth(tick, t_s, truth)?;
-        }
-        Ok(())
+        let shown = self.view.drivers(t_s, odometry, truth);
+        self.write(shown)
     }
 
-    fn truth(&mut self, tick: u64, t_s: f64, truth: Pose2) -> Result<(), McapError> {
-        // A mission may ask for the truth twice in a tick (at its start and its end).
-        if self.truth_tick.replace(tick) == Some(tick) {
-            return Ok(());
-        }
-        self.write(TRUTH, t_s, &pose_stamped("map", t_s, level_pose(truth)))?;
-        let every = self.options.scan_every_ticks;
-        if every > 0 && tick % every == 0 {
-            let scan = self.scan(t_s, truth);
-            self.write(SCAN, t_s, &scan)?;
-        }
-        Ok(())
-    }
-
-    /// The belief's best hypothesis: map -> odom from here on, and the pose it puts the
-    /// robot at.
+    /// The belief's best hypothesis.
     pub fn belief(&mut self, sample: &BeliefSample) -> Result<(), McapError> {
-        let Some(node) = self
-            .plan
-            .node_index(sample.top_node)
-            .map(|n| &self.plan.nodes[n])
-        else {
-            return Ok(());
-        };
-        let (node_x, node_y) = (node.x_m, node.y_m);
-        let yaw = sample.yaw_deg.to_radians();
-        let odometry = self.odometry.unwrap_or(Pose2 {
-            x_m: 0.0,
-            y_m: 0.0,
-            heading_rad: 0.0,
-            level: 0,
-        });
-        let (s, c) = yaw.sin_cos();
-        let x = node_x - (c * odometry.x_m - s * odometry.y_m);
-        let y = node_y - (s * odometry.x_m + c * odometry.y_m);
-        let z = (node.level - odometry.level) as f64 * LEVEL_HEIGHT_M;
-        self.map_from_odom = Some((yaw, x, y, z));
-        let best = Pose2 {
-            x_m: node_x,
-            y_m: node_y,
-            heading_rad: yaw + odometry.heading_rad,
-            level: node.level,
-        };
-        self.write(
-            BELIEF,
-            sample.t_s,
-            &pose_stamped("map", sample.t_s, level_pose(best)),
-        )
+        let shown = self.view.belief(sample);
+        self.write(shown)
     }
 
-    /// A mission event, as JSON.
+    /// A mission event.
     pub fn event(&mut self, event: &MissionEvent) -> Result<(), McapError> {
-        self.write_json(EVENTS, event.t_s, event)
+        let shown = self.view.event(event);
+        self.write(shown)
     }
 
-    /// A tick of the tree, as JSON.
+    /// A tick of the tree.
     pub fn tick(&mut self, entry: &TickLogEntry) -> Result<(), McapError> {
-        self.write_json(TREE, entry.t_s, entry)
+        let shown = self.view.tick(entry);
+        self.write(shown)
     }
 
     /// The end of the run: the robot's own map, the report, and the file's summary.
@@ -362,134 +250,10 @@ impl McapRun {
         mut self,
         outcome: &MissionOutcome,
     ) -> Result<BTreeMap<&'static str, u64>, McapError> {
-        let t_s = outcome.report.sim_time_s;
-        let topo = markers::topo_map(&outcome.topomap, stamp(t_s));
-        self.write(TOPO_MAP, t_s, &topo)?;
-        self.write_json(REPORT, t_s, &outcome.report)?;
+        let shown = self.view.finish(outcome);
+        self.write(shown)?;
         self.writer.finish()?;
         Ok(self.counts)
-    }
-
-    fn write_json<T: Serialize>(
-        &mut self,
-        topic: &'static str,
-        t_s: f64,
-        value: &T,
-    ) -> Result<(), McapError> {
-        let data = serde_json::to_string(value).unwrap_or_default();
-        self.write(topic, t_s, &StringMessage { data })
-    }
-
-    fn write_odometry(&mut self, t_s: f64, odometry: Pose2) -> Result<(), McapError> {
-        let header = Header {
-            stamp: stamp(t_s),
-            frame_id: "odom".into(),
-        };
-        let pose = level_pose(odometry);
-        self.write(
-            ODOM,
-            t_s,
-            &Odometry {
-                header: header.clone(),
-                child_frame_id: "base_link".into(),
-                pose: msg::PoseWithCovariance {
-                    pose,
-                    covariance: [0.0; 36],
-                },
-                twist: msg::TwistWithCovariance {
-                    twist: msg::Twist::default(),
-                    covariance: [0.0; 36],
-                },
-            },
-        )?;
-        let mut transforms = vec![TransformStamped {
-            header,
-            child_frame_id: "base_link".into(),
-            transform: msg::Transform {
-                translation: pose.position,
-                rotation: pose.orientation,
-            },
-        }];
-        if let Some((yaw, x, y, z)) = self.map_from_odom {
-            transforms.push(TransformStamped {
-                header: Header {
-                    stamp: stamp(t_s),
-                    frame_id: "map".into(),
-                },
-                child_frame_id: "odom".into(),
-                transform: msg::Transform {
-                    translation: msg::Vector3 { x, y, z },
-                    rotation: msg::Quaternion::from_yaw(yaw),
-                },
-            });
-        }
-        self.write(TF, t_s, &TfMessage { transforms })
-    }
-
-    /// Where a motion command heads, odometry frame: a servo viewpoint, or a few metres
-    /// down the opening taken (as far as the belief expects the next junction).
-    fn goal_pose(&self, command: &MotionCommand) -> Option<msg::Pose> {
-        let here = self.odometry?;
-        let pose = match command {
-            MotionCommand::DriveToPose {
-                x_m,
-                y_m,
-                heading_rad,
-            } => Pose2 {
-                x_m: *x_m,
-                y_m: *y_m,
-                heading_rad: *heading_rad,
-                level: here.level,
-            },
-            MotionCommand::TakeOpening { opening, expect_m } => {
-                let seen = self.openings.iter().find(|o| o.handle == *opening)?;
-                let bearing = seen.bearing_deg?.to_radians();
-                let ahead_m = expect_m
-                    .filter(|m| m.is_finite() && *m > 0.0)
-                    .unwrap_or(5.0);
-                Pose2 {
-                    x_m: here.x_m + ahead_m * bearing.cos(),
-                    y_m: here.y_m + ahead_m * bearing.sin(),
-                    heading_rad: bearing,
-                    level: here.level,
-                }
-            }
-            MotionCommand::Turn { heading_rad } => Pose2 {
-                heading_rad: *heading_rad,
-                ..here
-            },
-            MotionCommand::RejoinNearest => return None,
-        };
-        Some(level_pose(pose))
-    }
-
-    /// What a 2D laser on the robot would see: the plan's corridors ray-cast from the true
-    /// pose, in the robot's frame (x forward), counter-clockwise from straight behind.
-    fn scan(&self, t_s: f64, truth: Pose2) -> LaserScan {
-        let ranges = self.corridors.ray_cast(
-            truth.level,
-            truth.x_m,
-            truth.y_m,
-            truth.heading_rad,
-            SCAN_RAYS,
-            f64::from(SCAN_RANGE_M),
-        );
-        let increment = std::f32::consts::TAU / SCAN_RAYS as f32;
-        LaserScan {
-            header: Header {
-                stamp: stamp(t_s),
-                frame_id: "base_link".into(),
-            },
-            angle_min: -std::f32::consts::PI,
-            angle_max: -std::f32::consts::PI + increment * (SCAN_RAYS - 1) as f32,
-            angle_increment: increment,
-            time_increment: 0.0,
-            scan_time: self.dt_s as f32,
-            range_min: 0.05,
-            range_max: SCAN_RANGE_M,
-            ranges,
-            intensities: Vec::new(),
-        }
     }
 }
 
