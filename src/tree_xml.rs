@@ -1,7 +1,7 @@
 //! Trees as BehaviorTree.CPP v4 XML, both ways: `tree show --format btcpp` writes a tree
 //! Groot 2 opens, and every `--tree FILE.xml` loads one back into the same tree.
 //!
-//! The mapping (docs/FORMATS.md section 11): bonsai-bt's nodes that BT.CPP has under its
+//! The mapping (docs/FORMATS.md section 10): bonsai-bt's nodes that BT.CPP has under its
 //! own name are written as those (`Sequence`, `ReactiveSequence` for a memoryless one,
 //! `Fallback`, `ReactiveFallback`, `Inverter`, `ForceSuccess`, `Timeout msec`, `Sleep
 //! msec`, `IfThenElse`); the rest keep bonsai's name as custom nodes the file's

@@ -26,10 +26,20 @@ fn in_private_network(script: &str) -> Option<std::process::Output> {
     in_private_network_for(script, 120)
 }
 
+/// A test that cannot run fails with the reason, unless SIGNNAV_ALLOW_SKIP=1 says to
+/// skip it (then it says "SKIPPED" and passes): a skipped test is never a silent pass.
+fn cannot_run(why: &str) {
+    if std::env::var("SIGNNAV_ALLOW_SKIP").is_ok_and(|v| v == "1") {
+        eprintln!("SKIPPED (SIGNNAV_ALLOW_SKIP=1): {why}");
+    } else {
+        panic!("cannot run: {why} (set SIGNNAV_ALLOW_SKIP=1 to skip instead)");
+    }
+}
+
 fn in_private_network_for(script: &str, timeout_s: u32) -> Option<std::process::Output> {
     let probe = Command::new("unshare").args(["-n", "true"]).output();
     if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        eprintln!("SKIPPED: cannot create a network namespace here (unshare -n needs root)");
+        cannot_run("cannot create a network namespace here (unshare -n needs root)");
         return None;
     }
     let full = format!("set -e\nip link set lo up\n{script}");
@@ -68,7 +78,7 @@ fn rclpy_available() -> bool {
             .unwrap_or_else(|_| {
                 "run `bash scripts/fetch_ros_peer.sh` (scripts/test.sh does)".into()
             });
-        eprintln!("SKIPPED the rclpy peer: {why}");
+        cannot_run(&format!("the rclpy peer is not installed: {why}"));
     }
     ok
 }
@@ -509,6 +519,52 @@ echo $! > "$D/peer.pid""#
             assert!(!heard["sign_ids"].as_array().unwrap().is_empty(), "{heard}");
             let kinds = heard["event_kinds"].as_array().unwrap();
             assert!(kinds.iter().any(|k| k == "sign_read"), "{heard}");
+            // It decodes the live markers with visualization_msgs/MarkerArray and the way
+            // driven with nav_msgs/Path: the floor plan, the boards read, the belief.
+            assert!(heard["markers_missing"].is_null(), "{heard}");
+            let ns = heard["marker_namespaces"].as_array().unwrap();
+            for want in ["corridors", "places", "boards", "board_text"] {
+                assert!(ns.iter().any(|n| n == want), "no {want} markers: {heard}");
+            }
+            assert!(
+                !heard["marker_board_texts"].as_array().unwrap().is_empty(),
+                "{heard}"
+            );
+            assert!(heard["paths"].as_u64().unwrap() >= 1, "{heard}");
+            assert_eq!(heard["path_frames"], serde_json::json!(["odom"]), "{heard}");
+            assert_eq!(heard["path_lengths"], serde_json::json!([2]), "{heard}");
+        }
+        // The mission's MCAP file holds what it did, whatever the try.
+        assert!(
+            std::fs::metadata(&m.mcap).is_ok_and(|f| f.len() > 1000),
+            "no MCAP file\n{}",
+            m.log
+        );
+        let reader = root().join(".cache/venv-mcap/bin/python");
+        if reader.is_file() {
+            let out = Command::new(&reader)
+                .arg(root().join("tests/mcap_peer/read_mcap.py"))
+                .arg(&m.mcap)
+                .output()
+                .expect("run the MCAP reader");
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let file: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            assert_eq!(file["report"], m.report, "{file}");
+            let count = |t: &str| file["topics"][t]["count"].as_u64().unwrap_or(0);
+            assert_eq!(count("/signnav/floor_plan"), 1, "{file}");
+            assert!(
+                count("/odom") >= 2 && count("/signnav/events") >= 2,
+                "{file}"
+            );
+            // A message per board read (a failed read too, drawn red).
+            assert!(
+                count("/signnav/boards") >= m.report["signs_read"].as_u64().unwrap(),
+                "{file}"
+            );
         }
         assert_eq!(m.report["perception"], "ros+offline");
         assert_eq!(m.report["start_unknown"], true, "{}", m.report);
@@ -539,6 +595,9 @@ struct DdsMission {
     /// What an rclpy peer started by `middle` heard (`peer.py listen`'s summary), if one ran.
     peer: Option<serde_json::Value>,
     log: String,
+    /// The mission's `--mcap` file (in `_dir`, kept while this lives).
+    mcap: PathBuf,
+    _dir: tempfile::TempDir,
 }
 
 /// `sim-robot` on `map` at `start` facing east (which the mission is not told) and `ros
@@ -596,7 +655,7 @@ fi
   --goal "{goal}" --duration-s {robot_s} --state-file "$D/state.json" {robot_args} > "$D/robot.json" 2> "$D/robot.err" &
 echo $! > "$D/robot.pid"
 "$SIGNNAV" ros mission --localhost-only --map maps/{map}.geojson --goal "{goal}" $READ \
-  --max-time-s {max_time_s} --report "$D/report.json" 2> "$D/mission.err" > /dev/null &
+  --max-time-s {max_time_s} --report "$D/report.json" --mcap "$D/run.mcap" 2> "$D/mission.err" > /dev/null &
 M=$!
 {middle}
 wait $M || echo "mission exit $?"
@@ -643,6 +702,8 @@ sleep 0.5
         state_at_restart: read("state_at_restart.json"),
         peer,
         log,
+        mcap: dir.path().join("run.mcap"),
+        _dir: dir,
     })
 }
 

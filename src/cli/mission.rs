@@ -392,8 +392,10 @@ pub(crate) fn finish(
     }
     draw_pictures(plan, &outcome, pictures)?;
     if !quiet {
-        let scored = if r.start_unknown {
-            "start unknown, so no SPL; the robot judged its own arrival".to_string()
+        let scored = if r.judged_by_robot {
+            "no truth from the world: the robot judged its own arrival, so no SPL".to_string()
+        } else if r.start_unknown {
+            "start unknown, so no SPL".to_string()
         } else {
             format!("shortest {:.1} m, SPL {:.2}", r.shortest_path_m, r.spl)
         };

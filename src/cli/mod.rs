@@ -15,6 +15,8 @@ mod replay;
 #[cfg(feature = "ros")]
 mod ros;
 #[cfg(feature = "ros")]
+mod ros_live;
+#[cfg(feature = "ros")]
 mod ros_mission;
 mod run_files;
 mod run_streams;

@@ -10,7 +10,6 @@ use clap::Args;
 use signnav::bt::default_tree;
 use signnav::mission::{Mission, MissionConfig, Strategy};
 use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
-use signnav::ros::msgs::{Header, Pose, PoseStamped, Quaternion, Vector3};
 use signnav::ros::robot_world::{RosWorld, RosWorldSettings};
 use signnav::ros::RosOptions;
 use signnav::sim::perception::PerceptionKind;
@@ -223,7 +222,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ),
     }
     let events = world.event_publisher()?;
-    let beliefs = world.belief_publisher()?;
+    let live = super::ros_live::LiveView::new(&mut world, Arc::clone(&plan), config.dt_s)?;
     let header = RecordingHeader {
         format: RECORDING_FORMAT.into(),
         version: RECORDING_VERSION,
@@ -255,22 +254,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             let _ = events.publish(json);
         }
     });
-    let nodes: Vec<(i64, f64, f64)> = plan.nodes.iter().map(|n| (n.id, n.x_m, n.y_m)).collect();
-    mission.on_belief(move |sample| {
-        let Some(&(_, x, y)) = nodes.iter().find(|(id, _, _)| *id == sample.top_node) else {
-            return;
-        };
-        let _ = beliefs.publish(PoseStamped {
-            header: Header {
-                stamp: signnav::ros::msgs::wall_stamp(),
-                frame_id: "map".into(),
-            },
-            pose: Pose {
-                position: Vector3 { x, y, z: 0.0 },
-                orientation: Quaternion::from_yaw(sample.yaw_deg.to_radians()),
-            },
-        });
-    });
+    super::ros_live::attach(&mut mission, live, dt_s);
     let stream_errors = super::run_streams::StreamErrors::default();
     super::run_streams::stream_outputs(
         &mut mission,

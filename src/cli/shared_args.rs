@@ -63,7 +63,7 @@ pub struct ReportArgs {
     pub render_belief: Option<PathBuf>,
     /// Write the run as MCAP (ROS 2 messages, CDR with their schemas) for Foxglove and
     /// `ros2 bag`: tf, odometry, scans, the floor plan, the boards read and the robot's
-    /// own map as markers, goals, events and tree ticks (docs/FORMATS.md section 10).
+    /// own map as markers, goals, events and tree ticks (docs/FORMATS.md section 9).
     /// Streamed: a killed run leaves the file readable up to its last 10 s.
     #[arg(long)]
     pub mcap: Option<PathBuf>,

@@ -27,7 +27,7 @@ pub enum TreeFormat {
     /// Graphviz DOT, actions numbered as the tick log numbers them.
     Dot,
     /// BehaviorTree.CPP v4 XML with a TreeNodesModel of signnav's nodes (docs/FORMATS.md
-    /// section 11).
+    /// section 10).
     Btcpp,
     /// signnav's JSON (`trees/default.json`'s format).
     Json,

@@ -5,7 +5,7 @@
 //! What goes in comes from the mission's own streams (its world calls, belief samples,
 //! events and tree ticks, the sinks of `signnav::mission::Mission`) and from the floor
 //! plan, so a simulated mission, its replay and a robot's mission write the same channels
-//! (docs/FORMATS.md section 10). `McapRun` owns the file and what it remembers between
+//! (docs/FORMATS.md section 9). `McapRun` owns the file and what it remembers between
 //! calls: the last odometry, the openings its handles refer to, the map-from-odometry the
 //! belief gives, the boards read so far. The file is streamed: a chunk is closed at least
 //! every `FLUSH_EVERY_S` of run time, so a killed run leaves a file readable up to its last

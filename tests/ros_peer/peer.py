@@ -37,6 +37,15 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, LaserScan
 from std_msgs.msg import String
 
+try:  # RViz's and Nav2's messages, for `ros mission`'s live markers and path
+    from nav_msgs.msg import Path
+    from visualization_msgs.msg import MarkerArray
+except ImportError as error:  # noqa: F841 - said in the summary
+    Path = MarkerArray = None
+    MARKERS_MISSING = str(error)
+else:
+    MARKERS_MISSING = None
+
 try:
     from signloc_msgs.msg import Sign
 except ImportError as error:
@@ -119,6 +128,12 @@ def listen(node, seconds):
         "scans": 0,
         "scan_rays": None,
         "scan_frame": None,
+        "marker_arrays": 0,
+        "marker_namespaces": set(),
+        "marker_texts": [],
+        "paths": 0,
+        "path_frames": set(),
+        "path_lengths": set(),
     }
 
     def on_goal(msg):
@@ -149,6 +164,18 @@ def listen(node, seconds):
         seen["scan_rays"] = len(msg.ranges)
         seen["scan_frame"] = msg.header.frame_id
 
+    def on_markers(msg):
+        seen["marker_arrays"] += 1
+        for m in msg.markers:
+            seen["marker_namespaces"].add(m.ns)
+            if m.text and m.ns == "board_text":
+                seen["marker_texts"].append(m.text)
+
+    def on_path(msg):
+        seen["paths"] += 1
+        seen["path_frames"].add(msg.header.frame_id)
+        seen["path_lengths"].add(len(msg.poses))
+
     def on_trigger(msg):
         json.loads(msg.data)
         seen["trigger"] += 1
@@ -163,6 +190,9 @@ def listen(node, seconds):
     node.create_subscription(LaserScan, "/scan", on_scan, sensor_qos)
     if Sign is not None:
         node.create_subscription(Sign, "/signnav/sign", on_sign_msg, qos)
+    if MarkerArray is not None:
+        node.create_subscription(MarkerArray, "/signnav/markers", on_markers, qos)
+        node.create_subscription(Path, "/signnav/path", on_path, qos)
     print(json.dumps({"listening": True}), flush=True)
     deadline = time.monotonic() + seconds
     ended_at = None
@@ -192,6 +222,13 @@ def listen(node, seconds):
         "sign_type": "signloc_msgs/Sign" if Sign is not None else None,
         "sign_type_missing": None if Sign is not None else SIGN_MISSING,
         "sign_msgs": seen["sign_msgs"],
+        "markers_missing": MARKERS_MISSING,
+        "marker_arrays": seen["marker_arrays"],
+        "marker_namespaces": sorted(seen["marker_namespaces"]),
+        "marker_board_texts": seen["marker_texts"][-20:],
+        "paths": seen["paths"],
+        "path_frames": sorted(seen["path_frames"]),
+        "path_lengths": sorted(seen["path_lengths"]),
         "sign_json_cues": [[{"place": c["place"], "dir": c.get("dir")} for c in s.get("cues", [])]
                            for s in seen["signs"]],
     }

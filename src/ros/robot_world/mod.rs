@@ -37,6 +37,7 @@ mod tracker;
 pub use boards::PLATE_MAX_HEIGHT_M;
 pub use inputs::depth_image;
 pub use motion::servo_twist;
+pub use publishing::{MARKERS_TOPIC, PATH_TOPIC};
 pub use tracker::BoardTracker;
 
 use super::msgs::*;

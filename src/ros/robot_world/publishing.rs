@@ -90,3 +90,38 @@ impl RosWorld {
         }
     }
 }
+
+/// Where `ros mission` shows itself live: markers (floor plan, boards read and what they
+/// said, the belief's best pose) and the way being driven.
+pub const MARKERS_TOPIC: &str = "/signnav/markers";
+pub const PATH_TOPIC: &str = "/signnav/path";
+
+impl RosWorld {
+    /// A publisher of `visualization_msgs/MarkerArray` on [`MARKERS_TOPIC`].
+    pub fn markers_publisher(&mut self) -> Result<Publisher<MarkerArray>, RosError> {
+        let t = topic(
+            &self.node,
+            MARKERS_TOPIC,
+            "visualization_msgs",
+            "MarkerArray",
+            &QosProfile::publisher_default(),
+        )?;
+        self.node
+            .create_publisher::<MarkerArray>(&t, None)
+            .map_err(|e| RosError::Dds(e.to_string()))
+    }
+
+    /// A publisher of `nav_msgs/Path` on [`PATH_TOPIC`].
+    pub fn path_publisher(&mut self) -> Result<Publisher<Path>, RosError> {
+        let t = topic(
+            &self.node,
+            PATH_TOPIC,
+            "nav_msgs",
+            "Path",
+            &QosProfile::publisher_default(),
+        )?;
+        self.node
+            .create_publisher::<Path>(&t, None)
+            .map_err(|e| RosError::Dds(e.to_string()))
+    }
+}

@@ -33,8 +33,11 @@ impl<W: World> Mission<W> {
         });
         let near_goal = off_goal_m <= self.config.success_radius_m;
         // An arrival the world does not confirm is no arrival, unless the world has no
-        // truth to give (a robot): then the robot's own judgement, the plate it read.
-        let confirmed = near_goal || !self.config.start_known;
+        // truth to give (a robot): then the robot's own judgement, the plate it read. It
+        // keys on the truth, not on the start being unknown: a simulated mission that was
+        // not told its start is still judged by the world.
+        let judged_by_robot = self.last_truth.is_none();
+        let confirmed = near_goal || judged_by_robot;
         let success = self.arrived && confirmed && stop == StopReason::Arrived;
         let stop = match stop {
             StopReason::Arrived if self.arrived && !confirmed => StopReason::WrongArrival,
@@ -85,6 +88,7 @@ impl<W: World> Mission<W> {
                 -1
             },
             start_unknown: !self.config.start_known,
+            judged_by_robot,
             success,
             stop_reason: stop,
             path_length_m: round3(self.path_length_m),

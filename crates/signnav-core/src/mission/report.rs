@@ -149,6 +149,11 @@ pub struct MissionReport {
     /// `success` is the robot's own declared arrival (see docs/FORMATS.md).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub start_unknown: bool,
+    /// The world gave no truth to judge the arrival by (a robot): `success` is the
+    /// robot's own judgement (the goal's plate read, a sure belief at the goal), which
+    /// only the robot's truth (sim-robot's `at_goal`) can confirm.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub judged_by_robot: bool,
     pub success: bool,
     pub stop_reason: StopReason,
     pub path_length_m: f64,
