@@ -161,6 +161,10 @@ fn a_missions_mcap_decodes_channel_by_channel_in_an_independent_reader() {
         assert_eq!(s["channels"][topic], ty, "{topic}");
         assert!(count(&s, topic) > 0, "no message on {topic}: {s}");
     }
+    // A robot's own camera and sensor frames: declared, empty in simulation.
+    assert_eq!(s["channels"]["/camera/image_raw"], "sensor_msgs/Image");
+    assert_eq!(s["channels"]["/tf_static"], "tf2_msgs/TFMessage");
+    assert_eq!(count(&s, "/camera/image_raw") + count(&s, "/tf_static"), 0);
     let decoded: u64 = expected.iter().map(|(t, _)| count(&s, t)).sum();
     assert_eq!(Some(decoded), s["statistics_messages"].as_u64());
     // The drivers' streams at 10 Hz for the whole run: one per tick.

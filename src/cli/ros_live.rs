@@ -32,6 +32,7 @@ impl LiveView {
     ) -> anyhow::Result<LiveView> {
         let options = McapOptions {
             scan_every_ticks: 0,
+            image_every_frames: 0,
         };
         Ok(LiveView {
             view: RunView::new(plan, dt_s, options),

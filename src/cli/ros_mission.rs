@@ -244,6 +244,28 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         tree: tree.clone(),
     };
     let dt_s = config.dt_s;
+    let stream_errors = super::run_streams::StreamErrors::default();
+    let mcap = super::run_streams::open_mcap(&args.outputs, &plan, dt_s)?;
+    if let Some(shared) = &mcap {
+        use signnav::ros::robot_world::RobotSensor;
+        let (shared, errors) = (Arc::clone(shared), Arc::clone(&stream_errors));
+        world.on_sensors(move |sensor| {
+            let Ok(mut guard) = shared.lock() else { return };
+            let Some(run) = guard.as_mut() else { return };
+            let written = match sensor {
+                RobotSensor::Odometry(pose) => run.robot_odometry(pose),
+                RobotSensor::Scan(scan) => run.robot_scan(scan),
+                RobotSensor::Image(image) => run.robot_image(image),
+            };
+            if let Err(e) = written {
+                super::run_streams::note_stream_error(
+                    &errors,
+                    format!("writing the MCAP file: {e}"),
+                );
+                *guard = None;
+            }
+        });
+    }
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     mission.on_event(move |e| {
@@ -255,14 +277,12 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
     });
     super::ros_live::attach(&mut mission, live, dt_s);
-    let stream_errors = super::run_streams::StreamErrors::default();
     super::run_streams::stream_outputs(
         &mut mission,
         args.record.as_deref().map(|p| (p, &header)),
         None,
         &stream_errors,
     )?;
-    let mcap = super::run_streams::open_mcap(&args.outputs, &plan, dt_s)?;
     super::run_streams::stream_mcap(&mut mission, mcap.as_ref(), &stream_errors);
     mission.stop_when(stop);
     let (mut outcome, mut world) = mission.run_returning_world(&tree);

@@ -16,7 +16,7 @@ pub(crate) type StreamErrors = Arc<std::sync::Mutex<Option<String>>>;
 /// A run's MCAP file, fed by the mission's sinks; `None` once closed or after an error.
 pub(crate) type SharedMcap = Arc<std::sync::Mutex<Option<signnav::mcap_run::McapRun>>>;
 
-fn note_stream_error(errors: &StreamErrors, message: String) {
+pub(crate) fn note_stream_error(errors: &StreamErrors, message: String) {
     if let Ok(mut first) = errors.lock() {
         first.get_or_insert(message);
     }
@@ -33,6 +33,7 @@ pub(crate) fn open_mcap(
     };
     let options = signnav::mcap_run::McapOptions {
         scan_every_ticks: outputs.mcap_scan_every,
+        image_every_frames: outputs.mcap_images_every,
     };
     let run = signnav::mcap_run::McapRun::create(path, Arc::clone(plan), dt_s, options)?;
     Ok(Some(Arc::new(std::sync::Mutex::new(Some(run)))))

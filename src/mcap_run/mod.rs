@@ -47,8 +47,10 @@ pub const MAX_MESSAGES: u64 = 50_000_000;
 /// The channels, in the order they are declared: (topic, message type).
 pub const CHANNELS: &[(&str, &str)] = &[
     (TF, "tf2_msgs/TFMessage"),
+    (TF_STATIC, "tf2_msgs/TFMessage"),
     (ODOM, "nav_msgs/Odometry"),
     (SCAN, "sensor_msgs/LaserScan"),
+    (IMAGE, "sensor_msgs/Image"),
     (TRUTH, "geometry_msgs/PoseStamped"),
     (BELIEF, "geometry_msgs/PoseStamped"),
     (GOAL, "geometry_msgs/PoseStamped"),
@@ -60,6 +62,8 @@ pub const CHANNELS: &[(&str, &str)] = &[
     (REPORT, "std_msgs/String"),
 ];
 pub const TF: &str = "/tf";
+pub const TF_STATIC: &str = "/tf_static";
+pub const IMAGE: &str = "/camera/image_raw";
 pub const ODOM: &str = "/odom";
 pub const SCAN: &str = "/scan";
 pub const TRUTH: &str = "/signnav/ground_truth";
@@ -91,14 +95,18 @@ pub enum McapError {
 /// What a run's MCAP is asked to hold.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct McapOptions {
-    /// A scan every this many ticks (1: every tick, 10 Hz); 0 for none.
+    /// A scan every this many ticks (1: every tick, 10 Hz); 0 for none. On a robot, every
+    /// this many of its scans.
     pub scan_every_ticks: u64,
+    /// On a robot, every this many of its camera frames; 0 for none.
+    pub image_every_frames: u64,
 }
 
 impl Default for McapOptions {
     fn default() -> Self {
         McapOptions {
             scan_every_ticks: 1,
+            image_every_frames: 10,
         }
     }
 }
@@ -112,6 +120,8 @@ pub struct McapRun {
     view: RunView,
     last_flush_s: f64,
     full: bool,
+    /// When the file was created: a robot's sensor messages are logged at the time since.
+    created: std::time::Instant,
 }
 
 impl McapRun {
@@ -154,6 +164,7 @@ impl McapRun {
             view: RunView::new(plan, dt_s, options),
             last_flush_s: 0.0,
             full: false,
+            created: std::time::Instant::now(),
         };
         let plan_markers = run.view.floor_plan(0.0);
         run.write(vec![plan_markers])?;
@@ -224,6 +235,27 @@ impl McapRun {
         truth: Option<Pose2>,
     ) -> Result<(), McapError> {
         let shown = self.view.drivers(t_s, odometry, truth);
+        self.write(shown)
+    }
+
+    /// A robot's own odometry pose (odometry frame), at the time since the file began.
+    pub fn robot_odometry(&mut self, pose: Pose2) -> Result<(), McapError> {
+        let t_s = self.created.elapsed().as_secs_f64();
+        let shown = self.view.robot_odometry(t_s, pose);
+        self.write(shown)
+    }
+
+    /// A robot's own scan, re-stamped with the run's clock.
+    pub fn robot_scan(&mut self, scan: &LaserScan) -> Result<(), McapError> {
+        let t_s = self.created.elapsed().as_secs_f64();
+        let shown = self.view.robot_scan(t_s, scan);
+        self.write(shown)
+    }
+
+    /// A robot's own camera frame, re-stamped with the run's clock.
+    pub fn robot_image(&mut self, image: &msg::Image) -> Result<(), McapError> {
+        let t_s = self.created.elapsed().as_secs_f64();
+        let shown = self.view.robot_image(t_s, image);
         self.write(shown)
     }
 

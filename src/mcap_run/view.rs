@@ -14,6 +14,7 @@ pub enum RunMessage {
     Tf(TfMessage),
     Odometry(Box<Odometry>),
     Scan(LaserScan),
+    Image(Box<msg::Image>),
     Pose(PoseStamped),
     Markers(MarkerArray),
     Text(StringMessage),
@@ -26,6 +27,7 @@ impl RunMessage {
             RunMessage::Tf(m) => msg::to_cdr(m),
             RunMessage::Odometry(m) => msg::to_cdr(m),
             RunMessage::Scan(m) => msg::to_cdr(m),
+            RunMessage::Image(m) => msg::to_cdr(m),
             RunMessage::Pose(m) => msg::to_cdr(m),
             RunMessage::Markers(m) => msg::to_cdr(m),
             RunMessage::Text(m) => msg::to_cdr(m),
@@ -73,6 +75,10 @@ pub struct RunView {
     drivers: bool,
     /// The tick of the last truth shown.
     truth_tick: Option<u64>,
+    /// A robot's scans and frames taken in, and the sensor frames given a static tf.
+    robot_scans: u64,
+    robot_images: u64,
+    static_frames: Vec<String>,
 }
 
 impl RunView {
@@ -95,6 +101,9 @@ impl RunView {
             boards: markers::BoardsRead::default(),
             drivers: false,
             truth_tick: None,
+            robot_scans: 0,
+            robot_images: 0,
+            static_frames: Vec::new(),
         }
     }
 
@@ -168,6 +177,62 @@ impl RunView {
             shown.extend(self.truth(tick, t_s, truth));
         }
         shown
+    }
+
+    /// A robot's odometry as its drivers sent it (a robot's mission).
+    pub fn robot_odometry(&mut self, t_s: f64, pose: Pose2) -> Vec<Out> {
+        self.drivers = true;
+        self.odometry = Some(pose);
+        self.odometry_messages(t_s, pose)
+    }
+
+    /// A robot's scan, every `scan_every_ticks`-th, re-stamped with the run's clock.
+    pub fn robot_scan(&mut self, t_s: f64, scan: &LaserScan) -> Vec<Out> {
+        self.robot_scans += 1;
+        let every = self.options.scan_every_ticks;
+        if every == 0 || (self.robot_scans - 1) % every != 0 {
+            return Vec::new();
+        }
+        let mut scan = scan.clone();
+        scan.header.stamp = stamp(t_s);
+        let mut shown = self.static_frame(t_s, &scan.header.frame_id);
+        shown.push(out(SCAN, t_s, RunMessage::Scan(scan)));
+        shown
+    }
+
+    /// A robot's camera frame, every `image_every_frames`-th, re-stamped.
+    pub fn robot_image(&mut self, t_s: f64, image: &msg::Image) -> Vec<Out> {
+        self.robot_images += 1;
+        let every = self.options.image_every_frames;
+        if every == 0 || (self.robot_images - 1) % every != 0 {
+            return Vec::new();
+        }
+        let mut image = image.clone();
+        image.header.stamp = stamp(t_s);
+        vec![out(IMAGE, t_s, RunMessage::Image(Box::new(image)))]
+    }
+
+    /// The first message in a sensor frame other than `base_link`: a static tf putting it
+    /// at `base_link` (the mission is not told where the sensor is mounted).
+    fn static_frame(&mut self, t_s: f64, frame: &str) -> Vec<Out> {
+        if frame.is_empty() || frame == "base_link" || self.static_frames.iter().any(|f| f == frame)
+        {
+            return Vec::new();
+        }
+        self.static_frames.push(frame.to_string());
+        let transforms = vec![TransformStamped {
+            header: Header {
+                stamp: stamp(t_s),
+                frame_id: "base_link".into(),
+            },
+            child_frame_id: frame.to_string(),
+            transform: msg::Transform::default(),
+        }];
+        vec![out(
+            TF_STATIC,
+            t_s,
+            RunMessage::Tf(TfMessage { transforms }),
+        )]
     }
 
     fn truth(&mut self, tick: u64, t_s: f64, truth: Pose2) -> Vec<Out> {

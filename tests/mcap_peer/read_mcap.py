@@ -120,6 +120,12 @@ def full(path, use_rclpy):
                     frames.add((t.header.frame_id, t.child_frame_id))
             elif topic == "/scan":
                 scan_lengths.add(len(decoded.ranges))
+            elif topic == "/tf_static":
+                for t in decoded.transforms:
+                    frames.add((t.header.frame_id, t.child_frame_id))
+            elif topic == "/camera/image_raw":
+                assert len(decoded.data) == decoded.step * decoded.height, "image size"
+                summary_out.setdefault("image_sizes", set()).add((decoded.width, decoded.height, decoded.encoding))
             elif topic == "/signnav/boards":
                 summary_out["boards_text"] = [m.text for m in decoded.markers if m.text]
             elif topic == "/signnav/floor_plan":
@@ -138,6 +144,7 @@ def full(path, use_rclpy):
                 summary_out["goal_frames"].append(decoded.header.frame_id)
     summary_out["tf_frames"] = sorted(f"{a}->{b}" for a, b in frames)
     summary_out["scan_ranges"] = sorted(scan_lengths)
+    summary_out["image_sizes"] = sorted(list(x) for x in summary_out.get("image_sizes", set()))
     summary_out["goal_frames"] = sorted(set(summary_out["goal_frames"]))
     print(json.dumps(summary_out))
 

@@ -29,6 +29,9 @@ impl RosWorld {
             match self.images.take() {
                 Ok(Some((image, _))) => {
                     self.stats.frames_received += 1;
+                    if let Some(sink) = self.sensor_sink.as_mut() {
+                        sink(super::RobotSensor::Image(&image));
+                    }
                     self.latest_image = Some(image);
                     self.last_frame_at = Some(Instant::now());
                 }
@@ -69,6 +72,9 @@ impl RosWorld {
                 continue;
             }
             self.stats.scans_received += 1;
+            if let Some(sink) = self.sensor_sink.as_mut() {
+                sink(super::RobotSensor::Scan(&scan));
+            }
             self.latest_scan = Some(scan);
         }
         while let Ok(Some((text, _))) = self.level_state_in.take() {
@@ -128,6 +134,9 @@ impl RosWorld {
                 self.odometry_history.pop_front();
             }
             self.odometry = Some(pose);
+            if let Some(sink) = self.sensor_sink.as_mut() {
+                sink(super::RobotSensor::Odometry(pose));
+            }
         }
     }
 

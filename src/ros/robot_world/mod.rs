@@ -246,11 +246,24 @@ pub struct RosWorld {
     stats: RosWorldStats,
     trigger_ms: Vec<f64>,
     frame_age_ms: Vec<f64>,
+    /// Told every sensor message as it is taken in (`ros mission --mcap`).
+    sensor_sink: Option<SensorSink>,
     /// Last: fields drop in order, and the readers and writers above must go before the
     /// node that owns their participant (RustDDS logs errors otherwise).
     node: Node,
     _context: ros2_client::Context,
 }
+
+/// A sensor message as the robot's drivers sent it (the odometry as the mission uses it:
+/// re-anchored after a driver restart, in the odometry frame).
+pub enum RobotSensor<'a> {
+    Odometry(Pose2),
+    Scan(&'a LaserScan),
+    Image(&'a Image),
+}
+
+/// Receives every [`RobotSensor`] message as it is taken in.
+pub type SensorSink = Box<dyn FnMut(RobotSensor<'_>) + Send>;
 
 impl RosWorld {
     /// Joins the ROS graph, subscribes and advertises, and waits (bounded by
@@ -395,6 +408,7 @@ impl RosWorld {
             stats: RosWorldStats::default(),
             trigger_ms: Vec::new(),
             frame_age_ms: Vec::new(),
+            sensor_sink: None,
             _context: context,
         };
         let waiting = Instant::now();
@@ -551,5 +565,13 @@ impl World for RosWorld {
 
     fn end_tick(&mut self, _dt_s: f64) {
         self.pace();
+    }
+}
+
+impl RosWorld {
+    /// Called with every camera frame, scan and odometry message as it is taken in (for a
+    /// run's MCAP: the robot's own streams, as a bag of it would hold them).
+    pub fn on_sensors(&mut self, f: impl FnMut(RobotSensor<'_>) + Send + 'static) {
+        self.sensor_sink = Some(Box::new(f));
     }
 }
