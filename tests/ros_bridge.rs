@@ -523,7 +523,7 @@ echo $! > "$D/peer.pid""#
             // driven with nav_msgs/Path: the floor plan, the boards read, the belief.
             assert!(heard["markers_missing"].is_null(), "{heard}");
             let ns = heard["marker_namespaces"].as_array().unwrap();
-            for want in ["corridors", "places", "boards", "board_text"] {
+            for want in ["corridors", "places", "boards", "board_text", "belief_mass"] {
                 assert!(ns.iter().any(|n| n == want), "no {want} markers: {heard}");
             }
             assert!(

@@ -1,11 +1,14 @@
 //! `ros mission` shown live over DDS, for RViz and Foxglove as the mission runs: the
-//! floor plan, the boards read with what they said and the belief's best pose as markers
+//! floor plan, the boards read with what they said, the belief's mass on every node and its
+//! best pose as markers
 //! on `/signnav/markers` (the floor plan again every 10 s, for a viewer that joins late),
 //! the way being driven as a `nav_msgs/Path` on `/signnav/path`, the belief's pose on its
 //! topic. The messages are the ones `--mcap` writes (`signnav::mcap_run::RunView`), stamped
 //! with the wall clock as the robot's own topics are.
 
-use signnav::mcap_run::{McapOptions, Out, RunMessage, RunView, BELIEF, BOARDS, FLOOR_PLAN, GOAL};
+use signnav::mcap_run::{
+    McapOptions, Out, RunMessage, RunView, BELIEF, BELIEF_MASS, BOARDS, FLOOR_PLAN, GOAL,
+};
 use signnav::mission::Mission;
 use signnav::ros::msgs::{
     wall_stamp, ColorRgba, Header, Marker, MarkerArray, Path, PoseStamped, Vector3,
@@ -55,7 +58,7 @@ impl LiveView {
     fn publish(&mut self, shown: Vec<Out>, probability: Option<f64>) {
         for o in shown {
             match (o.topic, o.message) {
-                (FLOOR_PLAN | BOARDS, RunMessage::Markers(mut array)) => {
+                (FLOOR_PLAN | BOARDS | BELIEF_MASS, RunMessage::Markers(mut array)) => {
                     // One topic holds every namespace: no DELETEALL across them.
                     array.markers.retain(|m| m.action != Marker::DELETEALL);
                     for m in &mut array.markers {
@@ -143,9 +146,17 @@ pub(crate) fn attach<W: signnav::world::World>(
             live.publish(shown, None);
         });
     }
-    mission.on_belief(move |sample| {
+    {
+        let live = Arc::clone(&live);
+        mission.on_belief(move |sample| {
+            let Ok(mut live) = live.lock() else { return };
+            let shown = live.view.belief(sample);
+            live.publish(shown, Some(sample.probability));
+        });
+    }
+    mission.on_belief_mass(move |snapshot| {
         let Ok(mut live) = live.lock() else { return };
-        let shown = live.view.belief(sample);
-        live.publish(shown, Some(sample.probability));
+        let shown = live.view.belief_mass(snapshot);
+        live.publish(shown, None);
     });
 }

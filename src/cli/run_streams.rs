@@ -69,6 +69,9 @@ pub(crate) fn stream_mcap<W: signnav::world::World>(
     let Some(shared) = mcap else { return };
     mission.on_record(mcap_sink(shared, errors, |run, call| run.call(call)));
     mission.on_belief(mcap_sink(shared, errors, |run, sample| run.belief(sample)));
+    mission.on_belief_mass(mcap_sink(shared, errors, |run, snapshot| {
+        run.belief_mass(snapshot)
+    }));
     mission.on_event(mcap_sink(shared, errors, |run, event| run.event(event)));
     mission.on_tick_log(mcap_sink(shared, errors, |run, entry| run.tick(entry)));
 }

@@ -25,6 +25,9 @@ const READ_TEXT: ColorRgba = ColorRgba::rgba(0.85, 1.0, 0.85, 1.0);
 const PATH: ColorRgba = ColorRgba::rgba(0.95, 0.85, 0.2, 1.0);
 const JUNCTION: ColorRgba = ColorRgba::rgba(0.9, 0.4, 0.9, 1.0);
 
+/// The most nodes the belief's mass is drawn on (the most probable).
+const MAX_MASS_NODES: usize = 2000;
+
 /// The most boards a run's `/signnav/boards` keeps (each message carries them all).
 const MAX_BOARDS: usize = 1000;
 /// The most tracked boards whose last plane is remembered until they are read.
@@ -334,4 +337,45 @@ pub(super) fn topo_map(map: &TopoMap, stamp: Time) -> MarkerArray {
         ));
     }
     replacing(stamp, "odom", markers)
+}
+
+/// The belief's mass on each node (map frame): a sphere per node, from faint blue for
+/// little mass to solid red for the most, the most probable `MAX_MASS_NODES` drawn.
+pub(super) fn belief_mass(
+    plan: &FloorPlan,
+    snapshot: &crate::mission::BeliefSnapshot,
+    stamp: Time,
+) -> MarkerArray {
+    let mut spheres = marker(stamp, "map", "belief_mass", 0, Marker::SPHERE_LIST);
+    spheres.scale = Vector3 {
+        x: 0.5,
+        y: 0.5,
+        z: 0.5,
+    };
+    spheres.color = ColorRgba::rgba(1.0, 1.0, 1.0, 1.0);
+    let most = snapshot
+        .node_mass
+        .iter()
+        .map(|(_, p)| *p)
+        .fold(0.0_f64, f64::max)
+        .max(1e-9);
+    for &(node, mass) in snapshot.node_mass.iter().take(MAX_MASS_NODES) {
+        let Some(n) = plan.nodes.get(node) else {
+            continue;
+        };
+        let share = (mass / most).clamp(0.0, 1.0) as f32;
+        spheres.points.push(point(n.x_m, n.y_m, n.level));
+        spheres.colors.push(ColorRgba::rgba(
+            share,
+            0.2,
+            1.0 - share,
+            0.25 + 0.75 * share,
+        ));
+    }
+    let markers = if spheres.points.is_empty() {
+        Vec::new()
+    } else {
+        vec![spheres]
+    };
+    replacing(stamp, "map", markers)
 }

@@ -53,6 +53,7 @@ pub const CHANNELS: &[(&str, &str)] = &[
     (IMAGE, "sensor_msgs/Image"),
     (TRUTH, "geometry_msgs/PoseStamped"),
     (BELIEF, "geometry_msgs/PoseStamped"),
+    (BELIEF_MASS, "visualization_msgs/MarkerArray"),
     (GOAL, "geometry_msgs/PoseStamped"),
     (FLOOR_PLAN, "visualization_msgs/MarkerArray"),
     (BOARDS, "visualization_msgs/MarkerArray"),
@@ -68,6 +69,7 @@ pub const ODOM: &str = "/odom";
 pub const SCAN: &str = "/scan";
 pub const TRUTH: &str = "/signnav/ground_truth";
 pub const BELIEF: &str = "/signnav/belief";
+pub const BELIEF_MASS: &str = "/signnav/belief_mass";
 pub const GOAL: &str = "/signnav/goal";
 pub const FLOOR_PLAN: &str = "/signnav/floor_plan";
 pub const BOARDS: &str = "/signnav/boards";
@@ -262,6 +264,15 @@ impl McapRun {
     /// The belief's best hypothesis.
     pub fn belief(&mut self, sample: &BeliefSample) -> Result<(), McapError> {
         let shown = self.view.belief(sample);
+        self.write(shown)
+    }
+
+    /// The belief's mass on every node at an update.
+    pub fn belief_mass(
+        &mut self,
+        snapshot: &crate::mission::BeliefSnapshot,
+    ) -> Result<(), McapError> {
+        let shown = self.view.belief_mass(snapshot);
         self.write(shown)
     }
 

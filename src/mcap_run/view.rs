@@ -284,6 +284,12 @@ impl RunView {
         vec![out(BELIEF, sample.t_s, RunMessage::Pose(pose))]
     }
 
+    /// The belief's mass on every node at an update (map frame).
+    pub fn belief_mass(&mut self, snapshot: &crate::mission::BeliefSnapshot) -> Vec<Out> {
+        let array = markers::belief_mass(&self.plan, snapshot, stamp(snapshot.t_s));
+        vec![out(BELIEF_MASS, snapshot.t_s, RunMessage::Markers(array))]
+    }
+
     /// A mission event, as JSON.
     pub fn event(&mut self, event: &MissionEvent) -> Vec<Out> {
         vec![json(EVENTS, event.t_s, event)]

@@ -180,14 +180,20 @@ impl<W: World> Mission<W> {
         let key = (top.node_id, (top.yaw_deg / 10.0).round() as i64);
         self.truth_at_sample = None;
         let correct = self.hypothesis_correct(&top);
-        if self.config.keep_belief_snapshots {
+        if self.config.keep_belief_snapshots || !self.belief_mass_sink.is_empty() {
             if let Some(belief) = self.belief.as_ref() {
-                self.belief_snapshots.push(BeliefSnapshot {
+                let snapshot = BeliefSnapshot {
                     t_s: round3(self.t_s),
                     signs_read: self.read.len(),
                     node_mass: belief.node_mass(0.001),
                     true_pose: self.truth_at_sample,
-                });
+                };
+                self.belief_mass_sink
+                    .iter_mut()
+                    .for_each(|sink| sink(&snapshot));
+                if self.config.keep_belief_snapshots {
+                    self.belief_snapshots.push(snapshot);
+                }
             }
         }
         if self.last_top != Some(key) {

@@ -85,6 +85,9 @@ pub type TickLogSink = Box<dyn FnMut(&TickLogEntry) + Send>;
 /// Receives every belief sample (the floor-plan hypothesis at the top) as it is taken.
 pub type BeliefSink = Box<dyn FnMut(&report::BeliefSample) + Send>;
 
+/// Receives the belief's mass on every node at each update (for pictures and live views).
+pub type BeliefMassSink = Box<dyn FnMut(&BeliefSnapshot) + Send>;
+
 pub struct Mission<W: World> {
     plan: Arc<FloorPlan>,
     world: W,
@@ -179,6 +182,7 @@ pub struct Mission<W: World> {
     /// Every sink given (`on_event`, `on_belief`, ...), each called in the order added.
     progress: Vec<ProgressSink>,
     belief_sink: Vec<BeliefSink>,
+    belief_mass_sink: Vec<BeliefMassSink>,
     record_sink: Vec<RecordSink>,
     tick_log_sink: Vec<TickLogSink>,
     /// Set from outside (a signal handler) to stop the run with a partial report.
@@ -334,6 +338,7 @@ impl<W: World> Mission<W> {
             recording: Vec::new(),
             progress: Vec::new(),
             belief_sink: Vec::new(),
+            belief_mass_sink: Vec::new(),
             record_sink: Vec::new(),
             tick_log_sink: Vec::new(),
             stop_flag: None,
@@ -352,6 +357,12 @@ impl<W: World> Mission<W> {
     /// hypothesis as a pose).
     pub fn on_belief(&mut self, f: impl FnMut(&report::BeliefSample) + Send + 'static) {
         self.belief_sink.push(Box::new(f));
+    }
+
+    /// Called with the belief's mass on every node (above 0.001) at each update, as
+    /// `keep_belief_snapshots` keeps it, without keeping it.
+    pub fn on_belief_mass(&mut self, f: impl FnMut(&BeliefSnapshot) + Send + 'static) {
+        self.belief_mass_sink.push(Box::new(f));
     }
 
     /// Streams the recording: every world call goes to `f` as it is made, and is not
