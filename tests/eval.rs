@@ -258,6 +258,77 @@ fn the_shipped_noisy_model_is_the_calibration_of_the_released_answers() {
 }
 
 #[test]
+fn a_calibrated_model_is_what_a_mission_reads_with() {
+    // The model calibrate writes is the one noisy perception reads: the shipped one,
+    // loaded from its file, gives the mission the default model gives.
+    let mission = |extra: &[&str]| {
+        let mut args = vec![
+            "mission",
+            "--map",
+            "maps/mall.geojson",
+            "--goal",
+            "Taxi Stand",
+            "--seed",
+            "6",
+            "--report",
+            "-",
+        ];
+        args.extend_from_slice(extra);
+        signnav(&args)
+    };
+    let shipped = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/perception/gemini-2.0-flash.json"
+    );
+    let default = mission(&[]);
+    let loaded = mission(&["--perception-model", shipped]);
+    assert!(
+        loaded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&loaded.stderr)
+    );
+    assert!(
+        loaded.stdout == default.stdout,
+        "the shipped model loaded reads otherwise"
+    );
+    // A different model reads differently: no reading fully right, every cue dropped.
+    let dir = tempfile::tempdir().unwrap();
+    let perfect = dir.path().join("blind.json");
+    let mut model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shipped).unwrap()).unwrap();
+    model["perfect_reading_rate"] = 0.0.into();
+    model["text"]["drop_rate"] = 1.0.into();
+    model["symbol"]["drop_rate"] = 1.0.into();
+    model["hallucination_rate"] = 0.0.into();
+    std::fs::write(&perfect, model.to_string()).unwrap();
+    let read = mission(&["--perception-model", perfect.to_str().unwrap()]);
+    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("a report");
+    let read_cues = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "sign_read")
+        .map(|e| e["detail"].as_str().unwrap().to_string())
+        .collect::<Vec<_>>();
+    assert!(!read_cues.is_empty(), "no board read: {report}");
+    assert!(
+        read_cues.iter().all(|d| d.contains(": 0 cues")),
+        "{read_cues:?}"
+    );
+    // A rate that is no share, or a model for another reader, is refused up front.
+    model["text"]["drop_rate"] = 1.5.into();
+    let broken = dir.path().join("broken.json");
+    std::fs::write(&broken, model.to_string()).unwrap();
+    let refused = mission(&["--perception-model", broken.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("text.drop_rate is 1.5"), "{err}");
+    let other = mission(&["--perception", "oracle", "--perception-model", shipped]);
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("not of oracle"));
+}
+
+#[test]
 fn detection_matches_pycocotools_within_1e_9() {
     let out = signnav(&[
         "eval",

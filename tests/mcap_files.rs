@@ -199,7 +199,10 @@ fn a_missions_mcap_decodes_channel_by_channel_in_an_independent_reader() {
     assert_eq!(plan["corridors"], 1);
     assert!(s["topo_map_namespaces"]["topo_junctions"] == 1);
     // The belief's mass drawn at each update, as often as its best pose.
-    assert_eq!(count(&s, "/signnav/belief_mass"), count(&s, "/signnav/belief"));
+    assert_eq!(
+        count(&s, "/signnav/belief_mass"),
+        count(&s, "/signnav/belief")
+    );
     // The report on the file is the report the mission wrote; events from start to end.
     assert_eq!(s["report"], report);
     let events = s["events"].as_array().unwrap();

@@ -91,7 +91,7 @@ pub enum EvalCommand {
         /// Crops to leave out, one `<key>.jpg` per line.
         #[arg(long)]
         exclude: Option<PathBuf>,
-        /// Write the model (the format `noisy` perception reads).
+        /// Write the model: `mission --perception noisy --perception-model FILE` reads with it.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Names the source in the model file.

@@ -51,6 +51,11 @@ pub struct MissionArgs {
     /// the pixels. Default vlm.
     #[arg(long, value_enum)]
     pub parser: Option<PerceptionKind>,
+    /// With noisy perception (or `--parser noisy`): the error model to read with, as
+    /// `signnav eval calibrate --out FILE` writes it; default: the one calibrated on
+    /// Gemini-2.0-Flash's released answers.
+    #[arg(long)]
+    pub perception_model: Option<PathBuf>,
     /// With --perception rendered: save every rendered frame (RGB, 16-bit depth in mm, a
     /// false-colour depth preview) and each crop sent to the parser in DIR (the folder
     /// flag is `--frames-dir` everywhere; `--frames` is the old name).
@@ -106,6 +111,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     RunFiles::new()
         .input("--map", args.place.map.as_deref())
         .input("--tree", args.tree.as_deref())
+        .input("--perception-model", args.perception_model.as_deref())
         .output("--report", args.outputs.report.as_deref())
         .output("--render", args.outputs.render.as_deref())
         .output("--render-belief", args.outputs.render_belief.as_deref())
@@ -174,7 +180,10 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             vlm_usage = Some(usage);
             model
         } else {
-            let mut model = perception_model(parser).map_err(|e| BadInput(e.to_string()))?;
+            let mut model = match &args.perception_model {
+                Some(path) => noisy_model_from(path, parser)?,
+                None => perception_model(parser).map_err(|e| BadInput(e.to_string()))?,
+            };
             model.know_places(&plan.place_names());
             model
         };
@@ -335,6 +344,27 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         &stream_errors,
         quiet,
     )
+}
+
+/// Noisy perception with the error model in `path` (`eval calibrate --out`).
+fn noisy_model_from(
+    path: &std::path::Path,
+    parser: PerceptionKind,
+) -> anyhow::Result<Box<dyn signnav::sim::perception::PerceptionModel>> {
+    if parser != PerceptionKind::Noisy {
+        return Err(BadInput(format!(
+            "--perception-model is the error model of noisy perception, not of {parser}"
+        ))
+        .into());
+    }
+    let text =
+        signnav::input_file::read_to_string(path, signnav::input_file::MAX_SETTINGS_FILE_BYTES)
+            .map_err(|e| BadInput(format!("--perception-model {}: {e}", path.display())))?;
+    let rates = signnav::sim::perception::NoiseRates::from_json(&text, &path.display().to_string())
+        .map_err(|e| BadInput(e.to_string()))?;
+    Ok(Box::new(signnav::sim::perception::NoisyPerception {
+        rates,
+    }))
 }
 
 /// The output paths of a run, checked before it starts: pictures (`--render`, `--plot`) must

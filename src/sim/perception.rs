@@ -99,6 +99,8 @@ pub enum ModelError {
     },
     #[error("unknown perception {name:?} (expected one of {})", PerceptionKind::ALL.map(PerceptionKind::name).join(", "))]
     UnknownKind { name: String },
+    #[error("perception model {name}: {message} (write one with `signnav eval calibrate --out`)")]
+    BadModel { name: String, message: String },
 }
 
 /// A sign reader. Implementations must be deterministic given the RNG.
@@ -244,6 +246,61 @@ impl NoiseRates {
             direction_confusion: BTreeMap::new(),
             source: None,
         }
+    }
+
+    /// A model as `signnav eval calibrate --out` writes it, every rate checked to be a
+    /// share (0 to 1; each confusion row summing to at most 1) and each gain a number from
+    /// 0 to 100.
+    pub fn from_json(text: &str, name: &str) -> Result<NoiseRates, ModelError> {
+        let bad = |message: String| ModelError::BadModel {
+            name: name.to_string(),
+            message,
+        };
+        let rates: NoiseRates = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+        let share = |what: &str, v: f64| {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(bad(format!("{what} is {v}, not a share from 0 to 1")))
+            }
+        };
+        share("perfect_reading_rate", rates.perfect_reading_rate)?;
+        share("hallucination_rate", rates.hallucination_rate)?;
+        for (kind, r) in [("text", &rates.text), ("symbol", &rates.symbol)] {
+            share(&format!("{kind}.drop_rate"), r.drop_rate)?;
+            share(
+                &format!("{kind}.wrong_direction_rate"),
+                r.wrong_direction_rate,
+            )?;
+            share(
+                &format!("{kind}.name_corruption_rate"),
+                r.name_corruption_rate,
+            )?;
+        }
+        for (what, v) in [
+            ("oblique_gain", rates.oblique_gain),
+            ("distance_gain", rates.distance_gain),
+        ] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(bad(format!("{what} is {v}, not a number from 0 to 100")));
+            }
+        }
+        for (from, row) in &rates.direction_confusion {
+            for (to, &p) in row {
+                share(
+                    &format!("direction_confusion.{}.{}", from.label(), to.label()),
+                    p,
+                )?;
+            }
+            let sum: f64 = row.values().sum();
+            if sum > 1.0 + 1e-6 {
+                return Err(bad(format!(
+                    "direction_confusion.{} sums to {sum:.3}, more than 1",
+                    from.label()
+                )));
+            }
+        }
+        Ok(rates)
     }
 
     /// The calibrated Gemini-2.0-Flash model.
