@@ -33,4 +33,9 @@ refused plots mission --map maps/hospital.geojson --goal "Tower B" --render "$T/
 refused plots bench --generated 2 --plot "$T/b.svg"
 refused vlm parse x.png
 refused ros ros mission --goal "Tower B"
+# The hidden robot subcommands are named in --help, with the feature that brings them.
+"$S" --help | grep -q 'needs the `ros` feature' || { echo "lean build: --help does not say ros needs its feature" >&2; exit 1; }
+# A run written as MCAP needs no heavy feature.
+"$S" -q mission --map maps/hospital.geojson --goal "Tower B" --mcap "$T/run.mcap"
+[ -s "$T/run.mcap" ]
 echo "lean build: ok"

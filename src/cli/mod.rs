@@ -37,11 +37,21 @@ mod vlm_replay;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// What `--help` says about the subcommands this build left out (they are hidden).
+const LEFT_OUT: &str = if cfg!(feature = "ros") {
+    ""
+} else {
+    "A robot over ROS 2 (`ros mission`, `ros watch`, `sim-robot`) needs the `ros` feature, \
+     which this build was built without: `cargo install --path . --features ros` (or \
+     `cargo build --release --features ros`)."
+};
+
 #[derive(Parser)]
 #[command(
     name = "signnav",
     version,
-    about = "A robot that finds its way by reading navigational signs"
+    about = "A robot that finds its way by reading navigational signs",
+    after_help = LEFT_OUT
 )]
 struct Cli {
     /// Only print errors.
