@@ -299,3 +299,48 @@ fn an_mcap_path_that_cannot_be_written_is_refused_before_the_run() {
     assert!(err.contains("--mcap"), "{err}");
     assert!(!err.contains("arrived"), "the run started: {err}");
 }
+
+#[test]
+fn a_rendered_missions_camera_frames_are_in_its_mcap() {
+    if reader().is_none() {
+        return;
+    }
+    let dir = scratch("rendered");
+    let (mcap, report) = (dir.join("run.mcap"), dir.join("report.json"));
+    let out = signnav(&[
+        "mission",
+        "--map",
+        "maps/hospital.geojson",
+        "--goal",
+        "Tower B",
+        "--perception",
+        "rendered",
+        "--parser",
+        "noisy",
+        "--max-time-s",
+        "30",
+        "--mcap",
+        mcap.to_str().unwrap(),
+        "--mcap-images-every",
+        "2",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    // 30 s is too short to arrive: the run is here for its frames.
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let s = read(&mcap, &[]);
+    // Every second frame the camera rendered while driving (the crops' own renders are not
+    // camera frames), decoded as 640x480 rgb8 images.
+    let rendered = &report["rendered"];
+    let frames = rendered["frames"].as_u64().unwrap() - rendered["crops"].as_u64().unwrap();
+    assert!(frames >= 20, "{report}");
+    assert_eq!(count(&s, "/camera/image_raw"), frames.div_ceil(2), "{s}");
+    assert_eq!(s["image_sizes"], serde_json::json!([[640, 480, "rgb8"]]));
+    let _ = std::fs::remove_dir_all(&dir);
+}

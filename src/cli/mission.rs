@@ -302,6 +302,12 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 run.drivers(tick.t_s, tick.odometry, Some(tick.truth))
             },
         ));
+        // A rendered camera's frames too (a world without one has none to give).
+        world.on_camera_frame(mcap_sink(
+            shared,
+            &stream_errors,
+            |run, rgb: &image::RgbImage| run.camera_frame(rgb),
+        ));
     }
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;

@@ -72,8 +72,9 @@ pub struct ReportArgs {
     #[arg(long, default_value_t = 1, requires = "mcap",
           value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub mcap_scan_every: u64,
-    /// With --mcap on `ros mission`: every Nth camera frame the robot sends (0: none);
-    /// a 640x480 frame is 0.9 MB before compression.
+    /// With --mcap: every Nth camera frame (0: none), of a robot's camera on `ros
+    /// mission` or the rendered camera (`--perception rendered`); a 640x480 frame is 0.9 MB
+    /// before compression.
     #[arg(long, default_value_t = 10, requires = "mcap",
           value_parser = clap::value_parser!(u64).range(0..=100_000))]
     pub mcap_images_every: u64,

@@ -261,6 +261,12 @@ impl McapRun {
         self.write(shown)
     }
 
+    /// A simulated camera's rendered frame.
+    pub fn camera_frame(&mut self, rgb: &image::RgbImage) -> Result<(), McapError> {
+        let shown = self.view.camera_frame(rgb);
+        self.write(shown)
+    }
+
     /// The belief's best hypothesis.
     pub fn belief(&mut self, sample: &BeliefSample) -> Result<(), McapError> {
         let shown = self.view.belief(sample);

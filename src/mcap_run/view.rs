@@ -75,6 +75,8 @@ pub struct RunView {
     drivers: bool,
     /// The tick of the last truth shown.
     truth_tick: Option<u64>,
+    /// The latest run time seen (a simulated camera's frames are logged at it).
+    last_t_s: f64,
     /// A robot's scans and frames taken in, and the sensor frames given a static tf.
     robot_scans: u64,
     robot_images: u64,
@@ -101,6 +103,7 @@ impl RunView {
             boards: markers::BoardsRead::default(),
             drivers: false,
             truth_tick: None,
+            last_t_s: 0.0,
             robot_scans: 0,
             robot_images: 0,
             static_frames: Vec::new(),
@@ -170,6 +173,7 @@ impl RunView {
     /// odometry with its tf, and the truth with the scan a laser would take there.
     pub fn drivers(&mut self, t_s: f64, odometry: Pose2, truth: Option<Pose2>) -> Vec<Out> {
         self.drivers = true;
+        self.last_t_s = t_s;
         self.odometry = Some(odometry);
         let mut shown = self.odometry_messages(t_s, odometry);
         if let Some(truth) = truth {
@@ -210,6 +214,25 @@ impl RunView {
         let mut image = image.clone();
         image.header.stamp = stamp(t_s);
         vec![out(IMAGE, t_s, RunMessage::Image(Box::new(image)))]
+    }
+
+    /// A simulated camera's rendered frame (rgb8, frame `camera`), every
+    /// `image_every_frames`-th, at the latest run time.
+    pub fn camera_frame(&mut self, rgb: &image::RgbImage) -> Vec<Out> {
+        let t_s = self.last_t_s;
+        let image = msg::Image {
+            header: Header {
+                stamp: stamp(t_s),
+                frame_id: "camera".into(),
+            },
+            height: rgb.height(),
+            width: rgb.width(),
+            encoding: "rgb8".into(),
+            is_bigendian: 0,
+            step: rgb.width() * 3,
+            data: rgb.as_raw().clone(),
+        };
+        self.robot_image(t_s, &image)
     }
 
     /// The first message in a sensor frame other than `base_link`: a static tf putting it

@@ -263,6 +263,18 @@ impl SimWorld {
         self
     }
 
+    /// Called with every frame the rendered camera renders; false (and `f` dropped) for a
+    /// world without one.
+    pub fn on_camera_frame(&mut self, f: impl FnMut(&image::RgbImage) + Send + 'static) -> bool {
+        match self.rendered.as_mut() {
+            Some(camera) => {
+                camera.on_frame(Box::new(f));
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Junctions the robot drove through without its sensors noticing them.
     pub fn junctions_passed(&self) -> u64 {
         self.junctions_passed

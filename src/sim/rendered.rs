@@ -55,7 +55,12 @@ pub struct RenderedCamera {
     trigger_ms: Vec<f64>,
     /// The board tracker: each track's id and last plane (odometry frame).
     tracks: Vec<(i64, SignPlane)>,
+    /// Told every rendered frame (`mission --mcap`).
+    frame_sink: Option<FrameSink>,
 }
+
+/// Receives every rendered RGB frame.
+pub type FrameSink = Box<dyn FnMut(&RgbImage) + Send>;
 
 /// The same board: centres within this (metres, on the floor plane)...
 const SAME_BOARD_M: f64 = 1.0;
@@ -98,7 +103,13 @@ impl RenderedCamera {
             stats: RenderedStats::default(),
             trigger_ms: Vec::new(),
             tracks: Vec::new(),
+            frame_sink: None,
         })
+    }
+
+    /// Called with every frame rendered (for a run's MCAP).
+    pub fn on_frame(&mut self, sink: FrameSink) {
+        self.frame_sink = Some(sink);
     }
 
     pub fn stats(&self) -> RenderedStats {
@@ -128,6 +139,9 @@ impl RenderedCamera {
         self.last_frame_s = Some(clock_s);
         let frame = self.renderer.render(plan, k, camera, &[]);
         self.stats.frames += 1;
+        if let Some(sink) = self.frame_sink.as_mut() {
+            sink(&frame.rgb);
+        }
         let boards = match self.detect(&frame) {
             Ok(Some(boards)) => boards,
             Ok(None) => {

@@ -17,8 +17,15 @@ pub use std::convert::Infallible as CropError;
 /// No rendered camera can be built without `onnx`.
 pub enum RenderedCamera {}
 
+/// Receives every rendered RGB frame (never called: there is no such camera).
+pub type FrameSink = Box<dyn FnMut(&RgbImage) + Send>;
+
 impl RenderedCamera {
     pub fn stats(&self) -> RenderedStats {
+        match *self {}
+    }
+
+    pub fn on_frame(&mut self, _: FrameSink) {
         match *self {}
     }
 
