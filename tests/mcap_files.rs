@@ -142,6 +142,34 @@ fn a_missions_mcap_decodes_channel_by_channel_in_an_independent_reader() {
     let (report, mcap) = mission(&dir, &[]);
     let s = read(&mcap, &[]);
     assert_eq!(s["profile"], "ros2");
+    // What the run is, as metadata, and the tree it ran, for Groot and for signnav.
+    let meta = &s["metadata"]["signnav"];
+    assert_eq!(meta["goal"], "Tower B");
+    assert_eq!(meta["map"], "hospital");
+    assert_eq!(meta["seed"], "3");
+    assert_eq!(meta["source"], "sim");
+    let xml = s["attachments"]["tree.xml"]["data"].as_str().unwrap();
+    let tree_file = dir.join("tree.xml");
+    std::fs::write(&tree_file, xml).unwrap();
+    let shown = signnav(&[
+        "tree",
+        "show",
+        "--tree",
+        tree_file.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(
+        shown.status.success(),
+        "{}",
+        String::from_utf8_lossy(&shown.stderr)
+    );
+    let default_tree = signnav(&["tree", "show", "--format", "json"]);
+    assert_eq!(shown.stdout, default_tree.stdout);
+    assert_eq!(
+        s["attachments"]["tree.json"]["media_type"],
+        "application/json"
+    );
     // Every channel declared with its ROS 2 type, and every message decoded.
     let expected = [
         ("/tf", "tf2_msgs/TFMessage"),

@@ -292,7 +292,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         tree: tree.clone(),
     };
     let stream_errors = StreamErrors::default();
-    let mcap = open_mcap(&args.outputs, &plan, config.dt_s)?;
+    let mcap = open_mcap(&args.outputs, &plan, &header, &tree)?;
     let mut world = world;
     if let Some(shared) = &mcap {
         world.on_driver_tick(mcap_sink(

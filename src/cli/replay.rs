@@ -128,7 +128,6 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     // Past its last call the recording has nothing to say: the replay stops there.
     let world = ReplayWorld::new(recording.calls.clone()).stop_at_end(Arc::clone(&stop));
-    let dt_s = config.dt_s;
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;
     if !quiet {
@@ -136,7 +135,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let stream_errors = StreamErrors::default();
     stream_outputs(&mut mission, None, args.tick_log.as_deref(), &stream_errors)?;
-    let mcap = open_mcap(&args.outputs, &plan, dt_s)?;
+    let mcap = open_mcap(&args.outputs, &plan, header, &tree)?;
     stream_mcap(&mut mission, mcap.as_ref(), &stream_errors);
     mission.stop_when(stop);
     let (outcome, world) = mission.run_returning_world(&tree);

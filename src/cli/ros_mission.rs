@@ -245,7 +245,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     };
     let dt_s = config.dt_s;
     let stream_errors = super::run_streams::StreamErrors::default();
-    let mcap = super::run_streams::open_mcap(&args.outputs, &plan, dt_s)?;
+    let mcap = super::run_streams::open_mcap(&args.outputs, &plan, &header, &tree)?;
     if let Some(shared) = &mcap {
         use signnav::ros::robot_world::RobotSensor;
         let (shared, errors) = (Arc::clone(shared), Arc::clone(&stream_errors));

@@ -22,11 +22,13 @@ pub(crate) fn note_stream_error(errors: &StreamErrors, message: String) {
     }
 }
 
-/// Opens `--mcap` (the floor plan's markers written first).
+/// Opens `--mcap` (the floor plan's markers written first), with what the run is (its
+/// header's fields as metadata, the tree it runs as attachments).
 pub(crate) fn open_mcap(
     outputs: &super::shared_args::ReportArgs,
     plan: &Arc<FloorPlan>,
-    dt_s: f64,
+    header: &RecordingHeader,
+    tree: &signnav::bt::Behavior<signnav::bt::Action>,
 ) -> anyhow::Result<Option<SharedMcap>> {
     let Some(path) = &outputs.mcap else {
         return Ok(None);
@@ -35,7 +37,32 @@ pub(crate) fn open_mcap(
         scan_every_ticks: outputs.mcap_scan_every,
         image_every_frames: outputs.mcap_images_every,
     };
-    let run = signnav::mcap_run::McapRun::create(path, Arc::clone(plan), dt_s, options)?;
+    let mut run = signnav::mcap_run::McapRun::create(path, Arc::clone(plan), header.dt_s, options)?;
+    let fields = [
+        ("source", header.source.clone()),
+        ("map", header.map.clone()),
+        ("goal", header.goal.clone()),
+        (
+            "start_node_id",
+            if header.start_known {
+                header.start_node_id.to_string()
+            } else {
+                "unknown".into()
+            },
+        ),
+        ("seed", header.seed.to_string()),
+        ("strategy", header.strategy.name().to_string()),
+        ("perception", header.perception.clone()),
+        ("max_time_s", header.max_time_s.to_string()),
+        ("signnav_version", env!("CARGO_PKG_VERSION").to_string()),
+    ];
+    run.describe(
+        fields
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
+        tree,
+    )?;
     Ok(Some(Arc::new(std::sync::Mutex::new(Some(run)))))
 }
 

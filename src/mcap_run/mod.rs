@@ -173,6 +173,38 @@ impl McapRun {
         Ok(run)
     }
 
+    /// Says what the run is: a `signnav` metadata record (`fields`: goal, map, strategy,
+    /// ...) and the tree it ran as attachments, BehaviorTree.CPP XML (`tree.xml`, for
+    /// Groot) and signnav's JSON (`tree.json`).
+    pub fn describe(
+        &mut self,
+        fields: BTreeMap<String, String>,
+        tree: &crate::bt::Behavior<crate::bt::Action>,
+    ) -> Result<(), McapError> {
+        self.writer.write_metadata(&::mcap::records::Metadata {
+            name: "signnav".into(),
+            metadata: fields,
+        })?;
+        let json = serde_json::to_string_pretty(tree).unwrap_or_default();
+        for (name, media_type, data) in [
+            (
+                "tree.xml",
+                "application/xml",
+                crate::tree_xml::to_btcpp_xml(tree),
+            ),
+            ("tree.json", "application/json", json),
+        ] {
+            self.writer.attach(&::mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.into(),
+                media_type: media_type.into(),
+                data: std::borrow::Cow::Borrowed(data.as_bytes()),
+            })?;
+        }
+        Ok(())
+    }
+
     /// Messages written per topic so far.
     pub fn counts(&self) -> &BTreeMap<&'static str, u64> {
         &self.counts

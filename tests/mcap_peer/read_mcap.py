@@ -102,6 +102,11 @@ def full(path, use_rclpy):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         summary_out["profile"] = reader.get_header().profile
+        summary_out["metadata"] = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        summary_out["attachments"] = {
+            a.name: {"media_type": a.media_type, "data": a.data.decode("utf-8")}
+            for a in reader.iter_attachments()
+        }
         summary_out["statistics_messages"] = summary.statistics.message_count
         summary_out["channels"] = {
             ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()
