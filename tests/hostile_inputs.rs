@@ -126,6 +126,12 @@ fn a_replay_that_diverges_exits_1() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Even quiet, it says the answers came from the recording, not from a run of the tree.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("answers still come from the recording"),
+        "{err}"
+    );
     let same = signnav(&["-q", "replay", rec.to_str().unwrap()]);
     assert_eq!(same.status.code(), Some(0));
 }

@@ -177,6 +177,15 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<Outcome> {
         }
     }
     let diverged = !world.divergences.is_empty();
+    if diverged && args.tree.is_some() {
+        // Said even with -q: the success line below would otherwise read as the new tree's.
+        eprintln!(
+            "replay: with --tree, the world's answers still come from the recording: from \
+             the first divergence on, the tree was answered for requests the recorded run \
+             made, so the outcome below is not what this tree would do (run `signnav mission \
+             --tree` for that)"
+        );
+    }
     let outcome = finish(
         &plan,
         outcome,
