@@ -193,7 +193,12 @@ fn a_missions_mcap_decodes_channel_by_channel_in_an_independent_reader() {
     // A robot's own camera and sensor frames: declared, empty in simulation.
     assert_eq!(s["channels"]["/camera/image_raw"], "sensor_msgs/Image");
     assert_eq!(s["channels"]["/tf_static"], "tf2_msgs/TFMessage");
-    assert_eq!(count(&s, "/camera/image_raw") + count(&s, "/tf_static"), 0);
+    assert_eq!(
+        s["channels"]["/camera/depth/image_raw"],
+        "sensor_msgs/Image"
+    );
+    let camera = count(&s, "/camera/image_raw") + count(&s, "/camera/depth/image_raw");
+    assert_eq!(camera + count(&s, "/tf_static"), 0);
     let decoded: u64 = expected.iter().map(|(t, _)| count(&s, t)).sum();
     assert_eq!(Some(decoded), s["statistics_messages"].as_u64());
     // The drivers' streams at 10 Hz for the whole run: one per tick.
@@ -370,5 +375,12 @@ fn a_rendered_missions_camera_frames_are_in_its_mcap() {
     assert!(frames >= 20, "{report}");
     assert_eq!(count(&s, "/camera/image_raw"), frames.div_ceil(2), "{s}");
     assert_eq!(s["image_sizes"], serde_json::json!([[640, 480, "rgb8"]]));
+    // With the depth the camera rendered, in metres (32FC1), frame for frame.
+    assert_eq!(
+        count(&s, "/camera/depth/image_raw"),
+        frames.div_ceil(2),
+        "{s}"
+    );
+    assert_eq!(s["depth_sizes"], serde_json::json!([[640, 480, "32FC1"]]));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -303,11 +303,18 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
             },
         ));
         // A rendered camera's frames too (a world without one has none to give).
-        world.on_camera_frame(mcap_sink(
-            shared,
-            &stream_errors,
-            |run, rgb: &image::RgbImage| run.camera_frame(rgb),
-        ));
+        let (frames, errors) = (Arc::clone(shared), Arc::clone(&stream_errors));
+        world.on_camera_frame(move |rgb, depth_m| {
+            let Ok(mut guard) = frames.lock() else { return };
+            let Some(run) = guard.as_mut() else { return };
+            if let Err(e) = run.camera_frame(rgb, depth_m) {
+                super::run_streams::note_stream_error(
+                    &errors,
+                    format!("writing the MCAP file: {e}"),
+                );
+                *guard = None;
+            }
+        });
     }
     let mut mission =
         Mission::new(Arc::clone(&plan), world, config).map_err(|e| BadInput(e.to_string()))?;

@@ -256,6 +256,7 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 RobotSensor::Odometry(pose) => run.robot_odometry(pose),
                 RobotSensor::Scan(scan) => run.robot_scan(scan),
                 RobotSensor::Image(image) => run.robot_image(image),
+                RobotSensor::Depth(depth) => run.robot_depth(depth),
             };
             if let Err(e) = written {
                 super::run_streams::note_stream_error(

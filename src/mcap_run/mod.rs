@@ -51,6 +51,7 @@ pub const CHANNELS: &[(&str, &str)] = &[
     (ODOM, "nav_msgs/Odometry"),
     (SCAN, "sensor_msgs/LaserScan"),
     (IMAGE, "sensor_msgs/Image"),
+    (DEPTH, "sensor_msgs/Image"),
     (TRUTH, "geometry_msgs/PoseStamped"),
     (BELIEF, "geometry_msgs/PoseStamped"),
     (BELIEF_MASS, "visualization_msgs/MarkerArray"),
@@ -65,6 +66,7 @@ pub const CHANNELS: &[(&str, &str)] = &[
 pub const TF: &str = "/tf";
 pub const TF_STATIC: &str = "/tf_static";
 pub const IMAGE: &str = "/camera/image_raw";
+pub const DEPTH: &str = "/camera/depth/image_raw";
 pub const ODOM: &str = "/odom";
 pub const SCAN: &str = "/scan";
 pub const TRUTH: &str = "/signnav/ground_truth";
@@ -293,9 +295,20 @@ impl McapRun {
         self.write(shown)
     }
 
-    /// A simulated camera's rendered frame.
-    pub fn camera_frame(&mut self, rgb: &image::RgbImage) -> Result<(), McapError> {
-        let shown = self.view.camera_frame(rgb);
+    /// A robot's own depth frame, re-stamped with the run's clock.
+    pub fn robot_depth(&mut self, depth: &msg::Image) -> Result<(), McapError> {
+        let t_s = self.created.elapsed().as_secs_f64();
+        let shown = self.view.robot_depth(t_s, depth);
+        self.write(shown)
+    }
+
+    /// A simulated camera's rendered frame and its depth (metres per pixel).
+    pub fn camera_frame(
+        &mut self,
+        rgb: &image::RgbImage,
+        depth_m: &[f32],
+    ) -> Result<(), McapError> {
+        let shown = self.view.camera_frame(rgb, depth_m);
         self.write(shown)
     }
 

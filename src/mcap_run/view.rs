@@ -80,6 +80,7 @@ pub struct RunView {
     /// A robot's scans and frames taken in, and the sensor frames given a static tf.
     robot_scans: u64,
     robot_images: u64,
+    robot_depths: u64,
     static_frames: Vec<String>,
 }
 
@@ -106,6 +107,7 @@ impl RunView {
             last_t_s: 0.0,
             robot_scans: 0,
             robot_images: 0,
+            robot_depths: 0,
             static_frames: Vec::new(),
         }
     }
@@ -216,15 +218,28 @@ impl RunView {
         vec![out(IMAGE, t_s, RunMessage::Image(Box::new(image)))]
     }
 
-    /// A simulated camera's rendered frame (rgb8, frame `camera`), every
-    /// `image_every_frames`-th, at the latest run time.
-    pub fn camera_frame(&mut self, rgb: &image::RgbImage) -> Vec<Out> {
+    /// A robot's depth frame, every `image_every_frames`-th, re-stamped.
+    pub fn robot_depth(&mut self, t_s: f64, depth: &msg::Image) -> Vec<Out> {
+        self.robot_depths += 1;
+        let every = self.options.image_every_frames;
+        if every == 0 || (self.robot_depths - 1) % every != 0 {
+            return Vec::new();
+        }
+        let mut depth = depth.clone();
+        depth.header.stamp = stamp(t_s);
+        vec![out(DEPTH, t_s, RunMessage::Image(Box::new(depth)))]
+    }
+
+    /// A simulated camera's rendered frame (rgb8, frame `camera`) and its depth (32FC1,
+    /// metres), every `image_every_frames`-th, at the latest run time.
+    pub fn camera_frame(&mut self, rgb: &image::RgbImage, depth_m: &[f32]) -> Vec<Out> {
         let t_s = self.last_t_s;
+        let header = Header {
+            stamp: stamp(t_s),
+            frame_id: "camera".into(),
+        };
         let image = msg::Image {
-            header: Header {
-                stamp: stamp(t_s),
-                frame_id: "camera".into(),
-            },
+            header: header.clone(),
             height: rgb.height(),
             width: rgb.width(),
             encoding: "rgb8".into(),
@@ -232,7 +247,21 @@ impl RunView {
             step: rgb.width() * 3,
             data: rgb.as_raw().clone(),
         };
-        self.robot_image(t_s, &image)
+        let mut shown = self.robot_image(t_s, &image);
+        let pixels = (rgb.width() as usize) * (rgb.height() as usize);
+        if depth_m.len() == pixels {
+            let depth = msg::Image {
+                header,
+                height: rgb.height(),
+                width: rgb.width(),
+                encoding: "32FC1".into(),
+                is_bigendian: 0,
+                step: rgb.width() * 4,
+                data: depth_m.iter().flat_map(|d| d.to_le_bytes()).collect(),
+            };
+            shown.extend(self.robot_depth(t_s, &depth));
+        }
+        shown
     }
 
     /// The first message in a sensor frame other than `base_link`: a static tf putting it

@@ -263,9 +263,12 @@ impl SimWorld {
         self
     }
 
-    /// Called with every frame the rendered camera renders; false (and `f` dropped) for a
-    /// world without one.
-    pub fn on_camera_frame(&mut self, f: impl FnMut(&image::RgbImage) + Send + 'static) -> bool {
+    /// Called with every frame the rendered camera renders (RGB, and depth in metres per
+    /// pixel); false (and `f` dropped) for a world without one.
+    pub fn on_camera_frame(
+        &mut self,
+        f: impl FnMut(&image::RgbImage, &[f32]) + Send + 'static,
+    ) -> bool {
         match self.rendered.as_mut() {
             Some(camera) => {
                 camera.on_frame(Box::new(f));

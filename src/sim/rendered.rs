@@ -59,8 +59,8 @@ pub struct RenderedCamera {
     frame_sink: Option<FrameSink>,
 }
 
-/// Receives every rendered RGB frame.
-pub type FrameSink = Box<dyn FnMut(&RgbImage) + Send>;
+/// Receives every rendered frame: its RGB and its depth (metres per pixel, row-major).
+pub type FrameSink = Box<dyn FnMut(&RgbImage, &[f32]) + Send>;
 
 /// The same board: centres within this (metres, on the floor plane)...
 const SAME_BOARD_M: f64 = 1.0;
@@ -140,7 +140,7 @@ impl RenderedCamera {
         let frame = self.renderer.render(plan, k, camera, &[]);
         self.stats.frames += 1;
         if let Some(sink) = self.frame_sink.as_mut() {
-            sink(&frame.rgb);
+            sink(&frame.rgb, &frame.depth_m);
         }
         let boards = match self.detect(&frame) {
             Ok(Some(boards)) => boards,

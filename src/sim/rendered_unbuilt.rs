@@ -17,8 +17,8 @@ pub use std::convert::Infallible as CropError;
 /// No rendered camera can be built without `onnx`.
 pub enum RenderedCamera {}
 
-/// Receives every rendered RGB frame (never called: there is no such camera).
-pub type FrameSink = Box<dyn FnMut(&RgbImage) + Send>;
+/// Receives every rendered frame, RGB and depth (never called: there is no such camera).
+pub type FrameSink = Box<dyn FnMut(&RgbImage, &[f32]) + Send>;
 
 impl RenderedCamera {
     pub fn stats(&self) -> RenderedStats {

@@ -128,6 +128,9 @@ def full(path, use_rclpy):
             elif topic == "/tf_static":
                 for t in decoded.transforms:
                     frames.add((t.header.frame_id, t.child_frame_id))
+            elif topic == "/camera/depth/image_raw":
+                assert len(decoded.data) == decoded.step * decoded.height, "depth size"
+                summary_out.setdefault("depth_sizes", set()).add((decoded.width, decoded.height, decoded.encoding))
             elif topic == "/camera/image_raw":
                 assert len(decoded.data) == decoded.step * decoded.height, "image size"
                 summary_out.setdefault("image_sizes", set()).add((decoded.width, decoded.height, decoded.encoding))
@@ -150,6 +153,7 @@ def full(path, use_rclpy):
     summary_out["tf_frames"] = sorted(f"{a}->{b}" for a, b in frames)
     summary_out["scan_ranges"] = sorted(scan_lengths)
     summary_out["image_sizes"] = sorted(list(x) for x in summary_out.get("image_sizes", set()))
+    summary_out["depth_sizes"] = sorted(list(x) for x in summary_out.get("depth_sizes", set()))
     summary_out["goal_frames"] = sorted(set(summary_out["goal_frames"]))
     print(json.dumps(summary_out))
 

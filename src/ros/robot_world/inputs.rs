@@ -44,6 +44,9 @@ impl RosWorld {
         }
         while let Ok(Some((depth, _))) = self.depths.take() {
             self.stats.depth_frames_received += 1;
+            if let Some(sink) = self.sensor_sink.as_mut() {
+                sink(super::RobotSensor::Depth(&depth));
+            }
             self.depth_frames.push_back(depth);
             if self.depth_frames.len() > DEPTH_FRAMES_KEPT {
                 self.depth_frames.pop_front();

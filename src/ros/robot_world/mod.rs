@@ -260,6 +260,7 @@ pub enum RobotSensor<'a> {
     Odometry(Pose2),
     Scan(&'a LaserScan),
     Image(&'a Image),
+    Depth(&'a Image),
 }
 
 /// Receives every [`RobotSensor`] message as it is taken in.
