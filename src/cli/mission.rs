@@ -2,7 +2,7 @@
 
 use super::run_files::RunFiles;
 use super::run_streams::{
-    close_mcap, mcap_sink, open_mcap, stream_mcap, stream_outputs, StreamErrors,
+    close_mcap, mcap_sink, open_mcap, stream_mcap, stream_outputs, write_mcap, StreamErrors,
 };
 use super::{load_map, write_output, BadInput, Outcome};
 use anyhow::Context;
@@ -305,15 +305,7 @@ pub fn run(args: MissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         // A rendered camera's frames too (a world without one has none to give).
         let (frames, errors) = (Arc::clone(shared), Arc::clone(&stream_errors));
         world.on_camera_frame(move |rgb, depth_m| {
-            let Ok(mut guard) = frames.lock() else { return };
-            let Some(run) = guard.as_mut() else { return };
-            if let Err(e) = run.camera_frame(rgb, depth_m) {
-                super::run_streams::note_stream_error(
-                    &errors,
-                    format!("writing the MCAP file: {e}"),
-                );
-                *guard = None;
-            }
+            write_mcap(&frames, &errors, |run| run.camera_frame(rgb, depth_m))
         });
     }
     let mut mission =

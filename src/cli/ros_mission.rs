@@ -250,21 +250,12 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
         use signnav::ros::robot_world::RobotSensor;
         let (shared, errors) = (Arc::clone(shared), Arc::clone(&stream_errors));
         world.on_sensors(move |sensor| {
-            let Ok(mut guard) = shared.lock() else { return };
-            let Some(run) = guard.as_mut() else { return };
-            let written = match sensor {
+            super::run_streams::write_mcap(&shared, &errors, |run| match sensor {
                 RobotSensor::Odometry(pose) => run.robot_odometry(pose),
                 RobotSensor::Scan(scan) => run.robot_scan(scan),
                 RobotSensor::Image(image) => run.robot_image(image),
                 RobotSensor::Depth(depth) => run.robot_depth(depth),
-            };
-            if let Err(e) = written {
-                super::run_streams::note_stream_error(
-                    &errors,
-                    format!("writing the MCAP file: {e}"),
-                );
-                *guard = None;
-            }
+            })
         });
     }
     let mut mission =

@@ -16,7 +16,7 @@ pub(crate) type StreamErrors = Arc<std::sync::Mutex<Option<String>>>;
 /// A run's MCAP file, fed by the mission's sinks; `None` once closed or after an error.
 pub(crate) type SharedMcap = Arc<std::sync::Mutex<Option<signnav::mcap_run::McapRun>>>;
 
-pub(crate) fn note_stream_error(errors: &StreamErrors, message: String) {
+fn note_stream_error(errors: &StreamErrors, message: String) {
     if let Ok(mut first) = errors.lock() {
         first.get_or_insert(message);
     }
@@ -66,8 +66,23 @@ pub(crate) fn open_mcap(
     Ok(Some(Arc::new(std::sync::Mutex::new(Some(run)))))
 }
 
-/// A sink that locks the file, writes, and on an error drops it (the run goes on; the
-/// error is reported when it ends).
+/// Writes to the shared file with `write`; on an error drops the file (the run goes on;
+/// the error is reported when it ends). Every feed of the file goes through here.
+pub(crate) fn write_mcap(
+    shared: &SharedMcap,
+    errors: &StreamErrors,
+    write: impl FnOnce(&mut signnav::mcap_run::McapRun) -> Result<(), signnav::mcap_run::McapError>,
+) {
+    let Ok(mut guard) = shared.lock() else { return };
+    if let Some(run) = guard.as_mut() {
+        if let Err(e) = write(run) {
+            note_stream_error(errors, format!("writing the MCAP file: {e}"));
+            *guard = None;
+        }
+    }
+}
+
+/// A sink of `T`s that feeds them to the shared file through [`write_mcap`].
 pub(crate) fn mcap_sink<T: ?Sized>(
     shared: &SharedMcap,
     errors: &StreamErrors,
@@ -76,15 +91,7 @@ pub(crate) fn mcap_sink<T: ?Sized>(
         + 'static,
 ) -> impl FnMut(&T) + Send + 'static {
     let (shared, errors) = (Arc::clone(shared), Arc::clone(errors));
-    move |item: &T| {
-        let Ok(mut guard) = shared.lock() else { return };
-        if let Some(run) = guard.as_mut() {
-            if let Err(e) = write(run, item) {
-                note_stream_error(&errors, format!("writing the MCAP file: {e}"));
-                *guard = None;
-            }
-        }
-    }
+    move |item: &T| write_mcap(&shared, &errors, |run| write(run, item))
 }
 
 /// Feeds `mcap` from `mission`'s world calls, belief samples, events and tree ticks.

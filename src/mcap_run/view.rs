@@ -51,6 +51,13 @@ fn out(topic: &'static str, t_s: f64, message: RunMessage) -> Out {
     }
 }
 
+/// Counts one more message of a stream; true for the 1st, (every+1)-th, ... (never for
+/// `every` 0).
+fn nth(seen: &mut u64, every: u64) -> bool {
+    *seen += 1;
+    every > 0 && (*seen - 1) % every == 0
+}
+
 fn json<T: Serialize>(topic: &'static str, t_s: f64, value: &T) -> Out {
     let data = serde_json::to_string(value).unwrap_or_default();
     out(topic, t_s, RunMessage::Text(StringMessage { data }))
@@ -194,9 +201,7 @@ impl RunView {
 
     /// A robot's scan, every `scan_every_ticks`-th, re-stamped with the run's clock.
     pub fn robot_scan(&mut self, t_s: f64, scan: &LaserScan) -> Vec<Out> {
-        self.robot_scans += 1;
-        let every = self.options.scan_every_ticks;
-        if every == 0 || (self.robot_scans - 1) % every != 0 {
+        if !nth(&mut self.robot_scans, self.options.scan_every_ticks) {
             return Vec::new();
         }
         let mut scan = scan.clone();
@@ -208,9 +213,7 @@ impl RunView {
 
     /// A robot's camera frame, every `image_every_frames`-th, re-stamped.
     pub fn robot_image(&mut self, t_s: f64, image: &msg::Image) -> Vec<Out> {
-        self.robot_images += 1;
-        let every = self.options.image_every_frames;
-        if every == 0 || (self.robot_images - 1) % every != 0 {
+        if !nth(&mut self.robot_images, self.options.image_every_frames) {
             return Vec::new();
         }
         let mut image = image.clone();
@@ -220,9 +223,7 @@ impl RunView {
 
     /// A robot's depth frame, every `image_every_frames`-th, re-stamped.
     pub fn robot_depth(&mut self, t_s: f64, depth: &msg::Image) -> Vec<Out> {
-        self.robot_depths += 1;
-        let every = self.options.image_every_frames;
-        if every == 0 || (self.robot_depths - 1) % every != 0 {
+        if !nth(&mut self.robot_depths, self.options.image_every_frames) {
             return Vec::new();
         }
         let mut depth = depth.clone();
