@@ -167,6 +167,20 @@ impl Directions {
         self.0.contains(&Direction::Locational)
     }
 
+    /// Which way up an arrow points on a board at a lift or stairs: +1 for `up`, -1 for
+    /// `down`, 0 for none. Elsewhere the same arrows mean straight on (overhead boards'
+    /// floor-pointing convention), so a reader keeps both meanings and the junction
+    /// decides: an up arrow where a way leads up is that way (docs/FORMATS.md section 1).
+    pub fn vertical_sense(&self) -> i64 {
+        if self.0.contains(&Direction::Up) {
+            1
+        } else if self.0.contains(&Direction::Down) {
+            -1
+        } else {
+            0
+        }
+    }
+
     /// World bearings (degrees) these arrows point to on a board whose face points along
     /// `facing_deg`: you read it looking along `facing + 180`, so each arrow points to
     /// `facing + 180 + offset` (docs/FORMATS.md section 1). Locational gives none.

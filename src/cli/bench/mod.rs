@@ -162,6 +162,12 @@ pub struct BenchArgs {
     /// taken down) and the boards' worth it gives.
     #[arg(long)]
     pub no_boards_worth: bool,
+
+    /// Leave out the `sign-bound` row (`mapless` with perfect reading and ideal sensors,
+    /// on the same episodes: how well the building is signed, so a `mapless` miss can be
+    /// laid at the signage's door or at the robot's).
+    #[arg(long)]
+    pub no_sign_bound: bool,
 }
 
 impl BenchArgs {
@@ -306,7 +312,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let mut summaries: Vec<BenchSummary> = Vec::new();
     let mut all = Vec::new();
     print_header()?;
-    let arms = arms(&strategies, !args.no_boards_worth);
+    let arms = arms(&strategies, !args.no_boards_worth, !args.no_sign_bound);
     let runs = files.len() * arms.len() * sensor_choices.len();
     let mut run_index = 0;
     'maps: for file in &files {
@@ -334,7 +340,10 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
+            .filter(|(a, x)| a.runs_with(**x, sensor_choices[0]))
         {
+            let sensors = arm.sensors(sensors);
+            let perception = arm.perception(args.perception.name());
             let strategy = arm.strategy;
             let plan = arm.plan(&signed, &bare);
             run_index += 1;
@@ -363,7 +372,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 &EpisodeSetup {
                     episodes: &episodes,
                     strategy,
-                    perception: args.perception.name(),
+                    perception,
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
@@ -389,13 +398,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             let costs: Vec<EpisodeCost> = runs.iter().map(|r| r.cost).collect();
             let reports: Vec<MissionReport> = runs.into_iter().map(|r| r.report).collect();
             let mut s = with_costs(
-                summarize(
-                    &plan.name,
-                    strategy,
-                    args.perception.name(),
-                    sensors,
-                    &reports,
-                ),
+                summarize(&plan.name, strategy, perception, sensors, &reports),
                 &costs,
             );
             s.strategy = arm.name().to_string();
@@ -407,7 +410,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                     &reports,
                     strategy,
                     sensors,
-                    args.perception.name(),
+                    perception,
                     args.fault,
                     &Rerun {
                         tree: args.tree.as_deref(),
@@ -710,7 +713,7 @@ fn run_generated(
         return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
     }
     let (tree, strategies, sensor_choices) = choices(args)?;
-    let arms = arms(&strategies, !args.no_boards_worth);
+    let arms = arms(&strategies, !args.no_boards_worth, !args.no_sign_bound);
     let faults = args.faults.faults()?;
     let started = Instant::now();
     let progress = (!quiet).then(|| {
@@ -738,7 +741,10 @@ fn run_generated(
         for (&arm, &sensors) in arms
             .iter()
             .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
+            .filter(|(a, x)| a.runs_with(**x, sensor_choices[0]))
         {
+            let sensors = arm.sensors(sensors);
+            let perception = arm.perception(args.perception.name());
             let strategy = arm.strategy;
             let plan = arm.plan(&signed, &bare);
             let episode_runs = run_episodes_until(
@@ -747,7 +753,7 @@ fn run_generated(
                 &EpisodeSetup {
                     episodes: &episodes,
                     strategy,
-                    perception: args.perception.name(),
+                    perception,
                     sensors,
                     max_time_s: args.max_time_s,
                     fault: args.fault,
@@ -790,6 +796,10 @@ fn run_generated(
     let mut summaries = Vec::new();
     for &arm in &arms {
         for &sensors in &sensor_choices {
+            if !arm.runs_with(sensors, sensor_choices[0]) {
+                continue;
+            }
+            let sensors = arm.sensors(sensors);
             for row in GENERATED_ROWS {
                 let members: Vec<&GeneratedRun> = runs
                     .iter()
@@ -803,7 +813,13 @@ fn run_generated(
                     members.iter().map(|r| r.report.clone()).collect();
                 let costs: Vec<EpisodeCost> = members.iter().map(|r| r.cost).collect();
                 let mut s = with_costs(
-                    summarize(row, arm.strategy, args.perception.name(), sensors, &reports),
+                    summarize(
+                        row,
+                        arm.strategy,
+                        arm.perception(args.perception.name()),
+                        sensors,
+                        &reports,
+                    ),
                     &costs,
                 );
                 s.strategy = arm.name().to_string();
@@ -819,6 +835,10 @@ fn run_generated(
     for &arm in &arms {
         let strategy = arm.strategy;
         for &sensors in &sensor_choices {
+            if !arm.runs_with(sensors, sensor_choices[0]) {
+                continue;
+            }
+            let sensors = arm.sensors(sensors);
             let mut by_class: std::collections::BTreeMap<
                 signnav::bench::FailureClass,
                 Vec<&GeneratedRun>,
@@ -859,7 +879,7 @@ fn run_generated(
                     r.report.seed,
                     strategy.name(),
                     sensors.name(),
-                    args.perception.name(),
+                    arm.perception(args.perception.name()),
                     rerun.mission_flags(r.report.shortest_path_m),
                 )?;
             }

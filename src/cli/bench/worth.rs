@@ -14,15 +14,48 @@ use std::sync::Arc;
 pub(super) struct Arm {
     pub(super) strategy: Strategy,
     pub(super) boards: bool,
+    /// The signage bound: `mapless` with perfect reading and ideal sensors, so what it
+    /// misses is the building's signage, not the robot's perception.
+    pub(super) bound: bool,
 }
 
 impl Arm {
     pub(super) fn name(self) -> &'static str {
-        if self.boards {
+        if self.bound {
+            SIGN_BOUND
+        } else if self.boards {
             self.strategy.name()
         } else {
             NO_BOARDS
         }
+    }
+
+    /// The sensor model the arm runs with: its own for the signage bound.
+    pub(super) fn sensors(self, asked: signnav::sim::Sensors) -> signnav::sim::Sensors {
+        if self.bound {
+            signnav::sim::Sensors::Ideal
+        } else {
+            asked
+        }
+    }
+
+    /// The perception the arm runs with: perfect reading for the signage bound.
+    pub(super) fn perception(self, asked: &'static str) -> &'static str {
+        if self.bound {
+            "oracle"
+        } else {
+            asked
+        }
+    }
+
+    /// Whether the arm runs under this sensor choice: the signage bound has its own
+    /// sensors, so it runs once, with the first.
+    pub(super) fn runs_with(
+        self,
+        sensors: signnav::sim::Sensors,
+        first: signnav::sim::Sensors,
+    ) -> bool {
+        !self.bound || sensors == first
     }
 
     /// The building this arm runs on: as signed, or with its boards taken down.
@@ -48,19 +81,32 @@ pub(super) fn bare_if_needed(arms: &[Arm], signed: &Arc<FloorPlan>) -> Option<Ar
 /// The row label of `signs` run with every board taken down.
 const NO_BOARDS: &str = "no-boards";
 
-/// The strategies compared, each on the building as signed, and `signs` once more with
-/// no boards right after it (unless `--no-boards-worth`).
-pub(super) fn arms(strategies: &[Strategy], worth: bool) -> Vec<Arm> {
+/// The row label of the signage bound (`mapless`, perfect reading, ideal sensors).
+pub(super) const SIGN_BOUND: &str = "sign-bound";
+
+/// The strategies compared, each on the building as signed; `signs` once more with no
+/// boards right after it (unless `--no-boards-worth`), and the signage bound right after
+/// `mapless` (unless `--no-sign-bound`).
+pub(super) fn arms(strategies: &[Strategy], worth: bool, bound: bool) -> Vec<Arm> {
     let mut arms = Vec::new();
     for &strategy in strategies {
         arms.push(Arm {
             strategy,
             boards: true,
+            bound: false,
         });
         if worth && strategy == Strategy::Signs {
             arms.push(Arm {
                 strategy,
                 boards: false,
+                bound: false,
+            });
+        }
+        if bound && strategy == Strategy::Mapless {
+            arms.push(Arm {
+                strategy,
+                boards: true,
+                bound: true,
             });
         }
     }

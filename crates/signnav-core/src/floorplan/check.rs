@@ -97,6 +97,11 @@ fn verdict_on_path(
     anchor: usize,
     dist: &[f64],
 ) -> CueVerdict {
+    // An up or down arrow at a lift or stairs whose way to the place goes that way.
+    let sense = cue.dir.vertical_sense();
+    if sense != 0 && plan.first_level_change(anchor, dist).signum() == sense {
+        return CueVerdict::Agrees;
+    }
     let path_bearing_deg = match plan.path_bearing_deg(anchor, dist) {
         None if dist[anchor] == 0.0 => return CueVerdict::NotChecked,
         None => return CueVerdict::Unreachable,

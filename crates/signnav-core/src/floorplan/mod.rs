@@ -441,6 +441,15 @@ impl FloorPlan {
         })
     }
 
+    /// The level change of the first edge of a cheapest path from `from` (0 when it stays
+    /// on the level, or at a target): a board at a lift or stairs signs such a place up
+    /// or down, not along the corridor it will reach on the other level.
+    pub fn first_level_change(&self, from: usize, distances: &[f64]) -> i64 {
+        self.first_edge_towards(from, distances).map_or(0, |e| {
+            self.nodes[self.edge_end(e)].level - self.nodes[from].level
+        })
+    }
+
     /// Bearing (degrees) of the first edge with a bearing along a cheapest path from
     /// `from` towards the targets of `distances`.
     pub fn path_bearing_deg(&self, from: usize, distances: &[f64]) -> Option<f64> {

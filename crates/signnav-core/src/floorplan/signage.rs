@@ -9,16 +9,14 @@
 //! fill the rest of the board, nearest first, up to `places_per_sign` lines. A board
 //! keeps at least [`MIN_LOCAL_LINES`] lines for local places when there are any.
 
+mod directory;
+mod lines;
 mod ranges;
 
 use super::*;
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::geometry::{bearing_deg, wrap_deg};
 use serde_json::{json, Value};
-
-/// Lines a board keeps for local places (rooms near it) however many major destinations
-/// it could list.
-pub const MIN_LOCAL_LINES: usize = 2;
 
 #[derive(Clone, Debug)]
 pub struct SignageOptions {
@@ -29,6 +27,9 @@ pub struct SignageOptions {
     pub max_distance_m: f64,
     /// Major destinations are listed on every board within this walking distance.
     pub major_distance_m: f64,
+    /// Departments (named places that are not numbered rooms) are listed on boards
+    /// within this walking distance ([`lines`]).
+    pub department_distance_m: f64,
     /// How far past the junction the board stands, at most.
     pub offset_m: f64,
     /// Share of the junctions that get boards (1: all), picked by a hash of the
@@ -38,6 +39,9 @@ pub struct SignageOptions {
     /// Rooms that lie down one way in a run of numbers are listed as one range line
     /// ("Rooms 101 to 108", [`ranges`]) before rooms are listed by name.
     pub room_ranges: bool,
+    /// Lines of a board at a lift or stairs landing: the other levels' places (up or
+    /// down) first, then this level's ([`directory`]).
+    pub directory_lines: usize,
 }
 
 impl Default for SignageOptions {
@@ -46,10 +50,12 @@ impl Default for SignageOptions {
             places_per_sign: 8,
             max_distance_m: 2000.0,
             major_distance_m: 2000.0,
+            department_distance_m: 150.0,
             offset_m: 1.5,
             junction_share: 1.0,
             salt: 0,
             room_ranges: true,
+            directory_lines: 16,
         }
     }
 }
@@ -113,10 +119,16 @@ pub fn generate_signs_with_progress(
     let route_nodes: Vec<usize> = plan.route_nodes().collect();
     for (done, &junction) in route_nodes.iter().enumerate() {
         progress(done, route_nodes.len());
-        if plan.walkable_degree(junction) < 3 {
+        let j = &plan.nodes[junction];
+        // A lift or stairs landing is a decision point too (up, down or along): its
+        // boards are the levels' directory (`directory`).
+        let vertical = plan
+            .outgoing_walkable(junction)
+            .into_iter()
+            .any(|e| plan.nodes[plan.edge_end(e)].level != j.level);
+        if plan.walkable_degree(junction) < 3 && !vertical {
             continue;
         }
-        let j = &plan.nodes[junction];
         if options.junction_share < 1.0 && unit_hash(j.id, options.salt) >= options.junction_share {
             continue;
         }
@@ -127,18 +139,37 @@ pub fn generate_signs_with_progress(
             .map(|(p, f)| (f[junction], p))
             .collect();
         by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let listed = with_ranges(
-            plan,
-            junction,
-            board_lines(plan, &facts, &by_distance, options),
-            &by_distance,
-            (&fields, &facts),
-            options,
-        );
+        // Each name once: the nearest place of it.
+        let mut seen_names = std::collections::BTreeSet::new();
+        by_distance.retain(|&(_, p)| seen_names.insert(facts.normalized[p].as_str()));
+        if !vertical {
+            // Another level's lifts and stairs are reached by this level's (a name's nearest
+            // place is the one a cue means: on another level it is left off): a board away
+            // from a landing names those only (the landings' directories name the rest).
+            by_distance.retain(|&(_, p)| {
+                !is_landing(&plan.places[p]) || plan.nodes[plan.places[p].node].level == j.level
+            });
+        }
+        let listed = if vertical {
+            directory::lines(plan, junction, &by_distance, (&fields, &facts), options)
+        } else {
+            lines::select(
+                plan,
+                junction,
+                &by_distance,
+                (&fields, &facts),
+                options,
+                options.places_per_sign,
+            )
+        };
         if listed.is_empty() {
             continue;
         }
-        let approaches = approaches(plan, junction);
+        let mut approaches = approaches(plan, junction);
+        if vertical {
+            // Walkers read a landing's board on their way to the lift, not out of it.
+            approaches.retain(|&from| plan.nodes[from].level == j.level);
+        }
         let shortest_edge = plan
             .outgoing_walkable(junction)
             .iter()
@@ -155,12 +186,9 @@ pub fn generate_signs_with_progress(
             .min(0.3 * shortest_edge)
             .min(0.45 * nearest_other)
             .max(0.01);
-        for from in approaches {
-            let f = &plan.nodes[from];
-            // The board faces the walker coming from `from`: its normal points at them.
-            let facing_deg = bearing_deg(j.x_m, j.y_m, f.x_m, f.y_m);
-            let heading_deg = wrap_deg(facing_deg + 180.0);
-            let cues: Vec<Cue> = listed
+        // The cues of a board read by a walker heading `heading_deg` at the junction.
+        let cues_for = |heading_deg: f64| -> Vec<Cue> {
+            listed
                 .iter()
                 .filter_map(|line| {
                     // A range points the way to its nearest room (all lie down one way).
@@ -171,8 +199,14 @@ pub fn generate_signs_with_progress(
                     let direction = if fields[p][junction] == 0.0 {
                         Direction::Locational
                     } else {
-                        let b = plan.path_bearing_deg(junction, &fields[p])?;
-                        Direction::from_offset_deg(b - heading_deg)
+                        match plan.first_level_change(junction, &fields[p]) {
+                            up if up > 0 => Direction::Up,
+                            down if down < 0 => Direction::Down,
+                            _ => {
+                                let b = plan.path_bearing_deg(junction, &fields[p])?;
+                                Direction::from_offset_deg(b - heading_deg)
+                            }
+                        }
                     };
                     let place = &plan.places[p];
                     let label = match place.category.as_deref() {
@@ -186,17 +220,46 @@ pub fn generate_signs_with_progress(
                         dir: Directions::one(direction),
                     })
                 })
-                .collect();
-            if cues.is_empty() {
-                continue;
+                .collect()
+        };
+        for from in approaches {
+            let f = &plan.nodes[from];
+            // The board faces the walker coming from `from`: its normal points at them.
+            let facing_deg = bearing_deg(j.x_m, j.y_m, f.x_m, f.y_m);
+            let cues = cues_for(wrap_deg(facing_deg + 180.0));
+            if !cues.is_empty() {
+                signs.push(GeneratedSign::facing_walker(j, f, offset, cues));
             }
-            signs.push(GeneratedSign::facing_walker(j, f, offset, cues));
+            if vertical {
+                // And one facing whoever steps off the lift or stairs: out along the
+                // corridor, far enough that a camera at the landing sees it (a board
+                // beside the landing hangs above a camera's view).
+                let cues = cues_for(facing_deg);
+                let along_m = (f.x_m - j.x_m).hypot(f.y_m - j.y_m);
+                if !cues.is_empty() {
+                    signs.push(GeneratedSign::facing_landing(
+                        j,
+                        f,
+                        LANDING_BOARD_M.min(0.45 * along_m),
+                        cues,
+                    ));
+                }
+            }
         }
     }
     let junction_boards: std::collections::BTreeSet<i64> =
         signs.iter().map(|s| s.junction_id).collect();
     signs.extend(area_name_boards(plan, options, &junction_boards));
     signs
+}
+
+/// Whether a place is a lift or stairs landing (its category says so).
+fn is_landing(place: &Place) -> bool {
+    place.category.as_deref().is_some_and(|c| {
+        ["lift", "stairs", "escalator"]
+            .iter()
+            .any(|l| c.eq_ignore_ascii_case(l))
+    })
 }
 
 /// The neighbours from which a walkable edge arrives at `node` (not on top of it), by id.
@@ -215,7 +278,24 @@ fn approaches(plan: &FloorPlan, node: usize) -> Vec<usize> {
     from
 }
 
+/// How far out along the corridor from a landing the board facing the lift or stairs
+/// stands: a board 2.2 m up is in a 1.2 m-high camera's view from about 1.4 m away.
+const LANDING_BOARD_M: f64 = 2.5;
+
 impl GeneratedSign {
+    /// A board `along_m` from the landing `at` towards `towards`, facing the landing.
+    fn facing_landing(at: &FloorNode, towards: &FloorNode, along_m: f64, cues: Vec<Cue>) -> Self {
+        let out = bearing_deg(at.x_m, at.y_m, towards.x_m, towards.y_m).to_radians();
+        GeneratedSign {
+            junction_id: at.id,
+            x_m: at.x_m + along_m * out.cos(),
+            y_m: at.y_m + along_m * out.sin(),
+            level: at.level,
+            facing_deg: wrap_deg(out.to_degrees() + 180.0),
+            cues,
+        }
+    }
+
     /// A board `offset_m` past `at` facing a walker arriving from `from`.
     fn facing_walker(at: &FloorNode, from: &FloorNode, offset_m: f64, cues: Vec<Cue>) -> Self {
         let facing_deg = bearing_deg(at.x_m, at.y_m, from.x_m, from.y_m);
@@ -271,108 +351,6 @@ fn area_name_boards(
 enum Line {
     Place(usize),
     Range(ranges::RangeLine),
-}
-
-/// A board's lines with room ranges ([`SignageOptions::room_ranges`]): the major
-/// destinations of `listed` first, then the ranges of the rooms in reach (nearest first,
-/// leaving no fewer lines than before for local places), then the local places of
-/// `listed` that no printed range holds, up to `places_per_sign` lines in all; in board
-/// order, nearest first.
-fn with_ranges(
-    plan: &FloorPlan,
-    junction: usize,
-    listed: Vec<usize>,
-    by_distance: &[(f64, usize)],
-    (fields, facts): (&[Vec<f64>], &PlaceFacts),
-    options: &SignageOptions,
-) -> Vec<Line> {
-    if !options.room_ranges {
-        return listed.into_iter().map(Line::Place).collect();
-    }
-    let distance = |p: usize| fields[p][junction];
-    let in_reach = |r: &ranges::RangeLine| {
-        r.nearest_m <= options.max_distance_m && by_distance.iter().any(|e| e.1 == r.nearest)
-    };
-    let majors: Vec<usize> = listed
-        .iter()
-        .copied()
-        .filter(|&p| plan.places[p].is_major_destination())
-        .collect();
-    let budget = options.places_per_sign.saturating_sub(majors.len());
-    let mut chosen: Vec<ranges::RangeLine> = ranges::range_lines(plan, junction, facts, fields)
-        .into_iter()
-        .filter(in_reach)
-        .collect();
-    chosen.truncate(budget);
-    let held: std::collections::BTreeSet<usize> = chosen
-        .iter()
-        .flat_map(|r| r.members.iter().copied())
-        .collect();
-    let mut lines: Vec<(f64, Line)> = majors
-        .iter()
-        .map(|&p| (distance(p), Line::Place(p)))
-        .collect();
-    lines.extend(chosen.into_iter().map(|r| (r.nearest_m, Line::Range(r))));
-    for p in listed {
-        if lines.len() >= options.places_per_sign {
-            break;
-        }
-        if !plan.places[p].is_major_destination() && !held.contains(&p) {
-            lines.push((distance(p), Line::Place(p)));
-        }
-    }
-    lines.sort_by(|a, b| a.0.total_cmp(&b.0));
-    lines.into_iter().map(|(_, l)| l).collect()
-}
-
-/// The places a board lists, in board order, from every place in reach sorted by walking
-/// distance: major destinations within `major_distance_m` first (leaving
-/// [`MIN_LOCAL_LINES`] for local places when there are any), then the nearest others.
-/// A name is listed once (the nearest place of it).
-fn board_lines(
-    plan: &FloorPlan,
-    facts: &PlaceFacts,
-    by_distance: &[(f64, usize)],
-    options: &SignageOptions,
-) -> Vec<usize> {
-    let mut seen_names = std::collections::BTreeSet::new();
-    let unique: Vec<(f64, usize)> = by_distance
-        .iter()
-        .copied()
-        .filter(|&(_, p)| seen_names.insert(facts.normalized[p].as_str()))
-        .collect();
-    let is_major = |&(d, p): &(f64, usize)| {
-        plan.places[p].is_major_destination() && d <= options.major_distance_m
-    };
-    let locals = unique.iter().filter(|e| !is_major(e)).count();
-    let major_room = options
-        .places_per_sign
-        .saturating_sub(MIN_LOCAL_LINES.min(locals));
-    let mut lines: Vec<usize> = unique
-        .iter()
-        .filter(|e| is_major(e))
-        .take(major_room)
-        .map(|&(_, p)| p)
-        .collect();
-    for &(_, p) in &unique {
-        if lines.len() >= options.places_per_sign {
-            break;
-        }
-        if !lines.contains(&p) {
-            lines.push(p);
-        }
-    }
-    // Board order: nearest first, as the listing was before (majors are the far lines).
-    lines.sort_by(|&a, &b| {
-        let d = |p: usize| {
-            unique
-                .iter()
-                .find(|e| e.1 == p)
-                .map_or(f64::INFINITY, |e| e.0)
-        };
-        d(a).total_cmp(&d(b)).then(a.cmp(&b))
-    });
-    lines
 }
 
 /// A number in [0, 1) from a junction id and a salt (splitmix64), to pick junctions

@@ -80,7 +80,15 @@ pub(super) struct Arrival {
     board_says_here: bool,
     /// ... and it holds at the junction the robot returns to after reading it.
     board_says_next: bool,
+    /// Where that board stands (odometry frame, as the sighting measured it).
+    board_here_m: Option<[f64; 2]>,
 }
+
+/// A board naming the goal as here arrives only at a junction this near it (straight
+/// line, odometry frame): "you are here" boards hang within 1 m of their place, and one
+/// read from down a corridor, with the robot then sent on elsewhere, arrived at the next
+/// junction whatever it was (false arrivals 4-12 m off on generated buildings).
+const BOARD_HERE_M: f64 = 2.5;
 
 impl Arrival {
     /// The robot stands at a new junction.
@@ -93,10 +101,31 @@ impl Arrival {
         self.board_says_here = std::mem::take(&mut self.board_says_next);
     }
 
+    /// Look round at this junction for boards to read (a landing's directory).
+    pub(super) fn look_for_boards(&mut self) {
+        self.look_wanted = true;
+    }
+
     /// A board read now names the goal as here (a locational cue).
-    pub(super) fn board_says_goal_is_here(&mut self) {
+    pub(super) fn board_says_goal_is_here(&mut self, board_m: [f64; 2]) {
         self.board_says_here = true;
         self.board_says_next = true;
+        self.board_here_m = Some(board_m);
+    }
+
+    /// A later board points the way to the goal: the "here" of an earlier one is not
+    /// where the robot is going.
+    pub(super) fn board_points_on(&mut self) {
+        self.board_says_here = false;
+        self.board_says_next = false;
+    }
+
+    /// Whether the robot at `odometry` stands near the board that named the goal as here.
+    fn near_board_here(&self, odometry: Option<crate::geometry::Pose2>) -> bool {
+        match (self.board_here_m, odometry) {
+            (Some([x, y]), Some(p)) => (p.x_m - x).hypot(p.y_m - y) <= BOARD_HERE_M,
+            _ => false,
+        }
     }
 }
 
@@ -131,7 +160,7 @@ impl<W: World> Mission<W> {
             })
             .cloned();
         let standing = self.standing_at_junction();
-        if standing && self.arrival.board_says_here {
+        if standing && self.arrival.board_says_here && self.arrival.near_board_here(self.odometry) {
             // Heard once: a vetoed board is not asked about again.
             self.arrival.board_says_here = false;
             if self.belief.is_some() {
@@ -282,7 +311,9 @@ impl<W: World> Mission<W> {
     pub(super) fn arrival_due(&self) -> bool {
         !self.arrival.arrived_here
             && self.standing_at_junction()
-            && ((self.arrival.board_says_here && self.belief.is_none())
+            && ((self.arrival.board_says_here
+                && self.belief.is_none()
+                && self.arrival.near_board_here(self.odometry))
                 || (self.arrival.turns_done >= LOOK_TURNS && self.sure_at_goal().is_some()))
     }
 

@@ -278,14 +278,34 @@ impl<W: World> Mission<W> {
         // A board that names the goal as here arrives (an area's name at its entrance).
         // Only a short board counts: on a long one an arrow misread as none ("WARDS right"
         // read "WARDS" alone) would end the mission at the wrong place.
-        if reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
-            && reading.cues.iter().any(|c| {
-                c.dir.is_locational()
-                    && self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place)
-            })
+        // A long board counts where it is a landing's directory (up and down arrows)
+        // whose heading is the goal ("you are here": the landing itself) and every other
+        // line has its arrow. A junction board's locational line does not: read from
+        // the next corridor it arrived at the wrong junction.
+        let names_goal_here = |c: &Cue| {
+            c.dir.is_locational()
+                && self.plan.find_place(&c.place).map(|(p, _)| p) == Some(self.goal_place)
+        };
+        let heading_here = reading.cues.first().is_some_and(names_goal_here)
+            && reading.cues[1..].iter().all(|c| !c.dir.is_locational())
+            && reading.cues.iter().any(|c| c.dir.vertical_sense() != 0);
+        if (reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
+            && reading.cues.iter().any(names_goal_here))
+            || heading_here
         {
-            self.arrival.board_says_goal_is_here();
+            let [x, y, _] = sighting.plane.centroid_m;
+            self.arrival.board_says_goal_is_here([x, y]);
+        } else if reading.cues.iter().any(|c| {
+            c.dir.iter().any(|d| d.navigation_offset_deg().is_some())
+                && self.plan.cue_names_place(&c.place, self.goal_place)
+        }) {
+            self.arrival.board_points_on();
         }
+        let names_goal = reading
+            .cues
+            .iter()
+            .any(|c| self.plan.cue_names_place(&c.place, self.goal_place));
+        self.level_search.on_board(level, &reading.cues, names_goal);
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {

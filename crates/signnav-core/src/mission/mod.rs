@@ -11,6 +11,7 @@ mod arrival;
 mod attention;
 mod config;
 mod goal;
+mod level_search;
 mod motion;
 pub(crate) mod navigator;
 pub mod report;
@@ -149,6 +150,8 @@ pub struct Mission<W: World> {
     /// the graph (every one: a second board read before the junction used to replace the
     /// first, whose evidence was then lost to the belief).
     pending_signs: Vec<PendingSign>,
+    /// With no floor plan: what each level's boards said of the goal (`level_search`).
+    level_search: level_search::LevelSearch,
     localized_after_signs: Option<usize>,
     /// The update that last put the belief over the localization threshold (junctions,
     /// boards, plates); reported with the first localization.
@@ -314,6 +317,7 @@ impl<W: World> Mission<W> {
             belief: None,
             last_node_odometry: None,
             pending_signs: Vec::new(),
+            level_search: level_search::LevelSearch::default(),
             localized_after_signs: None,
             localizing_cue: None,
             localized_by: None,
@@ -510,6 +514,15 @@ impl<W: World> Mission<W> {
             return;
         }
         self.topomap.add_keyframe(round3(self.t_s), odometry);
+        // Off a lift or stairs with no floor plan: the landing's directory says whether
+        // the goal is on this level, and it may be behind the robot.
+        if self.config.strategy == Strategy::Mapless
+            && self
+                .last_node_odometry
+                .is_some_and(|last| last.level != odometry.level)
+        {
+            self.arrival.look_for_boards();
+        }
         if self.config.strategy == Strategy::Signs || self.config.strategy == Strategy::Oracle {
             self.update_belief(moved, odometry);
         }

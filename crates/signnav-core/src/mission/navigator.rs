@@ -140,6 +140,29 @@ impl<W: World> Mission<W> {
                     .map(|(_, g)| g)
             });
         if let Some(g) = guidance {
+            // An up or down arrow where a way leads up or down is that way (a landing's
+            // directory); elsewhere it is straight on, as on overhead boards.
+            let sense = g.cue.dir.vertical_sense();
+            let vertical = candidates
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    sense != 0
+                        && self.openings[i].level_change.signum() == sense
+                        && taken(i) < self.config.max_edge_visits
+                })
+                .min_by_key(|&i| (self.openings[i].level_change.abs(), i));
+            if let Some(i) = vertical {
+                return Ok((
+                    i,
+                    format!(
+                        "cue {:?} {} on sign {}",
+                        g.cue.place,
+                        dir_text(&g.cue),
+                        g.track_id
+                    ),
+                ));
+            }
             let closest = |i: usize| {
                 g.bearings_deg
                     .iter()
@@ -164,10 +187,12 @@ impl<W: World> Mission<W> {
                 ));
             }
         }
+        // Keeping on the way a cue pointed stays on the level: a lift or stairs is taken
+        // on an up or down arrow, not because it lies straight ahead.
         let forward: Vec<usize> = candidates
             .iter()
             .copied()
-            .filter(|&i| Some(i) != reverse)
+            .filter(|&i| Some(i) != reverse && self.openings[i].level_change == 0)
             .collect();
         if self.following_cue {
             if let Some(h) = heading {
@@ -188,12 +213,16 @@ impl<W: World> Mission<W> {
         // junction that still has one (the robot's own memory of where it has walked).
         let leaves_goal_level =
             |i: usize| here_level == Some(goal_level) && self.openings[i].level_change != 0;
+        // With no floor plan the goal's level is unknown: a level is explored before the
+        // robot leaves it (the landings' directories send it up or down).
+        let mapless = self.config.strategy == Strategy::Mapless;
         let fresh = candidates
             .iter()
             .copied()
             .filter(|&i| self.way_is_open(i) && !leaves_goal_level(i))
             .min_by_key(|&i| {
                 (
+                    mapless && self.openings[i].level_change != 0,
                     Some(i) == reverse,
                     (heading.map_or(0.0, |h| diff(i, h)) * 10.0) as i64,
                     i,
@@ -397,7 +426,17 @@ impl<W: World> Mission<W> {
             return Some((c.clone(), None));
         }
         if self.config.strategy == Strategy::Mapless {
-            return None;
+            // No board of this level has named the goal: the lifts' or stairs' directory
+            // says which level it is on (`level_search`).
+            let level = self.odometry.map_or(0, |p| p.level);
+            if !self.level_search.wants_landing(level) {
+                return None;
+            }
+            return cues
+                .iter()
+                .filter(directional)
+                .find(|c| super::level_search::names_landing(&c.place))
+                .map(|c| (c.clone(), Some(c.place.clone())));
         }
         // Without a floor-plan position, any listed place nearer the goal than the
         // farthest point of the map is worth heading for.

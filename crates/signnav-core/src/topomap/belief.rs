@@ -266,20 +266,22 @@ impl Belief {
     /// A sign read at the current junction: cues with bearings in the odometry frame.
     pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) -> SignVerdict {
         // Each cue's doors: the place it names, or every room of a range it names.
-        let mut known: Vec<(Vec<usize>, bool, &Vec<f64>)> = Vec::new();
+        // (doors, locational, bearings, up or down)
+        let mut known: Vec<(Vec<usize>, bool, &Vec<f64>, i64)> = Vec::new();
         for (cue, bearings) in cues {
             if let Some(doors) = self.plan.cue_target_nodes(&cue.place) {
                 known.push((
                     doors,
                     cue.dir.iter().any(|d| d == Direction::Locational),
                     bearings,
+                    cue.dir.vertical_sense(),
                 ));
             }
         }
         if known.is_empty() {
             return SignVerdict::NothingKnown;
         }
-        for (doors, _, _) in &known {
+        for (doors, _, _, _) in &known {
             self.ensure_target(doors);
         }
         let confident = self.top().probability >= SUSPECT_CONFIDENCE;
@@ -290,9 +292,14 @@ impl Belief {
         let (mut agreeing_mass, mut mass) = (0.0, 0.0);
         for r in 0..self.route.len() {
             let node = self.route[r];
-            let node_bearings: Vec<(f64, Option<f64>)> = known
+            let node_bearings: Vec<(f64, Option<f64>, bool)> = known
                 .iter()
-                .map(|(doors, _, _)| self.bearing_from(doors, node))
+                .map(|(doors, _, _, sense)| {
+                    let (distance, bearing) = self.bearing_from(doors, node);
+                    // An up or down arrow at a lift or stairs that leads that way.
+                    let vertical = *sense != 0 && self.level_change_from(doors, node) == *sense;
+                    (distance, bearing, vertical)
+                })
                 .collect();
             for b in 0..YAW_BINS {
                 let i = r * YAW_BINS + b;
@@ -302,10 +309,12 @@ impl Belief {
                 let yaw = Self::yaw_deg(b);
                 let mut l = 1.0;
                 let mut agreeing = 0usize;
-                for (k, &(_, locational, bearings)) in known.iter().enumerate() {
-                    let (distance, path_bearing) = node_bearings[k];
+                for (k, &(_, locational, bearings, _)) in known.iter().enumerate() {
+                    let (distance, path_bearing, vertical) = node_bearings[k];
                     let agrees = if locational {
                         distance <= 15.0
+                    } else if vertical {
+                        true
                     } else {
                         match path_bearing {
                             Some(pb) => bearings
@@ -408,6 +417,14 @@ impl Belief {
         let bearing = *pb.first_bearing[node]
             .get_or_insert_with(|| plan.path_bearing_deg(node, &pb.distance));
         (pb.distance[node], bearing)
+    }
+
+    /// The sign of the level change the path from `node` to `doors` starts with (0 on
+    /// the level); `ensure_target` first.
+    fn level_change_from(&self, doors: &[usize], node: usize) -> i64 {
+        self.bearings.get(doors).map_or(0, |pb| {
+            self.plan.first_level_change(node, &pb.distance).signum()
+        })
     }
 
     fn finish_update(&mut self) {
