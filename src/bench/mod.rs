@@ -171,6 +171,8 @@ pub struct EpisodeCost {
 pub struct EpisodeRun {
     pub report: MissionReport,
     pub cost: EpisodeCost,
+    /// Classified before the report's events and trajectory are dropped.
+    pub failure: Option<FailureClass>,
 }
 
 /// [`run_episodes_reporting`], with each episode's wall-clock cost.
@@ -284,11 +286,16 @@ pub fn run_episodes_until(
                 belief_update_s: outcome.belief_cost.total_s,
             };
             let mut report = outcome.report;
+            let failure = classify_failure(&report);
             // Keep benchmark output small.
             report.trajectory.clear();
             report.events.clear();
             episode_done();
-            Ok(EpisodeRun { report, cost })
+            Ok(EpisodeRun {
+                report,
+                cost,
+                failure,
+            })
         })
         .collect()
 }
@@ -456,6 +463,12 @@ pub enum FailureClass {
     Livelock,
     /// Out of time otherwise (a long search).
     TimeCap,
+    /// `mapless` out of time or ways without having read a cue naming the goal: no
+    /// board it read showed the way (the signage's share of a miss, or the search's).
+    GoalNeverSigned,
+    /// `mapless` out of time or ways after reading a cue naming the goal: the chain of
+    /// boards broke (an unsigned junction, an arrow taken down the wrong way).
+    ChainBroken,
     /// Gave up: the robot ran out of ways to try.
     DeadEnd,
     /// Declared arrival where the goal is not.
@@ -469,6 +482,8 @@ impl FailureClass {
         match self {
             FailureClass::Livelock => "livelock",
             FailureClass::TimeCap => "time cap",
+            FailureClass::GoalNeverSigned => "goal never signed",
+            FailureClass::ChainBroken => "chain broken",
             FailureClass::DeadEnd => "dead end",
             FailureClass::WrongArrival => "wrong arrival",
             FailureClass::Other => "other",
@@ -486,6 +501,11 @@ pub fn classify_failure(report: &MissionReport) -> Option<FailureClass> {
         return None;
     }
     let declared_arrival = report.events.iter().any(|e| e.kind == EventKind::Arrived);
+    let search = |class: FailureClass| match report.strategy.as_str() {
+        "mapless" if report.read_a_cue_naming_the_goal() => FailureClass::ChainBroken,
+        "mapless" => FailureClass::GoalNeverSigned,
+        _ => class,
+    };
     Some(match report.stop_reason {
         StopReason::WrongArrival => FailureClass::WrongArrival,
         _ if declared_arrival => FailureClass::WrongArrival,
@@ -495,10 +515,10 @@ pub fn classify_failure(report: &MissionReport) -> Option<FailureClass> {
             {
                 FailureClass::Livelock
             } else {
-                FailureClass::TimeCap
+                search(FailureClass::TimeCap)
             }
         }
-        StopReason::GaveUp => FailureClass::DeadEnd,
+        StopReason::GaveUp => search(FailureClass::DeadEnd),
         _ => FailureClass::Other,
     })
 }

@@ -774,7 +774,7 @@ fn run_generated(
                     density: density_class(options.sign_density),
                     strategy: arm.name().to_string(),
                     sensors: sensors.name().to_string(),
-                    failure: signnav::bench::classify_failure(&run.report),
+                    failure: run.failure,
                     report: run.report,
                     cost: run.cost,
                 });

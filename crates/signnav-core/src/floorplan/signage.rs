@@ -129,7 +129,12 @@ pub fn generate_signs_with_progress(
         if plan.walkable_degree(junction) < 3 && !vertical {
             continue;
         }
-        if options.junction_share < 1.0 && unit_hash(j.id, options.salt) >= options.junction_share {
+        // Landings are always signed (a building signs its lifts and stairs lobbies);
+        // the density option thins the other decision points.
+        if !vertical
+            && options.junction_share < 1.0
+            && unit_hash(j.id, options.salt) >= options.junction_share
+        {
             continue;
         }
         let mut by_distance: Vec<(f64, usize)> = fields

@@ -76,13 +76,22 @@ pub(super) struct Arrival {
     /// The junction where a goal plate was read with the goal's door a node on (one
     /// event per junction).
     door_on_at: Option<usize>,
-    /// A board read here named the goal as here (locational).
-    board_says_here: bool,
-    /// ... and it holds at the junction the robot returns to after reading it.
-    board_says_next: bool,
-    /// Where that board stands (odometry frame, as the sighting measured it).
-    board_here_m: Option<[f64; 2]>,
+    /// A board read lately named the goal as here (locational).
+    board_here: Option<BoardHere>,
 }
+
+/// A board that named the goal as here: where it stands (odometry frame, as the sighting
+/// measured it; remembered, since a board above an area's entrance is out of a camera's
+/// view from under it) and for how many more junctions the robot walks towards it.
+#[derive(Clone, Copy, Debug)]
+struct BoardHere {
+    at_m: [f64; 2],
+    junctions_left: u32,
+}
+
+/// Junctions a "you are here" board is walked towards before it is given up: one read
+/// from a landing or a corridor's far end may lie a few junctions' walk away.
+const BOARD_HERE_JUNCTIONS: u32 = 6;
 
 /// A board naming the goal as here arrives only at a junction this near it (straight
 /// line, odometry frame): "you are here" boards hang within 1 m of their place, and one
@@ -98,7 +107,9 @@ impl Arrival {
         self.look_wanted = std::mem::take(&mut self.seen_on_the_way);
         self.turns_done = 0;
         self.base_heading_rad = heading_rad;
-        self.board_says_here = std::mem::take(&mut self.board_says_next);
+        if let Some(b) = self.board_here.as_mut() {
+            b.junctions_left = b.junctions_left.saturating_sub(1);
+        }
     }
 
     /// Look round at this junction for boards to read (a landing's directory).
@@ -108,22 +119,29 @@ impl Arrival {
 
     /// A board read now names the goal as here (a locational cue).
     pub(super) fn board_says_goal_is_here(&mut self, board_m: [f64; 2]) {
-        self.board_says_here = true;
-        self.board_says_next = true;
-        self.board_here_m = Some(board_m);
+        self.board_here = Some(BoardHere {
+            at_m: board_m,
+            // The junction the robot returns to after reading it counts as the first.
+            junctions_left: BOARD_HERE_JUNCTIONS + 1,
+        });
     }
 
-    /// A later board points the way to the goal: the "here" of an earlier one is not
-    /// where the robot is going.
-    pub(super) fn board_points_on(&mut self) {
-        self.board_says_here = false;
-        self.board_says_next = false;
+    /// The bearing (odometry frame) from the robot at `odometry` to a board that named
+    /// the goal as here, while the robot is not yet near it: the way to walk on.
+    pub(super) fn board_here_bearing_deg(
+        &self,
+        odometry: Option<crate::geometry::Pose2>,
+    ) -> Option<f64> {
+        let (board, p) = (self.board_here.filter(|b| b.junctions_left > 0)?, odometry?);
+        let [x, y] = board.at_m;
+        ((p.x_m - x).hypot(p.y_m - y) > BOARD_HERE_M)
+            .then(|| (y - p.y_m).atan2(x - p.x_m).to_degrees())
     }
 
     /// Whether the robot at `odometry` stands near the board that named the goal as here.
     fn near_board_here(&self, odometry: Option<crate::geometry::Pose2>) -> bool {
-        match (self.board_here_m, odometry) {
-            (Some([x, y]), Some(p)) => (p.x_m - x).hypot(p.y_m - y) <= BOARD_HERE_M,
+        match (self.board_here, odometry) {
+            (Some(b), Some(p)) => (p.x_m - b.at_m[0]).hypot(p.y_m - b.at_m[1]) <= BOARD_HERE_M,
             _ => false,
         }
     }
@@ -160,9 +178,9 @@ impl<W: World> Mission<W> {
             })
             .cloned();
         let standing = self.standing_at_junction();
-        if standing && self.arrival.board_says_here && self.arrival.near_board_here(self.odometry) {
+        if standing && self.arrival.near_board_here(self.odometry) {
             // Heard once: a vetoed board is not asked about again.
-            self.arrival.board_says_here = false;
+            self.arrival.board_here = None;
             if self.belief.is_some() {
                 // A robot with a floor plan weighs the board in its belief (a board can
                 // lie: a stale or swapped "you are here") and looks round; the sure
@@ -311,9 +329,7 @@ impl<W: World> Mission<W> {
     pub(super) fn arrival_due(&self) -> bool {
         !self.arrival.arrived_here
             && self.standing_at_junction()
-            && ((self.arrival.board_says_here
-                && self.belief.is_none()
-                && self.arrival.near_board_here(self.odometry))
+            && ((self.belief.is_none() && self.arrival.near_board_here(self.odometry))
                 || (self.arrival.turns_done >= LOOK_TURNS && self.sure_at_goal().is_some()))
     }
 

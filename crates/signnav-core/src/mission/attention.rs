@@ -295,11 +295,6 @@ impl<W: World> Mission<W> {
         {
             let [x, y, _] = sighting.plane.centroid_m;
             self.arrival.board_says_goal_is_here([x, y]);
-        } else if reading.cues.iter().any(|c| {
-            c.dir.iter().any(|d| d.navigation_offset_deg().is_some())
-                && self.plan.cue_names_place(&c.place, self.goal_place)
-        }) {
-            self.arrival.board_points_on();
         }
         let names_goal = reading
             .cues
@@ -310,18 +305,21 @@ impl<W: World> Mission<W> {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {
                 let what = match &via {
-                    None => "the goal".to_string(),
-                    Some(name) => format!("{name:?}, the listed place nearest the goal"),
+                    None => super::report::FOLLOWING_TO_THE_GOAL.to_string(),
+                    Some(name) => {
+                        format!("following it to {name:?}, the listed place nearest the goal")
+                    }
                 };
-                self.event(EventKind::GoalCue,
-                            format!(
-                                "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): following it to {what}",
-                                sighting.track_id,
-                                cue.place,
-                                dir_text(&cue),
-                                bearings[0]
-                            ),
-                        );
+                self.event(
+                    EventKind::GoalCue,
+                    format!(
+                        "sign {} says {:?} is {} (bearing {:.0} deg, odometry frame): {what}",
+                        sighting.track_id,
+                        cue.place,
+                        dir_text(&cue),
+                        bearings[0]
+                    ),
+                );
                 self.guidance = Some(Guidance {
                     anchor_junction: None,
                     names_goal: via.is_none(),

@@ -129,6 +129,22 @@ impl<W: World> Mission<W> {
                 return Ok((i, format!("changing level towards level {goal_level}")));
             }
         }
+        // A board named the goal as here, and the robot came back to another junction:
+        // walk on towards the board.
+        if let Some(bearing) = self.arrival.board_here_bearing_deg(self.odometry) {
+            let toward = candidates
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    self.openings[i].level_change == 0
+                        && taken(i) < self.config.max_edge_visits
+                        && diff(i, bearing) <= CUE_CORRIDOR_DEG
+                })
+                .min_by(|&a, &b| diff(a, bearing).total_cmp(&diff(b, bearing)));
+            if let Some(i) = toward {
+                return Ok((i, "towards the board that named the goal as here".into()));
+            }
+        }
         let junction = self.junction;
         let guidance = self
             .guidance

@@ -136,6 +136,10 @@ impl<'de> Deserialize<'de> for StopReason {
     }
 }
 
+/// How a `goal_cue` event that follows a cue naming the goal itself ends (the others
+/// follow a place listed near it).
+pub const FOLLOWING_TO_THE_GOAL: &str = "following it to the goal";
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionReport {
     pub map: String,
@@ -282,4 +286,14 @@ pub struct RenderedStats {
     pub plane_fits_failed: usize,
     pub crops: usize,
     pub trigger_ms_median: Option<f64>,
+}
+
+impl MissionReport {
+    /// Whether the robot read a cue naming its goal (a `goal_cue` event following it to
+    /// the goal): a search that never did was never shown the way.
+    pub fn read_a_cue_naming_the_goal(&self) -> bool {
+        self.events
+            .iter()
+            .any(|e| e.kind == EventKind::GoalCue && e.detail.ends_with(FOLLOWING_TO_THE_GOAL))
+    }
 }

@@ -50,8 +50,10 @@ pub(super) fn range_lines(
     fields: &[Vec<f64>],
 ) -> Vec<RangeLine> {
     type Room = (u32, String, usize, f64, Option<usize>);
-    // (noun, prefix) -> [(number, token, place, distance, way)]
-    let mut groups: std::collections::BTreeMap<(String, String), Vec<Room>> = Default::default();
+    // (noun, prefix, level) -> [(number, token, place, distance, way)]: a range never
+    // spans levels ("Rooms 004 to 237" is true down a way to the stairs, and useless).
+    let mut groups: std::collections::BTreeMap<(String, String, i64), Vec<Room>> =
+        Default::default();
     for &p in &facts.rooms {
         let Some((noun, token, number)) = facts.printed[p].clone() else {
             continue;
@@ -62,13 +64,14 @@ pub(super) fn range_lines(
         } else {
             None
         };
+        let level = plan.nodes[plan.places[p].node].level;
         groups
-            .entry((noun, number.prefix.clone()))
+            .entry((noun, number.prefix.clone(), level))
             .or_default()
             .push((number.number, token, p, d, way));
     }
     let mut lines = Vec::new();
-    for ((noun, _), mut rooms) in groups {
+    for ((noun, _, _), mut rooms) in groups {
         rooms.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.cmp(&b.2)));
         // Numbers printed twice (namesakes on two wings) make no run.
         rooms.dedup_by(|a, b| a.0 == b.0);
