@@ -65,8 +65,10 @@ pub(crate) const COLUMNS: &str = "Columns of the table:
   map         the floor plan (or, with --generated, a size or sign-density class)
   strategy    signs (boards, plates and the floor plan), no-boards (signs with every board
               taken down: the boards' worth is the difference), mapless (signs without
-              the floor plan), explore (no signs), oracle (told its start; an upper
-              bound on finding the way, not on SPL: it also drives what the others read)
+              the floor plan), sign-bound (mapless with perfect reading and ideal
+              sensors: how well the building is signed), explore (no signs), oracle
+              (told its start; an upper bound on finding the way, not on SPL: it also
+              drives what the others read)
   sensors     noisy (the default sensor models), laser, ideal
   episodes    start/goal pairs run
   success     share that arrived

@@ -1,0 +1,111 @@
+//! A robot with no floor plan sent to another level: it finds the lifts or stairs, reads
+//! the landing's directory and takes the way up or down the board says, as a visitor
+//! does. Measured on generated two-level buildings (seeds 31-34, not tuned on), with and
+//! without the landings' boards, so the test fails if the directories stop carrying it.
+
+use signnav::bench::{run_episodes, summarize, Episode};
+use signnav::bt::default_tree;
+use signnav::floorplan::generate::{generate, GenerateOptions};
+use signnav::floorplan::{parse_floor_plan, FloorPlan};
+use signnav::mission::Strategy;
+use std::sync::Arc;
+
+fn building(seed: u64) -> FloorPlan {
+    let value = generate(&GenerateOptions {
+        seed,
+        levels: 2,
+        junctions: 24,
+        ..GenerateOptions::default()
+    })
+    .unwrap();
+    parse_floor_plan(&value.to_string(), &format!("two-level-{seed}")).unwrap()
+}
+
+/// Missions from the first three route nodes of level 0 to the first three rooms and
+/// departments (places with no category) of level 1.
+fn cross_level_episodes(plan: &FloorPlan) -> Vec<Episode> {
+    let goals: Vec<String> = plan
+        .places
+        .iter()
+        .filter(|p| p.category.is_none() && plan.nodes[p.node].level == 1)
+        .map(|p| p.name.clone())
+        .take(3)
+        .collect();
+    let starts: Vec<usize> = plan
+        .route_nodes()
+        .filter(|&n| plan.nodes[n].level == 0)
+        .take(3)
+        .collect();
+    let mut episodes = Vec::new();
+    for goal in &goals {
+        for &start_node in &starts {
+            episodes.push(Episode {
+                index: episodes.len(),
+                seed: 1 + episodes.len() as u64,
+                goal: goal.clone(),
+                start_node,
+            });
+        }
+    }
+    episodes
+}
+
+/// The plan with the boards of its lift and stairs landings taken down (those with an up
+/// or down arrow).
+fn without_directories(plan: &FloorPlan) -> FloorPlan {
+    let mut bare = plan.clone();
+    bare.signs
+        .retain(|s| s.cues.iter().all(|c| c.dir.vertical_sense() == 0));
+    bare
+}
+
+#[test]
+fn a_plan_less_robot_reaches_another_level_by_the_landings_directories() {
+    let tree = default_tree();
+    let (mut with, mut without, mut episodes_run) = (0.0, 0.0, 0);
+    for seed in 31..=34 {
+        let plan = Arc::new(building(seed));
+        assert!(
+            plan.signs
+                .iter()
+                .any(|s| s.cues.iter().any(|c| c.dir.vertical_sense() != 0)),
+            "seed {seed}: no landing directory"
+        );
+        let episodes = cross_level_episodes(&plan);
+        assert_eq!(episodes.len(), 9, "seed {seed}");
+        episodes_run += episodes.len();
+        for (plan, total) in [
+            (Arc::clone(&plan), &mut with),
+            (Arc::new(without_directories(&plan)), &mut without),
+        ] {
+            let reports = run_episodes(
+                &plan,
+                &tree,
+                &episodes,
+                Strategy::Mapless,
+                "noisy",
+                signnav::sim::Sensors::Noisy,
+                900.0,
+            )
+            .unwrap();
+            let s = summarize(
+                &plan.name,
+                Strategy::Mapless,
+                "noisy",
+                signnav::sim::Sensors::Noisy,
+                &reports,
+            );
+            assert_eq!(s.false_arrivals, 0, "seed {seed}");
+            *total += s.success_rate * episodes.len() as f64;
+        }
+    }
+    let (with, without) = (with / episodes_run as f64, without / episodes_run as f64);
+    // Measured on these 36 missions: 0.889 with the directories, 0.722 without (the
+    // level's junction boards still point the way to the stairs for some goals).
+    assert!(with >= 0.8, "with directories {with:.3}");
+    assert!(
+        with - without >= 0.1,
+        "the directories are worth {:.3} (with {with:.3}, without {without:.3})",
+        with - without
+    );
+}
