@@ -18,7 +18,7 @@ cargo fmt --all --check
 cargo clippy --workspace --all-targets --all-features -- -D warnings
 # --all-features builds the ROS 2 bridge too; its DDS tests run in private network
 # namespaces with only loopback up (see tests/ros_bridge.rs).
-cargo test --workspace --all-targets --all-features
+cargo test --workspace --all-targets --all-features --no-fail-fast
 # The lean build (no ONNX Runtime, HTTP or plotting) still lints, runs and refuses what
 # it left out by name; it runs last because it rebuilds target/debug/signnav without them.
 bash scripts/lean_build_check.sh

@@ -240,13 +240,15 @@ fn bench_command_writes_json_and_a_plot() {
         "mapless",
         "explore",
         "oracle",
+        "sign-bound",
         "loc.after",
     ] {
         assert!(table.contains(word), "table lacks {word}: {table}");
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    assert_eq!(json["summaries"].as_array().unwrap().len(), 15);
+    // Three maps: signs, no-boards, mapless, sign-bound, explore, oracle.
+    assert_eq!(json["summaries"].as_array().unwrap().len(), 18);
     assert!(json["summaries"][0]
         .get("wrong_localization_rate")
         .is_some());
