@@ -75,7 +75,18 @@ pub(super) fn select(
         };
         candidates.push((tier, d, Line::Place(p)));
     }
-    candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    // Majors and departments share a tier, a major counting at half its distance: a
+    // department round the corner is worth a line more than a wing across the building.
+    let rank = |c: &(u8, f64, Line)| match (c.0, &c.2) {
+        (2, _) => (2, c.1 / 2.0),
+        (3, _) => (2, c.1),
+        (t, _) => (t, c.1),
+    };
+    candidates.sort_by(|a, b| {
+        let (ta, da) = rank(a);
+        let (tb, db) = rank(b);
+        ta.cmp(&tb).then(da.total_cmp(&db))
+    });
     candidates.truncate(capacity);
     candidates.sort_by(|a, b| a.1.total_cmp(&b.1));
     candidates.into_iter().map(|(_, _, line)| line).collect()
