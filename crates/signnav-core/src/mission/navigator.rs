@@ -158,6 +158,12 @@ impl<W: World> Mission<W> {
         if let Some(g) = guidance {
             // An up or down arrow where a way leads up or down is that way (a landing's
             // directory); elsewhere it is straight on, as on overhead boards.
+            let reason = format!(
+                "cue {:?} {} on sign {}",
+                g.cue.place,
+                dir_text(&g.cue),
+                g.track_id
+            );
             let sense = g.cue.dir.vertical_sense();
             let vertical = candidates
                 .iter()
@@ -169,15 +175,7 @@ impl<W: World> Mission<W> {
                 })
                 .min_by_key(|&i| (self.openings[i].level_change.abs(), i));
             if let Some(i) = vertical {
-                return Ok((
-                    i,
-                    format!(
-                        "cue {:?} {} on sign {}",
-                        g.cue.place,
-                        dir_text(&g.cue),
-                        g.track_id
-                    ),
-                ));
+                return Ok((i, reason));
             }
             let closest = |i: usize| {
                 g.bearings_deg
@@ -192,15 +190,7 @@ impl<W: World> Mission<W> {
             if let Some(i) = best.filter(|&i| {
                 taken(i) < self.config.max_edge_visits && closest(i) <= CUE_CORRIDOR_DEG
             }) {
-                return Ok((
-                    i,
-                    format!(
-                        "cue {:?} {} on sign {}",
-                        g.cue.place,
-                        dir_text(&g.cue),
-                        g.track_id
-                    ),
-                ));
+                return Ok((i, reason));
             }
         }
         // Keeping on the way a cue pointed stays on the level: a lift or stairs is taken
