@@ -111,7 +111,10 @@ fn a_plan_less_robot_reaches_another_level_by_the_landings_directories() {
     // Measured on these 36 missions: success 0.861 with the directories and 0.833
     // without, SPL 0.415 and 0.308. In buildings this small a robot that explores level
     // 0 to its end still finds the stairs; the directories send it up at once.
-    assert!(with >= 0.8, "with directories {with:.3}");
+    assert!(
+        with >= 0.8,
+        "with directories {with:.3}, without {without:.3}"
+    );
     assert!(
         spl_with - spl_without >= 0.05,
         "SPL with directories {spl_with:.3}, without {spl_without:.3}"
