@@ -18,7 +18,7 @@ episodes="${3:-100}"
 # The commit the numbers are of, taken before the build.
 commit="$(git rev-parse --short HEAD)$(git diff --quiet || echo '+changes')"
 cargo build --release --quiet
-bin=target/release/signnav
+bin="${CARGO_TARGET_DIR:-target}/release/signnav"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 
