@@ -138,6 +138,12 @@ impl Arrival {
             .then(|| (y - p.y_m).atan2(x - p.x_m).to_degrees())
     }
 
+    /// Whether a board named the goal as here at this junction or the one before.
+    fn board_read_lately(&self) -> bool {
+        self.board_here
+            .is_some_and(|b| b.junctions_left >= BOARD_HERE_JUNCTIONS)
+    }
+
     /// Whether the robot at `odometry` stands near the board that named the goal as here.
     fn near_board_here(&self, odometry: Option<crate::geometry::Pose2>) -> bool {
         match (self.board_here, odometry) {
@@ -178,7 +184,14 @@ impl<W: World> Mission<W> {
             })
             .cloned();
         let standing = self.standing_at_junction();
-        if standing && self.arrival.near_board_here(self.odometry) {
+        // With a floor plan the board is evidence, weighed where it was read or at the
+        // junction after (the belief decides); without one it arrives near the board.
+        let board_here = if self.belief.is_some() {
+            self.arrival.board_read_lately()
+        } else {
+            self.arrival.near_board_here(self.odometry)
+        };
+        if standing && board_here {
             // Heard once: a vetoed board is not asked about again.
             self.arrival.board_here = None;
             if self.belief.is_some() {
