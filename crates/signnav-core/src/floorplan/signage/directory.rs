@@ -7,7 +7,7 @@
 //! here"), then the places whose way from here starts up or down the shaft (major
 //! destinations first, rooms as number ranges, nearest first; the other levels' lifts and
 //! stairs after them), then this level's places as any junction board lists them. Each
-//! name once: the nearest place of it.
+//! name once (the caller keeps the nearest place of each).
 
 use super::{Line, PlaceFacts, SignageOptions};
 use crate::floorplan::FloorPlan;

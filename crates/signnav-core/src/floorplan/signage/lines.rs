@@ -5,12 +5,13 @@
 //!    half the board: a range stands for every room of a run, so it is how a far room is
 //!    signed at all, and a chain of boards breaks where one is left off.
 //! 2. **Major destinations** ([`Place::is_major_destination`]: wings, entrances, lifts,
-//!    stairs, toilets) within `major_distance_m`, the first exit among them.
-//! 3. **Departments** (named places that are not numbered rooms: "Cardiology", "Cafe")
-//!    within `department_distance_m`, and the nearest room by name.
-//! 4. Further exits, then the other rooms by name, nearest first.
+//!    stairs, toilets) within `major_distance_m`, the first exit among them, ranked at
+//!    half their distance; **departments** (named places that are not numbered rooms:
+//!    "Cardiology", "Cafe") within `department_distance_m`, and the nearest room by name,
+//!    at their distance.
+//! 3. Further exits, then (4) the other rooms by name, nearest first.
 //!
-//! Within a tier nearer places go first; the chosen lines are printed nearest first.
+//! Within a tier lower ranks go first; the chosen lines are printed nearest first.
 
 use super::ranges::{self, RangeLine};
 use super::{Line, PlaceFacts, SignageOptions};
@@ -48,10 +49,12 @@ pub(super) fn select(
         .iter()
         .flat_map(|r| r.members.iter().copied())
         .collect();
-    // (tier, distance, line)
-    let mut candidates: Vec<(u8, f64, Line)> = ranges
+    // (tier, rank, distance, line): within a tier by rank. Majors and departments share
+    // one, a major ranked at half its distance: a department round the corner is worth
+    // a line more than a wing across the building.
+    let mut candidates: Vec<(u8, f64, f64, Line)> = ranges
         .into_iter()
-        .map(|r| (1, r.nearest_m, Line::Range(r)))
+        .map(|r| (1, r.nearest_m, r.nearest_m, Line::Range(r)))
         .collect();
     let mut exit_listed = false;
     let mut room_by_name_listed = false;
@@ -60,34 +63,23 @@ pub(super) fn select(
         if held.contains(&p) || (place.is_major_destination() && d > options.major_distance_m) {
             continue;
         }
-        let tier = if place.is_major_destination() {
+        let (tier, rank) = if place.is_major_destination() {
             if is_exit(place) && std::mem::replace(&mut exit_listed, true) {
-                4
+                (3, d)
             } else {
-                2
+                (2, d / 2.0)
             }
         } else if (facts.printed[p].is_none() && d <= options.department_distance_m)
             || !std::mem::replace(&mut room_by_name_listed, true)
         {
-            3
+            (2, d)
         } else {
-            5
+            (4, d)
         };
-        candidates.push((tier, d, Line::Place(p)));
+        candidates.push((tier, rank, d, Line::Place(p)));
     }
-    // Majors and departments share a tier, a major counting at half its distance: a
-    // department round the corner is worth a line more than a wing across the building.
-    let rank = |c: &(u8, f64, Line)| match (c.0, &c.2) {
-        (2, _) => (2, c.1 / 2.0),
-        (3, _) => (2, c.1),
-        (t, _) => (t, c.1),
-    };
-    candidates.sort_by(|a, b| {
-        let (ta, da) = rank(a);
-        let (tb, db) = rank(b);
-        ta.cmp(&tb).then(da.total_cmp(&db))
-    });
+    candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
     candidates.truncate(capacity);
-    candidates.sort_by(|a, b| a.1.total_cmp(&b.1));
-    candidates.into_iter().map(|(_, _, line)| line).collect()
+    candidates.sort_by(|a, b| a.2.total_cmp(&b.2));
+    candidates.into_iter().map(|(_, _, _, line)| line).collect()
 }
