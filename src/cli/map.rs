@@ -32,6 +32,11 @@ pub enum MapCommand {
         /// Places farther than this walking distance are not listed.
         #[arg(long, default_value_t = 2000.0, value_parser = super::shared_args::positive_metres)]
         max_distance_m: f64,
+        /// Rooms and departments farther than this walking distance are not listed (a
+        /// board names the wing of a far room); major destinations are, to
+        /// --max-distance-m.
+        #[arg(long, default_value_t = signnav::floorplan::signage::ROOM_DISTANCE_M, value_parser = super::shared_args::positive_metres)]
+        room_distance_m: f64,
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
     Generate(GenerateArgs),
@@ -222,6 +227,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             out,
             places_per_sign,
             max_distance_m,
+            room_distance_m,
         } => {
             if places_per_sign == 0 || !(max_distance_m.is_finite() && max_distance_m > 0.0) {
                 return Err(BadInput(
@@ -244,6 +250,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             let options = SignageOptions {
                 places_per_sign,
                 max_distance_m,
+                room_distance_m,
                 ..SignageOptions::default()
             };
             // Thousands of junctions take seconds each thousand: a bar says how far it is.

@@ -36,16 +36,18 @@ pub fn check_sign_cues(plan: &FloorPlan, sign: &SignFeature) -> Vec<(Cue, CueVer
 
 /// Checks every cue of every sign, one sign's verdicts per entry. Names are resolved once
 /// each and the walking distances to a place (and its namesakes; or to the rooms of a
-/// range) are searched once however many cues name it, one target at a time: a 5,000-junction building with 10,000 boards
-/// is checked in seconds and in memory for one distance field.
+/// range) are searched once however many cues name it, one target at a time and only as
+/// far as the boards naming it ([`FloorPlan::distances_reaching`]): a 5,000-junction
+/// building with 13,000 boards is checked in about a second, in memory for one field.
 pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueVerdict)>> {
     // A cue's doors: those of the place it names and its namesakes, or of every room
     // of a range it names ("Rooms 101 to 108").
+    let index = super::place_index::PlaceIndex::of(plan);
     let doors_of = |text: &str| match crate::room_range::RoomRange::parse(text) {
-        Some(_) => plan.cue_target_nodes(text),
-        None => plan
+        Some(_) => index.cue_target_nodes(text),
+        None => index
             .find_place(text)
-            .map(|(p, _)| plan.namesake_access_nodes(p)),
+            .map(|(p, _)| index.namesake_access_nodes(p)),
     };
     let mut resolved: std::collections::HashMap<&str, Option<Vec<usize>>> = Default::default();
     let mut verdicts: Vec<Vec<(Cue, CueVerdict)>> = Vec::with_capacity(signs.len());
@@ -80,7 +82,9 @@ pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueV
         verdicts.push(these);
     }
     for (doors, cues) in waiting {
-        let dist = plan.distances_to(&doors);
+        // Searched as far as its boards: a room's field need not cover the building.
+        let anchors: Vec<usize> = cues.iter().map(|&(_, _, anchor)| anchor).collect();
+        let dist = plan.distances_reaching(&doors, &anchors);
         for (s, c, anchor) in cues {
             let (cue, verdict) = &mut verdicts[s][c];
             *verdict = verdict_on_path(plan, signs[s].facing_deg, cue, anchor, &dist);
@@ -413,6 +417,10 @@ pub fn summarize(plan: &FloorPlan) -> MapSummary {
     }
 }
 
+/// Unreachable places the summary names on its line (a plan whose doors are not joined
+/// to its corridors printed thousands of names on one line).
+const UNREACHABLE_NAMED: usize = 12;
+
 impl std::fmt::Display for MapSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "floor plan {:?}", self.name)?;
@@ -435,10 +443,14 @@ impl std::fmt::Display for MapSummary {
             f,
             "  unreachable      {} places{}",
             self.unreachable_places.len(),
-            if self.unreachable_places.is_empty() {
-                String::new()
-            } else {
-                format!(": {}", self.unreachable_places.join(", "))
+            match self.unreachable_places.len() {
+                0 => String::new(),
+                n if n <= UNREACHABLE_NAMED => format!(": {}", self.unreachable_places.join(", ")),
+                n => format!(
+                    ": {}, and {} more (`--json` lists them all)",
+                    self.unreachable_places[..UNREACHABLE_NAMED].join(", "),
+                    n - UNREACHABLE_NAMED
+                ),
             }
         )?;
         for w in &self.warnings {
@@ -448,5 +460,39 @@ impl std::fmt::Display for MapSummary {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plan whose rooms are not joined to its corridor: the summary names a dozen of
+    /// them and counts the rest, on one short line, and the JSON keeps every name.
+    #[test]
+    fn the_summary_names_a_dozen_unreachable_places_and_counts_the_rest() {
+        let mut features = vec![
+            serde_json::json!({"type": "Feature", "properties": {"id": 1, "frame": "map", "metadata": {"level": 0}}, "geometry": {"type": "Point", "coordinates": [0.0, 0.0]}}),
+            serde_json::json!({"type": "Feature", "properties": {"id": 2, "frame": "map", "metadata": {"level": 0}}, "geometry": {"type": "Point", "coordinates": [10.0, 0.0]}}),
+            serde_json::json!({"type": "Feature", "properties": {"id": 3, "startid": 1, "endid": 2, "metadata": {}}, "geometry": {"type": "MultiLineString", "coordinates": [[[0.0, 0.0], [10.0, 0.0]]]}}),
+        ];
+        for i in 0..300 {
+            features.push(serde_json::json!({"type": "Feature", "properties": {"id": 100 + i, "frame": "map", "metadata": {"level": 0, "kind": "place", "name": format!("Room {i}")}}, "geometry": {"type": "Point", "coordinates": [i as f64, 50.0]}}));
+        }
+        let text = serde_json::json!({"type": "FeatureCollection", "features": features});
+        let plan = parse_floor_plan(&text.to_string(), "rooms").unwrap();
+        let summary = summarize(&plan);
+        assert_eq!(summary.unreachable_places.len(), 300);
+        let shown = summary.to_string();
+        let line = shown
+            .lines()
+            .find(|l| l.trim_start().starts_with("unreachable"))
+            .unwrap();
+        assert!(line.contains("300 places: Room 0, "), "{line}");
+        assert!(
+            line.ends_with("and 288 more (`--json` lists them all)"),
+            "{line}"
+        );
+        assert!(line.len() < 200, "{} characters", line.len());
     }
 }

@@ -7,7 +7,9 @@ pub mod cue_targets;
 pub mod fields;
 pub mod generate;
 mod load;
+mod paths;
 pub mod perturb;
+pub mod place_index;
 mod route_grid;
 pub mod signage;
 
@@ -21,6 +23,7 @@ use std::collections::{BTreeMap, BinaryHeap};
 use std::path::Path;
 
 pub use load::{load_floor_plan_file, parse_floor_plan};
+pub use paths::{DistanceField, NearField};
 
 /// The hospital fixture, embedded so the default mission needs no files.
 pub const DEFAULT_MAP_GEOJSON: &str = include_str!("../../../../maps/hospital.geojson");
@@ -275,11 +278,20 @@ impl FloorPlan {
 
     /// Walkable edges leaving a node, as indices into `edges`, sorted by edge id.
     /// The route nodes from which a walkable edge arrives at `node`, in edge order.
+    /// The start nodes of the walkable edges into `node`, in the order of the edges.
     pub fn incoming_walkable_starts(&self, node: usize) -> Vec<usize> {
-        (0..self.edges.len())
-            .filter(|&e| self.edges[e].walkable && self.edge_end(e) == node)
-            .map(|e| self.edge_start(e))
-            .collect()
+        if node >= self.nodes.len() {
+            return Vec::new();
+        }
+        // The graph holds the walkable edges (a scan of every edge here made signing a
+        // building quadratic in its size).
+        let mut into: Vec<(usize, usize)> = self
+            .graph
+            .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
+            .map(|e| (*e.weight(), e.source().index()))
+            .collect();
+        into.sort_unstable();
+        into.into_iter().map(|(_, start)| start).collect()
     }
 
     pub fn outgoing_walkable(&self, node: usize) -> Vec<usize> {
@@ -335,133 +347,6 @@ impl FloorPlan {
         Some(crate::geometry::bearing_deg(
             first[0], first[1], next[0], next[1],
         ))
-    }
-
-    /// Cost of the cheapest walkable path from every node to any of `targets`
-    /// (multi-source Dijkstra on the reversed graph). `f64::INFINITY` where unreachable.
-    /// What taking the edge costs a robot in distance travelled: its length, or its cost
-    /// where that is more (a lift or stairs, whose geometry is a point). The simulator
-    /// charges this, and SPL's shortest path is measured in it, so both sides of SPL are
-    /// one length.
-    pub fn travel_m(edge: &FloorEdge) -> f64 {
-        edge.cost_m.max(edge.length_m)
-    }
-
-    /// Shortest travel (`travel_m`) from every node to the nearest of `targets`: the
-    /// shortest path of SPL.
-    pub fn travel_distances_to(&self, targets: &[usize]) -> Vec<f64> {
-        self.distances_by(targets, |_, e| Self::travel_m(e))
-    }
-
-    /// Shortest route cost from every node to the nearest of `targets` (planning).
-    pub fn distances_to(&self, targets: &[usize]) -> Vec<f64> {
-        self.distances_by(targets, |_, e| e.cost_m)
-    }
-
-    /// [`FloorPlan::distances_to`] with some edges (indices) closed.
-    pub fn distances_avoiding(
-        &self,
-        targets: &[usize],
-        closed: &std::collections::BTreeSet<usize>,
-    ) -> Vec<f64> {
-        self.distances_by(targets, |i, e| {
-            if closed.contains(&i) {
-                f64::INFINITY
-            } else {
-                e.cost_m
-            }
-        })
-    }
-
-    fn distances_by(
-        &self,
-        targets: &[usize],
-        weight: impl Fn(usize, &FloorEdge) -> f64,
-    ) -> Vec<f64> {
-        let mut dist = vec![f64::INFINITY; self.nodes.len()];
-        let mut heap = BinaryHeap::new();
-        for &t in targets {
-            if t < dist.len() {
-                dist[t] = 0.0;
-                heap.push(HeapEntry { cost: 0.0, node: t });
-            }
-        }
-        while let Some(HeapEntry { cost, node }) = heap.pop() {
-            if cost > dist[node] {
-                continue;
-            }
-            for e in self
-                .graph
-                .edges_directed(NodeIndex::new(node), GraphDirection::Incoming)
-            {
-                let from = e.source().index();
-                let next = cost + weight(*e.weight(), &self.edges[*e.weight()]);
-                if next < dist[from] {
-                    dist[from] = next;
-                    heap.push(HeapEntry {
-                        cost: next,
-                        node: from,
-                    });
-                }
-            }
-        }
-        dist
-    }
-
-    /// The first edge of a cheapest path from `from` given a distance field from
-    /// [`FloorPlan::distances_to`], ties broken by edge id. `None` at a target or when
-    /// nothing is reachable.
-    pub fn first_edge_towards(&self, from: usize, distances: &[f64]) -> Option<usize> {
-        self.first_edge_avoiding(from, distances, &std::collections::BTreeSet::new())
-    }
-
-    /// [`FloorPlan::first_edge_towards`] over the edges not in `closed`.
-    pub fn first_edge_avoiding(
-        &self,
-        from: usize,
-        distances: &[f64],
-        closed: &std::collections::BTreeSet<usize>,
-    ) -> Option<usize> {
-        if distances
-            .get(from)
-            .is_none_or(|d| *d == 0.0 || !d.is_finite())
-        {
-            return None;
-        }
-        let open: Vec<usize> = self
-            .outgoing_walkable(from)
-            .into_iter()
-            .filter(|e| !closed.contains(e))
-            .collect();
-        open.into_iter().min_by(|&a, &b| {
-            let ca = self.edges[a].cost_m + distances[self.edge_end(a)];
-            let cb = self.edges[b].cost_m + distances[self.edge_end(b)];
-            ca.total_cmp(&cb)
-                .then(self.edges[a].id.cmp(&self.edges[b].id))
-        })
-    }
-
-    /// The level change of the first edge of a cheapest path from `from` (0 when it stays
-    /// on the level, or at a target): a board at a lift or stairs signs such a place up
-    /// or down, not along the corridor it will reach on the other level.
-    pub fn first_level_change(&self, from: usize, distances: &[f64]) -> i64 {
-        self.first_edge_towards(from, distances).map_or(0, |e| {
-            self.nodes[self.edge_end(e)].level - self.nodes[from].level
-        })
-    }
-
-    /// Bearing (degrees) of the first edge with a bearing along a cheapest path from
-    /// `from` towards the targets of `distances`.
-    pub fn path_bearing_deg(&self, from: usize, distances: &[f64]) -> Option<f64> {
-        let mut node = from;
-        for _ in 0..self.nodes.len() {
-            let edge = self.first_edge_towards(node, distances)?;
-            if let Some(b) = self.edge_bearing_deg(edge) {
-                return Some(b);
-            }
-            node = self.edge_end(edge);
-        }
-        None
     }
 
     /// The place best matching a name as read (names and aliases, fuzzily), with its score.
@@ -562,25 +447,5 @@ impl FloorPlan {
             .max_by_key(|(i, s)| (**s, std::cmp::Reverse(*i)))
             .map(|(i, _)| i);
         component.iter().map(|c| Some(*c) == main).collect()
-    }
-}
-
-#[derive(PartialEq)]
-struct HeapEntry {
-    cost: f64,
-    node: usize,
-}
-impl Eq for HeapEntry {}
-impl Ord for HeapEntry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .cost
-            .total_cmp(&self.cost)
-            .then(other.node.cmp(&self.node))
-    }
-}
-impl PartialOrd for HeapEntry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
     }
 }

@@ -11,12 +11,19 @@
 
 mod directory;
 mod lines;
+mod nearby;
 mod ranges;
+
+use nearby::Nearby;
 
 use super::*;
 use crate::cue::{Cue, Direction, Directions, Label};
 use crate::geometry::{bearing_deg, wrap_deg};
 use serde_json::{json, Value};
+
+/// How far (walking) a board lists rooms and departments by default
+/// ([`SignageOptions::room_distance_m`]).
+pub const ROOM_DISTANCE_M: f64 = 500.0;
 
 #[derive(Clone, Debug)]
 pub struct SignageOptions {
@@ -27,6 +34,10 @@ pub struct SignageOptions {
     pub max_distance_m: f64,
     /// Major destinations are listed on every board within this walking distance.
     pub major_distance_m: f64,
+    /// Rooms and departments (by name or in a range of numbers) are listed only within
+    /// this walking distance: a board names the wing of a far room, and signing a large
+    /// building then costs what lies near each junction ([`nearby`]).
+    pub room_distance_m: f64,
     /// Departments (named places that are not numbered rooms) are listed on boards
     /// within this walking distance ([`lines`]).
     pub department_distance_m: f64,
@@ -50,6 +61,7 @@ impl Default for SignageOptions {
             places_per_sign: 8,
             max_distance_m: 2000.0,
             major_distance_m: 2000.0,
+            room_distance_m: ROOM_DISTANCE_M,
             department_distance_m: 150.0,
             offset_m: 1.5,
             junction_share: 1.0,
@@ -78,26 +90,30 @@ pub fn generate_signs(plan: &FloorPlan, options: &SignageOptions) -> Vec<Generat
 /// What every junction's boards look up about the places, worked out once per plan (a
 /// building of thousands of junctions parsed each room's name at every one of them).
 pub(super) struct PlaceFacts {
-    /// The places that are not major destinations (the rooms ranges are made of).
-    pub(super) rooms: Vec<usize>,
     /// Each place's name as boards compare names.
     normalized: Vec<String>,
     /// Each place's name as a range prints it (noun, token, number), if it is one.
     pub(super) printed: Vec<Option<(String, String, crate::room_range::RoomNumber)>>,
+    /// Each numbered room's run group and its rank there ([`ranges`]); `None` for other
+    /// places and for a number printed twice in a group after its first room.
+    pub(super) room_rank: Vec<Option<(usize, usize)>>,
+    /// Each run group's noun ("Room").
+    pub(super) group_nouns: Vec<String>,
 }
 
 impl PlaceFacts {
     fn of(plan: &FloorPlan) -> Self {
+        let printed: Vec<_> = plan
+            .places
+            .iter()
+            .map(|p| ranges::printed(&p.name))
+            .collect();
+        let (room_rank, group_nouns) = ranges::room_ranks(plan, &printed);
         PlaceFacts {
-            rooms: (0..plan.places.len())
-                .filter(|&p| !plan.places[p].is_major_destination())
-                .collect(),
             normalized: plan.places.iter().map(|p| normalize(&p.name)).collect(),
-            printed: plan
-                .places
-                .iter()
-                .map(|p| ranges::printed(&p.name))
-                .collect(),
+            printed,
+            room_rank,
+            group_nouns,
         }
     }
 }
@@ -109,39 +125,40 @@ pub fn generate_signs_with_progress(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Vec<GeneratedSign> {
     let facts = PlaceFacts::of(plan);
-    // One distance field per place: reused by every junction.
-    let fields: Vec<Vec<f64>> = plan
-        .places
-        .iter()
-        .map(|p| plan.distances_to(&p.access_nodes))
+    // The decision points to sign, with whether each is a landing.
+    let junctions: Vec<(usize, bool)> = plan
+        .route_nodes()
+        .filter_map(|junction| {
+            let j = &plan.nodes[junction];
+            // A lift or stairs landing is a decision point too (up, down or along): its
+            // boards are the levels' directory (`directory`).
+            let vertical = plan
+                .outgoing_walkable(junction)
+                .into_iter()
+                .any(|e| plan.nodes[plan.edge_end(e)].level != j.level);
+            if plan.walkable_degree(junction) < 3 && !vertical {
+                return None;
+            }
+            // Landings are always signed (a building signs its lifts and stairs lobbies);
+            // the density option thins the other decision points.
+            if !vertical
+                && options.junction_share < 1.0
+                && unit_hash(j.id, options.salt) >= options.junction_share
+            {
+                return None;
+            }
+            Some((junction, vertical))
+        })
         .collect();
+    let of = plan.places.len() + junctions.len();
+    let nearby = Nearby::of(plan, options, &mut |done, _| progress(done, of));
     let mut signs = Vec::new();
-    let route_nodes: Vec<usize> = plan.route_nodes().collect();
-    for (done, &junction) in route_nodes.iter().enumerate() {
-        progress(done, route_nodes.len());
+    for (done, &(junction, vertical)) in junctions.iter().enumerate() {
+        progress(plan.places.len() + done, of);
         let j = &plan.nodes[junction];
-        // A lift or stairs landing is a decision point too (up, down or along): its
-        // boards are the levels' directory (`directory`).
-        let vertical = plan
-            .outgoing_walkable(junction)
-            .into_iter()
-            .any(|e| plan.nodes[plan.edge_end(e)].level != j.level);
-        if plan.walkable_degree(junction) < 3 && !vertical {
-            continue;
-        }
-        // Landings are always signed (a building signs its lifts and stairs lobbies);
-        // the density option thins the other decision points.
-        if !vertical
-            && options.junction_share < 1.0
-            && unit_hash(j.id, options.salt) >= options.junction_share
-        {
-            continue;
-        }
-        let mut by_distance: Vec<(f64, usize)> = fields
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f[junction].is_finite() && f[junction] <= options.max_distance_m)
-            .map(|(p, f)| (f[junction], p))
+        let mut by_distance: Vec<(f64, usize)> = nearby
+            .in_reach(junction)
+            .filter(|&(d, _)| d.is_finite() && d <= options.max_distance_m)
             .collect();
         by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         // Each name once: the nearest place of it.
@@ -156,13 +173,13 @@ pub fn generate_signs_with_progress(
             });
         }
         let listed = if vertical {
-            directory::lines(plan, junction, &by_distance, (&fields, &facts), options)
+            directory::lines(plan, junction, &by_distance, (&nearby, &facts), options)
         } else {
             lines::select(
                 plan,
                 junction,
                 &by_distance,
-                (&fields, &facts),
+                (&nearby, &facts),
                 options,
                 options.places_per_sign,
             )
@@ -201,14 +218,15 @@ pub fn generate_signs_with_progress(
                         Line::Place(p) => (*p, None),
                         Line::Range(r) => (r.nearest, Some(r.text.clone())),
                     };
-                    let direction = if fields[p][junction] == 0.0 {
+                    let field = &nearby.field(p);
+                    let direction = if nearby.distance_m(p, junction) == 0.0 {
                         Direction::Locational
                     } else {
-                        match plan.first_level_change(junction, &fields[p]) {
+                        match plan.first_level_change(junction, field) {
                             up if up > 0 => Direction::Up,
                             down if down < 0 => Direction::Down,
                             _ => {
-                                let b = plan.path_bearing_deg(junction, &fields[p])?;
+                                let b = plan.path_bearing_deg(junction, field)?;
                                 Direction::from_offset_deg(b - heading_deg)
                             }
                         }

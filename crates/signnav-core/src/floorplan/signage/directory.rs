@@ -9,7 +9,7 @@
 //! stairs after them), then this level's places as any junction board lists them. Each
 //! name once (the caller keeps the nearest place of each).
 
-use super::{Line, PlaceFacts, SignageOptions};
+use super::{Line, Nearby, PlaceFacts, SignageOptions};
 use crate::floorplan::FloorPlan;
 
 /// Places with their walking distances, nearest first.
@@ -20,10 +20,10 @@ pub(super) fn lines(
     plan: &FloorPlan,
     landing: usize,
     by_distance: &[(f64, usize)],
-    (fields, facts): (&[Vec<f64>], &PlaceFacts),
+    (nearby, facts): (&Nearby, &PlaceFacts),
     options: &SignageOptions,
 ) -> Vec<Line> {
-    let off_level = |p: usize| plan.first_level_change(landing, &fields[p]) != 0;
+    let off_level = |p: usize| plan.first_level_change(landing, &nearby.field(p)) != 0;
     let here: Vec<usize> = by_distance
         .iter()
         .filter(|e| e.0 == 0.0)
@@ -49,7 +49,7 @@ pub(super) fn lines(
             plan,
             landing,
             &group,
-            (fields, facts),
+            (nearby, facts),
             options,
             room,
         ));

@@ -14,7 +14,7 @@
 //! Within a tier lower ranks go first; the chosen lines are printed nearest first.
 
 use super::ranges::{self, RangeLine};
-use super::{Line, PlaceFacts, SignageOptions};
+use super::{Line, Nearby, PlaceFacts, SignageOptions};
 use crate::floorplan::{FloorPlan, Place};
 
 fn is_exit(place: &Place) -> bool {
@@ -30,12 +30,12 @@ pub(super) fn select(
     plan: &FloorPlan,
     junction: usize,
     group: &[(f64, usize)],
-    (fields, facts): (&[Vec<f64>], &PlaceFacts),
+    (nearby, facts): (&Nearby, &PlaceFacts),
     options: &SignageOptions,
     capacity: usize,
 ) -> Vec<Line> {
     let mut ranges: Vec<RangeLine> = if options.room_ranges {
-        ranges::range_lines(plan, junction, facts, fields)
+        ranges::range_lines(plan, junction, facts, nearby)
             .into_iter()
             .filter(|r| {
                 r.nearest_m <= options.max_distance_m && group.iter().any(|e| e.1 == r.nearest)

@@ -39,65 +39,97 @@ pub(super) fn printed(name: &str) -> Option<(String, String, RoomNumber)> {
     ))
 }
 
-/// The range lines for a board at `junction`, from every room of the plan (`rooms`:
-/// place indices), each with its distance field in `fields`. A room at the junction
-/// itself, or one that cannot be reached from it, lies down no way: it breaks a run, so
-/// that no printed range holds it.
+/// Each numbered room's run group and rank, with the groups' nouns. A group is the rooms
+/// of one noun, prefix and level (a range never spans levels: "Rooms 004 to 237" is true
+/// down a way to the stairs, and useless), in key order; its rooms are ranked by number
+/// (then place), and a number printed twice (namesakes on two wings) keeps its first room
+/// only: the others make no run.
+pub(super) fn room_ranks(
+    plan: &FloorPlan,
+    printed: &[Option<(String, String, RoomNumber)>],
+) -> (Vec<Option<(usize, usize)>>, Vec<String>) {
+    // (noun, prefix, level) -> [(number, place)]
+    type Groups<'a> = std::collections::BTreeMap<(&'a str, &'a str, i64), Vec<(u32, usize)>>;
+    let mut groups: Groups = Default::default();
+    for (p, place) in plan.places.iter().enumerate() {
+        let Some((noun, _, number)) = &printed[p] else {
+            continue;
+        };
+        if place.is_major_destination() {
+            continue;
+        }
+        let level = plan.nodes[place.node].level;
+        groups
+            .entry((noun.as_str(), number.prefix.as_str(), level))
+            .or_default()
+            .push((number.number, p));
+    }
+    let mut ranks = vec![None; plan.places.len()];
+    let mut nouns = Vec::with_capacity(groups.len());
+    for (g, ((noun, _, _), mut rooms)) in groups.into_iter().enumerate() {
+        rooms.sort_unstable();
+        rooms.dedup_by(|a, b| a.0 == b.0);
+        for (rank, &(_, p)) in rooms.iter().enumerate() {
+            ranks[p] = Some((g, rank));
+        }
+        nouns.push(noun.to_string());
+    }
+    (ranks, nouns)
+}
+
+/// The range lines for a board at `junction`, from the rooms in its reach. A room at the
+/// junction itself, or one out of reach, lies down no way: it breaks a run, so that no
+/// printed range holds it.
 pub(super) fn range_lines(
     plan: &FloorPlan,
     junction: usize,
     facts: &super::PlaceFacts,
-    fields: &[Vec<f64>],
+    nearby: &super::Nearby,
 ) -> Vec<RangeLine> {
-    type Room = (u32, String, usize, f64, Option<usize>);
-    // (noun, prefix, level) -> [(number, token, place, distance, way)]: a range never
-    // spans levels ("Rooms 004 to 237" is true down a way to the stairs, and useless).
-    let mut groups: std::collections::BTreeMap<(String, String, i64), Vec<Room>> =
-        Default::default();
-    for &p in &facts.rooms {
-        let Some((noun, token, number)) = facts.printed[p].clone() else {
-            continue;
-        };
-        let d = fields[p][junction];
-        let way = if d > 0.0 && d.is_finite() {
-            plan.first_edge_towards(junction, &fields[p])
-        } else {
-            None
-        };
-        let level = plan.nodes[plan.places[p].node].level;
-        groups
-            .entry((noun, number.prefix.clone(), level))
-            .or_default()
-            .push((number.number, token, p, d, way));
-    }
+    // (group, rank, place, distance, way), by group and rank.
+    let mut rooms: Vec<(usize, usize, usize, f64, Option<usize>)> = nearby
+        .in_reach(junction)
+        .zip(nearby.ways(plan, junction))
+        .filter_map(|((d, p), way)| {
+            let (group, rank) = facts.room_rank[p]?;
+            Some((group, rank, p, d, way))
+        })
+        .collect();
+    rooms.sort_unstable_by_key(|r| (r.0, r.1));
     let mut lines = Vec::new();
-    for ((noun, _, _), mut rooms) in groups {
-        rooms.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.cmp(&b.2)));
-        // Numbers printed twice (namesakes on two wings) make no run.
-        rooms.dedup_by(|a, b| a.0 == b.0);
-        let mut start = 0;
-        while start < rooms.len() {
-            let way = rooms[start].4;
-            let mut end = start + 1;
-            while end < rooms.len() && rooms[end].4 == way {
-                end += 1;
-            }
-            let run = &rooms[start..end];
-            if way.is_some() && run.len() >= MIN_RUN {
-                let (nearest, nearest_m) = run
-                    .iter()
-                    .map(|r| (r.2, r.3))
-                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
-                    .unwrap_or((run[0].2, run[0].3));
-                lines.push(RangeLine {
-                    text: format!("{noun}s {} to {}", run[0].1, run[run.len() - 1].1),
-                    members: run.iter().map(|r| r.2).collect(),
-                    nearest_m,
-                    nearest,
-                });
-            }
-            start = end;
+    let mut start = 0;
+    while start < rooms.len() {
+        let (group, _, _, _, way) = rooms[start];
+        let mut end = start + 1;
+        // A run: the next ranks of the group, all down the same way.
+        while end < rooms.len()
+            && rooms[end].0 == group
+            && rooms[end].1 == rooms[end - 1].1 + 1
+            && rooms[end].4 == way
+        {
+            end += 1;
         }
+        let run = &rooms[start..end];
+        if way.is_some() && run.len() >= MIN_RUN {
+            let (nearest, nearest_m) = run
+                .iter()
+                .map(|r| (r.2, r.3))
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                .unwrap_or((run[0].2, run[0].3));
+            let token = |p: usize| facts.printed[p].as_ref().map_or("", |t| t.1.as_str());
+            lines.push(RangeLine {
+                text: format!(
+                    "{}s {} to {}",
+                    facts.group_nouns[group],
+                    token(run[0].2),
+                    token(run[run.len() - 1].2)
+                ),
+                members: run.iter().map(|r| r.2).collect(),
+                nearest_m,
+                nearest,
+            });
+        }
+        start = end;
     }
     lines.sort_by(|a, b| {
         a.nearest_m
