@@ -81,11 +81,19 @@ pub fn check_cues(plan: &FloorPlan, signs: &[SignFeature]) -> Vec<Vec<(Cue, CueV
         }
         verdicts.push(these);
     }
-    for (doors, cues) in waiting {
-        // Searched as far as its boards: a room's field need not cover the building.
-        let anchors: Vec<usize> = cues.iter().map(|&(_, _, anchor)| anchor).collect();
-        let dist = plan.distances_reaching(&doors, &anchors);
-        for (s, c, anchor) in cues {
+    // Each target's anchors, then each field searched as far as they need, one at a time.
+    let anchors: Vec<Vec<usize>> = waiting
+        .iter()
+        .map(|(_, cues)| cues.iter().map(|&(_, _, anchor)| anchor).collect())
+        .collect();
+    let fields = plan.distances_reaching(
+        waiting
+            .iter()
+            .zip(&anchors)
+            .map(|((doors, _), anchors)| (doors.as_slice(), anchors.as_slice())),
+    );
+    for ((_, cues), dist) in waiting.iter().zip(fields) {
+        for &(s, c, anchor) in cues {
             let (cue, verdict) = &mut verdicts[s][c];
             *verdict = verdict_on_path(plan, signs[s].facing_deg, cue, anchor, &dist);
         }
@@ -99,7 +107,7 @@ fn verdict_on_path(
     facing_deg: f64,
     cue: &Cue,
     anchor: usize,
-    dist: &[f64],
+    dist: &impl DistanceField,
 ) -> CueVerdict {
     // An up or down arrow at a lift or stairs whose way to the place goes that way.
     let sense = cue.dir.vertical_sense();
@@ -107,7 +115,7 @@ fn verdict_on_path(
         return CueVerdict::Agrees;
     }
     let path_bearing_deg = match plan.path_bearing_deg(anchor, dist) {
-        None if dist[anchor] == 0.0 => return CueVerdict::NotChecked,
+        None if dist.at(anchor) == 0.0 => return CueVerdict::NotChecked,
         None => return CueVerdict::Unreachable,
         Some(b) => b,
     };

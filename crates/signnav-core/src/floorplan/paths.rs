@@ -189,39 +189,42 @@ impl FloorPlan {
         })
     }
 
-    /// [`FloorPlan::distances_to`] searched as far as `anchors` need: every node as near
-    /// the targets as the farthest reachable anchor is exact, the rest `f64::INFINITY`.
-    /// The first step of a cheapest path from an anchor ([`FloorPlan::first_edge_towards`],
-    /// [`FloorPlan::path_bearing_deg`]) is then the same as on the whole field.
-    pub fn distances_reaching(&self, targets: &[usize], anchors: &[usize]) -> Vec<f64> {
-        let mut waiting: std::collections::HashSet<usize> = anchors
-            .iter()
-            .copied()
-            .filter(|&a| a < self.nodes.len())
-            .collect();
-        let mut reach = f64::INFINITY;
-        let mut settled: Vec<(usize, f64)> = Vec::new();
+    /// [`FloorPlan::distances_to`] for each `(targets, anchors)`, searched as far as its
+    /// anchors need: every node as near the targets as the farthest reachable anchor is
+    /// exact, the rest `f64::INFINITY`. The first step of a cheapest path from an anchor
+    /// ([`FloorPlan::first_edge_towards`], [`FloorPlan::path_bearing_deg`]) is then the
+    /// same as on the whole field. Each is searched as it is drawn.
+    pub fn distances_reaching<'a>(
+        &'a self,
+        searches: impl IntoIterator<Item = (&'a [usize], &'a [usize])> + 'a,
+    ) -> impl Iterator<Item = NearField> + 'a {
         let mut scratch = Scratch::new(self.nodes.len());
-        self.search(
-            targets,
-            |_, e| e.cost_m,
-            &mut scratch,
-            |node, cost| {
-                if waiting.is_empty() && cost > reach {
-                    return false;
-                }
-                if waiting.remove(&node) && waiting.is_empty() {
-                    reach = cost;
-                }
-                settled.push((node, cost));
-                true
-            },
-        );
-        let mut out = vec![f64::INFINITY; self.nodes.len()];
-        for (node, cost) in settled {
-            out[node] = cost;
-        }
-        out
+        searches.into_iter().map(move |(targets, anchors)| {
+            let mut waiting: std::collections::HashSet<usize> = anchors
+                .iter()
+                .copied()
+                .filter(|&a| a < self.nodes.len())
+                .collect();
+            let mut reach = f64::INFINITY;
+            let mut settled: Vec<(u32, f64)> = Vec::new();
+            self.search(
+                targets,
+                |_, e| e.cost_m,
+                &mut scratch,
+                |node, cost| {
+                    if (waiting.is_empty() && cost > reach) || u32::try_from(node).is_err() {
+                        return false;
+                    }
+                    if waiting.remove(&node) && waiting.is_empty() {
+                        reach = cost;
+                    }
+                    settled.push((node as u32, cost));
+                    true
+                },
+            );
+            scratch.reset();
+            NearField::from_settled(settled, self.nodes.len())
+        })
     }
 
     /// Dijkstra from `targets` over the reversed graph, settling nodes nearest first
@@ -390,9 +393,12 @@ mod tests {
             }
             prop_assert_eq!(near.iter().count(), whole.iter().filter(|d| **d <= radius_m).count());
             let anchors: Vec<usize> = anchor_picks.iter().map(|a| a % plan.nodes.len()).collect();
-            let reaching = plan.distances_reaching(targets, &anchors);
+            let reaching = plan
+                .distances_reaching([(targets.as_slice(), anchors.as_slice())])
+                .next()
+                .unwrap();
             for &a in &anchors {
-                prop_assert_eq!(reaching[a].to_bits(), whole[a].to_bits());
+                prop_assert_eq!(reaching.at(a).to_bits(), whole[a].to_bits());
                 prop_assert_eq!(plan.first_edge_towards(a, &reaching), plan.first_edge_towards(a, &whole));
                 prop_assert_eq!(
                     plan.path_bearing_deg(a, &reaching).map(f64::to_bits),
@@ -400,8 +406,8 @@ mod tests {
                 );
                 prop_assert_eq!(plan.first_level_change(a, &reaching), plan.first_level_change(a, &whole));
             }
-            for (r, w) in reaching.iter().zip(&whole) {
-                prop_assert!(r.is_infinite() || r.to_bits() == w.to_bits());
+            for (node, d) in reaching.iter() {
+                prop_assert_eq!(d.to_bits(), whole[node].to_bits());
             }
         }
     }
