@@ -139,3 +139,88 @@ fn the_end_of_a_run_says_when_the_reader_never_answered() {
         "{stderr}"
     );
 }
+
+/// From a folder with no `maps/`, `bench` without `--maps` runs on the embedded hospital
+/// and says so, and its rerun hints run there too and fail again (no `--map`, the mission's default);
+/// with a `maps/` folder it runs on that folder's plans.
+#[test]
+fn bench_runs_outside_the_checkout_on_the_embedded_hospital() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let args = [
+        "bench",
+        "--episodes",
+        "4",
+        "--strategy",
+        "explore",
+        "--no-boards-worth",
+        "--no-sign-bound",
+        "--seed",
+        "3",
+    ];
+    let out = signnav_in(dir.path(), &cache, &args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(
+        stdout.lines().any(|l| l.starts_with("hospital ")),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("benchmarking the embedded hospital"),
+        "{stderr}"
+    );
+    for hint in stderr
+        .lines()
+        .filter_map(|l| l.split_once("rerun: ").map(|x| x.1))
+    {
+        assert!(!hint.contains("--map"), "{hint}");
+        let argv: Vec<String> = shell_words(hint);
+        let rerun = signnav_in(
+            dir.path(),
+            &cache,
+            &argv.iter().map(String::as_str).collect::<Vec<_>>()[1..],
+        );
+        assert_eq!(
+            rerun.status.code(),
+            Some(1),
+            "{hint}: the episode fails again"
+        );
+    }
+    std::fs::create_dir(dir.path().join("maps")).unwrap();
+    std::fs::copy(
+        root().join("maps/mall.geojson"),
+        dir.path().join("maps/mall.geojson"),
+    )
+    .unwrap();
+    let out = signnav_in(dir.path(), &cache, &args);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.lines().any(|l| l.starts_with("mall ")), "{stdout}");
+    assert!(
+        !stdout.lines().any(|l| l.starts_with("hospital ")),
+        "{stdout}"
+    );
+}
+
+/// A rerun hint's words (goals are quoted: `--goal "Tower A"`).
+fn shell_words(line: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut word = String::new();
+    let mut quoted = false;
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ' ' if !quoted => {
+                if !word.is_empty() {
+                    words.push(std::mem::take(&mut word));
+                }
+            }
+            _ => word.push(c),
+        }
+    }
+    if !word.is_empty() {
+        words.push(word);
+    }
+    words
+}

@@ -22,6 +22,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use worth::{arms, boards_worth};
 
+mod maps;
 mod worth;
 
 /// Simulated perception in a benchmark: a parser on its own, or `rendered+PARSER` (camera
@@ -91,9 +92,10 @@ pub(crate) const COLUMNS: &str = "Columns of the table:
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// A floor plan file or a folder of `*.geojson` files.
-    #[arg(long, default_value = "maps")]
-    pub maps: PathBuf,
+    /// A floor plan file or a folder of `*.geojson` files [default: ./maps where it is a
+    /// folder (a checkout), else the embedded hospital].
+    #[arg(long)]
+    pub maps: Option<PathBuf>,
     /// Random start/goal episodes per map, strategy and sensor model (1 to 100,000).
     #[arg(long, default_value_t = 50)]
     pub episodes: usize,
@@ -197,25 +199,6 @@ fn plan_with_faults(
         .map_err(|e| BadInput(format!("{name}: {e}")).into())
 }
 
-fn load_with_faults(
-    file: &std::path::Path,
-    faults: &signnav::floorplan::perturb::SignageFaults,
-    seed: u64,
-) -> anyhow::Result<FloorPlan> {
-    if faults.is_none() {
-        return Ok(FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?);
-    }
-    let text = signnav::input_file::read_to_string(file, signnav::input_file::MAX_TEXT_FILE_BYTES)
-        .with_context(|| format!("reading {}", file.display()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| BadInput(format!("{}: {e}", file.display())))?;
-    let name = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "map".into());
-    plan_with_faults(json, &name, faults, seed)
-}
-
 /// Generated buildings at most per run.
 const MAX_GENERATED: usize = 10_000;
 
@@ -248,23 +231,12 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let files: Vec<PathBuf> = if args.maps.is_dir() {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(&args.maps)
-            .with_context(|| format!("reading {}", args.maps.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "geojson"))
-            .collect();
-        v.sort();
-        v
-    } else {
-        vec![args.maps.clone()]
-    };
-    if files.is_empty() {
-        return Err(BadInput(format!(
-            "no *.geojson floor plans in {}",
-            args.maps.display()
-        ))
-        .into());
+    let files = maps::bench_maps(args.maps.as_deref())?;
+    if matches!(files[..], [maps::BenchMap::Embedded]) && !quiet {
+        eprintln!(
+            "no --maps and no ./maps folder: benchmarking the embedded hospital (--maps FILE or \
+             FOLDER for others)"
+        );
     }
     if let Some(count) = args.generated {
         return run_generated(&args, count, quiet, &stop);
@@ -282,9 +254,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         )?;
         let mut plans = Vec::new();
         for file in &files {
-            plans.push(Arc::new(
-                FloorPlan::load(file).map_err(|e| BadInput(e.to_string()))?,
-            ));
+            plans.push(Arc::new(file.load(&Default::default(), args.seed)?));
         }
         for &n in sizes {
             plans.push(Arc::new(
@@ -318,7 +288,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let runs = files.len() * arms.len() * sensor_choices.len();
     let mut run_index = 0;
     'maps: for file in &files {
-        let signed = Arc::new(load_with_faults(file, &faults, args.seed)?);
+        let signed = Arc::new(file.load(&faults, args.seed)?);
         let bare = worth::bare_if_needed(&arms, &signed);
         let episodes = sample_episodes(&signed, args.episodes, args.seed);
         if episodes.is_empty() {
@@ -326,15 +296,15 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             return Err(BadInput(format!(
                 "{}: no episode can be drawn on it: no named place has a route node that \
                  another node reaches (see `signnav map check {}`)",
-                file.display(),
-                file.display()
+                file.label(),
+                file.label()
             ))
             .into());
         }
         if episodes.len() < args.episodes && !quiet {
             eprintln!(
                 "{}: only {} of the {} episodes asked for could be drawn",
-                file.display(),
+                file.label(),
                 episodes.len(),
                 args.episodes
             );
@@ -512,17 +482,25 @@ impl Rerun<'_> {
     }
 
     /// `map` as the rerun's map: the bench's signage faults applied first, when any.
-    fn map_step(&self, map: &str) -> (String, String) {
+    /// The step that makes the episode's map (the faults applied, if any) and the
+    /// `--map` flag of the mission (none for the embedded hospital without faults: the
+    /// mission's own default).
+    fn map_step(&self, map: Option<&str>) -> (String, String) {
         if self.faults.is_none() {
-            return (String::new(), map.to_string());
+            return (
+                String::new(),
+                map.map_or(String::new(), |m| format!(" --map {m}")),
+            );
         }
+        // The embedded hospital is the checkout's maps/hospital.geojson.
+        let map = map.unwrap_or("maps/hospital.geojson");
         (
             format!(
                 "signnav map perturb {map} --out perturbed.geojson --seed {}{} && ",
                 self.faults_seed,
                 self.faults.flags()
             ),
-            "perturbed.geojson".to_string(),
+            " --map perturbed.geojson".to_string(),
         )
     }
 }
@@ -556,7 +534,7 @@ fn arm_faults(
 /// The first failures of a run, each with the command that reruns it, and how many more.
 #[allow(clippy::too_many_arguments)] // each is one thing the rerun needs
 fn report_failures(
-    map: &std::path::Path,
+    map: &maps::BenchMap,
     label: &str,
     reports: &[signnav::mission::report::MissionReport],
     strategy: Strategy,
@@ -565,7 +543,7 @@ fn report_failures(
     fault: Option<signnav::sim::faults::RobotFaultKind>,
     rerun: &Rerun<'_>,
 ) {
-    let (map_step, map) = rerun.map_step(&map.display().to_string());
+    let (map_step, map_flag) = rerun.map_step(map.rerun_path().as_deref());
     const SHOWN: usize = 3;
     let failed: Vec<_> = reports.iter().filter(|r| !r.success).collect();
     for r in failed.iter().take(SHOWN) {
@@ -581,13 +559,12 @@ fn report_failures(
             )
         });
         eprintln!(
-            "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: {map_step}signnav mission \
-             --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{fault}{extra}",
+            "  failed ({label}): goal {:?} from node {} seed {}: {}; rerun: {map_step}signnav mission\
+             {map_flag} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{fault}{extra}",
             r.goal,
             r.start_node,
             r.seed,
             r.stop_reason,
-            map,
             r.goal,
             r.start_node,
             r.seed,
@@ -866,16 +843,16 @@ fn run_generated(
                     faults: &faults,
                     faults_seed: r.building_seed,
                 };
-                let (map_step, map) = rerun.map_step("b.geojson");
+                let (map_step, map_flag) = rerun.map_step(Some("b.geojson"));
                 outln!(
-                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && {}signnav mission --map {} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{}",
+                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && {}signnav mission{} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{}",
                     arm.name(),
                     sensors.name(),
                     class.name(),
                     list.len(),
                     r.building_seed,
                     map_step,
-                    map,
+                    map_flag,
                     r.report.goal,
                     r.report.start_node,
                     r.report.seed,
