@@ -435,12 +435,13 @@ pub(crate) fn finish(
             format!("shortest {:.1} m, SPL {:.2}", r.shortest_path_m, r.spl)
         };
         eprintln!(
-            "{}: {} after {:.1} s, path {:.1} m ({scored}), {} signs read",
+            "{}: {} after {:.1} s, path {:.1} m ({scored}), {} sign{} read",
             if r.success { "success" } else { "failure" },
             r.stop_reason,
             r.sim_time_s,
             r.path_length_m,
-            r.signs_read
+            r.signs_read,
+            if r.signs_read == 1 { "" } else { "s" }
         );
         // A reader that never answered is no success of the reader's: say so at the end.
         if let Some(vlm) = r.vlm.as_ref().filter(|v| v.requests > 0) {
