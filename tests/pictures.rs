@@ -204,3 +204,125 @@ fn picture_paths_that_cannot_work_are_refused_before_the_run() {
         assert!(started.elapsed().as_secs() < 30, "{args:?} ran first");
     }
 }
+
+/// The polylines of one stroke colour in an SVG written by plotters, as points.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .filter_map(|p| {
+            let points = p.split("points=\"").nth(1)?.split('"').next()?;
+            Some(
+                points
+                    .split_whitespace()
+                    .filter_map(|xy| {
+                        let (x, y) = xy.split_once(',')?;
+                        Some((x.parse().ok()?, y.parse().ok()?))
+                    })
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// Every text of an SVG written by plotters: its box (left, top, right, bottom; from the
+/// font size, at a generous 0.6 em per character) and what it says.
+fn texts(svg: &str) -> Vec<([f64; 4], String)> {
+    svg.split("<text ")
+        .skip(1)
+        .filter_map(|t| {
+            let attr = |name: &str| -> Option<f64> {
+                t.split(&format!(" {name}=\""))
+                    .nth(1)
+                    .or_else(|| t.strip_prefix(&format!("{name}=\"")))?
+                    .split('"')
+                    .next()?
+                    .parse()
+                    .ok()
+            };
+            let (x, y, size) = (attr("x")?, attr("y")?, attr("font-size")?);
+            let body = t
+                .split_once('>')?
+                .1
+                .split("</text>")
+                .next()?
+                .trim()
+                .to_string();
+            let body = body
+                .replace("&apos;", "'")
+                .replace("&quot;", "\"")
+                .replace("&amp;", "&");
+            let w = body.chars().count() as f64 * size * 0.6;
+            Some(([x, y, x + w, y + size], body))
+        })
+        .collect()
+}
+
+/// On a mission that rides a lift (campus, level 0 to 1): no label is printed over the
+/// path driven, the ride is marked on both levels, and the legend stands beside the plan
+/// (right of every corridor), not over it.
+#[test]
+fn labels_stand_beside_the_path_and_the_legend_beside_the_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("m.svg");
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        "maps/campus.geojson",
+        "--goal",
+        "Robotics Lab",
+        "--seed",
+        "2",
+        "--render",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    let path = polylines(&svg, "#DC1E1E");
+    let labels = texts(&svg);
+    assert!(
+        labels.iter().any(|(_, t)| t == "up to level 1"),
+        "{labels:?}"
+    );
+    assert!(
+        labels.iter().any(|(_, t)| t == "up from level 0"),
+        "{labels:?}"
+    );
+    // The legend's own line sample is red too: the path is the polylines of many points.
+    let driven: Vec<(f64, f64)> = path.into_iter().filter(|p| p.len() > 2).flatten().collect();
+    assert!(driven.len() > 20, "{} path points", driven.len());
+    let mut checked = 0;
+    for (b, text) in &labels {
+        if text.contains("level") && text.contains(" | ") {
+            continue; // a panel's title
+        }
+        checked += 1;
+        let under = driven.iter().find(|(x, y)| {
+            *x > b[0] + 1.0 && *x < b[2] - 1.0 && *y > b[1] + 1.0 && *y < b[3] - 1.0
+        });
+        assert!(
+            under.is_none(),
+            "{text:?} at {b:?} is printed over the path at {under:?}"
+        );
+    }
+    assert!(checked > 10, "{checked} labels");
+    let corridors_right = polylines(&svg, "#BEBEBE")
+        .into_iter()
+        .flatten()
+        .map(|p| p.0)
+        .fold(f64::MIN, f64::max);
+    let legend = labels
+        .iter()
+        .find(|(_, t)| t == "path driven")
+        .expect("a legend");
+    assert!(
+        legend.0[0] > corridors_right,
+        "legend at {:?}, corridors to {corridors_right}",
+        legend.0
+    );
+}

@@ -4,7 +4,9 @@
 //! then one panel of the robot's own topo-semantic map in its odometry frame (the
 //! junctions it recognised, the ways it saw, took and found blocked, the signs it read).
 
-use super::layout::{draw_legend, route_bounds, LabelPlacer, LegendMark};
+use super::layout::{
+    draw_legend, draw_scale_bar, legend_width_px, route_bounds, LabelPlacer, LegendMark,
+};
 use super::{with_canvas, RenderError, CORRIDOR_RGB, READ_RGB};
 use crate::floorplan::FloorPlan;
 use crate::mission::report::MissionReport;
@@ -20,6 +22,35 @@ const COLUMNS: usize = 4;
 const MAX_BELIEF_PANELS: usize = 11;
 const MASS_RGB: RGBColor = RGBColor(30, 60, 200);
 const TOP_RGB: RGBColor = RGBColor(220, 30, 30);
+/// The band under the panels that holds the legends (never over a panel).
+const LEGEND_BAND_PX: u32 = 128;
+const JUNCTION_RGB: RGBColor = RGBColor(60, 60, 60);
+const WAY_SEEN_RGB: RGBColor = RGBColor(150, 150, 150);
+const WAY_BLOCKED_RGB: RGBColor = RGBColor(220, 30, 30);
+const KEYFRAMES_RGB: RGBColor = RGBColor(200, 120, 120);
+
+/// What the belief panels' marks mean.
+const BELIEF_LEGEND: [(LegendMark, &str); 3] = [
+    (LegendMark::Dot(MASS_RGB, 5), "belief: mass on a node"),
+    (LegendMark::Ring(TOP_RGB), "top hypothesis"),
+    (LegendMark::Triangle(BLACK), "where it truly was"),
+];
+
+/// What the robot's own map's marks mean.
+const OWN_MAP_LEGEND: [(LegendMark, &str); 6] = [
+    (
+        LegendMark::Dot(JUNCTION_RGB, 4),
+        "own map: junction (bigger: visited more)",
+    ),
+    (LegendMark::Line(KEYFRAMES_RGB), "its path by odometry"),
+    (LegendMark::Line(READ_RGB), "way taken"),
+    (LegendMark::Line(WAY_SEEN_RGB), "way seen, not taken"),
+    (LegendMark::Line(WAY_BLOCKED_RGB), "way found blocked"),
+    (
+        LegendMark::Square(READ_RGB),
+        "sign read (with the places it named)",
+    ),
+];
 
 /// Draws the belief panels and the robot's own map to `.svg` or `.png`.
 pub fn render_belief(
@@ -33,7 +64,10 @@ pub fn render_belief(
     let panels = chosen.len() + 1;
     let rows = panels.div_ceil(COLUMNS);
     let columns = panels.min(COLUMNS);
-    let size = (PANEL_PX.0 * columns as u32, PANEL_PX.1 * rows as u32 + 40);
+    let size = (
+        PANEL_PX.0 * columns as u32,
+        PANEL_PX.1 * rows as u32 + 40 + LEGEND_BAND_PX,
+    );
     with_canvas(
         path,
         size,
@@ -73,11 +107,18 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let (title_area, body) = root.split_vertically(40);
+    let (title_area, rest) = root.split_vertically(40);
+    let (_, height) = rest.dim_in_pixel();
+    let (body, band) = rest.split_vertically(height.saturating_sub(LEGEND_BAND_PX));
+    let shown = if chosen.len() < report.belief.len() {
+        format!(", {} of them drawn", chosen.len())
+    } else {
+        String::new()
+    };
     title_area
         .draw(&Text::new(
             format!(
-                "{}: belief over the floor plan, goal {:?} ({}), {} updates",
+                "{}: belief over the floor plan, goal {:?} ({}), {} updates{shown}",
                 plan.name,
                 report.goal,
                 report.stop_reason,
@@ -92,19 +133,22 @@ fn draw<DB: DrawingBackend>(
     for (cell, snapshot) in cells.iter().zip(chosen) {
         draw_belief_panel(cell, plan, snapshot, (x0, x1, y0, y1))?;
     }
-    if let Some(first) = cells.first().filter(|_| !chosen.is_empty()) {
-        let (bx, by) = first.get_base_pixel();
-        let (w, h) = first.dim_in_pixel();
-        draw_legend(
-            root,
-            [bx, by + 20, bx + w as i32, by + h as i32],
-            &[
-                (LegendMark::Dot(MASS_RGB, 5), "mass on a node"),
-                (LegendMark::Ring(TOP_RGB), "top hypothesis"),
-                (LegendMark::Triangle(BLACK), "where it truly was"),
-            ],
-        )?;
-    }
+    // Both legends side by side in the band under the panels.
+    let (bx, by) = band.get_base_pixel();
+    let (_, bh) = band.dim_in_pixel();
+    let first_w = legend_width_px(&BELIEF_LEGEND) + 6;
+    draw_legend(
+        root,
+        [bx, by, bx + first_w + 6, by + bh as i32],
+        &BELIEF_LEGEND,
+    )?;
+    let second_w = legend_width_px(&OWN_MAP_LEGEND) + 6;
+    let second_x = bx + first_w + 20;
+    draw_legend(
+        root,
+        [second_x, by, second_x + second_w + 6, by + bh as i32],
+        &OWN_MAP_LEGEND,
+    )?;
     if let Some(cell) = cells.get(chosen.len()) {
         draw_own_map(cell, topomap)?;
     }
@@ -237,20 +281,17 @@ fn draw_own_map<DB: DrawingBackend>(
             path.push((odometry.x_m, odometry.y_m));
         }
     }
-    plot.draw(&PathElement::new(
-        path,
-        RGBColor(200, 120, 120).stroke_width(1),
-    ))
-    .map_err(err)?;
+    plot.draw(&PathElement::new(path, KEYFRAMES_RGB.stroke_width(1)))
+        .map_err(err)?;
     let junctions = &topomap.junctions.junctions;
     for j in junctions {
         for way in &j.ways {
             let colour = if way.blocked {
-                RGBColor(220, 30, 30)
+                WAY_BLOCKED_RGB
             } else if way.taken > 0 {
                 READ_RGB
             } else {
-                RGBColor(150, 150, 150)
+                WAY_SEEN_RGB
             };
             if let Some(next) = way.leads_to.and_then(|k| junctions.get(k)) {
                 plot.draw(&PathElement::new(
@@ -273,12 +314,28 @@ fn draw_own_map<DB: DrawingBackend>(
         plot.draw(&Circle::new(
             (j.x_m, j.y_m),
             3 + j.visits.min(5) as i32,
-            RGBColor(60, 60, 60).filled(),
+            JUNCTION_RGB.filled(),
         ))
         .map_err(err)?;
     }
     let (xr, yr) = plot.get_pixel_range();
-    let mut placer = LabelPlacer::new([xr.start, yr.start, xr.end, yr.end]);
+    let area = [xr.start, yr.start, xr.end, yr.end];
+    let mut placer = LabelPlacer::new(area);
+    // A scale (the frame is metric, both axes alike) and the frame's axes: the
+    // odometry frame has no north, so its +x and +y are drawn where a map's north goes.
+    let px_per_m =
+        (chart.backend_coord(&(cx + 1.0, cy)).0 - chart.backend_coord(&(cx, cy)).0).abs() as f64;
+    // The cell draws in its own pixels; the placer works in the canvas's.
+    let (base_x, base_y) = cell.get_base_pixel();
+    let local = [
+        area[0] - base_x,
+        area[1] - base_y,
+        area[2] - base_x,
+        area[3] - base_y,
+    ];
+    let to_canvas = |b: [i32; 4]| [b[0] + base_x, b[1] + base_y, b[2] + base_x, b[3] + base_y];
+    placer.reserve(to_canvas(draw_scale_bar(cell, local, px_per_m)?));
+    placer.reserve(to_canvas(draw_frame_axes(cell, local)?));
     for s in topomap.graph.node_indices() {
         let TopoNode::Sign { viewpoint, .. } = &topomap.graph[s] else {
             continue;
@@ -318,6 +375,31 @@ fn draw_own_map<DB: DrawingBackend>(
         }
     }
     Ok(())
+}
+
+/// The odometry frame's +x and +y arrows at the top right of `area` (pixels); returns the
+/// box they take.
+fn draw_frame_axes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: [i32; 4],
+) -> Result<[i32; 4], String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let (ox, oy) = (area[2] - 46, area[1] + 44);
+    let arm = 26;
+    for (tip, label, at) in [
+        ((ox + arm, oy), "+x", (ox + arm + 3, oy - 6)),
+        ((ox, oy - arm), "+y", (ox - 6, oy - arm - 16)),
+    ] {
+        root.draw(&PathElement::new(
+            vec![(ox, oy), tip],
+            BLACK.stroke_width(2),
+        ))
+        .map_err(e)?;
+        root.draw(&Circle::new(tip, 3, BLACK.filled())).map_err(e)?;
+        root.draw(&Text::new(label, at, ("sans-serif", 11).into_font()))
+            .map_err(e)?;
+    }
+    Ok([ox - 10, oy - arm - 18, ox + arm + 20, oy + 4])
 }
 
 #[cfg(test)]

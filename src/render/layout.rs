@@ -41,6 +41,48 @@ impl LabelPlacer {
         self.taken.push(b);
     }
 
+    /// Marks a drawn line (pixels) as used, `half_width_px` either side, so that no label
+    /// is printed under the path it explains.
+    pub(crate) fn reserve_polyline(&mut self, points: &[(i32, i32)], half_width_px: i32) {
+        for pair in points.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let steps = ((a.0 - b.0).abs().max((a.1 - b.1).abs()) + 2) / 3;
+            let steps = steps.max(1);
+            for i in 0..=steps {
+                let x = a.0 + (b.0 - a.0) * i / steps;
+                let y = a.1 + (b.1 - a.1) * i / steps;
+                self.reserve([
+                    x - half_width_px,
+                    y - half_width_px,
+                    x + half_width_px,
+                    y + half_width_px,
+                ]);
+            }
+        }
+        if let [only] = points {
+            self.reserve_marker(*only, half_width_px);
+        }
+    }
+
+    /// Marks a marker (a dot, a square, a cross) of `radius_px` around `at` as used.
+    pub(crate) fn reserve_marker(&mut self, at: (i32, i32), radius_px: i32) {
+        self.reserve([
+            at.0 - radius_px,
+            at.1 - radius_px,
+            at.0 + radius_px,
+            at.1 + radius_px,
+        ]);
+    }
+
+    /// Whether `b` is free: inside the area and over nothing placed or reserved.
+    pub(crate) fn is_free(&self, b: &PixelBox) -> bool {
+        b[0] >= self.area[0]
+            && b[1] >= self.area[1]
+            && b[2] <= self.area[2]
+            && b[3] <= self.area[3]
+            && !self.taken.iter().any(|t| overlaps(t, b))
+    }
+
     /// The top-left corner for `text` near `anchor`, or `None` when every spot is taken.
     pub(crate) fn place(
         &mut self,
@@ -51,8 +93,8 @@ impl LabelPlacer {
         let (w, h) = text_box_px(text, size_px);
         let (ax, ay) = anchor;
         let gap = 6;
-        // Right, left, above, below, then the diagonals and farther out.
-        let candidates = [
+        // Right, left, above, below, then the diagonals, then farther out each way.
+        let mut candidates = vec![
             (ax + gap, ay - h / 2),
             (ax - gap - w, ay - h / 2),
             (ax - w / 2, ay - gap - h),
@@ -61,16 +103,20 @@ impl LabelPlacer {
             (ax + gap, ay + gap),
             (ax - gap - w, ay - gap - h),
             (ax - gap - w, ay + gap),
-            (ax - w / 2, ay - 2 * gap - 2 * h),
-            (ax - w / 2, ay + 2 * gap + h),
         ];
+        for k in 2..=4 {
+            candidates.extend([
+                (ax - w / 2, ay - k * gap - (k - 1) * h),
+                (ax - w / 2, ay + k * gap + (k - 2) * h),
+                (ax + k * gap, ay - k * gap - h),
+                (ax + k * gap, ay + k * gap),
+                (ax - k * gap - w, ay - k * gap - h),
+                (ax - k * gap - w, ay + k * gap),
+            ]);
+        }
         for (x, y) in candidates {
             let b = [x, y, x + w, y + h];
-            let inside = b[0] >= self.area[0]
-                && b[1] >= self.area[1]
-                && b[2] <= self.area[2]
-                && b[3] <= self.area[3];
-            if inside && !self.taken.iter().any(|t| overlaps(t, &b)) {
+            if self.is_free(&b) {
                 self.taken.push(b);
                 return Some((x, y));
             }
@@ -146,6 +192,16 @@ pub(crate) enum LegendMark {
     Ring(RGBColor),
 }
 
+/// The width in pixels a legend of `entries` takes (mark, gap, text, margins).
+pub(crate) fn legend_width_px(entries: &[(LegendMark, &str)]) -> i32 {
+    let widest = entries
+        .iter()
+        .map(|(_, t)| text_box_px(t, 12.0).0)
+        .max()
+        .unwrap_or(0);
+    34 + widest + 8
+}
+
 /// Draws a legend box in the top-right corner of `area`; returns the box it took.
 pub(crate) fn draw_legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -154,12 +210,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
 ) -> Result<PixelBox, String> {
     let size = 12.0;
     let row = 18;
-    let widest = entries
-        .iter()
-        .map(|(_, t)| text_box_px(t, size).0)
-        .max()
-        .unwrap_or(0);
-    let w = 34 + widest + 8;
+    let w = legend_width_px(entries);
     let h = row * entries.len() as i32 + 8;
     let (x0, y0) = (area[2] - w - 6, area[1] + 6);
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();

@@ -11,7 +11,10 @@ use crate::cue::Cue;
 use crate::floorplan::FloorPlan;
 use crate::mission::report::MissionReport;
 use crate::mission::SignObservation;
-use layout::{draw_legend, draw_scale_bar, route_bounds, route_levels, LabelPlacer, LegendMark};
+use layout::{
+    draw_legend, draw_scale_bar, legend_width_px, route_bounds, route_levels, LabelPlacer,
+    LegendMark,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -98,11 +101,85 @@ pub fn render_mission(
     )
 }
 
+/// What the mission picture's marks mean, drawn beside the plan.
+const LEGEND: [(LegendMark, &str); 8] = [
+    (LegendMark::Triangle(BLACK), "start"),
+    (LegendMark::Dot(GOAL_RGB, 6), "goal (the one reached)"),
+    (LegendMark::Dot(PLACE_RGB, 4), "place"),
+    (LegendMark::Square(READ_RGB), "sign read"),
+    (LegendMark::Square(UNREAD_RGB), "sign not read"),
+    (LegendMark::Cross(READ_RGB), "read from here: what it read"),
+    (LegendMark::Line(PATH_RGB), "path driven"),
+    (LegendMark::Ring(BLACK), "lift or stairs: to level N"),
+];
+
+/// The strip beside the panels that holds the legend.
+fn legend_strip_px() -> u32 {
+    legend_width_px(&LEGEND) as u32 + 20
+}
+
 fn picture_size(plan: &FloorPlan, levels: usize) -> (u32, u32) {
     let (x0, x1, y0, y1) = route_bounds(plan);
     let panel_w = 900.0;
     let panel_h = (panel_w * (y1 - y0) / (x1 - x0).max(1e-6)).clamp(300.0, 1400.0);
-    ((panel_w as u32) * levels.max(1) as u32, panel_h as u32 + 60)
+    (
+        (panel_w as u32) * levels.max(1) as u32 + legend_strip_px(),
+        panel_h as u32 + 60,
+    )
+}
+
+/// The goal place the robot reached: of the places bearing the goal's name (a name on
+/// several levels, "Toilets"), the one nearest where it stopped, on its level; without an
+/// arrival, the one the goal's name finds.
+fn goal_reached(plan: &FloorPlan, report: &MissionReport) -> Option<usize> {
+    let named = plan.find_place(&report.goal).map(|(p, _)| p)?;
+    let Some(end) = report.trajectory.last().filter(|_| report.success) else {
+        return Some(named);
+    };
+    let name = crate::cue::normalize_place_name(&plan.places[named].name);
+    (0..plan.places.len())
+        .filter(|&p| crate::cue::normalize_place_name(&plan.places[p].name) == name)
+        .filter(|&p| plan.nodes[plan.places[p].node].level == end[2] as i64)
+        .min_by(|&a, &b| {
+            let d = |p: usize| {
+                let n = &plan.nodes[plan.places[p].node];
+                (n.x_m - end[0]).hypot(n.y_m - end[1])
+            };
+            d(a).total_cmp(&d(b)).then(a.cmp(&b))
+        })
+        .or(Some(named))
+}
+
+/// Where the driven path changes level: the last point on the level left, the first on
+/// the level reached, and the two levels, in order.
+fn level_changes(trajectory: &[[f64; 3]]) -> Vec<([f64; 2], [f64; 2], i64, i64)> {
+    trajectory
+        .windows(2)
+        .filter(|w| w[0][2] as i64 != w[1][2] as i64)
+        .map(|w| {
+            (
+                [w[0][0], w[0][1]],
+                [w[1][0], w[1][1]],
+                w[0][2] as i64,
+                w[1][2] as i64,
+            )
+        })
+        .collect()
+}
+
+/// The rings of a level's panel where the path left it or came onto it, with their labels.
+fn rides_on(changes: &[([f64; 2], [f64; 2], i64, i64)], level: i64) -> Vec<((f64, f64), String)> {
+    let mut rides = Vec::new();
+    for &(left, reached, from, to) in changes {
+        let way = if to > from { "up" } else { "down" };
+        if from == level {
+            rides.push(((left[0], left[1]), format!("{way} to level {to}")));
+        }
+        if to == level {
+            rides.push(((reached[0], reached[1]), format!("{way} from level {from}")));
+        }
+    }
+    rides
 }
 
 /// What the robot read on a board, short enough for a label: up to three cues.
@@ -134,9 +211,15 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let panels = root.split_evenly((1, levels.len().max(1)));
+    // The legend beside the plan, never over it.
+    let (width, _) = root.dim_in_pixel();
+    let (plans, side) = root.split_horizontally(width.saturating_sub(legend_strip_px()));
+    let (sx, sy) = side.get_pixel_range();
+    draw_legend(root, [sx.start, sy.start + 30, sx.end - 4, sy.end], &LEGEND)?;
+    let panels = plans.split_evenly((1, levels.len().max(1)));
     let (x0, x1, y0, y1) = route_bounds(plan);
-    let goal_place = plan.find_place(&report.goal).map(|(p, _)| p);
+    let goal_place = goal_reached(plan, report);
+    let changes = level_changes(&report.trajectory);
     // A board counts as read when a viewpoint the robot truly read from is within 8 m of
     // it (observations carry tracker ids, not the plan's sign ids).
     let read: std::collections::BTreeSet<i64> = plan
@@ -150,7 +233,7 @@ fn draw<DB: DrawingBackend>(
         })
         .map(|s| s.id)
         .collect();
-    for (index, (panel, &level)) in panels.iter().zip(levels).enumerate() {
+    for (panel, &level) in panels.iter().zip(levels) {
         let title = format!(
             "{} level {} | goal {:?}: {} ({}), SPL {:.2}",
             plan.name,
@@ -250,23 +333,44 @@ fn draw<DB: DrawingBackend>(
                 }
             }
         }
-        // Text last, placed so that no label covers another or leaves the panel: the
-        // legend and scale bar first, then the goal, what the robot read, the places.
+        // Where it rode a lift or climbed stairs: a ring, labelled with where it went.
+        let rides = rides_on(&changes, level);
+        for ((x, y), _) in &rides {
+            plot.draw(&Circle::new((*x, *y), 9, BLACK.stroke_width(2)))
+                .map_err(err)?;
+        }
+        // Text last, placed so that no label covers another, the path, a mark, or leaves
+        // the panel: the scale bar first, then the goal, what the robot read, the places.
         let mut placer = LabelPlacer::new(area);
-        if index == 0 {
-            placer.reserve(draw_legend(
-                root,
-                area,
-                &[
-                    (LegendMark::Triangle(BLACK), "start"),
-                    (LegendMark::Dot(GOAL_RGB, 6), "goal"),
-                    (LegendMark::Dot(PLACE_RGB, 4), "place"),
-                    (LegendMark::Square(READ_RGB), "sign read"),
-                    (LegendMark::Square(UNREAD_RGB), "sign not read"),
-                    (LegendMark::Cross(READ_RGB), "read from here: what it read"),
-                    (LegendMark::Line(PATH_RGB), "path driven"),
-                ],
-            )?);
+        let px = |x: f64, y: f64| chart.backend_coord(&(x, y));
+        let driven: Vec<(i32, i32)> = report
+            .trajectory
+            .iter()
+            .filter(|p| p[2] as i64 == level)
+            .map(|p| px(p[0], p[1]))
+            .collect();
+        placer.reserve_polyline(&driven, 3);
+        for p in plan
+            .places
+            .iter()
+            .filter(|p| plan.nodes[p.node].level == level)
+        {
+            let n = &plan.nodes[p.node];
+            placer.reserve_marker(px(n.x_m, n.y_m), 5);
+        }
+        for s in plan.signs.iter().filter(|s| s.level == level) {
+            placer.reserve_marker(px(s.x_m, s.y_m), 5);
+        }
+        for o in observations {
+            if let Some(p) = o.true_pose.filter(|p| p.level == level) {
+                placer.reserve_marker(px(p.x_m, p.y_m), 6);
+            }
+        }
+        if let Some(first) = report.trajectory.first().filter(|p| p[2] as i64 == level) {
+            placer.reserve_marker(px(first[0], first[1]), 8);
+        }
+        for ((x, y), _) in &rides {
+            placer.reserve_marker(px(*x, *y), 11);
         }
         placer.reserve(draw_scale_bar(root, area, px_per_m)?);
         let mut labels: Vec<((f64, f64), String, RGBColor, f64)> = Vec::new();
@@ -275,6 +379,9 @@ fn draw<DB: DrawingBackend>(
             if n.level == level {
                 labels.push(((n.x_m, n.y_m), plan.places[g].name.clone(), GOAL_RGB, 14.0));
             }
+        }
+        for (at, text) in rides {
+            labels.push((at, text, BLACK, 12.0));
         }
         let mut said: Vec<((f64, f64), String)> = Vec::new();
         for o in observations {
