@@ -326,3 +326,79 @@ fn labels_stand_beside_the_path_and_the_legend_beside_the_plan() {
         legend.0
     );
 }
+
+/// A goal whose name two levels share ("Toilets" on levels 0 and 1): the picture rings
+/// and names the one the robot reached (level 1, the right panel), not the first of the
+/// name (level 0).
+#[test]
+fn the_goal_drawn_is_the_one_reached() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("two.geojson");
+    let svg = dir.path().join("m.svg");
+    let report = dir.path().join("r.json");
+    let made = signnav(&[
+        "-q",
+        "map",
+        "generate",
+        "--seed",
+        "5",
+        "--levels",
+        "2",
+        "--junctions",
+        "40",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        plan.to_str().unwrap(),
+        "--goal",
+        "Toilets",
+        "--start",
+        "41",
+        "--seed",
+        "1",
+        "--render",
+        svg.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let last = r["trajectory"].as_array().unwrap().last().unwrap().clone();
+    assert_eq!(
+        last[2].as_f64(),
+        Some(1.0),
+        "the premise: it arrives on level 1"
+    );
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    let goal_labels: Vec<[f64; 4]> = svg
+        .split("<text ")
+        .skip(1)
+        .filter(|t| {
+            let (tag, rest) = t.split_once('>').unwrap_or((t, ""));
+            let body = rest.split("</text>").next().unwrap_or("");
+            tag.contains("fill=\"#C800A0\"") && body.trim() == "Toilets"
+        })
+        .filter_map(|t| t.split("x=\"").nth(1)?.split('"').next()?.parse().ok())
+        .map(|x: f64| [x, 0.0, 0.0, 0.0])
+        .collect();
+    assert_eq!(goal_labels.len(), 1, "one goal label");
+    // Panels are 900 px wide, level 0 first.
+    assert!(
+        goal_labels[0][0] > 900.0,
+        "the goal label is on level 0: {goal_labels:?}"
+    );
+}
