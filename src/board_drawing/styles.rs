@@ -31,7 +31,8 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::OnceLock;
 
 /// How lines and arrows are arranged on the board.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BoardLayout {
     /// Each line starts with its arrow(s): `<- TOWER B`.
     ArrowBeforeText,
@@ -100,7 +101,8 @@ pub const SCHEMES: [ColourScheme; 7] = [
 ];
 
 /// The typeface of the board's text.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BoardFont {
     SansBold,
     /// Sans Bold drawn 80% as wide.
@@ -150,11 +152,17 @@ impl BoardFont {
 }
 
 /// How an arrow is drawn.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum ArrowStyle {
     /// A filled arrow: shaft half-width and head half-width as fractions of the glyph's
     /// half size.
-    Solid { shaft: f32, head: f32 },
+    Solid {
+        #[serde(serialize_with = "as_printed")]
+        shaft: f32,
+        #[serde(serialize_with = "as_printed")]
+        head: f32,
+    },
     /// A thin shaft with an open chevron head.
     Chevron,
     /// A solid arrow cut out of an ink disc.
@@ -618,4 +626,10 @@ impl Pen<'_> {
             x += glyph + glyph / 4.0;
         }
     }
+}
+
+/// An `f32` style parameter as it was written (0.18, not the 0.18000000715255737 its
+/// widening to `f64` gives): to a thousandth, more than any style uses.
+fn as_printed<S: serde::Serializer>(v: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64((f64::from(*v) * 1000.0).round() / 1000.0)
 }

@@ -221,8 +221,15 @@ fn report(args: ReportArgs) -> anyhow::Result<Outcome> {
         }
         total.signs += 1;
         total.fully_right += u32::from(all_right);
+        // A style is a name ("arrow-before-text") or, with parameters, an object named by
+        // its `kind` ({"kind": "solid", "shaft": 0.18, "head": 0.5}); files written before
+        // held Rust's debug text ("Solid { shaft: 0.18, head: 0.5 }"), named by its first word.
         let text = |k: &str| match &record[k] {
             serde_json::Value::String(s) => s.split(' ').next().unwrap_or(s).to_string(),
+            serde_json::Value::Object(o) => match o.get("kind") {
+                Some(serde_json::Value::String(kind)) => kind.clone(),
+                _ => "?".to_string(),
+            },
             other => other.to_string(),
         };
         let occluded = record["side_occlusion"].as_f64().unwrap_or(0.0) > 0.0;

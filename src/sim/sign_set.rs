@@ -236,10 +236,10 @@ pub fn ground_truth_json(signs: &[GeneratedSign]) -> Value {
 pub fn style_record(g: &GeneratedSign) -> Value {
     json!({
         "key": g.key,
-        "layout": format!("{:?}", g.style.layout),
+        "layout": g.style.layout,
         "scheme": g.style.scheme.name,
-        "font": format!("{:?}", g.style.font),
-        "arrow": format!("{:?}", g.style.arrow),
+        "font": g.style.font,
+        "arrow": g.style.arrow,
         "bilingual": g.style.bilingual,
         "u_turn_for_back": g.style.u_turn_for_back,
         "yaw_deg": g.effects.yaw_deg,
@@ -248,4 +248,35 @@ pub fn style_record(g: &GeneratedSign) -> Value {
         "side_occlusion": g.effects.side_occlusion,
         "cues": g.sign.cues,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A style record names styles as a user reads them ("arrow-before-text", an arrow
+    /// as {"kind": "solid", "shaft": 0.18, ...}), never in Rust's debug text.
+    #[test]
+    fn style_records_name_styles_plainly() {
+        let mut kinds = std::collections::BTreeSet::new();
+        for i in 0..40 {
+            let record = style_record(&generate_sign(2027, i));
+            for key in ["layout", "font"] {
+                let name = record[key].as_str().unwrap();
+                assert!(
+                    name.chars().all(|c| c.is_ascii_lowercase() || c == '-'),
+                    "{key}: {name:?}"
+                );
+            }
+            let arrow = &record["arrow"];
+            let kind = arrow["kind"].as_str().unwrap();
+            kinds.insert(kind.to_string());
+            if kind == "solid" {
+                let shaft = arrow["shaft"].as_f64().unwrap();
+                assert_eq!(shaft, (shaft * 1000.0).round() / 1000.0, "{arrow}");
+            }
+            assert!(!record.to_string().contains(" { "), "{record}");
+        }
+        assert!(kinds.len() >= 3, "{kinds:?}");
+    }
 }
