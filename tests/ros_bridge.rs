@@ -776,7 +776,7 @@ wait $R || true
 /// A campus level-1 room from a level-0 start the mission is not told: the robot asks
 /// `sim-robot` for the lift over `/signnav/level_request` and rides it. Not in the test
 /// command yet: the offline reader misreads the campus's upper boards often enough that
-/// this mission does not arrive within 300 s every time (see the README's ROS missions).
+/// this mission does not arrive within 300 s every time (see docs/ros_missions.md).
 /// `cargo test --features ros --test ros_bridge -- --ignored`.
 #[test]
 #[ignore = "a long whole mission that does not arrive every time yet; run with --ignored"]
