@@ -583,3 +583,30 @@ fn no_module_imports_one_that_imports_it_back() {
         }
     }
 }
+
+/// The README's glossary of the bench table is the one `bench --help` prints, word for
+/// word, so the two cannot drift apart.
+#[test]
+fn the_readme_explains_the_bench_columns_as_bench_help_does() {
+    let help = std::process::Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(["bench", "--help"])
+        .output()
+        .expect("run signnav bench --help");
+    let help = String::from_utf8_lossy(&help.stdout);
+    let start = help
+        .find("Columns of the table:")
+        .expect("a glossary in --help");
+    let glossary: Vec<&str> = help[start..]
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .collect();
+    assert!(glossary.len() > 10, "{glossary:?}");
+    assert!(glossary
+        .iter()
+        .any(|l| l.trim_start().starts_with("belief ms")));
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        readme.contains(&glossary.join("\n")),
+        "README.md lacks the glossary `bench --help` prints"
+    );
+}
