@@ -1,9 +1,9 @@
 //! `signnav bench`: navigation benchmark over maps and strategies.
 //!
-//! Long because the benchmark's flags, its two modes (maps, generated buildings) and the
-//! table and picture outputs share one set of arguments; the episode logic is in `bench`.
+//! Its flags, and the maps mode; generated buildings are `generated`, the maps `maps`, the
+//! table `table`, the boards' worth arms `worth`, the episode logic the library's `bench`.
 
-use crate::cli::stdout::{outln, StdoutError};
+use crate::cli::stdout::outln;
 
 use super::{write_output, BadInput, Outcome};
 use anyhow::Context;
@@ -22,8 +22,13 @@ use std::sync::Arc;
 use std::time::Instant;
 use worth::{arms, boards_worth};
 
+mod generated;
 mod maps;
+mod table;
 mod worth;
+
+pub(crate) use table::COLUMNS;
+use table::{print_header, print_row};
 
 /// Simulated perception in a benchmark: a parser on its own, or `rendered+PARSER` (camera
 /// frames rendered and the real chain run on them, the crops read by PARSER).
@@ -60,35 +65,6 @@ impl BenchPerception {
         }
     }
 }
-
-/// What each column of the table is (`bench --help`, and the README's bench section).
-pub(crate) const COLUMNS: &str = "Columns of the table:
-  map         the floor plan (or, with --generated, a size or sign-density class)
-  strategy    signs (boards, plates and the floor plan), no-boards (signs with every board
-              taken down: the boards' worth is the difference), mapless (signs without
-              the floor plan), sign-bound (mapless with perfect reading and ideal
-              sensors: how well the building is signed), explore (no signs), oracle
-              (told its start; an upper bound on finding the way, not on SPL: it also
-              drives what the others read)
-  sensors     noisy (the default sensor models), laser, ideal
-  episodes    start/goal pairs run
-  success     share that arrived
-  SPL         success weighted by shortest path / path driven
-  path/short  mean path driven over the shortest path
-  signs       boards read per mission
-  loc.after   median boards read when the belief first became sure (p >= 0.8), over
-              the missions that became sure
-  by board    of those, the share a board's update made sure (the rest: junctions,
-              door plates)
-  wrong       share of missions whose belief became sure of a wrong pose
-  ok<=2sig    share whose best pose was right (3 m, 45 deg) once at most two boards
-              had been read, among missions with a belief
-  timecap     share that ran out of simulated time
-  false       false arrivals (a count): the robot said it was at the goal where the
-              world says it is not
-  wall s      wall time of the row's run (- for sub-rows of a --generated run)
-  ep ms       median wall time of one episode
-  belief ms   mean wall time of one belief update";
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -239,7 +215,7 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         );
     }
     if let Some(count) = args.generated {
-        return run_generated(&args, count, quiet, &stop);
+        return generated::run_generated(&args, count, quiet, &stop);
     }
     if let Some(sizes) = &args.belief_timing {
         outln!(
@@ -576,306 +552,4 @@ fn report_failures(
     if failed.len() > SHOWN {
         eprintln!("  ... and {} more failed ({label})", failed.len() - SHOWN);
     }
-}
-
-fn print_header() -> Result<(), StdoutError> {
-    outln!(
-        "{:<18} {:<9} {:<7} {:>8} {:>8} {:>6} {:>10} {:>6} {:>9} {:>8} {:>7} {:>9} {:>7} {:>6} {:>7} {:>8} {:>9}",
-        "map",
-        "strategy",
-        "sensors",
-        "episodes",
-        "success",
-        "SPL",
-        "path/short",
-        "signs",
-        "loc.after",
-        "by board",
-        "wrong",
-        "ok<=2sig",
-        "timecap",
-        "false",
-        "wall s",
-        "ep ms",
-        "belief ms"
-    )
-}
-
-/// One table row; `wall_s` is `None` for a sub-row (its episodes ran among the others').
-fn print_row(s: &BenchSummary, wall_s: Option<f64>) -> Result<(), StdoutError> {
-    let opt =
-        |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
-    outln!(
-        "{:<18} {:<9} {:<7} {:>8} {:>8.3} {:>6.3} {:>10.3} {:>6.2} {:>9} {:>8} {:>7.3} {:>9} {:>7.3} {:>6} {:>7} {:>8} {:>9}",
-        s.map,
-        s.strategy,
-        s.sensors,
-        s.episodes,
-        s.success_rate,
-        s.mean_spl,
-        s.mean_path_over_shortest,
-        s.mean_signs_read,
-        opt(s.localized_after_signs_median, 1),
-        opt(s.localized_by_boards_rate, 3),
-        s.wrong_localization_rate,
-        opt(s.correct_after_two_signs_rate, 3),
-        s.time_capped_rate,
-        s.false_arrivals,
-        opt(wall_s, 2),
-        opt(s.cost.map(|c| c.median_episode_ms), 0),
-        opt(s.cost.and_then(|c| c.mean_belief_update_ms), 2),
-    )
-}
-
-/// The size classes the generated benchmark reports by (junctions asked for).
-fn size_class(junctions: usize) -> &'static str {
-    match junctions {
-        0..=40 => "gen 10-40 j",
-        41..=300 => "gen 41-300 j",
-        _ => "gen 301-2000 j",
-    }
-}
-
-/// The sign-density classes it reports by (share of junctions with a board).
-fn density_class(sign_density: f64) -> &'static str {
-    if sign_density < 0.4 {
-        "gen boards 1/3"
-    } else if sign_density < 0.6 {
-        "gen boards 1/2"
-    } else if sign_density < 0.9 {
-        "gen boards 3/4"
-    } else {
-        "gen boards all"
-    }
-}
-
-/// Row labels of the generated benchmark, in print order: by size, by density, overall.
-const GENERATED_ROWS: [&str; 8] = [
-    "gen 10-40 j",
-    "gen 41-300 j",
-    "gen 301-2000 j",
-    "gen boards 1/3",
-    "gen boards 1/2",
-    "gen boards 3/4",
-    "gen boards all",
-    "generated",
-];
-
-/// One generated episode's outcome, with what reruns it.
-#[derive(serde::Serialize)]
-struct GeneratedRun {
-    building_seed: u64,
-    junctions: usize,
-    size: &'static str,
-    sign_density: f64,
-    density: &'static str,
-    strategy: String,
-    sensors: String,
-    report: MissionReport,
-    cost: EpisodeCost,
-    failure: Option<signnav::bench::FailureClass>,
-}
-
-/// `bench --generated N`: mixed generated buildings, a row per size class and overall,
-/// then failures by class with one episode of each to rerun.
-fn run_generated(
-    args: &BenchArgs,
-    count: usize,
-    quiet: bool,
-    stop: &std::sync::atomic::AtomicBool,
-) -> anyhow::Result<Outcome> {
-    signnav::limits::count("--generated", count, 1, MAX_GENERATED)
-        .map_err(|e| BadInput(e.to_string()))?;
-    signnav::limits::count("--per-building", args.per_building, 1, 1_000)
-        .map_err(|e| BadInput(e.to_string()))?;
-    if !(args.max_time_s.is_finite() && args.max_time_s > 0.0) {
-        return Err(BadInput("--max-time-s must be a positive number of seconds".into()).into());
-    }
-    let (tree, strategies, sensor_choices) = choices(args)?;
-    let arms = arms(&strategies, !args.no_boards_worth, !args.no_sign_bound);
-    let faults = args.faults.faults()?;
-    let started = Instant::now();
-    let progress = (!quiet).then(|| {
-        let bar = indicatif::ProgressBar::new(count as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} buildings {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
-    });
-    let mut runs: Vec<GeneratedRun> = Vec::new();
-    for i in 0..count {
-        let building_seed = args.seed.wrapping_add(i as u64);
-        let options = signnav::floorplan::generate::GenerateOptions::mixed(building_seed);
-        let json = signnav::floorplan::generate::generate(&options)
-            .with_context(|| format!("generating building {building_seed}"))?;
-        let signed = Arc::new(
-            plan_with_faults(json, "generated", &faults, building_seed)
-                .with_context(|| format!("loading generated building {building_seed}"))?,
-        );
-        let bare = worth::bare_if_needed(&arms, &signed);
-        let episodes = sample_episodes(&signed, args.per_building, building_seed);
-        for (&arm, &sensors) in arms
-            .iter()
-            .flat_map(|s| sensor_choices.iter().map(move |x| (s, x)))
-            .filter(|(a, x)| a.runs_with(**x, sensor_choices[0]))
-        {
-            let sensors = arm.sensors(sensors);
-            let perception = arm.perception(args.perception.name());
-            let strategy = arm.strategy;
-            let plan = arm.plan(&signed, &bare);
-            let episode_runs = run_episodes_until(
-                plan,
-                &tree,
-                &EpisodeSetup {
-                    episodes: &episodes,
-                    strategy,
-                    perception,
-                    sensors,
-                    max_time_s: args.max_time_s,
-                    fault: args.fault,
-                    read_every_board: args.read_every_board,
-                    opening_errors: args.opening_errors(),
-                    plates: args.plates,
-                },
-                &|| {},
-                stop,
-            )
-            .map_err(|e| BadInput(e.to_string()))?;
-            for run in episode_runs {
-                runs.push(GeneratedRun {
-                    building_seed,
-                    junctions: options.junctions,
-                    size: size_class(options.junctions),
-                    sign_density: options.sign_density,
-                    density: density_class(options.sign_density),
-                    strategy: arm.name().to_string(),
-                    sensors: sensors.name().to_string(),
-                    failure: run.failure,
-                    report: run.report,
-                    cost: run.cost,
-                });
-            }
-        }
-        if let Some(bar) = &progress {
-            bar.set_message(format!("({} junctions)", options.junctions));
-            bar.inc(1);
-        }
-        if stop.load(std::sync::atomic::Ordering::SeqCst) {
-            break;
-        }
-    }
-    if let Some(bar) = &progress {
-        bar.finish_and_clear();
-    }
-    let wall_s = started.elapsed().as_secs_f64();
-    print_header()?;
-    let mut summaries = Vec::new();
-    for &arm in &arms {
-        for &sensors in &sensor_choices {
-            if !arm.runs_with(sensors, sensor_choices[0]) {
-                continue;
-            }
-            let sensors = arm.sensors(sensors);
-            for row in GENERATED_ROWS {
-                let members: Vec<&GeneratedRun> = runs
-                    .iter()
-                    .filter(|r| r.strategy == arm.name() && r.sensors == sensors.name())
-                    .filter(|r| row == "generated" || r.size == row || r.density == row)
-                    .collect();
-                if members.is_empty() {
-                    continue;
-                }
-                let reports: Vec<MissionReport> =
-                    members.iter().map(|r| r.report.clone()).collect();
-                let costs: Vec<EpisodeCost> = members.iter().map(|r| r.cost).collect();
-                let mut s = with_costs(
-                    summarize(
-                        row,
-                        arm.strategy,
-                        arm.perception(args.perception.name()),
-                        sensors,
-                        &reports,
-                    ),
-                    &costs,
-                );
-                s.strategy = arm.name().to_string();
-                print_row(&s, (row == "generated").then_some(wall_s))?;
-                summaries.push(s);
-            }
-        }
-    }
-    let worth = boards_worth(&summaries);
-    worth::print_boards_worth(&worth)?;
-    outln!()?;
-    outln!("failures by class (strategy, sensors: class count, one episode to rerun):")?;
-    for &arm in &arms {
-        let strategy = arm.strategy;
-        for &sensors in &sensor_choices {
-            if !arm.runs_with(sensors, sensor_choices[0]) {
-                continue;
-            }
-            let sensors = arm.sensors(sensors);
-            let mut by_class: std::collections::BTreeMap<
-                signnav::bench::FailureClass,
-                Vec<&GeneratedRun>,
-            > = Default::default();
-            for r in runs
-                .iter()
-                .filter(|r| r.strategy == arm.name() && r.sensors == sensors.name())
-            {
-                if let Some(class) = r.failure {
-                    by_class.entry(class).or_default().push(r);
-                }
-            }
-            if by_class.is_empty() {
-                outln!("  {} {}: none", arm.name(), sensors.name())?;
-            }
-            for (class, list) in by_class {
-                let r = list[0];
-                let faults = arm_faults(&faults, arm.boards);
-                let rerun = Rerun {
-                    tree: args.tree.as_deref(),
-                    max_time_s: args.max_time_s,
-                    plates: args.plates,
-                    faults: &faults,
-                    faults_seed: r.building_seed,
-                };
-                let (map_step, map_flag) = rerun.map_step(Some("b.geojson"));
-                outln!(
-                    "  {} {}: {} x{}: signnav map generate --mixed --seed {} --out b.geojson && {}signnav mission{} --goal {:?} --start {} --seed {} --strategy {} --sensors {} --perception {}{}",
-                    arm.name(),
-                    sensors.name(),
-                    class.name(),
-                    list.len(),
-                    r.building_seed,
-                    map_step,
-                    map_flag,
-                    r.report.goal,
-                    r.report.start_node,
-                    r.report.seed,
-                    strategy.name(),
-                    sensors.name(),
-                    arm.perception(args.perception.name()),
-                    rerun.mission_flags(r.report.shortest_path_m),
-                )?;
-            }
-        }
-    }
-    #[cfg(feature = "plots")]
-    if let Some(plot) = &args.plot {
-        signnav::render::bench_plot::plot_generated(&summaries, plot)
-            .map_err(|e| anyhow::anyhow!("plotting {}: {e}", plot.display()))?;
-    }
-    if let Some(out) = &args.out {
-        write_output(
-            out,
-            &serde_json::to_string(
-                &serde_json::json!({"summaries": summaries, "boards_worth": worth, "runs": runs}),
-            )?,
-        )?;
-    }
-    Ok(stopped_or_done(stop, runs.len()))
 }
