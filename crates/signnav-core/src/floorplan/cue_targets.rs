@@ -46,13 +46,20 @@ impl FloorPlan {
             Some(range) => self.places_in_range(&range),
             None => vec![self.find_place(text)?.0],
         };
+        let nodes = self.access_nodes_of(&places);
+        (!nodes.is_empty()).then_some(nodes)
+    }
+
+    /// The access nodes of `places`, sorted, each once.
+    pub fn access_nodes_of(&self, places: &[usize]) -> Vec<usize> {
         let mut nodes: Vec<usize> = places
             .iter()
-            .flat_map(|&p| self.places[p].access_nodes.iter().copied())
+            .filter_map(|&p| self.places.get(p))
+            .flat_map(|p| p.access_nodes.iter().copied())
             .collect();
         nodes.sort_unstable();
         nodes.dedup();
-        (!nodes.is_empty()).then_some(nodes)
+        nodes
     }
 
     /// Whether a cue's text names `place`: the place itself (fuzzily, as `find_place`),

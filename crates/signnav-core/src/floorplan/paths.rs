@@ -170,22 +170,7 @@ impl FloorPlan {
     ) -> impl Iterator<Item = NearField> + 'a {
         let mut scratch = Scratch::new(self.nodes.len());
         searches.into_iter().map(move |(targets, radius_m)| {
-            let mut settled: Vec<(u32, f64)> = Vec::new();
-            self.search(
-                targets,
-                |_, e| e.cost_m,
-                &mut scratch,
-                |node, cost| {
-                    // Node indices are bounded far below u32::MAX by the plan's size limits.
-                    let keep = cost <= radius_m && u32::try_from(node).is_ok();
-                    if keep {
-                        settled.push((node as u32, cost));
-                    }
-                    keep
-                },
-            );
-            scratch.reset();
-            NearField::from_settled(settled, self.nodes.len())
+            self.near_field(targets, &mut scratch, |_, cost| cost <= radius_m)
         })
     }
 
@@ -206,25 +191,45 @@ impl FloorPlan {
                 .filter(|&a| a < self.nodes.len())
                 .collect();
             let mut reach = f64::INFINITY;
-            let mut settled: Vec<(u32, f64)> = Vec::new();
-            self.search(
-                targets,
-                |_, e| e.cost_m,
-                &mut scratch,
-                |node, cost| {
-                    if (waiting.is_empty() && cost > reach) || u32::try_from(node).is_err() {
-                        return false;
-                    }
-                    if waiting.remove(&node) && waiting.is_empty() {
-                        reach = cost;
-                    }
-                    settled.push((node as u32, cost));
-                    true
-                },
-            );
-            scratch.reset();
-            NearField::from_settled(settled, self.nodes.len())
+            self.near_field(targets, &mut scratch, |node, cost| {
+                if waiting.is_empty() && cost > reach {
+                    return false;
+                }
+                if waiting.remove(&node) && waiting.is_empty() {
+                    reach = cost;
+                }
+                true
+            })
         })
+    }
+
+    /// The route-cost field towards `targets` over the nodes settled while
+    /// `keep(node, distance)` says so, in a [`NearField`]; `scratch` is left clean.
+    fn near_field(
+        &self,
+        targets: &[usize],
+        scratch: &mut Scratch,
+        mut keep: impl FnMut(usize, f64) -> bool,
+    ) -> NearField {
+        let mut settled: Vec<(u32, f64)> = Vec::new();
+        self.search(
+            targets,
+            |_, e| e.cost_m,
+            scratch,
+            |node, cost| {
+                // Node indices are bounded far below u32::MAX by the plan's size limits.
+                let Ok(n) = u32::try_from(node) else {
+                    return false;
+                };
+                let go_on = keep(node, cost);
+                if go_on {
+                    settled.push((n, cost));
+                }
+                go_on
+            },
+        );
+        scratch.reset();
+        NearField::from_settled(settled, self.nodes.len())
     }
 
     /// Dijkstra from `targets` over the reversed graph, settling nodes nearest first

@@ -71,16 +71,9 @@ impl<'a> PlaceIndex<'a> {
         let Some(wanted) = self.plan.places.get(place) else {
             return Vec::new();
         };
-        let mut nodes: Vec<usize> = self
-            .namesakes
+        self.namesakes
             .get(&normalize_place_name(&wanted.name))
-            .into_iter()
-            .flatten()
-            .flat_map(|&p| self.plan.places[p].access_nodes.iter().copied())
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        nodes
+            .map_or_else(Vec::new, |places| self.plan.access_nodes_of(places))
     }
 
     /// [`FloorPlan::places_in_range`], in index order.
@@ -114,12 +107,7 @@ impl<'a> PlaceIndex<'a> {
             Some(range) => self.places_in_range(&range),
             None => vec![self.find_place(text)?.0],
         };
-        let mut nodes: Vec<usize> = places
-            .iter()
-            .flat_map(|&p| self.plan.places[p].access_nodes.iter().copied())
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
+        let nodes = self.plan.access_nodes_of(&places);
         (!nodes.is_empty()).then_some(nodes)
     }
 }
