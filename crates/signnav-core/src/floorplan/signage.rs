@@ -9,6 +9,7 @@
 //! fill the rest of the board, nearest first, up to `places_per_sign` lines. A board
 //! keeps at least [`MIN_LOCAL_LINES`] lines for local places when there are any.
 
+mod continuity;
 mod directory;
 mod lines;
 mod nearby;
@@ -53,6 +54,9 @@ pub struct SignageOptions {
     /// Lines of a board at a lift or stairs landing: the other levels' places (up or
     /// down) first, then this level's ([`directory`]).
     pub directory_lines: usize,
+    /// A place listed on a board is listed on every signed junction after it on the way
+    /// there ([`continuity`]), up to `directory_lines` lines a board.
+    pub continuity: bool,
 }
 
 impl Default for SignageOptions {
@@ -68,6 +72,7 @@ impl Default for SignageOptions {
             salt: 0,
             room_ranges: true,
             directory_lines: 16,
+            continuity: true,
         }
     }
 }
@@ -152,7 +157,7 @@ pub fn generate_signs_with_progress(
         .collect();
     let of = plan.places.len() + junctions.len();
     let nearby = Nearby::of(plan, options, &mut |done, _| progress(done, of));
-    let mut signs = Vec::new();
+    let mut all_listed: Vec<Vec<Line>> = Vec::with_capacity(junctions.len());
     for (done, &(junction, vertical)) in junctions.iter().enumerate() {
         progress(plan.places.len() + done, of);
         let j = &plan.nodes[junction];
@@ -172,7 +177,7 @@ pub fn generate_signs_with_progress(
                 !is_landing(&plan.places[p]) || plan.nodes[plan.places[p].node].level == j.level
             });
         }
-        let listed = if vertical {
+        all_listed.push(if vertical {
             directory::lines(plan, junction, &by_distance, (&nearby, &facts), options)
         } else {
             lines::select(
@@ -183,7 +188,16 @@ pub fn generate_signs_with_progress(
                 options,
                 options.places_per_sign,
             )
-        };
+        });
+    }
+    let signed: Vec<usize> = junctions.iter().map(|&(j, _)| j).collect();
+    if options.continuity {
+        let max_lines = options.places_per_sign.max(options.directory_lines);
+        continuity::carry_on(plan, &signed, &mut all_listed, (&nearby, &facts), max_lines);
+    }
+    let mut signs = Vec::new();
+    for (&(junction, vertical), listed) in junctions.iter().zip(&all_listed) {
+        let j = &plan.nodes[junction];
         if listed.is_empty() {
             continue;
         }

@@ -2,10 +2,11 @@
 //! the perception actions (detect, servo to the canonical viewpoint, parse) and what a
 //! reading puts into the map and the guidance.
 
+use super::cue_trail::TrailTarget;
 use super::report::{round3, EventKind};
 use super::{dir_text, Guidance, Mission, PendingSign, SignObservation, Strategy};
 use crate::bt::{Action, Status};
-use crate::cue::Cue;
+use crate::cue::{normalize_place_name, Cue};
 use crate::geometry::Pose2;
 use crate::servo::canonical_viewpoint;
 use crate::topomap::belief::Belief;
@@ -320,10 +321,28 @@ impl<W: World> Mission<W> {
                         bearings[0]
                     ),
                 );
+                let target = match &via {
+                    None => TrailTarget::Goal,
+                    Some(name) => TrailTarget::Place(normalize_place_name(name)),
+                };
+                self.trail.follow(target.clone());
+                // Boards read from one spot before the robot is back at its junction
+                // stand at that junction: their arrows for the same target count too.
+                let other_boards_deg = match self.guidance.take() {
+                    Some(old) if old.anchor_junction.is_none() && old.target == target => {
+                        let mut others = old.other_boards_deg;
+                        others.push(old.bearings_deg);
+                        others.truncate(super::MAX_BOARDS_FUSED - 1);
+                        others
+                    }
+                    _ => Vec::new(),
+                };
                 self.guidance = Some(Guidance {
+                    target,
                     anchor_junction: None,
                     names_goal: via.is_none(),
                     bearings_deg: bearings,
+                    other_boards_deg,
                     track_id: sighting.track_id,
                     cue,
                 });

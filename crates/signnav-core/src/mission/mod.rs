@@ -10,6 +10,7 @@ mod accounting;
 mod arrival;
 mod attention;
 mod config;
+mod cue_trail;
 mod goal;
 mod level_search;
 mod motion;
@@ -69,10 +70,19 @@ struct Guidance {
     /// robot is back at a junction after reading it.
     anchor_junction: Option<usize>,
     names_goal: bool,
+    /// What the cue leads to, as the trail of ways tried towards it knows it.
+    target: cue_trail::TrailTarget,
     bearings_deg: Vec<f64>,
+    /// The bearings other boards read at the same junction give the same target (at most
+    /// [`MAX_BOARDS_FUSED`]): each arrow is drawn to the nearest 45 degrees, so boards
+    /// facing different approaches narrow the way down together.
+    other_boards_deg: Vec<Vec<f64>>,
     track_id: i64,
     cue: Cue,
 }
+
+/// Boards of one junction whose arrows for one target are weighed together.
+const MAX_BOARDS_FUSED: usize = 8;
 
 /// Receives every mission event as it happens.
 pub type ProgressSink = Box<dyn FnMut(&MissionEvent) + Send>;
@@ -125,6 +135,11 @@ pub struct Mission<W: World> {
     /// world bearing stays true whichever way the robot comes back.
     remembered_cues: BTreeMap<usize, (bool, Guidance)>,
     following_cue: bool,
+    /// Heading along the corridor last driven (odometry frame, degrees), see
+    /// [`Mission::travel_heading_deg`].
+    corridor_heading_deg: Option<f64>,
+    /// The ways walked since a board last named the target being followed.
+    trail: cue_trail::CueTrail,
     /// Corridors seen leaving the robot's junction, from the last localization there, and
     /// the way of the robot's memory each one is.
     openings: Vec<Opening>,
@@ -304,6 +319,8 @@ impl<W: World> Mission<W> {
             guidance: None,
             remembered_cues: BTreeMap::new(),
             following_cue: false,
+            corridor_heading_deg: None,
+            trail: cue_trail::CueTrail::default(),
             openings: Vec::new(),
             opening_ways: Vec::new(),
             junction: None,
@@ -622,6 +639,17 @@ impl<W: World> Mission<W> {
             return;
         };
         g.anchor_junction = Some(junction);
+        // Another board of this junction named the same target: both arrows count.
+        if let Some((_, old)) = self
+            .remembered_cues
+            .get(&junction)
+            .filter(|(_, old)| old.target == g.target && old.track_id != g.track_id)
+        {
+            let mut others = old.other_boards_deg.clone();
+            others.push(old.bearings_deg.clone());
+            others.truncate(MAX_BOARDS_FUSED - 1);
+            g.other_boards_deg = others;
+        }
         let g = g.clone();
         let keep_old = self
             .remembered_cues
@@ -632,9 +660,13 @@ impl<W: World> Mission<W> {
         }
     }
 
-    /// Heading the robot travels, degrees, odometry frame.
+    /// Heading the robot travels, degrees, odometry frame: the way it arrived along its
+    /// last corridor. Reading a board on the way turns the robot to it and back to the
+    /// junction from wherever it stood, so its pose then says nothing of the corridor:
+    /// the heading it drove the corridor with stands until it sets off again.
     fn travel_heading_deg(&self) -> Option<f64> {
-        self.odometry.map(|p| p.heading_rad.to_degrees())
+        self.corridor_heading_deg
+            .or_else(|| self.odometry.map(|p| p.heading_rad.to_degrees()))
     }
 
     /// The floor-plan node the belief is confident the robot is at.

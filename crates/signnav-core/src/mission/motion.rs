@@ -143,15 +143,9 @@ impl<W: World> Mission<W> {
                 let left = self.leaving.take();
                 if let Some((junction, way)) = left {
                     self.junctions.mark_unblocked(junction, way);
-                    if self
-                        .guidance
-                        .as_ref()
-                        .is_some_and(|g| g.anchor_junction == Some(junction))
-                    {
-                        self.guidance = None;
-                        self.following_cue = true;
-                    }
                 }
+                // The corridor's far end: the heading the robot arrives with.
+                self.corridor_heading_deg = self.odometry.map(|p| p.heading_rad.to_degrees());
                 self.planned = None;
                 self.arrive_at_junction(true, left);
             }

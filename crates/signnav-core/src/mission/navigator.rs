@@ -21,6 +21,20 @@ const TAKE_WITHIN_DEG: f64 = 45.0;
 const OTHER_EDGE_MARGIN_DEG: f64 = 10.0;
 /// A cue's bearing matches a corridor within this.
 const CUE_CORRIDOR_DEG: f64 = 60.0;
+/// A board's arrow is drawn to the nearest of eight directions: the corridor it means
+/// lies within this of it.
+const ARROW_HALF_SECTOR_DEG: f64 = 22.5;
+
+/// The way chosen at a junction, and why.
+pub(super) struct WayChoice {
+    /// Index into the openings seen.
+    opening: usize,
+    reason: String,
+    /// How far the next junction should be, when the belief chose the way.
+    expect_m: Option<f64>,
+    /// A board's cue chose it (the robot follows that cue on from here).
+    by_cue: bool,
+}
 
 impl<W: World> Mission<W> {
     /// The way of the robot's memory that opening `i` is.
@@ -65,7 +79,7 @@ impl<W: World> Mission<W> {
     /// Picks the opening to take at the junction the robot stands at (an index into
     /// `self.openings`), with the reason and, when the belief chose it, how far the next
     /// junction should be.
-    pub(super) fn choose_way(&self) -> Result<(usize, String, Option<f64>), String> {
+    pub(super) fn choose_way(&self) -> Result<WayChoice, String> {
         let candidates: Vec<usize> = (0..self.openings.len())
             .filter(|&i| self.way_of(i).is_none_or(|w| !w.blocked))
             .collect();
@@ -87,15 +101,30 @@ impl<W: World> Mission<W> {
                         .is_some_and(|&w| self.junctions.may_retry_blocked(j, w))
             }));
         }
-        if let Some(pick) = self.way_from_belief(&plan_candidates) {
-            return Ok(pick);
+        if let Some((opening, reason, expect_m)) = self.way_from_belief(&plan_candidates) {
+            return Ok(WayChoice {
+                opening,
+                reason,
+                expect_m,
+                by_cue: false,
+            });
         }
-        self.choose_way_unlocalized(&candidates)
-            .map(|(i, reason)| (i, reason, None))
+        let by_cue = std::cell::Cell::new(false);
+        self.choose_way_unlocalized(&candidates, &by_cue)
+            .map(|(opening, reason)| WayChoice {
+                opening,
+                reason,
+                expect_m: None,
+                by_cue: by_cue.get(),
+            })
     }
 
     /// The local rules, when the belief does not say which way the goal is.
-    fn choose_way_unlocalized(&self, candidates: &[usize]) -> Result<(usize, String), String> {
+    fn choose_way_unlocalized(
+        &self,
+        candidates: &[usize],
+        by_cue: &std::cell::Cell<bool>,
+    ) -> Result<(usize, String), String> {
         let taken = |i: usize| self.way_of(i).map_or(0, |w| w.taken);
         // At the goal's node the plan has no first edge: the tree notices the plate on
         // its next look; meanwhile the choice falls through to the local rules.
@@ -175,21 +204,41 @@ impl<W: World> Mission<W> {
                 })
                 .min_by_key(|&i| (self.openings[i].level_change.abs(), i));
             if let Some(i) = vertical {
+                by_cue.set(true);
                 return Ok((i, reason));
             }
-            let closest = |i: usize| {
-                g.bearings_deg
+            let off = |i: usize, bearings: &[f64]| {
+                bearings
                     .iter()
                     .map(|&x| diff(i, x))
                     .fold(f64::INFINITY, f64::min)
             };
+            let closest = |i: usize| off(i, &g.bearings_deg);
+            // Every board of this junction naming the target: how far a corridor lies
+            // outside the sector each arrow stands for, summed, then how far from them.
+            let disagreement = |i: usize| {
+                let boards = std::iter::once(&g.bearings_deg).chain(&g.other_boards_deg);
+                boards.fold((0.0, 0.0), |(outside, total), b| {
+                    let d = off(i, b);
+                    (outside + (d - ARROW_HALF_SECTOR_DEG).max(0.0), total + d)
+                })
+            };
+            // A board's arrows left, right and on point along corridors of its level; a
+            // lift or stairs whose ride happens to start at that bearing is not one.
             let best = candidates
                 .iter()
                 .copied()
-                .min_by(|&a, &b| closest(a).total_cmp(&closest(b)).then(a.cmp(&b)));
+                .filter(|&i| self.openings[i].level_change == 0)
+                .min_by(|&a, &b| {
+                    let (da, db) = (disagreement(a), disagreement(b));
+                    da.0.total_cmp(&db.0)
+                        .then(da.1.total_cmp(&db.1))
+                        .then(a.cmp(&b))
+                });
             if let Some(i) = best.filter(|&i| {
                 taken(i) < self.config.max_edge_visits && closest(i) <= CUE_CORRIDOR_DEG
             }) {
+                by_cue.set(true);
                 return Ok((i, reason));
             }
         }
@@ -201,18 +250,34 @@ impl<W: World> Mission<W> {
             .filter(|&i| Some(i) != reverse && self.openings[i].level_change == 0)
             .collect();
         if self.following_cue {
+            // Ways not yet walked towards the cue's target, and not back to a board that
+            // sends the robot here again: the way on is one of the others.
+            let on_trail = |i: usize| {
+                let untried = match (junction, self.opening_ways.get(i)) {
+                    (Some(j), Some(&w)) => !self.trail.tried(j, w),
+                    _ => true,
+                };
+                untried && !self.returns_by_cue(i)
+            };
             if let Some(h) = heading {
                 let straight = forward
                     .iter()
                     .copied()
-                    .filter(|&i| diff(i, h) <= CUE_CORRIDOR_DEG && taken(i) < 2)
+                    .filter(|&i| diff(i, h) <= CUE_CORRIDOR_DEG && taken(i) < 2 && on_trail(i))
                     .min_by(|&a, &b| diff(a, h).total_cmp(&diff(b, h)).then(a.cmp(&b)));
                 if let Some(i) = straight {
                     return Ok((i, "keeping on the way the cue pointed".into()));
                 }
             }
-            if forward.len() == 1 && taken(forward[0]) < 2 {
-                return Ok((forward[0], "keeping on the way the cue pointed".into()));
+            // No way straight on, or it was walked and a board further on sent the
+            // robot back: the turn it missed is one not walked towards the target yet.
+            let turn = forward
+                .iter()
+                .copied()
+                .filter(|&i| taken(i) < self.config.max_edge_visits && on_trail(i))
+                .min_by_key(|&i| ((heading.map_or(0.0, |h| diff(i, h)) * 10.0) as i64, i));
+            if let Some(i) = turn {
+                return Ok((i, "a turn not tried yet on the way the cue pointed".into()));
             }
         }
         // Explore: a way never taken here, else back along known ways to the nearest
@@ -243,6 +308,10 @@ impl<W: World> Mission<W> {
             // knows the level the robot is on.
             match (here_level, self.junctions.get(from)) {
                 (Some(here), Some(cur)) => here - cur.level + j.level == goal_level,
+                // With no floor plan, the level the robot is on is searched before it
+                // leaves it: a lift is taken on a board's up or down arrow, not because
+                // the nearest untried way lies beyond it.
+                (None, Some(cur)) if mapless => j.level == cur.level,
                 _ => true,
             }
         };
@@ -280,6 +349,41 @@ impl<W: World> Mission<W> {
                     })
             }
         }
+    }
+
+    /// Whether opening `i` leads (as the robot's memory knows) to a junction whose board
+    /// names the target being followed and points back along the same corridor: taking
+    /// it walks between two boards that send the robot to each other.
+    fn returns_by_cue(&self, i: usize) -> bool {
+        let (Some(here), Some(target)) = (self.junction, self.trail.target()) else {
+            return false;
+        };
+        let Some(next) = self.way_of(i).and_then(|w| w.leads_to) else {
+            return false;
+        };
+        let Some((_, g)) = self.remembered_cues.get(&next) else {
+            return false;
+        };
+        let Some(there) = self.junctions.get(next) else {
+            return false;
+        };
+        if &g.target != target {
+            return false;
+        }
+        let closest = |b: f64| {
+            g.bearings_deg
+                .iter()
+                .map(|&x| bearing_difference_deg(b, x))
+                .fold(f64::INFINITY, f64::min)
+        };
+        there
+            .ways
+            .iter()
+            .filter(|w| w.level_change == 0)
+            .filter_map(|w| w.bearing_deg.map(|b| (closest(b), w)))
+            .filter(|(d, _)| *d <= CUE_CORRIDOR_DEG)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .is_some_and(|(_, w)| w.leads_to == Some(here))
     }
 
     /// A way found blocked while localized: the floor-plan edge it stands for (the edge
@@ -494,14 +598,35 @@ impl<W: World> Mission<W> {
                 (turn, "looking round for the goal's door plate".to_string())
             }
             (Location::Junction, None) => match self.choose_way() {
-                Ok((i, reason, expect_m)) => {
+                Ok(WayChoice {
+                    opening: i,
+                    reason,
+                    expect_m,
+                    by_cue,
+                }) => {
                     self.expect_next_m = expect_m;
                     let junction = self.junction.unwrap_or(0);
                     let way = self.opening_ways.get(i).copied().unwrap_or(0);
                     // Counted once per choice, not per re-plan of the same one.
                     if self.leaving != Some((junction, way)) {
                         self.junctions.mark_taken(junction, way);
+                        self.trail.walked(junction, way);
                         self.leaving = Some((junction, way));
+                        self.corridor_heading_deg = self.openings[i].bearing_deg;
+                        // Set off the way a board pointed: its cue is spent here (the
+                        // junction remembers it) and the robot keeps on that way through
+                        // unsigned junctions. A board seen down the corridor interrupts
+                        // the drive, so this is decided on leaving, not on arriving.
+                        if by_cue {
+                            self.following_cue = true;
+                            if self
+                                .guidance
+                                .as_ref()
+                                .is_some_and(|g| g.anchor_junction == Some(junction))
+                            {
+                                self.guidance = None;
+                            }
+                        }
                     }
                     (
                         MotionCommand::TakeOpening {

@@ -1,0 +1,88 @@
+//! Continuity, the first rule of wayfinding signage: a destination signed at one decision
+//! point is signed at every signed decision point after it on the way there, until the
+//! walker arrives. A board that lists "Radiology" sends a visitor along a corridor; if the
+//! next board does not name Radiology, the visitor is lost at the one place the signage
+//! led them to. Boards are first chosen each on its own (nearest first, by tier,
+//! [`super::lines`]); this carries every line along its route to the next signed
+//! junction and on from there, so a chain of boards, once begun, runs to the goal.
+//!
+//! A carried line takes a line of its own on the board, beyond `places_per_sign` up to
+//! `max_lines`: where more chains cross one junction than a board holds, the lines carried
+//! first (the nearest boards' lines, in the order the junctions are listed) are kept.
+
+use super::{Line, Nearby, PlaceFacts};
+use crate::floorplan::FloorPlan;
+use std::collections::{BTreeMap, VecDeque};
+
+/// Carries the lines of the boards at `signed` (route-node indices, with `lines[i]` the
+/// lines of `signed[i]`) along their routes, so that each signed junction on the way to a
+/// listed place lists it too.
+pub(super) fn carry_on(
+    plan: &FloorPlan,
+    signed: &[usize],
+    lines: &mut [Vec<Line>],
+    (nearby, facts): (&Nearby, &PlaceFacts),
+    max_lines: usize,
+) {
+    let board_of: BTreeMap<usize, usize> =
+        signed.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+    // Places are carried; ranges are not: a run of rooms is cut anew at each board
+    // ([`super::ranges`], each range holds only rooms down its way), so a range carried
+    // past where its rooms part ways would point half of them wrong.
+    let mut work: VecDeque<(usize, usize)> = lines
+        .iter()
+        .enumerate()
+        .flat_map(|(i, ls)| {
+            ls.iter().filter_map(move |l| match l {
+                Line::Place(p) => Some((i, *p)),
+                Line::Range(_) => None,
+            })
+        })
+        .collect();
+    // Every carry adds a line to a board, and a board takes at most `max_lines`: the
+    // work is bounded by the boards' room, whatever the plan.
+    while let Some((i, p)) = work.pop_front() {
+        let Some(next) = next_signed(plan, signed[i], p, nearby, &board_of) else {
+            continue;
+        };
+        if holds(&lines[next], p, facts) || lines[next].len() >= max_lines {
+            continue;
+        }
+        lines[next].push(Line::Place(p));
+        work.push_back((next, p));
+    }
+}
+
+/// The next signed junction on the cheapest way from `from` to place `p`,
+/// `None` when the way reaches the place (or leaves the place's field) first.
+fn next_signed(
+    plan: &FloorPlan,
+    from: usize,
+    p: usize,
+    nearby: &Nearby,
+    board_of: &BTreeMap<usize, usize>,
+) -> Option<usize> {
+    let field = nearby.field(p);
+    let mut node = from;
+    // A cheapest path visits each node at most once.
+    for _ in 0..plan.nodes.len() {
+        if nearby.distance_m(p, node) == 0.0 {
+            return None;
+        }
+        let edge = plan.first_edge_towards(node, &field)?;
+        node = plan.edge_end(edge);
+        if let Some(&b) = board_of.get(&node) {
+            return Some(b);
+        }
+    }
+    None
+}
+
+/// Whether a board's lines already sign place `p`: by its name (or a place of the same
+/// name), or in a range holding it.
+fn holds(board: &[Line], p: usize, facts: &PlaceFacts) -> bool {
+    board.iter().any(|l| match l {
+        Line::Place(q) => *q == p || facts.normalized[*q] == facts.normalized[p],
+        Line::Range(r) => r.members.contains(&p),
+    })
+}
