@@ -67,6 +67,10 @@ pub(super) struct Arrival {
     seen_on_the_way: bool,
     /// Whether to look round at this junction (a plate was read on the way here).
     look_wanted: bool,
+    /// The goal's plate was read on the way to this junction: if the look round here does
+    /// not find it, the door is on the corridor just walked (or on a look-alike way
+    /// beside it, [`Mission::door_passed`]).
+    pub(super) plate_passed: bool,
     /// Quarter turns of the look round done at this junction.
     pub(super) turns_done: u32,
     /// The odometry heading the robot arrived with (the turns are counted from it).
@@ -105,6 +109,7 @@ impl Arrival {
         self.arrived_here = false;
         self.looks = 0;
         self.look_wanted = std::mem::take(&mut self.seen_on_the_way);
+        self.plate_passed = self.look_wanted;
         self.turns_done = 0;
         self.base_heading_rad = heading_rad;
         if let Some(b) = self.board_here.as_mut() {

@@ -290,9 +290,15 @@ impl<W: World> Mission<W> {
         let heading_here = reading.cues.first().is_some_and(names_goal_here)
             && reading.cues[1..].iter().all(|c| !c.dir.is_locational())
             && reading.cues.iter().any(|c| c.dir.vertical_sense() != 0);
-        if (reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
-            && reading.cues.iter().any(names_goal_here))
-            || heading_here
+        // Without a floor plan, a room (a place with a door plate) is arrived at by its
+        // plate: a junction board that lists it as here stands metres from its door, and
+        // one whose arrow was misread as none names a room further on.
+        let plate_says = self.config.strategy == Strategy::Mapless
+            && !self.plan.places[self.goal_place].is_area();
+        if !plate_says
+            && ((reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
+                && reading.cues.iter().any(names_goal_here))
+                || heading_here)
         {
             let [x, y, _] = sighting.plane.centroid_m;
             self.arrival.board_says_goal_is_here([x, y]);

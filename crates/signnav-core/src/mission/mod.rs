@@ -13,6 +13,7 @@ mod config;
 mod cue_trail;
 mod goal;
 mod level_search;
+mod local_rules;
 mod motion;
 pub(crate) mod navigator;
 pub mod report;
@@ -81,6 +82,9 @@ struct Guidance {
     cue: Cue,
 }
 
+/// Times a mission goes back for a goal plate it read on the way and did not find.
+const MAX_DOOR_DETOURS: u32 = 3;
+
 /// Boards of one junction whose arrows for one target are weighed together.
 const MAX_BOARDS_FUSED: usize = 8;
 
@@ -135,9 +139,14 @@ pub struct Mission<W: World> {
     /// world bearing stays true whichever way the robot comes back.
     remembered_cues: BTreeMap<usize, (bool, Guidance)>,
     following_cue: bool,
-    /// Heading along the corridor last driven (odometry frame, degrees), see
-    /// [`Mission::travel_heading_deg`].
-    corridor_heading_deg: Option<f64>,
+    /// The junction and way the robot last set off along.
+    last_departure: Option<(usize, usize)>,
+    /// The goal's plate was read on the way from junction `.0` along way `.1` and not
+    /// found at the junction `.2` the robot came to: the door is on a look-alike way
+    /// beside that one (a door on the corridor's own line). Back at `.0`, that way.
+    door_passed: Option<(usize, usize, usize)>,
+    /// Times the robot went back for a plate it passed (at most [`MAX_DOOR_DETOURS`]).
+    door_detours: u32,
     /// The ways walked since a board last named the target being followed.
     trail: cue_trail::CueTrail,
     /// Corridors seen leaving the robot's junction, from the last localization there, and
@@ -319,7 +328,9 @@ impl<W: World> Mission<W> {
             guidance: None,
             remembered_cues: BTreeMap::new(),
             following_cue: false,
-            corridor_heading_deg: None,
+            last_departure: None,
+            door_passed: None,
+            door_detours: 0,
             trail: cue_trail::CueTrail::default(),
             openings: Vec::new(),
             opening_ways: Vec::new(),
@@ -660,13 +671,9 @@ impl<W: World> Mission<W> {
         }
     }
 
-    /// Heading the robot travels, degrees, odometry frame: the way it arrived along its
-    /// last corridor. Reading a board on the way turns the robot to it and back to the
-    /// junction from wherever it stood, so its pose then says nothing of the corridor:
-    /// the heading it drove the corridor with stands until it sets off again.
+    /// Heading the robot travels, degrees, odometry frame.
     fn travel_heading_deg(&self) -> Option<f64> {
-        self.corridor_heading_deg
-            .or_else(|| self.odometry.map(|p| p.heading_rad.to_degrees()))
+        self.odometry.map(|p| p.heading_rad.to_degrees())
     }
 
     /// The floor-plan node the belief is confident the robot is at.

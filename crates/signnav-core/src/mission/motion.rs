@@ -144,8 +144,6 @@ impl<W: World> Mission<W> {
                 if let Some((junction, way)) = left {
                     self.junctions.mark_unblocked(junction, way);
                 }
-                // The corridor's far end: the heading the robot arrives with.
-                self.corridor_heading_deg = self.odometry.map(|p| p.heading_rad.to_degrees());
                 self.planned = None;
                 self.arrive_at_junction(true, left);
             }
