@@ -87,7 +87,14 @@ impl<W: World> Mission<W> {
                     ));
                 }
             } else if self.junction == Some(k) {
-                if let Some(r) = reverse.filter(|r| candidates.contains(r)) {
+                // The way back is the one the memory knows leads to `j` (the robot's
+                // heading after a look round says nothing of where it came from).
+                let back = candidates
+                    .iter()
+                    .copied()
+                    .find(|&i| self.way_of(i).is_some_and(|w| w.leads_to == Some(j)))
+                    .or(reverse.filter(|r| candidates.contains(r)));
+                if let Some(r) = back {
                     return Ok((r, "back to the goal's plate, passed on the way".into()));
                 }
             }

@@ -86,3 +86,90 @@ fn holds(board: &[Line], p: usize, facts: &PlaceFacts) -> bool {
         Line::Range(r) => r.members.contains(&p),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::floorplan::generate::{generate, GenerateOptions};
+    use crate::floorplan::signage::{generate_signs, SignageOptions};
+    use crate::floorplan::{parse_floor_plan, FloorPlan};
+    use std::collections::BTreeMap;
+
+    /// Boards that name a place by name whose next signed junction on the way there
+    /// does not sign it (by name or in a range), where that junction's boards have room
+    /// to spare; and how many such links there are in all.
+    fn broken_links(plan: &FloorPlan, options: &SignageOptions) -> (usize, usize) {
+        let signs = generate_signs(plan, options);
+        let mut by_junction: BTreeMap<usize, Vec<&crate::cue::Cue>> = BTreeMap::new();
+        for s in &signs {
+            if let Some(j) = plan.node_index(s.junction_id) {
+                by_junction.entry(j).or_default().extend(s.cues.iter());
+            }
+        }
+        let lines_of = |j: usize| {
+            signs
+                .iter()
+                .filter(|s| plan.node_index(s.junction_id) == Some(j))
+                .map(|s| s.cues.len())
+                .max()
+                .unwrap_or(0)
+        };
+        let max_lines = options.places_per_sign.max(options.directory_lines);
+        let (mut links, mut broken) = (0, 0);
+        for (&j, cues) in &by_junction {
+            for cue in cues.iter().filter(|c| !c.dir.is_locational()) {
+                let Some((p, _)) = plan.find_place(&cue.place) else {
+                    continue; // a range: cut anew at each board
+                };
+                if crate::room_range::RoomRange::parse(&cue.place).is_some() {
+                    continue;
+                }
+                let field = plan.distances_to(&plan.namesake_access_nodes(p));
+                let mut node = j;
+                let next = loop {
+                    let Some(e) = plan.first_edge_towards(node, &field) else {
+                        break None;
+                    };
+                    node = plan.edge_end(e);
+                    if field[node] == 0.0 {
+                        break None;
+                    }
+                    if by_junction.contains_key(&node) {
+                        break Some(node);
+                    }
+                };
+                let Some(k) = next else { continue };
+                links += 1;
+                let signed = by_junction[&k]
+                    .iter()
+                    .any(|c| plan.cue_names_place(&c.place, p));
+                if !signed && lines_of(k) < max_lines {
+                    broken += 1;
+                }
+            }
+        }
+        (links, broken)
+    }
+
+    /// On generated buildings no rule was tuned on: with continuity every board's place
+    /// is signed again at the next signed junction on its way, where that junction's
+    /// boards have room; without it, chains break (the test can fail).
+    #[test]
+    fn a_place_signed_once_is_signed_at_every_board_on_the_way_there() {
+        let mut broken_without = 0;
+        for seed in [971_001u64, 971_002, 971_003, 971_004] {
+            let mut generate_options = GenerateOptions::mixed(seed);
+            generate_options.junctions = generate_options.junctions.min(150);
+            let value = generate(&generate_options).unwrap();
+            let plan = parse_floor_plan(&value.to_string(), "generated").unwrap();
+            let (links, broken) = broken_links(&plan, &SignageOptions::default());
+            assert!(links > 0, "seed {seed}: no chain of boards");
+            assert_eq!(broken, 0, "seed {seed}: {broken} of {links} links broken");
+            let off = SignageOptions {
+                continuity: false,
+                ..SignageOptions::default()
+            };
+            broken_without += broken_links(&plan, &off).1;
+        }
+        assert!(broken_without > 0, "boards chose alike without continuity");
+    }
+}
