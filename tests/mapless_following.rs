@@ -5,16 +5,10 @@
 //! robot goes back for it along the look-alike way instead of shuttling between the
 //! boards on either side of the door until its time runs out.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn signnav(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use common::signnav;
+use std::path::Path;
 
 fn text(p: &Path) -> &str {
     p.to_str().unwrap()
