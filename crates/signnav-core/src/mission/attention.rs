@@ -336,10 +336,7 @@ impl<W: World> Mission<W> {
                 // stand at that junction: their arrows for the same target count too.
                 let other_boards_deg = match self.guidance.take() {
                     Some(old) if old.anchor_junction.is_none() && old.target == target => {
-                        let mut others = old.other_boards_deg;
-                        others.push(old.bearings_deg);
-                        others.truncate(super::MAX_BOARDS_FUSED - 1);
-                        others
+                        old.boards_deg()
                     }
                     _ => Vec::new(),
                 };

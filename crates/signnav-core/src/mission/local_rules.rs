@@ -6,6 +6,7 @@
 //! tried yet when the straight way was walked and a board sent the robot back), then
 //! exploration of the robot's own junction memory.
 
+use super::navigator::WayChoice;
 use super::{dir_text, Mission, Strategy};
 use crate::geometry::bearing_difference_deg;
 use crate::world::World;
@@ -21,11 +22,7 @@ const ARROW_HALF_SECTOR_DEG: f64 = 22.5;
 
 impl<W: World> Mission<W> {
     /// The local rules, when the belief does not say which way the goal is.
-    pub(super) fn choose_way_unlocalized(
-        &self,
-        candidates: &[usize],
-        by_cue: &std::cell::Cell<bool>,
-    ) -> Result<(usize, String), String> {
+    pub(super) fn choose_way_unlocalized(&self, candidates: &[usize]) -> Result<WayChoice, String> {
         let taken = |i: usize| self.way_of(i).map_or(0, |w| w.taken);
         // At the goal's node the plan has no first edge: the tree notices the plate on
         // its next look; meanwhile the choice falls through to the local rules.
@@ -56,7 +53,10 @@ impl<W: World> Mission<W> {
                     && (here + change - goal_level).abs() < (here - goal_level).abs()
                     && taken(i) < self.config.max_edge_visits
             }) {
-                return Ok((i, format!("changing level towards level {goal_level}")));
+                return Ok(WayChoice::local(
+                    i,
+                    format!("changing level towards level {goal_level}"),
+                ));
             }
         }
         // The goal's plate was read on the way here and is not here: back to the junction
@@ -81,9 +81,9 @@ impl<W: World> Mission<W> {
                         .min_by_key(|&i| (taken(i), (diff(i, b) * 10.0) as i64, i))
                 });
                 if let Some(i) = twin {
-                    return Ok((
+                    return Ok(WayChoice::local(
                         i,
-                        "the look-alike way beside the one that passed the goal's plate".into(),
+                        "the look-alike way beside the one that passed the goal's plate",
                     ));
                 }
             } else if self.junction == Some(k) {
@@ -95,7 +95,10 @@ impl<W: World> Mission<W> {
                     .find(|&i| self.way_of(i).is_some_and(|w| w.leads_to == Some(j)))
                     .or(reverse.filter(|r| candidates.contains(r)));
                 if let Some(r) = back {
-                    return Ok((r, "back to the goal's plate, passed on the way".into()));
+                    return Ok(WayChoice::local(
+                        r,
+                        "back to the goal's plate, passed on the way",
+                    ));
                 }
             }
         }
@@ -112,7 +115,10 @@ impl<W: World> Mission<W> {
                 })
                 .min_by(|&a, &b| diff(a, bearing).total_cmp(&diff(b, bearing)));
             if let Some(i) = toward {
-                return Ok((i, "towards the board that named the goal as here".into()));
+                return Ok(WayChoice::local(
+                    i,
+                    "towards the board that named the goal as here",
+                ));
             }
         }
         let junction = self.junction;
@@ -145,8 +151,7 @@ impl<W: World> Mission<W> {
                 })
                 .min_by_key(|&i| (self.openings[i].level_change.abs(), i));
             if let Some(i) = vertical {
-                by_cue.set(true);
-                return Ok((i, reason));
+                return Ok(WayChoice::on_cue(i, reason));
             }
             let off = |i: usize, bearings: &[f64]| {
                 bearings
@@ -179,8 +184,7 @@ impl<W: World> Mission<W> {
             if let Some(i) = best.filter(|&i| {
                 taken(i) < self.config.max_edge_visits && closest(i) <= CUE_CORRIDOR_DEG
             }) {
-                by_cue.set(true);
-                return Ok((i, reason));
+                return Ok(WayChoice::on_cue(i, reason));
             }
         }
         // Keeping on the way a cue pointed stays on the level: a lift or stairs is taken
@@ -207,7 +211,7 @@ impl<W: World> Mission<W> {
                     .filter(|&i| diff(i, h) <= CUE_CORRIDOR_DEG && taken(i) < 2 && on_trail(i))
                     .min_by(|&a, &b| diff(a, h).total_cmp(&diff(b, h)).then(a.cmp(&b)));
                 if let Some(i) = straight {
-                    return Ok((i, "keeping on the way the cue pointed".into()));
+                    return Ok(WayChoice::local(i, "keeping on the way the cue pointed"));
                 }
             }
             // No way straight on, or it was walked and a board further on sent the
@@ -218,7 +222,10 @@ impl<W: World> Mission<W> {
                 .filter(|&i| taken(i) < self.config.max_edge_visits && on_trail(i))
                 .min_by_key(|&i| ((heading.map_or(0.0, |h| diff(i, h)) * 10.0) as i64, i));
             if let Some(i) = turn {
-                return Ok((i, "a turn not tried yet on the way the cue pointed".into()));
+                return Ok(WayChoice::local(
+                    i,
+                    "a turn not tried yet on the way the cue pointed",
+                ));
             }
         }
         // Explore: a way never taken here, else back along known ways to the nearest
@@ -241,7 +248,7 @@ impl<W: World> Mission<W> {
                 )
             });
         if let Some(i) = fresh {
-            return Ok((i, "exploring a way not taken yet".into()));
+            return Ok(WayChoice::local(i, "exploring a way not taken yet"));
         }
         let from = self.junction.ok_or("no junction to explore from")?;
         let on_goal_level = |j: &crate::topomap::junctions::Junction| {
@@ -259,7 +266,7 @@ impl<W: World> Mission<W> {
         let way = self.junctions.way_to_frontier(from, on_goal_level);
         match way.and_then(|w| self.opening_ways.iter().position(|&x| x == w)) {
             Some(i) if candidates.contains(&i) => {
-                Ok((i, "heading back to ways not taken yet".into()))
+                Ok(WayChoice::local(i, "heading back to ways not taken yet"))
             }
             _ => {
                 // Nothing left untried in the robot's memory. The memory is only as good
@@ -279,10 +286,9 @@ impl<W: World> Mission<W> {
                         )
                     })
                     .map(|i| {
-                        (
+                        WayChoice::local(
                             i,
-                            "no way left untried: walking known ways again (a missed opening may show)"
-                                .to_string(),
+                            "no way left untried: walking known ways again (a missed opening may show)",
                         )
                     })
                     .ok_or_else(|| {

@@ -82,6 +82,18 @@ struct Guidance {
     cue: Cue,
 }
 
+impl Guidance {
+    /// The bearings every board behind this guidance gives its target, this one's among
+    /// them, for a guidance read next at the same junction (at most [`MAX_BOARDS_FUSED`]
+    /// less one: the newer board is the last).
+    fn boards_deg(&self) -> Vec<Vec<f64>> {
+        let mut boards = self.other_boards_deg.clone();
+        boards.push(self.bearings_deg.clone());
+        boards.truncate(MAX_BOARDS_FUSED - 1);
+        boards
+    }
+}
+
 /// Times a mission goes back for a goal plate it read on the way and did not find.
 const MAX_DOOR_DETOURS: u32 = 3;
 
@@ -656,10 +668,7 @@ impl<W: World> Mission<W> {
             .get(&junction)
             .filter(|(_, old)| old.target == g.target && old.track_id != g.track_id)
         {
-            let mut others = old.other_boards_deg.clone();
-            others.push(old.bearings_deg.clone());
-            others.truncate(MAX_BOARDS_FUSED - 1);
-            g.other_boards_deg = others;
+            g.other_boards_deg = old.boards_deg();
         }
         let g = g.clone();
         let keep_old = self

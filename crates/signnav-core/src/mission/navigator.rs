@@ -31,6 +31,26 @@ pub(super) struct WayChoice {
     by_cue: bool,
 }
 
+impl WayChoice {
+    /// A way the local rules chose, on no board's cue.
+    pub(super) fn local(opening: usize, reason: impl Into<String>) -> Self {
+        WayChoice {
+            opening,
+            reason: reason.into(),
+            expect_m: None,
+            by_cue: false,
+        }
+    }
+
+    /// A way a board's cue chose.
+    pub(super) fn on_cue(opening: usize, reason: String) -> Self {
+        WayChoice {
+            by_cue: true,
+            ..WayChoice::local(opening, reason)
+        }
+    }
+}
+
 impl<W: World> Mission<W> {
     /// The way of the robot's memory that opening `i` is.
     pub(super) fn way_of(&self, i: usize) -> Option<&Way> {
@@ -104,14 +124,7 @@ impl<W: World> Mission<W> {
                 by_cue: false,
             });
         }
-        let by_cue = std::cell::Cell::new(false);
-        self.choose_way_unlocalized(&candidates, &by_cue)
-            .map(|(opening, reason)| WayChoice {
-                opening,
-                reason,
-                expect_m: None,
-                by_cue: by_cue.get(),
-            })
+        self.choose_way_unlocalized(&candidates)
     }
 
     /// A way found blocked while localized: the floor-plan edge it stands for (the edge
