@@ -76,9 +76,10 @@ fn wide_share(table: &serde_json::Value) -> f64 {
     wide["text_and_direction_right"].as_f64().unwrap() / wide["cues"].as_f64().unwrap()
 }
 
-/// Of the cues on crops 200 px and wider, at least 65 % come out with the right text and
-/// direction (71 % when this was written, 47 % before arrows on tiles were read by the
-/// tile's own threshold and ranges mended); the table names every width bin.
+/// Of the cues on crops 200 px and wider, at least 72 % come out with the right text and
+/// direction (76 % when this was written; 71 % before a tile's arrow was read by its
+/// shaft, 47 % before arrows on tiles were read by the tile's own threshold and ranges
+/// mended); the table names every width bin.
 #[test]
 fn real_crops_200_px_and_wider_are_mostly_read_right() {
     let dir = tempfile::tempdir().unwrap();
@@ -93,7 +94,7 @@ fn real_crops_200_px_and_wider_are_mostly_read_right() {
     );
     let share = wide_share(&table);
     assert!(
-        share >= 0.65,
+        share >= 0.72,
         "cues right on crops >= 200 px: {share:.3}\n{table}"
     );
 }

@@ -24,6 +24,9 @@ pub(crate) struct ArrowFit {
     pub head_ratio: f32,
     /// 0..1: how sure the fit is an arrow.
     pub confidence: f32,
+    /// Whether a plain shaft said which way it points ([`super::shaft`]), not the wider
+    /// end alone.
+    pub by_shaft: bool,
 }
 
 /// The least symmetry and head ratio of an arrow.
@@ -152,7 +155,18 @@ impl Shape<'_> {
             symmetry,
             head_ratio: ratio,
             confidence: 0.5 + 0.5 * confidence,
+            by_shaft: false,
         })
+    }
+
+    /// The mask as rows of `#` and `.`, for logs.
+    pub(crate) fn picture(&self) -> String {
+        let mut rows = String::with_capacity(((self.width + 1) * self.height) as usize);
+        for row in self.mask.chunks(self.width.max(1) as usize) {
+            rows.extend(row.iter().map(|&on| if on { '#' } else { '.' }));
+            rows.push('\n');
+        }
+        rows
     }
 
     /// The shape resampled to `n` x `n` over its box.

@@ -24,6 +24,7 @@
 pub(crate) mod arrows;
 pub(crate) mod marks;
 mod range_text;
+mod shaft;
 mod shared_arrow;
 pub(crate) mod symbols;
 mod tiles;
@@ -414,7 +415,7 @@ fn read_layout_with(
                 height: hole.height(),
                 mask: &hole_mask,
             };
-            let fit = hole_shape.arrow_with(0.8, 1.15);
+            let fit = shaft::turned_by_shaft(hole_shape.arrow_with(0.8, 1.15), &hole_shape);
             // A one-piece pictogram (stairs, a cross) can be as symmetric as an arrow:
             // a clean arrow wins, then a clear pictogram, then a rough arrow.
             let pictogram =
@@ -434,8 +435,9 @@ fn read_layout_with(
                     // The hole may be a piece of a blurred figure (an arrow's head
                     // without its shaft): the tile's own cuts see it whole, and the
                     // more symmetric of the two is the arrow.
+                    // A way its shaft says beats one from the wider end alone.
                     let fit = match tile_fit {
-                        Some(t) if t.symmetry > fit.symmetry => t,
+                        Some(t) if t.symmetry > fit.symmetry || (t.by_shaft && !fit.by_shaft) => t,
                         _ => fit,
                     };
                     used_holes.insert(hole.id);
@@ -752,15 +754,22 @@ fn tile_arrow(crop: &RgbImage, tile: &Mark, tile_like: bool) -> Option<arrows::A
     tiles::figures_on(crop, tile)
         .iter()
         .filter(|figure| figure.whole_share >= ONE_PIECE_SHARE)
-        .map(|figure| {
-            Shape {
+        .find_map(|figure| {
+            let shape = Shape {
                 width: figure.width,
                 height: figure.height,
                 mask: &figure.mask,
-            }
-            .arrow_with(0.8, 1.15)
+            };
+            let fit = shaft::figure_arrow(&shape, 0.85);
+            tracing::trace!(
+                "tile {:?}: figure {}x{}, {fit:?}\n{}",
+                tile.bbox,
+                figure.width,
+                figure.height,
+                shape.picture()
+            );
+            fit
         })
-        .find_map(|f| f.filter(|f| f.symmetry >= 0.85))
 }
 
 /// The median height of the marks in a text box: its letters' height.

@@ -141,17 +141,31 @@ fn match_separators(a: &str, b: &str) -> (String, String) {
 }
 
 /// A misread noun as the range noun it is closest to, if close enough; else as read.
+/// Digits in a noun are letters blur made look like them ("R88me", "H66mns": a blurred
+/// "o" is a 0, 6, 8 or 9 to the recogniser), so the noun is compared with them read back
+/// as those letters too.
 fn mend_noun(noun: &str) -> String {
+    let read = noun.to_lowercase();
+    let as_letters: String = read
+        .chars()
+        .map(|c| match c {
+            '0' | '6' | '8' | '9' => 'o',
+            '1' => 'l',
+            '5' => 's',
+            c => c,
+        })
+        .collect();
     RANGE_NOUNS
         .iter()
         .map(|n| {
-            (
-                n,
-                strsim::normalized_levenshtein(&noun.to_lowercase(), &n.to_lowercase()),
-            )
+            let n_lower = n.to_lowercase();
+            let similarity = strsim::normalized_levenshtein(&read, &n_lower)
+                .max(strsim::normalized_levenshtein(&as_letters, &n_lower));
+            (n, similarity)
         })
         .filter(|(_, s)| *s >= NOUN_SIMILARITY)
-        .max_by(|a, b| a.1.total_cmp(&b.1))
+        // On a tie the plural: a range names several.
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(a.0.len().cmp(&b.0.len())))
         .map_or_else(|| noun.to_string(), |(n, _)| n.to_string())
 }
 
@@ -170,6 +184,8 @@ mod tests {
             ("Wards 20 t0 64", "Wards 20 to 64"),
             ("6-146 to 6-199", "6-146 to 6-199"),
             ("Rooms2-203 to 2-276", "Rooms 2-203 to 2-276"),
+            ("R88me 2-203 18 2-276", "Rooms 2-203 to 2-276"),
+            ("H66mns 2-161 6 2-429", "Rooms 2-161 to 2-429"),
         ] {
             assert_eq!(mend(read).as_deref(), Some(want), "{read}");
         }
