@@ -89,9 +89,25 @@ for run in json.load(open(maps))["runs"]:
 def by(row):
     got = localized.get(row, [])
     return " / ".join(str(sum(1 for b in got if b == k)) for k in ("boards", "plates", "junctions"))
-print("| map | SPL with boards | SPL without | boards' worth (SPL) | success with | without | boards read a mission | localized by boards / plates / junctions |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+# The most the boards could be worth on a row: `oracle` (the true pose and the plan's
+# shortest way from the start) less `signs` without boards. A robot that reads boards
+# perfectly still cannot beat the oracle, so where this headroom is under 0.15 no
+# reading of boards reaches a worth of 0.15; the last column says how much of it they take.
+oracle = {}
+for path in (gen, maps):
+    for s in json.load(open(path))["summaries"]:
+        if s["strategy"] == "oracle":
+            oracle[s["map"]] = s["mean_spl"]
+print("| map | SPL with boards | SPL without | boards' worth (SPL) | oracle SPL | most boards could add | share of it taken | success with | without | boards read a mission | localized by boards / plates / junctions |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for w in worths:
-    print(f"| {w['map']} | {w['spl_with']:.3f} | {w['spl_without']:.3f} | {w['spl_worth']:+.3f} | "
+    o = oracle.get(w["map"])
+    if o is None:
+        bound = "- | - | -"
+    else:
+        headroom = o - w["spl_without"]
+        taken = f"{w['spl_worth'] / headroom:.0%}" if headroom > 0.005 else "-"
+        bound = f"{o:.3f} | {headroom:+.3f} | {taken}"
+    print(f"| {w['map']} | {w['spl_with']:.3f} | {w['spl_without']:.3f} | {w['spl_worth']:+.3f} | {bound} | "
           f"{w['success_with']:.3f} | {w['success_without']:.3f} | {w['boards_read_per_mission']:.2f} | {by(w['map']) if w['map'] in localized else '-'} |")
 EOF
