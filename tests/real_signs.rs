@@ -215,3 +215,75 @@ fn the_trigger_on_real_crops_names_only_places_on_the_sign() {
         "fired on {wide_fired} of {wide_crops} wide crops"
     );
 }
+
+/// The parser a robot's missions use (`offline`, as `ros mission` runs it) fuses the
+/// views of a tracked board: each wide crop read as the viewpoint's crop of a board whose
+/// previous wide crop was its best view on the way there (`add_view`) gets more cues
+/// right than the same crop read alone (two views 87 % of the cues when this was
+/// written, one 76 %), and the views of one board are kept together.
+#[test]
+fn a_tracked_board_is_read_fused_with_its_view_on_the_way() {
+    use signnav::sim::offline_perception::OfflinePerception;
+    use signnav::sim::perception::PerceptionModel;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gt: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(root.join("fixtures/real_signs/gt_annotation.json")).unwrap(),
+    )
+    .unwrap();
+    let mut crops: Vec<(String, image::RgbImage, serde_json::Value)> = Vec::new();
+    for sign in gt.as_array().unwrap() {
+        let stem = sign["imagePath"].as_str().unwrap().trim_end_matches(".jpg");
+        let path = root.join(format!("fixtures/real_signs/crops/{stem}_0.jpg"));
+        let image = image::open(&path).unwrap().to_rgb8();
+        if image.width() >= 200 {
+            crops.push((
+                stem.to_string(),
+                image,
+                sign["annotation"][0]["text labels"].clone(),
+            ));
+        }
+    }
+    crops.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(crops.len() >= 60, "{} wide crops", crops.len());
+    let key = signnav::cue::normalize_place_name;
+    let right = |reading: &signnav::world::SignReading, labels: &serde_json::Value| {
+        labels
+            .as_object()
+            .unwrap()
+            .iter()
+            .filter(|(place, dir)| {
+                reading.cues.iter().any(|c| {
+                    key(&c.place) == key(place) && serde_json::to_value(&c.dir).unwrap() == **dir
+                })
+            })
+            .count()
+    };
+    let mut alone = OfflinePerception::load(Vec::new()).expect("OCR models");
+    let mut fused = OfflinePerception::load(Vec::new()).expect("OCR models");
+    let (mut cues, mut right_alone, mut right_fused) = (0, 0, 0);
+    for (k, pair) in crops.windows(2).enumerate() {
+        let [(before, view, _), (stem, crop, labels)] = pair else {
+            unreachable!()
+        };
+        // Two crops of one board (the same sign letter), one track per pair.
+        if before[..5] != stem[..5] {
+            continue;
+        }
+        let track = k as i64;
+        cues += labels.as_object().unwrap().len();
+        if let Ok(r) = alone.read_unmapped_crop(1_000_000 + track, crop) {
+            right_alone += right(&r, labels);
+        }
+        fused.add_view(track, view);
+        if let Ok(r) = fused.read_unmapped_crop(track, crop) {
+            right_fused += right(&r, labels);
+        }
+        assert_eq!(fused.views_of(track), 2, "{stem}");
+    }
+    eprintln!("views fused: {right_fused} of {cues} cues right, alone {right_alone}");
+    assert!(cues >= 300, "{cues} cues");
+    assert!(
+        right_fused > right_alone && right_fused * 100 >= cues * 80,
+        "fused {right_fused}, alone {right_alone} of {cues} cues"
+    );
+}

@@ -10,6 +10,8 @@ pub mod camera_render;
 pub mod corridors;
 mod driving;
 pub mod faults;
+#[cfg(feature = "onnx")]
+pub mod offline_perception;
 pub mod on_plan;
 pub mod perception;
 pub mod plates;

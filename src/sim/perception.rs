@@ -129,6 +129,11 @@ pub trait PerceptionModel: Send {
     /// (the VLM gets them in its prompt). Others ignore them.
     fn know_places(&mut self, _places: &[String]) {}
 
+    /// Another crop of tracked board `track_id` (a view of it on the way to its
+    /// viewpoint), for the next [`PerceptionModel::read_unmapped_crop`] of it to fuse
+    /// with. Models that read one crop at a time ignore it.
+    fn add_view(&mut self, _track_id: i64, _crop: &image::RgbImage) {}
+
     /// Reads a board that is on no floor plan (a robot's tracker found it) from its crop.
     /// Only models that look at pixels can; the others say so.
     fn read_unmapped_crop(
@@ -559,82 +564,8 @@ impl VlmPerception {
     }
 }
 
-/// Sign reading with no network: the offline reader ([`crate::perception::sign_reader`])
-/// on the crop. In geometric missions, where no camera renders frames, the board is drawn
-/// in its own style ([`crate::board_drawing::BoardStyle::for_sign`]) as the camera would crop
-/// it from the viewpoint (foreshortened by the view angle, blurred with distance).
 #[cfg(feature = "onnx")]
-pub struct OfflinePerception {
-    pub reader: crate::perception::sign_reader::OfflineSignReader,
-}
-
-#[cfg(feature = "onnx")]
-impl OfflinePerception {
-    /// The reader with the OCR models of [`crate::onnx_runtime::models_dir`].
-    pub fn load(known_places: Vec<String>) -> Result<OfflinePerception, ModelError> {
-        let ocr = crate::perception::ocr::OcrEngine::load(&crate::onnx_runtime::models_dir())
-            .map_err(ModelError::OcrModels)?;
-        Ok(OfflinePerception {
-            reader: crate::perception::sign_reader::OfflineSignReader::new(ocr, known_places),
-        })
-    }
-
-    fn parse(&mut self, track_id: i64, crop: &image::RgbImage) -> Result<SignReading, ReadError> {
-        let readout = self.reader.read(crop).map_err(ReadError::Offline)?;
-        if readout.cues.is_empty() {
-            return Err(ReadError::NothingRead);
-        }
-        Ok(SignReading {
-            track_id,
-            cues: readout.cues.into_iter().map(|c| c.cue).collect(),
-            errors: Vec::new(),
-        })
-    }
-}
-
-#[cfg(feature = "onnx")]
-impl PerceptionModel for OfflinePerception {
-    fn name(&self) -> &'static str {
-        "offline"
-    }
-    fn know_places(&mut self, places: &[String]) {
-        self.reader.set_known_places(places.to_vec());
-    }
-    fn read(
-        &mut self,
-        sign: &SignFeature,
-        view: ViewGeometry,
-        rng: &mut ChaCha8Rng,
-    ) -> Result<SignReading, ReadError> {
-        use crate::board_drawing::{effects::CropEffects, render_board_styled, BoardStyle};
-        let board = render_board_styled(sign, 640, &BoardStyle::for_sign(sign));
-        let mut effects = CropEffects::none();
-        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        effects.yaw_deg = (side * view.view_angle_deg).clamp(-60.0, 60.0) as f32;
-        effects.blur_sigma_px = (0.15 * view.distance_m).clamp(0.0, 1.5) as f32;
-        effects.noise_sigma = 3.0;
-        let crop = effects.apply(&board, rng);
-        self.parse(sign.id, &crop)
-    }
-
-    fn read_crop(
-        &mut self,
-        sign: &SignFeature,
-        _: ViewGeometry,
-        crop: &image::RgbImage,
-        _: &mut ChaCha8Rng,
-    ) -> Result<SignReading, ReadError> {
-        self.parse(sign.id, crop)
-    }
-
-    fn read_unmapped_crop(
-        &mut self,
-        track_id: i64,
-        crop: &image::RgbImage,
-    ) -> Result<SignReading, ReadError> {
-        self.parse(track_id, crop)
-    }
-}
+pub use super::offline_perception::OfflinePerception;
 
 /// The perception models by the names the command line, reports and recordings use
 /// (`noisy-uncalibrated` for `NoisyUncalibrated`). `Rendered` is a camera, not a parser:

@@ -313,7 +313,7 @@ impl RosWorld {
         self.trigger.reset();
         let crop = self.crop_from_viewpoint(track_id, wanted_at);
         self.trigger.reset();
-        let crop = crop?;
+        let (crop, from_best_view) = crop?;
         self.stats.crops += 1;
         tracing::debug!(
             "board {track_id}: crop {} x {} px, robot at {:?}, board tracked at {:?}",
@@ -326,6 +326,16 @@ impl RosWorld {
             let path = dir.join(format!("crop_{:03}_sign{track_id}.png", self.stats.crops));
             if let Err(e) = crop.save(&path) {
                 tracing::warn!("cannot save {}: {e}", path.display());
+            }
+        }
+        // The best whole view on the way there is another view of the board: a parser
+        // that fuses views reads the two together (one frame's blur spoils a line that
+        // the other reads right). Not when the crop is that view.
+        if !from_best_view {
+            if let Some((view, _)) = self.best_views.get(track_id, Instant::now()) {
+                let view = view.clone();
+                self.perception.add_view(track_id, &view);
+                self.stats.views_fused += 1;
             }
         }
         // The parser reads the crop's pixels: the robot has no floor-plan sign to look up.
@@ -341,7 +351,7 @@ impl RosWorld {
         &mut self,
         track_id: i64,
         wanted_at: Option<[f64; 3]>,
-    ) -> Result<image::RgbImage, ReadError> {
+    ) -> Result<(image::RgbImage, bool), ReadError> {
         let asked = crate::ros::msgs::wall_stamp().as_secs_f64();
         let waiting = Instant::now();
         let mut why_not = "no camera frame came from the viewpoint".to_string();
@@ -355,14 +365,9 @@ impl RosWorld {
                     frames_tried += 1;
                     match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
                         Ok([x1, y1, x2, y2]) => {
-                            return Ok(image::imageops::crop_imm(
-                                &frame.rgb,
-                                x1,
-                                y1,
-                                x2 - x1,
-                                y2 - y1,
-                            )
-                            .to_image());
+                            let crop =
+                                image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1);
+                            return Ok((crop.to_image(), false));
                         }
                         Err(reason) => why_not = reason,
                     }
@@ -382,7 +387,7 @@ impl RosWorld {
                     );
                     let crop = crop.clone();
                     self.stats.reads_from_best_view += 1;
-                    return Ok(crop);
+                    return Ok((crop, true));
                 }
                 return Err(ReadError::NoCrop(format!(
                     "{why_not} ({frames_tried} frames from the viewpoint in {VIEWPOINT_WAIT_S} s)"

@@ -160,6 +160,10 @@ pub struct RosWorldStats {
     /// of it on the way there.
     #[serde(default)]
     pub reads_from_best_view: u64,
+    /// Reads of a board from its viewpoint given its best whole view on the way there
+    /// too, for a parser that fuses views (`offline` does).
+    #[serde(default)]
+    pub views_fused: u64,
     /// Reads whose viewpoint showed no whole view of the board within the wait.
     #[serde(default)]
     pub viewpoint_misses: u64,
