@@ -182,6 +182,42 @@ fn from_an_osm_file_to_a_robot_at_a_room_on_another_floor() {
         events.contains("lift/stairs"),
         "no ride between floors: {events}"
     );
+    // Random starts and goals across the floors (rooms by number, facilities with no
+    // plate, rooms whose plate is missing): `signs` and `oracle` arrive in at least 90 %
+    // (100 % of 40 each when this was written; 0.74 and 0.87 of 100 while the belief's
+    // motion update spread over doors 2 m apart).
+    let bench = dir.path().join("bench.json");
+    let out = signnav(&[
+        "bench",
+        "--maps",
+        text(&signed),
+        "--episodes",
+        "40",
+        "--seed",
+        "0",
+        "--strategy",
+        "signs",
+        "--strategy",
+        "oracle",
+        "--no-boards-worth",
+        "--no-sign-bound",
+        "--out",
+        text(&bench),
+        "-q",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bench: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&bench).expect("bench")).expect("JSON");
+    let summaries = bench["summaries"].as_array().expect("summaries");
+    assert_eq!(summaries.len(), 2, "{bench}");
+    for summary in summaries {
+        let success = summary["success_rate"].as_f64().unwrap_or(0.0);
+        assert!(success >= 0.9, "{summary}");
+    }
     // Garbage is refused with exit 2, not imported.
     let junk = dir.path().join("junk.osm");
     std::fs::write(&junk, "<html/>").expect("write");

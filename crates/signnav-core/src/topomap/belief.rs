@@ -40,6 +40,20 @@ pub const LOCALIZED_THRESHOLD: f64 = 0.7;
 /// A plate read from a node names a door within this many metres of it (straight line):
 /// a camera reads plates from 2-4 m.
 pub const PLATE_READ_M: f64 = 4.0;
+
+/// Where a junction stop leaves the robot against the plan's node, however short the
+/// move (metres, 1 sigma of the motion update) ...
+///
+/// Why not more: at 1.5 m, after a 2 m move a door 2 m from the right one (the offices
+/// along an imported university corridor) kept half the right one's weight, so the
+/// belief at a room's door stayed near 0.55 and a goal with no plate to read, which
+/// takes a sure 0.8, was walked past until time ran out (`oracle` 0.87 on the APB
+/// building, 1.000 now). At 0.7 m that door keeps 0.09, and a stop half a metre off its
+/// node still keeps 0.86; generated buildings and the fixture maps are unchanged.
+const STOP_SIGMA_M: f64 = 0.7;
+/// ... plus this much per metre moved (odometry drift, and a yaw bin's width swinging
+/// the predicted end sideways).
+const DRIFT_SIGMA_PER_M: f64 = 0.1;
 /// The likelihood of a plate's reading where no door of its place is near (a stale plate,
 /// a misread one, a namesake).
 pub const PLATE_ELSEWHERE: f64 = 0.1;
@@ -204,7 +218,7 @@ impl Belief {
     /// the odometry frame, `level_change` the levels the robot rode up (or down).
     pub fn motion_update(&mut self, odom_delta: [f64; 2], level_change: i64) {
         let length = odom_delta[0].hypot(odom_delta[1]);
-        let sigma = 1.5 + 0.1 * length;
+        let sigma = STOP_SIGMA_M + DRIFT_SIGMA_PER_M * length;
         let mut next = vec![0.0; self.prob.len()];
         for r in 0..self.route.len() {
             let n = &self.plan.nodes[self.route[r]];
