@@ -286,23 +286,15 @@ pub(crate) fn direction_of(angle_deg: f32, bar_below: bool, bar_above: bool) -> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::board_drawing::styles::{draw_arrow, ArrowStyle, BoardStyle};
 
-    fn shape_of(direction: Direction, arrow: ArrowStyle) -> (Vec<bool>, u32, u32) {
-        let mut style = BoardStyle::classic();
-        style.arrow = arrow;
-        let mut image = image::RgbImage::from_pixel(80, 80, style.scheme.panel);
-        draw_arrow(&mut image, direction, 40.0, 40.0, 56.0, &style);
-        let mask: Vec<bool> = image.pixels().map(|p| p.0[0] > 128).collect();
-        tight_box(&mask, 80, 80)
-    }
-
-    #[test]
-    fn solid_thin_chevron_and_character_arrows_point_where_they_were_drawn() {
+    /// Every arrow style this project draws in each of the eight directions, as tight
+    /// masks: (style, direction, mask, width, height).
+    pub(crate) fn drawn_arrows() -> Vec<(ArrowStyle, Direction, Vec<bool>, u32, u32)> {
         use Direction::*;
-        for arrow in [
+        let styles = [
             ArrowStyle::Solid {
                 shaft: 0.18,
                 head: 0.5,
@@ -313,32 +305,48 @@ mod tests {
             },
             ArrowStyle::Chevron,
             ArrowStyle::Character,
-        ] {
-            for d in [
-                Straight,
-                StraightLeft,
-                Left,
-                BackLeft,
-                Back,
-                BackRight,
-                Right,
-                StraightRight,
-            ] {
-                let (mask, w, h) = shape_of(d, arrow);
-                let shape = Shape {
-                    width: w,
-                    height: h,
-                    mask: &mask,
-                };
-                let fit = shape
-                    .arrow()
-                    .unwrap_or_else(|| panic!("{arrow:?} {d:?}: not an arrow"));
-                assert_eq!(
-                    direction_of(fit.angle_deg, false, false),
-                    d,
-                    "{arrow:?}: {fit:?}"
-                );
+        ];
+        let directions = [
+            Straight,
+            StraightLeft,
+            Left,
+            BackLeft,
+            Back,
+            BackRight,
+            Right,
+            StraightRight,
+        ];
+        let mut out = Vec::new();
+        for arrow in styles {
+            for d in directions {
+                let mut style = BoardStyle::classic();
+                style.arrow = arrow;
+                let mut image = image::RgbImage::from_pixel(80, 80, style.scheme.panel);
+                draw_arrow(&mut image, d, 40.0, 40.0, 56.0, &style);
+                let mask: Vec<bool> = image.pixels().map(|p| p.0[0] > 128).collect();
+                let (m, w, h) = tight_box(&mask, 80, 80);
+                out.push((arrow, d, m, w, h));
             }
+        }
+        out
+    }
+
+    #[test]
+    fn solid_thin_chevron_and_character_arrows_point_where_they_were_drawn() {
+        for (arrow, d, mask, w, h) in drawn_arrows() {
+            let shape = Shape {
+                width: w,
+                height: h,
+                mask: &mask,
+            };
+            let fit = shape
+                .arrow()
+                .unwrap_or_else(|| panic!("{arrow:?} {d:?}: not an arrow"));
+            assert_eq!(
+                direction_of(fit.angle_deg, false, false),
+                d,
+                "{arrow:?}: {fit:?}"
+            );
         }
     }
 

@@ -422,50 +422,20 @@ mod tests {
     /// shaft, it points the way the arrow was drawn.
     #[test]
     fn drawn_arrows_point_where_they_were_drawn_by_their_shafts() {
-        use crate::board_drawing::styles::{draw_arrow, ArrowStyle, BoardStyle};
-        use crate::cue::Direction::*;
         let mut seen = 0;
-        for arrow in [
-            ArrowStyle::Solid {
-                shaft: 0.18,
-                head: 0.5,
-            },
-            ArrowStyle::Solid {
-                shaft: 0.1,
-                head: 0.4,
-            },
-            ArrowStyle::Chevron,
-            ArrowStyle::Character,
-        ] {
-            for d in [
-                Straight,
-                StraightLeft,
-                Left,
-                BackLeft,
-                Back,
-                BackRight,
-                Right,
-                StraightRight,
-            ] {
-                let mut style = BoardStyle::classic();
-                style.arrow = arrow;
-                let mut image = image::RgbImage::from_pixel(80, 80, style.scheme.panel);
-                draw_arrow(&mut image, d, 40.0, 40.0, 56.0, &style);
-                let mask: Vec<bool> = image.pixels().map(|p| p.0[0] > 128).collect();
-                let (m, width, height) = super::super::arrows::tight_box(&mask, 80, 80);
-                let shape = Shape {
-                    width,
-                    height,
-                    mask: &m,
-                };
-                if let Some(fit) = shaft_way(&shape) {
-                    seen += 1;
-                    assert_eq!(
-                        super::super::arrows::direction_of(fit.angle_deg, false, false),
-                        d,
-                        "{arrow:?} {d:?}: {fit:?}"
-                    );
-                }
+        for (arrow, d, mask, width, height) in super::super::arrows::tests::drawn_arrows() {
+            let shape = Shape {
+                width,
+                height,
+                mask: &mask,
+            };
+            if let Some(fit) = shaft_way(&shape) {
+                seen += 1;
+                assert_eq!(
+                    super::super::arrows::direction_of(fit.angle_deg, false, false),
+                    d,
+                    "{arrow:?} {d:?}: {fit:?}"
+                );
             }
         }
         assert!(seen >= 8, "shafts seen on {seen} of 32 drawn arrows");
