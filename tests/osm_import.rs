@@ -136,6 +136,7 @@ fn from_an_osm_file_to_a_robot_at_a_room_on_another_floor() {
     let plan = dir.path().join("apb.geojson");
     let signed = dir.path().join("apb_signed.geojson");
     let report = dir.path().join("report.json");
+    let picture = dir.path().join("mission.svg");
     let osm = fixture("tu_dresden_apb.osm");
     let out = signnav(&["map", "import", text(&osm), "--out", text(&plan), "--json"]);
     assert!(
@@ -170,6 +171,8 @@ fn from_an_osm_file_to_a_robot_at_a_room_on_another_floor() {
         "signs",
         "--report",
         text(&report),
+        "--render",
+        text(&picture),
         "--quiet",
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -182,6 +185,12 @@ fn from_an_osm_file_to_a_robot_at_a_room_on_another_floor() {
         events.contains("lift/stairs"),
         "no ride between floors: {events}"
     );
+    // The mission picture draws the imported building, a panel per floor it crossed.
+    let svg = std::fs::read_to_string(&picture).expect("mission picture");
+    assert!(svg.starts_with("<svg"), "{}", &svg[..svg.len().min(200)]);
+    for floor in ["level 0", "level 2"] {
+        assert!(svg.contains(floor), "no {floor:?} panel in the picture");
+    }
     // Random starts and goals across the floors (rooms by number, facilities with no
     // plate, rooms whose plate is missing): `signs` and `oracle` arrive in at least 90 %
     // (100 % of 40 each when this was written; 0.74 and 0.87 of 100 while the belief's
