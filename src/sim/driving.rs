@@ -8,6 +8,9 @@ use super::*;
 /// A corridor going on within this of the robot's heading past a junction is "straight
 /// on": where there is one, a missed junction is driven through.
 const STRAIGHT_ON_DEG: f64 = 25.0;
+/// Edges leaving a junction this close in bearing lie along one line: one corridor to a
+/// laser (`edge_on_the_line`).
+const ON_THE_LINE_DEG: f64 = 5.0;
 /// The robot stops at a junction it expects this far short of where it expects it.
 const EXPECTED_JUNCTION_SLACK_M: f64 = 1.0;
 
@@ -49,6 +52,10 @@ impl SimWorld {
                             reason: refused.to_string(),
                         }
                     }
+                };
+                let edge = match self.on_graph {
+                    PlanPosition::Node(_) => self.edge_on_the_line(edge, expect_m),
+                    _ => edge,
                 };
                 let plan = Arc::clone(&self.plan);
                 let Some(e) = plan.edges.get(edge).filter(|e| e.walkable) else {
@@ -192,6 +199,32 @@ impl SimWorld {
                 status
             }
         }
+    }
+
+    /// Where one way out of a junction holds several edges along one line (a door on the
+    /// corridor's line, the generator's `doors_on_line`, and the junction beyond it), a
+    /// laser shows one corridor and the way pairs with one of them: the robot drives the
+    /// corridor and stops where its belief expects the next junction (`expect_m`), so the
+    /// edge is the one on the line whose length is nearest that. With no expectation the
+    /// way's own edge stands.
+    fn edge_on_the_line(&self, edge: usize, expect_m: Option<f64>) -> usize {
+        let (Some(expect), Some(bearing)) = (expect_m, self.plan.edge_bearing_deg(edge)) else {
+            return edge;
+        };
+        let plan = &self.plan;
+        let start = plan.edge_start(edge);
+        let level = plan.nodes[plan.edge_end(edge)].level;
+        let off = |e: usize| (FloorPlan::travel_m(&plan.edges[e]) - expect).abs();
+        plan.outgoing_walkable(start)
+            .into_iter()
+            .filter(|&e| plan.nodes[plan.edge_end(e)].level == level)
+            .filter(|&e| !self.config.blocked_edges.contains(&e))
+            .filter(|&e| {
+                plan.edge_bearing_deg(e)
+                    .is_some_and(|b| bearing_difference_deg(b, bearing) <= ON_THE_LINE_DEG)
+            })
+            .min_by(|&a, &b| off(a).total_cmp(&off(b)).then(a.cmp(&b)))
+            .unwrap_or(edge)
     }
 
     /// The corridor's straight continuation past `end` when the robot's sensors miss the
