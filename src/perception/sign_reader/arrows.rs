@@ -293,7 +293,6 @@ pub(crate) mod tests {
     /// Every arrow style this project draws in each of the eight directions, as tight
     /// masks: (style, direction, mask, width, height).
     pub(crate) fn drawn_arrows() -> Vec<(ArrowStyle, Direction, Vec<bool>, u32, u32)> {
-        use Direction::*;
         let styles = [
             ArrowStyle::Solid {
                 shaft: 0.18,
@@ -306,19 +305,9 @@ pub(crate) mod tests {
             ArrowStyle::Chevron,
             ArrowStyle::Character,
         ];
-        let directions = [
-            Straight,
-            StraightLeft,
-            Left,
-            BackLeft,
-            Back,
-            BackRight,
-            Right,
-            StraightRight,
-        ];
         let mut out = Vec::new();
         for arrow in styles {
-            for d in directions {
+            for d in crate::cue::PLANAR_DIRECTIONS {
                 let mut style = BoardStyle::classic();
                 style.arrow = arrow;
                 let mut image = image::RgbImage::from_pixel(80, 80, style.scheme.panel);
