@@ -29,6 +29,9 @@ fn mission(
         "map",
         "generate",
         "--mixed",
+        // The door plates are what this file tests: a department's name board over its
+        // door would arrive before the plate is passed.
+        "--no-department-boards",
         "--seed",
         building_seed,
         "--out",

@@ -16,6 +16,10 @@ fn building(seed: u64) -> FloorPlan {
         seed,
         levels: 2,
         junctions: 24,
+        // What the directories are worth: with departments' name boards over their doors
+        // both runs reach 35 of these 36 departments (a name board read on level 0 sends
+        // the robot along as well as a directory does).
+        department_boards: false,
         ..GenerateOptions::default()
     })
     .unwrap();

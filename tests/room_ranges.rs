@@ -31,6 +31,9 @@ fn building(dir: &Path) -> std::path::PathBuf {
         "40",
         "--places-per-junction",
         "1.5",
+        // A department's name board localizes the robot before it reads a range, and
+        // following a range is what this file tests.
+        "--no-department-boards",
         "--out",
         map.to_str().unwrap(),
     ]);

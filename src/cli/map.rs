@@ -174,12 +174,19 @@ pub struct GenerateArgs {
     /// No wards reachable only through their tower.
     #[arg(long)]
     pub no_nested_places: bool,
+    /// No name boards over departments' doors (their door plates only); also with
+    /// `--mixed`.
+    #[arg(long)]
+    pub no_department_boards: bool,
 }
 
 impl GenerateArgs {
     pub fn options(&self) -> signnav::floorplan::generate::GenerateOptions {
         if self.mixed {
-            return signnav::floorplan::generate::GenerateOptions::mixed(self.seed);
+            return signnav::floorplan::generate::GenerateOptions {
+                department_boards: !self.no_department_boards,
+                ..signnav::floorplan::generate::GenerateOptions::mixed(self.seed)
+            };
         }
         signnav::floorplan::generate::GenerateOptions {
             seed: self.seed,
@@ -196,6 +203,7 @@ impl GenerateArgs {
             repeated_names: !self.unique_names,
             near_names: !self.no_near_names,
             nested_places: !self.no_nested_places,
+            department_boards: !self.no_department_boards,
         }
     }
 }

@@ -167,6 +167,13 @@ impl Place {
             .is_some_and(|c| AREA_CATEGORIES.contains(&c.to_ascii_lowercase().as_str()))
     }
 
+    /// Whether the place is a department or a shop: named, with no category, and not a
+    /// numbered room ("Cardiology", "Cafe"; not "Room 214" or "Ward 3"). A building puts
+    /// its name over the entrance (`signage`), besides the door plate a room has.
+    pub fn is_department(&self) -> bool {
+        self.category.is_none() && crate::room_range::RoomNumber::in_name(&self.name).is_none()
+    }
+
     /// Whether wayfinding signs it from afar (`signage`): areas, and toilets, which every
     /// visitor may need from anywhere.
     pub fn is_major_destination(&self) -> bool {

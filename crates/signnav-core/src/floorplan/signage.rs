@@ -57,6 +57,9 @@ pub struct SignageOptions {
     /// A place listed on a board is listed on every signed junction after it on the way
     /// there ([`continuity`]), up to `directory_lines` lines a board.
     pub continuity: bool,
+    /// Every department carries its name over its door ([`Place::is_department`]), as
+    /// areas carry theirs ([`name_boards`]).
+    pub department_boards: bool,
 }
 
 impl Default for SignageOptions {
@@ -73,6 +76,7 @@ impl Default for SignageOptions {
             room_ranges: true,
             directory_lines: 16,
             continuity: true,
+            department_boards: true,
         }
     }
 }
@@ -286,7 +290,7 @@ pub fn generate_signs_with_progress(
     }
     let junction_boards: std::collections::BTreeSet<i64> =
         signs.iter().map(|s| s.junction_id).collect();
-    signs.extend(area_name_boards(plan, options, &junction_boards));
+    signs.extend(name_boards(plan, options, &junction_boards));
     signs
 }
 
@@ -349,17 +353,22 @@ impl GeneratedSign {
 }
 
 /// A "you are here" board at every area ([`Place::is_area`]: a wing, an entrance, a lift
-/// lobby), facing each way in, with the area's name as a locational cue. Areas carry no
-/// door plate, so this is how a robot without a floor plan confirms it has arrived. An
-/// area at a signed junction (ids in `junction_boards`) has its boards already: they list
-/// it as here, first.
-fn area_name_boards(
+/// lobby) and every department ([`Place::is_department`]: its name over the entrance),
+/// facing each way in, with the place's name as a locational cue. Areas carry no door
+/// plate, and a department's plate may be missing, so this is how a robot without a floor
+/// plan confirms it has arrived. A place at a signed junction (ids in `junction_boards`)
+/// has its boards already: they list it as here, first.
+fn name_boards(
     plan: &FloorPlan,
     options: &SignageOptions,
     junction_boards: &std::collections::BTreeSet<i64>,
 ) -> Vec<GeneratedSign> {
     let mut boards = Vec::new();
-    for place in plan.places.iter().filter(|p| p.is_area()) {
+    for place in plan
+        .places
+        .iter()
+        .filter(|p| p.is_area() || (options.department_boards && p.is_department()))
+    {
         for &n in &place.access_nodes {
             let node = &plan.nodes[n];
             if junction_boards.contains(&node.id) {
@@ -371,7 +380,15 @@ fn area_name_boards(
                     continue;
                 }
                 let along = (node.x_m - f.x_m).hypot(node.y_m - f.y_m);
-                let offset = options.offset_m.min(0.3 * along).clamp(0.01, 1.0);
+                // A department's name hangs over its door: a board a metre past it, on a
+                // corridor of doors 3 m apart, was as near the next door (a robot with no
+                // floor plan arrived there).
+                let most_m = if place.is_area() {
+                    1.0
+                } else {
+                    DOOR_NAME_BOARD_M
+                };
+                let offset = options.offset_m.min(0.3 * along).clamp(0.01, most_m);
                 let here = Cue {
                     place: place.name.clone(),
                     label: Label::Text,
@@ -383,6 +400,9 @@ fn area_name_boards(
     }
     boards
 }
+
+/// How far past its door a department's name board hangs, at most.
+const DOOR_NAME_BOARD_M: f64 = 0.3;
 
 /// A line of a board: a place by name, or a range of room numbers.
 enum Line {
@@ -462,4 +482,47 @@ pub fn add_signs_to_geojson(original: &Value, signs: &[GeneratedSign]) -> Value 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::floorplan::generate::{generate, GenerateOptions};
+    use crate::floorplan::parse_floor_plan;
+
+    /// Every department of a generated building (seeds no rule was tuned on) carries its
+    /// name over its door: a one-line locational board within 0.3 m of each access node
+    /// that is not a signed junction (there the junction's boards list it as here).
+    #[test]
+    fn departments_carry_their_name_over_the_door() {
+        let mut departments = 0;
+        for seed in [973_001u64, 973_002, 973_003] {
+            let value = generate(&GenerateOptions::mixed(seed)).unwrap();
+            let plan = parse_floor_plan(&value.to_string(), "generated").unwrap();
+            for place in plan.places.iter().filter(|p| p.is_department()) {
+                departments += 1;
+                for &n in &place.access_nodes {
+                    let node = &plan.nodes[n];
+                    let named_here = plan.signs.iter().any(|s| {
+                        plan.sign_anchor_node(s) == Some(n)
+                            && s.cues
+                                .iter()
+                                .any(|c| c.place == place.name && c.dir.is_locational())
+                    });
+                    let over_door = plan.signs.iter().any(|s| {
+                        s.cues.len() == 1
+                            && s.cues[0].place == place.name
+                            && s.cues[0].dir.is_locational()
+                            && (s.x_m - node.x_m).hypot(s.y_m - node.y_m) <= 0.3 + 1e-6
+                    });
+                    assert!(
+                        named_here || over_door,
+                        "seed {seed}: {} has no name board at node {}",
+                        place.name,
+                        node.id
+                    );
+                }
+            }
+        }
+        assert!(departments >= 10, "{departments} departments");
+    }
 }

@@ -292,13 +292,19 @@ impl<W: World> Mission<W> {
             && reading.cues.iter().any(|c| c.dir.vertical_sense() != 0);
         // Without a floor plan, a room (a place with a door plate) is arrived at by its
         // plate: a junction board that lists it as here stands metres from its door, and
-        // one whose arrow was misread as none names a room further on.
-        let plate_says = self.config.strategy == Strategy::Mapless
-            && !self.plan.places[self.goal_place].is_area();
-        if !plate_says
+        // one whose arrow was misread as none names a room further on. A department's
+        // name over its entrance (a board of that one line) arrives too: its plate may be
+        // missing.
+        let goal = &self.plan.places[self.goal_place];
+        let plate_says = self.config.strategy == Strategy::Mapless && !goal.is_area();
+        let name_board = goal.is_department()
+            && reading.cues.len() == 1
+            && reading.cues.iter().any(names_goal_here);
+        if (!plate_says
             && ((reading.cues.len() <= LOCATIONAL_ARRIVAL_MAX_LINES
                 && reading.cues.iter().any(names_goal_here))
-                || heading_here)
+                || heading_here))
+            || (plate_says && name_board)
         {
             let [x, y, _] = sighting.plane.centroid_m;
             self.arrival.board_says_goal_is_here([x, y]);

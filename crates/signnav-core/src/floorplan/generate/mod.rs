@@ -538,6 +538,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Value, GenerateError> {
         &SignageOptions {
             junction_share: options.sign_density,
             salt: options.seed,
+            department_boards: options.department_boards,
             ..SignageOptions::default()
         },
     );

@@ -43,6 +43,8 @@ pub struct GenerateOptions {
     pub near_names: bool,
     /// Wards reachable only through their tower.
     pub nested_places: bool,
+    /// Departments carry their name over their doors (`signage`'s name boards).
+    pub department_boards: bool,
 }
 
 impl Default for GenerateOptions {
@@ -62,6 +64,7 @@ impl Default for GenerateOptions {
             repeated_names: true,
             near_names: true,
             nested_places: true,
+            department_boards: true,
         }
     }
 }
@@ -111,6 +114,7 @@ impl GenerateOptions {
             repeated_names: rng.random_bool(0.7),
             near_names: rng.random_bool(0.7),
             nested_places: rng.random_bool(0.5),
+            department_boards: true,
         }
     }
 

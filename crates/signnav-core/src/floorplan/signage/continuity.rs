@@ -8,7 +8,9 @@
 //!
 //! A carried line takes a line of its own on the board, beyond `places_per_sign` up to
 //! `max_lines`: where more chains cross one junction than a board holds, the lines carried
-//! first (the nearest boards' lines, in the order the junctions are listed) are kept.
+//! first (the nearest boards' lines, in the order the junctions are listed) are kept. A
+//! range is carried as its rooms: at the next board they are cut anew into the runs that
+//! lie down one way from there, and a room left in no run is carried by name.
 
 use super::{Line, Nearby, PlaceFacts};
 use crate::floorplan::FloorPlan;
@@ -26,31 +28,71 @@ pub(super) fn carry_on(
 ) {
     let board_of: BTreeMap<usize, usize> =
         signed.iter().enumerate().map(|(i, &n)| (n, i)).collect();
-    // Places are carried; ranges are not: a run of rooms is cut anew at each board
-    // ([`super::ranges`], each range holds only rooms down its way), so a range carried
-    // past where its rooms part ways would point half of them wrong.
-    let mut work: VecDeque<(usize, usize)> = lines
+    // A place is carried as itself; a range as its rooms, cut anew at the next board
+    // into the runs that lie down one way from there ([`super::ranges::carried_lines`]):
+    // a range carried whole past where its rooms part ways would point half of them
+    // wrong, and one not carried at all left a far room signed at the first board only.
+    let mut work: VecDeque<(usize, Carried)> = lines
         .iter()
         .enumerate()
         .flat_map(|(i, ls)| {
-            ls.iter().filter_map(move |l| match l {
-                Line::Place(p) => Some((i, *p)),
-                Line::Range(_) => None,
+            ls.iter().map(move |l| match l {
+                Line::Place(p) => (i, Carried::Place(*p)),
+                Line::Range(r) => (i, Carried::Rooms(r.members.clone())),
             })
         })
         .collect();
     // Every carry adds a line to a board, and a board takes at most `max_lines`: the
     // work is bounded by the boards' room, whatever the plan.
-    while let Some((i, p)) = work.pop_front() {
-        let Some(next) = next_signed(plan, signed[i], p, nearby, &board_of) else {
-            continue;
-        };
-        if holds(&lines[next], p, facts) || lines[next].len() >= max_lines {
-            continue;
+    while let Some((i, carried)) = work.pop_front() {
+        match carried {
+            Carried::Place(p) => {
+                let Some(next) = next_signed(plan, signed[i], p, nearby, &board_of) else {
+                    continue;
+                };
+                if holds(&lines[next], p, facts) || lines[next].len() >= max_lines {
+                    continue;
+                }
+                lines[next].push(Line::Place(p));
+                work.push_back((next, Carried::Place(p)));
+            }
+            Carried::Rooms(members) => {
+                let mut by_next: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+                for &m in &members {
+                    if let Some(next) = next_signed(plan, signed[i], m, nearby, &board_of) {
+                        if !holds(&lines[next], m, facts) {
+                            by_next.entry(next).or_default().push(m);
+                        }
+                    }
+                }
+                for (next, rooms) in by_next {
+                    let (ranges, by_name) =
+                        super::ranges::carried_lines(plan, signed[next], &rooms, facts, nearby);
+                    for r in ranges {
+                        if lines[next].len() >= max_lines {
+                            break;
+                        }
+                        work.push_back((next, Carried::Rooms(r.members.clone())));
+                        lines[next].push(Line::Range(r));
+                    }
+                    for p in by_name {
+                        if lines[next].len() >= max_lines {
+                            break;
+                        }
+                        lines[next].push(Line::Place(p));
+                        work.push_back((next, Carried::Place(p)));
+                    }
+                }
+            }
         }
-        lines[next].push(Line::Place(p));
-        work.push_back((next, p));
     }
+}
+
+/// What a board's line carries to the next signed junction: a place, or the rooms of a
+/// range.
+enum Carried {
+    Place(usize),
+    Rooms(Vec<usize>),
 }
 
 /// The next signed junction on the cheapest way from `from` to place `p`,
@@ -171,5 +213,76 @@ mod tests {
             broken_without += broken_links(&plan, &off).1;
         }
         assert!(broken_without > 0, "boards chose alike without continuity");
+    }
+
+    /// Rooms held by a range on one board whose next signed junction on the way there
+    /// signs them by no cue (a range holding them, or their name) where that junction's
+    /// boards have room; and how many such links there are.
+    fn broken_range_links(plan: &FloorPlan, options: &SignageOptions) -> (usize, usize) {
+        let signs = generate_signs(plan, options);
+        let mut by_junction: BTreeMap<usize, Vec<&crate::cue::Cue>> = BTreeMap::new();
+        for s in &signs {
+            if let Some(j) = plan.node_index(s.junction_id) {
+                by_junction.entry(j).or_default().extend(s.cues.iter());
+            }
+        }
+        let max_lines = options.places_per_sign.max(options.directory_lines);
+        let (mut links, mut broken) = (0, 0);
+        for (&j, cues) in &by_junction {
+            for cue in cues.iter().filter(|c| !c.dir.is_locational()) {
+                let Some(range) = crate::room_range::RoomRange::parse(&cue.place) else {
+                    continue;
+                };
+                for p in plan.places_in_range(&range) {
+                    let field = plan.distances_to(&plan.places[p].access_nodes);
+                    let mut node = j;
+                    let next = loop {
+                        let Some(e) = plan.first_edge_towards(node, &field) else {
+                            break None;
+                        };
+                        node = plan.edge_end(e);
+                        if field[node] == 0.0 {
+                            break None;
+                        }
+                        if by_junction.contains_key(&node) {
+                            break Some(node);
+                        }
+                    };
+                    let Some(k) = next else { continue };
+                    links += 1;
+                    let signed = by_junction[&k]
+                        .iter()
+                        .any(|c| plan.cue_names_place(&c.place, p));
+                    let room = signs
+                        .iter()
+                        .filter(|s| plan.node_index(s.junction_id) == Some(k))
+                        .all(|s| s.cues.len() < max_lines);
+                    if !signed && room {
+                        broken += 1;
+                    }
+                }
+            }
+        }
+        (links, broken)
+    }
+
+    /// A range is a chain's start too: every room a board's range holds is signed again
+    /// (by a range cut anew there, or by name) at the next signed junction on its way,
+    /// where that junction's boards have room. Before ranges were carried, a far room was
+    /// signed at the first board only (the test can fail: see the count without).
+    #[test]
+    fn a_room_in_a_signed_range_is_signed_at_the_next_board_on_its_way() {
+        let (mut links, mut broken) = (0, 0);
+        for seed in [972_001u64, 972_002, 972_003, 972_004] {
+            let mut generate_options = GenerateOptions::mixed(seed);
+            generate_options.junctions = generate_options.junctions.min(150);
+            let value = generate(&generate_options).unwrap();
+            let plan = parse_floor_plan(&value.to_string(), "generated").unwrap();
+            let (l, b) = broken_range_links(&plan, &SignageOptions::default());
+            links += l;
+            broken += b;
+        }
+        assert!(links >= 20, "{links} links from ranges to the next board");
+        assert_eq!(broken, 0, "{broken} of {links} range links broken");
     }
 }

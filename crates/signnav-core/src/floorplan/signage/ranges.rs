@@ -87,7 +87,7 @@ pub(super) fn range_lines(
     nearby: &super::Nearby,
 ) -> Vec<RangeLine> {
     // (group, rank, place, distance, way), by group and rank.
-    let mut rooms: Vec<(usize, usize, usize, f64, Option<usize>)> = nearby
+    let mut rooms: Vec<RoomAt> = nearby
         .in_reach(junction)
         .zip(nearby.ways(plan, junction))
         .filter_map(|((d, p), way)| {
@@ -96,7 +96,24 @@ pub(super) fn range_lines(
         })
         .collect();
     rooms.sort_unstable_by_key(|r| (r.0, r.1));
+    let (mut lines, _) = runs(rooms, facts);
+    lines.sort_by(|a, b| {
+        a.nearest_m
+            .total_cmp(&b.nearest_m)
+            .then(a.text.cmp(&b.text))
+    });
+    lines
+}
+
+/// A room as runs are cut: (group, rank, place, distance, way out of the junction).
+type RoomAt = (usize, usize, usize, f64, Option<usize>);
+
+/// The runs of `rooms` (sorted by group and rank) that make range lines: the next ranks
+/// of a group, all down the same way, at least [`MIN_RUN`] of them; and the rooms left in
+/// no printed run.
+fn runs(rooms: Vec<RoomAt>, facts: &super::PlaceFacts) -> (Vec<RangeLine>, Vec<usize>) {
     let mut lines = Vec::new();
+    let mut left = Vec::new();
     let mut start = 0;
     while start < rooms.len() {
         let (group, _, _, _, way) = rooms[start];
@@ -128,15 +145,36 @@ pub(super) fn range_lines(
                 nearest_m,
                 nearest,
             });
+        } else {
+            left.extend(run.iter().map(|r| r.2));
         }
         start = end;
     }
-    lines.sort_by(|a, b| {
-        a.nearest_m
-            .total_cmp(&b.nearest_m)
-            .then(a.text.cmp(&b.text))
-    });
-    lines
+    (lines, left)
+}
+
+/// The lines that sign `members` (numbered rooms of one range a board before printed) at
+/// `junction`, the next signed junction on their way ([`super::continuity`]): their runs
+/// down one way from here as ranges, and the rooms left over (a run cut short where the
+/// rooms part ways) for listing by name.
+pub(super) fn carried_lines(
+    plan: &FloorPlan,
+    junction: usize,
+    members: &[usize],
+    facts: &super::PlaceFacts,
+    nearby: &super::Nearby,
+) -> (Vec<RangeLine>, Vec<usize>) {
+    let mut rooms: Vec<RoomAt> = members
+        .iter()
+        .filter_map(|&p| {
+            let (group, rank) = facts.room_rank[p]?;
+            let d = nearby.distance_m(p, junction);
+            let way = plan.first_edge_towards(junction, &nearby.field(p));
+            Some((group, rank, p, d, way.filter(|_| d.is_finite() && d > 0.0)))
+        })
+        .collect();
+    rooms.sort_unstable_by_key(|r| (r.0, r.1));
+    runs(rooms, facts)
 }
 
 #[cfg(test)]
