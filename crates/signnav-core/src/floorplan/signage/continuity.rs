@@ -132,21 +132,45 @@ fn holds(board: &[Line], p: usize, facts: &PlaceFacts) -> bool {
 #[cfg(test)]
 mod tests {
     use crate::floorplan::generate::{generate, GenerateOptions};
-    use crate::floorplan::signage::{generate_signs, SignageOptions};
+    use crate::floorplan::signage::{generate_signs, GeneratedSign, SignageOptions};
     use crate::floorplan::{parse_floor_plan, FloorPlan};
     use std::collections::BTreeMap;
+
+    type Boards<'a> = BTreeMap<usize, Vec<&'a crate::cue::Cue>>;
+
+    /// The cues of every board, by the route node of its junction.
+    fn boards_by_junction<'a>(plan: &FloorPlan, signs: &'a [GeneratedSign]) -> Boards<'a> {
+        let mut by_junction: Boards = BTreeMap::new();
+        for s in signs {
+            if let Some(j) = plan.node_index(s.junction_id) {
+                by_junction.entry(j).or_default().extend(s.cues.iter());
+            }
+        }
+        by_junction
+    }
+
+    /// The next signed junction on the cheapest way from `j` to the place whose distances
+    /// are `field`, `None` where the way reaches the place first.
+    fn next_board(plan: &FloorPlan, j: usize, field: &[f64], boards: &Boards) -> Option<usize> {
+        let mut node = j;
+        for _ in 0..plan.nodes.len() {
+            node = plan.edge_end(plan.first_edge_towards(node, field)?);
+            if field[node] == 0.0 {
+                return None;
+            }
+            if boards.contains_key(&node) {
+                return Some(node);
+            }
+        }
+        None
+    }
 
     /// Boards that name a place by name whose next signed junction on the way there
     /// does not sign it (by name or in a range), where that junction's boards have room
     /// to spare; and how many such links there are in all.
     fn broken_links(plan: &FloorPlan, options: &SignageOptions) -> (usize, usize) {
         let signs = generate_signs(plan, options);
-        let mut by_junction: BTreeMap<usize, Vec<&crate::cue::Cue>> = BTreeMap::new();
-        for s in &signs {
-            if let Some(j) = plan.node_index(s.junction_id) {
-                by_junction.entry(j).or_default().extend(s.cues.iter());
-            }
-        }
+        let by_junction = boards_by_junction(plan, &signs);
         let lines_of = |j: usize| {
             signs
                 .iter()
@@ -166,20 +190,9 @@ mod tests {
                     continue;
                 }
                 let field = plan.distances_to(&plan.namesake_access_nodes(p));
-                let mut node = j;
-                let next = loop {
-                    let Some(e) = plan.first_edge_towards(node, &field) else {
-                        break None;
-                    };
-                    node = plan.edge_end(e);
-                    if field[node] == 0.0 {
-                        break None;
-                    }
-                    if by_junction.contains_key(&node) {
-                        break Some(node);
-                    }
+                let Some(k) = next_board(plan, j, &field, &by_junction) else {
+                    continue;
                 };
-                let Some(k) = next else { continue };
                 links += 1;
                 let signed = by_junction[&k]
                     .iter()
@@ -220,12 +233,7 @@ mod tests {
     /// boards have room; and how many such links there are.
     fn broken_range_links(plan: &FloorPlan, options: &SignageOptions) -> (usize, usize) {
         let signs = generate_signs(plan, options);
-        let mut by_junction: BTreeMap<usize, Vec<&crate::cue::Cue>> = BTreeMap::new();
-        for s in &signs {
-            if let Some(j) = plan.node_index(s.junction_id) {
-                by_junction.entry(j).or_default().extend(s.cues.iter());
-            }
-        }
+        let by_junction = boards_by_junction(plan, &signs);
         let max_lines = options.places_per_sign.max(options.directory_lines);
         let (mut links, mut broken) = (0, 0);
         for (&j, cues) in &by_junction {
@@ -235,20 +243,9 @@ mod tests {
                 };
                 for p in plan.places_in_range(&range) {
                     let field = plan.distances_to(&plan.places[p].access_nodes);
-                    let mut node = j;
-                    let next = loop {
-                        let Some(e) = plan.first_edge_towards(node, &field) else {
-                            break None;
-                        };
-                        node = plan.edge_end(e);
-                        if field[node] == 0.0 {
-                            break None;
-                        }
-                        if by_junction.contains_key(&node) {
-                            break Some(node);
-                        }
+                    let Some(k) = next_board(plan, j, &field, &by_junction) else {
+                        continue;
                     };
-                    let Some(k) = next else { continue };
                     links += 1;
                     let signed = by_junction[&k]
                         .iter()
