@@ -37,6 +37,10 @@ pub enum MapCommand {
         /// --max-distance-m.
         #[arg(long, default_value_t = signnav::floorplan::signage::ROOM_DISTANCE_M, value_parser = super::shared_args::positive_metres)]
         room_distance_m: f64,
+        /// No name boards over departments' doors (named places with no category that
+        /// are not numbered rooms); areas keep theirs.
+        #[arg(long)]
+        no_department_boards: bool,
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
     Generate(GenerateArgs),
@@ -236,6 +240,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             places_per_sign,
             max_distance_m,
             room_distance_m,
+            no_department_boards,
         } => {
             if places_per_sign == 0 || !(max_distance_m.is_finite() && max_distance_m > 0.0) {
                 return Err(BadInput(
@@ -259,6 +264,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 places_per_sign,
                 max_distance_m,
                 room_distance_m,
+                department_boards: !no_department_boards,
                 ..SignageOptions::default()
             };
             // Thousands of junctions take seconds each thousand: a bar says how far it is.
