@@ -149,6 +149,23 @@ mod tests {
         by_junction
     }
 
+    /// Whether the boards at junction `k` sign place `p` by no cue while they have room
+    /// for another line: a broken link of a chain.
+    fn unsigned_with_room(
+        plan: &FloorPlan,
+        signs: &[GeneratedSign],
+        boards: &Boards,
+        (k, p): (usize, usize),
+        max_lines: usize,
+    ) -> bool {
+        let signed = boards[&k].iter().any(|c| plan.cue_names_place(&c.place, p));
+        let room = signs
+            .iter()
+            .filter(|s| plan.node_index(s.junction_id) == Some(k))
+            .all(|s| s.cues.len() < max_lines);
+        !signed && room
+    }
+
     /// The next signed junction on the cheapest way from `j` to the place whose distances
     /// are `field`, `None` where the way reaches the place first.
     fn next_board(plan: &FloorPlan, j: usize, field: &[f64], boards: &Boards) -> Option<usize> {
@@ -171,14 +188,6 @@ mod tests {
     fn broken_links(plan: &FloorPlan, options: &SignageOptions) -> (usize, usize) {
         let signs = generate_signs(plan, options);
         let by_junction = boards_by_junction(plan, &signs);
-        let lines_of = |j: usize| {
-            signs
-                .iter()
-                .filter(|s| plan.node_index(s.junction_id) == Some(j))
-                .map(|s| s.cues.len())
-                .max()
-                .unwrap_or(0)
-        };
         let max_lines = options.places_per_sign.max(options.directory_lines);
         let (mut links, mut broken) = (0, 0);
         for (&j, cues) in &by_junction {
@@ -194,10 +203,7 @@ mod tests {
                     continue;
                 };
                 links += 1;
-                let signed = by_junction[&k]
-                    .iter()
-                    .any(|c| plan.cue_names_place(&c.place, p));
-                if !signed && lines_of(k) < max_lines {
+                if unsigned_with_room(plan, &signs, &by_junction, (k, p), max_lines) {
                     broken += 1;
                 }
             }
@@ -247,14 +253,7 @@ mod tests {
                         continue;
                     };
                     links += 1;
-                    let signed = by_junction[&k]
-                        .iter()
-                        .any(|c| plan.cue_names_place(&c.place, p));
-                    let room = signs
-                        .iter()
-                        .filter(|s| plan.node_index(s.junction_id) == Some(k))
-                        .all(|s| s.cues.len() < max_lines);
-                    if !signed && room {
+                    if unsigned_with_room(plan, &signs, &by_junction, (k, p), max_lines) {
                         broken += 1;
                     }
                 }
