@@ -184,7 +184,26 @@ impl<To: Frame, Via: Frame, From: Frame> std::ops::Mul<Transform<Via, From>>
 }
 
 /// Wraps an angle to (-180, 180] degrees.
+///
+/// Angles within a turn and a half take one exact subtraction (Sterbenz: `a - 360` is
+/// exact for `a` in [180, 720]), the same bits as the remainder below: the belief wraps
+/// millions of bearing differences an update, and the remainder is the slow part.
 pub fn wrap_deg(angle_deg: f64) -> f64 {
+    let a = angle_deg;
+    if a > -180.0 && a <= 180.0 {
+        return a;
+    }
+    if a > 180.0 && a <= 540.0 {
+        return a - 360.0;
+    }
+    // (-360 % 360 is -0, which the sum would make +0.)
+    if a > -540.0 && a <= -180.0 && a != -360.0 {
+        return a + 360.0;
+    }
+    wrap_deg_by_remainder(a)
+}
+
+fn wrap_deg_by_remainder(angle_deg: f64) -> f64 {
     let mut a = angle_deg % 360.0;
     if a <= -180.0 {
         a += 360.0;
@@ -310,6 +329,18 @@ mod tests {
         assert_eq!(wrap_deg(-180.0), 180.0);
         assert_eq!(wrap_deg(540.0), 180.0);
         assert!((bearing_difference_deg(170.0, -170.0) - 20.0).abs() < 1e-9);
+    }
+
+    proptest::proptest! {
+        /// The quick path gives the remainder's bits, at the turn-and-a-half edges too.
+        #[test]
+        fn wrapping_quickly_is_wrapping_by_the_remainder(a in -2000.0f64..2000.0, edge in 0usize..9) {
+            let edges = [-540.0, -360.0, -180.0, 0.0, 180.0, 360.0, 540.0, -540.0 - 1e-9, 540.0 + 1e-9];
+            for x in [a, edges[edge], f64::from_bits(edges[edge].to_bits() + 1)] {
+                let (quick, slow) = (wrap_deg(x), wrap_deg_by_remainder(x));
+                proptest::prop_assert_eq!(quick.to_bits(), slow.to_bits(), "at {}", x);
+            }
+        }
     }
 
     #[test]

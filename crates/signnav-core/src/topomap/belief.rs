@@ -19,10 +19,10 @@
 //! Its unit tests (each update checked against a hand-worked case) are in
 //! `belief/tests.rs`.
 
-use crate::cue::{Cue, Direction};
 use crate::floorplan::FloorPlan;
 use crate::geometry::{bearing_difference_deg, wrap_deg, Map, Odom, Transform};
 use serde::Serialize;
+use sign::PlaceBearings;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -32,6 +32,13 @@ const BIN_DEG: f64 = 360.0 / YAW_BINS as f64;
 const CUE_MISREAD: f64 = 0.15;
 /// Probability that a whole reading carries no information.
 const READING_JUNK: f64 = 0.02;
+/// A move whose squared miss exceeds this many times twice the motion's variance is
+/// left out of the motion update: its weight, exp(-50) (2e-22) of the mass it comes
+/// from, is below rounding next to the mass mixed back ([`RECOVERY`]).
+const MOTION_NEGLIGIBLE: f64 = 50.0;
+/// ... while the moves kept carry at least this much of the mass (the motion fits some
+/// hypothesis); otherwise every move is weighed.
+const MOTION_EXPLAINED: f64 = 1e-3;
 /// Uniform mass mixed back after each update.
 const RECOVERY: f64 = 1e-4;
 /// Mass on one (node, yaw +- 1 bin) needed to call the robot localized.
@@ -103,20 +110,39 @@ pub struct Belief {
     plan: Arc<FloorPlan>,
     route: Vec<usize>,
     index_of: BTreeMap<usize, usize>,
-    /// Route nodes within two walkable hops of each route node (by route index).
-    near: Vec<Vec<usize>>,
+    /// The moves into each route node (by route index): from every route node within two
+    /// walkable hops of it, in ascending order of that node (see [`Move`]).
+    moves_into: Vec<Vec<Move>>,
     /// `prob[r * YAW_BINS + b]`.
     prob: Vec<f64>,
-    /// Bearings (map frame) of the walkable edges leaving each route node.
+    /// The distinct lists of bearings (map frame) of the walkable edges leaving a route
+    /// node, and each route node's list by index: corridors on a building's few axes
+    /// share their lists, so the openings' likelihood is worked out once a list.
     edge_bearings: Vec<Vec<f64>>,
+    edge_bearings_of: Vec<usize>,
     /// Distances and path bearings towards each cue target met so far (a target: the
     /// sorted doors of a place, or of every room of a range).
     bearings: BTreeMap<Vec<usize>, PlaceBearings>,
 }
 
-struct PlaceBearings {
-    distance: Vec<f64>,
-    first_bearing: Vec<Option<Option<f64>>>,
+/// A move into a route node from `from` (a route index) within two walkable hops:
+/// the displacement in the map, its length and the levels it changes by.
+#[derive(Clone, Copy)]
+struct Move {
+    from: usize,
+    dx_m: f64,
+    dy_m: f64,
+    distance_m: f64,
+    levels: i64,
+}
+
+/// One motion update's odometry: the move turned into the map by each yaw bin, its
+/// length, the levels ridden, and twice the variance of where it ends.
+struct Motion<'a> {
+    turned: &'a [[f64; 2]; YAW_BINS],
+    length_m: f64,
+    level_change: i64,
+    two_sigma2: f64,
 }
 
 /// A corridor seen leaving the junction, odometry frame.
@@ -161,24 +187,34 @@ impl Belief {
         let all_route: Vec<usize> = plan.route_nodes().collect();
         let index_of: BTreeMap<usize, usize> =
             all_route.iter().enumerate().map(|(i, &n)| (n, i)).collect();
-        let near = all_route
-            .iter()
-            .map(|&n| {
-                let mut set = vec![n];
-                for e in plan.outgoing_walkable(n) {
-                    let m = plan.edge_end(e);
-                    set.push(m);
-                    for f in plan.outgoing_walkable(m) {
-                        set.push(plan.edge_end(f));
-                    }
+        let mut moves_into: Vec<Vec<Move>> = vec![Vec::new(); all_route.len()];
+        for (r, &n) in all_route.iter().enumerate() {
+            let mut set = vec![n];
+            for e in plan.outgoing_walkable(n) {
+                let m = plan.edge_end(e);
+                set.push(m);
+                for f in plan.outgoing_walkable(m) {
+                    set.push(plan.edge_end(f));
                 }
-                set.sort_unstable();
-                set.dedup();
-                set.into_iter()
-                    .filter_map(|m| index_of.get(&m).copied())
-                    .collect()
-            })
-            .collect();
+            }
+            set.sort_unstable();
+            set.dedup();
+            let from = &plan.nodes[n];
+            for m in set {
+                let Some(&q) = index_of.get(&m) else {
+                    continue;
+                };
+                let to = &plan.nodes[m];
+                let (dx_m, dy_m) = (to.x_m - from.x_m, to.y_m - from.y_m);
+                moves_into[q].push(Move {
+                    from: r,
+                    dx_m,
+                    dy_m,
+                    distance_m: dx_m.hypot(dy_m),
+                    levels: to.level - from.level,
+                });
+            }
+        }
         let mut prob = vec![0.0; all_route.len() * YAW_BINS];
         let on_level: Vec<usize> = route
             .iter()
@@ -190,22 +226,31 @@ impl Belief {
                 prob[r * YAW_BINS + b] = p;
             }
         }
-        let edge_bearings = all_route
+        let mut edge_bearings: Vec<Vec<f64>> = Vec::new();
+        let mut list_of_bits: BTreeMap<Vec<u64>, usize> = BTreeMap::new();
+        let edge_bearings_of = all_route
             .iter()
             .map(|&n| {
-                plan.outgoing_walkable(n)
+                let bearings: Vec<f64> = plan
+                    .outgoing_walkable(n)
                     .into_iter()
                     .filter_map(|e| plan.edge_bearing_deg(e))
-                    .collect()
+                    .collect();
+                let bits = bearings.iter().map(|b| b.to_bits()).collect();
+                *list_of_bits.entry(bits).or_insert_with(|| {
+                    edge_bearings.push(bearings);
+                    edge_bearings.len() - 1
+                })
             })
             .collect();
         Belief {
             plan,
             route: all_route,
             index_of,
-            near,
+            moves_into,
             prob,
             edge_bearings,
+            edge_bearings_of,
             bearings: BTreeMap::new(),
         }
     }
@@ -217,34 +262,68 @@ impl Belief {
     /// The junction moved from one node to another: `odom_delta` is the displacement in
     /// the odometry frame, `level_change` the levels the robot rode up (or down).
     pub fn motion_update(&mut self, odom_delta: [f64; 2], level_change: i64) {
-        let length = odom_delta[0].hypot(odom_delta[1]);
-        let sigma = STOP_SIGMA_M + DRIFT_SIGMA_PER_M * length;
+        let length_m = odom_delta[0].hypot(odom_delta[1]);
+        let sigma = STOP_SIGMA_M + DRIFT_SIGMA_PER_M * length_m;
+        let two_sigma2 = 2.0 * sigma * sigma;
+        // Each yaw bin's map_from_odom turns the odometry's motion into the map.
+        let turned: [[f64; 2]; YAW_BINS] = std::array::from_fn(|b| {
+            let map_from_odom =
+                Transform::<Map, Odom>::new(0.0, 0.0, Self::yaw_deg(b).to_radians());
+            let (x, y) = map_from_odom.direction(odom_delta[0], odom_delta[1]);
+            [x, y]
+        });
+        let motion = Motion {
+            turned: &turned,
+            length_m,
+            level_change,
+            two_sigma2,
+        };
+        let next = self.moved(&motion, MOTION_NEGLIGIBLE * two_sigma2);
+        let total: f64 = next.iter().sum();
+        // Where the moves kept explain the motion, what was left out is below rounding;
+        // where they do not, the update weighs every move, as the filter always did.
+        self.prob = if total >= MOTION_EXPLAINED {
+            next
+        } else {
+            self.moved(&motion, f64::INFINITY)
+        };
+        self.finish_update();
+    }
+
+    /// The motion update's new mass, gathered into each (node, yaw) from the moves into
+    /// it, leaving out the moves whose squared miss exceeds `negligible_d2` (m^2).
+    ///
+    /// Why gathered, not spread from each hypothesis: each new cell is summed by one
+    /// loop in ascending order of the node it came from, the order spreading added in,
+    /// and the yaw bins run innermost over contiguous cells.
+    fn moved(&self, motion: &Motion<'_>, negligible_d2: f64) -> Vec<f64> {
         let mut next = vec![0.0; self.prob.len()];
-        for r in 0..self.route.len() {
-            let n = &self.plan.nodes[self.route[r]];
-            for b in 0..YAW_BINS {
-                let p = self.prob[r * YAW_BINS + b];
-                if p < 1e-12 {
+        for (out, moves) in next.chunks_exact_mut(YAW_BINS).zip(&self.moves_into) {
+            for mv in moves {
+                if mv.levels != motion.level_change {
                     continue;
                 }
-                // The hypothesis's map_from_odom turns the odometry's motion into the map.
-                let map_from_odom =
-                    Transform::<Map, Odom>::new(0.0, 0.0, Self::yaw_deg(b).to_radians());
-                let (ux, uy) = map_from_odom.direction(odom_delta[0], odom_delta[1]);
-                let u = [ux, uy];
-                for &q in &self.near[r] {
-                    let m = &self.plan.nodes[self.route[q]];
-                    if m.level - n.level != level_change {
+                // No yaw brings the odometry's move nearer this move than their lengths
+                // differ.
+                let shortest_miss_m = mv.distance_m - motion.length_m;
+                if shortest_miss_m * shortest_miss_m > negligible_d2 {
+                    continue;
+                }
+                let from = &self.prob[mv.from * YAW_BINS..(mv.from + 1) * YAW_BINS];
+                for ((cell, &p), u) in out.iter_mut().zip(from).zip(motion.turned) {
+                    if p < 1e-12 {
                         continue;
                     }
-                    let w = [m.x_m - n.x_m - u[0], m.y_m - n.y_m - u[1]];
+                    let w = [mv.dx_m - u[0], mv.dy_m - u[1]];
                     let d2 = w[0] * w[0] + w[1] * w[1];
-                    next[q * YAW_BINS + b] += p * (-d2 / (2.0 * sigma * sigma)).exp();
+                    if d2 > negligible_d2 {
+                        continue;
+                    }
+                    *cell += p * (-d2 / motion.two_sigma2).exp();
                 }
             }
         }
-        self.prob = next;
-        self.finish_update();
+        next
     }
 
     /// The corridors seen leaving the current junction.
@@ -253,129 +332,39 @@ impl Belief {
         if seen.is_empty() {
             return;
         }
-        for (r, edges) in self.edge_bearings.iter().enumerate() {
-            for b in 0..YAW_BINS {
-                let i = r * YAW_BINS + b;
-                if self.prob[i] < 1e-15 {
-                    continue;
-                }
-                let yaw = Self::yaw_deg(b);
-                let mut l = 1.0;
-                for &o in &seen {
-                    let best = edges
-                        .iter()
-                        .map(|&e| bearing_difference_deg(e, o + yaw))
-                        .fold(180.0, f64::min);
-                    l *= 0.05 + (-(best * best) / (2.0 * 15.0 * 15.0)).exp();
-                }
-                if edges.len() != seen.len() {
-                    l *= 0.2;
-                }
-                self.prob[i] *= l;
-            }
-        }
-        self.finish_update();
-    }
-
-    /// A sign read at the current junction: cues with bearings in the odometry frame.
-    pub fn sign_update(&mut self, cues: &[(Cue, Vec<f64>)]) -> SignVerdict {
-        // Each cue's doors: the place it names, or every room of a range it names.
-        // (doors, locational, bearings, up or down)
-        let mut known: Vec<(Vec<usize>, bool, &Vec<f64>, i64)> = Vec::new();
-        for (cue, bearings) in cues {
-            if let Some(doors) = self.plan.cue_target_nodes(&cue.place) {
-                known.push((
-                    doors,
-                    cue.dir.iter().any(|d| d == Direction::Locational),
-                    bearings,
-                    cue.dir.vertical_sense(),
-                ));
-            }
-        }
-        if known.is_empty() {
-            return SignVerdict::NothingKnown;
-        }
-        for (doors, _, _, _) in &known {
-            self.ensure_target(doors);
-        }
-        let confident = self.top().probability >= SUSPECT_CONFIDENCE;
-        let before = self.prob.clone();
-        let plausible_mass = PLAUSIBLE_SHARE * before.iter().copied().fold(0.0, f64::max);
-        let mut best_plausible: f64 = 0.0;
-        let mut likelihoods = vec![1.0; self.prob.len()];
-        let (mut agreeing_mass, mut mass) = (0.0, 0.0);
-        for r in 0..self.route.len() {
-            let node = self.route[r];
-            let node_bearings: Vec<(f64, Option<f64>, bool)> = known
-                .iter()
-                .map(|(doors, _, _, sense)| {
-                    let (distance, bearing) = self.bearing_from(doors, node);
-                    // An up or down arrow at a lift or stairs that leads that way.
-                    let vertical = *sense != 0 && self.level_change_from(doors, node) == *sense;
-                    (distance, bearing, vertical)
+        let likelihoods: Vec<[f64; YAW_BINS]> = self
+            .edge_bearings
+            .iter()
+            .map(|edges| {
+                std::array::from_fn(|b| {
+                    let yaw = Self::yaw_deg(b);
+                    let mut l = 1.0;
+                    for &o in &seen {
+                        let best = edges
+                            .iter()
+                            .map(|&e| bearing_difference_deg(e, o + yaw))
+                            .fold(180.0, f64::min);
+                        l *= 0.05 + (-(best * best) / (2.0 * 15.0 * 15.0)).exp();
+                    }
+                    if edges.len() != seen.len() {
+                        l *= 0.2;
+                    }
+                    l
                 })
-                .collect();
-            for b in 0..YAW_BINS {
-                let i = r * YAW_BINS + b;
-                if self.prob[i] < 1e-15 {
-                    continue;
+            })
+            .collect();
+        for (cells, &list) in self
+            .prob
+            .chunks_exact_mut(YAW_BINS)
+            .zip(&self.edge_bearings_of)
+        {
+            for (p, l) in cells.iter_mut().zip(&likelihoods[list]) {
+                if *p >= 1e-15 {
+                    *p *= l;
                 }
-                let yaw = Self::yaw_deg(b);
-                let mut l = 1.0;
-                let mut agreeing = 0usize;
-                for (k, &(_, locational, bearings, _)) in known.iter().enumerate() {
-                    let (distance, path_bearing, vertical) = node_bearings[k];
-                    let agrees = if locational {
-                        distance <= 15.0
-                    } else if vertical {
-                        true
-                    } else {
-                        match path_bearing {
-                            Some(pb) => bearings
-                                .iter()
-                                .any(|&x| bearing_difference_deg(x + yaw, pb) <= 45.0),
-                            None => false,
-                        }
-                    };
-                    agreeing += usize::from(agrees);
-                    l *= if agrees {
-                        1.0 - CUE_MISREAD
-                    } else {
-                        CUE_MISREAD
-                    };
-                }
-                let share = agreeing as f64 / known.len() as f64;
-                agreeing_mass += before[i] * share;
-                mass += before[i];
-                if before[i] >= plausible_mass {
-                    best_plausible = best_plausible.max(share);
-                }
-                likelihoods[i] = READING_JUNK + (1.0 - READING_JUNK) * l;
             }
         }
-        let agreement = if mass > 0.0 {
-            agreeing_mass / mass
-        } else {
-            1.0
-        };
-        if confident && known.len() >= 2 && agreement < SUSPECT_AGREEMENT {
-            return SignVerdict::Suspect { agreement };
-        }
-        let discounted = !confident && known.len() >= 2 && best_plausible < SUSPECT_AGREEMENT;
-        for (p, l) in self.prob.iter_mut().zip(&likelihoods) {
-            *p *= if discounted {
-                l.powf(DISCOUNTED_WEIGHT)
-            } else {
-                *l
-            };
-        }
         self.finish_update();
-        if discounted {
-            return SignVerdict::Discounted {
-                best_agreement: best_plausible,
-            };
-        }
-        SignVerdict::Applied { agreement }
     }
 
     /// Door plates read from the current node. A camera reads a plate from a few metres
@@ -405,40 +394,6 @@ impl Belief {
             }
         }
         self.finish_update();
-    }
-
-    fn ensure_target(&mut self, doors: &[usize]) {
-        if !self.bearings.contains_key(doors) {
-            let distance = self.plan.distances_to(doors);
-            let first_bearing = vec![None; self.plan.nodes.len()];
-            self.bearings.insert(
-                doors.to_vec(),
-                PlaceBearings {
-                    distance,
-                    first_bearing,
-                },
-            );
-        }
-    }
-
-    /// Walking distance from `node` to the nearest of `doors` (a cue's target) and the
-    /// bearing its path leaves at.
-    fn bearing_from(&mut self, doors: &[usize], node: usize) -> (f64, Option<f64>) {
-        let plan = Arc::clone(&self.plan);
-        let Some(pb) = self.bearings.get_mut(doors) else {
-            return (f64::INFINITY, None);
-        };
-        let bearing = *pb.first_bearing[node]
-            .get_or_insert_with(|| plan.path_bearing_deg(node, &pb.distance));
-        (pb.distance[node], bearing)
-    }
-
-    /// The sign of the level change the path from `node` to `doors` starts with (0 on
-    /// the level); `ensure_target` first.
-    fn level_change_from(&self, doors: &[usize], node: usize) -> i64 {
-        self.bearings.get(doors).map_or(0, |pb| {
-            self.plan.first_level_change(node, &pb.distance).signum()
-        })
     }
 
     fn finish_update(&mut self) {
@@ -522,5 +477,6 @@ impl Belief {
     }
 }
 
+mod sign;
 #[cfg(test)]
 mod tests;

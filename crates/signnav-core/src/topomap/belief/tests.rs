@@ -155,3 +155,55 @@ fn one_garbage_reading_does_not_destroy_the_true_hypothesis() {
         "{before} -> {after} -> {recovered}"
     );
 }
+
+/// The motion update leaves out moves whose weight is below exp(-50) of their mass; what
+/// it leaves out must be below rounding next to what it keeps, on a generated building
+/// and for short, long and odd moves.
+#[test]
+fn leaving_out_negligible_moves_changes_no_cell_beyond_rounding() {
+    use crate::floorplan::generate::{generate, GenerateOptions};
+    let mut options = GenerateOptions::mixed(4242);
+    options.junctions = options.junctions.min(300);
+    let text = generate(&options).unwrap().to_string();
+    let plan = Arc::new(parse_floor_plan(&text, "generated").unwrap());
+    let mut belief = Belief::uniform(Arc::clone(&plan));
+    belief.openings_update(&[
+        SeenOpening {
+            bearing_deg: Some(0.0),
+            level_change: 0,
+        },
+        SeenOpening {
+            bearing_deg: Some(90.0),
+            level_change: 0,
+        },
+    ]);
+    for odom_delta in [[0.3, 0.1], [6.0, 0.0], [-11.5, 7.25], [40.0, 3.0]] {
+        let length_m = f64::hypot(odom_delta[0], odom_delta[1]);
+        let sigma = STOP_SIGMA_M + DRIFT_SIGMA_PER_M * length_m;
+        let two_sigma2 = 2.0 * sigma * sigma;
+        let turned: [[f64; 2]; YAW_BINS] = std::array::from_fn(|b| {
+            let (x, y) = Transform::<Map, Odom>::new(0.0, 0.0, Belief::yaw_deg(b).to_radians())
+                .direction(odom_delta[0], odom_delta[1]);
+            [x, y]
+        });
+        let motion = Motion {
+            turned: &turned,
+            length_m,
+            level_change: 0,
+            two_sigma2,
+        };
+        let kept = belief.moved(&motion, MOTION_NEGLIGIBLE * two_sigma2);
+        let all = belief.moved(&motion, f64::INFINITY);
+        let most_moves = belief.moves_into.iter().map(Vec::len).max().unwrap_or(0) as f64;
+        let bound = most_moves * (-MOTION_NEGLIGIBLE).exp();
+        let mut left_out = 0usize;
+        for (k, a) in kept.iter().zip(&all) {
+            assert!(a - k >= 0.0 && a - k <= bound, "{odom_delta:?}: {k} vs {a}");
+            left_out += usize::from(a != k);
+        }
+        // Something was left out for the long moves (else the test proves nothing).
+        if length_m > 10.0 {
+            assert!(left_out > 0, "{odom_delta:?}: nothing left out");
+        }
+    }
+}
