@@ -256,6 +256,38 @@ fn bench_command_writes_json_and_a_plot() {
 }
 
 #[test]
+fn belief_timing_times_the_maps_and_a_grid_and_writes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("timing.json");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_signnav"))
+        .args(["-q", "bench", "--maps", "maps", "--belief-timing", "400"])
+        .args(["--out", out.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let rows = json.as_array().unwrap();
+    // The three fixture maps and a 20 x 20 grid.
+    assert_eq!(rows.len(), 4, "{json}");
+    let grid = &rows[3];
+    assert_eq!(grid["route_nodes"], 400);
+    assert_eq!(grid["hypotheses"], 400 * 36);
+    for key in ["motion_ms", "openings_ms", "sign_ms"] {
+        let (median, p90) = (
+            grid[format!("{key}_median")].as_f64().unwrap(),
+            grid[format!("{key}_p90")].as_f64().unwrap(),
+        );
+        assert!(median > 0.0 && p90 >= median, "{key}: {median} {p90}");
+    }
+}
+
+#[test]
 fn the_map_can_be_written_out() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("topomap.json");

@@ -55,7 +55,9 @@ pub struct BeliefTiming {
     pub route_nodes: usize,
     pub hypotheses: usize,
     pub motion_ms_median: f64,
+    pub motion_ms_p90: f64,
     pub openings_ms_median: f64,
+    pub openings_ms_p90: f64,
     pub sign_ms_median: f64,
     pub sign_ms_p90: f64,
 }
@@ -104,7 +106,9 @@ pub fn time_belief_updates(plan: &Arc<FloorPlan>, repeats: usize) -> BeliefTimin
         route_nodes,
         hypotheses: route_nodes * YAW_BINS,
         motion_ms_median: pct(&mut motion, 0.5),
+        motion_ms_p90: pct(&mut motion, 0.9),
         openings_ms_median: pct(&mut open, 0.5),
+        openings_ms_p90: pct(&mut open, 0.9),
         sign_ms_median: pct(&mut sign, 0.5),
         sign_ms_p90: pct(&mut sign, 0.9),
     }

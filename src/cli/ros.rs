@@ -126,7 +126,7 @@ pub fn run(command: RosCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 let ocr =
                     signnav::perception::ocr::OcrEngine::load(&signnav::onnx_runtime::models_dir())
                         .context("loading the OCR models")?;
-                Some(signnav::perception::trigger::SignTrigger::new(ocr, places))
+                Some(signnav::perception::trigger::SignTrigger::new(ocr, places).streaming())
             } else {
                 None
             };

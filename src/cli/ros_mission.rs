@@ -152,7 +152,8 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let ocr = signnav::perception::ocr::OcrEngine::load(&signnav::onnx_runtime::models_dir())
         .context("loading the OCR models")?;
-    let trigger = signnav::perception::trigger::SignTrigger::new(ocr, plan.place_names());
+    let trigger =
+        signnav::perception::trigger::SignTrigger::new(ocr, plan.place_names()).streaming();
     let mut options =
         RosOptions::from_env(args.localhost_only).map_err(|e| BadInput(e.to_string()))?;
     options.reliable_sensors = args.reliable;

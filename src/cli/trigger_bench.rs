@@ -27,6 +27,10 @@ pub struct TriggerBenchArgs {
     /// Write the numbers as JSON.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The trigger's recognition budget: the most recogniser strip (pixels wide at its
+    /// 48-pixel height) read a frame, the tallest new lines first (0: no budget).
+    #[arg(long, default_value_t = signnav::perception::trigger::MAX_STRIP_PX_PER_FRAME)]
+    pub max_strip_px: u32,
 }
 
 pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
@@ -93,6 +97,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         OcrEngine::load(&dir).context("loading the OCR models")?,
         places,
     );
+    trigger.settings.max_strip_px_per_frame = (args.max_strip_px > 0).then_some(args.max_strip_px);
     // Warm-up: the first runs allocate.
     for frame in frames.iter().take(3) {
         trigger.decide(frame)?;
@@ -100,7 +105,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     trigger.reset();
     let mut latencies = Vec::with_capacity(frames.len());
     let (mut det_ms, mut rec_ms) = (Vec::new(), Vec::new());
-    let (mut fired, mut recognized, mut reused) = (0, 0, 0);
+    let (mut fired, mut recognized, mut reused, mut deferred) = (0, 0, 0, 0);
     bar.finish_and_clear();
     let bar = super::progress_bar(frames.len() as u64, "frames through the trigger", quiet);
     let wall = Instant::now();
@@ -113,6 +118,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         fired += usize::from(d.fire);
         recognized += d.recognized_regions;
         reused += d.reused_regions;
+        deferred += d.deferred_regions;
     }
     let trigger_s = wall.elapsed().as_secs_f64();
     let mut ocr = OcrEngine::load(&dir)?;
@@ -140,6 +146,8 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
             "fired": fired,
             "regions_recognized": recognized,
             "regions_reused": reused,
+            "regions_deferred": deferred,
+            "max_strip_px_per_frame": args.max_strip_px,
         },
         "det_rec_every_frame": {
             "fps": frames.len() as f64 / baseline_s,
@@ -151,7 +159,7 @@ pub fn run(args: TriggerBenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
         let t = &summary["trigger"];
         let b = &summary["det_rec_every_frame"];
         eprintln!(
-            "trigger: {:.1} fps, latency p50 {:.1} / p90 {:.1} / p99 {:.1} ms; fired on {fired} of {} frames; {recognized} regions recognised, {reused} re-used",
+            "trigger: {:.1} fps, latency p50 {:.1} / p90 {:.1} / p99 {:.1} ms; fired on {fired} of {} frames; {recognized} regions recognised, {reused} re-used, {deferred} left for a later frame",
             t["fps"].as_f64().unwrap_or(0.0),
             t["latency_ms"]["p50"].as_f64().unwrap_or(0.0),
             t["latency_ms"]["p90"].as_f64().unwrap_or(0.0),

@@ -574,7 +574,9 @@ fn mean_inside(prob: &[f32], w: u32, h: u32, c: &[[f32; 2]; 4]) -> f32 {
 }
 
 /// Width of the 48-high strip for a box, keeping its aspect ratio.
-fn strip_width(q: &[[f32; 2]; 4]) -> u32 {
+/// The width (pixels) of the recogniser's strip for a line's quad: its length at the
+/// recogniser's height.
+pub(crate) fn strip_width(q: &[[f32; 2]; 4]) -> u32 {
     let d = |a: [f32; 2], b: [f32; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
     let (w, h) = (d(q[0], q[1]), d(q[0], q[3]).max(1.0));
     ((REC_HEIGHT as f32 * w / h).ceil() as u32).clamp(16, REC_MAX_WIDTH)

@@ -28,6 +28,12 @@ pub struct TriggerSettings {
     pub reuse_iou: f32,
     /// ...and a mean thumbnail difference (grey levels) at most this.
     pub reuse_max_difference: f32,
+    /// For a camera stream: the most recogniser strip (pixels wide at the recogniser's
+    /// height) read in one frame, the tallest new lines first, the rest left for the
+    /// next frames (at least one line is read a frame). Recognition costs about its
+    /// strips' width, so this bounds a frame's latency when a board full of new lines
+    /// comes into view. `None` (the default, for still images) reads every line.
+    pub max_strip_px_per_frame: Option<u32>,
 }
 
 impl Default for TriggerSettings {
@@ -39,9 +45,16 @@ impl Default for TriggerSettings {
             place_match_threshold: 0.75,
             reuse_iou: 0.5,
             reuse_max_difference: 16.0,
+            max_strip_px_per_frame: None,
         }
     }
 }
+
+/// [`TriggerSettings::max_strip_px_per_frame`] of a camera stream
+/// ([`SignTrigger::streaming`]): on this project's 2-core machine
+/// recognition takes about 20 ms for this much strip, which with detection keeps a
+/// frame near 50 ms at worst (`signnav trigger-bench`).
+pub const MAX_STRIP_PX_PER_FRAME: u32 = 1200;
 
 /// A known place seen in the frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -60,9 +73,11 @@ pub struct TriggerDecision {
     pub lines: Vec<TextLine>,
     pub legible_chars: usize,
     pub places_seen: Vec<PlaceSeen>,
-    /// Regions recognised this frame, and regions whose read was re-used.
+    /// Regions recognised this frame, regions whose read was re-used, and new regions
+    /// left for a later frame by the recognition budget.
     pub recognized_regions: usize,
     pub reused_regions: usize,
+    pub deferred_regions: usize,
     pub det_ms: f64,
     pub rec_ms: f64,
     pub total_ms: f64,
@@ -97,6 +112,13 @@ impl SignTrigger {
             settings: TriggerSettings::default(),
             memory: Vec::new(),
         }
+    }
+
+    /// The trigger for a camera stream: recognition within
+    /// [`MAX_STRIP_PX_PER_FRAME`] a frame, new lines past it read in the next frames.
+    pub fn streaming(mut self) -> Self {
+        self.settings.max_strip_px_per_frame = Some(MAX_STRIP_PX_PER_FRAME);
+        self
     }
 
     /// Forgets the previous frame (call on a camera jump).
@@ -184,6 +206,10 @@ impl SignTrigger {
                 None => to_read.push(i),
             }
         }
+        let deferred = match s.max_strip_px_per_frame {
+            Some(max_strip_px) => within_budget(&lines, &mut to_read, max_strip_px),
+            None => 0,
+        };
         let quads: Vec<_> = to_read.iter().map(|&i| lines[i].quad_px).collect();
         let reads = if quads.is_empty() {
             Vec::new()
@@ -199,10 +225,17 @@ impl SignTrigger {
         } else {
             rec_started.elapsed().as_secs_f64() * 1e3
         };
+        // Every region read or re-used is remembered, an empty read too: a region that
+        // reads as nothing costs a recognition every frame otherwise.
+        let read: Vec<bool> = (0..lines.len())
+            .map(|i| to_read.contains(&i) || !lines[i].text.is_empty() || lines[i].confidence > 0.0)
+            .collect();
         self.memory = lines
             .iter()
             .zip(&thumbnails)
-            .filter(|(l, _)| !l.text.is_empty() || l.confidence > 0.0)
+            .zip(&read)
+            .filter(|(_, &read)| read)
+            .map(|(lt, _)| lt)
             .map(|(l, t)| Remembered {
                 bounds: l.bounds_px(),
                 thumbnail: *t,
@@ -261,6 +294,7 @@ impl SignTrigger {
             reason,
             recognized_regions: quads.len(),
             reused_regions: reused,
+            deferred_regions: deferred,
             lines,
             legible_chars,
             places_seen,
@@ -271,27 +305,58 @@ impl SignTrigger {
     }
 }
 
-/// A 32x8 grey picture of the region, to tell whether it changed.
+/// Keeps in `to_read` the tallest lines whose recogniser strips fit `max_strip_px` (at
+/// least one), in their reading order, and says how many were left out.
+fn within_budget(lines: &[TextLine], to_read: &mut Vec<usize>, max_strip_px: u32) -> usize {
+    let mut by_height = to_read.clone();
+    by_height.sort_by(|&a, &b| lines[b].size_px().1.total_cmp(&lines[a].size_px().1));
+    let mut spent_px = 0u32;
+    let mut kept = Vec::with_capacity(to_read.len());
+    for i in by_height {
+        let strip_px = super::ocr::strip_width(&lines[i].quad_px);
+        if kept.is_empty() || spent_px.saturating_add(strip_px) <= max_strip_px {
+            spent_px = spent_px.saturating_add(strip_px);
+            kept.push(i);
+        }
+    }
+    kept.sort_unstable();
+    let deferred = to_read.len() - kept.len();
+    *to_read = kept;
+    deferred
+}
+
+/// A 32x8 grey picture of the region, to tell whether it changed: each cell the mean
+/// of 3x3 samples across it, so a line a pixel or two off (a camera that moved) looks
+/// the same, where one sample a cell would land on a stroke or beside it.
 fn thumbnail(image: &RgbImage, q: &[[f32; 2]; 4]) -> [u8; THUMB_W * THUMB_H] {
+    const SUB: usize = 3;
     let (w, h) = image.dimensions();
     let mut out = [0u8; THUMB_W * THUMB_H];
+    let at = |fu: f32, fv: f32| -> u32 {
+        let top = [
+            q[0][0] + fu * (q[1][0] - q[0][0]),
+            q[0][1] + fu * (q[1][1] - q[0][1]),
+        ];
+        let bottom = [
+            q[3][0] + fu * (q[2][0] - q[3][0]),
+            q[3][1] + fu * (q[2][1] - q[3][1]),
+        ];
+        let x = (top[0] + fv * (bottom[0] - top[0])).clamp(0.0, w as f32 - 1.0) as u32;
+        let y = (top[1] + fv * (bottom[1] - top[1])).clamp(0.0, h as f32 - 1.0) as u32;
+        let p = image.get_pixel(x, y).0;
+        (u32::from(p[0]) * 77 + u32::from(p[1]) * 150 + u32::from(p[2]) * 29) >> 8
+    };
     for v in 0..THUMB_H {
-        let fv = (v as f32 + 0.5) / THUMB_H as f32;
         for u in 0..THUMB_W {
-            let fu = (u as f32 + 0.5) / THUMB_W as f32;
-            let top = [
-                q[0][0] + fu * (q[1][0] - q[0][0]),
-                q[0][1] + fu * (q[1][1] - q[0][1]),
-            ];
-            let bottom = [
-                q[3][0] + fu * (q[2][0] - q[3][0]),
-                q[3][1] + fu * (q[2][1] - q[3][1]),
-            ];
-            let x = (top[0] + fv * (bottom[0] - top[0])).clamp(0.0, w as f32 - 1.0) as u32;
-            let y = (top[1] + fv * (bottom[1] - top[1])).clamp(0.0, h as f32 - 1.0) as u32;
-            let p = image.get_pixel(x, y).0;
-            out[v * THUMB_W + u] =
-                ((u16::from(p[0]) * 77 + u16::from(p[1]) * 150 + u16::from(p[2]) * 29) >> 8) as u8;
+            let mut sum = 0u32;
+            for sv in 0..SUB {
+                let fv = (v as f32 + (sv as f32 + 0.5) / SUB as f32) / THUMB_H as f32;
+                for su in 0..SUB {
+                    let fu = (u as f32 + (su as f32 + 0.5) / SUB as f32) / THUMB_W as f32;
+                    sum += at(fu, fv);
+                }
+            }
+            out[v * THUMB_W + u] = (sum / (SUB * SUB) as u32) as u8;
         }
     }
     out
@@ -316,5 +381,47 @@ pub fn iou(a: &[f32; 4], b: &[f32; 4]) -> f32 {
         0.0
     } else {
         inter / union
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(x_px: f32, y_px: f32, w_px: f32, h_px: f32) -> TextLine {
+        TextLine {
+            quad_px: [
+                [x_px, y_px],
+                [x_px + w_px, y_px],
+                [x_px + w_px, y_px + h_px],
+                [x_px, y_px + h_px],
+            ],
+            box_score: 1.0,
+            text: String::new(),
+            confidence: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_budget_reads_the_tallest_lines_that_fit_in_reading_order() {
+        // Strips at 48 px high: 480, 240, 960 and 96 px wide.
+        let lines = vec![
+            line(0.0, 0.0, 100.0, 10.0),
+            line(0.0, 20.0, 100.0, 20.0),
+            line(0.0, 50.0, 200.0, 10.0),
+            line(0.0, 70.0, 40.0, 20.0),
+        ];
+        let mut to_read = vec![0, 1, 2, 3];
+        let deferred = within_budget(&lines, &mut to_read, 900);
+        // Tallest first (1, 3: 336 px), then line 0 (816 px); line 2 does not fit.
+        assert_eq!(to_read, vec![0, 1, 3]);
+        assert_eq!(deferred, 1);
+        // However small the budget, one line (the tallest) is read.
+        let mut to_read = vec![0, 2];
+        assert_eq!(within_budget(&lines, &mut to_read, 1), 1);
+        assert_eq!(to_read, vec![0]);
+        let mut none: Vec<usize> = Vec::new();
+        assert_eq!(within_budget(&lines, &mut none, 1), 0);
+        assert!(none.is_empty());
     }
 }

@@ -98,7 +98,8 @@ pub struct BenchArgs {
     /// Behaviour tree (JSON) every episode runs; default: trees/default.json (embedded).
     #[arg(long)]
     pub tree: Option<PathBuf>,
-    /// Write all summaries and per-episode reports as JSON.
+    /// Write all summaries and per-episode reports as JSON (with `--belief-timing`, the
+    /// timings).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Draw mean SPL per strategy and map (.svg or .png).
@@ -219,12 +220,14 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     if let Some(sizes) = &args.belief_timing {
         outln!(
-            "{:<22} {:>11} {:>10} {:>10} {:>11} {:>10} {:>9}",
+            "{:<22} {:>11} {:>10} {:>10} {:>10} {:>11} {:>12} {:>10} {:>9}",
             "map",
             "route nodes",
             "hypotheses",
             "motion ms",
+            "motion p90",
             "openings ms",
+            "openings p90",
             "sign ms",
             "sign p90"
         )?;
@@ -237,18 +240,25 @@ pub fn run(args: BenchArgs, quiet: bool) -> anyhow::Result<Outcome> {
                 signnav::bench::synthetic_grid_plan(n).map_err(|e| BadInput(e.to_string()))?,
             ));
         }
+        let mut timings = Vec::with_capacity(plans.len());
         for plan in &plans {
             let t = signnav::bench::time_belief_updates(plan, 20);
             outln!(
-                "{:<22} {:>11} {:>10} {:>10.3} {:>11.3} {:>10.3} {:>9.3}",
+                "{:<22} {:>11} {:>10} {:>10.3} {:>10.3} {:>11.3} {:>12.3} {:>10.3} {:>9.3}",
                 t.map,
                 t.route_nodes,
                 t.hypotheses,
                 t.motion_ms_median,
+                t.motion_ms_p90,
                 t.openings_ms_median,
+                t.openings_ms_p90,
                 t.sign_ms_median,
                 t.sign_ms_p90
             )?;
+            timings.push(t);
+        }
+        if let Some(path) = &args.out {
+            super::write_output(path, &serde_json::to_string_pretty(&timings)?)?;
         }
         return Ok(Outcome::Success);
     }
