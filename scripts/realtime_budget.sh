@@ -22,21 +22,21 @@ export SIGNNAV_MODELS="${SIGNNAV_MODELS:-$PWD/.cache/models}"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 "$bin" map generate --junctions 5000 --levels 4 --seed 3 --out "$out/building.geojson" -q
-measure() { # label binary [trigger-bench flags...]
-  local label="$1" b="$2"
-  shift 2
-  echo "timing belief updates ($label) ..." >&2
-  "$b" -q bench --maps "$out/building.geojson" --belief-timing 10000 > "$out/belief_$label.txt"
-  for r in $(seq 1 "$runs"); do
-    echo "trigger-bench ($label, run $r of $runs) ..." >&2
-    "$b" -q trigger-bench --frames 200 --out "$out/trigger_${label}_$r.json" "$@"
-  done
+measure() { # label run binary [trigger-bench flags...]
+  local label="$1" r="$2" b="$3"
+  shift 3
+  echo "run $r of $runs: $label ..." >&2
+  "$b" -q bench --maps "$out/building.geojson" --belief-timing 10000 > "$out/belief_${label}_$r.txt"
+  "$b" -q trigger-bench --frames 200 --out "$out/trigger_${label}_$r.json" "$@"
 }
-measure this "$bin"
-measure this-unbudgeted "$bin" --max-strip-px 0
-if [ -n "$baseline" ]; then
-  measure baseline "$baseline"
-fi
+# Interleaved, so a busy spell of a shared machine falls on every row alike.
+for r in $(seq 1 "$runs"); do
+  measure this "$r" "$bin"
+  measure this-unbudgeted "$r" "$bin" --max-strip-px 0
+  if [ -n "$baseline" ]; then
+    measure baseline "$r" "$baseline"
+  fi
+done
 python3 - "$commit" "$runs" "$out" "$baseline" <<'PY'
 import glob, json, os, statistics, sys
 commit, runs, out, baseline = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
@@ -58,16 +58,25 @@ for label in labels:
           f"| {med(lambda x: x['recognition_ms']['p99']):.1f} | {med(lambda x: x['regions_recognized']):.0f} "
           f"| {med(lambda x: x.get('regions_deferred', 0)):.0f} | {med(lambda x: x['fired']):.0f} |")
 print()
-print("| belief update (median ms, p90 in brackets where printed) | route nodes | hypotheses | motion | openings | sign |")
+print("| belief update, ms: median (p90) of 20 updates, median of the runs | route nodes | hypotheses | motion | openings | sign |")
 print("|---|---|---|---|---|---|")
-for label in [l for l in labels if l != "this-unbudgeted"]:
-    for line in open(f"{out}/belief_{label}.txt").read().splitlines()[1:]:
+def belief_rows(path):
+    rows = {}
+    for line in open(path).read().splitlines()[1:]:
         cells = line.split()
         if len(cells) == 9:  # map, nodes, hypotheses, then median and p90 of each update
-            motion, openings, sign = (f"{cells[i]} ({cells[i + 1]})" for i in (3, 5, 7))
+            rows[cells[0]] = cells[1:3] + [float(c) for c in cells[3:]]
         elif len(cells) == 7:  # an older binary: medians, and the sign's p90
-            motion, openings, sign = cells[3], cells[4], f"{cells[5]} ({cells[6]})"
-        else:
-            continue
-        print(f"| {name[label]}: {cells[0]} | {cells[1]} | {cells[2]} | {motion} | {openings} | {sign} |")
+            c = [float(x) for x in cells[3:]]
+            rows[cells[0]] = cells[1:3] + [c[0], None, c[1], None, c[2], c[3]]
+    return rows
+for label in [l for l in labels if l != "this-unbudgeted"]:
+    runs_rows = [belief_rows(f) for f in sorted(glob.glob(f"{out}/belief_{label}_*.txt"))]
+    for plan in runs_rows[0]:
+        cols = [[r[plan][i] for r in runs_rows] for i in range(2, 8)]
+        med = [None if None in c else statistics.median(c) for c in cols]
+        cell = lambda m, p: f"{m:.1f}" + (f" ({p:.1f})" if p is not None else "")
+        nodes, hyps = runs_rows[0][plan][:2]
+        print(f"| {name[label]}: {plan} | {nodes} | {hyps} | {cell(med[0], med[1])} "
+              f"| {cell(med[2], med[3])} | {cell(med[4], med[5])} |")
 PY
