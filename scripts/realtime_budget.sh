@@ -77,6 +77,7 @@ for label in [l for l in labels if l != "this-unbudgeted"]:
         med = [None if None in c else statistics.median(c) for c in cols]
         cell = lambda m, p: f"{m:.1f}" + (f" ({p:.1f})" if p is not None else "")
         nodes, hyps = runs_rows[0][plan][:2]
-        print(f"| {name[label]}: {plan} | {nodes} | {hyps} | {cell(med[0], med[1])} "
+        who = f"`{commit}`" if label == "this" else name[label]
+        print(f"| {who}: {plan} | {nodes} | {hyps} | {cell(med[0], med[1])} "
               f"| {cell(med[2], med[3])} | {cell(med[4], med[5])} |")
 PY
