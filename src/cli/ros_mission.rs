@@ -281,7 +281,19 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     let (mut outcome, mut world) = mission.run_returning_world(&tree);
     world.stop();
     outcome.report.vlm = vlm_usage.map(|u| u.snapshot());
-    outcome.report.ros = Some(serde_json::to_value(world.stats())?);
+    let stats = world.stats();
+    if !quiet {
+        if let (Some(median), Some(p99)) = (stats.cpu_ms_per_tick_median, stats.cpu_ms_per_tick_p99)
+        {
+            eprintln!(
+                "ros mission: the node's CPU a tick of {:.0} ms: median {median:.1} ms, p99 {p99:.1} ms ({:.1} s in all, over {:.1} s of wall time)",
+                dt_s * 1e3,
+                stats.cpu_s,
+                stats.wall_s
+            );
+        }
+    }
+    outcome.report.ros = Some(serde_json::to_value(stats)?);
     super::run_streams::close_mcap(
         mcap,
         &outcome,

@@ -32,6 +32,7 @@ mod boards;
 mod inputs;
 mod motion;
 mod publishing;
+mod tick_cpu;
 mod tracker;
 
 pub use boards::PLATE_MAX_HEIGHT_M;
@@ -192,6 +193,14 @@ pub struct RosWorldStats {
     pub trigger_ms_median: Option<f64>,
     /// Stamp to processing start, for frames the trigger ran on.
     pub frame_age_ms_median: Option<f64>,
+    /// The node's CPU (all threads) a tick, median and 99th percentile, and over the
+    /// whole mission (`ros::robot_world::tick_cpu`).
+    #[serde(default)]
+    pub cpu_ms_per_tick_median: Option<f64>,
+    #[serde(default)]
+    pub cpu_ms_per_tick_p99: Option<f64>,
+    #[serde(default)]
+    pub cpu_s: f64,
 }
 
 /// A camera that sent nothing for this long is silent (at 10 Hz, 20 frames missed).
@@ -250,6 +259,7 @@ pub struct RosWorld {
     stats: RosWorldStats,
     trigger_ms: Vec<f64>,
     frame_age_ms: Vec<f64>,
+    tick_cpu: tick_cpu::TickCpu,
     /// Told every sensor message as it is taken in (`ros mission --mcap`).
     sensor_sink: Option<SensorSink>,
     /// Last: fields drop in order, and the readers and writers above must go before the
@@ -413,6 +423,7 @@ impl RosWorld {
             stats: RosWorldStats::default(),
             trigger_ms: Vec::new(),
             frame_age_ms: Vec::new(),
+            tick_cpu: tick_cpu::TickCpu::default(),
             sensor_sink: None,
             _context: context,
         };
@@ -458,6 +469,7 @@ impl RosWorld {
         };
         s.trigger_ms_median = median(&self.trigger_ms);
         s.frame_age_ms_median = median(&self.frame_age_ms);
+        (s.cpu_ms_per_tick_median, s.cpu_ms_per_tick_p99, s.cpu_s) = self.tick_cpu.summary();
         s.boards_tracked = self.tracker.len() as u64;
         s.odometer_m = (s.odometer_m * 1000.0).round() / 1000.0;
         s.wall_s = (self.connected_at.elapsed().as_secs_f64() * 10.0).round() / 10.0;
@@ -569,6 +581,7 @@ impl World for RosWorld {
     }
 
     fn end_tick(&mut self, _dt_s: f64) {
+        self.tick_cpu.end_tick();
         self.pace();
     }
 }
