@@ -10,7 +10,7 @@ use signnav::floorplan::{parse_floor_plan, FloorPlan, DEFAULT_MAP_GEOJSON};
 use signnav::mission::report::{EventKind, MissionReport, StopReason};
 use signnav::mission::{default_heading_rad, default_start, Mission, MissionConfig};
 use signnav::sim::faults::{RobotFault, RobotFaultKind};
-use signnav::sim::perception::perception_by_name;
+use signnav::sim::perception_models::perception_by_name;
 use signnav::sim::{SimConfig, SimWorld};
 use std::sync::Arc;
 

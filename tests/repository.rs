@@ -465,13 +465,14 @@ fn files_from_outside_are_read_through_input_file() {
     );
 }
 
-/// The modules under `dir` and what each names with `prefix` (`crate::` for a crate's
-/// top-level modules, every file of a module directory counted; `super::` for the
-/// sibling files of one module directory). Comments are left out: a doc link is no
-/// dependency.
+/// The modules under `dir` and what each names with one of `prefixes` (`crate::` for a
+/// crate's top-level modules, every file of a module directory counted; `super::` and
+/// the directory's own `crate::` path for the sibling files of one module directory,
+/// a subdirectory counted by its `mod.rs`, whose `super::` is theirs). Comments are left
+/// out: a doc link is no dependency.
 fn module_graph(
     dir: &Path,
-    prefix: &str,
+    prefixes: &[String],
     with_subdirectories: bool,
 ) -> std::collections::BTreeMap<String, std::collections::BTreeSet<String>> {
     let mut files_of: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
@@ -480,12 +481,14 @@ fn module_graph(
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         if let Some(stem) = name.strip_suffix(".rs") {
             if !matches!(stem, "lib" | "main" | "mod") {
-                files_of.insert(stem.to_string(), vec![path]);
+                files_of.entry(stem.to_string()).or_default().push(path);
             }
         } else if path.is_dir() && with_subdirectories {
             let mut files = Vec::new();
             rust_files(&path, &mut files);
-            files_of.insert(name, files);
+            files_of.entry(name).or_default().extend(files);
+        } else if path.join("mod.rs").is_file() {
+            files_of.entry(name).or_default().push(path.join("mod.rs"));
         }
     }
     let mut graph = std::collections::BTreeMap::new();
@@ -493,25 +496,71 @@ fn module_graph(
         let mut named = std::collections::BTreeSet::new();
         for file in files {
             let text = std::fs::read_to_string(file).unwrap();
-            for line in text.lines() {
+            // What a module's own tests use is no dependency of the module.
+            for line in text.lines().take_while(|l| l.trim() != "#[cfg(test)]") {
                 let code = line.split("//").next().unwrap_or("");
-                let mut rest = code;
-                while let Some(at) = rest.find(prefix) {
-                    let tail = &rest[at + prefix.len()..];
-                    let other: String = tail
-                        .chars()
-                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                        .collect();
+                for other in names_after(code, prefixes) {
                     if other != *module && files_of.contains_key(&other) {
                         named.insert(other);
                     }
-                    rest = tail;
                 }
             }
         }
         graph.insert(module.clone(), named);
     }
     graph
+}
+
+/// The first path segment after each of `prefixes` in `code`, and each item of a brace
+/// group there (`super::{a, b::c}` names `a` and `b`).
+fn names_after(code: &str, prefixes: &[String]) -> Vec<String> {
+    let word = |s: &str| -> String {
+        s.trim_start()
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut names = Vec::new();
+    for prefix in prefixes {
+        let mut from = 0;
+        while let Some(found) = code[from..].find(prefix.as_str()) {
+            let at = from + found;
+            from = at + prefix.len();
+            // A whole first segment: not the end of a longer name or path
+            // (`super::super::x` is the grandparent's, no sibling).
+            let before = code[..at].chars().last();
+            if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':') {
+                continue;
+            }
+            let tail = &code[from..];
+            if let Some(group) = tail.strip_prefix('{') {
+                let group = group.split('}').next().unwrap_or("");
+                names.extend(group.split(',').map(word).filter(|w| !w.is_empty()));
+            } else {
+                let next = word(tail);
+                if next != "super" && !next.is_empty() {
+                    names.push(next);
+                }
+            }
+        }
+    }
+    names
+}
+
+/// Every folder under `dir` (itself included) that holds Rust files.
+fn module_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
+    if std::fs::read_dir(dir)
+        .unwrap()
+        .any(|e| e.unwrap().path().extension().is_some_and(|x| x == "rs"))
+    {
+        out.push(dir.to_path_buf());
+    }
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            module_dirs(&path, out);
+        }
+    }
 }
 
 /// A cycle in `graph`, as the modules along it, if there is one.
@@ -549,10 +598,11 @@ fn a_cycle(
 }
 
 /// The modules depend on each other one way (ARCHITECTURE.md): no import cycle among a
-/// crate's top-level modules, among the command line's subcommands, or among the ROS
-/// bridge's and perception's files (the issue that asked for this found
-/// bench <-> mission <-> sim <-> vlm, cli/ros <-> cli/ros_mission and
-/// ros/navigate <-> ros/sim_robot).
+/// crate's top-level modules, or among the files of any one module directory (the issues
+/// that asked for this found bench <-> mission <-> sim <-> vlm, cli/ros <->
+/// cli/ros_mission, ros/navigate <-> ros/sim_robot, and later robot_world's boards <->
+/// tracker, board_drawing's styles <-> arrow_glyphs, sim's perception <->
+/// offline_perception).
 #[test]
 fn no_module_imports_one_that_imports_it_back() {
     let cyclic: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> = [
@@ -565,23 +615,60 @@ fn no_module_imports_one_that_imports_it_back() {
     .map(|(m, n)| (m.to_string(), n.into_iter().map(String::from).collect()))
     .collect();
     assert_eq!(a_cycle(&cyclic).map(|c| c.len()), Some(4));
-    for (dir, prefix, with_subdirectories) in [
-        ("src", "crate::", true),
-        ("crates/signnav-core/src", "crate::", true),
-        ("src/cli", "super::", false),
-        ("src/ros", "super::", false),
-        ("src/perception", "super::", false),
-    ] {
-        let graph = module_graph(&root().join(dir), prefix, with_subdirectories);
-        assert!(graph.len() > 3, "{dir}: only {} modules found", graph.len());
+    let prefixes = ["super::".to_string(), "crate::sim::".to_string()];
+    assert_eq!(
+        names_after(
+            "use super::{perception::X, tracker}; crate::sim::faults::f(); super::super::up",
+            &prefixes
+        ),
+        vec!["perception", "tracker", "faults"]
+    );
+    let mut checked = 0;
+    for crate_src in ["src", "crates/signnav-core/src"] {
+        let crate_src = root().join(crate_src);
+        let graph = module_graph(&crate_src, &["crate::".to_string()], true);
+        assert!(
+            graph.len() > 3,
+            "{}: only {} modules",
+            crate_src.display(),
+            graph.len()
+        );
         assert!(
             graph.values().any(|named| !named.is_empty()),
-            "{dir}: no module names another, so the check reads nothing"
+            "{}: no module names another, so the check reads nothing",
+            crate_src.display()
         );
         if let Some(cycle) = a_cycle(&graph) {
-            panic!("{dir}: an import cycle: {}", cycle.join(" -> "));
+            panic!(
+                "{}: an import cycle: {}",
+                crate_src.display(),
+                cycle.join(" -> ")
+            );
+        }
+        let mut dirs = Vec::new();
+        module_dirs(&crate_src, &mut dirs);
+        for dir in dirs {
+            let relative = dir
+                .strip_prefix(&crate_src)
+                .unwrap()
+                .to_string_lossy()
+                .replace('/', "::");
+            let mut prefixes = vec!["super::".to_string()];
+            if !relative.is_empty() {
+                prefixes.push(format!("crate::{relative}::"));
+            }
+            let graph = module_graph(&dir, &prefixes, false);
+            checked += usize::from(graph.values().any(|named| !named.is_empty()));
+            if let Some(cycle) = a_cycle(&graph) {
+                panic!("{}: an import cycle: {}", dir.display(), cycle.join(" -> "));
+            }
         }
     }
+    // Folders whose files name each other: enough that the check reads something.
+    assert!(
+        checked >= 10,
+        "only {checked} module folders with imports among their files"
+    );
 }
 
 /// The README's glossary of the bench table is the one `bench --help` prints, word for

@@ -580,7 +580,10 @@ echo $! > "$D/peer.pid""#
         let cpu_median_ms = ros["cpu_ms_per_tick_median"].as_f64().unwrap();
         let cpu_p99_ms = ros["cpu_ms_per_tick_p99"].as_f64().unwrap();
         assert!(cpu_median_ms > 0.0 && cpu_p99_ms >= cpu_median_ms, "{ros}");
-        assert!(ros["cpu_s"].as_f64().unwrap() * 1e3 >= cpu_median_ms, "{ros}");
+        assert!(
+            ros["cpu_s"].as_f64().unwrap() * 1e3 >= cpu_median_ms,
+            "{ros}"
+        );
         assert!(m.log.contains("the node's CPU a tick"), "{}", m.log);
         // Whatever the try, a mission that says it arrived is at the goal.
         if m.report["success"] == true {

@@ -6,7 +6,7 @@ use signnav::bt::default_tree;
 use signnav::floorplan::FloorPlan;
 use signnav::mission::report::MissionReport;
 use signnav::mission::{default_heading_rad, default_start, resolve_goal, Mission, MissionConfig};
-use signnav::sim::perception::perception_by_name;
+use signnav::sim::perception_models::perception_by_name;
 use signnav::sim::{Sensors, SimConfig, SimWorld};
 use signnav::world::{MotionCommand, World, WorldRequest, WorldResponse};
 use std::collections::BTreeMap;

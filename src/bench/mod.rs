@@ -5,7 +5,7 @@ use crate::bt::{Action, Behavior};
 use crate::floorplan::FloorPlan;
 use crate::mission::report::MissionReport;
 use crate::mission::{default_heading_rad, Mission, MissionConfig, Strategy};
-use crate::sim::perception::perception_by_name;
+use crate::sim::perception_models::perception_by_name;
 use crate::sim::{Sensors, SimConfig, SimWorld};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

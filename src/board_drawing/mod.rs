@@ -16,10 +16,13 @@ use std::sync::OnceLock;
 
 mod arrow_glyphs;
 pub(crate) mod effects;
+mod painter;
 mod pictogram;
 pub mod styles;
+pub use arrow_glyphs::{draw_arrow, draw_u_turn, drawn_angle_deg};
+pub use painter::render_board_styled;
 pub use pictogram::{draw_pictogram, Pictogram};
-pub use styles::{render_board_styled, BoardStyle};
+pub use styles::BoardStyle;
 
 pub use crate::font::BUNDLED_FONT_TTF as FONT_TTF;
 

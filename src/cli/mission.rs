@@ -16,7 +16,8 @@ mod imports {
     pub use signnav::floorplan::FloorPlan;
     pub use signnav::mission::{Mission, MissionConfig, MissionOutcome};
     pub use signnav::replay::{RecordingHeader, RECORDING_FORMAT, RECORDING_VERSION};
-    pub use signnav::sim::perception::{perception_model, PerceptionKind};
+    pub use signnav::sim::perception::PerceptionKind;
+    pub use signnav::sim::perception_models::perception_model;
     pub use signnav::sim::{SimConfig, SimWorld};
     pub use signnav::tree_xml::load_tree as load_tree_file;
 }

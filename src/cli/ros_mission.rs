@@ -140,8 +140,9 @@ pub fn run(args: RosMissionArgs, quiet: bool) -> anyhow::Result<Outcome> {
     }
     let (perception, vlm_usage): (Box<dyn signnav::sim::perception::PerceptionModel>, _) =
         if args.parser == PerceptionKind::Offline {
-            let model = signnav::sim::perception::OfflinePerception::load(plan.place_names())
-                .map_err(|e| anyhow::anyhow!(e))?;
+            let model =
+                signnav::sim::offline_perception::OfflinePerception::load(plan.place_names())
+                    .map_err(|e| anyhow::anyhow!(e))?;
             (Box::new(model), None)
         } else {
             let (model, usage) = args.vlm.perception(&plan.place_names())?;

@@ -14,6 +14,7 @@ pub mod faults;
 pub mod offline_perception;
 pub mod on_plan;
 pub mod perception;
+pub mod perception_models;
 pub mod plates;
 #[cfg(feature = "onnx")]
 pub mod rendered;

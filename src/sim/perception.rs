@@ -564,9 +564,6 @@ impl VlmPerception {
     }
 }
 
-#[cfg(feature = "onnx")]
-pub use super::offline_perception::OfflinePerception;
-
 /// The perception models by the names the command line, reports and recordings use
 /// (`noisy-uncalibrated` for `NoisyUncalibrated`). `Rendered` is a camera, not a parser:
 /// frames are rendered and the real chain runs on them, the crops read by another kind.
@@ -624,41 +621,6 @@ impl PerceptionKind {
 impl std::fmt::Display for PerceptionKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
-    }
-}
-
-/// The simulated perception model of a kind. `vlm` needs an endpoint and `rendered` is a
-/// camera: both are built by the command line, and asking here for them is an error.
-pub fn perception_model(kind: PerceptionKind) -> Result<Box<dyn PerceptionModel>, ModelError> {
-    match kind {
-        PerceptionKind::Oracle => Ok(Box::new(OraclePerception)),
-        PerceptionKind::Recorded => Ok(Box::new(RecordedPerception)),
-        PerceptionKind::Noisy => Ok(Box::new(NoisyPerception {
-            rates: NoiseRates::default(),
-        })),
-        PerceptionKind::NoisyUncalibrated => Ok(Box::new(NoisyPerception {
-            rates: NoiseRates::uncalibrated(),
-        })),
-        #[cfg(feature = "onnx")]
-        PerceptionKind::Offline => Ok(Box::new(OfflinePerception::load(Vec::new())?)),
-        #[cfg(not(feature = "onnx"))]
-        PerceptionKind::Offline => Err(ModelError::NotBuilt {
-            kind: "offline",
-            feature: "onnx",
-        }),
-        PerceptionKind::Vlm => Err(ModelError::NeedsEndpoint),
-        PerceptionKind::Rendered => Err(ModelError::CameraNotParser),
-    }
-}
-
-/// The perception model of a name (a recording's header, a report): as
-/// [`perception_model`], with an error naming every kind for a name that is none.
-pub fn perception_by_name(name: &str) -> Result<Box<dyn PerceptionModel>, ModelError> {
-    match PerceptionKind::from_name(name) {
-        Some(kind) => perception_model(kind),
-        None => Err(ModelError::UnknownKind {
-            name: name.to_string(),
-        }),
     }
 }
 

@@ -204,7 +204,7 @@ fn u_turn_templates() -> &'static [Vec<bool>; 2] {
     static T: std::sync::OnceLock<[Vec<bool>; 2]> = std::sync::OnceLock::new();
     T.get_or_init(|| {
         let mut image = image::RgbImage::new(96, 96);
-        crate::board_drawing::styles::draw_u_turn(
+        crate::board_drawing::draw_u_turn(
             &mut image,
             48.0,
             48.0,
@@ -288,7 +288,8 @@ pub(crate) fn direction_of(angle_deg: f32, bar_below: bool, bar_above: bool) -> 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::board_drawing::styles::{draw_arrow, ArrowStyle, BoardStyle};
+    use crate::board_drawing::draw_arrow;
+    use crate::board_drawing::styles::{ArrowStyle, BoardStyle};
 
     /// Every arrow style this project draws in each of the eight directions, as tight
     /// masks: (style, direction, mask, width, height).

@@ -3,7 +3,7 @@
 //! (`tracker`), crops for the parser, and door plates (small one-line boards) read by
 //! the same OCR.
 
-use super::tracker::BoardTracker;
+use super::tracker::{BoardTracker, SAME_PLATE_M};
 use super::RosWorld;
 use crate::perception::detect::Detection;
 use crate::perception::plane::{board_plane, cut_by_frame};
@@ -44,10 +44,6 @@ const MAX_PLATES: usize = 256;
 /// How long a read waits for a frame from the viewpoint that shows the whole board.
 const VIEWPOINT_WAIT_S: u64 = 3;
 
-/// A one-line board whose plane lies this close (odometry frame, across the floor) to a
-/// door plate already seen is that plate, seen cut by the frame's edge or from too far:
-/// it is not tracked as a board, so the core never turns aside to read a plate.
-pub(super) const SAME_PLATE_M: f64 = 1.0;
 /// At the reading viewpoint, a board detected this close to the wanted board's tracked
 /// position is the wanted board (its plane fit from the viewpoint, head-on and near,
 /// can land over a metre from the running mean of oblique views from afar).

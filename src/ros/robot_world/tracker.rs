@@ -1,8 +1,12 @@
 //! The board tracker: stable ids of the robot's own for the boards it sees, from where
 //! each hangs (odometry frame) and which way it faces, never a floor plan's.
 
-use super::boards::SAME_PLATE_M;
 use crate::world::SignPlane;
+
+/// A one-line board whose plane lies this close (odometry frame, across the floor) to a
+/// door plate already seen is that plate, seen cut by the frame's edge or from too far:
+/// it is not tracked as a board, so the core never turns aside to read a plate.
+pub(super) const SAME_PLATE_M: f64 = 1.0;
 
 /// Tracks kept at most: a long mission in a building full of boards stays bounded.
 const MAX_TRACKS: usize = 4096;
@@ -53,7 +57,7 @@ impl BoardTracker {
     }
 
     /// Whether a board seen with two or more legible lines is tracked within
-    /// [`SAME_PLATE_M`](super::boards::SAME_PLATE_M) of `plane`, facing its way: a one-line board there is one of that
+    /// [`SAME_PLATE_M`] of `plane`, facing its way: a one-line board there is one of that
     /// board's lines (the others were not legible in this frame), not a door plate.
     pub fn multiline_board_near(&self, plane: &SignPlane) -> bool {
         let c = plane.centroid_m;

@@ -39,9 +39,6 @@ const MOTION_NEGLIGIBLE: f64 = 50.0;
 /// ... while the moves kept carry at least this much of the mass (the motion fits some
 /// hypothesis); otherwise every move is weighed.
 const MOTION_EXPLAINED: f64 = 1e-3;
-/// From this many route nodes the motion update runs on every core (rayon): below it a
-/// thread's start costs more than the update.
-const PARALLEL_MOTION_NODES: usize = 2_000;
 /// Uniform mass mixed back after each update.
 const RECOVERY: f64 = 1e-4;
 /// Mass on one (node, yaw +- 1 bin) needed to call the robot localized.
@@ -300,7 +297,6 @@ impl Belief {
     /// loop in ascending order of the node it came from, the order spreading added in,
     /// and the yaw bins run innermost over contiguous cells.
     fn moved(&self, motion: &Motion<'_>, negligible_d2: f64) -> Vec<f64> {
-        use rayon::prelude::*;
         let mut next = vec![0.0; self.prob.len()];
         let gather = |(out, moves): (&mut [f64], &Vec<Move>)| {
             for mv in moves {
@@ -327,16 +323,9 @@ impl Belief {
                 }
             }
         };
-        // Each cell is summed by one loop whichever thread runs it: the same bits.
-        if self.route.len() >= PARALLEL_MOTION_NODES {
-            next.par_chunks_exact_mut(YAW_BINS)
-                .zip(self.moves_into.par_iter())
-                .for_each(gather);
-        } else {
-            next.chunks_exact_mut(YAW_BINS)
-                .zip(&self.moves_into)
-                .for_each(gather);
-        }
+        next.chunks_exact_mut(YAW_BINS)
+            .zip(&self.moves_into)
+            .for_each(gather);
         next
     }
 
