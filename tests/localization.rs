@@ -255,13 +255,12 @@ fn bench_command_writes_json_and_a_plot() {
     assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
 }
 
-#[test]
-fn belief_timing_times_the_maps_and_a_grid_and_writes_json() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("timing.json");
+/// Runs `signnav ARGS OUT` from the repository, which must succeed, and reads the JSON it
+/// wrote to `out`.
+fn signnav_json(args: &[&str], out: &std::path::Path) -> serde_json::Value {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args(["-q", "bench", "--maps", "maps", "--belief-timing", "400"])
-        .args(["--out", out.to_str().unwrap()])
+        .args(args)
+        .arg(out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
@@ -270,8 +269,25 @@ fn belief_timing_times_the_maps_and_a_grid_and_writes_json() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
+#[test]
+fn belief_timing_times_the_maps_and_a_grid_and_writes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("timing.json");
+    let json = signnav_json(
+        &[
+            "-q",
+            "bench",
+            "--maps",
+            "maps",
+            "--belief-timing",
+            "400",
+            "--out",
+        ],
+        &out,
+    );
     let rows = json.as_array().unwrap();
     // The three fixture maps and a 20 x 20 grid.
     assert_eq!(rows.len(), 4, "{json}");
@@ -291,18 +307,7 @@ fn belief_timing_times_the_maps_and_a_grid_and_writes_json() {
 fn the_map_can_be_written_out() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("topomap.json");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_signnav"))
-        .args(["-q", "mission", "--map-out", out.to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let map: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let map = signnav_json(&["-q", "mission", "--map-out"], &out);
     assert_eq!(map["format"], "signnav-topomap");
     let kinds: Vec<&str> = map["nodes"]
         .as_array()

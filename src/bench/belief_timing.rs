@@ -74,16 +74,7 @@ pub fn time_belief_updates(plan: &Arc<FloorPlan>, repeats: usize) -> BeliefTimin
         .map(|p| Cue::text(&p.name, Direction::Left))
         .collect();
     let cues: Vec<(Cue, Vec<f64>)> = names.into_iter().map(|c| (c, vec![90.0])).collect();
-    let openings = [
-        SeenOpening {
-            bearing_deg: Some(0.0),
-            level_change: 0,
-        },
-        SeenOpening {
-            bearing_deg: Some(90.0),
-            level_change: 0,
-        },
-    ];
+    let openings = [SeenOpening::corridor(0.0), SeenOpening::corridor(90.0)];
     let (mut motion, mut open, mut sign) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..repeats.max(1) {
         let t = Instant::now();

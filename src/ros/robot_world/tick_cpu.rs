@@ -17,9 +17,13 @@ impl TickCpu {
     /// Called at the end of each tick, before the world waits out the tick's time (the
     /// wait costs no CPU, so it falls in neither tick).
     pub(super) fn end_tick(&mut self) {
-        let Some(now_s) = process_cpu_s() else {
-            return;
-        };
+        if let Some(now_s) = process_cpu_s() {
+            self.record(now_s);
+        }
+    }
+
+    /// The process's CPU clock read at a tick's end.
+    fn record(&mut self, now_s: f64) {
         if let Some(last_s) = self.last_s {
             let used_s = (now_s - last_s).max(0.0);
             self.total_s += used_s;
@@ -60,24 +64,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_tick_that_computes_uses_cpu_and_one_that_sleeps_does_not() {
+    fn each_tick_counts_the_cpu_since_the_last_one() {
         let mut cpu = TickCpu::default();
-        cpu.end_tick();
-        // Busy for about 30 ms of CPU.
-        let started = std::time::Instant::now();
+        // The first reading starts the count; a clock read back (it cannot be) counts 0.
+        for now_s in [10.0, 10.004, 10.010, 10.011, 10.009, 10.039] {
+            cpu.record(now_s);
+        }
+        let ms: Vec<f64> = cpu
+            .per_tick_ms
+            .iter()
+            .map(|m| (m * 1e3).round() / 1e3)
+            .collect();
+        assert_eq!(ms, vec![4.0, 6.0, 1.0, 0.0, 30.0]);
+        let (median, p99, total_s) = cpu.summary();
+        assert_eq!(median, Some(4.0));
+        assert!(p99.is_some_and(|p| p > 6.0 && p <= 30.0), "{p99:?}");
+        assert!((total_s - 0.04).abs() < 1e-9, "{total_s}");
+    }
+
+    /// The process clock counts this thread's work (other tests' threads only add to it).
+    #[test]
+    fn the_process_clock_counts_work_done() {
+        let before = process_cpu_s().unwrap();
+        // A fixed amount of work (tens of ms on any machine), however the thread is
+        // scheduled: a loop timed by the wall clock gets less CPU on a busy machine.
         let mut x = 0u64;
-        while started.elapsed() < std::time::Duration::from_millis(30) {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        for i in 0..50_000_000u64 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(i));
         }
         std::hint::black_box(x);
-        cpu.end_tick();
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        cpu.end_tick();
-        let (median, p99, total_s) = cpu.summary();
-        assert_eq!(cpu.per_tick_ms.len(), 2);
-        let (busy, idle) = (cpu.per_tick_ms[0], cpu.per_tick_ms[1]);
-        assert!(busy >= 10.0, "busy tick {busy} ms");
-        assert!(idle < busy / 2.0, "sleeping tick {idle} ms, busy {busy} ms");
-        assert!(median.is_some() && p99.is_some() && total_s > 0.0);
+        let used_ms = (process_cpu_s().unwrap() - before) * 1e3;
+        assert!(used_ms >= 5.0, "50 million steps counted as {used_ms} ms");
     }
 }

@@ -153,6 +153,16 @@ pub struct SeenOpening {
     pub level_change: i64,
 }
 
+impl SeenOpening {
+    /// A corridor (no level change) seen at `bearing_deg`, odometry frame.
+    pub fn corridor(bearing_deg: f64) -> SeenOpening {
+        SeenOpening {
+            bearing_deg: Some(bearing_deg),
+            level_change: 0,
+        }
+    }
+}
+
 impl Belief {
     /// A uniform belief over every route node and yaw: the robot knows neither where it
     /// is nor on which level.

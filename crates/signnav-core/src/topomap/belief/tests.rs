@@ -167,16 +167,7 @@ fn leaving_out_negligible_moves_changes_no_cell_beyond_rounding() {
     let text = generate(&options).unwrap().to_string();
     let plan = Arc::new(parse_floor_plan(&text, "generated").unwrap());
     let mut belief = Belief::uniform(Arc::clone(&plan));
-    belief.openings_update(&[
-        SeenOpening {
-            bearing_deg: Some(0.0),
-            level_change: 0,
-        },
-        SeenOpening {
-            bearing_deg: Some(90.0),
-            level_change: 0,
-        },
-    ]);
+    belief.openings_update(&[SeenOpening::corridor(0.0), SeenOpening::corridor(90.0)]);
     for odom_delta in [[0.3, 0.1], [6.0, 0.0], [-11.5, 7.25], [40.0, 3.0]] {
         let length_m = f64::hypot(odom_delta[0], odom_delta[1]);
         let sigma = STOP_SIGMA_M + DRIFT_SIGMA_PER_M * length_m;
