@@ -41,6 +41,10 @@ pub enum MapCommand {
         /// are not numbered rooms); areas keep theirs.
         #[arg(long)]
         no_department_boards: bool,
+        /// No zone directories: the way into each wing, entrance or other area is signed
+        /// as any junction is, without the places nearest it listed first.
+        #[arg(long)]
+        no_zone_directories: bool,
     },
     /// Write a seeded procedural building (corridors, halls, places, lifts, signs).
     Generate(GenerateArgs),
@@ -182,6 +186,10 @@ pub struct GenerateArgs {
     /// `--mixed`.
     #[arg(long)]
     pub no_department_boards: bool,
+    /// No zone directories at the ways into areas (`map signage --no-zone-directories`);
+    /// also with `--mixed`.
+    #[arg(long)]
+    pub no_zone_directories: bool,
 }
 
 impl GenerateArgs {
@@ -189,6 +197,7 @@ impl GenerateArgs {
         if self.mixed {
             return signnav::floorplan::generate::GenerateOptions {
                 department_boards: !self.no_department_boards,
+                zone_directories: !self.no_zone_directories,
                 ..signnav::floorplan::generate::GenerateOptions::mixed(self.seed)
             };
         }
@@ -208,6 +217,7 @@ impl GenerateArgs {
             near_names: !self.no_near_names,
             nested_places: !self.no_nested_places,
             department_boards: !self.no_department_boards,
+            zone_directories: !self.no_zone_directories,
         }
     }
 }
@@ -241,6 +251,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
             max_distance_m,
             room_distance_m,
             no_department_boards,
+            no_zone_directories,
         } => {
             if places_per_sign == 0 || !(max_distance_m.is_finite() && max_distance_m > 0.0) {
                 return Err(BadInput(
@@ -265,6 +276,7 @@ pub fn run(cmd: MapCommand, quiet: bool) -> anyhow::Result<Outcome> {
                 max_distance_m,
                 room_distance_m,
                 department_boards: !no_department_boards,
+                zone_directories: !no_zone_directories,
                 ..SignageOptions::default()
             };
             // Thousands of junctions take seconds each thousand: a bar says how far it is.

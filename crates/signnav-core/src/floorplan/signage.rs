@@ -14,6 +14,7 @@ mod directory;
 mod lines;
 mod nearby;
 mod ranges;
+mod zones;
 
 use nearby::Nearby;
 
@@ -60,6 +61,9 @@ pub struct SignageOptions {
     /// Every department carries its name over its door ([`Place::is_department`]), as
     /// areas carry theirs ([`name_boards`]).
     pub department_boards: bool,
+    /// The decision point where each wing, entrance or other area is entered is always
+    /// signed and lists the places of its zone first ([`zones`]).
+    pub zone_directories: bool,
 }
 
 impl Default for SignageOptions {
@@ -77,6 +81,7 @@ impl Default for SignageOptions {
             directory_lines: 16,
             continuity: true,
             department_boards: true,
+            zone_directories: true,
         }
     }
 }
@@ -134,8 +139,8 @@ pub fn generate_signs_with_progress(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Vec<GeneratedSign> {
     let facts = PlaceFacts::of(plan);
-    // The decision points to sign, with whether each is a landing.
-    let junctions: Vec<(usize, bool)> = plan
+    // The decision points, with whether each is a landing.
+    let decision_points: Vec<(usize, bool)> = plan
         .route_nodes()
         .filter_map(|junction| {
             let j = &plan.nodes[junction];
@@ -145,22 +150,33 @@ pub fn generate_signs_with_progress(
                 .outgoing_walkable(junction)
                 .into_iter()
                 .any(|e| plan.nodes[plan.edge_end(e)].level != j.level);
-            if plan.walkable_degree(junction) < 3 && !vertical {
-                return None;
-            }
-            // Landings are always signed (a building signs its lifts and stairs lobbies);
-            // the density option thins the other decision points.
-            if !vertical
-                && options.junction_share < 1.0
-                && unit_hash(j.id, options.salt) >= options.junction_share
-            {
-                return None;
-            }
-            Some((junction, vertical))
+            (plan.walkable_degree(junction) >= 3 || vertical).then_some((junction, vertical))
         })
         .collect();
-    let of = plan.places.len() + junctions.len();
+    let of = plan.places.len() + decision_points.len();
     let nearby = Nearby::of(plan, options, &mut |done, _| progress(done, of));
+    // The hubs of the building's parts and their zones (`zones`).
+    let zones = if options.zone_directories {
+        let plain: Vec<usize> = decision_points
+            .iter()
+            .filter(|&&(_, vertical)| !vertical)
+            .map(|&(j, _)| j)
+            .collect();
+        zones::zones(plan, &plain, &nearby)
+    } else {
+        Default::default()
+    };
+    // Landings and hubs are always signed (a building signs its lifts and stairs lobbies
+    // and the ways into its wings); the density option thins the other decision points.
+    let junctions: Vec<(usize, bool)> = decision_points
+        .into_iter()
+        .filter(|&(junction, vertical)| {
+            vertical
+                || zones.contains_key(&junction)
+                || options.junction_share >= 1.0
+                || unit_hash(plan.nodes[junction].id, options.salt) < options.junction_share
+        })
+        .collect();
     let mut all_listed: Vec<Vec<Line>> = Vec::with_capacity(junctions.len());
     for (done, &(junction, vertical)) in junctions.iter().enumerate() {
         progress(plan.places.len() + done, of);
@@ -184,14 +200,25 @@ pub fn generate_signs_with_progress(
         all_listed.push(if vertical {
             directory::lines(plan, junction, &by_distance, (&nearby, &facts), options)
         } else {
-            lines::select(
+            let own = lines::select(
                 plan,
                 junction,
                 &by_distance,
                 (&nearby, &facts),
                 options,
                 options.places_per_sign,
-            )
+            );
+            match zones.get(&junction) {
+                Some(zone) => zones::hub_lines(
+                    plan,
+                    junction,
+                    zone,
+                    own,
+                    (&nearby, &facts),
+                    options.directory_lines.max(options.places_per_sign),
+                ),
+                None => own,
+            }
         });
     }
     let signed: Vec<usize> = junctions.iter().map(|&(j, _)| j).collect();

@@ -314,14 +314,23 @@ impl<W: World> Mission<W> {
             .iter()
             .any(|c| self.plan.cue_names_place(&c.place, self.goal_place));
         self.level_search.on_board(level, &reading.cues, names_goal);
+        if self.config.strategy == Strategy::Mapless {
+            self.tour.on_board(&reading.cues, names_goal);
+        }
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {
                 let what = match &via {
                     None => super::report::FOLLOWING_TO_THE_GOAL.to_string(),
-                    Some(name) => {
+                    Some(name) if self.config.strategy != Strategy::Mapless => {
                         format!("following it to {name:?}, the listed place nearest the goal")
                     }
+                    Some(name) if super::level_search::names_landing(name) => format!(
+                        "following it to {name:?}: no board of this level named the goal, the landing's directory may"
+                    ),
+                    Some(name) => format!(
+                        "following it to {name:?}: no board has named the goal, this part of the building's may"
+                    ),
                 };
                 self.event(
                     EventKind::GoalCue,

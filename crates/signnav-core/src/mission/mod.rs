@@ -17,6 +17,7 @@ mod local_rules;
 mod motion;
 pub(crate) mod navigator;
 pub mod report;
+mod sign_tour;
 
 pub use arrival::SURE_ARRIVAL;
 pub use config::{
@@ -188,6 +189,9 @@ pub struct Mission<W: World> {
     pending_signs: Vec<PendingSign>,
     /// With no floor plan: what each level's boards said of the goal (`level_search`).
     level_search: level_search::LevelSearch,
+    /// With no floor plan: the parts of the building followed while no board names the
+    /// goal (`sign_tour`).
+    tour: sign_tour::SignTour,
     localized_after_signs: Option<usize>,
     /// The update that last put the belief over the localization threshold (junctions,
     /// boards, plates); reported with the first localization.
@@ -358,6 +362,7 @@ impl<W: World> Mission<W> {
             last_node_odometry: None,
             pending_signs: Vec::new(),
             level_search: level_search::LevelSearch::default(),
+            tour: sign_tour::SignTour::default(),
             localized_after_signs: None,
             localizing_cue: None,
             localized_by: None,

@@ -6,7 +6,7 @@
 use super::report::EventKind;
 use super::{Mission, Strategy};
 use crate::bt::Status;
-use crate::cue::Cue;
+use crate::cue::{normalize_place_name, Cue};
 use crate::geometry::{bearing_difference_deg, wrap_deg};
 use crate::room_range::RoomRange;
 use crate::topomap::belief::LOCALIZED_THRESHOLD;
@@ -280,13 +280,20 @@ impl<W: World> Mission<W> {
             // No board of this level has named the goal: the lifts' or stairs' directory
             // says which level it is on (`level_search`).
             let level = self.odometry.map_or(0, |p| p.level);
-            if !self.level_search.wants_landing(level) {
-                return None;
-            }
-            return cues
+            let landing = cues
                 .iter()
                 .filter(directional)
                 .find(|c| super::level_search::names_landing(&c.place))
+                .filter(|_| self.level_search.wants_landing(level));
+            // Else the part of the building the tour heads for (`sign_tour`).
+            let part = || {
+                let name = self.tour.target()?;
+                cues.iter()
+                    .filter(directional)
+                    .find(|c| normalize_place_name(&c.place) == name)
+            };
+            return landing
+                .or_else(part)
                 .map(|c| (c.clone(), Some(c.place.clone())));
         }
         // Without a floor-plan position, any listed place nearer the goal than the

@@ -539,6 +539,7 @@ pub fn generate(options: &GenerateOptions) -> Result<Value, GenerateError> {
             junction_share: options.sign_density,
             salt: options.seed,
             department_boards: options.department_boards,
+            zone_directories: options.zone_directories,
             ..SignageOptions::default()
         },
     );

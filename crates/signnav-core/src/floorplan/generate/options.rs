@@ -45,6 +45,8 @@ pub struct GenerateOptions {
     pub nested_places: bool,
     /// Departments carry their name over their doors (`signage`'s name boards).
     pub department_boards: bool,
+    /// The way into each area is signed with its zone's places (`signage::zones`).
+    pub zone_directories: bool,
 }
 
 impl Default for GenerateOptions {
@@ -65,6 +67,7 @@ impl Default for GenerateOptions {
             near_names: true,
             nested_places: true,
             department_boards: true,
+            zone_directories: true,
         }
     }
 }
@@ -115,6 +118,7 @@ impl GenerateOptions {
             near_names: rng.random_bool(0.7),
             nested_places: rng.random_bool(0.5),
             department_boards: true,
+            zone_directories: true,
         }
     }
 
