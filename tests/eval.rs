@@ -248,7 +248,7 @@ fn the_shipped_noisy_model_is_the_calibration_of_the_released_answers() {
         "regenerate fixtures/perception/gemini-2.0-flash.json with signnav eval calibrate"
     );
     assert_eq!(
-        signnav::sim::perception::NoiseRates::default().perfect_reading_rate,
+        signnav::sim::noisy_perception::NoiseRates::default().perfect_reading_rate,
         fresh["perfect_reading_rate"].as_f64().unwrap()
     );
     // 66 of 162 signs fully right; text cues on the others dropped about a quarter of the time.

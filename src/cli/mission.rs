@@ -366,9 +366,10 @@ fn noisy_model_from(
     let text =
         signnav::input_file::read_to_string(path, signnav::input_file::MAX_SETTINGS_FILE_BYTES)
             .map_err(|e| BadInput(format!("--perception-model {}: {e}", path.display())))?;
-    let rates = signnav::sim::perception::NoiseRates::from_json(&text, &path.display().to_string())
-        .map_err(|e| BadInput(e.to_string()))?;
-    Ok(Box::new(signnav::sim::perception::NoisyPerception {
+    let rates =
+        signnav::sim::noisy_perception::NoiseRates::from_json(&text, &path.display().to_string())
+            .map_err(|e| BadInput(e.to_string()))?;
+    Ok(Box::new(signnav::sim::noisy_perception::NoisyPerception {
         rates,
     }))
 }

@@ -13,7 +13,7 @@ use super::recognition::{
     ItemProblem, NormDirection, OverallRule, Similarity,
 };
 use crate::cue::Direction;
-use crate::sim::perception::{CueErrorRates, NoiseRates};
+use crate::sim::noisy_perception::{CueErrorRates, NoiseRates};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};

@@ -10,6 +10,7 @@ pub mod camera_render;
 pub mod corridors;
 mod driving;
 pub mod faults;
+pub mod noisy_perception;
 #[cfg(feature = "onnx")]
 pub mod offline_perception;
 pub mod on_plan;

@@ -1,10 +1,10 @@
 //! The simulated perception model of a kind or a name, as the command line, reports and
-//! recordings choose it: apart from the models themselves (`super::perception`), since
+//! recordings choose it: apart from the models themselves (`super::perception`, `super::noisy_perception`), since
 //! the offline reader (`super::offline_perception`) is built on their trait.
 
+use super::noisy_perception::{NoiseRates, NoisyPerception};
 use super::perception::{
-    ModelError, NoiseRates, NoisyPerception, OraclePerception, PerceptionKind, PerceptionModel,
-    RecordedPerception,
+    ModelError, OraclePerception, PerceptionKind, PerceptionModel, RecordedPerception,
 };
 
 /// The simulated perception model of a kind. `vlm` needs an endpoint and `rendered` is a
