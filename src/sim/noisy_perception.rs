@@ -301,10 +301,6 @@ fn corrupt_name(name: &str, rng: &mut ChaCha8Rng) -> String {
     }
 }
 
-/// Sign parsing by a vision-language model: the board is drawn as the camera crop
-/// ([`crate::board_drawing`]) and sent with the structured prompt; the voted answer is the
-/// reading. A failed or unreadable parse is an error on the read, and the mission goes on.
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -190,6 +190,9 @@ impl PerceptionModel for RecordedPerception {
     }
 }
 
+/// Sign parsing by a vision-language model: the board is drawn as the camera crop
+/// ([`crate::board_drawing`]) and sent with the structured prompt; the voted answer is the
+/// reading. A failed or unreadable parse is an error on the read, and the mission goes on.
 #[cfg(feature = "vlm")]
 pub struct VlmPerception {
     pub reader: crate::perception::vlm::VlmReader,
