@@ -6,6 +6,7 @@
 //! tried yet when the straight way was walked and a board sent the robot back), then
 //! exploration of the robot's own junction memory.
 
+use super::arrow_grounding::{self, WayOut};
 use super::navigator::WayChoice;
 use super::{dir_text, Mission, Strategy};
 use crate::geometry::bearing_difference_deg;
@@ -16,9 +17,6 @@ pub(super) const CUE_CORRIDOR_DEG: f64 = 60.0;
 /// Ways leaving a junction this close in bearing look alike (a door on a corridor's own
 /// line): the goal's plate passed on one is behind the other.
 const DOOR_TWIN_DEG: f64 = 12.0;
-/// A board's arrow is drawn to the nearest of eight directions: the corridor it means
-/// lies within this of it.
-const ARROW_HALF_SECTOR_DEG: f64 = 22.5;
 
 impl<W: World> Mission<W> {
     /// The local rules, when the belief does not say which way the goal is.
@@ -153,37 +151,23 @@ impl<W: World> Mission<W> {
             if let Some(i) = vertical {
                 return Ok(WayChoice::on_cue(i, reason));
             }
-            let off = |i: usize, bearings: &[f64]| {
-                bearings
-                    .iter()
-                    .map(|&x| diff(i, x))
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let closest = |i: usize| off(i, &g.bearings_deg);
-            // Every board of this junction naming the target: how far a corridor lies
-            // outside the sector each arrow stands for, summed, then how far from them.
-            let disagreement = |i: usize| {
-                let boards = std::iter::once(&g.bearings_deg).chain(&g.other_boards_deg);
-                boards.fold((0.0, 0.0), |(outside, total), b| {
-                    let d = off(i, b);
-                    (outside + (d - ARROW_HALF_SECTOR_DEG).max(0.0), total + d)
-                })
-            };
-            // A board's arrows left, right and on point along corridors of its level; a
-            // lift or stairs whose ride happens to start at that bearing is not one.
-            let best = candidates
+            // A board's arrows left, right and on point along corridors of its level
+            // (`arrow_grounding`), with every board of this junction naming the target.
+            let ways: Vec<WayOut> = candidates
                 .iter()
-                .copied()
-                .filter(|&i| self.openings[i].level_change == 0)
-                .min_by(|&a, &b| {
-                    let (da, db) = (disagreement(a), disagreement(b));
-                    da.0.total_cmp(&db.0)
-                        .then(da.1.total_cmp(&db.1))
-                        .then(a.cmp(&b))
-                });
-            if let Some(i) = best.filter(|&i| {
-                taken(i) < self.config.max_edge_visits && closest(i) <= CUE_CORRIDOR_DEG
-            }) {
+                .map(|&i| WayOut {
+                    index: i,
+                    bearing_deg: self.openings[i].bearing_deg,
+                    level_change: self.openings[i].level_change,
+                })
+                .collect();
+            let boards: Vec<&[f64]> = std::iter::once(&g.bearings_deg)
+                .chain(&g.other_boards_deg)
+                .map(Vec::as_slice)
+                .collect();
+            if let Some(i) = arrow_grounding::ground(&ways, &boards, CUE_CORRIDOR_DEG)
+                .filter(|&i| taken(i) < self.config.max_edge_visits)
+            {
                 return Ok(WayChoice::on_cue(i, reason));
             }
         }

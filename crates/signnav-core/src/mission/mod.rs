@@ -8,6 +8,7 @@
 
 mod accounting;
 mod arrival;
+mod arrow_grounding;
 mod attention;
 mod config;
 mod cue_trail;
