@@ -402,3 +402,61 @@ fn the_goal_drawn_is_the_one_reached() {
         "the goal label is on level 0: {goal_labels:?}"
     );
 }
+
+/// A mapless run's picture shows each board it read and the arrow it followed there:
+/// thick black arrows from the viewpoints, and a label that says what it followed, one
+/// of the cues read there.
+#[test]
+fn a_mapless_picture_shows_the_arrow_each_board_was_followed_by() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("m.svg");
+    let out = signnav(&[
+        "-q",
+        "mission",
+        "--map",
+        "maps/hospital.geojson",
+        "--goal",
+        "Tower B",
+        "--strategy",
+        "mapless",
+        "--seed",
+        "3",
+        "--render",
+        svg.to_str().unwrap(),
+    ]);
+    // Failure (exit 1) is a picture too; only a refusal or a crash is not.
+    assert!(
+        matches!(out.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    let followed_arrows = svg
+        .split("<polyline")
+        .filter(|p| p.contains("stroke=\"#000000\" stroke-width=\"3\""))
+        .count();
+    let labels = texts(&svg);
+    let followed: Vec<&String> = labels
+        .iter()
+        .map(|(_, t)| t)
+        .filter(|t| t.starts_with("followed "))
+        .collect();
+    assert!(followed_arrows >= 2, "{followed_arrows} followed arrows");
+    assert!(!followed.is_empty(), "{labels:?}");
+    for label in &followed {
+        // "followed TOWER B right; TOWER B right; EXIT straight-right": the cue followed
+        // is one of those read.
+        let (first, rest) = label
+            .trim_start_matches("followed ")
+            .split_once("; ")
+            .unwrap_or_else(|| panic!("{label}"));
+        assert!(
+            rest.split("; ").any(|c| c == first) || rest.contains("; +"),
+            "{label}"
+        );
+    }
+    assert!(
+        labels.iter().any(|(_, t)| t == "the arrow it followed"),
+        "the legend explains the arrow"
+    );
+}

@@ -35,6 +35,8 @@ pub(crate) const READ_RGB: RGBColor = RGBColor(0, 150, 0);
 pub(crate) const UNREAD_RGB: RGBColor = RGBColor(240, 140, 0);
 pub(crate) const CORRIDOR_RGB: RGBColor = RGBColor(190, 190, 190);
 pub(crate) const PATH_RGB: RGBColor = RGBColor(220, 30, 30);
+/// The arrow of a reading the robot followed.
+pub(crate) const FOLLOWED_RGB: RGBColor = RGBColor(0, 0, 0);
 
 /// The picture format a path asks for.
 pub(crate) enum PictureFormat {
@@ -102,13 +104,14 @@ pub fn render_mission(
 }
 
 /// What the mission picture's marks mean, drawn beside the plan.
-const LEGEND: [(LegendMark, &str); 8] = [
+const LEGEND: [(LegendMark, &str); 9] = [
     (LegendMark::Triangle(BLACK), "start"),
     (LegendMark::Dot(GOAL_RGB, 6), "goal (the one reached)"),
     (LegendMark::Dot(PLACE_RGB, 4), "place"),
     (LegendMark::Square(READ_RGB), "sign read"),
     (LegendMark::Square(UNREAD_RGB), "sign not read"),
     (LegendMark::Cross(READ_RGB), "read from here: what it read"),
+    (LegendMark::Line(FOLLOWED_RGB), "the arrow it followed"),
     (LegendMark::Line(PATH_RGB), "path driven"),
     (LegendMark::Ring(BLACK), "lift or stairs: to level N"),
 ];
@@ -321,15 +324,20 @@ fn draw<DB: DrawingBackend>(
                 .map_err(err)?;
             let turn = p.heading_rad - o.pose.heading_rad;
             let facing = o.plane.normal[1].atan2(o.plane.normal[0]) + turn;
-            for cue in &o.reading.cues {
+            // The cue it followed last, long and dark, over the others.
+            let mut cues: Vec<(usize, &Cue)> = o.reading.cues.iter().enumerate().collect();
+            cues.sort_by_key(|&(k, _)| Some(k) == o.followed);
+            for (k, cue) in cues {
+                let (length_m, style) = if Some(k) == o.followed {
+                    (5.0, FOLLOWED_RGB.stroke_width(3))
+                } else {
+                    (3.0, READ_RGB.mix(0.5).stroke_width(1))
+                };
                 for off in cue.dir.iter().filter_map(|d| d.navigation_offset_deg()) {
                     let b = facing + std::f64::consts::PI + off.to_radians();
-                    let tip = (p.x_m + 3.0 * b.cos(), p.y_m + 3.0 * b.sin());
-                    plot.draw(&PathElement::new(
-                        vec![(p.x_m, p.y_m), tip],
-                        READ_RGB.mix(0.5).stroke_width(1),
-                    ))
-                    .map_err(err)?;
+                    let tip = (p.x_m + length_m * b.cos(), p.y_m + length_m * b.sin());
+                    plot.draw(&PathElement::new(vec![(p.x_m, p.y_m), tip], style))
+                        .map_err(err)?;
                 }
             }
         }
@@ -388,7 +396,14 @@ fn draw<DB: DrawingBackend>(
             let Some(p) = o.true_pose.filter(|p| p.level == level) else {
                 continue;
             };
-            let text = reading_label(&o.reading.cues);
+            let text = match o.followed.and_then(|k| o.reading.cues.get(k)) {
+                Some(c) => format!(
+                    "followed {}; {}",
+                    reading_label(std::slice::from_ref(c)),
+                    reading_label(&o.reading.cues)
+                ),
+                None => reading_label(&o.reading.cues),
+            };
             // The same reading from about the same spot once.
             if said
                 .iter()

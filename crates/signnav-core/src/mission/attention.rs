@@ -317,9 +317,11 @@ impl<W: World> Mission<W> {
         if self.config.strategy == Strategy::Mapless {
             self.tour.on_board(&reading.cues, names_goal);
         }
+        let mut followed = None;
         if let Some((cue, via)) = self.best_cue(&reading.cues) {
             let bearings = cue.dir.world_bearings_deg(facing_deg);
             if !bearings.is_empty() {
+                followed = reading.cues.iter().position(|c| *c == cue);
                 let what = match &via {
                     None => super::report::FOLLOWING_TO_THE_GOAL.to_string(),
                     Some(name) if self.config.strategy != Strategy::Mapless => {
@@ -374,6 +376,7 @@ impl<W: World> Mission<W> {
             true_pose: self.last_truth,
             plane: sighting.plane.clone(),
             reading,
+            followed,
         });
         self.target = None;
         self.viewpoint = None;

@@ -64,6 +64,11 @@ pub struct SignObservation {
     pub true_pose: Option<Pose2>,
     pub plane: SignPlane,
     pub reading: SignReading,
+    /// The cue of `reading` the robot followed (an index into its cues), if it followed
+    /// one: the goal's, or the place on the way it headed for (a landing, a part of the
+    /// building, the listed place nearest the goal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub followed: Option<usize>,
 }
 
 /// Where a cue naming the goal says to go.
