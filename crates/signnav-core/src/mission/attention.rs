@@ -328,7 +328,7 @@ impl<W: World> Mission<W> {
                         format!("following it to {name:?}, the listed place nearest the goal")
                     }
                     Some(name) if super::level_search::names_landing(name) => format!(
-                        "following it to {name:?}: no board of this level named the goal, the landing's directory may"
+                        "following it to {name:?}, to read the landing's directory: boards of this level left the goal out"
                     ),
                     Some(name) => format!(
                         "following it to {name:?}: no board has named the goal, this part of the building's may"
