@@ -52,6 +52,11 @@ pub(super) fn names_part(place: &str) -> bool {
     })
 }
 
+/// Whether a cue points somewhere: an arrow, and no "you are here" among its directions.
+fn has_arrow(cue: &Cue) -> bool {
+    !cue.dir.is_locational() && cue.dir.iter().any(|d| d.navigation_offset_deg().is_some())
+}
+
 /// The tour's state: where it is heading and where it has been.
 #[derive(Clone, Debug, Default)]
 pub(super) struct SignTour {
@@ -87,11 +92,8 @@ impl SignTour {
             }
         }
         let listed = |name: &str| {
-            cues.iter().any(|c| {
-                !c.dir.is_locational()
-                    && c.dir.iter().any(|d| d.navigation_offset_deg().is_some())
-                    && normalize_place_name(&c.place) == name
-            })
+            cues.iter()
+                .any(|c| has_arrow(c) && normalize_place_name(&c.place) == name)
         };
         if let Some((name, boards)) = self.heading_for.take() {
             let arrived = here.contains(&name);
@@ -129,8 +131,7 @@ impl SignTour {
         let candidates: Vec<(&Cue, bool)> = cues
             .iter()
             .filter(|c| {
-                !c.dir.is_locational()
-                    && c.dir.iter().any(|d| d.navigation_offset_deg().is_some())
+                has_arrow(c)
                     && names_part(&c.place)
                     && !self.done.contains(&normalize_place_name(&c.place))
             })
