@@ -189,11 +189,13 @@ fn draw_direction(image: &mut RgbImage, direction: Direction, cx: i32, cy: i32, 
     }
 }
 
-/// Id of the first door plate [`door_plates`] makes (clear of any floor plan's signs).
+/// Id of the first door plate `sim::plates::door_plates` makes (clear of any floor plan's signs).
 pub const DOOR_PLATE_ID_BASE: i64 = 9_000_000_000;
-/// A door plate's size, `[width, height]` metres, and the height of its centre.
-pub const DOOR_PLATE_SIZE_M: [f64; 2] = [0.8, 0.22];
-pub const DOOR_PLATE_HEIGHT_M: f64 = 2.0;
+/// A door plate's size, `[width, height]` metres (a room plate's, 0.3-0.45 m wide). A
+/// 0.8 m plate hung 0.6 m beside a door reached past the frame's edge of a 90 degree
+/// camera looking square at it from the corridor's middle: the rendered camera saw it
+/// cut and never read it.
+pub const DOOR_PLATE_SIZE_M: [f64; 2] = [0.45, 0.2];
 
 /// A door plate as a board: one line of text, no arrow, [`DOOR_PLATE_SIZE_M`], its centre
 /// `height_m` up at `at_m` on `level`, facing `facing_deg`.
@@ -222,39 +224,6 @@ pub fn plate_board(
         source: None,
         occlusion: 0.0,
     }
-}
-
-/// Door plates as a robot's camera sees them: at each access node of each place, a
-/// small one-line board with the place's name, hung across every corridor arriving there
-/// and facing whoever comes along it (0.3 m out from the node, so that the plates of one
-/// node do not cut through each other). They are boards on no floor plan: the simulated
-/// robot draws them, the robot's OCR reads them.
-pub fn door_plates(plan: &crate::floorplan::FloorPlan) -> Vec<SignFeature> {
-    let mut plates = Vec::new();
-    for place in &plan.places {
-        for &n in &place.access_nodes {
-            let node = &plan.nodes[n];
-            for e in plan.outgoing_walkable(n) {
-                let m = &plan.nodes[plan.edge_end(e)];
-                let Some(bearing_deg) = plan.edge_bearing_deg(e) else {
-                    continue;
-                };
-                if m.level != node.level {
-                    continue;
-                }
-                let b = bearing_deg.to_radians();
-                plates.push(plate_board(
-                    DOOR_PLATE_ID_BASE + plates.len() as i64,
-                    [node.x_m + 0.3 * b.cos(), node.y_m + 0.3 * b.sin()],
-                    node.level,
-                    bearing_deg,
-                    &place.name,
-                    DOOR_PLATE_HEIGHT_M,
-                ));
-            }
-        }
-    }
-    plates
 }
 
 #[cfg(test)]
@@ -370,42 +339,5 @@ mod tests {
         assert_eq!(&png[1..4], b"PNG");
         // Same board, same picture: the VLM cache and replay key on these bytes.
         assert_eq!(png, png_bytes(&render_board(&sign, 600)));
-    }
-
-    #[test]
-    fn every_door_gets_a_plate_facing_each_corridor_that_arrives_there() {
-        let plan =
-            crate::floorplan::parse_floor_plan(crate::floorplan::DEFAULT_MAP_GEOJSON, "hospital")
-                .unwrap();
-        let plates = door_plates(&plan);
-        let tower_b = plan.find_place("Tower B").unwrap().0;
-        let access = &plan.places[tower_b].access_nodes;
-        let arriving: usize = access
-            .iter()
-            .map(|&n| plan.outgoing_walkable(n).len())
-            .sum();
-        let named: Vec<&SignFeature> = plates
-            .iter()
-            .filter(|p| p.cues[0].place == "Tower B")
-            .collect();
-        assert!(arriving >= 1);
-        assert_eq!(named.len(), arriving);
-        for p in &plates {
-            assert!(p.id >= DOOR_PLATE_ID_BASE);
-            assert!(plan.signs.iter().all(|s| s.id != p.id));
-            assert_eq!(p.cues.len(), 1);
-            assert!(p.cues[0].dir.0.is_empty(), "a plate has no arrow");
-            assert_eq!(p.size_m, DOOR_PLATE_SIZE_M);
-        }
-        // Each plate hangs 0.3 m out from its door node, facing along a corridor there.
-        for p in named {
-            let at = access
-                .iter()
-                .map(|&n| &plan.nodes[n])
-                .find(|n| (n.x_m - p.x_m).hypot(n.y_m - p.y_m) < 0.31)
-                .unwrap();
-            let out = (p.y_m - at.y_m).atan2(p.x_m - at.x_m).to_degrees();
-            assert!(crate::geometry::bearing_difference_deg(out, p.facing_deg) < 1.0);
-        }
     }
 }

@@ -53,10 +53,12 @@ pub struct SimRobotArgs {
     /// The robot is at the goal when it ends this close to the place (metres, same level).
     #[arg(long, default_value_t = 1.5, value_parser = super::shared_args::positive_metres)]
     pub goal_radius_m: f64,
-    /// Draw no door plates in the camera frames (a mission then cannot read that it
-    /// arrived).
-    #[arg(long)]
-    pub no_door_plates: bool,
+    /// Which doors carry plates in the camera frames, as in `mission --plates`: `rooms`
+    /// (rooms' doors, some missing, stale or foreign; none for a wing, an area, an
+    /// entrance or a lift), `all` (every place) or `off` (a mission then arrives on its
+    /// belief alone).
+    #[arg(long, value_enum, default_value_t = signnav::sim::plates::PlateModel::Rooms)]
+    pub plates: signnav::sim::plates::PlateModel,
     /// A robot fault to play: blocked-corridor (a fire door shut 3.5 m down the next
     /// corridor the robot drives off along, where there is a way around it), stall (twists
     /// ignored for 20 s), camera-outage (no frames for 10 s), odometry-slip (the odometry
@@ -219,7 +221,7 @@ pub fn run(args: SimRobotArgs, quiet: bool) -> anyhow::Result<Outcome> {
             600.0,
         )
         .map_err(|e| BadInput(e.to_string()))?,
-        door_plates: !args.no_door_plates,
+        plates: args.plates,
         stop,
         faults,
         start_node_id: plan.nodes[node].id,

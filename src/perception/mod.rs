@@ -2,6 +2,8 @@
 //! viewpoint, corridors from a laser scan, OCR, sign detection, sign parsing by
 //! vision-language models, and the fusion of many views of one board.
 
+#[cfg(feature = "onnx")]
+pub mod board_watch;
 pub mod corridor_follow;
 #[cfg(feature = "onnx")]
 pub mod detect;

@@ -39,8 +39,9 @@ pub struct SimRobotSettings {
     /// Before the first frame, wait up to this long for a camera subscriber (frames sent
     /// before one matches are lost to it).
     pub wait_for_subscriber: Duration,
-    /// Draw door plates (see `board_drawing::door_plates`) in the camera frames.
-    pub door_plates: bool,
+    /// Which doors carry plates in the camera frames: the plates of `sim::plates`, the
+    /// same ones in the same places as the simulator's.
+    pub plates: crate::sim::plates::PlateModel,
     /// Set (by a signal handler) to stop the robot and return the summary.
     pub stop: Arc<AtomicBool>,
     /// Robot faults, each `at_s` seconds after the first `/cmd_vel` message (the mission's
@@ -228,11 +229,7 @@ pub fn run(
     let k = settings.camera;
     let mut renderer = SceneRenderer::new();
     // The plates beside the places' doors, which the mission reads to know it arrived.
-    let plates = if settings.door_plates {
-        crate::board_drawing::door_plates(plan)
-    } else {
-        Vec::new()
-    };
+    let plates = crate::sim::plates::door_plates(plan, settings.plates);
     let mut corridors = crate::sim::corridors::CorridorSpace::from_plan(
         plan,
         crate::sim::corridors::DEFAULT_CORRIDOR_WIDTH_M,

@@ -165,6 +165,11 @@ impl SimWorld {
                 let (x, y, level) = (self.pose.x_m, self.pose.y_m, self.pose.level);
                 if error.abs() <= step {
                     self.move_to(x, y, wrap_rad(self.pose.heading_rad + error), level);
+                    // Standing still, the camera's next frame shows where it looks now
+                    // (the last one may be from the middle of the turn).
+                    if let Some(camera) = self.rendered.as_mut() {
+                        camera.settled();
+                    }
                     MotionStatus::Done {
                         used_s: error.abs() / TURN_RATE_RADPS,
                     }

@@ -263,7 +263,8 @@ impl SimWorld {
     }
 
     /// Sees through a rendered camera and the real perception chain (see [`rendered`]).
-    pub fn with_rendered_camera(mut self, camera: rendered::RenderedCamera) -> SimWorld {
+    pub fn with_rendered_camera(mut self, mut camera: rendered::RenderedCamera) -> SimWorld {
+        camera.set_door_plates(self.door_plates.clone());
         self.rendered = Some(camera);
         self
     }

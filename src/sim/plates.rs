@@ -50,6 +50,11 @@ pub const PLATE_TEXT_HEIGHT_M: f64 = 0.08;
 pub const MIN_LEGIBLE_TEXT_PX: f64 = 8.0;
 /// A plate seen more than this far off its normal is not read.
 pub const MAX_PLATE_INCIDENCE_DEG: f64 = 60.0;
+/// A robot reads the door plates it has seen within this of where it stands (odometry
+/// frame; the rendered camera and the ROS world): a plate hangs about 1.1 m from its
+/// door's node (on the wall, beside the door), and its plane fit lands within a few
+/// decimetres of it.
+pub const PLATE_REACH_M: f64 = 1.5;
 /// How far beside the door (along the wall) the plate hangs.
 const BESIDE_DOOR_M: f64 = 0.6;
 /// Share of room plates missing, and of the rest stale (another room's old name).

@@ -4,21 +4,25 @@
 //! the board's depth pixels -> (servo, by the mission) -> crop -> parse.
 //!
 //! Boards are tracked as a robot's tracker does, by their fitted plane in the odometry
-//! frame (the same board within 1 m, facing within 45 degrees), and reach the core with
-//! tracker ids, false detections included. No ground truth is used to decide what a board
+//! frame, and reach the core with tracker ids, false detections included. The door
+//! plates of `sim::plates` are drawn beside the doors and told from boards by the part
+//! the ROS world uses ([`crate::perception::board_watch`]): a plate is read from pixels,
+//! where the frames showed it, never from the plan. No ground truth is used to decide what a board
 //! is; `SimWorld` asks which floor-plan sign a board is only when a simulated parser reads
 //! it, and counts how often that was so (`RenderedStats::reads_of_matched_signs`).
 
 use super::camera_render::{CameraPose, RenderedFrame, SceneRenderer};
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
+use crate::floorplan::SignFeature;
 use crate::geometry::Pose2;
 use crate::onnx_runtime::OnnxError;
+use crate::perception::board_watch::{BoardWatch, Panel};
 use crate::perception::detect::{BoardGrouping, Detection};
-use crate::perception::ocr::OcrEngine;
+use crate::perception::ocr::{OcrEngine, TextLine};
 use crate::perception::plane::board_plane;
 use crate::perception::trigger::SignTrigger;
-use crate::world::{SignPlane, SignSighting};
+use crate::world::SignSighting;
 use image::RgbImage;
 use std::path::PathBuf;
 
@@ -53,25 +57,20 @@ pub struct RenderedCamera {
     frames_dir: Option<PathBuf>,
     stats: RenderedStats,
     trigger_ms: Vec<f64>,
-    /// The board tracker: each track's id and last plane (odometry frame).
-    tracks: Vec<(i64, SignPlane)>,
+    /// The board tracker and the door plates seen (the same part the ROS world uses).
+    watch: BoardWatch,
+    /// Door plates the camera draws beside the doors (`sim::plates`; the plan's boards
+    /// are drawn from the plan).
+    door_plates: Vec<SignFeature>,
     /// Told every rendered frame (`mission --mcap`).
     frame_sink: Option<FrameSink>,
 }
 
+/// The boards detected in a frame and its legible text lines.
+type Found = (Vec<Detection>, Vec<TextLine>);
+
 /// Receives every rendered frame: its RGB and its depth (metres per pixel, row-major).
 pub type FrameSink = Box<dyn FnMut(&RgbImage, &[f32]) + Send>;
-
-/// The same board: centres within this (metres, on the floor plane)...
-const SAME_BOARD_M: f64 = 1.0;
-/// ...and normals within 45 degrees.
-const SAME_BOARD_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
-
-fn same_board(a: &SignPlane, b: &SignPlane) -> bool {
-    let d = (a.centroid_m[0] - b.centroid_m[0]).hypot(a.centroid_m[1] - b.centroid_m[1]);
-    let dot = a.normal[0] * b.normal[0] + a.normal[1] * b.normal[1];
-    d <= SAME_BOARD_M && dot >= SAME_BOARD_COS
-}
 
 impl RenderedCamera {
     /// The camera with boards of `look` (varied by default).
@@ -102,9 +101,22 @@ impl RenderedCamera {
             frames_dir,
             stats: RenderedStats::default(),
             trigger_ms: Vec::new(),
-            tracks: Vec::new(),
+            watch: BoardWatch::default(),
+            door_plates: Vec::new(),
             frame_sink: None,
         })
+    }
+
+    /// The robot stopped moving: the next question renders a frame, whenever the last
+    /// one was (a camera streams frames; a robot that stopped turning reads the one that
+    /// shows where it looks now).
+    pub fn settled(&mut self) {
+        self.last_frame_s = None;
+    }
+
+    /// The camera draws these door plates (`sim::plates::door_plates`) in its frames.
+    pub fn set_door_plates(&mut self, plates: Vec<SignFeature>) {
+        self.door_plates = plates;
     }
 
     /// Called with every frame rendered (for a run's MCAP).
@@ -117,6 +129,10 @@ impl RenderedCamera {
         let mut t = self.trigger_ms.clone();
         t.sort_by(f64::total_cmp);
         s.trigger_ms_median = crate::stats::percentile(&t, 0.5);
+        s.board_tracks = self.watch.tracker().len();
+        let counts = self.watch.counts();
+        s.plates_seen = counts.plates_seen as usize;
+        s.plates_seen_again = counts.plates_seen_again as usize;
         s
     }
 
@@ -137,13 +153,13 @@ impl RenderedCamera {
             }
         }
         self.last_frame_s = Some(clock_s);
-        let frame = self.renderer.render(plan, k, camera, &[]);
+        let frame = self.renderer.render(plan, k, camera, &self.door_plates);
         self.stats.frames += 1;
         if let Some(sink) = self.frame_sink.as_mut() {
             sink(&frame.rgb, &frame.depth_m);
         }
-        let boards = match self.detect(&frame) {
-            Ok(Some(boards)) => boards,
+        let (boards, legible) = match self.detect(&frame) {
+            Ok(Some(found)) => found,
             Ok(None) => {
                 self.save(&frame, "frame", None);
                 self.cached.clear();
@@ -157,9 +173,17 @@ impl RenderedCamera {
         };
         self.save(&frame, "frame", None);
         let mut out = Vec::new();
+        let legible: Vec<&TextLine> = legible.iter().collect();
+        let frame_px = frame.rgb.dimensions();
         for (board, seen) in self.planes_of(&frame, k, camera, odometry, &boards) {
-            let _ = board;
-            let track_id = self.track(&seen.plane);
+            let panel = Panel {
+                bbox_px: board.bbox,
+                frame_px,
+                plane: &seen.plane,
+            };
+            let Some(track_id) = self.watch.observe(panel, &legible, clock_s) else {
+                continue;
+            };
             if out.iter().any(|s: &SignSighting| s.track_id == track_id) {
                 continue;
             }
@@ -200,24 +224,19 @@ impl RenderedCamera {
         out
     }
 
-    /// The track this plane belongs to (updated to it), or a new one.
-    fn track(&mut self, plane: &SignPlane) -> i64 {
-        if let Some((id, last)) = self.tracks.iter_mut().find(|(_, p)| same_board(p, plane)) {
-            *last = plane.clone();
-            return *id;
-        }
-        let id = self.tracks.len() as i64 + 1;
-        self.tracks.push((id, plane.clone()));
-        self.stats.board_tracks += 1;
-        id
+    /// Where the tracked board `track_id` hangs (odometry frame).
+    pub fn track_centroid(&self, track_id: i64) -> Option<[f64; 3]> {
+        self.watch.tracker().centroid(track_id)
     }
 
-    /// The last plane of a track (odometry frame).
-    pub fn track_plane(&self, track_id: i64) -> Option<&SignPlane> {
-        self.tracks
-            .iter()
-            .find(|(id, _)| *id == track_id)
-            .map(|(_, p)| p)
+    /// The text of the door plates seen within `radius_m` of `here_m` (odometry frame),
+    /// as the ROS world reads them; counted when one is.
+    pub fn plates_near(&mut self, here_m: [f64; 2], radius_m: f64, now_s: f64) -> Vec<String> {
+        let names = self.watch.plates_near(here_m, radius_m, now_s);
+        if !names.is_empty() {
+            self.stats.plate_readings += 1;
+        }
+        names
     }
 
     /// Counts a read, by whether the board turned out to be a floor-plan sign.
@@ -230,7 +249,7 @@ impl RenderedCamera {
     }
 
     /// The camera's crop of the tracked board `track_id` from where the robot stands now:
-    /// the detected board whose plane is that track's.
+    /// the detected board the tracker takes for that track.
     pub fn crop_of_track(
         &mut self,
         plan: &FloorPlan,
@@ -238,25 +257,35 @@ impl RenderedCamera {
         camera: &CameraPose,
         odometry: &Pose2,
         track_id: i64,
+        clock_s: f64,
     ) -> Result<RgbImage, CropError> {
-        let Some(wanted) = self.track_plane(track_id).cloned() else {
+        if self.track_centroid(track_id).is_none() {
             return Err(CropError::NotTracked { track_id });
-        };
-        let frame = self.renderer.render(plan, k, camera, &[]);
+        }
+        let frame = self.renderer.render(plan, k, camera, &self.door_plates);
         self.stats.frames += 1;
-        let boards = match self.detect(&frame) {
-            Ok(Some(boards)) => boards,
+        let (boards, legible) = match self.detect(&frame) {
+            Ok(Some(found)) => found,
             Ok(None) => return Err(CropError::NoLegibleText),
             Err(e) => return Err(CropError::Onnx(e)),
         };
-        let found = self
-            .planes_of(&frame, k, camera, odometry, &boards)
-            .into_iter()
-            .find(|(_, seen)| same_board(&seen.plane, &wanted));
-        let Some((board, seen)) = found else {
+        let legible: Vec<&TextLine> = legible.iter().collect();
+        let frame_px = frame.rgb.dimensions();
+        let mut found = None;
+        for (board, seen) in self.planes_of(&frame, k, camera, odometry, &boards) {
+            let panel = Panel {
+                bbox_px: board.bbox,
+                frame_px,
+                plane: &seen.plane,
+            };
+            if self.watch.observe(panel, &legible, clock_s) == Some(track_id) {
+                found = Some(board);
+                break;
+            }
+        }
+        let Some(board) = found else {
             return Err(CropError::NotDetected { track_id });
         };
-        self.track(&seen.plane);
         let (w, h) = frame.rgb.dimensions();
         // A crop cut by the frame's edge has lost lines of the sign; the next look plans
         // its viewpoint from this sighting, which takes the board to be larger than it looks.
@@ -274,8 +303,9 @@ impl RenderedCamera {
         Ok(crop)
     }
 
-    /// Trigger, then boards from its lines; `None` when the trigger does not fire.
-    fn detect(&mut self, frame: &RenderedFrame) -> Result<Option<Vec<Detection>>, OnnxError> {
+    /// Trigger, then boards from its lines, with the lines read legibly (confidence at
+    /// least the trigger's); `None` when the trigger does not fire.
+    fn detect(&mut self, frame: &RenderedFrame) -> Result<Option<Found>, OnnxError> {
         self.trigger.reset();
         let decision = self.trigger.decide(&frame.rgb)?;
         self.trigger_ms.push(decision.total_ms);
@@ -285,7 +315,13 @@ impl RenderedCamera {
         self.stats.fired += 1;
         let boards = self.grouping.boards_from_lines(&frame.rgb, &decision.lines);
         self.stats.boards_detected += boards.len();
-        Ok(Some(boards))
+        let min_confidence = self.trigger.settings.min_confidence;
+        let legible = decision
+            .lines
+            .into_iter()
+            .filter(|l| l.confidence >= min_confidence)
+            .collect();
+        Ok(Some((boards, legible)))
     }
 
     fn save(&self, frame: &RenderedFrame, what: &str, crop: Option<(i64, &RgbImage)>) {

@@ -7,7 +7,7 @@ use super::camera_render::CameraPose;
 use crate::camera::CameraIntrinsics;
 use crate::floorplan::FloorPlan;
 use crate::geometry::Pose2;
-use crate::world::{SignPlane, SignSighting};
+use crate::world::SignSighting;
 use image::RgbImage;
 
 pub use crate::mission::report::RenderedStats;
@@ -40,7 +40,19 @@ impl RenderedCamera {
         match *self {}
     }
 
-    pub fn track_plane(&self, _: i64) -> Option<&SignPlane> {
+    pub fn track_centroid(&self, _: i64) -> Option<[f64; 3]> {
+        match *self {}
+    }
+
+    pub fn settled(&mut self) {
+        match *self {}
+    }
+
+    pub fn set_door_plates(&mut self, _: Vec<crate::floorplan::SignFeature>) {
+        match *self {}
+    }
+
+    pub fn plates_near(&mut self, _: [f64; 2], _: f64, _: f64) -> Vec<String> {
         match *self {}
     }
 
@@ -55,6 +67,7 @@ impl RenderedCamera {
         _: &CameraPose,
         _: &Pose2,
         _: i64,
+        _: f64,
     ) -> Result<RgbImage, CropError> {
         match *self {}
     }

@@ -136,18 +136,17 @@ impl SimWorld {
         use perception::ReadError::NoCrop;
         let plan = Arc::clone(&self.plan);
         let camera = self.camera_pose();
-        let (k, odometry) = (self.config.intrinsics, self.odometry);
+        let (k, odometry, clock_s) = (self.config.intrinsics, self.odometry, self.clock_s);
         let Some(rendered) = self.rendered.as_mut() else {
             return Err(NoCrop("no rendered camera".into()));
         };
-        let plane = rendered
-            .track_plane(track_id)
-            .cloned()
+        let centroid_m = rendered
+            .track_centroid(track_id)
             .ok_or_else(|| NoCrop(format!("no board is tracked as {track_id}")))?;
         let crop = rendered
-            .crop_of_track(&plan, &k, &camera, &odometry, track_id)
+            .crop_of_track(&plan, &k, &camera, &odometry, track_id, clock_s)
             .map_err(|e| NoCrop(e.to_string()))?;
-        let (x, y) = self.map_from_odometry_xy(plane.centroid_m[0], plane.centroid_m[1]);
+        let (x, y) = self.map_from_odometry_xy(centroid_m[0], centroid_m[1]);
         let sign = plan
             .signs
             .iter()
@@ -248,7 +247,18 @@ impl SimWorld {
 
     /// Door plates as read: those the camera sees legibly now (`sim::plates`), each of
     /// which may be missed or misread on this look.
+    /// With the rendered camera, the plates its frames showed within reach of where the
+    /// odometry says the robot stands (read by OCR, as on a robot).
     pub(super) fn place_plates(&mut self) -> Vec<String> {
+        if self.rendered.is_some() {
+            // The newest frame first (rendered at the camera's rate).
+            let _ = self.sightings();
+            let here_m = [self.odometry.x_m, self.odometry.y_m];
+            let clock_s = self.clock_s;
+            if let Some(rendered) = self.rendered.as_mut() {
+                return rendered.plates_near(here_m, plates::PLATE_REACH_M, clock_s);
+            }
+        }
         let legible = self.legible_plates();
         sensors::read_plates(legible, &self.config.sensors, &mut self.rng)
     }

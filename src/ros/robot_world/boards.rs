@@ -3,12 +3,12 @@
 //! (`tracker`), crops for the parser, and door plates (small one-line boards) read by
 //! the same OCR.
 
-use super::tracker::{BoardTracker, SAME_PLATE_M};
 use super::RosWorld;
+use crate::perception::board_watch::{BoardTracker, Panel};
 use crate::perception::detect::Detection;
 use crate::perception::plane::{board_plane, cut_by_frame};
 use crate::sim::perception::ReadError;
-use crate::world::{SignPlane, SignReading, SignSighting};
+use crate::world::{SignReading, SignSighting};
 use std::time::{Duration, Instant};
 
 /// The trigger runs on frames scaled down to this width while the robot drives (its
@@ -29,18 +29,6 @@ pub(super) enum TriggerScale {
     Reading,
 }
 
-/// A board at most this tall (plane fit), whole in the frame, with one line of text, no
-/// arrow in it and no other legible line stacked on it, is a door plate: it names where
-/// the robot is. (A wayfinding board cut by the frame's edge can show one line of its
-/// panel, so cut boards are never plates.) This is the weak point of plate reading
-/// today: the plane fit of a 0.8 x 0.22 m plate comes out 1.2-1.5 m x 0.3-0.6 m, as
-/// large as a small board, so a width rule loses the real plates, and a board of which
-/// one line is legible can still pass as a plate.
-pub const PLATE_MAX_HEIGHT_M: f64 = 0.35;
-/// Plates seen longer ago than this are forgotten.
-const PLATE_MEMORY: Duration = Duration::from_secs(60);
-/// Plates kept at most (the oldest go first).
-const MAX_PLATES: usize = 256;
 /// How long a read waits for a frame from the viewpoint that shows the whole board.
 const VIEWPOINT_WAIT_S: u64 = 3;
 
@@ -54,14 +42,6 @@ pub(super) struct ProcessedFrame {
     pub stamp_s: f64,
     pub rgb: image::RgbImage,
     pub boards: Vec<(Detection, i64)>,
-}
-
-/// A door plate seen: its text as read and where it hangs (odometry frame).
-#[derive(Clone, Debug)]
-pub(super) struct PlateSeen {
-    text: String,
-    at_m: [f64; 2],
-    seen: Instant,
 }
 
 impl RosWorld {
@@ -146,57 +126,16 @@ impl RosWorld {
                             .iter()
                             .filter(|l| l.confidence >= self.trigger.settings.min_confidence)
                             .collect();
-                        let lines: Vec<&crate::perception::ocr::TextLine> = legible
-                            .iter()
-                            .copied()
-                            .filter(|l| inside(&l.bounds_px(), &board.bbox))
-                            .collect();
-                        if let [line] = lines.as_slice() {
-                            if self.near_a_plate(&seen.plane.centroid_m) {
-                                self.stats.plates_seen_again += 1;
-                                continue;
-                            }
-                            let (w, h) = rgb.dimensions();
-                            let small = seen.plane.height_m <= PLATE_MAX_HEIGHT_M;
-                            let no_arrow = !line.text.chars().any(is_arrow);
-                            let whole = cut_by_frame(board.bbox, w, h) == (false, false);
-                            let alone = stands_alone(line, &legible)
-                                && !self.tracker.multiline_board_near(&seen.plane);
-                            if small && no_arrow && whole && alone {
-                                let text = line.text.clone();
-                                self.remember_plate(&text, &seen.plane);
-                                continue;
-                            }
-                            tracing::debug!(
-                                "one-line board {:?} ({:.2} x {:.2} m) is no plate: small {small}, \
-                                 no arrow {no_arrow}, whole {whole}, alone {alone}",
-                                line.text,
-                                seen.plane.width_m,
-                                seen.plane.height_m
-                            );
-                        }
-                        let id = self.tracker.track(&seen.plane);
-                        if sightings.iter().any(|s: &SignSighting| s.track_id == id) {
+                        let panel = Panel {
+                            bbox_px: board.bbox,
+                            frame_px: rgb.dimensions(),
+                            plane: &seen.plane,
+                        };
+                        let now_s = self.connected_at.elapsed().as_secs_f64();
+                        let Some(id) = self.watch.observe(panel, &legible, now_s) else {
                             continue;
-                        }
-                        // A board tracked where a door plate hangs, never seen with more
-                        // than one legible line, is that plate (first seen from afar, or
-                        // cut by the frame): never a sighting.
-                        self.tracker.saw_lines(id, lines.len());
-                        if lines.len() >= 2 {
-                            // Plates remembered where this board hangs were its lines.
-                            let c = seen.plane.centroid_m;
-                            self.plates.retain(|p| {
-                                (p.at_m[0] - c[0]).hypot(p.at_m[1] - c[1]) > SAME_PLATE_M
-                            });
-                        }
-                        if self.tracker.most_lines(id) <= 1
-                            && self
-                                .tracker
-                                .centroid(id)
-                                .is_some_and(|c| self.near_a_plate(&c))
-                        {
-                            self.stats.plates_seen_again += 1;
+                        };
+                        if sightings.iter().any(|s: &SignSighting| s.track_id == id) {
                             continue;
                         }
                         self.best_views.offer(
@@ -226,34 +165,6 @@ impl RosWorld {
         });
     }
 
-    /// Whether a door plate was seen within [`SAME_PLATE_M`] of `centroid_m`.
-    fn near_a_plate(&self, centroid_m: &[f64; 3]) -> bool {
-        self.plates
-            .iter()
-            .any(|p| (p.at_m[0] - centroid_m[0]).hypot(p.at_m[1] - centroid_m[1]) <= SAME_PLATE_M)
-    }
-
-    fn remember_plate(&mut self, text: &str, plane: &SignPlane) {
-        self.stats.plates_seen += 1;
-        tracing::debug!(
-            "door plate {text:?}: {:.2} x {:.2} m at ({:.2}, {:.2}, {:.2}) odom",
-            plane.width_m,
-            plane.height_m,
-            plane.centroid_m[0],
-            plane.centroid_m[1],
-            plane.centroid_m[2]
-        );
-        self.plates.retain(|p| p.seen.elapsed() <= PLATE_MEMORY);
-        if self.plates.len() >= MAX_PLATES {
-            self.plates.remove(0);
-        }
-        self.plates.push(PlateSeen {
-            text: text.trim().to_string(),
-            at_m: [plane.centroid_m[0], plane.centroid_m[1]],
-            seen: Instant::now(),
-        });
-    }
-
     /// Door plates seen within `plate_radius_m` of where the robot stands (as read,
     /// each text once). A plate is read on the way to it: standing under it, the camera
     /// no longer sees it.
@@ -262,16 +173,10 @@ impl RosWorld {
         let Some(here) = self.odometry else {
             return Vec::new();
         };
-        let radius = self.settings.plate_radius_m;
-        let mut names: Vec<String> = self
-            .plates
-            .iter()
-            .filter(|p| p.seen.elapsed() <= PLATE_MEMORY)
-            .filter(|p| here.distance_to(p.at_m[0], p.at_m[1]) <= radius)
-            .map(|p| p.text.clone())
-            .collect();
-        names.sort();
-        names.dedup();
+        let now_s = self.connected_at.elapsed().as_secs_f64();
+        let names =
+            self.watch
+                .plates_near([here.x_m, here.y_m], self.settings.plate_radius_m, now_s);
         if !names.is_empty() {
             self.stats.plate_readings += 1;
         }
@@ -296,10 +201,8 @@ impl RosWorld {
         // is not enough: the trigger can miss the board in it, or the board can stand at
         // the frame's edge while the last turn settles, and a crop cut by the edge reads
         // as a different sign. So frames are taken until one shows the whole board.
-        let wanted_at = self.tracker.centroid(track_id);
-        if self.tracker.most_lines(track_id) <= 1
-            && wanted_at.is_some_and(|c| self.near_a_plate(&c))
-        {
+        let wanted_at = self.watch.tracker().centroid(track_id);
+        if self.watch.is_a_plate(track_id) {
             return Err(ReadError::NoCrop(format!(
                 "board {track_id} is a door plate (a plate was seen where it hangs)"
             )));
@@ -359,7 +262,7 @@ impl RosWorld {
                 let fresh = frame.stamp_s >= asked && Some(frame.stamp_s) != seen_before;
                 if fresh {
                     frames_tried += 1;
-                    match whole_board_box(frame, track_id, wanted_at, &self.tracker) {
+                    match whole_board_box(frame, track_id, wanted_at, self.watch.tracker()) {
                         Ok([x1, y1, x2, y2]) => {
                             let crop =
                                 image::imageops::crop_imm(&frame.rgb, x1, y1, x2 - x1, y2 - y1);
@@ -404,12 +307,12 @@ impl RosWorld {
             "board {track_id}: {why_not}; robot at {:?} (odometry), board tracked at {:?} \
              facing {:?}; the frame's boards {:?}",
             self.odometry,
-            self.tracker.centroid(track_id),
-            self.tracker.normal(track_id),
+            self.watch.tracker().centroid(track_id),
+            self.watch.tracker().normal(track_id),
             frame
                 .boards
                 .iter()
-                .map(|(d, id)| (*id, d.bbox, self.tracker.centroid(*id)))
+                .map(|(d, id)| (*id, d.bbox, self.watch.tracker().centroid(*id)))
                 .collect::<Vec<_>>()
         );
         self.stats.viewpoint_misses += 1;
@@ -449,43 +352,6 @@ fn outline(rgb: &mut image::RgbImage, bbox: [f32; 4]) {
             imageproc::drawing::draw_hollow_rect_mut(rgb, rect, magenta);
         }
     }
-}
-
-/// Whether `line` has no other legible line stacked just above or below it (within
-/// 1.5 line heights, overlapping it across): a door plate carries one line, while a line
-/// of a sign board that the grouping cut out of its board has its neighbours there.
-fn stands_alone(
-    line: &crate::perception::ocr::TextLine,
-    legible: &[&crate::perception::ocr::TextLine],
-) -> bool {
-    let [x1, y1, x2, y2] = line.bounds_px();
-    let h = (y2 - y1).max(1.0);
-    !legible.iter().any(|other| {
-        let [a1, b1, a2, b2] = other.bounds_px();
-        if [a1, b1, a2, b2] == [x1, y1, x2, y2] {
-            return false;
-        }
-        let overlaps_across = a1 < x2 && a2 > x1;
-        let gap = if b1 >= y2 {
-            b1 - y2
-        } else if y1 >= b2 {
-            y1 - b2
-        } else {
-            0.0
-        };
-        overlaps_across && gap < 1.5 * h
-    })
-}
-
-/// Arrows as OCR reads them (the Unicode arrow blocks).
-fn is_arrow(c: char) -> bool {
-    matches!(c as u32, 0x2190..=0x21FF | 0x27A0..=0x27BF | 0x2B00..=0x2BFF)
-}
-
-/// Whether box `a`'s centre lies inside box `b` (`[x1, y1, x2, y2]`).
-fn inside(a: &[f32; 4], b: &[f32; 4]) -> bool {
-    let (cx, cy) = ((a[0] + a[2]) / 2.0, (a[1] + a[3]) / 2.0);
-    cx >= b[0] && cx <= b[2] && cy >= b[1] && cy <= b[3]
 }
 
 /// The pixel box of board `track_id` in `frame`, when the board was detected there and
@@ -562,27 +428,5 @@ mod tests {
         ] {
             outline(&mut rgb, bbox);
         }
-    }
-
-    fn line(x1: f32, y1: f32, x2: f32, y2: f32, text: &str) -> crate::perception::ocr::TextLine {
-        crate::perception::ocr::TextLine {
-            quad_px: [[x1, y1], [x2, y1], [x2, y2], [x1, y2]],
-            box_score: 0.9,
-            text: text.into(),
-            confidence: 0.95,
-        }
-    }
-
-    #[test]
-    fn a_plate_line_stands_alone_and_a_board_line_has_neighbours_or_an_arrow() {
-        let plate = line(100.0, 50.0, 220.0, 70.0, "Tower B");
-        // A board further down the corridor, off to the side: not stacked on the plate.
-        let far_board = line(400.0, 90.0, 470.0, 100.0, "CAFE");
-        assert!(stands_alone(&plate, &[&plate, &far_board]));
-        // The next line of the same board, just below.
-        let below = line(110.0, 78.0, 230.0, 98.0, "EMERGENCY");
-        assert!(!stands_alone(&plate, &[&plate, &below]));
-        assert!("\u{2192} CAFE".chars().any(is_arrow));
-        assert!(!"Tower B".chars().any(is_arrow));
     }
 }

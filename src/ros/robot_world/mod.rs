@@ -33,13 +33,12 @@ mod inputs;
 mod motion;
 mod publishing;
 mod tick_cpu;
-mod tracker;
 
-pub use boards::PLATE_MAX_HEIGHT_M;
+pub use crate::perception::board_watch::BoardTracker;
+pub use crate::perception::board_watch::PLATE_MAX_HEIGHT_M;
 pub use inputs::depth_image;
 pub use motion::servo_twist;
 pub use publishing::{MARKERS_TOPIC, PATH_TOPIC};
-pub use tracker::BoardTracker;
 
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
@@ -106,7 +105,7 @@ impl Default for RosWorldSettings {
             camera_height_m: 1.2,
             corridor_speed_mps: 0.8,
             servo_speed_mps: 0.5,
-            plate_radius_m: 1.2,
+            plate_radius_m: crate::sim::plates::PLATE_REACH_M,
             sensor_timeout: Duration::from_secs(30),
             crops_dir: None,
             seed: 0,
@@ -245,11 +244,11 @@ pub struct RosWorld {
     /// Where the robot is as its own sensors tell it (never a floor-plan position).
     whereabouts: motion::Whereabouts,
     next_handle: u64,
-    tracker: BoardTracker,
+    /// The board tracker and the door plates seen.
+    watch: crate::perception::board_watch::BoardWatch,
     /// Per board, the best whole view of it seen so far (for a read when the viewpoint
     /// shows it no more); bounded by `best_views::MAX_BEST_VIEWS`.
     best_views: best_views::BestViews,
-    plates: Vec<boards::PlateSeen>,
     processed: Option<boards::ProcessedFrame>,
     sightings: Vec<crate::world::SignSighting>,
     active: Option<motion::ActiveMotion>,
@@ -411,9 +410,8 @@ impl RosWorld {
                 shown: None,
             },
             next_handle: 1,
-            tracker: BoardTracker::default(),
+            watch: Default::default(),
             best_views: best_views::BestViews::default(),
-            plates: Vec::new(),
             processed: None,
             sightings: Vec::new(),
             active: None,
@@ -470,7 +468,9 @@ impl RosWorld {
         s.trigger_ms_median = median(&self.trigger_ms);
         s.frame_age_ms_median = median(&self.frame_age_ms);
         (s.cpu_ms_per_tick_median, s.cpu_ms_per_tick_p99, s.cpu_s) = self.tick_cpu.summary();
-        s.boards_tracked = self.tracker.len() as u64;
+        s.boards_tracked = self.watch.tracker().len() as u64;
+        let counts = self.watch.counts();
+        (s.plates_seen, s.plates_seen_again) = (counts.plates_seen, counts.plates_seen_again);
         s.odometer_m = (s.odometer_m * 1000.0).round() / 1000.0;
         s.wall_s = (self.connected_at.elapsed().as_secs_f64() * 10.0).round() / 10.0;
         s

@@ -286,6 +286,14 @@ pub struct RenderedStats {
     pub plane_fits_failed: usize,
     pub crops: usize,
     pub trigger_ms_median: Option<f64>,
+    /// Door plates seen in the frames (small one-line panels, never tracked as boards),
+    /// panels taken for a plate seen there before, and plate readings that named one.
+    #[serde(default)]
+    pub plates_seen: usize,
+    #[serde(default)]
+    pub plates_seen_again: usize,
+    #[serde(default)]
+    pub plate_readings: usize,
 }
 
 impl MissionReport {

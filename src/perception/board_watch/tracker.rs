@@ -6,7 +6,7 @@ use crate::world::SignPlane;
 /// A one-line board whose plane lies this close (odometry frame, across the floor) to a
 /// door plate already seen is that plate, seen cut by the frame's edge or from too far:
 /// it is not tracked as a board, so the core never turns aside to read a plate.
-pub(super) const SAME_PLATE_M: f64 = 1.0;
+pub const SAME_PLATE_M: f64 = 1.0;
 
 /// Tracks kept at most: a long mission in a building full of boards stays bounded.
 const MAX_TRACKS: usize = 4096;
