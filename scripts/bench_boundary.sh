@@ -18,7 +18,7 @@ python3 - "$out/bench.json" <<'PY'
 import json, sys
 runs = json.load(open(sys.argv[1]))["summaries"]
 print()
-print("| map | strategy | sensors | success | SPL | signs to localize (median) | localized within 2 signs | wrong localization | time-capped |")
+print("| map | strategy | sensors | success | SPL | loc.after | ok<=2sig | wrong | timecap |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 fmt = lambda v, d=3: "-" if v is None else f"{v:.{d}f}"
 for s in runs:

@@ -55,7 +55,7 @@ print(f"Boards' worth on commit `{commit}` (`bash scripts/boards_worth.sh {build
       f"fixture maps and the NUS graph, {episodes} episodes each (seed {seed}); noisy perception "
       "and the default sensors.")
 print()
-print("| map | strategy | episodes | success | SPL | boards read | false arrivals |")
+print("| map | strategy | episodes | success | SPL | signs | false |")
 print("| --- | --- | --- | --- | --- | --- | --- |")
 worths = []
 for path, rows in ((gen, None), (maps, None)):
@@ -98,7 +98,7 @@ for path in (gen, maps):
     for s in json.load(open(path))["summaries"]:
         if s["strategy"] == "oracle":
             oracle[s["map"]] = s["mean_spl"]
-print("| map | SPL with boards | SPL without | boards' worth (SPL) | oracle SPL | most boards could add | share of it taken | success with | without | boards read a mission | localized by boards / plates / junctions |")
+print("| map | SPL with boards | SPL without | boards' worth (SPL) | oracle SPL | most boards could add | share of it taken | success with | without | signs | localized by boards / plates / junctions |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for w in worths:
     o = oracle.get(w["map"])

@@ -39,7 +39,7 @@ print(f"Without a floor plan, commit `{commit}` (`bash scripts/mapless_table.sh 
       f"generated buildings, seeds {seed}-{last}, 3 episodes each; fixture maps {episodes} "
       f"episodes each (seed {seed}); noisy perception and sensors but for `sign-bound`.")
 print()
-print("| map | strategy | episodes | success | SPL | boards read | false arrivals |")
+print("| map | strategy | episodes | success | SPL | signs | false |")
 print("| --- | --- | --- | --- | --- | --- | --- |")
 for path in (gen, maps):
     for s in json.load(open(path))["summaries"]:
