@@ -76,13 +76,30 @@ impl<W: World> Mission<W> {
     /// Belief updates at a junction: motion since the last one, openings, a pending sign,
     /// door plates (signs only).
     pub(super) fn update_belief(&mut self, moved: bool, odometry: Pose2) {
+        // The plates are asked of the world before the clock starts: a camera that reads
+        // them from a frame (the rendered camera, a robot's) takes its OCR's time, which
+        // is the world's, not the belief's.
+        let plates = match self.config.strategy {
+            Strategy::Signs => match self.call(WorldRequest::PlacePlates) {
+                WorldResponse::PlacePlates { names } => Some(names),
+                _ => None,
+            },
+            _ => None,
+        };
         let started = std::time::Instant::now();
-        self.update_belief_untimed(moved, odometry);
+        self.update_belief_untimed(moved, odometry, plates);
         self.belief_cost.updates += 1;
         self.belief_cost.total_s += started.elapsed().as_secs_f64();
     }
 
-    pub(super) fn update_belief_untimed(&mut self, moved: bool, odometry: Pose2) {
+    /// The belief's updates at a junction, `plates` the door plates read there (asked
+    /// only by `signs`).
+    pub(super) fn update_belief_untimed(
+        &mut self,
+        moved: bool,
+        odometry: Pose2,
+        plates: Option<Vec<String>>,
+    ) {
         let plan = Arc::clone(&self.plan);
         let belief = match self.config.strategy {
             // Told the start: all mass on it, then tracked by the same updates.
@@ -131,17 +148,13 @@ impl<W: World> Mission<W> {
         step(belief, "junctions", &mut by);
         let suspects = attention::weigh_signs(belief, std::mem::take(&mut self.pending_signs));
         step(belief, "boards", &mut by);
+        if let Some(names) = plates {
+            belief.plate_update(&names);
+            step(belief, "plates", &mut by);
+        }
         for (track_id, why) in suspects {
             self.suspect_signs.push(track_id);
             self.event(EventKind::SuspectSign, why);
-        }
-        if self.config.strategy == Strategy::Signs {
-            if let WorldResponse::PlacePlates { names } = self.call(WorldRequest::PlacePlates) {
-                if let Some(belief) = self.belief.as_mut() {
-                    belief.plate_update(&names);
-                    step(belief, "plates", &mut by);
-                }
-            }
         }
         if by.is_some() {
             self.localizing_cue = by;
