@@ -293,35 +293,44 @@ fn perception_names_neither_the_simulator_nor_the_benchmarks() {
     assert!(checked > 20, "only {checked} files checked");
 }
 
+/// Whether `text` is a source file over 600 lines whose `//!` header does not say why
+/// it is long ("Long because ...").
+fn long_without_a_reason(text: &str) -> bool {
+    if text.lines().count() <= 600 {
+        return false;
+    }
+    let header: String = text
+        .lines()
+        .take_while(|l| l.starts_with("//!"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    !header.contains("Long because")
+}
+
 /// A source file over 600 lines says in its header why it is long (ARCHITECTURE.md):
 /// long files are split along what they own, or keep a reason that a reader can judge.
 #[test]
 fn every_long_source_file_says_why_in_its_header() {
+    // The check itself, on a file made up here (no source file is over 600 lines today).
+    let body = "fn f() {}\n".repeat(601);
+    assert!(long_without_a_reason(&format!("//! A part.\n{body}")));
+    assert!(!long_without_a_reason(&format!(
+        "//! A part.\n//! Long because it is one table.\n{body}"
+    )));
+    assert!(!long_without_a_reason("//! A part.\nfn f() {}\n"));
     let mut files = Vec::new();
     rust_files(&root().join("src"), &mut files);
     rust_files(&root().join("crates"), &mut files);
-    let mut long = 0;
     for file in &files {
         let text = std::fs::read_to_string(file).unwrap();
-        if text.lines().count() <= 600 {
-            continue;
-        }
-        long += 1;
-        let header: String = text
-            .lines()
-            .take_while(|l| l.starts_with("//!"))
-            .collect::<Vec<_>>()
-            .join("\n");
         assert!(
-            header.contains("Long because"),
+            !long_without_a_reason(&text),
             "{} has {} lines and its header does not say why (\"Long because ...\")",
             file.strip_prefix(root()).unwrap_or(file).display(),
             text.lines().count()
         );
     }
     assert!(files.len() > 50, "only {} files found", files.len());
-    // There are such files today, so the check is exercised.
-    assert!(long > 0);
 }
 
 /// `pub` means API (ARCHITECTURE.md): both library crates deny themselves `pub` items no
@@ -427,7 +436,7 @@ fn files_from_outside_are_read_through_input_file() {
         // Opened to stream XML or PBF after `input_file::open` checked the same path.
         ("src/osm/mod.rs", "File::open(path)"),
         // The OCR dictionary from the models folder, next to models ort loads itself.
-        ("src/perception/ocr.rs", "read_to_string(&dict)"),
+        ("src/perception/ocr/mod.rs", "read_to_string(&dict)"),
     ];
     let mut files = Vec::new();
     rust_files(&root().join("src"), &mut files);

@@ -96,8 +96,11 @@ fn a_robot_sent_to_a_room_number_follows_the_range_that_holds_it() {
         // well it reads the varied styles is the generated sign-reading benchmark's.
         "--boards",
         "classic",
+        // Where the robot's junctions localize it before any board holds the goal's range
+        // (seeds 1-6, 8 and 10 on the code of the rendered plates), it walks the shortest
+        // path and follows no range; on this seed the range is read first.
         "--seed",
-        "1",
+        "7",
         "--report",
         "-",
     ]);

@@ -5,9 +5,16 @@
 //! Stamps are wall-clock time (as a robot's drivers stamp them), so a subscriber can
 //! measure latency.
 //!
-//! Long because the robot's one real-time loop (drive, faults, sensors, level rides, state
-//! file) reads best unbroken; the level interface and navigation server live in
+//! The robot's one real-time loop (drive, faults, sensors, level rides, state file) reads
+//! best unbroken here; its side of the level interface is `sim_robot::level_rides`, its
+//! camera messages `sim_robot::camera`, the interface and the navigation server
 //! `ros::levels` and `ros::navigate`.
+
+mod camera;
+mod level_rides;
+
+use camera::camera_messages;
+use level_rides::LevelRides;
 
 use super::msgs::*;
 use super::{node, topic, RosError, RosOptions};
@@ -529,166 +536,4 @@ pub fn run(
         summary.goals_rejected = s.goals_rejected;
     }
     Ok(summary)
-}
-
-/// Where a ride ends.
-struct RideEnd {
-    x_m: f64,
-    y_m: f64,
-    level: i64,
-    travel_m: f64,
-}
-
-/// The robot's side of the level interface (`ros::levels`): rides requested and made.
-#[derive(Default)]
-struct LevelRides {
-    /// The ride under way: its request, the lift or stairs edge, when it ends.
-    riding: Option<(u64, usize, Instant)>,
-    last: Option<(u64, super::levels::RidePhase, Option<String>)>,
-}
-
-/// Ride speed: a lift or stairs edge's travel cost (metres) at 1 m/s, 2 to 60 s.
-const RIDE_MPS: f64 = 1.0;
-
-impl LevelRides {
-    fn riding(&self) -> bool {
-        self.riding.is_some()
-    }
-
-    fn hear(&mut self, plan: &FloorPlan, pose: &CameraPose, text: &str) {
-        use super::levels::RidePhase;
-        let request = match super::levels::parse_request(text) {
-            Ok(r) => r,
-            Err(e) => {
-                tracing::warn!("level request refused: {e}");
-                return;
-            }
-        };
-        let refuse = |why: String| (request.request_id, RidePhase::Refused, Some(why));
-        if self.riding.is_some() {
-            self.last = Some(refuse("a ride is under way".into()));
-            return;
-        }
-        let ways = super::levels::plan_level_ways(plan, pose.x_m, pose.y_m, pose.level);
-        match ways
-            .iter()
-            .find(|(_, w)| w.level_change == request.level_change)
-        {
-            Some(&(edge, _)) => {
-                let ride_s = (FloorPlan::travel_m(&plan.edges[edge]) / RIDE_MPS).clamp(2.0, 60.0);
-                self.riding = Some((
-                    request.request_id,
-                    edge,
-                    Instant::now() + Duration::from_secs_f64(ride_s),
-                ));
-                self.last = Some((request.request_id, RidePhase::Moving, None));
-            }
-            None => {
-                self.last = Some(refuse(format!(
-                    "no lift or stairs going {:+} levels where the robot stands",
-                    request.level_change
-                )))
-            }
-        }
-    }
-
-    /// The end of the ride under way, once it is over.
-    fn ride_over(&mut self, plan: &FloorPlan) -> Option<RideEnd> {
-        let (id, edge, ends) = self.riding?;
-        if Instant::now() < ends {
-            return None;
-        }
-        self.riding = None;
-        self.last = Some((id, super::levels::RidePhase::Arrived, None));
-        let end = &plan.nodes[plan.edge_end(edge)];
-        Some(RideEnd {
-            x_m: end.x_m,
-            y_m: end.y_m,
-            level: end.level,
-            travel_m: FloorPlan::travel_m(&plan.edges[edge]),
-        })
-    }
-
-    fn state(
-        &self,
-        plan: &FloorPlan,
-        pose: &CameraPose,
-        odom_from_map_rad: f64,
-    ) -> super::levels::LevelState {
-        let ways_here = if self.riding.is_some() {
-            Vec::new()
-        } else {
-            super::levels::plan_level_ways(plan, pose.x_m, pose.y_m, pose.level)
-                .into_iter()
-                .map(|(_, mut w)| {
-                    w.bearing_deg = w
-                        .bearing_deg
-                        .map(|b| crate::geometry::wrap_deg(b - odom_from_map_rad.to_degrees()));
-                    w
-                })
-                .collect()
-        };
-        let (request_id, phase, reason) = match &self.last {
-            Some((id, phase, reason)) => (Some(*id), Some(*phase), reason.clone()),
-            None => (None, None, None),
-        };
-        super::levels::LevelState {
-            level: pose.level,
-            ways_here,
-            request_id,
-            phase,
-            reason,
-        }
-    }
-}
-
-/// The camera's three messages for one rendered frame: rgb8 image, 32FC1 depth in metres
-/// (0 where nothing was hit) and the intrinsics, all stamped alike.
-fn camera_messages(
-    frame: crate::sim::camera_render::RenderedFrame,
-    k: &CameraIntrinsics,
-    stamp: Time,
-) -> (Image, Image, CameraInfo) {
-    let camera_header = Header {
-        stamp,
-        frame_id: "camera_optical".into(),
-    };
-    let (w, h) = frame.rgb.dimensions();
-    let image = Image {
-        header: camera_header.clone(),
-        height: h,
-        width: w,
-        encoding: "rgb8".into(),
-        is_bigendian: 0,
-        step: w * 3,
-        data: frame.rgb.into_raw(),
-    };
-    let depth_bytes: Vec<u8> = frame
-        .depth_m
-        .iter()
-        .flat_map(|d| if d.is_finite() { *d } else { 0.0 }.to_le_bytes())
-        .collect();
-    let depth = Image {
-        header: camera_header.clone(),
-        height: h,
-        width: w,
-        encoding: "32FC1".into(),
-        is_bigendian: 0,
-        step: w * 4,
-        data: depth_bytes,
-    };
-    let info = CameraInfo {
-        header: camera_header,
-        height: h,
-        width: w,
-        distortion_model: "plumb_bob".into(),
-        d: vec![0.0; 5],
-        k: [k.fx_px, 0.0, k.cx_px, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 1.0],
-        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        p: [
-            k.fx_px, 0.0, k.cx_px, 0.0, 0.0, k.fy_px, k.cy_px, 0.0, 0.0, 0.0, 1.0, 0.0,
-        ],
-        ..CameraInfo::default()
-    };
-    (image, depth, info)
 }
