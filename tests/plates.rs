@@ -7,7 +7,7 @@
 
 use signnav::bt::default_tree;
 use signnav::floorplan::FloorPlan;
-use signnav::mission::report::EventKind;
+use signnav::mission::report::{EventKind, MissionReport};
 use signnav::mission::{Mission, MissionConfig, Strategy};
 use signnav::sim::perception::OraclePerception;
 use signnav::sim::{SensorNoise, SimConfig, SimWorld};
@@ -53,7 +53,12 @@ fn a_mission_reads_the_goals_plate_only_after_turning_to_it() {
     let outcome = Mission::new(Arc::clone(&plan), world(&plan, start), config)
         .expect("mission")
         .run(&default_tree());
-    let report = outcome.report;
+    assert_arrived_on_the_plate_after_a_look_round(&outcome.report);
+}
+
+/// The mission arrived, turned on the spot (a look round) before it did, and arrived on
+/// the goal's plate, not on the sure belief (the plate is there to read).
+fn assert_arrived_on_the_plate_after_a_look_round(report: &MissionReport) {
     assert!(report.success, "{:?}", report.events);
     let turn = report
         .events
@@ -68,7 +73,6 @@ fn a_mission_reads_the_goals_plate_only_after_turning_to_it() {
         "no look round before arriving: {:?}",
         report.events
     );
-    // It arrived on the plate, not on the sure belief (the plate is there to read).
     assert!(
         !report
             .events
@@ -149,9 +153,7 @@ fn rendered_world(
     .with_rendered_camera(camera)
 }
 
-fn rendered_mission(
-    plates: signnav::sim::plates::PlateModel,
-) -> signnav::mission::report::MissionReport {
+fn rendered_mission(plates: signnav::sim::plates::PlateModel) -> MissionReport {
     let plan = plan();
     let start = plan.node_index(1).expect("node 1");
     let world = rendered_world(&plan, start, plates);
@@ -177,29 +179,8 @@ fn the_rendered_camera_reads_the_goals_plate_from_pixels_only_after_turning_to_i
         other => panic!("{other:?}"),
     }
     let report = rendered_mission(signnav::sim::plates::PlateModel::Rooms);
-    assert!(report.success, "{:?}", report.events);
-    let turn = report
-        .events
-        .iter()
-        .position(|e| e.kind == EventKind::GoalChosen && e.detail.contains("turn on the spot"));
-    let arrived = report
-        .events
-        .iter()
-        .position(|e| e.kind == EventKind::Arrived);
-    assert!(
-        matches!((turn, arrived), (Some(t), Some(a)) if t < a),
-        "no look round before arriving: {:?}",
-        report.events
-    );
-    // It arrived on the plate its frames showed, not on the sure belief.
-    assert!(
-        !report
-            .events
-            .iter()
-            .any(|e| e.kind == EventKind::Plate && e.detail.contains("no plate of the goal")),
-        "{:?}",
-        report.events
-    );
+    // It arrived on the plate its frames showed, after turning to it.
+    assert_arrived_on_the_plate_after_a_look_round(&report);
     let stats = report.rendered.expect("rendered stats");
     assert!(stats.plates_seen >= 1, "{stats:?}");
     assert!(stats.plate_readings >= 1, "{stats:?}");
