@@ -474,8 +474,9 @@ rm -f "$OUT" "$PEER"
 /// mission is not told), a 1280x960 camera on every third tick, and `ros mission`
 /// reading its boards offline from the crops' pixels, following corridors by laser and
 /// reading door plates, until it declares the arrival (Tower B, a wing, has no door plate
-/// since sim-robot hangs the simulator's plates); `sim-robot`'s own truth judges it. About 60-100 s of wall time (shortest way 30 m). It runs in
-/// wall time on a shared machine and arrived in 5 of 6 runs here (the sixth was still
+/// since sim-robot hangs the simulator's plates); `sim-robot`'s own truth judges it.
+/// About 60-100 s of wall time (shortest way 30 m). It runs in wall time on a shared
+/// machine and arrived in 5 of 6 runs here (the sixth was still
 /// looking at its 200 s cap), so it has two tries to arrive; every try must be free of
 /// a false arrival. The longer cases (two starts on each map, a lift ride) are
 /// `scripts/bench_ros_missions.sh`'s.
