@@ -56,6 +56,19 @@ fn a_mission_reads_the_goals_plate_only_after_turning_to_it() {
     assert_arrived_on_the_plate_after_a_look_round(&outcome.report);
 }
 
+/// The mission arrived with no plate of the goal read, on the sure belief.
+fn assert_arrived_on_the_sure_belief(report: &MissionReport) {
+    assert!(report.success, "{:?}", report.events);
+    assert!(
+        report
+            .events
+            .iter()
+            .any(|e| e.kind == EventKind::Plate && e.detail.contains("no plate of the goal")),
+        "{:?}",
+        report.events
+    );
+}
+
 /// The mission arrived, turned on the spot (a look round) before it did, and arrived on
 /// the goal's plate, not on the sure belief (the plate is there to read).
 fn assert_arrived_on_the_plate_after_a_look_round(report: &MissionReport) {
@@ -107,15 +120,7 @@ fn with_plates_off_the_sure_belief_arrives_after_the_look_round() {
         .expect("mission")
         .run(&default_tree())
         .report;
-    assert!(report.success, "{:?}", report.events);
-    assert!(
-        report
-            .events
-            .iter()
-            .any(|e| e.kind == EventKind::Plate && e.detail.contains("no plate of the goal")),
-        "{:?}",
-        report.events
-    );
+    assert_arrived_on_the_sure_belief(&report);
 }
 
 fn models() -> PathBuf {
@@ -191,15 +196,7 @@ fn the_rendered_camera_reads_the_goals_plate_from_pixels_only_after_turning_to_i
 #[test]
 fn with_no_plate_drawn_the_rendered_camera_reads_none_and_the_belief_arrives() {
     let report = rendered_mission(signnav::sim::plates::PlateModel::Off);
-    assert!(report.success, "{:?}", report.events);
-    assert!(
-        report
-            .events
-            .iter()
-            .any(|e| e.kind == EventKind::Plate && e.detail.contains("no plate of the goal")),
-        "{:?}",
-        report.events
-    );
+    assert_arrived_on_the_sure_belief(&report);
     let stats = report.rendered.expect("rendered stats");
     assert_eq!(
         (stats.plates_seen, stats.plate_readings),

@@ -7,9 +7,10 @@
 //! frame, and reach the core with tracker ids, false detections included. The door
 //! plates of `sim::plates` are drawn beside the doors and told from boards by the part
 //! the ROS world uses ([`crate::perception::board_watch`]): a plate is read from pixels,
-//! where the frames showed it, never from the plan. No ground truth is used to decide what a board
-//! is; `SimWorld` asks which floor-plan sign a board is only when a simulated parser reads
-//! it, and counts how often that was so (`RenderedStats::reads_of_matched_signs`).
+//! where the frames showed it, never from the plan. No ground truth is used to decide
+//! what a board is; `SimWorld` asks which floor-plan sign a board is only when a
+//! simulated parser reads it, and counts how often that was so
+//! (`RenderedStats::reads_of_matched_signs`).
 
 use super::camera_render::{CameraPose, RenderedFrame, SceneRenderer};
 use crate::camera::CameraIntrinsics;
